@@ -1,0 +1,155 @@
+//! The error vocabulary shared by every imss crate.
+
+/// Why a value given to an imss type or function was rejected.
+///
+/// Each variant names the offending field, so that a caller (or a scenario file loader) can say
+/// exactly what to fix. Crates built on `imss-core` wrap this enum in their own `Error`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A value was NaN or infinite. Supply a finite number.
+    #[error("`{field}` must be finite, got {value}")]
+    NonFinite {
+        /// The name of the field or argument.
+        field: &'static str,
+        /// The rejected value.
+        value: f64,
+    },
+    /// A length, rate or count that must be strictly positive was zero or negative.
+    #[error("`{field}` must be positive, got {value}")]
+    NonPositive {
+        /// The name of the field or argument.
+        field: &'static str,
+        /// The rejected value.
+        value: f64,
+    },
+    /// A value lies outside its admissible closed interval, e.g. a probability outside `[0, 1]`.
+    #[error("`{field}` must lie in [{min}, {max}], got {value}")]
+    OutOfRange {
+        /// The name of the field or argument.
+        field: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// The smallest admissible value.
+        min: f64,
+        /// The largest admissible value.
+        max: f64,
+    },
+    /// A matrix that must be symmetric is not (relative asymmetry above `1e-9`).
+    #[error("`{field}` must be symmetric (largest relative asymmetry {asymmetry:e})")]
+    NotSymmetric {
+        /// The name of the field or argument.
+        field: &'static str,
+        /// The largest `|A_ij - A_ji| / max|A|` found.
+        asymmetry: f64,
+    },
+    /// A covariance matrix is singular or indefinite: its Cholesky factorisation failed.
+    #[error("`{field}` must be positive definite")]
+    NotPositiveDefinite {
+        /// The name of the field or argument.
+        field: &'static str,
+    },
+    /// Two inputs that must agree in size do not.
+    #[error("`{field}` has dimension {found}, expected {expected}")]
+    DimensionMismatch {
+        /// The name of the field or argument.
+        field: &'static str,
+        /// The dimension that was expected.
+        expected: usize,
+        /// The dimension that was found.
+        found: usize,
+    },
+    /// A set or sequence that must have at least one element is empty.
+    #[error("`{field}` must not be empty")]
+    Empty {
+        /// The name of the field or argument.
+        field: &'static str,
+    },
+    /// Time stamps of a sequence do not increase strictly.
+    #[error("`{field}`: time {later} at index {index} does not follow {earlier}")]
+    NonMonotonicTime {
+        /// The name of the sequence.
+        field: &'static str,
+        /// The index of the offending element.
+        index: usize,
+        /// The time stamp before it.
+        earlier: f64,
+        /// The offending time stamp.
+        later: f64,
+    },
+    /// A value is well-formed but its combination with others is inadmissible
+    /// (for example, duplicate target identifiers within one time step).
+    #[error("`{field}`: {reason}")]
+    Invalid {
+        /// The name of the field or argument.
+        field: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
+}
+
+/// `Result` with [`Error`] as the default error type.
+pub type Result<T, E = Error> = core::result::Result<T, E>;
+
+/// Argument checks that every crate uses, so that the messages read the same everywhere.
+pub mod check {
+    use super::{Error, Result};
+
+    /// `value` if it is finite, else [`Error::NonFinite`].
+    pub fn finite(field: &'static str, value: f64) -> Result<f64> {
+        if value.is_finite() {
+            Ok(value)
+        } else {
+            Err(Error::NonFinite { field, value })
+        }
+    }
+
+    /// `value` if it is finite and strictly positive.
+    pub fn positive(field: &'static str, value: f64) -> Result<f64> {
+        finite(field, value)?;
+        if value > 0.0 {
+            Ok(value)
+        } else {
+            Err(Error::NonPositive { field, value })
+        }
+    }
+
+    /// `value` if it is finite and not negative.
+    pub fn non_negative(field: &'static str, value: f64) -> Result<f64> {
+        finite(field, value)?;
+        if value >= 0.0 {
+            Ok(value)
+        } else {
+            Err(Error::OutOfRange { field, value, min: 0.0, max: f64::INFINITY })
+        }
+    }
+
+    /// `value` if it is a probability, `0 <= value <= 1`.
+    pub fn probability(field: &'static str, value: f64) -> Result<f64> {
+        in_range(field, value, 0.0, 1.0)
+    }
+
+    /// `value` if it is finite and lies in `[min, max]`.
+    pub fn in_range(field: &'static str, value: f64, min: f64, max: f64) -> Result<f64> {
+        finite(field, value)?;
+        if (min..=max).contains(&value) {
+            Ok(value)
+        } else {
+            Err(Error::OutOfRange { field, value, min, max })
+        }
+    }
+
+    /// `Ok(())` if every element of `values` is finite.
+    pub fn all_finite<'a>(field: &'static str, values: impl IntoIterator<Item = &'a f64>) -> Result<()> {
+        values.into_iter().try_for_each(|&v| finite(field, v).map(drop))
+    }
+
+    /// The slice if it is not empty.
+    pub fn non_empty<'a, T>(field: &'static str, values: &'a [T]) -> Result<&'a [T]> {
+        if values.is_empty() {
+            Err(Error::Empty { field })
+        } else {
+            Ok(values)
+        }
+    }
+}

@@ -1,0 +1,131 @@
+//! Integration tests of `imss-core`: invariants of the shared types and rejection of bad input.
+
+use approx::assert_relative_eq;
+use imss_core::nalgebra::{Matrix2, Matrix3, Point3, Rotation3, SMatrix, Vector2, Vector3};
+use imss_core::{
+    Camera, Error, Gaussian, GroundTruth, ImagePoint, Intrinsics, LinearMeasurement, MeasurementModel, MotionModel,
+    PixelIndex, PositionMeasurement, Pose, RssReading, Rig, SensorId, TagId, TargetId, TruthStep, TruthTarget, World,
+    ReaderId,
+};
+use proptest::prelude::*;
+
+proptest! {
+    #[test]
+    fn pose_inverse_and_composition(rx in -3.0..3.0f64, ry in -3.0..3.0f64, rz in -3.0..3.0f64,
+                                    tx in -5.0..5.0f64, px in -5.0..5.0f64, pz in -5.0..5.0f64) {
+        let a: Pose<World, Rig> = Pose::new(Rotation3::new(Vector3::new(rx, ry, rz)), Vector3::new(tx, 1.0, -2.0)).expect("finite");
+        let b: Pose<Rig, Camera> = Pose::new(Rotation3::new(Vector3::new(rz, rx, 0.3)), Vector3::new(0.1, tx, 0.5)).expect("finite");
+        let p = Point3::new(px, 0.5, pz);
+        let ab = b * a;
+        prop_assert!((ab.transform(&p) - b.transform(&a.transform(&p))).norm() < 1e-9);
+        prop_assert!((a.inverse().transform(&a.transform(&p)) - p).norm() < 1e-9);
+        // Serialisation keeps the pose.
+        let back: Pose<World, Rig> = serde_json::from_str(&serde_json::to_string(&a).expect("ser")).expect("de");
+        prop_assert!((back.transform(&p) - a.transform(&p)).norm() < 1e-9);
+    }
+
+    #[test]
+    fn pixel_round_trip(u in -1.9e-3..1.9e-3f64, v in -1.4e-3..1.4e-3f64, h in -1e-3..1e-3f64) {
+        let cam = Intrinsics::new(8e-3, 6e-6, 640, 480).expect("valid").with_sensor_shift(h, 0.0).expect("valid");
+        let q = ImagePoint::new(u + h, v);
+        let back = cam.to_image(cam.to_pixel(q));
+        prop_assert!((back.u - q.u).abs() < 1e-15 && (back.v - q.v).abs() < 1e-15);
+        let px = cam.quantise(q).expect("on the sensor");
+        let c = cam.pixel_centre(px);
+        // The centre is within half a pixel on each axis.
+        prop_assert!((c.u - q.u).abs() <= 3e-6 + 1e-15 && (c.v - q.v).abs() <= 3e-6 + 1e-15);
+    }
+}
+
+#[test]
+fn pose_from_centre_puts_the_centre_at_the_origin() {
+    let c = Point3::new(1.0, 2.0, 3.0);
+    let pose: Pose<World, Camera> = Pose::from_centre(Rotation3::from_euler_angles(0.1, 0.2, 0.3), c).expect("finite");
+    assert!(pose.transform(&c).coords.norm() < 1e-12);
+    assert!((pose.origin_of_target() - c).norm() < 1e-12);
+    assert!(Pose::<World, Camera>::from_centre(Rotation3::identity(), Point3::new(f64::NAN, 0.0, 0.0)).is_err());
+    assert!(Pose::<World, Camera>::new(Rotation3::identity(), Vector3::new(0.0, f64::INFINITY, 0.0)).is_err());
+    let bad = r#"{"rotation": [0.0, 0.0], "translation": [0.0, 0.0, 0.0]}"#;
+    assert!(serde_json::from_str::<Pose<World, Camera>>(bad).is_err());
+}
+
+#[test]
+fn intrinsics_describe_the_sensor() {
+    let cam = Intrinsics::new(8e-3, 6e-6, 640, 480).expect("valid");
+    assert_relative_eq!(cam.sensor_width(), 3.84e-3, epsilon = 1e-15);
+    assert_relative_eq!(cam.horizontal_fov(), 2.0 * (1.92f64 / 8.0).atan(), epsilon = 1e-15);
+    let k = cam.k_matrix();
+    assert_relative_eq!(k[(0, 2)], 319.5);
+    assert_eq!(cam.quantise(ImagePoint::new(-1.92e-3, -1.44e-3)), Some(PixelIndex { col: 0, row: 0 }));
+    assert_eq!(cam.quantise(ImagePoint::new(1.92e-3, 0.0)), None, "the right edge belongs to no pixel");
+    let shifted = cam.with_sensor_shift(6e-4, 0.0).expect("valid");
+    assert_relative_eq!(shifted.principal_point().col, 219.5, epsilon = 1e-9);
+    assert_eq!(shifted.quantise(ImagePoint::new(6e-4, 0.0)).map(|p| p.col), Some(320));
+}
+
+#[test]
+fn gaussian_validation() {
+    let ok = Gaussian::new(Vector2::new(1.0, 0.0), Matrix2::new(2.0, 0.5, 0.5, 1.0)).expect("valid");
+    assert_relative_eq!(ok.pdf(&Vector2::new(1.0, 0.0)), 1.0 / (2.0 * std::f64::consts::PI * 1.75f64.sqrt()), epsilon = 1e-12);
+    assert!(matches!(Gaussian::new(Vector2::zeros(), Matrix2::new(1.0, 0.5, 0.4, 1.0)), Err(Error::NotSymmetric { .. })));
+    assert!(matches!(Gaussian::new(Vector2::zeros(), Matrix2::new(1.0, 2.0, 2.0, 1.0)), Err(Error::NotPositiveDefinite { .. })));
+    assert!(matches!(Gaussian::new(Vector2::new(f64::NAN, 0.0), Matrix2::identity()), Err(Error::NonFinite { .. })));
+    assert!(matches!(Gaussian::new(Vector2::zeros(), Matrix2::new(f64::INFINITY, 0.0, 0.0, 1.0)), Err(Error::NonFinite { .. })));
+    let json = r#"{"mean": [0.0, 0.0], "cov": [1.0, 0.0, 0.0, -1.0]}"#;
+    assert!(serde_json::from_str::<Gaussian<2>>(json).is_err(), "indefinite covariance in a file");
+    let round: Gaussian<2> = serde_json::from_str(&serde_json::to_string(&ok).expect("ser")).expect("de");
+    assert_eq!(round, ok);
+}
+
+#[test]
+fn measurements_validate() {
+    assert!(PositionMeasurement::from_parts(f64::NAN, SensorId(0), Vector3::zeros(), Matrix3::identity()).is_err());
+    assert!(PositionMeasurement::from_parts(0.0, SensorId(0), Vector3::zeros(), Matrix3::zeros()).is_err());
+    let m = PositionMeasurement::from_parts(1.5, SensorId(2), Vector3::new(1.0, 2.0, 3.0), Matrix3::identity() * 0.01).expect("valid");
+    assert_eq!(m.sensor(), SensorId(2));
+    assert!(RssReading::new(0.0, ReaderId(1), TagId(9), f64::NEG_INFINITY).is_err());
+    let r = RssReading::new(0.0, ReaderId(1), TagId(9), -61.5).expect("valid");
+    let back: RssReading = serde_json::from_str(&serde_json::to_string(&r).expect("ser")).expect("de");
+    assert_eq!(back, r);
+    assert!(serde_json::from_str::<RssReading>(r#"{"time": 0, "reader": 1, "tag": 2}"#).is_err(), "missing field");
+}
+
+#[test]
+fn ground_truth_validation() {
+    let t = |id: u64| TruthTarget { id: TargetId(id), state: Vector2::new(0.0, 0.0) };
+    assert!(GroundTruth::new(vec![TruthStep { time: 0.0, targets: vec![t(1), t(1)] }]).is_err(), "duplicate id");
+    assert!(GroundTruth::<2>::new(vec![TruthStep { time: f64::NAN, targets: vec![] }]).is_err());
+    let bad_state = TruthTarget { id: TargetId(1), state: Vector2::new(f64::NAN, 0.0) };
+    assert!(GroundTruth::new(vec![TruthStep { time: 0.0, targets: vec![bad_state] }]).is_err());
+    let steps = vec![TruthStep { time: 0.0, targets: vec![t(1)] }, TruthStep { time: 0.0, targets: vec![t(2)] }];
+    assert!(matches!(GroundTruth::new(steps), Err(Error::NonMonotonicTime { index: 1, .. })));
+    let json = r#"[{"time": 1.0, "targets": []}, {"time": 0.5, "targets": []}]"#;
+    assert!(serde_json::from_str::<GroundTruth<2>>(json).is_err());
+}
+
+struct ConstantVelocity1d {
+    q: f64,
+}
+impl MotionModel<2> for ConstantVelocity1d {
+    fn transition(&self, dt: f64) -> SMatrix<f64, 2, 2> {
+        Matrix2::new(1.0, dt, 0.0, 1.0)
+    }
+    fn process_noise(&self, dt: f64) -> SMatrix<f64, 2, 2> {
+        let g = Vector2::new(dt * dt / 2.0, dt);
+        g * g.transpose() * self.q
+    }
+}
+
+#[test]
+fn models_predict_as_kalman() {
+    let m = ConstantVelocity1d { q: 0.5 };
+    let g = Gaussian::new(Vector2::new(0.0, 1.0), Matrix2::identity()).expect("valid");
+    let p = m.predict(&g, 2.0);
+    assert_relative_eq!(p.mean()[0], 2.0);
+    // F P Fᵀ + Q with F = [[1,2],[0,1]], g = (2, 2): [[5,2],[2,1]] + 0.5 [[4,4],[4,4]].
+    assert_relative_eq!(*p.cov(), Matrix2::new(7.0, 4.0, 4.0, 3.0), epsilon = 1e-12);
+    let h = LinearMeasurement::<2, 1>::new(SMatrix::<f64, 1, 2>::new(1.0, 0.0), SMatrix::<f64, 1, 1>::new(0.25)).expect("valid");
+    let s = h.innovation(&p);
+    assert_relative_eq!(s.cov()[(0, 0)], 7.25);
+    assert!(LinearMeasurement::<2, 1>::new(SMatrix::<f64, 1, 2>::new(1.0, 0.0), SMatrix::<f64, 1, 1>::new(0.0)).is_err());
+}
