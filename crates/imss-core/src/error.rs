@@ -120,7 +120,12 @@ pub mod check {
         if value >= 0.0 {
             Ok(value)
         } else {
-            Err(Error::OutOfRange { field, value, min: 0.0, max: f64::INFINITY })
+            Err(Error::OutOfRange {
+                field,
+                value,
+                min: 0.0,
+                max: f64::INFINITY,
+            })
         }
     }
 
@@ -135,13 +140,23 @@ pub mod check {
         if (min..=max).contains(&value) {
             Ok(value)
         } else {
-            Err(Error::OutOfRange { field, value, min, max })
+            Err(Error::OutOfRange {
+                field,
+                value,
+                min,
+                max,
+            })
         }
     }
 
     /// `Ok(())` if every element of `values` is finite.
-    pub fn all_finite<'a>(field: &'static str, values: impl IntoIterator<Item = &'a f64>) -> Result<()> {
-        values.into_iter().try_for_each(|&v| finite(field, v).map(drop))
+    pub fn all_finite<'a>(
+        field: &'static str,
+        values: impl IntoIterator<Item = &'a f64>,
+    ) -> Result<()> {
+        values
+            .into_iter()
+            .try_for_each(|&v| finite(field, v).map(drop))
     }
 
     /// The slice if it is not empty.

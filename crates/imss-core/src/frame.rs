@@ -95,7 +95,10 @@ impl<A: Frame, B: Frame> Pose<A, B> {
     }
 
     fn from_isometry_unchecked(iso: Isometry3<f64>) -> Self {
-        Self { iso, _frames: PhantomData }
+        Self {
+            iso,
+            _frames: PhantomData,
+        }
     }
 
     /// The underlying isometry.

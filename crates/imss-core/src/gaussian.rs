@@ -38,7 +38,10 @@ impl<const D: usize> Gaussian<D> {
     /// [`Error::NotPositiveDefinite`] when the Cholesky factorisation fails.
     pub fn new(mean: SVector<f64, D>, cov: SMatrix<f64, D, D>) -> Result<Self> {
         check::all_finite("gaussian.mean", mean.iter())?;
-        Ok(Self { mean, cov: validate_covariance("gaussian.cov", cov)? })
+        Ok(Self {
+            mean,
+            cov: validate_covariance("gaussian.cov", cov)?,
+        })
     }
 
     /// A Gaussian without validation, for hot loops whose arithmetic keeps `Σ` symmetric
@@ -100,7 +103,10 @@ pub fn validate_covariance<const D: usize>(
     let scale = cov.amax();
     let asymmetry = (cov - cov.transpose()).amax();
     if scale > 0.0 && asymmetry > SYMMETRY_TOLERANCE * scale {
-        return Err(Error::NotSymmetric { field, asymmetry: asymmetry / scale });
+        return Err(Error::NotSymmetric {
+            field,
+            asymmetry: asymmetry / scale,
+        });
     }
     let sym = (cov + cov.transpose()) * 0.5;
     if sym.cholesky().is_none() {
@@ -125,6 +131,9 @@ impl<const D: usize> TryFrom<GaussianRepr<D>> for Gaussian<D> {
 
 impl<const D: usize> From<Gaussian<D>> for GaussianRepr<D> {
     fn from(g: Gaussian<D>) -> Self {
-        Self { mean: g.mean, cov: g.cov }
+        Self {
+            mean: g.mean,
+            cov: g.cov,
+        }
     }
 }

@@ -51,7 +51,7 @@
 pub use crate::{
     camera::{ImagePoint, Intrinsics, PixelIndex, PixelPoint},
     error::{Error, Result, check},
-    frame::{Camera, Frame, Left, Pose, Rectified, Right, Rig, World},
+    frame::{Camera, Frame, Left, Pose, Rectified, Rig, Right, World},
     gaussian::{Gaussian, validate_covariance},
     measurement::{PositionMeasurement, ReaderId, RssReading, SensorId, TagId},
     model::{LinearMeasurement, MeasurementModel, MotionModel},

@@ -66,7 +66,9 @@ pub use crate::{
     pair::{Configuration, StereoPair},
     projection::{StereoPixels, StereoPoint},
     rectification::{GridComparison, Rectification},
-    triangulation::{triangulate_dlt, triangulate_dlt_batch, triangulate_dlt_svd, triangulate_parallel},
+    triangulation::{
+        triangulate_dlt, triangulate_dlt_batch, triangulate_dlt_svd, triangulate_parallel,
+    },
     uncertainty::{DepthInterval, QuantisationCell},
 };
 pub use imss_core::{self, nalgebra};

@@ -73,12 +73,18 @@ impl StereoPair {
 
     /// The pixels that record two images, or `None` when either is off its sensor.
     pub fn quantise_images(&self, s: &StereoPoint) -> Option<StereoPixels> {
-        Some(StereoPixels { left: self.left.quantise(s.left)?, right: self.right.quantise(s.right)? })
+        Some(StereoPixels {
+            left: self.left.quantise(s.left)?,
+            right: self.right.quantise(s.right)?,
+        })
     }
 
     /// The reconstruction of a quantised observation: both pixel centres.
     pub fn pixel_centres(&self, px: &StereoPixels) -> StereoPoint {
-        StereoPoint { left: self.left.pixel_centre(px.left), right: self.right.pixel_centre(px.right) }
+        StereoPoint {
+            left: self.left.pixel_centre(px.left),
+            right: self.right.pixel_centre(px.right),
+        }
     }
 
     /// Whether `p` is seen by both cameras (in front and on both sensors).
@@ -101,5 +107,8 @@ impl StereoPair {
 #[inline]
 fn image_of(c: &Intrinsics, pc: &Point3<f64>) -> ImagePoint {
     let f = c.focal_length();
-    ImagePoint { u: f * pc.x / pc.z, v: f * pc.y / pc.z }
+    ImagePoint {
+        u: f * pc.x / pc.z,
+        v: f * pc.y / pc.z,
+    }
 }

@@ -12,8 +12,8 @@
 //! `$\Delta Z \approx p Z^2 / (f b)$`, the maximum depth error; the quantisation cell (the
 //! points recorded by the same pixel pair) spans about twice that in depth (Paper I).
 
-use imss_core::nalgebra::{Matrix3, Matrix3x4, Point3, SMatrix, Vector3};
 use imss_core::check;
+use imss_core::nalgebra::{Matrix3, Matrix3x4, Point3, SMatrix, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -54,9 +54,14 @@ impl StereoPair {
     /// # Errors
     /// Non-finite `p`; unequal pixel pitches.
     pub fn depth_interval(&self, p: &Point3<f64>) -> Result<Option<DepthInterval>> {
-        let Some(level) = self.disparity_level(p)? else { return Ok(None) };
+        let Some(level) = self.disparity_level(p)? else {
+            return Ok(None);
+        };
         let k = level.floor() as i64;
-        let (d_far, d_near) = (self.quantised_disparity(k)?, self.quantised_disparity(k + 1)?);
+        let (d_far, d_near) = (
+            self.quantised_disparity(k)?,
+            self.quantised_disparity(k + 1)?,
+        );
         let o = Point3::from((self.left_centre().coords + self.right_centre().coords) * 0.5);
         let s_p = (p - o).norm();
         if s_p == 0.0 {
@@ -74,7 +79,12 @@ impl StereoPair {
             return Ok(None);
         };
         let (near, far) = (o + dir * s_near, o + dir * s_far);
-        Ok(Some(DepthInterval { near, far, k, length: (far - near).norm() }))
+        Ok(Some(DepthInterval {
+            near,
+            far,
+            k,
+            length: (far - near).norm(),
+        }))
     }
 
     /// [`StereoPair::depth_interval`] by bisection on the disparity for every configuration;
@@ -83,7 +93,9 @@ impl StereoPair {
     /// # Errors
     /// As [`StereoPair::depth_interval`].
     pub fn depth_interval_numeric(&self, p: &Point3<f64>) -> Result<Option<DepthInterval>> {
-        let Some(level) = self.disparity_level(p)? else { return Ok(None) };
+        let Some(level) = self.disparity_level(p)? else {
+            return Ok(None);
+        };
         let k = level.floor() as i64;
         let o = Point3::from((self.left_centre().coords + self.right_centre().coords) * 0.5);
         let s_p = (p - o).norm();
@@ -93,15 +105,31 @@ impl StereoPair {
         let dir = (p - o) / s_p;
         let far = self.bisect_disparity(&o, &dir, s_p, self.quantised_disparity(k)?);
         let near = self.bisect_disparity(&o, &dir, s_p, self.quantised_disparity(k + 1)?);
-        let (Some(s_far), Some(s_near)) = (far, near) else { return Ok(None) };
+        let (Some(s_far), Some(s_near)) = (far, near) else {
+            return Ok(None);
+        };
         let (near, far) = (o + dir * s_near, o + dir * s_far);
-        Ok(Some(DepthInterval { near, far, k, length: (far - near).norm() }))
+        Ok(Some(DepthInterval {
+            near,
+            far,
+            k,
+            length: (far - near).norm(),
+        }))
     }
 
     /// The ray parameter `s` where `$D(O + s\,d) = D_k$`, searched outwards from `s_p` (the
     /// disparity falls with distance along a ray in front of the cameras).
-    fn bisect_disparity(&self, o: &Point3<f64>, d: &Vector3<f64>, s_p: f64, d_k: f64) -> Option<f64> {
-        let g = |s: f64| self.project_unchecked(&(o + d * s)).map(|x| x.disparity() - d_k);
+    fn bisect_disparity(
+        &self,
+        o: &Point3<f64>,
+        d: &Vector3<f64>,
+        s_p: f64,
+        d_k: f64,
+    ) -> Option<f64> {
+        let g = |s: f64| {
+            self.project_unchecked(&(o + d * s))
+                .map(|x| x.disparity() - d_k)
+        };
         let g_p = g(s_p)?;
         // g decreases with s: for g_p > 0 the root is farther, else nearer.
         let (mut lo, mut hi) = if g_p > 0.0 {
@@ -143,7 +171,9 @@ impl StereoPair {
     /// # Errors
     /// Non-finite `p`.
     pub fn quantisation_cell(&self, p: &Point3<f64>) -> Result<Option<QuantisationCell>> {
-        let Some(px) = self.quantise(p)? else { return Ok(None) };
+        let Some(px) = self.quantise(p)? else {
+            return Ok(None);
+        };
         let (cl, cr) = (self.left_centre(), self.right_centre());
         let m = (cr - cl).cross(&(p - cl));
         if m.norm() == 0.0 {
@@ -168,7 +198,9 @@ impl StereoPair {
                 let (nl, cl_) = boundary_plane(true, px.left.col + dl);
                 let (nr, cr_) = boundary_plane(false, px.right.col + dr);
                 let a = Matrix3::from_rows(&[nl.transpose(), nr.transpose(), m.transpose()]);
-                let Some(inv) = a.try_inverse() else { return Ok(None) };
+                let Some(inv) = a.try_inverse() else {
+                    return Ok(None);
+                };
                 vertices[idx] = Point3::from(inv * Vector3::new(cl_, cr_, m.dot(&cl.coords)));
                 idx += 1;
             }
@@ -178,9 +210,14 @@ impl StereoPair {
         let across = m.cross(&dir).normalize();
         let extent = |axis: &Vector3<f64>| {
             let proj = vertices.map(|v| (v - o).dot(axis));
-            proj.iter().copied().fold(f64::NEG_INFINITY, f64::max) - proj.iter().copied().fold(f64::INFINITY, f64::min)
+            proj.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - proj.iter().copied().fold(f64::INFINITY, f64::min)
         };
-        Ok(Some(QuantisationCell { vertices, depth_extent: extent(&dir), width: extent(&across) }))
+        Ok(Some(QuantisationCell {
+            vertices,
+            depth_extent: extent(&dir),
+            width: extent(&across),
+        }))
     }
 
     /// The Jacobian `$J = \partial X / \partial (u_l, v_l, u_r, v_r)$` of the triangulation
@@ -190,7 +227,9 @@ impl StereoPair {
     /// # Errors
     /// Non-finite `p`.
     pub fn triangulation_jacobian(&self, p: &Point3<f64>) -> Result<Option<Matrix3x4<f64>>> {
-        let Some(s) = self.project(p)? else { return Ok(None) };
+        let Some(s) = self.project(p)? else {
+            return Ok(None);
+        };
         Ok(match self.config {
             Configuration::Parallel => Some(self.parallel_jacobian(&s)),
             _ => self.numeric_jacobian(&s),
@@ -202,12 +241,19 @@ impl StereoPair {
     ///
     /// # Errors
     /// Non-finite `p`.
-    pub fn triangulation_jacobian_numeric(&self, p: &Point3<f64>) -> Result<Option<Matrix3x4<f64>>> {
+    pub fn triangulation_jacobian_numeric(
+        &self,
+        p: &Point3<f64>,
+    ) -> Result<Option<Matrix3x4<f64>>> {
         Ok(self.project(p)?.and_then(|s| self.numeric_jacobian(&s)))
     }
 
     fn parallel_jacobian(&self, s: &StereoPoint) -> Matrix3x4<f64> {
-        let (fl, fr, b) = (self.left.focal_length(), self.right.focal_length(), self.baseline);
+        let (fl, fr, b) = (
+            self.left.focal_length(),
+            self.right.focal_length(),
+            self.baseline,
+        );
         let (a, c) = (s.left.u / fl, s.right.u / fr);
         let (bl, br) = (s.left.v / fl, s.right.v / fr);
         let z = b / (a - c);
@@ -215,18 +261,37 @@ impl StereoPair {
         let (xm, ym) = ((a + c) / 2.0, (bl + br) / 2.0);
         // Columns: ∂/∂a, ∂/∂β_l, ∂/∂c, ∂/∂β_r, then scaled by 1/f for the image coordinates.
         let j = Matrix3x4::new(
-            xm * dz_da + z / 2.0, 0.0, xm * dz_dc + z / 2.0, 0.0,
-            ym * dz_da, z / 2.0, ym * dz_dc, z / 2.0,
-            dz_da, 0.0, dz_dc, 0.0,
+            xm * dz_da + z / 2.0,
+            0.0,
+            xm * dz_dc + z / 2.0,
+            0.0,
+            ym * dz_da,
+            z / 2.0,
+            ym * dz_dc,
+            z / 2.0,
+            dz_da,
+            0.0,
+            dz_dc,
+            0.0,
         );
-        j * SMatrix::<f64, 4, 4>::from_diagonal(&imss_core::nalgebra::Vector4::new(1.0 / fl, 1.0 / fl, 1.0 / fr, 1.0 / fr))
+        j * SMatrix::<f64, 4, 4>::from_diagonal(&imss_core::nalgebra::Vector4::new(
+            1.0 / fl,
+            1.0 / fl,
+            1.0 / fr,
+            1.0 / fr,
+        ))
     }
 
     fn numeric_jacobian(&self, s: &StereoPoint) -> Option<Matrix3x4<f64>> {
         let mut j = Matrix3x4::zeros();
         let x = [s.left.u, s.left.v, s.right.u, s.right.v];
         for i in 0..4 {
-            let h = 1e-4 * if i < 2 { self.left.pixel_pitch() } else { self.right.pixel_pitch() };
+            let h = 1e-4
+                * if i < 2 {
+                    self.left.pixel_pitch()
+                } else {
+                    self.right.pixel_pitch()
+                };
             let at = |delta: f64| {
                 let mut y = x;
                 y[i] += delta;
@@ -254,10 +319,17 @@ impl StereoPair {
     ///
     /// # Errors
     /// Non-finite `p`; a negative or non-finite variance.
-    pub fn triangulation_covariance(&self, p: &Point3<f64>, var_l: f64, var_r: f64) -> Result<Option<Matrix3<f64>>> {
+    pub fn triangulation_covariance(
+        &self,
+        p: &Point3<f64>,
+        var_l: f64,
+        var_r: f64,
+    ) -> Result<Option<Matrix3<f64>>> {
         check::non_negative("var_l", var_l)?;
         check::non_negative("var_r", var_r)?;
-        let Some(j) = self.triangulation_jacobian(p)? else { return Ok(None) };
+        let Some(j) = self.triangulation_jacobian(p)? else {
+            return Ok(None);
+        };
         let w = imss_core::nalgebra::Vector4::new(var_l, var_l, var_r, var_r);
         let cov = j * SMatrix::<f64, 4, 4>::from_diagonal(&w) * j.transpose();
         Ok(Some((cov + cov.transpose()) * 0.5))

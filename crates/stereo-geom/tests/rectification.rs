@@ -16,12 +16,21 @@ fn rectified_images_share_rows_and_reproject_through_q() {
     let q = rect.q_matrix();
     let mut rng = StdRng::seed_from_u64(2);
     for _ in 0..500 {
-        let p = Point3::new(rng.random_range(-0.4..0.4), rng.random_range(-0.3..0.3), rng.random_range(1.0..4.0));
+        let p = Point3::new(
+            rng.random_range(-0.4..0.4),
+            rng.random_range(-0.3..0.3),
+            rng.random_range(1.0..4.0),
+        );
         let s = pair.project(&p).expect("finite").expect("in front");
-        let (l, r) = (rect.rectify_image_point(true, s.left).expect("maps"), rect.rectify_image_point(false, s.right).expect("maps"));
+        let (l, r) = (
+            rect.rectify_image_point(true, s.left).expect("maps"),
+            rect.rectify_image_point(false, s.right).expect("maps"),
+        );
         assert!((l.v - r.v).abs() < 1e-12, "rows differ");
         // The homographies agree with the metric mapping.
-        let warp = |h: &stereo_geom::nalgebra::Matrix3<f64>, cam: &stereo_geom::imss_core::Intrinsics, q: stereo_geom::imss_core::ImagePoint| {
+        let warp = |h: &stereo_geom::nalgebra::Matrix3<f64>,
+                    cam: &stereo_geom::imss_core::Intrinsics,
+                    q: stereo_geom::imss_core::ImagePoint| {
             let px = cam.to_pixel(q);
             let x = h * Vector3::new(px.col, px.row, 1.0);
             (x.x / x.z, x.y / x.z)
@@ -50,7 +59,11 @@ fn rectified_pair_triangulates_the_same_point() {
     let s = pair.project(&p).expect("finite").expect("in front");
     let l = rect.rectify_image_point(true, s.left).expect("maps");
     let r = rect.rectify_image_point(false, s.right).expect("maps");
-    let q = rect.rectified_pair().triangulate(&stereo_geom::StereoPoint { left: l, right: r }).expect("finite").expect("point");
+    let q = rect
+        .rectified_pair()
+        .triangulate(&stereo_geom::StereoPoint { left: l, right: r })
+        .expect("finite")
+        .expect("point");
     assert!((rect.from_rectified_frame(&q) - p).norm() < 1e-9);
 }
 
@@ -58,9 +71,18 @@ fn rectified_pair_triangulates_the_same_point() {
 fn grid_comparison_is_close_near_the_centre_and_differs_off_axis() {
     let pair = convergent();
     let rect = pair.rectify().expect("rectifiable");
-    let c = rect.depth_std_comparison(&Point3::new(0.0, 0.0, 2.0)).expect("finite").expect("in front");
+    let c = rect
+        .depth_std_comparison(&Point3::new(0.0, 0.0, 2.0))
+        .expect("finite")
+        .expect("in front");
     assert_relative_eq!(c.original, c.rectified, max_relative = 0.02);
-    let off = rect.depth_std_comparison(&Point3::new(0.25, 0.15, 2.0)).expect("finite").expect("in front");
-    assert!((off.original - off.rectified).abs() / off.original > 1e-3, "{off:?}");
+    let off = rect
+        .depth_std_comparison(&Point3::new(0.25, 0.15, 2.0))
+        .expect("finite")
+        .expect("in front");
+    assert!(
+        (off.original - off.rectified).abs() / off.original > 1e-3,
+        "{off:?}"
+    );
     assert!(pair.rectify().is_ok() && parallel().rectify().is_ok());
 }

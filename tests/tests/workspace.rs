@@ -1,0 +1,83 @@
+//! Workspace-level tests: the validation harness as a user runs it.
+
+use std::path::PathBuf;
+
+use serde_json::Value;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("imss-tests-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    dir
+}
+
+#[test]
+fn stereo_claims_pass_and_the_report_has_the_documented_shape() {
+    let dir = scratch("shape");
+    let report = xtask::validate::compute(7, true, Some("stereo"), &dir).expect("claims run");
+    report.write(&dir).expect("report written");
+    assert!(report.all_pass(), "{}", report.table());
+    let json: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).expect("read"))
+            .expect("json");
+    assert_eq!(json["seed"], 7);
+    assert_eq!(json["quick"], true);
+    let claims = json["claims"].as_array().expect("claims array");
+    assert!(claims.len() >= 15);
+    for c in claims {
+        for key in ["id", "paper", "statement"] {
+            assert!(c[key].is_string(), "{key} of {c}");
+        }
+        for key in ["reference", "measured", "tolerance"] {
+            assert!(c[key].is_number(), "{key} of {c}");
+        }
+        assert!(c["pass"].is_boolean() && c["details"].is_object());
+        assert!(c["id"].as_str().is_some_and(|id| id.starts_with("stereo.")));
+    }
+    for p in json["plots"].as_array().expect("plots") {
+        let text =
+            std::fs::read_to_string(dir.join(p.as_str().expect("path"))).expect("plot exists");
+        assert!(
+            text.contains("<svg") && text.contains("</svg>"),
+            "{p} is an SVG"
+        );
+    }
+    let md = std::fs::read_to_string(dir.join("report.md")).expect("markdown");
+    assert!(md.contains("stereo.parallel.spacing") && md.contains("passed"));
+}
+
+#[test]
+fn the_same_seed_gives_the_same_report() {
+    let (a, b, c) = (scratch("seed-a"), scratch("seed-b"), scratch("seed-c"));
+    let ra = xtask::validate::compute(42, true, Some("stereo.parallel"), &a)
+        .expect("run")
+        .to_json()
+        .expect("json");
+    let rb = xtask::validate::compute(42, true, Some("stereo.parallel"), &b)
+        .expect("run")
+        .to_json()
+        .expect("json");
+    let rc = xtask::validate::compute(43, true, Some("stereo.parallel"), &c)
+        .expect("run")
+        .to_json()
+        .expect("json");
+    assert_eq!(ra, rb, "byte-identical for one seed");
+    assert_ne!(ra, rc, "the Monte Carlo depends on the seed");
+}
+
+#[test]
+fn only_selects_by_prefix() {
+    let dir = scratch("only");
+    let r = xtask::validate::compute(1, true, Some("stereo.convergent"), &dir).expect("run");
+    assert!(!r.claims.is_empty());
+    assert!(
+        r.claims
+            .iter()
+            .all(|c| c.id.starts_with("stereo.convergent"))
+    );
+    let none = xtask::validate::compute(1, true, Some("nothing.here"), &dir).expect("run");
+    assert!(
+        none.claims.is_empty() && !none.all_pass(),
+        "an empty selection is not a pass"
+    );
+}

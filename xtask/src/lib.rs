@@ -1,0 +1,13 @@
+//! The library half of `xtask`: the validation registry, report writers and plots, so that the
+//! workspace tests (`tests/`) can run claims directly.
+
+pub mod plot;
+pub mod validate;
+
+use std::path::PathBuf;
+
+/// The workspace root: the parent of this crate's manifest directory.
+pub fn project_root() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    dir.parent().map(PathBuf::from).unwrap_or(dir)
+}

@@ -1,0 +1,38 @@
+//! The imss task runner, after matklad's cargo-xtask pattern
+//! (<https://github.com/matklad/cargo-xtask>).
+//!
+//! `cargo xtask validate` reproduces every claim of the project end to end and writes a
+//! report with plots to `target/imss-report/`.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// The imss task runner.
+#[derive(Parser)]
+#[command(name = "cargo xtask", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    task: Task,
+}
+
+#[derive(Subcommand)]
+enum Task {
+    /// Reproduce every validation claim; write report.json, report.md and SVG plots.
+    Validate(xtask::validate::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let outcome = match cli.task {
+        Task::Validate(args) => xtask::validate::run(&args),
+    };
+    match outcome {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,166 @@
+//! `cargo xtask validate`: a registry of claims, each reproduced and checked.
+//!
+//! A claim states what a paper (or a closed form, or a peer) asserts, measures it here, and
+//! compares the two with a stated tolerance. Groups of claims live next to the code they
+//! check (`stereo.rs`, …) and are registered in [`GROUPS`], which fixes the report order.
+
+mod claim;
+mod report;
+mod stereo;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context as _, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+
+pub use claim::{Check, Claim};
+pub use report::Report;
+
+/// Command-line options of `cargo xtask validate`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Seed of every random generator; the same seed gives the same report.
+    #[arg(long, default_value_t = 2011)]
+    pub seed: u64,
+    /// Smaller Monte Carlo runs, for CI.
+    #[arg(long)]
+    pub quick: bool,
+    /// Run only the claims whose id starts with this prefix (e.g. `stereo.convergent`).
+    #[arg(long)]
+    pub only: Option<String>,
+    /// Output folder (default: `target/imss-report` in the workspace).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// What a claim group gets to work with.
+pub struct Context {
+    /// The run's seed; each group derives its own generators from it.
+    pub seed: u64,
+    /// Whether to run the small Monte Carlo sizes.
+    pub quick: bool,
+    /// Where plots go.
+    pub dir: PathBuf,
+    /// The plots written so far, relative to `dir`.
+    pub plots: Vec<String>,
+}
+
+impl Context {
+    /// `full` normally, `quick` under `--quick`.
+    pub fn size(&self, full: usize, quick: usize) -> usize {
+        if self.quick { quick } else { full }
+    }
+
+    /// A deterministic seed for one named piece of work.
+    pub fn seed_for(&self, name: &str) -> u64 {
+        // FNV-1a over the name, mixed with the run seed.
+        let h = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+        });
+        h ^ self.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15)
+    }
+
+    /// The path of a new plot file; records it for the report.
+    pub fn plot_path(&mut self, name: &str) -> PathBuf {
+        self.plots.push(name.to_owned());
+        self.dir.join(name)
+    }
+}
+
+/// A group of claims sharing an id prefix.
+pub struct Group {
+    /// The id prefix, e.g. `stereo`.
+    pub prefix: &'static str,
+    /// What the group checks, for the progress bar.
+    pub title: &'static str,
+    /// Computes the group's claims (and writes its plots).
+    pub run: fn(&mut Context) -> Result<Vec<Claim>>,
+}
+
+/// Every claim group, in report order.
+pub const GROUPS: &[Group] = &[Group {
+    prefix: "stereo",
+    title: "stereo geometry (Papers I, III, XIV)",
+    run: stereo::run,
+}];
+
+/// Computes the claims selected by `only` into `dir` (plots) and returns the report.
+///
+/// # Errors
+/// When a group fails to run (a bug, or a plot that cannot be written), not when a claim fails.
+pub fn compute(seed: u64, quick: bool, only: Option<&str>, dir: &Path) -> Result<Report> {
+    let mut ctx = Context {
+        seed,
+        quick,
+        dir: dir.to_owned(),
+        plots: Vec::new(),
+    };
+    let selected: Vec<&Group> = GROUPS
+        .iter()
+        .filter(|g| only.is_none_or(|o| o.starts_with(g.prefix) || g.prefix.starts_with(o)))
+        .collect();
+    let bar = ProgressBar::new(selected.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut claims = Vec::new();
+    for g in selected {
+        bar.set_message(g.title);
+        let mut found = (g.run)(&mut ctx).with_context(|| format!("claim group `{}`", g.prefix))?;
+        found.retain(|c| only.is_none_or(|o| c.id.starts_with(o)));
+        claims.extend(found);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(Report {
+        seed,
+        quick,
+        claims,
+        plots: ctx.plots,
+    })
+}
+
+/// Runs `cargo xtask validate`: computes, prints the table, writes the report atomically.
+/// Returns whether every claim passed.
+///
+/// # Errors
+/// When the claims cannot be computed or the report cannot be written.
+pub fn run(args: &Args) -> Result<bool> {
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::project_root().join("target").join("imss-report"));
+    let parent = out
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."));
+    std::fs::create_dir_all(&parent).with_context(|| format!("creating {}", parent.display()))?;
+    // Build into a fresh sibling folder and swap it in only when complete, so a failed run
+    // never leaves a half-written report.
+    let staging = parent.join(format!(".imss-report-staging-{}", std::process::id()));
+    if staging.exists() {
+        std::fs::remove_dir_all(&staging)?;
+    }
+    std::fs::create_dir_all(&staging)?;
+    let result = compute(args.seed, args.quick, args.only.as_deref(), &staging).and_then(|r| {
+        r.write(&staging)?;
+        Ok(r)
+    });
+    let report = match result {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&staging);
+            return Err(e);
+        }
+    };
+    if out.exists() {
+        std::fs::remove_dir_all(&out)
+            .with_context(|| format!("removing the old {}", out.display()))?;
+    }
+    std::fs::rename(&staging, &out)
+        .with_context(|| format!("moving the report to {}", out.display()))?;
+    print!("{}", report.table());
+    println!("report: {}", out.join("report.md").display());
+    Ok(report.all_pass())
+}

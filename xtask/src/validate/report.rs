@@ -1,0 +1,117 @@
+//! The validation report: `report.json` (stable, machine-readable), `report.md` and the table.
+
+use std::path::Path;
+
+use anyhow::{Context as _, Result};
+use serde::Serialize;
+
+use super::claim::{Claim, fmt};
+
+/// The outcome of a validation run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// The seed of every generator.
+    pub seed: u64,
+    /// Whether the small Monte Carlo sizes were used.
+    pub quick: bool,
+    /// The claims, in registry order.
+    pub claims: Vec<Claim>,
+    /// Plot files, relative to the report folder.
+    pub plots: Vec<String>,
+}
+
+impl Report {
+    /// Whether every claim passed (and there was at least one).
+    pub fn all_pass(&self) -> bool {
+        !self.claims.is_empty() && self.claims.iter().all(|c| c.pass)
+    }
+
+    /// The JSON text of `report.json`.
+    ///
+    /// # Errors
+    /// Only if serialisation fails.
+    pub fn to_json(&self) -> Result<String> {
+        Ok(serde_json::to_string_pretty(self)? + "\n")
+    }
+
+    /// Writes `report.json` and `report.md` into `dir`.
+    ///
+    /// # Errors
+    /// When a file cannot be written.
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        std::fs::write(dir.join("report.json"), self.to_json()?).context("writing report.json")?;
+        std::fs::write(dir.join("report.md"), self.markdown()).context("writing report.md")?;
+        Ok(())
+    }
+
+    /// The summary line, `validate: N passed, N failed`.
+    pub fn summary(&self) -> String {
+        let passed = self.claims.iter().filter(|c| c.pass).count();
+        format!(
+            "validate: {passed} passed, {} failed",
+            self.claims.len() - passed
+        )
+    }
+
+    /// The run's settings in words.
+    pub fn settings(&self) -> String {
+        format!(
+            "seed {}, {} Monte Carlo sizes",
+            self.seed,
+            if self.quick { "quick" } else { "full" }
+        )
+    }
+
+    /// The console table.
+    pub fn table(&self) -> String {
+        let w = self
+            .claims
+            .iter()
+            .map(|c| c.id.len())
+            .max()
+            .unwrap_or(5)
+            .max(5);
+        let mut s = format!(
+            "{:<w$}  {:<5}  {:>12}  {:<28}  {}\n",
+            "claim", "pass", "measured", "criterion", "paper"
+        );
+        for c in &self.claims {
+            s += &format!(
+                "{:<w$}  {:<5}  {:>12}  {:<28}  {}\n",
+                c.id,
+                if c.pass { "ok" } else { "FAIL" },
+                fmt(c.measured),
+                c.criterion(),
+                c.paper
+            );
+        }
+        s + &self.settings() + "\n" + &self.summary() + "\n"
+    }
+
+    /// The Markdown report.
+    pub fn markdown(&self) -> String {
+        let mut s = String::from("# imss validation report\n\n");
+        s += &format!("{}; {}.\n\n", self.summary(), self.settings());
+        s += "Each claim states what a paper or closed form asserts, the value measured here, and the \
+              criterion it is judged by; `report.json` holds the same with supporting figures.\n\n";
+        s += "| claim | paper | statement | measured | criterion | verdict |\n| --- | --- | --- | --- | --- | --- |\n";
+        for c in &self.claims {
+            s += &format!(
+                "| `{}` | {} | {} | {} | {} | {} |\n",
+                c.id,
+                c.paper,
+                c.statement.replace('|', "\\|"),
+                fmt(c.measured),
+                c.criterion(),
+                if c.pass { "pass" } else { "**FAIL**" }
+            );
+        }
+        if !self.plots.is_empty() {
+            s += "\n## Plots\n\n";
+            for p in &self.plots {
+                s += &format!("![{p}]({p})\n\n");
+            }
+        }
+        s
+    }
+}
