@@ -1,1 +1,3 @@
-//! Workspace-level integration tests live in `tests/`; this library is empty by design.
+//! Workspace-level integration tests of imss live in `tests/`. This library only carries the
+//! top-level README, so that its examples run as doctests under `cargo test --workspace`.
+#![doc = include_str!("../README.md")]
