@@ -18,8 +18,7 @@ fn stereo_claims_pass_and_the_report_has_the_documented_shape() {
     report.write(&dir).expect("report written");
     assert!(report.all_pass(), "{}", report.table());
     let json: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).expect("read"))
-            .expect("json");
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).expect("read")).expect("json");
     assert_eq!(json["seed"], 7);
     assert_eq!(json["quick"], true);
     let claims = json["claims"].as_array().expect("claims array");
@@ -35,12 +34,8 @@ fn stereo_claims_pass_and_the_report_has_the_documented_shape() {
         assert!(c["id"].as_str().is_some_and(|id| id.starts_with("stereo.")));
     }
     for p in json["plots"].as_array().expect("plots") {
-        let text =
-            std::fs::read_to_string(dir.join(p.as_str().expect("path"))).expect("plot exists");
-        assert!(
-            text.contains("<svg") && text.contains("</svg>"),
-            "{p} is an SVG"
-        );
+        let text = std::fs::read_to_string(dir.join(p.as_str().expect("path"))).expect("plot exists");
+        assert!(text.contains("<svg") && text.contains("</svg>"), "{p} is an SVG");
     }
     let md = std::fs::read_to_string(dir.join("report.md")).expect("markdown");
     assert!(md.contains("stereo.parallel.spacing") && md.contains("passed"));
@@ -49,18 +44,9 @@ fn stereo_claims_pass_and_the_report_has_the_documented_shape() {
 #[test]
 fn the_same_seed_gives_the_same_report() {
     let (a, b, c) = (scratch("seed-a"), scratch("seed-b"), scratch("seed-c"));
-    let ra = xtask::validate::compute(42, true, Some("stereo.parallel"), &a)
-        .expect("run")
-        .to_json()
-        .expect("json");
-    let rb = xtask::validate::compute(42, true, Some("stereo.parallel"), &b)
-        .expect("run")
-        .to_json()
-        .expect("json");
-    let rc = xtask::validate::compute(43, true, Some("stereo.parallel"), &c)
-        .expect("run")
-        .to_json()
-        .expect("json");
+    let ra = xtask::validate::compute(42, true, Some("stereo.parallel"), &a).expect("run").to_json().expect("json");
+    let rb = xtask::validate::compute(42, true, Some("stereo.parallel"), &b).expect("run").to_json().expect("json");
+    let rc = xtask::validate::compute(43, true, Some("stereo.parallel"), &c).expect("run").to_json().expect("json");
     assert_eq!(ra, rb, "byte-identical for one seed");
     assert_ne!(ra, rc, "the Monte Carlo depends on the seed");
 }
@@ -70,14 +56,7 @@ fn only_selects_by_prefix() {
     let dir = scratch("only");
     let r = xtask::validate::compute(1, true, Some("stereo.convergent"), &dir).expect("run");
     assert!(!r.claims.is_empty());
-    assert!(
-        r.claims
-            .iter()
-            .all(|c| c.id.starts_with("stereo.convergent"))
-    );
+    assert!(r.claims.iter().all(|c| c.id.starts_with("stereo.convergent")));
     let none = xtask::validate::compute(1, true, Some("nothing.here"), &dir).expect("run");
-    assert!(
-        none.claims.is_empty() && !none.all_pass(),
-        "an empty selection is not a pass"
-    );
+    assert!(none.claims.is_empty() && !none.all_pass(), "an empty selection is not a pass");
 }

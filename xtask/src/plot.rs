@@ -12,16 +12,8 @@ pub fn ramp(t: f64) -> RGBColor {
         (0.75, [94, 201, 98]),
         (1.0, [253, 231, 37]),
     ];
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let i = STOPS
-        .iter()
-        .rposition(|(s, _)| *s <= t)
-        .unwrap_or(0)
-        .min(STOPS.len() - 2);
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let i = STOPS.iter().rposition(|(s, _)| *s <= t).unwrap_or(0).min(STOPS.len() - 2);
     let (t0, c0) = STOPS[i];
     let (t1, c1) = STOPS[i + 1];
     let u = (t - t0) / (t1 - t0);
@@ -67,24 +59,12 @@ pub fn colour_bar<DB: DrawingBackend>(
         .caption(label, ("sans-serif", 14))
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .disable_x_axis()
-        .disable_y_mesh()
-        .draw()
-        .map_err(err)?;
+    chart.configure_mesh().disable_x_mesh().disable_x_axis().disable_y_mesh().draw().map_err(err)?;
     let n = 100;
     chart
         .draw_series((0..n).map(|i| {
-            let (a, b) = (
-                lo + (hi - lo) * i as f64 / n as f64,
-                lo + (hi - lo) * (i + 1) as f64 / n as f64,
-            );
-            Rectangle::new(
-                [(0.0, a), (1.0, b)],
-                ramp(i as f64 / (n - 1) as f64).filled(),
-            )
+            let (a, b) = (lo + (hi - lo) * i as f64 / n as f64, lo + (hi - lo) * (i + 1) as f64 / n as f64);
+            Rectangle::new([(0.0, a), (1.0, b)], ramp(i as f64 / (n - 1) as f64).filled())
         }))
         .map_err(err)?;
     Ok(())

@@ -87,13 +87,7 @@ impl Intrinsics {
         check::positive("pixel_pitch", pixel_pitch)?;
         check::positive("width", f64::from(width))?;
         check::positive("height", f64::from(height))?;
-        Ok(Self {
-            f: focal_length,
-            p: pixel_pitch,
-            nx: width,
-            ny: height,
-            shift: Vector2::zeros(),
-        })
+        Ok(Self { f: focal_length, p: pixel_pitch, nx: width, ny: height, shift: Vector2::zeros() })
     }
 
     /// The same camera with its sensor centre moved to `(h_x, h_y)` on the image plane (metres).
@@ -105,10 +99,7 @@ impl Intrinsics {
         let (w2, h2) = (self.sensor_width() / 2.0, self.sensor_height() / 2.0);
         check::in_range("sensor_shift.x", h_x, -w2, w2)?;
         check::in_range("sensor_shift.y", h_y, -h2, h2)?;
-        Ok(Self {
-            shift: Vector2::new(h_x, h_y),
-            ..self
-        })
+        Ok(Self { shift: Vector2::new(h_x, h_y), ..self })
     }
 
     /// Focal length `f` (metres).
@@ -176,19 +167,13 @@ impl Intrinsics {
     /// Continuous pixel coordinates of an image-plane point.
     pub fn to_pixel(&self, q: ImagePoint) -> PixelPoint {
         let c = self.principal_point();
-        PixelPoint {
-            col: q.u / self.p + c.col,
-            row: q.v / self.p + c.row,
-        }
+        PixelPoint { col: q.u / self.p + c.col, row: q.v / self.p + c.row }
     }
 
     /// The image-plane point of continuous pixel coordinates.
     pub fn to_image(&self, px: PixelPoint) -> ImagePoint {
         let c = self.principal_point();
-        ImagePoint {
-            u: (px.col - c.col) * self.p,
-            v: (px.row - c.row) * self.p,
-        }
+        ImagePoint { u: (px.col - c.col) * self.p, v: (px.row - c.row) * self.p }
     }
 
     /// The pixel that records an image-plane point, or `None` off the sensor (or for NaN).
@@ -200,18 +185,12 @@ impl Intrinsics {
         let (c, r) = ((px.col + 0.5).floor(), (px.row + 0.5).floor());
         // NaN fails both comparisons and so falls through to None.
         let on = |x: f64, n: u32| x >= 0.0 && x < f64::from(n);
-        (on(c, self.nx) && on(r, self.ny)).then_some(PixelIndex {
-            col: c as u32,
-            row: r as u32,
-        })
+        (on(c, self.nx) && on(r, self.ny)).then_some(PixelIndex { col: c as u32, row: r as u32 })
     }
 
     /// The image-plane point at the centre of a pixel: the reconstruction of a quantised point.
     pub fn pixel_centre(&self, i: PixelIndex) -> ImagePoint {
-        self.to_image(PixelPoint {
-            col: f64::from(i.col),
-            row: f64::from(i.row),
-        })
+        self.to_image(PixelPoint { col: f64::from(i.col), row: f64::from(i.row) })
     }
 
     /// Whether an image-plane point falls on the sensor.
@@ -241,12 +220,6 @@ impl TryFrom<IntrinsicsRepr> for Intrinsics {
 
 impl From<Intrinsics> for IntrinsicsRepr {
     fn from(c: Intrinsics) -> Self {
-        Self {
-            focal_length: c.f,
-            pixel_pitch: c.p,
-            width: c.nx,
-            height: c.ny,
-            sensor_shift: c.shift.into(),
-        }
+        Self { focal_length: c.f, pixel_pitch: c.p, width: c.nx, height: c.ny, sensor_shift: c.shift.into() }
     }
 }

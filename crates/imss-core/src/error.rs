@@ -97,36 +97,19 @@ pub mod check {
 
     /// `value` if it is finite, else [`Error::NonFinite`].
     pub fn finite(field: &'static str, value: f64) -> Result<f64> {
-        if value.is_finite() {
-            Ok(value)
-        } else {
-            Err(Error::NonFinite { field, value })
-        }
+        if value.is_finite() { Ok(value) } else { Err(Error::NonFinite { field, value }) }
     }
 
     /// `value` if it is finite and strictly positive.
     pub fn positive(field: &'static str, value: f64) -> Result<f64> {
         finite(field, value)?;
-        if value > 0.0 {
-            Ok(value)
-        } else {
-            Err(Error::NonPositive { field, value })
-        }
+        if value > 0.0 { Ok(value) } else { Err(Error::NonPositive { field, value }) }
     }
 
     /// `value` if it is finite and not negative.
     pub fn non_negative(field: &'static str, value: f64) -> Result<f64> {
         finite(field, value)?;
-        if value >= 0.0 {
-            Ok(value)
-        } else {
-            Err(Error::OutOfRange {
-                field,
-                value,
-                min: 0.0,
-                max: f64::INFINITY,
-            })
-        }
+        if value >= 0.0 { Ok(value) } else { Err(Error::OutOfRange { field, value, min: 0.0, max: f64::INFINITY }) }
     }
 
     /// `value` if it is a probability, `0 <= value <= 1`.
@@ -137,34 +120,16 @@ pub mod check {
     /// `value` if it is finite and lies in `[min, max]`.
     pub fn in_range(field: &'static str, value: f64, min: f64, max: f64) -> Result<f64> {
         finite(field, value)?;
-        if (min..=max).contains(&value) {
-            Ok(value)
-        } else {
-            Err(Error::OutOfRange {
-                field,
-                value,
-                min,
-                max,
-            })
-        }
+        if (min..=max).contains(&value) { Ok(value) } else { Err(Error::OutOfRange { field, value, min, max }) }
     }
 
     /// `Ok(())` if every element of `values` is finite.
-    pub fn all_finite<'a>(
-        field: &'static str,
-        values: impl IntoIterator<Item = &'a f64>,
-    ) -> Result<()> {
-        values
-            .into_iter()
-            .try_for_each(|&v| finite(field, v).map(drop))
+    pub fn all_finite<'a>(field: &'static str, values: impl IntoIterator<Item = &'a f64>) -> Result<()> {
+        values.into_iter().try_for_each(|&v| finite(field, v).map(drop))
     }
 
     /// The slice if it is not empty.
     pub fn non_empty<'a, T>(field: &'static str, values: &'a [T]) -> Result<&'a [T]> {
-        if values.is_empty() {
-            Err(Error::Empty { field })
-        } else {
-            Ok(values)
-        }
+        if values.is_empty() { Err(Error::Empty { field }) } else { Ok(values) }
     }
 }

@@ -95,10 +95,7 @@ impl<A: Frame, B: Frame> Pose<A, B> {
     }
 
     fn from_isometry_unchecked(iso: Isometry3<f64>) -> Self {
-        Self {
-            iso,
-            _frames: PhantomData,
-        }
+        Self { iso, _frames: PhantomData }
     }
 
     /// The underlying isometry.
@@ -194,9 +191,6 @@ impl<A: Frame, B: Frame> TryFrom<PoseRepr> for Pose<A, B> {
 
 impl<A: Frame, B: Frame> From<Pose<A, B>> for PoseRepr {
     fn from(p: Pose<A, B>) -> Self {
-        Self {
-            rotation: p.iso.rotation.scaled_axis().into(),
-            translation: p.iso.translation.vector.into(),
-        }
+        Self { rotation: p.iso.rotation.scaled_axis().into(), translation: p.iso.translation.vector.into() }
     }
 }

@@ -38,10 +38,7 @@ impl<const D: usize> Gaussian<D> {
     /// [`Error::NotPositiveDefinite`] when the Cholesky factorisation fails.
     pub fn new(mean: SVector<f64, D>, cov: SMatrix<f64, D, D>) -> Result<Self> {
         check::all_finite("gaussian.mean", mean.iter())?;
-        Ok(Self {
-            mean,
-            cov: validate_covariance("gaussian.cov", cov)?,
-        })
+        Ok(Self { mean, cov: validate_covariance("gaussian.cov", cov)? })
     }
 
     /// A Gaussian without validation, for hot loops whose arithmetic keeps `Σ` symmetric
@@ -95,18 +92,12 @@ impl<const D: usize> Gaussian<D> {
 ///
 /// # Errors
 /// As [`Gaussian::new`], naming `field`.
-pub fn validate_covariance<const D: usize>(
-    field: &'static str,
-    cov: SMatrix<f64, D, D>,
-) -> Result<SMatrix<f64, D, D>> {
+pub fn validate_covariance<const D: usize>(field: &'static str, cov: SMatrix<f64, D, D>) -> Result<SMatrix<f64, D, D>> {
     check::all_finite(field, cov.iter())?;
     let scale = cov.amax();
     let asymmetry = (cov - cov.transpose()).amax();
     if scale > 0.0 && asymmetry > SYMMETRY_TOLERANCE * scale {
-        return Err(Error::NotSymmetric {
-            field,
-            asymmetry: asymmetry / scale,
-        });
+        return Err(Error::NotSymmetric { field, asymmetry: asymmetry / scale });
     }
     let sym = (cov + cov.transpose()) * 0.5;
     if sym.cholesky().is_none() {
@@ -131,9 +122,6 @@ impl<const D: usize> TryFrom<GaussianRepr<D>> for Gaussian<D> {
 
 impl<const D: usize> From<Gaussian<D>> for GaussianRepr<D> {
     fn from(g: Gaussian<D>) -> Self {
-        Self {
-            mean: g.mean,
-            cov: g.cov,
-        }
+        Self { mean: g.mean, cov: g.cov }
     }
 }

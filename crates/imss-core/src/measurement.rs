@@ -35,23 +35,14 @@ impl PositionMeasurement {
     /// [`Error::NonFinite`] for a non-finite time; a bad position is caught by [`Gaussian::new`].
     pub fn new(time: f64, sensor: SensorId, position: Gaussian<3>) -> Result<Self> {
         check::finite("time", time)?;
-        Ok(Self {
-            time,
-            sensor,
-            position,
-        })
+        Ok(Self { time, sensor, position })
     }
 
     /// Convenience: a measurement from a mean and a covariance.
     ///
     /// # Errors
     /// As [`Gaussian::new`] and [`PositionMeasurement::new`].
-    pub fn from_parts(
-        time: f64,
-        sensor: SensorId,
-        z: Vector3<f64>,
-        r: Matrix3<f64>,
-    ) -> Result<Self> {
+    pub fn from_parts(time: f64, sensor: SensorId, z: Vector3<f64>, r: Matrix3<f64>) -> Result<Self> {
         Self::new(time, sensor, Gaussian::new(z, r)?)
     }
 
@@ -84,11 +75,7 @@ impl TryFrom<PositionRepr> for PositionMeasurement {
 }
 impl From<PositionMeasurement> for PositionRepr {
     fn from(m: PositionMeasurement) -> Self {
-        Self {
-            time: m.time,
-            sensor: m.sensor,
-            position: m.position,
-        }
+        Self { time: m.time, sensor: m.sensor, position: m.position }
     }
 }
 
@@ -110,12 +97,7 @@ impl RssReading {
     pub fn new(time: f64, reader: ReaderId, tag: TagId, rss_dbm: f64) -> Result<Self> {
         check::finite("time", time)?;
         check::finite("rss_dbm", rss_dbm)?;
-        Ok(Self {
-            time,
-            reader,
-            tag,
-            rss_dbm,
-        })
+        Ok(Self { time, reader, tag, rss_dbm })
     }
     /// Time stamp (seconds).
     pub fn time(&self) -> f64 {
@@ -151,11 +133,6 @@ impl TryFrom<RssRepr> for RssReading {
 }
 impl From<RssReading> for RssRepr {
     fn from(m: RssReading) -> Self {
-        Self {
-            time: m.time,
-            reader: m.reader,
-            tag: m.tag,
-            rss_dbm: m.rss_dbm,
-        }
+        Self { time: m.time, reader: m.reader, tag: m.tag, rss_dbm: m.rss_dbm }
     }
 }

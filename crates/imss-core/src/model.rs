@@ -45,10 +45,7 @@ pub trait MeasurementModel<const S: usize, const M: usize> {
     fn innovation(&self, g: &Gaussian<S>) -> Gaussian<M> {
         let H = self.jacobian(g.mean());
         let S_ = H * g.cov() * H.transpose() + self.noise(g.mean());
-        Gaussian::new_unchecked(
-            self.predict_measurement(g.mean()),
-            (S_ + S_.transpose()) * 0.5,
-        )
+        Gaussian::new_unchecked(self.predict_measurement(g.mean()), (S_ + S_.transpose()) * 0.5)
     }
 }
 
@@ -66,10 +63,7 @@ impl<const S: usize, const M: usize> LinearMeasurement<S, M> {
     /// A non-finite `H`, or an `R` that is not symmetric positive definite.
     pub fn new(H: SMatrix<f64, M, S>, R: SMatrix<f64, M, M>) -> Result<Self> {
         crate::error::check::all_finite("H", H.iter())?;
-        Ok(Self {
-            H,
-            R: validate_covariance("R", R)?,
-        })
+        Ok(Self { H, R: validate_covariance("R", R)? })
     }
     /// The measurement matrix `H`.
     pub fn h(&self) -> &SMatrix<f64, M, S> {

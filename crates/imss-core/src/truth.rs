@@ -99,10 +99,7 @@ impl<const D: usize> GroundTruth<D> {
 
     /// Every identity that appears at least once, in order.
     pub fn target_ids(&self) -> BTreeSet<TargetId> {
-        self.steps
-            .iter()
-            .flat_map(|s| s.targets.iter().map(|t| t.id))
-            .collect()
+        self.steps.iter().flat_map(|s| s.targets.iter().map(|t| t.id)).collect()
     }
 }
 

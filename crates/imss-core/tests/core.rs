@@ -3,9 +3,9 @@
 use approx::assert_relative_eq;
 use imss_core::nalgebra::{Matrix2, Matrix3, Point3, Rotation3, SMatrix, Vector2, Vector3};
 use imss_core::{
-    Camera, Error, Gaussian, GroundTruth, ImagePoint, Intrinsics, LinearMeasurement,
-    MeasurementModel, MotionModel, PixelIndex, Pose, PositionMeasurement, ReaderId, Rig,
-    RssReading, SensorId, TagId, TargetId, TruthStep, TruthTarget, World,
+    Camera, Error, Gaussian, GroundTruth, ImagePoint, Intrinsics, LinearMeasurement, MeasurementModel, MotionModel,
+    PixelIndex, Pose, PositionMeasurement, ReaderId, Rig, RssReading, SensorId, TagId, TargetId, TruthStep,
+    TruthTarget, World,
 };
 use proptest::prelude::*;
 
@@ -40,18 +40,11 @@ proptest! {
 #[test]
 fn pose_from_centre_puts_the_centre_at_the_origin() {
     let c = Point3::new(1.0, 2.0, 3.0);
-    let pose: Pose<World, Camera> =
-        Pose::from_centre(Rotation3::from_euler_angles(0.1, 0.2, 0.3), c).expect("finite");
+    let pose: Pose<World, Camera> = Pose::from_centre(Rotation3::from_euler_angles(0.1, 0.2, 0.3), c).expect("finite");
     assert!(pose.transform(&c).coords.norm() < 1e-12);
     assert!((pose.origin_of_target() - c).norm() < 1e-12);
-    assert!(
-        Pose::<World, Camera>::from_centre(Rotation3::identity(), Point3::new(f64::NAN, 0.0, 0.0))
-            .is_err()
-    );
-    assert!(
-        Pose::<World, Camera>::new(Rotation3::identity(), Vector3::new(0.0, f64::INFINITY, 0.0))
-            .is_err()
-    );
+    assert!(Pose::<World, Camera>::from_centre(Rotation3::identity(), Point3::new(f64::NAN, 0.0, 0.0)).is_err());
+    assert!(Pose::<World, Camera>::new(Rotation3::identity(), Vector3::new(0.0, f64::INFINITY, 0.0)).is_err());
     let bad = r#"{"rotation": [0.0, 0.0], "translation": [0.0, 0.0, 0.0]}"#;
     assert!(serde_json::from_str::<Pose<World, Camera>>(bad).is_err());
 }
@@ -60,34 +53,19 @@ fn pose_from_centre_puts_the_centre_at_the_origin() {
 fn intrinsics_describe_the_sensor() {
     let cam = Intrinsics::new(8e-3, 6e-6, 640, 480).expect("valid");
     assert_relative_eq!(cam.sensor_width(), 3.84e-3, epsilon = 1e-15);
-    assert_relative_eq!(
-        cam.horizontal_fov(),
-        2.0 * (1.92f64 / 8.0).atan(),
-        epsilon = 1e-15
-    );
+    assert_relative_eq!(cam.horizontal_fov(), 2.0 * (1.92f64 / 8.0).atan(), epsilon = 1e-15);
     let k = cam.k_matrix();
     assert_relative_eq!(k[(0, 2)], 319.5);
-    assert_eq!(
-        cam.quantise(ImagePoint::new(-1.92e-3, -1.44e-3)),
-        Some(PixelIndex { col: 0, row: 0 })
-    );
-    assert_eq!(
-        cam.quantise(ImagePoint::new(1.92e-3, 0.0)),
-        None,
-        "the right edge belongs to no pixel"
-    );
+    assert_eq!(cam.quantise(ImagePoint::new(-1.92e-3, -1.44e-3)), Some(PixelIndex { col: 0, row: 0 }));
+    assert_eq!(cam.quantise(ImagePoint::new(1.92e-3, 0.0)), None, "the right edge belongs to no pixel");
     let shifted = cam.with_sensor_shift(6e-4, 0.0).expect("valid");
     assert_relative_eq!(shifted.principal_point().col, 219.5, epsilon = 1e-9);
-    assert_eq!(
-        shifted.quantise(ImagePoint::new(6e-4, 0.0)).map(|p| p.col),
-        Some(320)
-    );
+    assert_eq!(shifted.quantise(ImagePoint::new(6e-4, 0.0)).map(|p| p.col), Some(320));
 }
 
 #[test]
 fn gaussian_validation() {
-    let ok =
-        Gaussian::new(Vector2::new(1.0, 0.0), Matrix2::new(2.0, 0.5, 0.5, 1.0)).expect("valid");
+    let ok = Gaussian::new(Vector2::new(1.0, 0.0), Matrix2::new(2.0, 0.5, 0.5, 1.0)).expect("valid");
     assert_relative_eq!(
         ok.pdf(&Vector2::new(1.0, 0.0)),
         1.0 / (2.0 * std::f64::consts::PI * 1.75f64.sqrt()),
@@ -101,104 +79,40 @@ fn gaussian_validation() {
         Gaussian::new(Vector2::zeros(), Matrix2::new(1.0, 2.0, 2.0, 1.0)),
         Err(Error::NotPositiveDefinite { .. })
     ));
-    assert!(matches!(
-        Gaussian::new(Vector2::new(f64::NAN, 0.0), Matrix2::identity()),
-        Err(Error::NonFinite { .. })
-    ));
+    assert!(matches!(Gaussian::new(Vector2::new(f64::NAN, 0.0), Matrix2::identity()), Err(Error::NonFinite { .. })));
     assert!(matches!(
         Gaussian::new(Vector2::zeros(), Matrix2::new(f64::INFINITY, 0.0, 0.0, 1.0)),
         Err(Error::NonFinite { .. })
     ));
     let json = r#"{"mean": [0.0, 0.0], "cov": [1.0, 0.0, 0.0, -1.0]}"#;
-    assert!(
-        serde_json::from_str::<Gaussian<2>>(json).is_err(),
-        "indefinite covariance in a file"
-    );
-    let round: Gaussian<2> =
-        serde_json::from_str(&serde_json::to_string(&ok).expect("ser")).expect("de");
+    assert!(serde_json::from_str::<Gaussian<2>>(json).is_err(), "indefinite covariance in a file");
+    let round: Gaussian<2> = serde_json::from_str(&serde_json::to_string(&ok).expect("ser")).expect("de");
     assert_eq!(round, ok);
 }
 
 #[test]
 fn measurements_validate() {
-    assert!(
-        PositionMeasurement::from_parts(
-            f64::NAN,
-            SensorId(0),
-            Vector3::zeros(),
-            Matrix3::identity()
-        )
-        .is_err()
-    );
-    assert!(
-        PositionMeasurement::from_parts(0.0, SensorId(0), Vector3::zeros(), Matrix3::zeros())
-            .is_err()
-    );
-    let m = PositionMeasurement::from_parts(
-        1.5,
-        SensorId(2),
-        Vector3::new(1.0, 2.0, 3.0),
-        Matrix3::identity() * 0.01,
-    )
-    .expect("valid");
+    assert!(PositionMeasurement::from_parts(f64::NAN, SensorId(0), Vector3::zeros(), Matrix3::identity()).is_err());
+    assert!(PositionMeasurement::from_parts(0.0, SensorId(0), Vector3::zeros(), Matrix3::zeros()).is_err());
+    let m = PositionMeasurement::from_parts(1.5, SensorId(2), Vector3::new(1.0, 2.0, 3.0), Matrix3::identity() * 0.01)
+        .expect("valid");
     assert_eq!(m.sensor(), SensorId(2));
     assert!(RssReading::new(0.0, ReaderId(1), TagId(9), f64::NEG_INFINITY).is_err());
     let r = RssReading::new(0.0, ReaderId(1), TagId(9), -61.5).expect("valid");
-    let back: RssReading =
-        serde_json::from_str(&serde_json::to_string(&r).expect("ser")).expect("de");
+    let back: RssReading = serde_json::from_str(&serde_json::to_string(&r).expect("ser")).expect("de");
     assert_eq!(back, r);
-    assert!(
-        serde_json::from_str::<RssReading>(r#"{"time": 0, "reader": 1, "tag": 2}"#).is_err(),
-        "missing field"
-    );
+    assert!(serde_json::from_str::<RssReading>(r#"{"time": 0, "reader": 1, "tag": 2}"#).is_err(), "missing field");
 }
 
 #[test]
 fn ground_truth_validation() {
-    let t = |id: u64| TruthTarget {
-        id: TargetId(id),
-        state: Vector2::new(0.0, 0.0),
-    };
-    assert!(
-        GroundTruth::new(vec![TruthStep {
-            time: 0.0,
-            targets: vec![t(1), t(1)]
-        }])
-        .is_err(),
-        "duplicate id"
-    );
-    assert!(
-        GroundTruth::<2>::new(vec![TruthStep {
-            time: f64::NAN,
-            targets: vec![]
-        }])
-        .is_err()
-    );
-    let bad_state = TruthTarget {
-        id: TargetId(1),
-        state: Vector2::new(f64::NAN, 0.0),
-    };
-    assert!(
-        GroundTruth::new(vec![TruthStep {
-            time: 0.0,
-            targets: vec![bad_state]
-        }])
-        .is_err()
-    );
-    let steps = vec![
-        TruthStep {
-            time: 0.0,
-            targets: vec![t(1)],
-        },
-        TruthStep {
-            time: 0.0,
-            targets: vec![t(2)],
-        },
-    ];
-    assert!(matches!(
-        GroundTruth::new(steps),
-        Err(Error::NonMonotonicTime { index: 1, .. })
-    ));
+    let t = |id: u64| TruthTarget { id: TargetId(id), state: Vector2::new(0.0, 0.0) };
+    assert!(GroundTruth::new(vec![TruthStep { time: 0.0, targets: vec![t(1), t(1)] }]).is_err(), "duplicate id");
+    assert!(GroundTruth::<2>::new(vec![TruthStep { time: f64::NAN, targets: vec![] }]).is_err());
+    let bad_state = TruthTarget { id: TargetId(1), state: Vector2::new(f64::NAN, 0.0) };
+    assert!(GroundTruth::new(vec![TruthStep { time: 0.0, targets: vec![bad_state] }]).is_err());
+    let steps = vec![TruthStep { time: 0.0, targets: vec![t(1)] }, TruthStep { time: 0.0, targets: vec![t(2)] }];
+    assert!(matches!(GroundTruth::new(steps), Err(Error::NonMonotonicTime { index: 1, .. })));
     let json = r#"[{"time": 1.0, "targets": []}, {"time": 0.5, "targets": []}]"#;
     assert!(serde_json::from_str::<GroundTruth<2>>(json).is_err());
 }
@@ -224,18 +138,11 @@ fn models_predict_as_kalman() {
     assert_relative_eq!(p.mean()[0], 2.0);
     // F P Fᵀ + Q with F = [[1,2],[0,1]], g = (2, 2): [[5,2],[2,1]] + 0.5 [[4,4],[4,4]].
     assert_relative_eq!(*p.cov(), Matrix2::new(7.0, 4.0, 4.0, 3.0), epsilon = 1e-12);
-    let h = LinearMeasurement::<2, 1>::new(
-        SMatrix::<f64, 1, 2>::new(1.0, 0.0),
-        SMatrix::<f64, 1, 1>::new(0.25),
-    )
-    .expect("valid");
+    let h = LinearMeasurement::<2, 1>::new(SMatrix::<f64, 1, 2>::new(1.0, 0.0), SMatrix::<f64, 1, 1>::new(0.25))
+        .expect("valid");
     let s = h.innovation(&p);
     assert_relative_eq!(s.cov()[(0, 0)], 7.25);
     assert!(
-        LinearMeasurement::<2, 1>::new(
-            SMatrix::<f64, 1, 2>::new(1.0, 0.0),
-            SMatrix::<f64, 1, 1>::new(0.0)
-        )
-        .is_err()
+        LinearMeasurement::<2, 1>::new(SMatrix::<f64, 1, 2>::new(1.0, 0.0), SMatrix::<f64, 1, 1>::new(0.0)).is_err()
     );
 }

@@ -41,11 +41,7 @@ enum Sides {
 /// The normals `n` of one camera's frustum half-spaces `$n \cdot (P - C) \le 0$`.
 fn frustum_normals(cam: &Intrinsics, rot: &Rotation3<f64>, sides: Sides) -> Vec<Vector3<f64>> {
     let m = rot.matrix();
-    let (rx, ry, rz) = (
-        m.row(0).transpose(),
-        m.row(1).transpose(),
-        m.row(2).transpose(),
-    );
+    let (rx, ry, rz) = (m.row(0).transpose(), m.row(1).transpose(), m.row(2).transpose());
     let f = cam.focal_length();
     let (u0, u1) = cam.u_range();
     let (v0, v1) = cam.v_range();
@@ -58,20 +54,10 @@ fn frustum_normals(cam: &Intrinsics, rot: &Rotation3<f64>, sides: Sides) -> Vec<
 }
 
 /// The frustum half-spaces of one camera restricted to the plane `Y = y`.
-fn frustum(
-    cam: &Intrinsics,
-    rot: &Rotation3<f64>,
-    c: &Point3<f64>,
-    y: f64,
-    sides: Sides,
-) -> Vec<HalfPlane> {
+fn frustum(cam: &Intrinsics, rot: &Rotation3<f64>, c: &Point3<f64>, y: f64, sides: Sides) -> Vec<HalfPlane> {
     frustum_normals(cam, rot, sides)
         .into_iter()
-        .map(|n| HalfPlane {
-            a: n.x,
-            b: n.z,
-            c: n.dot(&c.coords) - n.y * y,
-        })
+        .map(|n| HalfPlane { a: n.x, b: n.z, c: n.dot(&c.coords) - n.y * y })
         .collect()
 }
 
@@ -93,11 +79,7 @@ fn clip(poly: &[[f64; 2]], h: &HalfPlane) -> Vec<[f64; 2]> {
 
 fn area(poly: &[[f64; 2]]) -> f64 {
     let n = poly.len();
-    (0..n)
-        .map(|i| poly[i][0] * poly[(i + 1) % n][1] - poly[(i + 1) % n][0] * poly[i][1])
-        .sum::<f64>()
-        .abs()
-        / 2.0
+    (0..n).map(|i| poly[i][0] * poly[(i + 1) % n][1] - poly[(i + 1) % n][0] * poly[i][1]).sum::<f64>().abs() / 2.0
 }
 
 /// A box in the rig frame.
@@ -116,10 +98,7 @@ impl Aabb {
         check::all_finite("aabb.min", min.coords.iter())?;
         check::all_finite("aabb.max", max.coords.iter())?;
         if (0..3).any(|i| max[i] <= min[i]) {
-            return Err(Error::BadGrid {
-                field: "aabb",
-                reason: "max must exceed min on every axis",
-            });
+            return Err(Error::BadGrid { field: "aabb", reason: "max must exceed min on every axis" });
         }
         Ok(Self { min, max })
     }
@@ -136,27 +115,10 @@ impl Aabb {
 impl StereoPair {
     fn section(&self, y: f64, rect: [[f64; 2]; 2]) -> Vec<[f64; 2]> {
         let [lo, hi] = rect;
-        let mut poly = vec![
-            [lo[0], lo[1]],
-            [hi[0], lo[1]],
-            [hi[0], hi[1]],
-            [lo[0], hi[1]],
-        ];
-        let halves = frustum(
-            &self.left,
-            &self.rig_to_left.rotation(),
-            &self.left_centre(),
-            y,
-            Sides::Horizontal,
-        )
-        .into_iter()
-        .chain(frustum(
-            &self.right,
-            &self.rig_to_right.rotation(),
-            &self.right_centre(),
-            y,
-            Sides::Horizontal,
-        ));
+        let mut poly = vec![[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]];
+        let halves = frustum(&self.left, &self.rig_to_left.rotation(), &self.left_centre(), y, Sides::Horizontal)
+            .into_iter()
+            .chain(frustum(&self.right, &self.rig_to_right.rotation(), &self.right_centre(), y, Sides::Horizontal));
         for h in halves {
             poly = clip(&poly, &h);
             if poly.len() < 3 {
@@ -192,21 +154,9 @@ impl StereoPair {
     pub fn common_fov_width(&self, z: f64) -> Result<f64> {
         let z = check::positive("z", z)?;
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-        let halves = frustum(
-            &self.left,
-            &self.rig_to_left.rotation(),
-            &self.left_centre(),
-            0.0,
-            Sides::Horizontal,
-        )
-        .into_iter()
-        .chain(frustum(
-            &self.right,
-            &self.rig_to_right.rotation(),
-            &self.right_centre(),
-            0.0,
-            Sides::Horizontal,
-        ));
+        let halves = frustum(&self.left, &self.rig_to_left.rotation(), &self.left_centre(), 0.0, Sides::Horizontal)
+            .into_iter()
+            .chain(frustum(&self.right, &self.rig_to_right.rotation(), &self.right_centre(), 0.0, Sides::Horizontal));
         for h in halves {
             // a X ≤ c - b Z.
             let rhs = h.c - h.b * z;
@@ -230,11 +180,7 @@ impl StereoPair {
         let mut poly = polyhedron::Polyhedron::from_box(aabb.min, aabb.max);
         for (cam, rot, c) in [
             (&self.left, self.rig_to_left.rotation(), self.left_centre()),
-            (
-                &self.right,
-                self.rig_to_right.rotation(),
-                self.right_centre(),
-            ),
+            (&self.right, self.rig_to_right.rotation(), self.right_centre()),
         ] {
             for n in frustum_normals(cam, &rot, Sides::All) {
                 poly = poly.clip(&n, n.dot(&c.coords));
@@ -261,20 +207,8 @@ mod polyhedron {
                     if i & 4 == 0 { lo.z } else { hi.z },
                 )
             };
-            let quads = [
-                [0, 1, 3, 2],
-                [4, 5, 7, 6],
-                [0, 1, 5, 4],
-                [2, 3, 7, 6],
-                [0, 2, 6, 4],
-                [1, 3, 7, 5],
-            ];
-            Self {
-                faces: quads
-                    .iter()
-                    .map(|q| q.iter().map(|&i| v(i)).collect())
-                    .collect(),
-            }
+            let quads = [[0, 1, 3, 2], [4, 5, 7, 6], [0, 1, 5, 4], [2, 3, 7, 6], [0, 2, 6, 4], [1, 3, 7, 5]];
+            Self { faces: quads.iter().map(|q| q.iter().map(|&i| v(i)).collect()).collect() }
         }
 
         /// The part with `$n \cdot x \le c$`.
@@ -308,22 +242,11 @@ mod polyhedron {
                 }
             }
             if !closed && cut.len() >= 3 {
-                let centre =
-                    cut.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / cut.len() as f64;
-                let e1 = n
-                    .cross(&if n.x.abs() < 0.9 * scale {
-                        Vector3::x()
-                    } else {
-                        Vector3::y()
-                    })
-                    .normalize();
+                let centre = cut.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / cut.len() as f64;
+                let e1 = n.cross(&if n.x.abs() < 0.9 * scale { Vector3::x() } else { Vector3::y() }).normalize();
                 let e2 = n.cross(&e1).normalize();
                 cut.sort_by(|a, b| {
-                    let ang = |p: &Point3<f64>| {
-                        (p.coords - centre)
-                            .dot(&e2)
-                            .atan2((p.coords - centre).dot(&e1))
-                    };
+                    let ang = |p: &Point3<f64>| (p.coords - centre).dot(&e2).atan2((p.coords - centre).dot(&e1));
                     ang(a).total_cmp(&ang(b))
                 });
                 cut.dedup_by(|a, b| (*a - *b).norm() <= 1e-12 * (1.0 + b.coords.norm()));
@@ -335,13 +258,8 @@ mod polyhedron {
         }
 
         pub(super) fn volume(&self) -> f64 {
-            let (sum, count) = self
-                .faces
-                .iter()
-                .flatten()
-                .fold((Vector3::zeros(), 0usize), |(s, k), p| {
-                    (s + p.coords, k + 1)
-                });
+            let (sum, count) =
+                self.faces.iter().flatten().fold((Vector3::zeros(), 0usize), |(s, k), p| (s + p.coords, k + 1));
             if count == 0 {
                 return 0.0;
             }
@@ -350,12 +268,7 @@ mod polyhedron {
                 .iter()
                 .map(|f| {
                     (1..f.len().saturating_sub(1))
-                        .map(|i| {
-                            (f[0].coords - r)
-                                .dot(&(f[i].coords - r).cross(&(f[i + 1].coords - r)))
-                                .abs()
-                                / 6.0
-                        })
+                        .map(|i| (f[0].coords - r).dot(&(f[i].coords - r).cross(&(f[i + 1].coords - r))).abs() / 6.0)
                         .sum::<f64>()
                 })
                 .sum()
@@ -394,10 +307,6 @@ mod tests {
         assert!((p.volume() - 4.0 / 3.0).abs() < 1e-12, "{}", p.volume());
         // Clipping again by a plane through an existing face changes nothing.
         let again = p.clip(&Vector3::new(1.0, 0.0, -1.0), 0.0);
-        assert!(
-            (again.volume() - 4.0 / 3.0).abs() < 1e-12,
-            "{}",
-            again.volume()
-        );
+        assert!((again.volume() - 4.0 / 3.0).abs() < 1e-12, "{}", again.volume());
     }
 }

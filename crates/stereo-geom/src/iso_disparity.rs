@@ -64,10 +64,7 @@ impl Ellipse {
             .map(|i| {
                 let t = core::f64::consts::TAU * i as f64 / n as f64;
                 let (x1, z1) = (self.semi_axis_1 * t.cos(), self.semi_axis_2 * t.sin());
-                [
-                    self.centre[0] + c * x1 - s * z1,
-                    self.centre[1] + s * x1 + c * z1,
-                ]
+                [self.centre[0] + c * x1 - s * z1, self.centre[1] + s * x1 + c * z1]
             })
             .collect()
     }
@@ -134,9 +131,7 @@ impl IsoDisparitySurface {
     /// The signed (plane) or first-order (cylinder) distance of a point from the surface.
     pub fn distance(&self, p: &Point3<f64>) -> f64 {
         match self {
-            Self::Plane { normal, offset } => {
-                (Vector3::from(*normal).dot(&p.coords) - offset).abs()
-            }
+            Self::Plane { normal, offset } => (Vector3::from(*normal).dot(&p.coords) - offset).abs(),
             Self::Cylinder(c) => c.distance(p.x, p.z),
         }
     }
@@ -154,11 +149,7 @@ impl IsoDisparitySurface {
                 // Q(o + s d) = α s² + β s + γ.
                 let (ox, oz, dx, dz) = (o.x, o.z, d.x, d.z);
                 let alpha = c.a * dx * dx + c.b * dx * dz + c.c * dz * dz;
-                let beta = 2.0 * c.a * ox * dx
-                    + c.b * (ox * dz + oz * dx)
-                    + 2.0 * c.c * oz * dz
-                    + c.d * dx
-                    + c.e * dz;
+                let beta = 2.0 * c.a * ox * dx + c.b * (ox * dz + oz * dx) + 2.0 * c.c * oz * dz + c.d * dx + c.e * dz;
                 let gamma = c.eval(ox, oz);
                 let roots = solve_quadratic(alpha, beta, gamma);
                 roots
@@ -211,11 +202,7 @@ impl StereoPair {
     /// raster); [`imss_core::Error::NonFinite`] (wrapped) for a non-finite `D`.
     pub fn iso_disparity_at(&self, disparity: f64) -> Result<IsoDisparitySurface> {
         imss_core::check::finite("disparity", disparity)?;
-        let (fl, fr, b) = (
-            self.left.focal_length(),
-            self.right.focal_length(),
-            self.baseline,
-        );
+        let (fl, fr, b) = (self.left.focal_length(), self.right.focal_length(), self.baseline);
         match self.config {
             Configuration::Parallel => {
                 // D Z - (f_l - f_r) X = (f_l + f_r) b / 2.
@@ -228,10 +215,7 @@ impl StereoPair {
                         hint: "it lies at infinity",
                     });
                 }
-                Ok(IsoDisparitySurface::Plane {
-                    normal: (n / norm).into(),
-                    offset: (fl + fr) * b / 2.0 / norm,
-                })
+                Ok(IsoDisparitySurface::Plane { normal: (n / norm).into(), offset: (fl + fr) * b / 2.0 / norm })
             }
             Configuration::Convergent { theta_l, theta_r } => {
                 let dd = disparity;
@@ -240,16 +224,8 @@ impl StereoPair {
                 let a = dd * sl * sr - fl * sr * cl - fr * sl * cr;
                 let bb = (fl - fr) * (theta_l - theta_r).cos() - dd * (theta_l - theta_r).sin();
                 let c = -dd * cl * cr - fl * sl * cr - fr * sr * cl;
-                let e = b / 2.0
-                    * ((fl + fr) * (theta_l + theta_r).cos() - dd * (theta_l + theta_r).sin());
-                Ok(IsoDisparitySurface::Cylinder(Conic {
-                    a,
-                    b: bb,
-                    c,
-                    d: 0.0,
-                    e,
-                    f: -a * b * b / 4.0,
-                }))
+                let e = b / 2.0 * ((fl + fr) * (theta_l + theta_r).cos() - dd * (theta_l + theta_r).sin());
+                Ok(IsoDisparitySurface::Cylinder(Conic { a, b: bb, c, d: 0.0, e, f: -a * b * b / 4.0 }))
             }
             Configuration::General => Err(Error::Unsupported {
                 operation: "analytic iso-disparity surfaces",
@@ -290,9 +266,7 @@ impl StereoPair {
     /// # Errors
     /// Non-finite `p`.
     pub fn disparity_level(&self, p: &Point3<f64>) -> Result<Option<f64>> {
-        Ok(self
-            .disparity(p)?
-            .map(|d| (d - self.disparity_offset()) / self.left.pixel_pitch()))
+        Ok(self.disparity(p)?.map(|d| (d - self.disparity_offset()) / self.left.pixel_pitch()))
     }
 
     /// The integer label `$i_l - i_r$` of the pixels recording `p`, or `None` when it is not

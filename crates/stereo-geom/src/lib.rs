@@ -42,7 +42,8 @@
 //!
 //! # Where we depart from the thesis
 //! - Paper I's own equations are not available; the conic coefficients and the sensor-shifted
-//!   formulas are re-derived (see `docs/methods` in the repository) and checked numerically.
+//!   formulas are re-derived (`docs/stereo-geometry.md` in the repository) and checked
+//!   numerically and against closed forms by `cargo xtask validate`.
 //! - The quantised iso-disparity surfaces are anchored at the pixel boundaries,
 //!   `$D_k = k p + \delta_0$`, which is exact for any principal point and sensor shift.
 //! - Depth uncertainty is evaluated along the ray from the baseline midpoint.
@@ -66,9 +67,7 @@ pub use crate::{
     pair::{Configuration, StereoPair},
     projection::{StereoPixels, StereoPoint},
     rectification::{GridComparison, Rectification},
-    triangulation::{
-        triangulate_dlt, triangulate_dlt_batch, triangulate_dlt_svd, triangulate_parallel,
-    },
+    triangulation::{triangulate_dlt, triangulate_dlt_batch, triangulate_dlt_svd, triangulate_parallel},
     uncertainty::{DepthInterval, QuantisationCell},
 };
 pub use imss_core::{self, nalgebra};

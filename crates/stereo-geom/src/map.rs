@@ -25,16 +25,10 @@ impl Axis {
         check::finite(field, min)?;
         check::finite(field, max)?;
         if n == 0 {
-            return Err(Error::BadGrid {
-                field,
-                reason: "needs at least one sample",
-            });
+            return Err(Error::BadGrid { field, reason: "needs at least one sample" });
         }
         if max < min || (n > 1 && max == min) {
-            return Err(Error::BadGrid {
-                field,
-                reason: "max must exceed min",
-            });
+            return Err(Error::BadGrid { field, reason: "max must exceed min" });
         }
         Ok(Self { min, max, n })
     }
@@ -59,20 +53,12 @@ impl Axis {
 
     /// The `i`-th sample.
     pub fn value(&self, i: usize) -> f64 {
-        if self.n == 1 {
-            self.min
-        } else {
-            self.min + (self.max - self.min) * i as f64 / (self.n - 1) as f64
-        }
+        if self.n == 1 { self.min } else { self.min + (self.max - self.min) * i as f64 / (self.n - 1) as f64 }
     }
 
     /// The sample spacing (zero for one sample).
     pub fn step(&self) -> f64 {
-        if self.n == 1 {
-            0.0
-        } else {
-            (self.max - self.min) / (self.n - 1) as f64
-        }
+        if self.n == 1 { 0.0 } else { (self.max - self.min) / (self.n - 1) as f64 }
     }
 
     /// All samples.
@@ -119,13 +105,7 @@ impl StereoPair {
     ///
     /// # Errors
     /// As the per-point functions (unequal pixel pitches for [`MapQuantity::DepthInterval`]).
-    pub fn uncertainty_map(
-        &self,
-        x: Axis,
-        y: Axis,
-        z: Axis,
-        quantity: MapQuantity,
-    ) -> Result<UncertaintyMap> {
+    pub fn uncertainty_map(&self, x: Axis, y: Axis, z: Axis, quantity: MapQuantity) -> Result<UncertaintyMap> {
         let mut values = Vec::with_capacity(x.len() * y.len() * z.len());
         for yv in y.values() {
             for zv in z.values() {
@@ -136,24 +116,14 @@ impl StereoPair {
                     } else {
                         match quantity {
                             MapQuantity::DepthStd => self.depth_std(&p)?,
-                            MapQuantity::DepthInterval => {
-                                self.depth_interval(&p)?.map(|d| d.length)
-                            }
-                            MapQuantity::CellDepth => {
-                                self.quantisation_cell(&p)?.map(|c| c.depth_extent)
-                            }
+                            MapQuantity::DepthInterval => self.depth_interval(&p)?.map(|d| d.length),
+                            MapQuantity::CellDepth => self.quantisation_cell(&p)?.map(|c| c.depth_extent),
                         }
                     };
                     values.push(value);
                 }
             }
         }
-        Ok(UncertaintyMap {
-            x,
-            y,
-            z,
-            quantity,
-            values,
-        })
+        Ok(UncertaintyMap { x, y, z, quantity, values })
     }
 }

@@ -114,11 +114,7 @@ impl StereoPair {
     pub fn sensor_shifted_at(camera: Intrinsics, baseline: f64, z0: f64) -> Result<Self> {
         check::positive("baseline", baseline)?;
         let z0 = check::positive("z0", z0)?;
-        Self::sensor_shifted(
-            camera,
-            baseline,
-            camera.focal_length() * baseline / (2.0 * z0),
-        )
+        Self::sensor_shifted(camera, baseline, camera.focal_length() * baseline / (2.0 * z0))
     }
 
     /// A convergent pair: lens centres at `(∓b/2, 0, 0)`, the left camera turned by `θ_l`
@@ -127,30 +123,16 @@ impl StereoPair {
     /// # Errors
     /// [`Error::BadVergence`] when `θ_l + θ_r < 0` (diverging axes) or an angle is outside
     /// `(−π/2, π/2)`; otherwise as [`StereoPair::parallel`].
-    pub fn convergent(
-        left: Intrinsics,
-        right: Intrinsics,
-        baseline: f64,
-        theta_l: f64,
-        theta_r: f64,
-    ) -> Result<Self> {
+    pub fn convergent(left: Intrinsics, right: Intrinsics, baseline: f64, theta_l: f64, theta_r: f64) -> Result<Self> {
         let b = check::positive("baseline", baseline)?;
         check::finite("theta_l", theta_l)?;
         check::finite("theta_r", theta_r)?;
         let half_pi = core::f64::consts::FRAC_PI_2;
         if theta_l.abs() >= half_pi || theta_r.abs() >= half_pi {
-            return Err(Error::BadVergence {
-                theta_l,
-                theta_r,
-                reason: "each angle must lie in (-π/2, π/2)",
-            });
+            return Err(Error::BadVergence { theta_l, theta_r, reason: "each angle must lie in (-π/2, π/2)" });
         }
         if theta_l + theta_r < 0.0 {
-            return Err(Error::BadVergence {
-                theta_l,
-                theta_r,
-                reason: "the optical axes diverge",
-            });
+            return Err(Error::BadVergence { theta_l, theta_r, reason: "the optical axes diverge" });
         }
         let (sl, cl) = theta_l.sin_cos();
         let (sr, cr) = theta_r.sin_cos();
@@ -197,14 +179,7 @@ impl StereoPair {
         if !(baseline > 0.0) {
             return Err(Error::ZeroBaseline { baseline });
         }
-        Ok(Self {
-            left,
-            right,
-            rig_to_left,
-            rig_to_right,
-            config: Configuration::General,
-            baseline,
-        })
+        Ok(Self { left, right, rig_to_left, rig_to_right, config: Configuration::General, baseline })
     }
 
     /// The left camera's intrinsics.
@@ -273,48 +248,22 @@ pub(crate) fn boundary_origin(c: &Intrinsics) -> f64 {
 #[derive(Serialize, Deserialize)]
 #[serde(tag = "configuration", rename_all = "snake_case", deny_unknown_fields)]
 enum PairRepr {
-    Parallel {
-        left: Intrinsics,
-        right: Intrinsics,
-        baseline: f64,
-    },
-    Convergent {
-        left: Intrinsics,
-        right: Intrinsics,
-        baseline: f64,
-        theta_l: f64,
-        theta_r: f64,
-    },
-    General {
-        left: Intrinsics,
-        right: Intrinsics,
-        rig_to_left: Pose<Rig, Left>,
-        rig_to_right: Pose<Rig, Right>,
-    },
+    Parallel { left: Intrinsics, right: Intrinsics, baseline: f64 },
+    Convergent { left: Intrinsics, right: Intrinsics, baseline: f64, theta_l: f64, theta_r: f64 },
+    General { left: Intrinsics, right: Intrinsics, rig_to_left: Pose<Rig, Left>, rig_to_right: Pose<Rig, Right> },
 }
 
 impl TryFrom<PairRepr> for StereoPair {
     type Error = Error;
     fn try_from(r: PairRepr) -> Result<Self> {
         match r {
-            PairRepr::Parallel {
-                left,
-                right,
-                baseline,
-            } => Self::parallel_unequal(left, right, baseline),
-            PairRepr::Convergent {
-                left,
-                right,
-                baseline,
-                theta_l,
-                theta_r,
-            } => Self::convergent(left, right, baseline, theta_l, theta_r),
-            PairRepr::General {
-                left,
-                right,
-                rig_to_left,
-                rig_to_right,
-            } => Self::general(left, right, rig_to_left, rig_to_right),
+            PairRepr::Parallel { left, right, baseline } => Self::parallel_unequal(left, right, baseline),
+            PairRepr::Convergent { left, right, baseline, theta_l, theta_r } => {
+                Self::convergent(left, right, baseline, theta_l, theta_r)
+            }
+            PairRepr::General { left, right, rig_to_left, rig_to_right } => {
+                Self::general(left, right, rig_to_left, rig_to_right)
+            }
         }
     }
 }
@@ -323,24 +272,13 @@ impl From<StereoPair> for PairRepr {
     fn from(p: StereoPair) -> Self {
         let (left, right, baseline) = (p.left, p.right, p.baseline);
         match p.config {
-            Configuration::Parallel => Self::Parallel {
-                left,
-                right,
-                baseline,
-            },
-            Configuration::Convergent { theta_l, theta_r } => Self::Convergent {
-                left,
-                right,
-                baseline,
-                theta_l,
-                theta_r,
-            },
-            Configuration::General => Self::General {
-                left,
-                right,
-                rig_to_left: p.rig_to_left,
-                rig_to_right: p.rig_to_right,
-            },
+            Configuration::Parallel => Self::Parallel { left, right, baseline },
+            Configuration::Convergent { theta_l, theta_r } => {
+                Self::Convergent { left, right, baseline, theta_l, theta_r }
+            }
+            Configuration::General => {
+                Self::General { left, right, rig_to_left: p.rig_to_left, rig_to_right: p.rig_to_right }
+            }
         }
     }
 }

@@ -57,10 +57,8 @@ impl StereoPair {
     pub fn project_unchecked(&self, p: &Point3<f64>) -> Option<StereoPoint> {
         let pl = self.rig_to_left.transform(p);
         let pr = self.rig_to_right.transform(p);
-        (pl.z > 0.0 && pr.z > 0.0).then(|| StereoPoint {
-            left: image_of(&self.left, &pl),
-            right: image_of(&self.right, &pr),
-        })
+        (pl.z > 0.0 && pr.z > 0.0)
+            .then(|| StereoPoint { left: image_of(&self.left, &pl), right: image_of(&self.right, &pr) })
     }
 
     /// The pixels that record `p`, or `None` when it is behind a camera or off a sensor.
@@ -73,18 +71,12 @@ impl StereoPair {
 
     /// The pixels that record two images, or `None` when either is off its sensor.
     pub fn quantise_images(&self, s: &StereoPoint) -> Option<StereoPixels> {
-        Some(StereoPixels {
-            left: self.left.quantise(s.left)?,
-            right: self.right.quantise(s.right)?,
-        })
+        Some(StereoPixels { left: self.left.quantise(s.left)?, right: self.right.quantise(s.right)? })
     }
 
     /// The reconstruction of a quantised observation: both pixel centres.
     pub fn pixel_centres(&self, px: &StereoPixels) -> StereoPoint {
-        StereoPoint {
-            left: self.left.pixel_centre(px.left),
-            right: self.right.pixel_centre(px.right),
-        }
+        StereoPoint { left: self.left.pixel_centre(px.left), right: self.right.pixel_centre(px.right) }
     }
 
     /// Whether `p` is seen by both cameras (in front and on both sensors).
@@ -107,8 +99,5 @@ impl StereoPair {
 #[inline]
 fn image_of(c: &Intrinsics, pc: &Point3<f64>) -> ImagePoint {
     let f = c.focal_length();
-    ImagePoint {
-        u: f * pc.x / pc.z,
-        v: f * pc.y / pc.z,
-    }
+    ImagePoint { u: f * pc.x / pc.z, v: f * pc.y / pc.z }
 }

@@ -59,11 +59,8 @@ impl StereoPair {
         }
         let e2 = e2.normalize();
         let e3 = e1.cross(&e2);
-        let rect_from_rig = Rotation3::from_matrix_unchecked(Matrix3::from_rows(&[
-            e1.transpose(),
-            e2.transpose(),
-            e3.transpose(),
-        ]));
+        let rect_from_rig =
+            Rotation3::from_matrix_unchecked(Matrix3::from_rows(&[e1.transpose(), e2.transpose(), e3.transpose()]));
         let f = 0.5 * (self.left.focal_length() + self.right.focal_length());
         let p = self.left.pixel_pitch();
         // Warp each sensor's corners onto the rectified image plane (metres), then size the
@@ -71,12 +68,7 @@ impl StereoPair {
         let warp_bounds = |cam: &Intrinsics, rot: Rotation3<f64>| -> [f64; 4] {
             let (u0, u1) = cam.u_range();
             let (v0, v1) = cam.v_range();
-            let mut b = [
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-            ];
+            let mut b = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
             for (u, v) in [(u0, v0), (u1, v0), (u0, v1), (u1, v1)] {
                 let dir = rect_from_rig * (rot.inverse() * Vector3::new(u, v, cam.focal_length()));
                 let (ur, vr) = (f * dir.x / dir.z, f * dir.y / dir.z);
@@ -90,17 +82,11 @@ impl StereoPair {
         let make = |b: [f64; 4]| -> Result<Intrinsics> {
             let nx = ((b[1] - b[0]) / p).ceil().max(1.0) as u32;
             let ny = ((v1 - v0) / p).ceil().max(1.0) as u32;
-            Ok(Intrinsics::new(f, p, nx, ny)?
-                .with_sensor_shift(0.5 * (b[0] + b[1]), 0.5 * (v0 + v1))?)
+            Ok(Intrinsics::new(f, p, nx, ny)?.with_sensor_shift(0.5 * (b[0] + b[1]), 0.5 * (v0 + v1))?)
         };
         let rectified = StereoPair::parallel_unequal(make(bl)?, make(br)?, self.baseline)?;
         let origin = Point3::from((cl.coords + cr.coords) * 0.5);
-        Ok(Rectification {
-            rect_from_rig,
-            origin,
-            original: *self,
-            rectified,
-        })
+        Ok(Rectification { rect_from_rig, origin, original: *self, rectified })
     }
 }
 
@@ -108,6 +94,15 @@ impl Rectification {
     /// The rotation from the original rig frame to the rectified one.
     pub fn rotation(&self) -> &Rotation3<f64> {
         &self.rect_from_rig
+    }
+
+    /// The rectifying rotations of the left and right cameras, `$R_{rect} R^\top$`: each maps
+    /// a direction in the original camera frame to the rectified camera frame.
+    pub fn camera_rotations(&self) -> (Rotation3<f64>, Rotation3<f64>) {
+        (
+            self.rect_from_rig * self.original.rig_to_left.rotation().inverse(),
+            self.rect_from_rig * self.original.rig_to_right.rotation().inverse(),
+        )
     }
 
     /// The rectified pair: parallel, in the rectified frame with origin at the baseline
@@ -147,16 +142,8 @@ impl Rectification {
             kr * self.rect_from_rig.matrix() * rot.inverse().matrix() * k_inv
         };
         (
-            h(
-                self.original.left.k_matrix(),
-                self.rectified.left.k_matrix(),
-                self.original.rig_to_left.rotation(),
-            ),
-            h(
-                self.original.right.k_matrix(),
-                self.rectified.right.k_matrix(),
-                self.original.rig_to_right.rotation(),
-            ),
+            h(self.original.left.k_matrix(), self.rectified.left.k_matrix(), self.original.rig_to_left.rotation()),
+            h(self.original.right.k_matrix(), self.rectified.right.k_matrix(), self.original.rig_to_right.rotation()),
         )
     }
 
@@ -166,10 +153,8 @@ impl Rectification {
         let (pl, pr) = self.rectified.projection_matrices();
         // Rectified frame = R (P - O): compose with that affine map.
         let mut m = Matrix4::identity();
-        m.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(self.rect_from_rig.matrix());
-        m.fixed_view_mut::<3, 1>(0, 3)
-            .copy_from(&(-(self.rect_from_rig * self.origin.coords)));
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(self.rect_from_rig.matrix());
+        m.fixed_view_mut::<3, 1>(0, 3).copy_from(&(-(self.rect_from_rig * self.origin.coords)));
         (pl * m, pr * m)
     }
 
@@ -177,30 +162,10 @@ impl Rectification {
     /// pixel coordinates and `$d = x_l - x_r$` gives the point `$(X, Y, Z)/W$` in the rectified
     /// frame (origin at the baseline midpoint).
     pub fn q_matrix(&self) -> Matrix4<f64> {
-        let (kl, kr) = (
-            self.rectified.left.k_matrix(),
-            self.rectified.right.k_matrix(),
-        );
+        let (kl, kr) = (self.rectified.left.k_matrix(), self.rectified.right.k_matrix());
         let (cxl, cxr, cy, fp) = (kl[(0, 2)], kr[(0, 2)], kl[(1, 2)], kl[(0, 0)]);
         let (b, dc) = (self.rectified.baseline, cxl - cxr);
-        Matrix4::new(
-            1.0,
-            0.0,
-            -0.5,
-            -cxl + dc / 2.0,
-            0.0,
-            1.0,
-            0.0,
-            -cy,
-            0.0,
-            0.0,
-            0.0,
-            fp,
-            0.0,
-            0.0,
-            1.0 / b,
-            -dc / b,
-        )
+        Matrix4::new(1.0, 0.0, -0.5, -cxl + dc / 2.0, 0.0, 1.0, 0.0, -cy, 0.0, 0.0, 0.0, fp, 0.0, 0.0, 1.0 / b, -dc / b)
     }
 
     /// `$\sigma_Z$` (the original rig's depth axis) at `p` with quantisation on the original
@@ -213,17 +178,11 @@ impl Rectification {
         let Some(original) = self.original.depth_std(p)? else {
             return Ok(None);
         };
-        let Some(c) = self
-            .rectified
-            .quantisation_covariance(&self.to_rectified_frame(p))?
-        else {
+        let Some(c) = self.rectified.quantisation_covariance(&self.to_rectified_frame(p))? else {
             return Ok(None);
         };
         let r = self.rect_from_rig.matrix();
         let back = r.transpose() * c * r;
-        Ok(Some(GridComparison {
-            original,
-            rectified: back[(2, 2)].sqrt(),
-        }))
+        Ok(Some(GridComparison { original, rectified: back[(2, 2)].sqrt() }))
     }
 }

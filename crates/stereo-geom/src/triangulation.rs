@@ -44,11 +44,7 @@ pub fn triangulate_parallel(f_l: f64, f_r: f64, b: f64, s: &StereoPoint) -> Opti
         return None;
     }
     let z = b / delta;
-    Some(Point3::new(
-        0.5 * z * (a + c),
-        0.5 * z * (s.left.v / f_l + s.right.v / f_r),
-        z,
-    ))
+    Some(Point3::new(0.5 * z * (a + c), 0.5 * z * (s.left.v / f_l + s.right.v / f_r), z))
 }
 
 /// Linear triangulation from two `3 × 4` projection matrices and the two image points in the
@@ -97,8 +93,7 @@ pub fn triangulate_dlt_svd(
     let v_t = svd.v_t?;
     let (k, _) = svd.singular_values.argmin();
     let x: Vector4<f64> = v_t.row(k).transpose();
-    (x[3].abs() > f64::EPSILON * x.norm())
-        .then(|| Point3::new(x[0] / x[3], x[1] / x[3], x[2] / x[3]))
+    (x[3].abs() > f64::EPSILON * x.norm()).then(|| Point3::new(x[0] / x[3], x[1] / x[3], x[2] / x[3]))
 }
 
 /// [`triangulate_dlt`] over many correspondences.
@@ -113,31 +108,17 @@ pub fn triangulate_dlt_batch(
     x2: &[Vector2<f64>],
 ) -> Result<Vec<Option<Point3<f64>>>> {
     if x1.len() != x2.len() {
-        return Err(imss_core::Error::DimensionMismatch {
-            field: "x2",
-            expected: x1.len(),
-            found: x2.len(),
-        }
-        .into());
+        return Err(imss_core::Error::DimensionMismatch { field: "x2", expected: x1.len(), found: x2.len() }.into());
     }
     check::all_finite("p1", p1.iter())?;
     check::all_finite("p2", p2.iter())?;
     check::all_finite("x1", x1.iter().flat_map(|x| x.iter()))?;
     check::all_finite("x2", x2.iter().flat_map(|x| x.iter()))?;
-    Ok(x1
-        .iter()
-        .zip(x2)
-        .map(|(a, b)| triangulate_dlt(p1, p2, a, b))
-        .collect())
+    Ok(x1.iter().zip(x2).map(|(a, b)| triangulate_dlt(p1, p2, a, b)).collect())
 }
 
 #[inline]
-fn dlt_rows(
-    p1: &Matrix3x4<f64>,
-    p2: &Matrix3x4<f64>,
-    x1: &Vector2<f64>,
-    x2: &Vector2<f64>,
-) -> [Vector4<f64>; 4] {
+fn dlt_rows(p1: &Matrix3x4<f64>, p2: &Matrix3x4<f64>, x1: &Vector2<f64>, x2: &Vector2<f64>) -> [Vector4<f64>; 4] {
     let row = |p: &Matrix3x4<f64>, i: usize| -> Vector4<f64> { p.row(i).transpose() };
     [
         row(p1, 2) * x1.x - row(p1, 0),
@@ -163,12 +144,9 @@ impl StereoPair {
     #[inline]
     pub fn triangulate_unchecked(&self, s: &StereoPoint) -> Option<Point3<f64>> {
         match self.config {
-            Configuration::Parallel => triangulate_parallel(
-                self.left.focal_length(),
-                self.right.focal_length(),
-                self.baseline,
-                s,
-            ),
+            Configuration::Parallel => {
+                triangulate_parallel(self.left.focal_length(), self.right.focal_length(), self.baseline, s)
+            }
             _ => self.linear_unchecked(s),
         }
     }
@@ -181,14 +159,8 @@ impl StereoPair {
         obs.iter().try_for_each(check_finite)?;
         Ok(match self.config {
             Configuration::Parallel => {
-                let (fl, fr, b) = (
-                    self.left.focal_length(),
-                    self.right.focal_length(),
-                    self.baseline,
-                );
-                obs.iter()
-                    .map(|s| triangulate_parallel(fl, fr, b, s))
-                    .collect()
+                let (fl, fr, b) = (self.left.focal_length(), self.right.focal_length(), self.baseline);
+                obs.iter().map(|s| triangulate_parallel(fl, fr, b, s)).collect()
             }
             _ => obs.iter().map(|s| self.linear_unchecked(s)).collect(),
         })
@@ -225,9 +197,7 @@ impl StereoPair {
         if sl <= 0.0 || tr <= 0.0 {
             return Ok(None);
         }
-        Ok(Some(Point3::from(
-            ((cl + dl * sl).coords + (cr + dr * tr).coords) * 0.5,
-        )))
+        Ok(Some(Point3::from(((cl + dl * sl).coords + (cr + dr * tr).coords) * 0.5)))
     }
 
     /// The projection matrices `$P = K [R \mid t]$` of both cameras in pixel units (OpenCV's
@@ -259,22 +229,13 @@ impl StereoPair {
 
     fn linear_unchecked(&self, s: &StereoPoint) -> Option<Point3<f64>> {
         let id = Matrix3::identity();
-        let pl = projection(
-            &id,
-            &self.rig_to_left.rotation().into_inner(),
-            &self.rig_to_left.translation(),
-        );
-        let pr = projection(
-            &id,
-            &self.rig_to_right.rotation().into_inner(),
-            &self.rig_to_right.translation(),
-        );
+        let pl = projection(&id, &self.rig_to_left.rotation().into_inner(), &self.rig_to_left.translation());
+        let pr = projection(&id, &self.rig_to_right.rotation().into_inner(), &self.rig_to_right.translation());
         let (fl, fr) = (self.left.focal_length(), self.right.focal_length());
         let x1 = Vector2::new(s.left.u / fl, s.left.v / fl);
         let x2 = Vector2::new(s.right.u / fr, s.right.v / fr);
         let p = triangulate_dlt(&pl, &pr, &x1, &x2)?;
-        let in_front =
-            self.rig_to_left.transform(&p).z > 0.0 && self.rig_to_right.transform(&p).z > 0.0;
+        let in_front = self.rig_to_left.transform(&p).z > 0.0 && self.rig_to_right.transform(&p).z > 0.0;
         in_front.then_some(p)
     }
 }
@@ -287,9 +248,6 @@ fn projection(k: &Matrix3<f64>, r: &Matrix3<f64>, t: &Vector3<f64>) -> Matrix3x4
 }
 
 fn check_finite(s: &StereoPoint) -> Result<()> {
-    check::all_finite(
-        "observation",
-        [s.left.u, s.left.v, s.right.u, s.right.v].iter(),
-    )?;
+    check::all_finite("observation", [s.left.u, s.left.v, s.right.u, s.right.v].iter())?;
     Ok(())
 }

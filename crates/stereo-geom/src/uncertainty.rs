@@ -58,10 +58,7 @@ impl StereoPair {
             return Ok(None);
         };
         let k = level.floor() as i64;
-        let (d_far, d_near) = (
-            self.quantised_disparity(k)?,
-            self.quantised_disparity(k + 1)?,
-        );
+        let (d_far, d_near) = (self.quantised_disparity(k)?, self.quantised_disparity(k + 1)?);
         let o = Point3::from((self.left_centre().coords + self.right_centre().coords) * 0.5);
         let s_p = (p - o).norm();
         if s_p == 0.0 {
@@ -79,12 +76,7 @@ impl StereoPair {
             return Ok(None);
         };
         let (near, far) = (o + dir * s_near, o + dir * s_far);
-        Ok(Some(DepthInterval {
-            near,
-            far,
-            k,
-            length: (far - near).norm(),
-        }))
+        Ok(Some(DepthInterval { near, far, k, length: (far - near).norm() }))
     }
 
     /// [`StereoPair::depth_interval`] by bisection on the disparity for every configuration;
@@ -109,27 +101,13 @@ impl StereoPair {
             return Ok(None);
         };
         let (near, far) = (o + dir * s_near, o + dir * s_far);
-        Ok(Some(DepthInterval {
-            near,
-            far,
-            k,
-            length: (far - near).norm(),
-        }))
+        Ok(Some(DepthInterval { near, far, k, length: (far - near).norm() }))
     }
 
     /// The ray parameter `s` where `$D(O + s\,d) = D_k$`, searched outwards from `s_p` (the
     /// disparity falls with distance along a ray in front of the cameras).
-    fn bisect_disparity(
-        &self,
-        o: &Point3<f64>,
-        d: &Vector3<f64>,
-        s_p: f64,
-        d_k: f64,
-    ) -> Option<f64> {
-        let g = |s: f64| {
-            self.project_unchecked(&(o + d * s))
-                .map(|x| x.disparity() - d_k)
-        };
+    fn bisect_disparity(&self, o: &Point3<f64>, d: &Vector3<f64>, s_p: f64, d_k: f64) -> Option<f64> {
+        let g = |s: f64| self.project_unchecked(&(o + d * s)).map(|x| x.disparity() - d_k);
         let g_p = g(s_p)?;
         // g decreases with s: for g_p > 0 the root is farther, else nearer.
         let (mut lo, mut hi) = if g_p > 0.0 {
@@ -210,14 +188,9 @@ impl StereoPair {
         let across = m.cross(&dir).normalize();
         let extent = |axis: &Vector3<f64>| {
             let proj = vertices.map(|v| (v - o).dot(axis));
-            proj.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-                - proj.iter().copied().fold(f64::INFINITY, f64::min)
+            proj.iter().copied().fold(f64::NEG_INFINITY, f64::max) - proj.iter().copied().fold(f64::INFINITY, f64::min)
         };
-        Ok(Some(QuantisationCell {
-            vertices,
-            depth_extent: extent(&dir),
-            width: extent(&across),
-        }))
+        Ok(Some(QuantisationCell { vertices, depth_extent: extent(&dir), width: extent(&across) }))
     }
 
     /// The Jacobian `$J = \partial X / \partial (u_l, v_l, u_r, v_r)$` of the triangulation
@@ -241,19 +214,12 @@ impl StereoPair {
     ///
     /// # Errors
     /// Non-finite `p`.
-    pub fn triangulation_jacobian_numeric(
-        &self,
-        p: &Point3<f64>,
-    ) -> Result<Option<Matrix3x4<f64>>> {
+    pub fn triangulation_jacobian_numeric(&self, p: &Point3<f64>) -> Result<Option<Matrix3x4<f64>>> {
         Ok(self.project(p)?.and_then(|s| self.numeric_jacobian(&s)))
     }
 
     fn parallel_jacobian(&self, s: &StereoPoint) -> Matrix3x4<f64> {
-        let (fl, fr, b) = (
-            self.left.focal_length(),
-            self.right.focal_length(),
-            self.baseline,
-        );
+        let (fl, fr, b) = (self.left.focal_length(), self.right.focal_length(), self.baseline);
         let (a, c) = (s.left.u / fl, s.right.u / fr);
         let (bl, br) = (s.left.v / fl, s.right.v / fr);
         let z = b / (a - c);
@@ -286,12 +252,7 @@ impl StereoPair {
         let mut j = Matrix3x4::zeros();
         let x = [s.left.u, s.left.v, s.right.u, s.right.v];
         for i in 0..4 {
-            let h = 1e-4
-                * if i < 2 {
-                    self.left.pixel_pitch()
-                } else {
-                    self.right.pixel_pitch()
-                };
+            let h = 1e-4 * if i < 2 { self.left.pixel_pitch() } else { self.right.pixel_pitch() };
             let at = |delta: f64| {
                 let mut y = x;
                 y[i] += delta;
@@ -319,12 +280,7 @@ impl StereoPair {
     ///
     /// # Errors
     /// Non-finite `p`; a negative or non-finite variance.
-    pub fn triangulation_covariance(
-        &self,
-        p: &Point3<f64>,
-        var_l: f64,
-        var_r: f64,
-    ) -> Result<Option<Matrix3<f64>>> {
+    pub fn triangulation_covariance(&self, p: &Point3<f64>, var_l: f64, var_r: f64) -> Result<Option<Matrix3<f64>>> {
         check::non_negative("var_l", var_l)?;
         check::non_negative("var_r", var_r)?;
         let Some(j) = self.triangulation_jacobian(p)? else {

@@ -12,29 +12,12 @@ fn widths_match_the_closed_forms() {
     let (f, b, w, z0) = (8e-3, 0.1, 3.84e-3, 2.0);
     let h = f * b / (2.0 * z0);
     for z in [0.3, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0] {
-        assert_relative_eq!(
-            par.common_fov_width(z).expect("z > 0"),
-            (z * w / f - b).max(0.0),
-            epsilon = 1e-12
-        );
-        let expect = if z <= z0 {
-            z * (w + 2.0 * h) / f - b
-        } else {
-            b + z * (w - 2.0 * h) / f
-        };
-        assert_relative_eq!(
-            sh.common_fov_width(z).expect("z > 0"),
-            expect.max(0.0),
-            epsilon = 1e-12
-        );
+        assert_relative_eq!(par.common_fov_width(z).expect("z > 0"), (z * w / f - b).max(0.0), epsilon = 1e-12);
+        let expect = if z <= z0 { z * (w + 2.0 * h) / f - b } else { b + z * (w - 2.0 * h) / f };
+        assert_relative_eq!(sh.common_fov_width(z).expect("z > 0"), expect.max(0.0), epsilon = 1e-12);
     }
     // The table of the methods notes (f = 8 mm, 640 × 6 µm, b = 0.1 m, Z0 = 2 m).
-    for (z, p, s) in [
-        (0.5, 0.140, 0.165),
-        (1.0, 0.380, 0.430),
-        (2.0, 0.860, 0.960),
-        (4.0, 1.820, 1.820),
-    ] {
+    for (z, p, s) in [(0.5, 0.140, 0.165), (1.0, 0.380, 0.430), (2.0, 0.860, 0.960), (4.0, 1.820, 1.820)] {
         assert_relative_eq!(par.common_fov_width(z).expect("z"), p, epsilon = 1e-9);
         assert_relative_eq!(sh.common_fov_width(z).expect("z"), s, epsilon = 1e-9);
     }
@@ -46,14 +29,8 @@ fn area_is_the_integral_of_the_width() {
         let z_max = 4.0;
         let n = 4000;
         let dz = z_max / n as f64;
-        let riemann: f64 = (0..n)
-            .map(|i| pair.common_fov_width((i as f64 + 0.5) * dz).expect("z") * dz)
-            .sum();
-        assert_relative_eq!(
-            pair.common_fov_area(z_max).expect("z"),
-            riemann,
-            max_relative = 1e-5
-        );
+        let riemann: f64 = (0..n).map(|i| pair.common_fov_width((i as f64 + 0.5) * dz).expect("z") * dz).sum();
+        assert_relative_eq!(pair.common_fov_area(z_max).expect("z"), riemann, max_relative = 1e-5);
     }
 }
 
@@ -69,13 +46,6 @@ fn volume_of_a_parallel_pair_matches_the_pyramid_closed_form() {
     // ∫ (Z W/f - b)(Z H/f) dZ from z_min to z_max.
     let prim = |z: f64| (w * h / (f * f)) * z.powi(3) / 3.0 - b * h / f * z * z / 2.0;
     let exact = prim(z_max) - prim(z_min);
-    assert_relative_eq!(
-        pair.common_fov_volume(&bx).expect("volume"),
-        exact,
-        max_relative = 1e-9
-    );
-    assert!(
-        shifted().common_fov_volume(&bx).expect("volume") > exact,
-        "sensor shift widens the overlap"
-    );
+    assert_relative_eq!(pair.common_fov_volume(&bx).expect("volume"), exact, max_relative = 1e-9);
+    assert!(shifted().common_fov_volume(&bx).expect("volume") > exact, "sensor shift widens the overlap");
 }

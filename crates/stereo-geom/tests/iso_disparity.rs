@@ -48,10 +48,7 @@ fn parallel_planes_and_their_spacing() {
     for k in 1..200i64 {
         let z_k = match pair.iso_disparity(k).expect("plane") {
             IsoDisparitySurface::Plane { normal, offset } => {
-                assert!(
-                    normal[0].abs() < 1e-15 && normal[1] == 0.0,
-                    "fronto-parallel"
-                );
+                assert!(normal[0].abs() < 1e-15 && normal[1] == 0.0, "fronto-parallel");
                 offset / normal[2]
             }
             other => panic!("expected a plane, got {other:?}"),
@@ -80,9 +77,7 @@ fn unequal_focal_planes_share_the_common_line() {
 fn vieth_mueller_circle_and_ellipses() {
     let pair = convergent();
     let (b, z0): (f64, f64) = (0.3, 2.0);
-    let IsoDisparitySurface::Cylinder(c0) = pair.iso_disparity(0).expect("conic") else {
-        panic!("a cylinder")
-    };
+    let IsoDisparitySurface::Cylinder(c0) = pair.iso_disparity(0).expect("conic") else { panic!("a cylinder") };
     let e0 = c0.ellipse().expect("an ellipse");
     assert!((e0.semi_axis_1 - e0.semi_axis_2).abs() < 1e-12, "a circle");
     // Through both lens centres and the fixation point; centre (b/2) cot 2θ, radius b / (2 sin 2θ).
@@ -93,22 +88,15 @@ fn vieth_mueller_circle_and_ellipses() {
         assert!(c0.distance(x, z) < 1e-12);
     }
     for k in [-40i64, -5, -1, 1, 5, 40] {
-        let IsoDisparitySurface::Cylinder(c) = pair.iso_disparity(k).expect("conic") else {
-            panic!("a cylinder")
-        };
+        let IsoDisparitySurface::Cylinder(c) = pair.iso_disparity(k).expect("conic") else { panic!("a cylinder") };
         assert!(c.discriminant() < 0.0, "k = {k} is an ellipse");
         assert!(c.distance(-b / 2.0, 0.0) < 1e-12 && c.distance(b / 2.0, 0.0) < 1e-12);
         let e = c.ellipse().expect("an ellipse");
-        assert!(
-            (e.semi_axis_1 - e.semi_axis_2).abs() > 1e-6,
-            "k = {k} is not a circle"
-        );
+        assert!((e.semi_axis_1 - e.semi_axis_2).abs() > 1e-6, "k = {k} is not a circle");
     }
     // The worked example of the methods notes: D = -p crosses the axis at 2.0101 m.
     let s = pair.iso_disparity(-1).expect("conic");
-    let t = s
-        .intersect_ray(&Point3::origin(), &stereo_geom::nalgebra::Vector3::z(), 2.0)
-        .expect("crossing");
+    let t = s.intersect_ray(&Point3::origin(), &stereo_geom::nalgebra::Vector3::z(), 2.0).expect("crossing");
     assert!((t - 2.0101).abs() < 1e-4, "{t}");
 }
 
@@ -116,10 +104,7 @@ fn vieth_mueller_circle_and_ellipses() {
 fn rasterised_labels_are_bracketed_by_the_analytic_curves() {
     // Label k = i_l - i_r changes to k + 1 only between the curves of levels k and k + 1.
     let pair = convergent();
-    let label = |x: f64, z: f64| {
-        pair.disparity_label(&Point3::new(x, 0.0, z))
-            .expect("finite")
-    };
+    let label = |x: f64, z: f64| pair.disparity_label(&Point3::new(x, 0.0, z)).expect("finite");
     let (mut crossings, mut double) = (0, 0);
     for ix in 0..60 {
         let x = -0.3 + 0.01 * ix as f64;
@@ -139,30 +124,17 @@ fn rasterised_labels_are_bracketed_by_the_analytic_curves() {
             let (mut lo, mut hi) = (z0, z1);
             for _ in 0..60 {
                 let mid = 0.5 * (lo + hi);
-                if label(x, mid) == Some(l0) {
-                    lo = mid
-                } else {
-                    hi = mid
-                }
+                if label(x, mid) == Some(l0) { lo = mid } else { hi = mid }
             }
             // The labels either side of the located boundary (the raster zigzags, so this need
             // not be l1).
             let Some(l_hi) = label(x, hi) else { continue };
-            let level = pair
-                .disparity_level(&Point3::new(x, 0.0, 0.5 * (lo + hi)))
-                .expect("finite")
-                .expect("in front");
+            let level = pair.disparity_level(&Point3::new(x, 0.0, 0.5 * (lo + hi))).expect("finite").expect("in front");
             let k = l0.min(l_hi) as f64;
             assert_eq!((l0 - l_hi).abs(), 1);
-            assert!(
-                level > k - 1e-6 && level < k + 1.0 + 1e-6,
-                "level {level} between labels {l0} and {l_hi}"
-            );
+            assert!(level > k - 1e-6 && level < k + 1.0 + 1e-6, "level {level} between labels {l0} and {l_hi}");
             crossings += 1;
         }
     }
-    assert!(
-        crossings > 1000 && double * 20 < crossings,
-        "{crossings} crossings, {double} double"
-    );
+    assert!(crossings > 1000 && double * 20 < crossings, "{crossings} crossings, {double} double");
 }

@@ -16,11 +16,7 @@ fn rectified_images_share_rows_and_reproject_through_q() {
     let q = rect.q_matrix();
     let mut rng = StdRng::seed_from_u64(2);
     for _ in 0..500 {
-        let p = Point3::new(
-            rng.random_range(-0.4..0.4),
-            rng.random_range(-0.3..0.3),
-            rng.random_range(1.0..4.0),
-        );
+        let p = Point3::new(rng.random_range(-0.4..0.4), rng.random_range(-0.3..0.3), rng.random_range(1.0..4.0));
         let s = pair.project(&p).expect("finite").expect("in front");
         let (l, r) = (
             rect.rectify_image_point(true, s.left).expect("maps"),
@@ -71,18 +67,9 @@ fn rectified_pair_triangulates_the_same_point() {
 fn grid_comparison_is_close_near_the_centre_and_differs_off_axis() {
     let pair = convergent();
     let rect = pair.rectify().expect("rectifiable");
-    let c = rect
-        .depth_std_comparison(&Point3::new(0.0, 0.0, 2.0))
-        .expect("finite")
-        .expect("in front");
+    let c = rect.depth_std_comparison(&Point3::new(0.0, 0.0, 2.0)).expect("finite").expect("in front");
     assert_relative_eq!(c.original, c.rectified, max_relative = 0.02);
-    let off = rect
-        .depth_std_comparison(&Point3::new(0.25, 0.15, 2.0))
-        .expect("finite")
-        .expect("in front");
-    assert!(
-        (off.original - off.rectified).abs() / off.original > 1e-3,
-        "{off:?}"
-    );
+    let off = rect.depth_std_comparison(&Point3::new(0.25, 0.15, 2.0)).expect("finite").expect("in front");
+    assert!((off.original - off.rectified).abs() / off.original > 1e-3, "{off:?}");
     assert!(pair.rectify().is_ok() && parallel().rectify().is_ok());
 }

@@ -10,16 +10,11 @@ use crate::fixtures::*;
 
 fn general() -> StereoPair {
     let cam = camera();
-    let l: Pose<stereo_geom::imss_core::Rig, stereo_geom::imss_core::Left> = Pose::from_centre(
-        Rotation3::from_euler_angles(0.02, 0.08, 0.01),
-        Point3::new(-0.15, 0.0, 0.0),
-    )
-    .expect("pose");
-    let r: Pose<stereo_geom::imss_core::Rig, stereo_geom::imss_core::Right> = Pose::from_centre(
-        Rotation3::from_euler_angles(-0.01, -0.07, 0.0),
-        Point3::new(0.15, 0.02, 0.01),
-    )
-    .expect("pose");
+    let l: Pose<stereo_geom::imss_core::Rig, stereo_geom::imss_core::Left> =
+        Pose::from_centre(Rotation3::from_euler_angles(0.02, 0.08, 0.01), Point3::new(-0.15, 0.0, 0.0)).expect("pose");
+    let r: Pose<stereo_geom::imss_core::Rig, stereo_geom::imss_core::Right> =
+        Pose::from_centre(Rotation3::from_euler_angles(-0.01, -0.07, 0.0), Point3::new(0.15, 0.02, 0.01))
+            .expect("pose");
     StereoPair::general(cam, cam, l, r).expect("pair")
 }
 
@@ -59,11 +54,7 @@ fn sensor_shifted_depth_formula_is_exact() {
     let (f, b, h) = (8e-3, 0.1, pair.sensor_shift());
     let mut rng = StdRng::seed_from_u64(3);
     for _ in 0..1000 {
-        let p = Point3::new(
-            rng.random_range(-0.2..0.2),
-            rng.random_range(-0.1..0.1),
-            rng.random_range(0.5..4.0),
-        );
+        let p = Point3::new(rng.random_range(-0.2..0.2), rng.random_range(-0.1..0.1), rng.random_range(0.5..4.0));
         let s = pair.project(&p).expect("finite").expect("in front");
         let d_sensor = (s.left.u - h) - (s.right.u + h);
         let z = f * b / (d_sensor + 2.0 * h);
@@ -77,11 +68,7 @@ fn dlt_forms_agree_with_each_other_and_with_pixels() {
     let (pl, pr) = pair.projection_matrices();
     let mut rng = StdRng::seed_from_u64(11);
     for _ in 0..500 {
-        let p = Point3::new(
-            rng.random_range(-0.3..0.3),
-            rng.random_range(-0.2..0.2),
-            rng.random_range(1.0..5.0),
-        );
+        let p = Point3::new(rng.random_range(-0.3..0.3), rng.random_range(-0.2..0.2), rng.random_range(1.0..5.0));
         let to_px = |m: &stereo_geom::nalgebra::Matrix3x4<f64>| {
             let h = m * p.to_homogeneous();
             Vector2::new(h.x / h.z, h.y / h.z)
@@ -89,10 +76,7 @@ fn dlt_forms_agree_with_each_other_and_with_pixels() {
         let (x1, x2) = (to_px(&pl), to_px(&pr));
         let a = triangulate_dlt(&pl, &pr, &x1, &x2).expect("point");
         let b = triangulate_dlt_svd(&pl, &pr, &x1, &x2).expect("point");
-        assert!(
-            (a - p).norm() < 1e-8 && (b - p).norm() < 1e-8,
-            "{a} {b} {p}"
-        );
+        assert!((a - p).norm() < 1e-8 && (b - p).norm() < 1e-8, "{a} {b} {p}");
         // Pixel projection agrees with the metric image coordinates.
         let s = pair.project(&p).expect("finite").expect("in front");
         let px = pair.left().to_pixel(s.left);
@@ -109,17 +93,10 @@ fn noisy_dlt_forms_are_equally_accurate() {
     let mut rng = StdRng::seed_from_u64(5);
     let (mut se_a, mut se_b) = (0.0, 0.0);
     for _ in 0..2000 {
-        let p = Point3::new(
-            rng.random_range(-0.3..0.3),
-            rng.random_range(-0.2..0.2),
-            rng.random_range(1.0..5.0),
-        );
+        let p = Point3::new(rng.random_range(-0.3..0.3), rng.random_range(-0.2..0.2), rng.random_range(1.0..5.0));
         let noisy = |m: &stereo_geom::nalgebra::Matrix3x4<f64>, rng: &mut StdRng| {
             let h = m * p.to_homogeneous();
-            Vector2::new(
-                h.x / h.z + rng.random_range(-0.5..0.5),
-                h.y / h.z + rng.random_range(-0.5..0.5),
-            )
+            Vector2::new(h.x / h.z + rng.random_range(-0.5..0.5), h.y / h.z + rng.random_range(-0.5..0.5))
         };
         let (x1, x2) = (noisy(&pl, &mut rng), noisy(&pr, &mut rng));
         se_a += (triangulate_dlt(&pl, &pr, &x1, &x2).expect("point") - p).norm_squared();

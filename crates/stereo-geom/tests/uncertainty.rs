@@ -22,16 +22,9 @@ fn parallel_depth_interval_is_the_plane_spacing() {
 #[test]
 fn analytic_and_bisected_intervals_agree() {
     for pair in [parallel(), unequal(), shifted(), convergent()] {
-        for q in [
-            Point3::new(0.0, 0.0, 1.5),
-            Point3::new(0.05, 0.02, 2.5),
-            Point3::new(-0.1, 0.0, 3.2),
-        ] {
+        for q in [Point3::new(0.0, 0.0, 1.5), Point3::new(0.05, 0.02, 2.5), Point3::new(-0.1, 0.0, 3.2)] {
             let a = pair.depth_interval(&q).expect("finite").expect("seen");
-            let n = pair
-                .depth_interval_numeric(&q)
-                .expect("finite")
-                .expect("seen");
+            let n = pair.depth_interval_numeric(&q).expect("finite").expect("seen");
             assert_relative_eq!(a.length, n.length, max_relative = 1e-8);
         }
     }
@@ -42,15 +35,8 @@ fn depth_std_matches_the_closed_form() {
     let pair = parallel();
     let (f, b, p) = (8e-3, 0.1, 6e-6);
     for z in [1.0, 2.0, 3.0, 4.0, 5.0] {
-        let sigma = pair
-            .depth_std(&Point3::new(0.0, 0.0, z))
-            .expect("finite")
-            .expect("in front");
-        assert_relative_eq!(
-            sigma,
-            z * z * p / (f * b * 6f64.sqrt()),
-            max_relative = 1e-12
-        );
+        let sigma = pair.depth_std(&Point3::new(0.0, 0.0, z)).expect("finite").expect("in front");
+        assert_relative_eq!(sigma, z * z * p / (f * b * 6f64.sqrt()), max_relative = 1e-12);
     }
 }
 
@@ -58,14 +44,8 @@ fn depth_std_matches_the_closed_form() {
 fn closed_form_jacobian_matches_central_differences() {
     for pair in [parallel(), unequal(), shifted()] {
         for q in [Point3::new(0.1, 0.05, 2.0), Point3::new(-0.2, -0.1, 1.1)] {
-            let a = pair
-                .triangulation_jacobian(&q)
-                .expect("finite")
-                .expect("in front");
-            let n = pair
-                .triangulation_jacobian_numeric(&q)
-                .expect("finite")
-                .expect("in front");
+            let a = pair.triangulation_jacobian(&q).expect("finite").expect("in front");
+            let n = pair.triangulation_jacobian_numeric(&q).expect("finite").expect("in front");
             assert_relative_eq!(a, n, epsilon = 1e-6 * a.amax(), max_relative = 1e-6);
         }
     }
@@ -83,19 +63,11 @@ fn quantisation_cell_spans_two_plane_spacings() {
         let n = px.disparity_label() as f64;
         let exact = f * b / p * (1.0 / (n - 1.0) - 1.0 / (n + 1.0));
         let zs = cell.vertices.map(|v| v.z);
-        let z_extent = zs.iter().copied().fold(f64::MIN, f64::max)
-            - zs.iter().copied().fold(f64::MAX, f64::min);
+        let z_extent = zs.iter().copied().fold(f64::MIN, f64::max) - zs.iter().copied().fold(f64::MAX, f64::min);
         assert_relative_eq!(z_extent, exact, max_relative = 1e-9);
-        assert_relative_eq!(
-            cell.depth_extent,
-            2.0 * p * z * z / (f * b),
-            max_relative = 0.1
-        );
+        assert_relative_eq!(cell.depth_extent, 2.0 * p * z * z / (f * b), max_relative = 0.1);
         assert_relative_eq!(cell.width, p * z / f, max_relative = 0.1);
-        let centroid = cell
-            .vertices
-            .iter()
-            .fold(Point3::origin(), |a, v| a + v.coords / 4.0);
+        let centroid = cell.vertices.iter().fold(Point3::origin(), |a, v| a + v.coords / 4.0);
         assert_eq!(pair.quantise(&centroid).expect("finite"), Some(px));
     }
 }
@@ -115,10 +87,7 @@ fn maps_mark_unseen_points() {
     let seen = map.values.iter().filter(|v| v.is_some()).count();
     assert!(seen > 10 && seen < 210, "{seen}");
     // At x = 0 every depth beyond the overlap start is seen, growing as Z².
-    let (a, b) = (
-        map.get(10, 0, 1).expect("seen"),
-        map.get(10, 0, 9).expect("seen"),
-    );
+    let (a, b) = (map.get(10, 0, 1).expect("seen"), map.get(10, 0, 9).expect("seen"));
     let (za, zb) = (map.z.value(1), map.z.value(9));
     assert_relative_eq!(b / a, (zb / za).powi(2), max_relative = 1e-9);
 }

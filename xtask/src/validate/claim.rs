@@ -54,14 +54,8 @@ impl Check {
     pub fn passes(&self, measured: f64) -> bool {
         measured.is_finite()
             && match *self {
-                Self::Absolute {
-                    reference,
-                    tolerance,
-                } => (measured - reference).abs() <= tolerance,
-                Self::Relative {
-                    reference,
-                    tolerance,
-                } => (measured - reference).abs() <= tolerance * reference.abs(),
+                Self::Absolute { reference, tolerance } => (measured - reference).abs() <= tolerance,
+                Self::Relative { reference, tolerance } => (measured - reference).abs() <= tolerance * reference.abs(),
                 Self::AtLeast(b) => measured >= b,
                 Self::AtMost(b) => measured <= b,
             }
@@ -69,14 +63,8 @@ impl Check {
 
     fn describe(&self) -> String {
         match *self {
-            Self::Absolute {
-                reference,
-                tolerance,
-            } => format!("{} ± {}", fmt(reference), fmt(tolerance)),
-            Self::Relative {
-                reference,
-                tolerance,
-            } => format!("{} ± {}%", fmt(reference), fmt(100.0 * tolerance)),
+            Self::Absolute { reference, tolerance } => format!("{} ± {}", fmt(reference), fmt(tolerance)),
+            Self::Relative { reference, tolerance } => format!("{} ± {}%", fmt(reference), fmt(100.0 * tolerance)),
             Self::AtLeast(b) => format!("≥ {}", fmt(b)),
             Self::AtMost(b) => format!("≤ {}", fmt(b)),
         }
@@ -88,10 +76,7 @@ pub(crate) fn fmt(x: f64) -> String {
     if x == 0.0 {
         "0".into()
     } else if (1e-3..1e5).contains(&x.abs()) {
-        format!("{:.4}", x)
-            .trim_end_matches('0')
-            .trim_end_matches('.')
-            .to_owned()
+        format!("{:.4}", x).trim_end_matches('0').trim_end_matches('.').to_owned()
     } else {
         format!("{x:.3e}")
     }
@@ -120,14 +105,7 @@ pub struct Claim {
 
 impl Claim {
     /// A claim judged by `check` on `measured`. `source` says where the reference comes from.
-    pub fn new(
-        id: &str,
-        paper: &str,
-        statement: &str,
-        source: &str,
-        check: Check,
-        measured: f64,
-    ) -> Self {
+    pub fn new(id: &str, paper: &str, statement: &str, source: &str, check: Check, measured: f64) -> Self {
         Self {
             id: id.to_owned(),
             paper: paper.to_owned(),
@@ -151,10 +129,7 @@ impl Claim {
 
     /// The criterion in words, for the table.
     pub fn criterion(&self) -> &str {
-        self.details
-            .get("criterion")
-            .and_then(Value::as_str)
-            .unwrap_or("")
+        self.details.get("criterion").and_then(Value::as_str).unwrap_or("")
     }
 }
 
@@ -164,34 +139,10 @@ mod tests {
 
     #[test]
     fn checks_judge_as_stated() {
-        assert!(
-            Check::Absolute {
-                reference: 1.0,
-                tolerance: 0.1
-            }
-            .passes(1.05)
-        );
-        assert!(
-            !Check::Absolute {
-                reference: 1.0,
-                tolerance: 0.1
-            }
-            .passes(1.2)
-        );
-        assert!(
-            Check::Relative {
-                reference: -2.0,
-                tolerance: 0.05
-            }
-            .passes(-2.09)
-        );
-        assert!(
-            !Check::Relative {
-                reference: -2.0,
-                tolerance: 0.05
-            }
-            .passes(-2.2)
-        );
+        assert!(Check::Absolute { reference: 1.0, tolerance: 0.1 }.passes(1.05));
+        assert!(!Check::Absolute { reference: 1.0, tolerance: 0.1 }.passes(1.2));
+        assert!(Check::Relative { reference: -2.0, tolerance: 0.05 }.passes(-2.09));
+        assert!(!Check::Relative { reference: -2.0, tolerance: 0.05 }.passes(-2.2));
         assert!(Check::AtLeast(1.8).passes(1.8) && !Check::AtLeast(1.8).passes(1.79));
         assert!(Check::AtMost(0.0).passes(0.0) && !Check::AtMost(0.0).passes(1e-300));
         assert!(!Check::AtMost(1.0).passes(f64::NAN));

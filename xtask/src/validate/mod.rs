@@ -54,9 +54,7 @@ impl Context {
     /// A deterministic seed for one named piece of work.
     pub fn seed_for(&self, name: &str) -> u64 {
         // FNV-1a over the name, mixed with the run seed.
-        let h = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-        });
+        let h = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3));
         h ^ self.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15)
     }
 
@@ -78,31 +76,20 @@ pub struct Group {
 }
 
 /// Every claim group, in report order.
-pub const GROUPS: &[Group] = &[Group {
-    prefix: "stereo",
-    title: "stereo geometry (Papers I, III, XIV)",
-    run: stereo::run,
-}];
+pub const GROUPS: &[Group] =
+    &[Group { prefix: "stereo", title: "stereo geometry (Papers I, III, XIV)", run: stereo::run }];
 
 /// Computes the claims selected by `only` into `dir` (plots) and returns the report.
 ///
 /// # Errors
 /// When a group fails to run (a bug, or a plot that cannot be written), not when a claim fails.
 pub fn compute(seed: u64, quick: bool, only: Option<&str>, dir: &Path) -> Result<Report> {
-    let mut ctx = Context {
-        seed,
-        quick,
-        dir: dir.to_owned(),
-        plots: Vec::new(),
-    };
-    let selected: Vec<&Group> = GROUPS
-        .iter()
-        .filter(|g| only.is_none_or(|o| o.starts_with(g.prefix) || g.prefix.starts_with(o)))
-        .collect();
+    let mut ctx = Context { seed, quick, dir: dir.to_owned(), plots: Vec::new() };
+    let selected: Vec<&Group> =
+        GROUPS.iter().filter(|g| only.is_none_or(|o| o.starts_with(g.prefix) || g.prefix.starts_with(o))).collect();
     let bar = ProgressBar::new(selected.len() as u64);
     bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let mut claims = Vec::new();
     for g in selected {
@@ -113,12 +100,7 @@ pub fn compute(seed: u64, quick: bool, only: Option<&str>, dir: &Path) -> Result
         bar.inc(1);
     }
     bar.finish_and_clear();
-    Ok(Report {
-        seed,
-        quick,
-        claims,
-        plots: ctx.plots,
-    })
+    Ok(Report { seed, quick, claims, plots: ctx.plots })
 }
 
 /// Runs `cargo xtask validate`: computes, prints the table, writes the report atomically.
@@ -127,14 +109,8 @@ pub fn compute(seed: u64, quick: bool, only: Option<&str>, dir: &Path) -> Result
 /// # Errors
 /// When the claims cannot be computed or the report cannot be written.
 pub fn run(args: &Args) -> Result<bool> {
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| crate::project_root().join("target").join("imss-report"));
-    let parent = out
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."));
+    let out = args.out.clone().unwrap_or_else(|| crate::project_root().join("target").join("imss-report"));
+    let parent = out.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
     std::fs::create_dir_all(&parent).with_context(|| format!("creating {}", parent.display()))?;
     // Build into a fresh sibling folder and swap it in only when complete, so a failed run
     // never leaves a half-written report.
@@ -155,11 +131,9 @@ pub fn run(args: &Args) -> Result<bool> {
         }
     };
     if out.exists() {
-        std::fs::remove_dir_all(&out)
-            .with_context(|| format!("removing the old {}", out.display()))?;
+        std::fs::remove_dir_all(&out).with_context(|| format!("removing the old {}", out.display()))?;
     }
-    std::fs::rename(&staging, &out)
-        .with_context(|| format!("moving the report to {}", out.display()))?;
+    std::fs::rename(&staging, &out).with_context(|| format!("moving the report to {}", out.display()))?;
     print!("{}", report.table());
     println!("report: {}", out.join("report.md").display());
     Ok(report.all_pass())

@@ -47,34 +47,18 @@ impl Report {
     /// The summary line, `validate: N passed, N failed`.
     pub fn summary(&self) -> String {
         let passed = self.claims.iter().filter(|c| c.pass).count();
-        format!(
-            "validate: {passed} passed, {} failed",
-            self.claims.len() - passed
-        )
+        format!("validate: {passed} passed, {} failed", self.claims.len() - passed)
     }
 
     /// The run's settings in words.
     pub fn settings(&self) -> String {
-        format!(
-            "seed {}, {} Monte Carlo sizes",
-            self.seed,
-            if self.quick { "quick" } else { "full" }
-        )
+        format!("seed {}, {} Monte Carlo sizes", self.seed, if self.quick { "quick" } else { "full" })
     }
 
     /// The console table.
     pub fn table(&self) -> String {
-        let w = self
-            .claims
-            .iter()
-            .map(|c| c.id.len())
-            .max()
-            .unwrap_or(5)
-            .max(5);
-        let mut s = format!(
-            "{:<w$}  {:<5}  {:>12}  {:<28}  {}\n",
-            "claim", "pass", "measured", "criterion", "paper"
-        );
+        let w = self.claims.iter().map(|c| c.id.len()).max().unwrap_or(5).max(5);
+        let mut s = format!("{:<w$}  {:<5}  {:>12}  {:<28}  {}\n", "claim", "pass", "measured", "criterion", "paper");
         for c in &self.claims {
             s += &format!(
                 "{:<w$}  {:<5}  {:>12}  {:<28}  {}\n",

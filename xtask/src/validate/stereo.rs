@@ -108,11 +108,7 @@ fn parallel(ctx: &mut Context) -> Result<Vec<Claim>> {
         while used < n {
             let z = z0 + rng.random_range(-w..w);
             let half = 0.4 * pair.common_fov_width(z)?;
-            let q = Point3::new(
-                rng.random_range(-half..half),
-                rng.random_range(-0.3..0.3) * z * 0.36,
-                z,
-            );
+            let q = Point3::new(rng.random_range(-half..half), rng.random_range(-0.3..0.3) * z * 0.36, z);
             let Some(px) = pair.quantise(&q)? else {
                 continue;
             };
@@ -129,7 +125,9 @@ fn parallel(ctx: &mut Context) -> Result<Vec<Claim>> {
             Claim::new(
                 &format!("stereo.parallel.rms_depth_{z0:.0}m"),
                 "I",
-                &format!("parallel pair at {z0} m: Monte Carlo RMS depth error of quantised triangulation is Z² p/(f b √6)"),
+                &format!(
+                    "parallel pair at {z0} m: Monte Carlo RMS depth error of quantised triangulation is Z² p/(f b √6)"
+                ),
                 "closed form σ_Z = Z² p/(f b √6)",
                 Check::Relative { reference: sigma, tolerance: 0.05 },
                 rms,
@@ -180,15 +178,9 @@ fn convergent() -> Result<Vec<Claim>> {
     let IsoDisparitySurface::Cylinder(c0) = pair.iso_disparity(0)? else {
         anyhow::bail!("a convergent pair's surfaces are cylinders")
     };
-    let e0 = c0
-        .ellipse()
-        .ok_or_else(|| anyhow::anyhow!("the zero-disparity conic is not an ellipse"))?;
+    let e0 = c0.ellipse().ok_or_else(|| anyhow::anyhow!("the zero-disparity conic is not an ellipse"))?;
     let through = [(-b / 2.0, 0.0), (b / 2.0, 0.0), (0.0, z0)].map(|(x, z)| c0.distance(x, z));
-    let worst = through
-        .iter()
-        .copied()
-        .fold(0.0, f64::max)
-        .max((e0.semi_axis_1 - e0.semi_axis_2).abs());
+    let worst = through.iter().copied().fold(0.0, f64::max).max((e0.semi_axis_1 - e0.semi_axis_2).abs());
     claims.push(
         Claim::new(
             "stereo.convergent.vieth_mueller",
@@ -212,9 +204,7 @@ fn convergent() -> Result<Vec<Claim>> {
         if c.ellipse().is_none() {
             not_ellipse += 1;
         }
-        worst = worst
-            .max(c.distance(-b / 2.0, 0.0))
-            .max(c.distance(b / 2.0, 0.0));
+        worst = worst.max(c.distance(-b / 2.0, 0.0)).max(c.distance(b / 2.0, 0.0));
     }
     let (boundary, count) = boundary_residual(&pair, 20.0)?;
     claims.push(
@@ -250,11 +240,7 @@ fn convergent() -> Result<Vec<Claim>> {
             let (mut lo, mut hi) = (za, zb);
             for _ in 0..60 {
                 let mid = 0.5 * (lo + hi);
-                if label(x, mid)? == Some(la) {
-                    lo = mid
-                } else {
-                    hi = mid
-                }
+                if label(x, mid)? == Some(la) { lo = mid } else { hi = mid }
             }
             let Some(l_hi) = label(x, hi)? else { continue };
             if (la - l_hi).abs() != 1 {
@@ -296,11 +282,7 @@ fn shifted(ctx: &mut Context) -> Result<Vec<Claim>> {
     let mut rng = StdRng::seed_from_u64(ctx.seed_for("stereo.shifted"));
     let (mut worst_z, mut worst_rows, mut n) = (0.0f64, 0.0f64, 0usize);
     while n < ctx.size(100_000, 10_000) {
-        let q = Point3::new(
-            rng.random_range(-0.5..0.5),
-            rng.random_range(-0.3..0.3),
-            rng.random_range(0.3..6.0),
-        );
+        let q = Point3::new(rng.random_range(-0.5..0.5), rng.random_range(-0.3..0.3), rng.random_range(0.3..6.0));
         let Some(s) = pair.project(&q)? else { continue };
         let d_sensor = (s.left.u - h) - (s.right.u + h);
         worst_z = worst_z.max((f * b / (d_sensor + 2.0 * h) / q.z - 1.0).abs());
@@ -338,11 +320,7 @@ fn shifted(ctx: &mut Context) -> Result<Vec<Claim>> {
     let w = cam.sensor_width();
     for z in depths {
         let (a, p) = (pair.common_fov_width(z)?, plain.common_fov_width(z)?);
-        let closed = if z <= z0 {
-            z * (w + 2.0 * h) / f - b
-        } else {
-            b + z * (w - 2.0 * h) / f
-        };
+        let closed = if z <= z0 { z * (w + 2.0 * h) / f - b } else { b + z * (w - 2.0 * h) / f };
         closed_diff = closed_diff.max((a - closed).abs());
         ratios.push(json!({"z_m": z, "sensor_shifted_m": a, "parallel_m": p, "ratio": a / p}));
     }
@@ -377,21 +355,12 @@ fn rectification(ctx: &mut Context) -> Result<Claim> {
     let n = ctx.size(40_000, 5_000);
     let mut rows = Vec::new();
     let mut worst = 0.0f64;
-    for (i, &(x0, y0, z0)) in [
-        (0.0, 0.0, 1.5),
-        (0.0, 0.0, 2.0),
-        (0.0, 0.0, 3.0),
-        (0.3, 0.2, 2.0),
-        (-0.4, 0.0, 2.5),
-    ]
-    .iter()
-    .enumerate()
+    for (i, &(x0, y0, z0)) in
+        [(0.0, 0.0, 1.5), (0.0, 0.0, 2.0), (0.0, 0.0, 3.0), (0.3, 0.2, 2.0), (-0.4, 0.0, 2.5)].iter().enumerate()
     {
         let mut rng = StdRng::seed_from_u64(ctx.seed_for(&format!("stereo.rect.{i}")));
         let centre = Point3::new(x0, y0, z0);
-        let cmp = rect
-            .depth_std_comparison(&centre)?
-            .ok_or_else(|| anyhow::anyhow!("centre not in front"))?;
+        let cmp = rect.depth_std_comparison(&centre)?.ok_or_else(|| anyhow::anyhow!("centre not in front"))?;
         let (mut se_o, mut se_r, mut used) = (0.0, 0.0, 0usize);
         while used < n {
             let q = centre
@@ -456,25 +425,16 @@ fn consistency(ctx: &mut Context) -> Result<Vec<Claim>> {
     let mut rng = StdRng::seed_from_u64(ctx.seed_for("stereo.consistency"));
     let (mut worst_tri, mut worst_interval, mut n) = (0.0f64, 0.0f64, 0usize);
     for _ in 0..ctx.size(20_000, 2_000) {
-        let q = Point3::new(
-            rng.random_range(-0.2..0.2),
-            rng.random_range(-0.1..0.1),
-            rng.random_range(0.8..5.0),
-        );
+        let q = Point3::new(rng.random_range(-0.2..0.2), rng.random_range(-0.1..0.1), rng.random_range(0.8..5.0));
         for pair in &pairs {
             let Some(s) = pair.project(&q)? else { continue };
-            for est in [
-                pair.triangulate(&s)?,
-                pair.triangulate_linear(&s)?,
-                pair.triangulate_midpoint(&s)?,
-            ]
-            .into_iter()
-            .flatten()
+            for est in [pair.triangulate(&s)?, pair.triangulate_linear(&s)?, pair.triangulate_midpoint(&s)?]
+                .into_iter()
+                .flatten()
             {
                 worst_tri = worst_tri.max((est - q).norm() / q.z);
             }
-            if let (Some(a), Some(b)) = (pair.depth_interval(&q)?, pair.depth_interval_numeric(&q)?)
-            {
+            if let (Some(a), Some(b)) = (pair.depth_interval(&q)?, pair.depth_interval_numeric(&q)?) {
                 worst_interval = worst_interval.max((a.length / b.length - 1.0).abs());
             }
             n += 1;
@@ -508,47 +468,27 @@ fn plot_iso_disparity(ctx: &mut Context) -> Result<()> {
     // Coarse pixels (64 × 60 µm, same sensor) so that individual surfaces can be seen.
     let coarse = Intrinsics::new(8e-3, 60e-6, 64, 48)?;
     let configs: [(&str, &str, StereoPair); 4] = [
-        (
-            "parallel",
-            "parallel, f_l = f_r",
-            StereoPair::parallel(coarse, 0.1)?,
-        ),
+        ("parallel", "parallel, f_l = f_r", StereoPair::parallel(coarse, 0.1)?),
         (
             "unequal",
             "parallel, f_l = 8 mm, f_r = 12 mm",
             StereoPair::parallel_unequal(coarse, Intrinsics::new(12e-3, 60e-6, 64, 48)?, 0.1)?,
         ),
-        (
-            "convergent",
-            "convergent, fixation 2 m, b = 0.3 m",
-            StereoPair::convergent_fixation(coarse, 0.3, 2.0)?,
-        ),
-        (
-            "shifted",
-            "sensor-shifted, Z0 = 2 m",
-            StereoPair::sensor_shifted_at(coarse, 0.1, 2.0)?,
-        ),
+        ("convergent", "convergent, fixation 2 m, b = 0.3 m", StereoPair::convergent_fixation(coarse, 0.3, 2.0)?),
+        ("shifted", "sensor-shifted, Z0 = 2 m", StereoPair::sensor_shifted_at(coarse, 0.1, 2.0)?),
     ];
     for (name, title, pair) in configs {
         let path = ctx.plot_path(&format!("stereo-iso-{name}.svg"));
         let root = SVGBackend::new(&path, (720, 640)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!("Quantised iso-disparity surfaces: {title} (64 px of 60 µm)"),
-                ("sans-serif", 16),
-            )
+            .caption(format!("Quantised iso-disparity surfaces: {title} (64 px of 60 µm)"), ("sans-serif", 16))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(50)
             .build_cartesian_2d(-1.2..1.2, 0.0..4.0)
             .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("X (m)")
-            .y_desc("Z (m)")
-            .draw()
-            .map_err(err)?;
+        chart.configure_mesh().x_desc("X (m)").y_desc("Z (m)").draw().map_err(err)?;
         let fov = pair.common_fov_polygon(4.0)?;
         chart
             .draw_series(std::iter::once(Polygon::new(
@@ -556,12 +496,7 @@ fn plot_iso_disparity(ctx: &mut Context) -> Result<()> {
                 RGBColor(200, 220, 240).mix(0.5),
             )))
             .map_err(err)?;
-        let inside = |x: f64, z: f64| {
-            pair.quantise(&Point3::new(x, 0.0, z))
-                .ok()
-                .flatten()
-                .is_some()
-        };
+        let inside = |x: f64, z: f64| pair.quantise(&Point3::new(x, 0.0, z)).ok().flatten().is_some();
         for k in -200..=200i64 {
             let Ok(surface) = pair.iso_disparity(k) else {
                 continue;
@@ -570,35 +505,21 @@ fn plot_iso_disparity(ctx: &mut Context) -> Result<()> {
             // Draw the visible runs only.
             let mut run: Vec<(f64, f64)> = Vec::new();
             let colour = if k == 0 { RED } else { BLUE };
-            for p in pts.iter().chain(
-                pts.first()
-                    .filter(|_| matches!(surface, IsoDisparitySurface::Cylinder(_))),
-            ) {
+            for p in pts.iter().chain(pts.first().filter(|_| matches!(surface, IsoDisparitySurface::Cylinder(_)))) {
                 if inside(p[0], p[1]) && p[1] <= 4.0 {
                     run.push((p[0], p[1]));
                 } else if !run.is_empty() {
                     chart
-                        .draw_series(LineSeries::new(
-                            std::mem::take(&mut run),
-                            colour.stroke_width(1),
-                        ))
+                        .draw_series(LineSeries::new(std::mem::take(&mut run), colour.stroke_width(1)))
                         .map_err(err)?;
                 }
             }
             if !run.is_empty() {
-                chart
-                    .draw_series(LineSeries::new(run, colour.stroke_width(1)))
-                    .map_err(err)?;
+                chart.draw_series(LineSeries::new(run, colour.stroke_width(1))).map_err(err)?;
             }
         }
         let centres = [pair.left_centre(), pair.right_centre()];
-        chart
-            .draw_series(
-                centres
-                    .iter()
-                    .map(|c| Circle::new((c.x, c.z), 4, BLACK.filled())),
-            )
-            .map_err(err)?;
+        chart.draw_series(centres.iter().map(|c| Circle::new((c.x, c.z), 4, BLACK.filled()))).map_err(err)?;
         root.present().map_err(err)?;
     }
     Ok(())
@@ -622,21 +543,13 @@ fn plot_floor_uncertainty(ctx: &mut Context) -> Result<()> {
     root.fill(&WHITE).map_err(err)?;
     let (left, right) = root.split_horizontally(640);
     let mut chart = ChartBuilder::on(&left)
-        .caption(
-            "σ_Z over the floor of a 5 × 5 m room (f 3.6 mm, 6 µm, b 0.2 m, pair at (2.5, 0))",
-            ("sans-serif", 14),
-        )
+        .caption("σ_Z over the floor of a 5 × 5 m room (f 3.6 mm, 6 µm, b 0.2 m, pair at (2.5, 0))", ("sans-serif", 14))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(50)
         .build_cartesian_2d(0.0..5.0, 0.0..5.0)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m), away from the wall")
-        .draw()
-        .map_err(err)?;
+    chart.configure_mesh().x_desc("x (m)").y_desc("y (m), away from the wall").draw().map_err(err)?;
     let mut cells = Vec::new();
     for iz in 0..n {
         for ix in 0..n {
@@ -646,18 +559,13 @@ fn plot_floor_uncertainty(ctx: &mut Context) -> Result<()> {
                 None => RGBColor(225, 225, 225),
             };
             cells.push(Rectangle::new(
-                [
-                    (x - step / 2.0, y - step / 2.0),
-                    (x + step / 2.0, y + step / 2.0),
-                ],
+                [(x - step / 2.0, y - step / 2.0), (x + step / 2.0, y + step / 2.0)],
                 colour.filled(),
             ));
         }
     }
     chart.draw_series(cells).map_err(err)?;
-    chart
-        .draw_series([(2.4, 0.0), (2.6, 0.0)].map(|p| Circle::new(p, 4, BLACK.filled())))
-        .map_err(err)?;
+    chart.draw_series([(2.4, 0.0), (2.6, 0.0)].map(|p| Circle::new(p, 4, BLACK.filled()))).map_err(err)?;
     colour_bar(&right, 0.0, hi, "σ_Z (mm)")?;
     root.present().map_err(err)?;
     Ok(())
@@ -667,41 +575,23 @@ fn plot_common_fov(ctx: &mut Context) -> Result<()> {
     let cam = camera()?;
     let pairs = [
         ("parallel", StereoPair::parallel(cam, 0.1)?),
-        (
-            "sensor-shifted, Z0 = 2 m",
-            StereoPair::sensor_shifted_at(cam, 0.1, 2.0)?,
-        ),
-        (
-            "convergent, fixation 2 m",
-            StereoPair::convergent_fixation(cam, 0.1, 2.0)?,
-        ),
+        ("sensor-shifted, Z0 = 2 m", StereoPair::sensor_shifted_at(cam, 0.1, 2.0)?),
+        ("convergent, fixation 2 m", StereoPair::convergent_fixation(cam, 0.1, 2.0)?),
     ];
     let path = ctx.plot_path("stereo-common-fov.svg");
     let root = SVGBackend::new(&path, (1100, 520)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let (a, b) = root.split_horizontally(550);
     let mut chart = ChartBuilder::on(&a)
-        .caption(
-            "Common field of view in the optical-axis plane (f 8 mm, 640 × 6 µm, b 0.1 m)",
-            ("sans-serif", 13),
-        )
+        .caption("Common field of view in the optical-axis plane (f 8 mm, 640 × 6 µm, b 0.1 m)", ("sans-serif", 13))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(50)
         .build_cartesian_2d(-1.5..1.5, 0.0..5.0)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("X (m)")
-        .y_desc("Z (m)")
-        .draw()
-        .map_err(err)?;
+    chart.configure_mesh().x_desc("X (m)").y_desc("Z (m)").draw().map_err(err)?;
     for (i, (name, pair)) in pairs.iter().enumerate() {
-        let poly: Vec<(f64, f64)> = pair
-            .common_fov_polygon(5.0)?
-            .iter()
-            .map(|p| (p[0], p[1]))
-            .collect();
+        let poly: Vec<(f64, f64)> = pair.common_fov_polygon(5.0)?.iter().map(|p| (p[0], p[1])).collect();
         let c = palette(i);
         let mut closed = poly.clone();
         closed.extend(poly.first().copied());
@@ -711,12 +601,7 @@ fn plot_common_fov(ctx: &mut Context) -> Result<()> {
             .label(*name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    chart.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).draw().map_err(err)?;
     let mut chart = ChartBuilder::on(&b)
         .caption("Common width against depth", ("sans-serif", 13))
         .margin(12)
@@ -724,12 +609,7 @@ fn plot_common_fov(ctx: &mut Context) -> Result<()> {
         .y_label_area_size(50)
         .build_cartesian_2d(0.0..5.0, 0.0..2.5)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("Z (m)")
-        .y_desc("width (m)")
-        .draw()
-        .map_err(err)?;
+    chart.configure_mesh().x_desc("Z (m)").y_desc("width (m)").draw().map_err(err)?;
     for (i, (name, pair)) in pairs.iter().enumerate() {
         let pts = (1..=250).map(|j| {
             let z = 0.02 * j as f64;
@@ -742,12 +622,7 @@ fn plot_common_fov(ctx: &mut Context) -> Result<()> {
             .label(*name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    chart.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).draw().map_err(err)?;
     root.present().map_err(err)?;
     Ok(())
 }
