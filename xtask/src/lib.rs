@@ -2,6 +2,7 @@
 //! workspace tests (`tests/`) can run claims directly.
 
 pub mod plot;
+pub mod track;
 pub mod validate;
 
 use std::path::PathBuf;

@@ -20,12 +20,15 @@ struct Cli {
 enum Task {
     /// Reproduce every validation claim; write report.json, report.md and SVG plots.
     Validate(xtask::validate::Args),
+    /// Run the GM-PHD tracker on a scenario file; write estimates, labels and OSPA/GOSPA.
+    Track(xtask::track::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.task {
         Task::Validate(args) => xtask::validate::run(&args),
+        Task::Track(args) => xtask::track::run(&args).map(|()| true),
     };
     match outcome {
         Ok(true) => ExitCode::SUCCESS,

@@ -1,0 +1,41 @@
+//! Gaussian components with labels, and the estimates extracted from them.
+
+use imss_core::nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+
+/// A track label: the identity a component (and the target it follows) carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct Label(pub u64);
+
+/// One weighted, labelled Gaussian of the intensity `$v(x) = \sum_i w_i \mathcal N(x; m_i, P_i)$`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Component<const S: usize> {
+    /// Weight `$w_i$` (the expected number of targets it represents).
+    pub weight: f64,
+    /// Mean `$m_i$`.
+    pub mean: SVector<f64, S>,
+    /// Covariance `$P_i$`, symmetric positive definite.
+    pub cov: SMatrix<f64, S, S>,
+    /// The label it carries.
+    pub label: Label,
+    /// The label of a second target it stands for once its weight rounds to two or more.
+    pub twin: Option<Label>,
+    /// A birth term of this scan not yet detected by any sensor.
+    pub(crate) undetected_birth: bool,
+}
+
+/// A target estimate extracted from the intensity.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Estimate<const S: usize> {
+    /// The track label.
+    pub label: Label,
+    /// The state estimate.
+    pub mean: SVector<f64, S>,
+    /// Its covariance.
+    pub cov: SMatrix<f64, S, S>,
+    /// The weight of the component it came from.
+    pub weight: f64,
+    /// Whether the track is confirmed (its label extracted at least
+    /// [`crate::GmPhdConfig::confirm`] times); a tentative estimate may be clutter.
+    pub confirmed: bool,
+}

@@ -1,0 +1,498 @@
+//! The labelled GM-PHD recursion: predict, update (one or several sensors), reduce, extract.
+#![allow(non_snake_case)]
+
+use std::collections::BTreeSet;
+
+use imss_core::nalgebra::{SMatrix, SVector};
+use imss_core::{Gaussian, MeasurementModel, MotionModel, check};
+
+use crate::component::{Component, Estimate, Label};
+use crate::error::{Error, Result};
+use crate::params::GmPhdConfig;
+use crate::sensor::Sensor;
+
+/// What one sensor update found, for measurement-driven birth and diagnostics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UpdateReport {
+    /// Per measurement, the share `$\sum_j w_j(z)$` explained by components that were not
+    /// birth terms of this scan (in `[0, 1]`; low values mark measurements of new targets).
+    pub explained: Vec<f64>,
+    /// Component–measurement pairs that passed the gate.
+    pub gated_pairs: usize,
+}
+
+/// A lost track whose label may be given back.
+#[derive(Debug, Clone)]
+struct LostTrack<const S: usize> {
+    label: Label,
+    mean: SVector<f64, S>,
+    cov: SMatrix<f64, S, S>,
+    age: usize,
+}
+
+/// A labelled Gaussian-mixture PHD filter over `S`-dimensional states.
+///
+/// The recursion per scan is [`GmPhd::predict`] (or [`GmPhd::predict_to`]), one
+/// [`GmPhd::update`] per sensor (the iterated-corrector multi-sensor PHD), [`GmPhd::reduce`]
+/// and [`GmPhd::extract`]; [`GmPhd::step`] does all four for one sensor.
+///
+/// # Example
+/// ```
+/// use gmphd::{Clutter, ConstantVelocity, GmPhd, GmPhdParams, ProcessNoise, Sensor};
+/// use gmphd::imss_core::{Gaussian, LinearMeasurement, SensorId};
+/// use gmphd::nalgebra::{Matrix2, Matrix2x4, Matrix4, Vector2, Vector4};
+///
+/// let motion = ConstantVelocity::<4>::new(ProcessNoise::DiscreteAcceleration(1.0))?;
+/// let birth = vec![(0.1, Gaussian::new(Vector4::zeros(), Matrix4::from_diagonal(&Vector4::new(100.0, 4.0, 100.0, 4.0)))?)];
+/// let mut filter = GmPhd::new(GmPhdParams::default().check()?, motion, birth)?;
+/// let h = Matrix2x4::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+/// let camera = Sensor::new(
+///     SensorId(0),
+///     LinearMeasurement::new(h, Matrix2::identity())?,
+///     0.95,
+///     Clutter::uniform(2.0, Vector2::new(-50.0, -50.0), Vector2::new(50.0, 50.0))?,
+/// )?;
+/// for k in 0..20 {
+///     let t = k as f64;
+///     let z = vec![Vector2::new(1.0 * t, 0.5 * t)]; // one target moving at (1, 0.5) m/s
+///     let estimates = filter.step(t, &camera, &z)?;
+///     if k > 3 {
+///         assert_eq!(estimates.len(), 1);
+///     }
+/// }
+/// # Ok::<(), gmphd::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct GmPhd<const S: usize, T> {
+    cfg: GmPhdConfig,
+    motion: T,
+    birth: Vec<(f64, Gaussian<S>)>,
+    pending: Vec<(f64, Gaussian<S>)>,
+    components: Vec<Component<S>>,
+    next_label: u64,
+    time: Option<f64>,
+    last_dt: f64,
+    extracted: BTreeSet<Label>,
+    last_estimates: Vec<Estimate<S>>,
+    lost: Vec<LostTrack<S>>,
+    hits: std::collections::BTreeMap<Label, usize>,
+}
+
+impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
+    /// A filter with static birth terms `(weight, Gaussian)` added at every scan.
+    ///
+    /// # Errors
+    /// [`Error::EmptyBirth`] with no birth terms unless measurement-driven birth is enabled; a
+    /// birth weight that is negative or non-finite.
+    pub fn new(cfg: GmPhdConfig, motion: T, birth: Vec<(f64, Gaussian<S>)>) -> Result<Self> {
+        if birth.is_empty() && !cfg.measurement_driven_birth {
+            return Err(Error::EmptyBirth);
+        }
+        for (w, _) in &birth {
+            check::non_negative("birth.weight", *w)?;
+        }
+        Ok(Self {
+            cfg,
+            motion,
+            birth,
+            pending: Vec::new(),
+            components: Vec::new(),
+            next_label: 0,
+            time: None,
+            last_dt: 0.0,
+            extracted: BTreeSet::new(),
+            last_estimates: Vec::new(),
+            lost: Vec::new(),
+            hits: std::collections::BTreeMap::new(),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &GmPhdConfig {
+        &self.cfg
+    }
+
+    /// The current components.
+    pub fn components(&self) -> &[Component<S>] {
+        &self.components
+    }
+
+    /// The expected number of targets, `$\hat N = \sum_i w_i$`.
+    pub fn cardinality(&self) -> f64 {
+        self.components.iter().map(|c| c.weight).sum()
+    }
+
+    /// The time of the last prediction, if any.
+    pub fn time(&self) -> Option<f64> {
+        self.time
+    }
+
+    fn fresh_label(&mut self) -> Label {
+        self.next_label += 1;
+        Label(self.next_label)
+    }
+
+    /// Adds birth terms for the next scan only (measurement-driven birth).
+    ///
+    /// # Errors
+    /// A negative or non-finite weight.
+    pub fn add_births(&mut self, births: impl IntoIterator<Item = (f64, Gaussian<S>)>) -> Result<()> {
+        for (w, g) in births {
+            check::non_negative("birth.weight", w)?;
+            self.pending.push((w, g));
+        }
+        Ok(())
+    }
+
+    /// Predicts to time `t`: `$w \leftarrow p_S w$`, `$m \leftarrow F m$`,
+    /// `$P \leftarrow F P F^\top + Q$`; then appends the birth terms with fresh labels. The first
+    /// call only sets the clock (and adds births).
+    ///
+    /// # Errors
+    /// [`imss_core::Error::NonMonotonicTime`] when `t` does not follow the previous time.
+    pub fn predict_to(&mut self, t: f64) -> Result<()> {
+        check::finite("t", t)?;
+        let dt = match self.time {
+            None => 0.0,
+            Some(prev) if t > prev => t - prev,
+            Some(prev) => {
+                return Err(imss_core::Error::NonMonotonicTime { field: "t", index: 0, earlier: prev, later: t }.into());
+            }
+        };
+        self.time = Some(t);
+        self.advance(dt);
+        Ok(())
+    }
+
+    /// Predicts by an interval `dt` (see [`GmPhd::predict_to`]).
+    ///
+    /// # Errors
+    /// A negative or non-finite `dt`.
+    pub fn predict(&mut self, dt: f64) -> Result<()> {
+        check::non_negative("dt", dt)?;
+        self.time = Some(self.time.unwrap_or(0.0) + dt);
+        self.advance(dt);
+        Ok(())
+    }
+
+    fn advance(&mut self, dt: f64) {
+        self.last_dt = dt;
+        if dt > 0.0 {
+            let (F, Q) = (self.motion.transition(dt), self.motion.process_noise(dt));
+            let ps = self.cfg.survival;
+            for c in &mut self.components {
+                c.weight *= ps;
+                c.mean = F * c.mean;
+                let P = F * c.cov * F.transpose() + Q;
+                c.cov = (P + P.transpose()) * 0.5;
+            }
+            for l in &mut self.lost {
+                l.mean = F * l.mean;
+                let P = F * l.cov * F.transpose() + Q;
+                l.cov = (P + P.transpose()) * 0.5;
+                l.age += 1;
+            }
+            for e in &mut self.last_estimates {
+                e.mean = F * e.mean;
+                let P = F * e.cov * F.transpose() + Q;
+                e.cov = (P + P.transpose()) * 0.5;
+            }
+            let memory = self.cfg.label_memory;
+            self.lost.retain(|l| l.age <= memory);
+        }
+        let births: Vec<(f64, Gaussian<S>)> = self.birth.iter().cloned().chain(self.pending.drain(..)).collect();
+        for (w, g) in births {
+            let label = self.fresh_label();
+            self.components.push(Component {
+                weight: w,
+                mean: *g.mean(),
+                cov: *g.cov(),
+                label,
+                twin: None,
+                undetected_birth: true,
+            });
+        }
+    }
+
+    /// The PHD update with one sensor's measurements (Vo & Ma 2006, Prop. 2), linearised at each
+    /// component for a nonlinear model, with the Joseph-form covariance update
+    /// `$P^+ = (I - KH) P (I - KH)^\top + K R K^\top$`:
+    /// ```math
+    /// w_j(z) = \frac{p_D w_j q_j(z)}{\kappa(z) + p_D \sum_l w_l q_l(z)},\qquad
+    /// q_j(z) = \mathcal N(z; h(m_j), H P_j H^\top + R).
+    /// ```
+    /// Call it once per sensor for a multi-sensor scan (the iterated corrector).
+    ///
+    /// # Errors
+    /// A non-finite measurement.
+    pub fn update<const M: usize, H: MeasurementModel<S, M>>(
+        &mut self,
+        sensor: &Sensor<S, M, H>,
+        measurements: &[SVector<f64, M>],
+    ) -> Result<UpdateReport> {
+        for z in measurements {
+            check::all_finite("measurement", z.iter())?;
+        }
+        let n_z = measurements.len();
+        // Measurements sorted on their first coordinate, for the spatial pre-gate.
+        let mut order: Vec<usize> = (0..n_z).collect();
+        order.sort_by(|&a, &b| measurements[a][0].total_cmp(&measurements[b][0]));
+        let sorted0: Vec<f64> = order.iter().map(|&i| measurements[i][0]).collect();
+
+        let log_norm_base = -0.5 * (M as f64) * (2.0 * core::f64::consts::PI).ln();
+        // Detection terms: (measurement, from a birth term of this scan, component).
+        let mut detected: Vec<(usize, bool, Component<S>)> = Vec::new();
+        let mut missed = Vec::with_capacity(self.components.len());
+        let mut gated_pairs = 0;
+        for c in &self.components {
+            let p_d = sensor.detection.at(&c.mean);
+            if p_d < 1.0 {
+                missed.push(Component { weight: c.weight * (1.0 - p_d), ..c.clone() });
+            }
+            if p_d == 0.0 || n_z == 0 {
+                continue;
+            }
+            let z_pred = sensor.model.predict_measurement(&c.mean);
+            let Hj = sensor.model.jacobian(&c.mean);
+            let R = sensor.model.noise(&c.mean);
+            let Sj = Hj * c.cov * Hj.transpose() + R;
+            let Sj = (Sj + Sj.transpose()) * 0.5;
+            let Some(chol) = Sj.cholesky() else { continue };
+            let K = c.cov * Hj.transpose() * chol.inverse();
+            let IKH = SMatrix::<f64, S, S>::identity() - K * Hj;
+            let P = IKH * c.cov * IKH.transpose() + K * R * K.transpose();
+            let P = (P + P.transpose()) * 0.5;
+            let log_det = 2.0 * chol.l_dirty().diagonal().iter().map(|d| d.ln()).sum::<f64>();
+            let log_norm = log_norm_base - 0.5 * log_det;
+            let (lo, hi) = match self.cfg.gate {
+                Some(g) => {
+                    let half = (g * Sj[(0, 0)]).sqrt();
+                    (
+                        sorted0.partition_point(|v| *v < z_pred[0] - half),
+                        sorted0.partition_point(|v| *v <= z_pred[0] + half),
+                    )
+                }
+                None => (0, n_z),
+            };
+            for &zi in &order[lo..hi] {
+                let nu = measurements[zi] - z_pred;
+                let d2 = nu.dot(&chol.solve(&nu));
+                if self.cfg.gate.is_some_and(|g| d2 > g) {
+                    continue;
+                }
+                gated_pairs += 1;
+                let weight = p_d * c.weight * (log_norm - 0.5 * d2).exp();
+                let term = Component { weight, mean: c.mean + K * nu, cov: P, undetected_birth: false, ..c.clone() };
+                detected.push((zi, c.undetected_birth, term));
+            }
+        }
+        // Normalise per measurement.
+        let mut denom: Vec<f64> = measurements.iter().map(|z| sensor.clutter.intensity(z)).collect();
+        for (zi, _, d) in &detected {
+            denom[*zi] += d.weight;
+        }
+        let mut explained = vec![0.0; n_z];
+        for (zi, from_birth, d) in &mut detected {
+            d.weight = if denom[*zi] > 0.0 { d.weight / denom[*zi] } else { 0.0 };
+            if !*from_birth {
+                explained[*zi] += d.weight;
+            }
+        }
+        missed.extend(detected.into_iter().map(|(_, _, d)| d).filter(|d| d.weight > 0.0 && d.weight.is_finite()));
+        self.components = missed;
+        Ok(UpdateReport { explained, gated_pairs })
+    }
+
+    /// Drops undetected birth terms (unless configured to keep them), prunes components below
+    /// `T`, merges those within `U` of the heaviest (the merged component keeps the heaviest
+    /// member's label), and keeps the `J_max` heaviest.
+    pub fn reduce(&mut self) {
+        let cfg = self.cfg;
+        let mut comps: Vec<Component<S>> = std::mem::take(&mut self.components)
+            .into_iter()
+            .filter(|c| cfg.keep_undetected_births || !c.undetected_birth)
+            .filter(|c| c.weight >= cfg.prune)
+            .collect();
+        for c in &mut comps {
+            c.undetected_birth = false;
+        }
+        comps.sort_by(|a, b| b.weight.total_cmp(&a.weight));
+        let inverses: Vec<Option<SMatrix<f64, S, S>>> =
+            comps.iter().map(|c| c.cov.cholesky().map(|ch| ch.inverse())).collect();
+        let mut used = vec![false; comps.len()];
+        let mut merged = Vec::new();
+        for j in 0..comps.len() {
+            if used[j] {
+                continue;
+            }
+            let lead = &comps[j];
+            let (mut w, mut wm) = (0.0, SVector::<f64, S>::zeros());
+            let mut members = Vec::new();
+            for i in j..comps.len() {
+                if used[i] {
+                    continue;
+                }
+                let d = comps[i].mean - lead.mean;
+                let close = i == j || inverses[i].is_some_and(|inv| d.dot(&(inv * d)) <= cfg.merge);
+                if close {
+                    used[i] = true;
+                    w += comps[i].weight;
+                    wm += comps[i].mean * comps[i].weight;
+                    members.push(i);
+                }
+            }
+            let mean = wm / w;
+            let mut cov = SMatrix::<f64, S, S>::zeros();
+            for &i in &members {
+                let d = mean - comps[i].mean;
+                cov += (comps[i].cov + d * d.transpose()) * comps[i].weight;
+            }
+            cov /= w;
+            let weight = cfg.max_merged_weight.map_or(w, |cap| w.min(cap));
+            // The merged-away label of another track rides along as the twin, so that both
+            // labels survive when two targets pass close to each other.
+            let twin = lead.twin.or_else(|| {
+                members
+                    .iter()
+                    .find(|&&i| comps[i].label != lead.label && comps[i].weight > cfg.extract)
+                    .map(|&i| comps[i].label)
+            });
+            merged.push(Component {
+                weight,
+                mean,
+                cov: (cov + cov.transpose()) * 0.5,
+                label: lead.label,
+                twin,
+                undetected_birth: false,
+            });
+        }
+        merged.truncate(cfg.cap);
+        self.components = merged;
+    }
+
+    /// Extracts estimates: every component heavier than the extraction threshold, repeated
+    /// `round(w)` times. Labels are made unique (of two components with one label the lighter
+    /// takes its twin or a fresh one); a label that was not extracted in the last scan takes
+    /// back the label of a longer-lived track lost in the last [`GmPhdConfig::label_memory`]
+    /// scans when it appears where that track was predicted (label-discontinuity handling);
+    /// and an estimate is `confirmed` once its label has been extracted
+    /// [`GmPhdConfig::confirm`] times.
+    pub fn extract(&mut self) -> Vec<Estimate<S>> {
+        let mut idx: Vec<usize> =
+            (0..self.components.len()).filter(|&i| self.components[i].weight > self.cfg.extract).collect();
+        idx.sort_by(|&a, &b| self.components[b].weight.total_cmp(&self.components[a].weight));
+        let mut seen = BTreeSet::new();
+        let mut split_off = BTreeSet::new();
+        for &i in &idx {
+            if !seen.insert(self.components[i].label) {
+                // A duplicate takes its twin label if free (two targets separating after a
+                // merge); otherwise it split off this scan (clutter near a track, or a new
+                // target beside it): it gets a fresh label and is reported only once it holds
+                // its own weight in a later scan.
+                let l = match self.components[i].twin {
+                    Some(t) if !seen.contains(&t) => t,
+                    _ => {
+                        split_off.insert(i);
+                        self.fresh_label()
+                    }
+                };
+                self.components[i].label = l;
+                self.components[i].twin = None;
+                seen.insert(l);
+            }
+        }
+        idx.retain(|i| !split_off.contains(i));
+        // Tracks extracted last scan and not now join the lost ones (already predicted to now).
+        for prev in std::mem::take(&mut self.last_estimates) {
+            if !seen.contains(&prev.label) && !self.lost.iter().any(|l| l.label == prev.label) {
+                self.lost.push(LostTrack { label: prev.label, mean: prev.mean, cov: prev.cov, age: 0 });
+            }
+        }
+        if self.cfg.label_memory > 0 {
+            for &i in &idx {
+                let c = &self.components[i];
+                let own = self.hits.get(&c.label).copied().unwrap_or(0);
+                // Only new, returning or tentative tracks may take an older label.
+                if self.extracted.contains(&c.label) && own >= self.cfg.confirm {
+                    continue;
+                }
+                let best = self
+                    .lost
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, l)| l.label != c.label && !seen.contains(&l.label))
+                    .filter(|(_, l)| {
+                        let h = self.hits.get(&l.label).copied().unwrap_or(0);
+                        h > own && h >= self.cfg.confirm
+                    })
+                    .filter_map(|(k, l)| {
+                        let d = c.mean - l.mean;
+                        let inv = (c.cov + l.cov).cholesky()?.inverse();
+                        let d2 = d.dot(&(inv * d));
+                        (d2 <= self.cfg.relabel_gate).then_some((k, d2))
+                    })
+                    .min_by(|a, b| a.1.total_cmp(&b.1));
+                if let Some((k, _)) = best {
+                    let old = self.lost.remove(k).label;
+                    let from = self.components[i].label;
+                    seen.remove(&from);
+                    seen.insert(old);
+                    let gained = self.hits.remove(&from).unwrap_or(0);
+                    *self.hits.entry(old).or_insert(0) += gained;
+                    self.components[i].label = old;
+                }
+            }
+        }
+        let mut out = Vec::new();
+        for &i in &idx {
+            let copies = (self.components[i].weight.round() as usize).max(1);
+            if copies >= 2 && self.components[i].twin.is_none() {
+                self.components[i].twin = Some(self.fresh_label());
+            }
+            let c = self.components[i].clone();
+            for k in 0..copies {
+                let label = match (k, c.twin) {
+                    (0, _) => c.label,
+                    (1, Some(t)) => t,
+                    _ => self.fresh_label(),
+                };
+                let hits = self.hits.entry(label).or_insert(0);
+                *hits += 1;
+                let confirmed = *hits >= self.cfg.confirm;
+                out.push(Estimate { label, mean: c.mean, cov: c.cov, weight: c.weight, confirmed });
+            }
+        }
+        // Returning tracks are no longer lost.
+        let now: BTreeSet<Label> = out.iter().map(|e| e.label).collect();
+        self.lost.retain(|l| !now.contains(&l.label));
+        // Forget the history of labels that no component or lost track carries any more.
+        let alive: BTreeSet<Label> = self
+            .components
+            .iter()
+            .flat_map(|c| [Some(c.label), c.twin])
+            .flatten()
+            .chain(self.lost.iter().map(|l| l.label))
+            .collect();
+        self.hits.retain(|l, _| alive.contains(l));
+        self.extracted = now;
+        self.last_estimates.clone_from(&out);
+        out
+    }
+
+    /// One scan with one sensor: [`GmPhd::predict_to`] `t`, [`GmPhd::update`],
+    /// [`GmPhd::reduce`], [`GmPhd::extract`].
+    ///
+    /// # Errors
+    /// As [`GmPhd::predict_to`] and [`GmPhd::update`].
+    pub fn step<const M: usize, H: MeasurementModel<S, M>>(
+        &mut self,
+        t: f64,
+        sensor: &Sensor<S, M, H>,
+        measurements: &[SVector<f64, M>],
+    ) -> Result<Vec<Estimate<S>>> {
+        self.predict_to(t)?;
+        self.update(sensor, measurements)?;
+        self.reduce();
+        Ok(self.extract())
+    }
+}

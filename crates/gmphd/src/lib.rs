@@ -1,0 +1,75 @@
+//! A labelled Gaussian-mixture PHD multi-target tracker.
+//!
+//! The probability hypothesis density (PHD) filter propagates the first moment (intensity) of
+//! the multi-target posterior. With linear-Gaussian models it is a weighted sum of Gaussians
+//! (Vo & Ma 2006, Prop. 2):
+//! ```math
+//! v_{k|k}(x) = (1 - p_D)\,v_{k|k-1}(x)
+//!   + \sum_{z \in Z_k} \sum_j \frac{p_D\,w_j\,q_j(z)}{\kappa(z) + p_D \sum_l w_l q_l(z)}\,
+//!     \mathcal N(x; m_{j}(z), P_{j}),
+//! ```
+//! followed by pruning, merging and capping of the components and extraction of the states.
+//! Every component carries a [`Label`] (Paper VII, after Clark, Panta & Vo): birth terms get
+//! fresh labels, updated and predicted components keep their parent's, a merge keeps the
+//! heaviest member's, duplicates at extraction are split, and a label lost for a few scans is
+//! given back when a new estimate appears where the lost track was predicted.
+//!
+//! | concept | items |
+//! | --- | --- |
+//! | filter | [`GmPhd`], [`GmPhdParams`], [`GmPhdConfig`], [`UpdateReport`] |
+//! | components and output | [`Component`], [`Estimate`], [`Label`] |
+//! | models | [`ConstantVelocity`], [`ProcessNoise`], [`LinearMotion`], [`Sensor`], [`DetectionProbability`], [`Clutter`] |
+//! | metrics | [`ospa`], [`gospa`], [`ospa2`], [`label_statistics`], [`assign`] |
+//! | test signal | [`CircularScenario`], [`CircularTarget`] (Paper VII) |
+//! | files | [`ScenarioFile`] (the Vo–Ma JSON layout) |
+//!
+//! Notation: `S` is the state size, `M` the measurement size; `F`, `Q`, `H`, `R` as in the
+//! Kalman literature. The state order of [`ConstantVelocity`] is `$[x, \dot x, y, \dot y, z, \dot z]$`.
+//!
+//! # Where we depart from Vo & Ma
+//! - Birth terms are added for the current scan and not predicted (Stone Soup's and Vo's
+//!   toolbox's convention); undetected birth terms are dropped unless
+//!   [`GmPhdConfig::keep_undetected_births`].
+//! - Covariances are updated in Joseph form and symmetrised, so they stay positive definite.
+//! - Gating (optional) uses a sorted first-coordinate pre-gate before the Mahalanobis test.
+//! - A nonlinear [`imss_core::MeasurementModel`] is linearised at each component (extended
+//!   update); a state-dependent `$p_D$` is evaluated at each component's mean.
+//!
+//! # References
+//! - B.-N. Vo, W.-K. Ma, "The Gaussian Mixture Probability Hypothesis Density Filter", IEEE
+//!   Trans. Signal Processing 54(11), 2006.
+//! - D. Clark, K. Panta, B.-N. Vo, "The GM-PHD filter multiple target tracker", FUSION 2006.
+//! - D. Schuhmacher, B.-T. Vo, B.-N. Vo, "A consistent metric for performance evaluation of
+//!   multi-object filters", IEEE TSP 56(8), 2008 (OSPA).
+//! - A. S. Rahmathullah, Á. F. García-Fernández, L. Svensson, "Generalized optimal
+//!   sub-pattern assignment metric", FUSION 2017 (GOSPA).
+//! - M. Beard, B.-T. Vo, B.-N. Vo, "OSPA⁽²⁾: using the OSPA metric to evaluate multi-target
+//!   tracking performance", ICCAIS 2017.
+//! - J. Chen, thesis (BTH 2011), Paper VII: GM-PHD with a stereo camera and the circular test.
+#![deny(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub use crate::{
+    circular::{CircularRun, CircularScenario, CircularTarget},
+    component::{Component, Estimate, Label},
+    error::{Error, Result},
+    filter::{GmPhd, UpdateReport},
+    metrics::assignment::assign,
+    metrics::ospa::{Gospa, Ospa, gospa, ospa},
+    metrics::tracks::{LabelStats, TrackPoint, label_statistics, ospa2},
+    motion::{ConstantVelocity, LinearMotion, ProcessNoise},
+    params::{GmPhdConfig, GmPhdParams},
+    scenario::{ScenarioFile, TrackOutput},
+    sensor::{Clutter, DetectionProbability, ScalarFn, Sensor},
+};
+pub use imss_core::{self, nalgebra};
+
+mod circular;
+mod component;
+mod error;
+mod filter;
+mod metrics;
+mod motion;
+mod params;
+pub mod scenario;
+mod sensor;

@@ -1,0 +1,384 @@
+//! Scenario files: a linear-Gaussian model with per-scan measurements (and optional truth),
+//! in the JSON layout of the Vo–Ma benchmark, and running the filter on them.
+//!
+//! ```text
+//! {"model": {"dim_x", "dim_z", "dt", "F", "Q", "H", "R", "p_d", "p_s", "clutter_rate",
+//!            "clutter_region": [[lo, hi], ...], "birth": [{"w", "m", "P"}],
+//!            "filter": {"prune", "merge", "max_components", "gate_sq_mahalanobis", "extract_w"},
+//!            "ospa": {"c", "p", "position_idx"}},
+//!  "steps": [{"k", "t", "truth": [{"id", "x"}], "measurements": [{"z"}]}]}
+//! ```
+//! Supported dimensions (`dim_x`, `dim_z`): (2, 1), (4, 2), (6, 3), (2, 2), (3, 3).
+
+use std::time::Instant;
+
+use imss_core::nalgebra::{SMatrix, SVector};
+use imss_core::{Gaussian, LinearMeasurement, SensorId, check};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::filter::GmPhd;
+use crate::metrics::ospa::{gospa, ospa};
+use crate::motion::LinearMotion;
+use crate::params::GmPhdParams;
+use crate::sensor::{Clutter, Sensor};
+
+/// A scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioFile {
+    /// The model block.
+    pub model: ModelSpec,
+    /// The scans.
+    pub steps: Vec<StepSpec>,
+}
+
+/// The model block of a scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(non_snake_case, missing_docs)]
+pub struct ModelSpec {
+    #[serde(default)]
+    pub name: Option<String>,
+    pub dim_x: usize,
+    pub dim_z: usize,
+    pub dt: f64,
+    pub F: Vec<Vec<f64>>,
+    pub Q: Vec<Vec<f64>>,
+    pub H: Vec<Vec<f64>>,
+    pub R: Vec<Vec<f64>>,
+    pub p_d: f64,
+    pub p_s: f64,
+    pub clutter_rate: f64,
+    pub clutter_region: Vec<[f64; 2]>,
+    pub birth: Vec<BirthSpec>,
+    pub filter: FilterSpec,
+    #[serde(default)]
+    pub ospa: Option<OspaSpec>,
+}
+
+/// One static birth term.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(non_snake_case, missing_docs)]
+pub struct BirthSpec {
+    pub w: f64,
+    pub m: Vec<f64>,
+    pub P: Vec<Vec<f64>>,
+}
+
+/// Filter settings of a scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct FilterSpec {
+    pub prune: f64,
+    pub merge: f64,
+    pub max_components: usize,
+    #[serde(default)]
+    pub gate_sq_mahalanobis: Option<f64>,
+    pub extract_w: f64,
+}
+
+/// Metric settings: cut-off, order, and which state entries are the position.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct OspaSpec {
+    pub c: f64,
+    pub p: f64,
+    pub position_idx: Vec<usize>,
+}
+
+/// One scan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct StepSpec {
+    #[serde(default)]
+    pub k: Option<u64>,
+    pub t: f64,
+    #[serde(default)]
+    pub truth: Option<Vec<TruthSpec>>,
+    pub measurements: Vec<MeasurementSpec>,
+}
+
+/// A true state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct TruthSpec {
+    pub id: u64,
+    pub x: Vec<f64>,
+}
+
+/// A measurement (`src`, when present, is for analysis and never read by the filter).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct MeasurementSpec {
+    pub z: Vec<f64>,
+    #[serde(default)]
+    pub src: Option<i64>,
+}
+
+/// The filter's output on a scenario, per scan and in summary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrackOutput {
+    /// Per scan.
+    pub steps: Vec<TrackStep>,
+    /// Over the run.
+    pub summary: TrackSummary,
+}
+
+/// One scan of [`TrackOutput`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct TrackStep {
+    pub k: u64,
+    pub t: f64,
+    pub estimates: Vec<EstimateOut>,
+    pub ospa: Option<f64>,
+    pub gospa: Option<f64>,
+}
+
+/// One estimate of [`TrackStep`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct EstimateOut {
+    pub label: u64,
+    pub x: Vec<f64>,
+    pub w: f64,
+    pub confirmed: bool,
+}
+
+/// Summary of [`TrackOutput`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct TrackSummary {
+    pub ospa_mean: Option<f64>,
+    pub gospa_mean: Option<f64>,
+    /// Distinct labels extracted over the run.
+    pub labels: usize,
+    /// Wall time of the filter loop per scan (seconds), metrics excluded.
+    pub seconds_per_step: f64,
+}
+
+impl ScenarioFile {
+    /// Parses and validates a scenario.
+    ///
+    /// # Errors
+    /// [`Error::Scenario`] for malformed JSON, missing fields or wrong types, naming the field's
+    /// path (`model.dim_x`), and the
+    /// errors of [`ScenarioFile::validate`].
+    pub fn from_json(text: &str) -> Result<Self> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let s: Self = serde_path_to_error::deserialize(de)
+            .map_err(|e| Error::Scenario(format!("{}: {}", e.path(), e.inner())))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Checks every field: probabilities, rates, dimensions, time order.
+    ///
+    /// # Errors
+    /// The first bad field, by name.
+    pub fn validate(&self) -> Result<()> {
+        let m = &self.model;
+        check::probability("model.p_d", m.p_d)?;
+        check::probability("model.p_s", m.p_s)?;
+        check::non_negative("model.clutter_rate", m.clutter_rate)?;
+        check::positive("model.dt", m.dt)?;
+        let dims = |field: &'static str, rows: &Vec<Vec<f64>>, r: usize, c: usize| -> Result<()> {
+            if rows.len() != r {
+                return Err(imss_core::Error::DimensionMismatch { field, expected: r, found: rows.len() }.into());
+            }
+            for row in rows {
+                if row.len() != c {
+                    return Err(imss_core::Error::DimensionMismatch { field, expected: c, found: row.len() }.into());
+                }
+                check::all_finite(field, row.iter())?;
+            }
+            Ok(())
+        };
+        dims("model.F", &m.F, m.dim_x, m.dim_x)?;
+        dims("model.Q", &m.Q, m.dim_x, m.dim_x)?;
+        dims("model.H", &m.H, m.dim_z, m.dim_x)?;
+        dims("model.R", &m.R, m.dim_z, m.dim_z)?;
+        if m.clutter_region.len() != m.dim_z {
+            return Err(imss_core::Error::DimensionMismatch {
+                field: "model.clutter_region",
+                expected: m.dim_z,
+                found: m.clutter_region.len(),
+            }
+            .into());
+        }
+        if m.birth.is_empty() {
+            return Err(Error::EmptyBirth);
+        }
+        for b in &m.birth {
+            check::non_negative("model.birth.w", b.w)?;
+            if b.m.len() != m.dim_x {
+                return Err(imss_core::Error::DimensionMismatch {
+                    field: "model.birth.m",
+                    expected: m.dim_x,
+                    found: b.m.len(),
+                }
+                .into());
+            }
+            dims("model.birth.P", &b.P, m.dim_x, m.dim_x)?;
+        }
+        if let Some(o) = &m.ospa {
+            check::positive("model.ospa.c", o.c)?;
+            check::in_range("model.ospa.p", o.p, 1.0, f64::MAX)?;
+            if let Some(&bad) = o.position_idx.iter().find(|&&i| i >= m.dim_x) {
+                return Err(imss_core::Error::OutOfRange {
+                    field: "model.ospa.position_idx",
+                    value: bad as f64,
+                    min: 0.0,
+                    max: (m.dim_x - 1) as f64,
+                }
+                .into());
+            }
+        }
+        for (k, s) in self.steps.iter().enumerate() {
+            check::finite("steps.t", s.t)?;
+            if k > 0 && s.t <= self.steps[k - 1].t {
+                return Err(imss_core::Error::NonMonotonicTime {
+                    field: "steps.t",
+                    index: k,
+                    earlier: self.steps[k - 1].t,
+                    later: s.t,
+                }
+                .into());
+            }
+            for z in &s.measurements {
+                if z.z.len() != m.dim_z {
+                    return Err(imss_core::Error::DimensionMismatch {
+                        field: "steps.measurements.z",
+                        expected: m.dim_z,
+                        found: z.z.len(),
+                    }
+                    .into());
+                }
+                check::all_finite("steps.measurements.z", z.z.iter())?;
+            }
+            for t in s.truth.iter().flatten() {
+                if t.x.len() != m.dim_x {
+                    return Err(imss_core::Error::DimensionMismatch {
+                        field: "steps.truth.x",
+                        expected: m.dim_x,
+                        found: t.x.len(),
+                    }
+                    .into());
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The filter parameters of the file (with this crate's defaults for what it does not set).
+    ///
+    /// # Errors
+    /// Invalid values.
+    pub fn params(&self) -> Result<GmPhdParams> {
+        let f = &self.model.filter;
+        let p = GmPhdParams::default()
+            .survival(self.model.p_s)
+            .prune(f.prune)
+            .merge(f.merge)
+            .cap(f.max_components)
+            .gate(f.gate_sq_mahalanobis)
+            .extract(f.extract_w);
+        p.check()?;
+        Ok(p)
+    }
+
+    /// Runs the filter over the scans with `params`, scoring against the truth when present.
+    ///
+    /// # Errors
+    /// [`Error::Scenario`] for unsupported dimensions; invalid model values.
+    pub fn run(&self, params: GmPhdParams) -> Result<TrackOutput> {
+        match (self.model.dim_x, self.model.dim_z) {
+            (2, 1) => self.run_dims::<2, 1>(params),
+            (4, 2) => self.run_dims::<4, 2>(params),
+            (6, 3) => self.run_dims::<6, 3>(params),
+            (2, 2) => self.run_dims::<2, 2>(params),
+            (3, 3) => self.run_dims::<3, 3>(params),
+            (x, z) => Err(Error::Scenario(format!("unsupported dimensions dim_x = {x}, dim_z = {z}"))),
+        }
+    }
+
+    fn run_dims<const S: usize, const M: usize>(&self, params: GmPhdParams) -> Result<TrackOutput> {
+        let m = &self.model;
+        let mat = |rows: &Vec<Vec<f64>>| SMatrix::<f64, S, S>::from_fn(|i, j| rows[i][j]);
+        let motion = LinearMotion::new(mat(&m.F), mat(&m.Q))?;
+        let h = SMatrix::<f64, M, S>::from_fn(|i, j| m.H[i][j]);
+        let r = SMatrix::<f64, M, M>::from_fn(|i, j| m.R[i][j]);
+        let lo = SVector::<f64, M>::from_fn(|i, _| m.clutter_region[i][0]);
+        let hi = SVector::<f64, M>::from_fn(|i, _| m.clutter_region[i][1]);
+        let sensor =
+            Sensor::new(SensorId(0), LinearMeasurement::new(h, r)?, m.p_d, Clutter::uniform(m.clutter_rate, lo, hi)?)?;
+        let birth = m
+            .birth
+            .iter()
+            .map(|b| Ok((b.w, Gaussian::new(SVector::<f64, S>::from_fn(|i, _| b.m[i]), mat(&b.P))?)))
+            .collect::<Result<Vec<_>>>()?;
+        let mut filter = GmPhd::new(params.check()?, motion, birth)?;
+        let zs: Vec<Vec<SVector<f64, M>>> = self
+            .steps
+            .iter()
+            .map(|s| s.measurements.iter().map(|z| SVector::from_fn(|i, _| z.z[i])).collect())
+            .collect();
+        let start = Instant::now();
+        let mut estimates = Vec::with_capacity(self.steps.len());
+        for (s, z) in self.steps.iter().zip(&zs) {
+            estimates.push(filter.step(s.t, &sensor, z)?);
+        }
+        let seconds_per_step = start.elapsed().as_secs_f64() / self.steps.len().max(1) as f64;
+        let pos = m.ospa.as_ref().map(|o| o.position_idx.clone()).unwrap_or_else(|| (0..S).collect());
+        let project = |x: &[f64]| -> SVector<f64, 3> {
+            let mut v = SVector::<f64, 3>::zeros();
+            for (k, &i) in pos.iter().take(3).enumerate() {
+                v[k] = x[i];
+            }
+            v
+        };
+        let mut labels = std::collections::BTreeSet::new();
+        let mut steps = Vec::with_capacity(self.steps.len());
+        let (mut sum_o, mut sum_g, mut n_scored) = (0.0, 0.0, 0usize);
+        for (k, (s, est)) in self.steps.iter().zip(&estimates).enumerate() {
+            labels.extend(est.iter().map(|e| e.label));
+            let (o, g) = match (&s.truth, &m.ospa) {
+                (Some(truth), Some(spec)) => {
+                    let x: Vec<_> = truth.iter().map(|t| project(&t.x)).collect();
+                    let y: Vec<_> = est.iter().map(|e| project(e.mean.as_slice())).collect();
+                    let o = ospa(&x, &y, spec.c, spec.p)?.total;
+                    let g = gospa(&x, &y, spec.c, spec.p)?.total;
+                    sum_o += o;
+                    sum_g += g;
+                    n_scored += 1;
+                    (Some(o), Some(g))
+                }
+                _ => (None, None),
+            };
+            steps.push(TrackStep {
+                k: s.k.unwrap_or(k as u64 + 1),
+                t: s.t,
+                estimates: est
+                    .iter()
+                    .map(|e| EstimateOut {
+                        label: e.label.0,
+                        x: e.mean.iter().copied().collect(),
+                        w: e.weight,
+                        confirmed: e.confirmed,
+                    })
+                    .collect(),
+                ospa: o,
+                gospa: g,
+            });
+        }
+        let mean = |s: f64| (n_scored > 0).then(|| s / n_scored as f64);
+        Ok(TrackOutput {
+            steps,
+            summary: TrackSummary {
+                ospa_mean: mean(sum_o),
+                gospa_mean: mean(sum_g),
+                labels: labels.len(),
+                seconds_per_step,
+            },
+        })
+    }
+}

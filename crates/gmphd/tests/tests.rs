@@ -1,0 +1,375 @@
+//! Integration tests of `gmphd`: closed forms, invariants, metrics and bad input.
+#![allow(non_snake_case)]
+
+use approx::assert_relative_eq;
+use gmphd::imss_core::{Gaussian, LinearMeasurement, MeasurementModel, SensorId};
+use gmphd::nalgebra::{Matrix2, Matrix2x4, Matrix4, SMatrix, SVector, Vector2, Vector4};
+use gmphd::*;
+use proptest::prelude::*;
+
+fn h2() -> Matrix2x4<f64> {
+    Matrix2x4::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)
+}
+
+fn sensor(p_d: f64, clutter: f64, r: f64) -> Sensor<4, 2, LinearMeasurement<4, 2>> {
+    Sensor::new(
+        SensorId(0),
+        LinearMeasurement::new(h2(), Matrix2::identity() * r).expect("valid"),
+        p_d,
+        Clutter::uniform(clutter, Vector2::new(-100.0, -100.0), Vector2::new(100.0, 100.0)).expect("valid"),
+    )
+    .expect("valid")
+}
+
+fn birth() -> Vec<(f64, Gaussian<4>)> {
+    vec![(
+        0.1,
+        Gaussian::new(Vector4::zeros(), Matrix4::from_diagonal(&Vector4::new(100.0, 10.0, 100.0, 10.0)))
+            .expect("valid"),
+    )]
+}
+
+fn filter() -> GmPhd<4, ConstantVelocity<4>> {
+    let motion = ConstantVelocity::new(ProcessNoise::DiscreteAcceleration(0.5)).expect("valid");
+    GmPhd::new(GmPhdParams::default().check().expect("valid"), motion, birth()).expect("valid")
+}
+
+mod bad_input {
+    use super::*;
+
+    #[test]
+    fn probabilities_and_thresholds_are_checked() {
+        assert!(GmPhdParams::default().survival(-0.1).check().is_err());
+        assert!(GmPhdParams::default().survival(f64::NAN).check().is_err());
+        assert!(GmPhdParams::default().prune(2.0).check().is_err());
+        assert!(GmPhdParams::default().merge(-1.0).check().is_err());
+        assert!(GmPhdParams::default().cap(0).check().is_err());
+        assert!(GmPhdParams::default().gate(Some(0.0)).check().is_err());
+        assert!(GmPhdParams::default().confirm(0).check().is_err());
+        let m = LinearMeasurement::new(h2(), Matrix2::identity()).expect("valid");
+        let c = Clutter::uniform(1.0, Vector2::zeros(), Vector2::new(1.0, 1.0)).expect("valid");
+        assert!(Sensor::new(SensorId(0), m, 1.2, c.clone()).is_err());
+        assert!(Sensor::new(SensorId(0), m, -0.2, c).is_err());
+    }
+
+    #[test]
+    fn negative_clutter_and_bad_regions_are_rejected() {
+        assert!(Clutter::uniform(-1.0, Vector2::zeros(), Vector2::new(1.0, 1.0)).is_err());
+        assert!(Clutter::uniform(1.0, Vector2::zeros(), Vector2::new(1.0, 0.0)).is_err());
+        assert!(Clutter::uniform(f64::INFINITY, Vector2::zeros(), Vector2::new(1.0, 1.0)).is_err());
+    }
+
+    #[test]
+    fn covariances_must_be_spd() {
+        assert!(LinearMeasurement::new(h2(), Matrix2::new(1.0, 2.0, 2.0, 1.0)).is_err());
+        assert!(Gaussian::new(Vector4::zeros(), Matrix4::zeros()).is_err());
+        let bad_q = Matrix4::from_diagonal(&Vector4::new(1.0, -1.0, 1.0, 1.0));
+        assert!(LinearMotion::new(Matrix4::identity(), bad_q).is_err());
+        assert!(ConstantVelocity::<4>::new(ProcessNoise::DiscreteAcceleration(-1.0)).is_err());
+        assert!(ConstantVelocity::<3>::new(ProcessNoise::DiscreteAcceleration(1.0)).is_err(), "odd state size");
+    }
+
+    #[test]
+    fn empty_birth_is_an_error_unless_births_come_from_measurements() {
+        let motion = ConstantVelocity::<4>::new(ProcessNoise::DiscreteAcceleration(1.0)).expect("valid");
+        assert!(matches!(
+            GmPhd::new(GmPhdParams::default().check().expect("valid"), motion, vec![]),
+            Err(Error::EmptyBirth)
+        ));
+        let cfg = GmPhdParams::default().measurement_driven_birth(true).check().expect("valid");
+        assert!(GmPhd::new(cfg, motion, vec![]).is_ok());
+        let negative = vec![(-0.1, birth()[0].1)];
+        assert!(GmPhd::new(GmPhdParams::default().check().expect("valid"), motion, negative).is_err());
+    }
+
+    #[test]
+    fn time_must_increase_and_measurements_be_finite() {
+        let mut f = filter();
+        let s = sensor(0.9, 1.0, 1.0);
+        f.step(1.0, &s, &[]).expect("first scan");
+        assert!(matches!(f.step(1.0, &s, &[]), Err(Error::Core(gmphd::imss_core::Error::NonMonotonicTime { .. }))));
+        assert!(f.step(0.5, &s, &[]).is_err());
+        assert!(f.predict_to(f64::NAN).is_err());
+        assert!(f.predict(-1.0).is_err());
+        f.predict_to(2.0).expect("later");
+        assert!(f.update(&s, &[Vector2::new(f64::NAN, 0.0)]).is_err());
+    }
+
+    #[test]
+    fn scenario_files_name_the_bad_field() {
+        let good = include_str!("data/tiny-scenario.json");
+        let s = ScenarioFile::from_json(good).expect("valid");
+        assert_eq!(s.steps.len(), 3);
+        let cases = [
+            (good.replace("\"p_d\": 0.9", "\"p_d\": 1.9"), "model.p_d"),
+            (good.replace("\"clutter_rate\": 1.0", "\"clutter_rate\": -1.0"), "model.clutter_rate"),
+            (good.replace("\"t\": 2.0", "\"t\": 0.5"), "steps.t"),
+            (good.replace("\"z\": [1.0, 1.0]", "\"z\": [1.0]"), "steps.measurements.z"),
+            (good.replace("\"R\": [[1.0, 0.0], [0.0, 1.0]]", "\"R\": [[1.0, 0.0]]"), "model.R"),
+            (good.replace("\"p_s\": 0.99,", ""), "p_s"),
+            (good.replace("\"dim_x\": 4", "\"dim_x\": \"four\""), "dim_x"),
+        ];
+        for (text, field) in cases {
+            let err = ScenarioFile::from_json(&text).expect_err(field).to_string();
+            assert!(err.contains(field), "{field}: {err}");
+        }
+        let empty_birth = good.replace(
+            r#""birth": [{"w": 0.1, "m": [0, 0, 0, 0], "P": [[100, 0, 0, 0], [0, 10, 0, 0], [0, 0, 100, 0], [0, 0, 0, 10]]}]"#,
+            r#""birth": []"#,
+        );
+        assert!(matches!(ScenarioFile::from_json(&empty_birth), Err(Error::EmptyBirth)));
+        let bad_cov = good.replace("[0, 10, 0, 0], [0, 0, 100, 0]", "[0, -10, 0, 0], [0, 0, 100, 0]");
+        assert!(ScenarioFile::from_json(&bad_cov).expect("parses").run(s.params().expect("valid")).is_err());
+    }
+}
+
+mod filter {
+    use super::*;
+
+    #[test]
+    fn one_detection_without_clutter_is_a_kalman_update() {
+        // With p_D = 1, a clutter intensity far below the likelihood and one component, the
+        // updated component is the Kalman posterior and carries all the weight.
+        let mut f = filter();
+        let s = sensor(1.0, 1e-9, 2.0);
+        f.predict_to(0.0).expect("clock");
+        let z = Vector2::new(3.0, -4.0);
+        f.update(&s, &[z]).expect("update");
+        let (m0, P0) = (*birth()[0].1.mean(), *birth()[0].1.cov());
+        let H = h2();
+        let R = Matrix2::identity() * 2.0;
+        let S = H * P0 * H.transpose() + R;
+        let K = P0 * H.transpose() * S.try_inverse().expect("invertible");
+        let m = m0 + K * (z - H * m0);
+        let P = (Matrix4::identity() - K * H) * P0;
+        let c = &f.components()[0];
+        assert_relative_eq!(c.mean, m, epsilon = 1e-12);
+        assert_relative_eq!(c.cov, P, epsilon = 1e-9);
+        assert_relative_eq!(c.weight, 1.0, epsilon = 1e-6);
+        assert_eq!(f.components().len(), 1, "p_D = 1 leaves no missed-detection term");
+    }
+
+    #[test]
+    fn tracks_one_target_and_keeps_its_label_through_misses() {
+        let mut f = filter();
+        let s = sensor(0.9, 0.5, 1.0);
+        let mut labels = std::collections::BTreeSet::new();
+        for k in 0..60 {
+            let t = k as f64;
+            let truth = Vector2::new(-30.0 + t, 10.0 - 0.5 * t);
+            // Missed every 7th scan, and twice in a row at 30–31.
+            let z = if k % 7 == 3 || k == 30 || k == 31 { vec![] } else { vec![truth + Vector2::new(0.3, -0.2)] };
+            let est = f.step(t, &s, &z).expect("step");
+            if k > 2 {
+                assert!(est.len() <= 1);
+                labels.extend(est.iter().map(|e| e.label));
+                if let Some(e) = est.first() {
+                    assert!((Vector2::new(e.mean[0], e.mean[2]) - truth).norm() < 3.0);
+                }
+            }
+        }
+        assert_eq!(labels.len(), 1, "{labels:?}");
+    }
+
+    #[test]
+    fn state_dependent_detection_leaves_unseen_targets_alone() {
+        let mut f = filter();
+        // A sensor blind for x > 0.
+        let s = sensor(0.95, 0.1, 1.0).with_detection(|x| if x[0] > 0.0 { 0.0 } else { 0.95 });
+        f.predict_to(0.0).expect("clock");
+        f.update(&s, &[Vector2::new(-1.0, 0.0)]).expect("update");
+        f.reduce();
+        let before: f64 = f.cardinality();
+        // Move the target into the blind zone: no detections are expected; the weight decays only
+        // by the survival probability.
+        let mut ff = f.clone();
+        ff.predict(1.0).expect("predict");
+        let w_pred = ff.cardinality();
+        ff.update(&s.clone().with_detection(|_| 0.0), &[]).expect("update");
+        assert_relative_eq!(ff.cardinality(), w_pred, epsilon = 1e-12);
+        assert!(before > 0.9);
+    }
+
+    #[test]
+    fn two_sensors_update_in_turn() {
+        // Each sensor alone detects half the time; together the target is confirmed sooner.
+        let mut f = filter();
+        let a = sensor(0.5, 0.1, 1.0);
+        let b = Sensor { id: SensorId(1), ..sensor(0.5, 0.1, 1.0) };
+        f.predict_to(0.0).expect("clock");
+        f.update(&a, &[Vector2::new(1.0, 1.0)]).expect("a");
+        f.update(&b, &[Vector2::new(1.2, 0.9)]).expect("b");
+        f.reduce();
+        let est = f.extract();
+        assert_eq!(est.len(), 1);
+        assert!((est[0].mean[0] - 1.1).abs() < 0.3);
+    }
+
+    #[test]
+    fn extended_update_with_a_range_bearing_sensor() {
+        #[derive(Clone, Copy)]
+        struct RangeBearing;
+        impl MeasurementModel<4, 2> for RangeBearing {
+            fn predict_measurement(&self, x: &SVector<f64, 4>) -> SVector<f64, 2> {
+                Vector2::new(x[0].hypot(x[2]), x[2].atan2(x[0]))
+            }
+            fn jacobian(&self, x: &SVector<f64, 4>) -> SMatrix<f64, 2, 4> {
+                let r2 = x[0] * x[0] + x[2] * x[2];
+                let r = r2.sqrt();
+                Matrix2x4::new(x[0] / r, 0.0, x[2] / r, 0.0, -x[2] / r2, 0.0, x[0] / r2, 0.0)
+            }
+            fn noise(&self, _x: &SVector<f64, 4>) -> SMatrix<f64, 2, 2> {
+                Matrix2::new(0.25, 0.0, 0.0, 1e-4)
+            }
+        }
+        let clutter = Clutter::uniform(0.2, Vector2::new(0.0, -3.2), Vector2::new(100.0, 3.2)).expect("valid");
+        let s = Sensor::new(SensorId(0), RangeBearing, 0.95, clutter).expect("valid");
+        let prior = Gaussian::new(
+            Vector4::new(20.0, 0.0, 20.0, 0.0),
+            Matrix4::from_diagonal(&Vector4::new(25.0, 4.0, 25.0, 4.0)),
+        )
+        .expect("valid");
+        let motion = ConstantVelocity::new(ProcessNoise::DiscreteAcceleration(0.2)).expect("valid");
+        let mut f =
+            GmPhd::new(GmPhdParams::default().check().expect("valid"), motion, vec![(0.2, prior)]).expect("valid");
+        let mut last = None;
+        for k in 0..30 {
+            let t = k as f64;
+            let truth = Vector2::new(18.0 + 0.5 * t, 22.0);
+            let z = Vector2::new(truth.norm(), truth.y.atan2(truth.x));
+            let est = f.step(t, &s, &[z]).expect("step");
+            last = est.first().map(|e| (Vector2::new(e.mean[0], e.mean[2]) - truth).norm());
+        }
+        assert!(last.expect("tracked") < 1.0, "{last:?}");
+    }
+
+    proptest! {
+        #[test]
+        fn covariances_stay_spd_and_weights_finite(seed in 0u64..500, r in 1e-3..1e3f64, clutter in 0.0..20.0f64) {
+            let mut f = filter();
+            let s = sensor(0.9, clutter, r);
+            let mut state = seed.wrapping_mul(2862933555777941757).wrapping_add(3037000493);
+            let mut rand = move || { state = state.wrapping_mul(6364136223846793005).wrapping_add(1); (state >> 11) as f64 / (1u64 << 53) as f64 };
+            for k in 0..30 {
+                let zs: Vec<Vector2<f64>> = (0..(rand() * 6.0) as usize).map(|_| Vector2::new(rand() * 200.0 - 100.0, rand() * 200.0 - 100.0)).collect();
+                f.step(k as f64, &s, &zs).expect("step");
+                for c in f.components() {
+                    prop_assert!(c.weight.is_finite() && c.weight >= 0.0);
+                    prop_assert!((c.cov - c.cov.transpose()).amax() <= 1e-9 * c.cov.amax());
+                    prop_assert!(c.cov.cholesky().is_some());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn estimates_carry_unique_labels() {
+        let mut f = filter();
+        let s = sensor(0.95, 2.0, 1.0);
+        for k in 0..40 {
+            let t = k as f64;
+            let zs = vec![Vector2::new(t, 0.0), Vector2::new(-t, 0.5 * t), Vector2::new(0.3 * t, -t)];
+            let est = f.step(t, &s, &zs).expect("step");
+            let mut labels: Vec<_> = est.iter().map(|e| e.label).collect();
+            labels.sort();
+            let n = labels.len();
+            labels.dedup();
+            assert_eq!(labels.len(), n, "duplicate labels at scan {k}");
+        }
+    }
+}
+
+mod metrics {
+    use super::*;
+
+    fn v(x: f64, y: f64) -> SVector<f64, 2> {
+        Vector2::new(x, y)
+    }
+
+    #[test]
+    fn ospa_closed_forms() {
+        let e: Vec<SVector<f64, 2>> = vec![];
+        assert_eq!(ospa(&e, &e, 10.0, 1.0).expect("valid").total, 0.0);
+        assert_eq!(ospa(&[v(0.0, 0.0)], &e, 10.0, 1.0).expect("valid").total, 10.0);
+        // One pair at distance 3 and one extra point: ((3 + 10) / 2).
+        let o = ospa(&[v(0.0, 0.0)], &[v(3.0, 0.0), v(50.0, 50.0)], 10.0, 1.0).expect("valid");
+        assert_relative_eq!(o.total, 6.5);
+        // Order 2: sqrt((9 + 100) / 2).
+        assert_relative_eq!(
+            ospa(&[v(0.0, 0.0)], &[v(3.0, 0.0), v(50.0, 50.0)], 10.0, 2.0).expect("valid").total,
+            (109.0f64 / 2.0).sqrt()
+        );
+        // The optimal assignment, not the greedy one.
+        let x = [v(0.0, 0.0), v(2.0, 0.0)];
+        let y = [v(1.1, 0.0), v(3.1, 0.0)];
+        assert_relative_eq!(ospa(&x, &y, 10.0, 1.0).expect("valid").total, 1.1, epsilon = 1e-12);
+        assert!(ospa(&x, &y, 0.0, 1.0).is_err() && ospa(&x, &y, 1.0, 0.5).is_err());
+    }
+
+    #[test]
+    fn gospa_splits_into_its_parts() {
+        let truth = [v(0.0, 0.0), v(10.0, 0.0), v(20.0, 0.0)];
+        let est = [v(1.0, 0.0), v(10.0, 2.0), v(100.0, 100.0), v(200.0, 0.0)];
+        let g = gospa(&truth, &est, 5.0, 2.0).expect("valid");
+        assert_eq!((g.n_missed, g.n_false), (1, 2));
+        assert_relative_eq!(g.localisation, 1.0 + 4.0);
+        assert_relative_eq!(g.missed, 12.5);
+        assert_relative_eq!(g.false_, 25.0);
+        assert_relative_eq!(g.total.powi(2), g.localisation + g.missed + g.false_, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn ospa2_and_label_statistics() {
+        let track = |id: u64, dx: f64| -> Vec<Vec<TrackPoint<2>>> {
+            (0..10).map(|k| vec![TrackPoint { id, x: v(k as f64 + dx, 0.0) }]).collect()
+        };
+        let truth = track(1, 0.0);
+        assert!(ospa2(&truth, &track(7, 0.0), 5.0, 1.0, 4).expect("valid").iter().all(|d| *d == 0.0));
+        let shifted = ospa2(&truth, &track(7, 1.0), 5.0, 1.0, 4).expect("valid");
+        assert!(shifted.iter().all(|d| (d - 1.0).abs() < 1e-12));
+        // A label switch half way, and a break in the track.
+        let mut est = track(7, 0.2);
+        for step in est.iter_mut().skip(5) {
+            step[0].id = 8;
+        }
+        est[2].clear();
+        let stats = label_statistics(&truth, &est, 1.0).expect("valid");
+        assert_eq!((stats.switches, stats.fragmentations, stats.distinct_labels), (1, 1, 2));
+        assert_eq!(stats.per_target[&1], vec![7, 8]);
+        assert!(ospa2(&truth, &est[..5], 5.0, 1.0, 4).is_err());
+    }
+}
+
+mod circular {
+    use super::*;
+
+    #[test]
+    fn the_test_signal_moves_on_its_circle() {
+        let sc = CircularScenario::two_targets(1.5, 0.75, 20.0).expect("valid");
+        assert_eq!(sc.steps, 500);
+        let t0 = sc.targets[0];
+        assert_relative_eq!(t0.speed(), 1.5, epsilon = 1e-12);
+        for k in 0..100 {
+            let x = t0.state(k as f64 * 0.1).expect("alive");
+            assert_relative_eq!((x[0] - 2.5).hypot(x[2] - 2.5), 2.0, epsilon = 1e-12);
+            assert_relative_eq!(x[1].hypot(x[3]), 1.5, epsilon = 1e-12);
+        }
+        let a = sc.generate(3).expect("valid");
+        let b = sc.generate(3).expect("valid");
+        assert_eq!(a, b, "seeded");
+        assert_eq!(a.truth.len(), 500);
+        assert!(CircularScenario::two_targets(0.0, 1.0, 1.0).is_err());
+        let mut bad = sc.clone();
+        bad.p_d = 2.0;
+        assert!(bad.generate(1).is_err());
+    }
+}
+
+#[test]
+fn public_types_are_send_sync() {
+    fn check<T: Send + Sync + Unpin>() {}
+    check::<GmPhd<4, ConstantVelocity<4>>>();
+    check::<Sensor<4, 2, LinearMeasurement<4, 2>>>();
+    check::<Error>();
+    check::<ScenarioFile>();
+}
