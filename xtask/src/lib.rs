@@ -1,6 +1,7 @@
 //! The library half of `xtask`: the validation registry, report writers and plots, so that the
 //! workspace tests (`tests/`) can run claims directly.
 
+pub mod circular_test;
 pub mod plot;
 pub mod track;
 pub mod validate;

@@ -2,7 +2,8 @@
 //! (<https://github.com/matklad/cargo-xtask>).
 //!
 //! `cargo xtask validate` reproduces every claim of the project end to end and writes a
-//! report with plots to `target/imss-report/`.
+//! report with plots to `target/imss-report/`; `cargo xtask circular-test` runs the Paper VII
+//! sweep of the tracker; `cargo xtask track` runs the tracker on a scenario file.
 
 use std::process::ExitCode;
 
@@ -22,6 +23,8 @@ enum Task {
     Validate(xtask::validate::Args),
     /// Run the GM-PHD tracker on a scenario file; write estimates, labels and OSPA/GOSPA.
     Track(xtask::track::Args),
+    /// The Paper VII sweep: GM-PHD on the 3-D circular test signal over speed × angular velocity.
+    CircularTest(xtask::circular_test::Args),
 }
 
 fn main() -> ExitCode {
@@ -29,6 +32,7 @@ fn main() -> ExitCode {
     let outcome = match cli.task {
         Task::Validate(args) => xtask::validate::run(&args),
         Task::Track(args) => xtask::track::run(&args).map(|()| true),
+        Task::CircularTest(args) => xtask::circular_test::run(&args).map(|()| true),
     };
     match outcome {
         Ok(true) => ExitCode::SUCCESS,

@@ -26,7 +26,8 @@ fn metrics(c: &mut Criterion) {
         (state >> 11) as f64 / (1u64 << 53) as f64
     };
     let truth: Vec<SVector<f64, 3>> = (0..40).map(|_| SVector::from_fn(|_, _| rand() * 10.0)).collect();
-    let est: Vec<SVector<f64, 3>> = truth.iter().map(|x| x + SVector::from_fn(|_, _| rand() * 0.2 - 0.1)).take(38).collect();
+    let est: Vec<SVector<f64, 3>> =
+        truth.iter().map(|x| x + SVector::from_fn(|_, _| rand() * 0.2 - 0.1)).take(38).collect();
     c.bench_function("ospa_40_targets", |b| b.iter(|| black_box(ospa(&truth, &est, 1.0, 1.0).expect("valid"))));
 }
 

@@ -5,6 +5,7 @@
 //! check (`stereo.rs`, …) and are registered in [`GROUPS`], which fixes the report order.
 
 mod claim;
+mod gmphd;
 mod report;
 mod stereo;
 
@@ -76,8 +77,10 @@ pub struct Group {
 }
 
 /// Every claim group, in report order.
-pub const GROUPS: &[Group] =
-    &[Group { prefix: "stereo", title: "stereo geometry (Papers I, III, XIV)", run: stereo::run }];
+pub const GROUPS: &[Group] = &[
+    Group { prefix: "stereo", title: "stereo geometry (Papers I, III, XIV)", run: stereo::run },
+    Group { prefix: "gmphd", title: "GM-PHD tracking (Papers VII, IX)", run: gmphd::run },
+];
 
 /// Computes the claims selected by `only` into `dir` (plots) and returns the report.
 ///

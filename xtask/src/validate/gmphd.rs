@@ -1,0 +1,283 @@
+//! Claims `gmphd.*`: the labelled GM-PHD tracker against Stone Soup on the Vo–Ma scenario, on
+//! the circular test signal of Paper VII, and under numerical stress.
+
+use anyhow::{Context as _, Result};
+use gmphd::imss_core::{Gaussian, LinearMeasurement, SensorId};
+use gmphd::nalgebra::{Matrix2, Matrix2x4, Matrix4, SVector, Vector2, Vector4};
+use gmphd::{Clutter, ConstantVelocity, GmPhd, GmPhdParams, ProcessNoise, ScenarioFile, Sensor, TrackPoint};
+use plotters::prelude::*;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use serde_json::{Value, json};
+
+use super::{Check, Claim, Context};
+use crate::circular_test;
+use crate::plot::{err, palette};
+
+/// The Vo–Ma scenario and Stone Soup's results on it, committed with the repository.
+const SCENARIO: &str = include_str!("../../data/vo-ma-2d/scenario.json");
+const STONE_SOUP: &str = include_str!("../../data/vo-ma-2d/stonesoup-results.json");
+
+/// Runs every `gmphd.*` claim and writes the tracker plots.
+pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let mut claims = vo_ma(ctx)?;
+    claims.push(circular(ctx)?);
+    claims.extend(health(ctx)?);
+    claims.push(metrics(ctx)?);
+    Ok(claims)
+}
+
+fn vo_ma(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let scenario = ScenarioFile::from_json(SCENARIO)?;
+    let ss: Value = serde_json::from_str(STONE_SOUP)?;
+    let ss_summary = &ss["summary"];
+    let ss_ospa = ss_summary["ospa_mean"].as_f64().context("Stone Soup's mean OSPA")?;
+    let ss_labels = ss_summary["distinct_tags_extracted"].as_u64().context("Stone Soup's label count")?;
+    let ss_card = ss_summary["mean_abs_card_err"].as_f64().context("Stone Soup's cardinality error")?;
+    let out = scenario.run(scenario.params()?)?;
+    let ospa = out.summary.ospa_mean.context("the scenario has truth")?;
+    // Label continuity per true track.
+    let truth: Vec<Vec<TrackPoint<2>>> = scenario
+        .steps
+        .iter()
+        .map(|s| s.truth.iter().flatten().map(|t| TrackPoint { id: t.id, x: Vector2::new(t.x[0], t.x[2]) }).collect())
+        .collect();
+    let est: Vec<Vec<TrackPoint<2>>> = out
+        .steps
+        .iter()
+        .map(|s| s.estimates.iter().map(|e| TrackPoint { id: e.label, x: Vector2::new(e.x[0], e.x[2]) }).collect())
+        .collect();
+    let stats = gmphd::label_statistics(&truth, &est, 50.0)?;
+    let card: f64 = scenario
+        .steps
+        .iter()
+        .zip(&out.steps)
+        .map(|(s, o)| (o.estimates.len() as f64 - s.truth.as_ref().map_or(0, Vec::len) as f64).abs())
+        .sum::<f64>()
+        / out.steps.len() as f64;
+    let true_tracks = stats.per_target.len();
+    plot_vo_ma(ctx, &out, &ss)?;
+    Ok(vec![
+        Claim::new(
+            "gmphd.vo_ma.ospa",
+            "VII (Vo & Ma 2006 scenario)",
+            "on the Vo–Ma scenario (the measurements Stone Soup saw), mean OSPA (c = 100 m, p = 1) is no worse than Stone Soup 1.9.1's",
+            "Stone Soup 1.9.1 GM-PHD, xtask/data/vo-ma-2d",
+            Check::AtMost(ss_ospa),
+            ospa,
+        )
+        .with("gospa_mean", json!(out.summary.gospa_mean))
+        .with("stone_soup_gospa_mean", ss_summary["gospa_mean"].clone())
+        .with("mean_abs_cardinality_error", json!(card))
+        .with("stone_soup_mean_abs_cardinality_error", json!(ss_card)),
+        Claim::new(
+            "gmphd.vo_ma.labels",
+            "VII",
+            "on the Vo–Ma scenario, at most 14 distinct labels are extracted for the 12 true tracks (Stone Soup: 27)",
+            "issue target; Stone Soup's count in details",
+            Check::AtMost(14.0),
+            out.summary.labels as f64,
+        )
+        .with("true_tracks", json!(true_tracks))
+        .with("stone_soup_labels", json!(ss_labels))
+        .with("labels_on_true_tracks", json!(stats.labels_on_truth))
+        .with("label_switches", json!(stats.switches))
+        .with("fragmentations", json!(stats.fragmentations))
+        .with("labels_per_true_track", json!(stats.per_target)),
+    ])
+}
+
+fn plot_vo_ma(ctx: &mut Context, out: &gmphd::TrackOutput, ss: &Value) -> Result<()> {
+    let path = ctx.plot_path("gmphd-vo-ma-ospa.svg");
+    let root = SVGBackend::new(&path, (820, 380)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Vo–Ma scenario: OSPA per scan (c = 100 m, p = 1), imss vs Stone Soup", ("sans-serif", 14))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(45)
+        .build_cartesian_2d(1.0..100.0, 0.0..100.0)
+        .map_err(err)?;
+    chart.configure_mesh().x_desc("scan").y_desc("OSPA (m)").draw().map_err(err)?;
+    let ours: Vec<(f64, f64)> = out.steps.iter().map(|s| (s.k as f64, s.ospa.unwrap_or(f64::NAN))).collect();
+    let theirs: Vec<(f64, f64)> = ss["ospa"]
+        .as_array()
+        .map(|a| a.iter().enumerate().map(|(i, v)| ((i + 1) as f64, v.as_f64().unwrap_or(f64::NAN))).collect())
+        .unwrap_or_default();
+    for (i, (name, pts)) in [("Stone Soup 1.9.1", theirs), ("imss gmphd", ours)].into_iter().enumerate() {
+        let c = palette(i);
+        chart
+            .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+            .map_err(err)?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    chart.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).draw().map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+fn circular(ctx: &mut Context) -> Result<Claim> {
+    let runs = ctx.size(10, 3);
+    let grid: &[(f64, f64)] = if ctx.quick {
+        &[(0.5, 0.5), (1.0, 1.0), (2.0, 2.0)]
+    } else {
+        &[(0.5, 0.5), (0.5, 2.0), (1.0, 1.0), (1.5, 0.5), (2.0, 2.0), (2.0, 0.5)]
+    };
+    let args = circular_test::Args {
+        speeds: vec![],
+        omegas: vec![],
+        runs,
+        duration: 20.0,
+        seed: ctx.seed,
+        noise: 1.0,
+        p_d: 0.95,
+        out: None,
+    };
+    let mut cells = Vec::new();
+    let mut default_cell = None;
+    for (k, &(v, w)) in grid.iter().enumerate() {
+        let (cell, first) = circular_test::cell(v, w, &args, ctx.seed_for(&format!("gmphd.circular.{k}")))?;
+        if v == 1.0 && w == 1.0 {
+            let p = ctx.plot_path("gmphd-circular-tracks.svg");
+            circular_test::plot_tracks(&p, &first, v, w)?;
+            let p = ctx.plot_path("gmphd-circular-ospa-time.svg");
+            circular_test::plot_ospa_over_time(&p, &first, v, w)?;
+            default_cell = Some(cell.clone());
+        }
+        cells.push(cell);
+    }
+    let d = default_cell.context("the default cell v = ω = 1 is in the grid")?;
+    Ok(Claim::new(
+        "gmphd.circular.labels",
+        "VII",
+        "circular test signal, two targets passing each other twice a revolution, v = 1 m/s, ω = 1 rad/s: every Monte Carlo run keeps one label per target (share of runs)",
+        "thesis statement (Paper VII: labels maintained)",
+        Check::AtLeast(1.0),
+        d.runs_labels_preserved as f64 / d.runs as f64,
+    )
+    .with("ospa_c_m", json!(circular_test::OSPA_C))
+    .with("cells", json!(cells)))
+}
+
+fn health(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let motion = ConstantVelocity::<4>::new(ProcessNoise::DiscreteAcceleration(1.0))?;
+    let birth = vec![(
+        0.05,
+        Gaussian::new(
+            Vector4::new(0.0, 0.0, 0.0, 0.0),
+            Matrix4::from_diagonal(&Vector4::new(400.0, 25.0, 400.0, 25.0)),
+        )?,
+    )];
+    let h = Matrix2x4::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+    let region = 50.0;
+    let sensor = Sensor::new(
+        SensorId(0),
+        LinearMeasurement::new(h, Matrix2::identity())?,
+        0.9,
+        Clutter::uniform(40.0, Vector2::new(-region, -region), Vector2::new(region, region))?,
+    )?;
+    let params = GmPhdParams::default().gate(Some(13.8)).check()?;
+    let mut filter = GmPhd::new(params, motion, birth)?;
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for("gmphd.health"));
+    let steps = ctx.size(100_000, 10_000);
+    let (mut bad, mut max_components) = (0usize, 0usize);
+    let check = |f: &GmPhd<4, ConstantVelocity<4>>| -> usize {
+        f.components()
+            .iter()
+            .filter(|c| !c.weight.is_finite() || c.mean.iter().any(|x| !x.is_finite()) || c.cov.cholesky().is_none())
+            .count()
+    };
+    for k in 0..steps {
+        let t = k as f64;
+        // One target on a slow circle, forty clutter points a scan.
+        let a = 0.01 * t;
+        let x = Vector2::new(20.0 * a.cos(), 20.0 * a.sin());
+        let mut zs: Vec<SVector<f64, 2>> = (0..40)
+            .map(|_| Vector2::new(rng.random_range(-region..region), rng.random_range(-region..region)))
+            .collect();
+        if rng.random::<f64>() < 0.9 {
+            zs.push(x + Vector2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)));
+        }
+        filter.step(t, &sensor, &zs)?;
+        bad += check(&filter);
+        max_components = max_components.max(filter.components().len());
+    }
+    let clutter = Claim::new(
+        "gmphd.health.clutter",
+        "closed form",
+        &format!("{steps} scans with 40 clutter points each: no NaN and no covariance that is not positive definite (count of bad components)"),
+        "invariant",
+        Check::AtMost(0.0),
+        bad as f64,
+    )
+    .with("steps", json!(steps))
+    .with("max_components", json!(max_components));
+    // Then a long silence.
+    let (mut bad, mut last_card) = (0usize, 0.0);
+    for k in 0..1000 {
+        filter.step((steps + k) as f64, &sensor, &[])?;
+        bad += check(&filter);
+        last_card = filter.cardinality();
+    }
+    let silence = Claim::new(
+        "gmphd.health.silence",
+        "closed form",
+        "1 000 scans without any measurement: no NaN, no loss of positive definiteness (count of bad components)",
+        "invariant",
+        Check::AtMost(0.0),
+        bad as f64,
+    )
+    .with("final_expected_targets", json!(last_card));
+    Ok(vec![clutter, silence])
+}
+
+fn metrics(ctx: &mut Context) -> Result<Claim> {
+    // OSPA by the optimal assignment against brute-force enumeration of all assignments.
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for("gmphd.metrics"));
+    let mut worst = 0.0f64;
+    let trials = ctx.size(2000, 300);
+    for _ in 0..trials {
+        let (m, n) = (rng.random_range(0..6usize), rng.random_range(0..6usize));
+        let x: Vec<SVector<f64, 2>> =
+            (0..m).map(|_| Vector2::new(rng.random_range(0.0..10.0), rng.random_range(0.0..10.0))).collect();
+        let y: Vec<SVector<f64, 2>> =
+            (0..n).map(|_| Vector2::new(rng.random_range(0.0..10.0), rng.random_range(0.0..10.0))).collect();
+        let (c, p) = (4.0, if rng.random::<bool>() { 1.0 } else { 2.0 });
+        let fast = gmphd::ospa(&x, &y, c, p)?.total;
+        worst = worst.max((fast - brute_ospa(&x, &y, c, p)).abs());
+    }
+    Ok(Claim::new(
+        "gmphd.metrics.ospa_brute_force",
+        "closed form (Schuhmacher et al. 2008)",
+        "OSPA from the optimal assignment equals brute-force enumeration on random small sets (max |difference|)",
+        "brute force",
+        Check::AtMost(1e-12),
+        worst,
+    )
+    .with("trials", json!(trials)))
+}
+
+fn brute_ospa(x: &[SVector<f64, 2>], y: &[SVector<f64, 2>], c: f64, p: f64) -> f64 {
+    let (a, b) = if x.len() <= y.len() { (x, y) } else { (y, x) };
+    let (m, n) = (a.len(), b.len());
+    if n == 0 {
+        return 0.0;
+    }
+    fn best(a: &[SVector<f64, 2>], b: &[SVector<f64, 2>], i: usize, used: &mut Vec<bool>, c: f64, p: f64) -> f64 {
+        if i == a.len() {
+            return 0.0;
+        }
+        let mut out = f64::INFINITY;
+        for j in 0..b.len() {
+            if !used[j] {
+                used[j] = true;
+                out = out.min((a[i] - b[j]).norm().min(c).powf(p) + best(a, b, i + 1, used, c, p));
+                used[j] = false;
+            }
+        }
+        out
+    }
+    let loc = best(a, b, 0, &mut vec![false; n], c, p);
+    ((loc + c.powf(p) * (n - m) as f64) / n as f64).powf(1.0 / p)
+}
