@@ -60,3 +60,31 @@ fn only_selects_by_prefix() {
     let none = xtask::validate::compute(1, true, Some("nothing.here"), &dir).expect("run");
     assert!(none.claims.is_empty() && !none.all_pass(), "an empty selection is not a pass");
 }
+
+/// The Vo–Ma fixture of `xtask/data`, checked against Stone Soup's committed figures as a plain
+/// test too (the `gmphd.vo_ma.*` claims).
+#[test]
+fn vo_ma_fixture_beats_stone_soup() {
+    let root = xtask::project_root();
+    let text = std::fs::read_to_string(root.join("xtask/data/vo-ma-2d/scenario.json")).expect("fixture");
+    let ss: Value = serde_json::from_str(
+        &std::fs::read_to_string(root.join("xtask/data/vo-ma-2d/stonesoup-results.json")).expect("fixture"),
+    )
+    .expect("json");
+    let scenario = gmphd::ScenarioFile::from_json(&text).expect("valid scenario");
+    let out = scenario.run(scenario.params().expect("params")).expect("runs");
+    let ospa = out.summary.ospa_mean.expect("truth present");
+    assert!(ospa <= ss["summary"]["ospa_mean"].as_f64().expect("number"), "mean OSPA {ospa}");
+    assert!(out.summary.labels <= 14, "{} labels", out.summary.labels);
+    // The filter is deterministic: a second run gives the same estimates.
+    let again = scenario.run(scenario.params().expect("params")).expect("runs");
+    assert_eq!(out.steps, again.steps);
+}
+
+#[test]
+fn gmphd_claims_pass_in_quick_mode() {
+    let dir = scratch("gmphd");
+    let report = xtask::validate::compute(11, true, Some("gmphd"), &dir).expect("claims run");
+    assert!(report.all_pass(), "{}", report.table());
+    assert!(report.claims.iter().any(|c| c.id == "gmphd.vo_ma.labels"));
+}

@@ -17,6 +17,7 @@
 //! | concept | items |
 //! | --- | --- |
 //! | filter | [`GmPhd`], [`GmPhdParams`], [`GmPhdConfig`], [`UpdateReport`] |
+//! | birth | static terms in [`GmPhd::new`]; measurement-driven: [`MeasurementBirth`], [`GmPhd::add_births`] |
 //! | components and output | [`Component`], [`Estimate`], [`Label`] |
 //! | models | [`ConstantVelocity`], [`ProcessNoise`], [`LinearMotion`], [`Sensor`], [`DetectionProbability`], [`Clutter`] |
 //! | metrics | [`ospa`], [`gospa`], [`ospa2`], [`label_statistics`], [`assign`] |
@@ -31,6 +32,7 @@
 //!   toolbox's convention); undetected birth terms are dropped unless
 //!   [`GmPhdConfig::keep_undetected_births`].
 //! - Covariances are updated in Joseph form and symmetrised, so they stay positive definite.
+//! - Target spawning is not modelled (births cover new targets, static or from measurements).
 //! - Gating (optional) uses a sorted first-coordinate pre-gate before the Mahalanobis test.
 //! - A nonlinear [`imss_core::MeasurementModel`] is linearised at each component (extended
 //!   update); a state-dependent `$p_D$` is evaluated at each component's mean.
@@ -50,6 +52,7 @@
 #![forbid(unsafe_code)]
 
 pub use crate::{
+    birth::{MeasurementBirth, StateOf},
     circular::{CircularRun, CircularScenario, CircularTarget},
     component::{Component, Estimate, Label},
     error::{Error, Result},
@@ -64,6 +67,7 @@ pub use crate::{
 };
 pub use imss_core::{self, nalgebra};
 
+mod birth;
 mod circular;
 mod component;
 mod error;

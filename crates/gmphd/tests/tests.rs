@@ -373,3 +373,36 @@ fn public_types_are_send_sync() {
     check::<Error>();
     check::<ScenarioFile>();
 }
+
+#[test]
+fn measurement_driven_birth_finds_a_target_far_from_any_static_birth() {
+    let motion = ConstantVelocity::<4>::new(ProcessNoise::DiscreteAcceleration(0.5)).expect("valid");
+    let cfg = GmPhdParams::default().measurement_driven_birth(true).check().expect("valid");
+    let mut f = GmPhd::new(cfg, motion, vec![]).expect("valid");
+    let rule = MeasurementBirth::new(0.1, 0.5, |z: &SVector<f64, 2>| {
+        Gaussian::new(Vector4::new(z.x, 0.0, z.y, 0.0), Matrix4::from_diagonal(&Vector4::new(1.0, 4.0, 1.0, 4.0)))
+            .expect("valid")
+    })
+    .expect("valid");
+    assert!(MeasurementBirth::<4, 2>::new(1.5, 0.5, |_| unreachable!()).is_err());
+    let s = sensor(0.95, 0.5, 0.25);
+    let mut found = 0;
+    for k in 0..20 {
+        let t = k as f64;
+        let zs = vec![Vector2::new(70.0 + 0.5 * t, -60.0)];
+        f.predict_to(t).expect("clock");
+        let report = f.update(&s, &zs).expect("update");
+        f.add_births(rule.propose(&report, &zs)).expect("births");
+        f.reduce();
+        let est = f.extract();
+        if k >= 3 {
+            assert_eq!(est.len(), 1, "scan {k}");
+            found += 1;
+        }
+        // Once tracked, the measurement is explained and proposes no more births.
+        if k >= 5 {
+            assert!(report.explained[0] > 0.5, "scan {k}: {:?}", report.explained);
+        }
+    }
+    assert_eq!(found, 17);
+}

@@ -218,7 +218,7 @@ fn health(ctx: &mut Context) -> Result<Vec<Claim>> {
     for k in 0..1000 {
         filter.step((steps + k) as f64, &sensor, &[])?;
         bad += check(&filter);
-        last_card = filter.cardinality();
+        last_card = filter.cardinality().max(0.0);
     }
     let silence = Claim::new(
         "gmphd.health.silence",
