@@ -230,6 +230,40 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         sensor: &Sensor<S, M, H>,
         measurements: &[SVector<f64, M>],
     ) -> Result<UpdateReport> {
+        self.update_inner(sensor, measurements, None)
+    }
+
+    /// [`GmPhd::update`] where each measurement brings its own noise covariance `$R_z$` (a
+    /// position fix with the covariance of its solver, as RFID fixes do), replacing the model's.
+    ///
+    /// # Errors
+    /// A non-finite measurement; a covariance that is not symmetric positive definite; a
+    /// different number of covariances and measurements.
+    pub fn update_with_noise<const M: usize, H: MeasurementModel<S, M>>(
+        &mut self,
+        sensor: &Sensor<S, M, H>,
+        measurements: &[SVector<f64, M>],
+        noise: &[SMatrix<f64, M, M>],
+    ) -> Result<UpdateReport> {
+        if noise.len() != measurements.len() {
+            return Err(imss_core::Error::DimensionMismatch {
+                field: "noise",
+                expected: measurements.len(),
+                found: noise.len(),
+            }
+            .into());
+        }
+        let noise =
+            noise.iter().map(|r| imss_core::validate_covariance("noise", *r)).collect::<imss_core::Result<Vec<_>>>()?;
+        self.update_inner(sensor, measurements, Some(&noise))
+    }
+
+    fn update_inner<const M: usize, H: MeasurementModel<S, M>>(
+        &mut self,
+        sensor: &Sensor<S, M, H>,
+        measurements: &[SVector<f64, M>],
+        noise: Option<&[SMatrix<f64, M, M>]>,
+    ) -> Result<UpdateReport> {
         for z in measurements {
             check::all_finite("measurement", z.iter())?;
         }
@@ -239,7 +273,6 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         order.sort_by(|&a, &b| measurements[a][0].total_cmp(&measurements[b][0]));
         let sorted0: Vec<f64> = order.iter().map(|&i| measurements[i][0]).collect();
 
-        let log_norm_base = -0.5 * (M as f64) * (2.0 * core::f64::consts::PI).ln();
         // Detection terms: (measurement, from a birth term of this scan, component).
         let mut detected: Vec<(usize, bool, Component<S>)> = Vec::new();
         let mut missed = Vec::with_capacity(self.components.len());
@@ -254,35 +287,37 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             }
             let z_pred = sensor.model.predict_measurement(&c.mean);
             let Hj = sensor.model.jacobian(&c.mean);
-            let R = sensor.model.noise(&c.mean);
-            let Sj = Hj * c.cov * Hj.transpose() + R;
-            let Sj = (Sj + Sj.transpose()) * 0.5;
-            let Some(chol) = Sj.cholesky() else { continue };
-            let K = c.cov * Hj.transpose() * chol.inverse();
-            let IKH = SMatrix::<f64, S, S>::identity() - K * Hj;
-            let P = IKH * c.cov * IKH.transpose() + K * R * K.transpose();
-            let P = (P + P.transpose()) * 0.5;
-            let log_det = 2.0 * chol.l_dirty().diagonal().iter().map(|d| d.ln()).sum::<f64>();
-            let log_norm = log_norm_base - 0.5 * log_det;
-            let (lo, hi) = match self.cfg.gate {
-                Some(g) => {
-                    let half = (g * Sj[(0, 0)]).sqrt();
+            let model_gain = Gain::new(c, &Hj, &sensor.model.noise(&c.mean));
+            // The pre-gate needs one innovation covariance for all measurements.
+            let (lo, hi) = match (self.cfg.gate, &model_gain, noise) {
+                (Some(g), Some(gain), None) => {
+                    let half = (g * gain.S[(0, 0)]).sqrt();
                     (
                         sorted0.partition_point(|v| *v < z_pred[0] - half),
                         sorted0.partition_point(|v| *v <= z_pred[0] + half),
                     )
                 }
-                None => (0, n_z),
+                _ => (0, n_z),
             };
             for &zi in &order[lo..hi] {
+                let own;
+                let gain = match noise {
+                    Some(rs) => {
+                        own = Gain::new(c, &Hj, &rs[zi]);
+                        own.as_ref()
+                    }
+                    None => model_gain.as_ref(),
+                };
+                let Some(gain) = gain else { continue };
                 let nu = measurements[zi] - z_pred;
-                let d2 = nu.dot(&chol.solve(&nu));
+                let d2 = nu.dot(&gain.chol.solve(&nu));
                 if self.cfg.gate.is_some_and(|g| d2 > g) {
                     continue;
                 }
                 gated_pairs += 1;
-                let weight = p_d * c.weight * (log_norm - 0.5 * d2).exp();
-                let term = Component { weight, mean: c.mean + K * nu, cov: P, undetected_birth: false, ..c.clone() };
+                let weight = p_d * c.weight * (gain.log_norm - 0.5 * d2).exp();
+                let term =
+                    Component { weight, mean: c.mean + gain.K * nu, cov: gain.P, undetected_birth: false, ..c.clone() };
                 detected.push((zi, c.undetected_birth, term));
             }
         }
@@ -494,5 +529,29 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         self.update(sensor, measurements)?;
         self.reduce();
         Ok(self.extract())
+    }
+}
+
+/// The Kalman quantities of one component under one measurement noise.
+struct Gain<const S: usize, const M: usize> {
+    S: SMatrix<f64, M, M>,
+    chol: imss_core::nalgebra::Cholesky<f64, imss_core::nalgebra::Const<M>>,
+    K: SMatrix<f64, S, M>,
+    P: SMatrix<f64, S, S>,
+    log_norm: f64,
+}
+
+impl<const S: usize, const M: usize> Gain<S, M> {
+    /// `None` when the innovation covariance is not positive definite.
+    fn new(c: &Component<S>, H: &SMatrix<f64, M, S>, R: &SMatrix<f64, M, M>) -> Option<Self> {
+        let S_ = H * c.cov * H.transpose() + R;
+        let S_ = (S_ + S_.transpose()) * 0.5;
+        let chol = S_.cholesky()?;
+        let K = c.cov * H.transpose() * chol.inverse();
+        let IKH = SMatrix::<f64, S, S>::identity() - K * H;
+        let P = IKH * c.cov * IKH.transpose() + K * R * K.transpose();
+        let log_det = 2.0 * chol.l_dirty().diagonal().iter().map(|d| d.ln()).sum::<f64>();
+        let log_norm = -0.5 * (M as f64) * (2.0 * core::f64::consts::PI).ln() - 0.5 * log_det;
+        Some(Self { S: S_, chol, K, P: (P + P.transpose()) * 0.5, log_norm })
     }
 }

@@ -406,3 +406,27 @@ fn measurement_driven_birth_finds_a_target_far_from_any_static_birth() {
     }
     assert_eq!(found, 17);
 }
+
+#[test]
+fn per_measurement_noise_equals_the_model_noise_when_equal() {
+    let s = sensor(0.9, 1.0, 2.0);
+    let zs = [Vector2::new(1.0, 2.0), Vector2::new(-3.0, 0.5), Vector2::new(40.0, -10.0)];
+    let (mut a, mut b) = (filter(), filter());
+    for f in [&mut a, &mut b] {
+        f.predict_to(0.0).expect("clock");
+    }
+    a.update(&s, &zs).expect("update");
+    b.update_with_noise(&s, &zs, &[Matrix2::identity() * 2.0; 3]).expect("update");
+    assert_eq!(a.components().len(), b.components().len());
+    for (x, y) in a.components().iter().zip(b.components()) {
+        assert_relative_eq!(x.weight, y.weight, epsilon = 1e-12);
+        assert_relative_eq!(x.mean, y.mean, epsilon = 1e-12);
+    }
+    // A larger noise on one fix widens its update.
+    let mut c = filter();
+    c.predict_to(0.0).expect("clock");
+    c.update_with_noise(&s, &zs[..1], &[Matrix2::identity() * 50.0]).expect("update");
+    assert!(c.components().iter().any(|k| k.cov[(0, 0)] > a.components()[1].cov[(0, 0)]));
+    assert!(c.update_with_noise(&s, &zs, &[Matrix2::identity(); 2]).is_err(), "count mismatch");
+    assert!(c.update_with_noise(&s, &zs[..1], &[Matrix2::zeros()]).is_err(), "singular");
+}
