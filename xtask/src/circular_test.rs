@@ -87,7 +87,8 @@ pub struct RunResult {
 
 /// The tracker used for the room: constant velocity with continuous white acceleration
 /// (q = 2 m²/s³), the stereo-like measurement model, one broad birth term at the room
-/// centre, χ²(0.999) gating.
+/// centre, no gating (two targets and little clutter: gating would only save time, and a
+/// 99.9 % gate still drops about one true detection per run of a thousand target-scans).
 ///
 /// # Errors
 /// Invalid scenario values.
@@ -107,7 +108,7 @@ pub fn track(scenario: &CircularScenario, run: &CircularRun) -> Result<RunResult
         Vector6::new(2.5, 0.0, 2.5, 0.0, 1.5, 0.0),
         SMatrix::<f64, 6, 6>::from_diagonal(&Vector6::new(2.5, 2.0, 2.5, 2.0, 1.0, 0.5).map(|s| s * s)),
     )?;
-    let params = GmPhdParams::default().gate(Some(16.27)).check()?;
+    let params = GmPhdParams::default().check()?;
     let mut filter = GmPhd::new(params, motion, vec![(0.02, birth)])?;
     let (mut ospa, mut cardinality, mut estimates, mut truth) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for ((t, zs), step) in run.times.iter().zip(&run.measurements).zip(run.truth.steps()) {

@@ -444,6 +444,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             }
         }
         if self.cfg.label_memory > 0 {
+            let gate = self.cfg.relabel_gate.unwrap_or_else(|| chi2_999(S));
             for &i in &idx {
                 let c = &self.components[i];
                 let own = self.hits.get(&c.label).copied().unwrap_or(0);
@@ -464,7 +465,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                         let d = c.mean - l.mean;
                         let inv = (c.cov + l.cov).cholesky()?.inverse();
                         let d2 = d.dot(&(inv * d));
-                        (d2 <= self.cfg.relabel_gate).then_some((k, d2))
+                        (d2 <= gate).then_some((k, d2))
                     })
                     .min_by(|a, b| a.1.total_cmp(&b.1));
                 if let Some((k, _)) = best {
@@ -554,4 +555,12 @@ impl<const S: usize, const M: usize> Gain<S, M> {
         let log_norm = -0.5 * (M as f64) * (2.0 * core::f64::consts::PI).ln() - 0.5 * log_det;
         Some(Self { S: S_, chol, K, P: (P + P.transpose()) * 0.5, log_norm })
     }
+}
+
+/// χ² quantile at 99.9 % for `dof` degrees of freedom (Wilson–Hilferty; within 1 % for
+/// `dof ≥ 2`).
+fn chi2_999(dof: usize) -> f64 {
+    let k = dof.max(1) as f64;
+    let a = 2.0 / (9.0 * k);
+    k * (1.0 - a + 3.090_232 * a.sqrt()).powi(3)
 }

@@ -49,8 +49,9 @@ pub struct GmPhdConfig {
     /// Scans a lost track's label is remembered, to be given back to a new estimate that
     /// appears where it was predicted (0 disables it).
     pub label_memory: usize,
-    /// Squared Mahalanobis gate (on the whole state) for giving a remembered label back.
-    pub relabel_gate: f64,
+    /// Squared Mahalanobis gate (on the whole state) for giving a remembered label back;
+    /// `None` takes χ² at 99.9 % for the state dimension.
+    pub relabel_gate: Option<f64>,
     /// Extractions after which a label's estimates are confirmed (M-of-M confirmation; 1
     /// confirms at once).
     pub confirm: usize,
@@ -70,7 +71,7 @@ impl Default for GmPhdParams {
                 keep_undetected_births: false,
                 measurement_driven_birth: false,
                 label_memory: 10,
-                relabel_gate: 16.0,
+                relabel_gate: None,
                 confirm: 2,
             },
         }
@@ -109,8 +110,8 @@ impl GmPhdParams {
         measurement_driven_birth: bool);
     setter!(/// Scans to remember a lost label (0: off).
         label_memory: usize);
-    setter!(/// Gate for giving a remembered label back.
-        relabel_gate: f64);
+    setter!(/// Gate for giving a remembered label back (`None`: χ² at 99.9 %).
+        relabel_gate: Option<f64>);
     setter!(/// Extractions needed to confirm a track.
         confirm: usize);
 
@@ -132,7 +133,9 @@ impl GmPhdParams {
         if let Some(w) = c.max_merged_weight {
             check::positive("max_merged_weight", w)?;
         }
-        check::positive("relabel_gate", c.relabel_gate)?;
+        if let Some(g) = c.relabel_gate {
+            check::positive("relabel_gate", g)?;
+        }
         check::positive("confirm", c.confirm as f64)?;
         Ok(c)
     }

@@ -1,0 +1,70 @@
+//! RFID tag localisation from received signal strength, and tracking of tagged people.
+//!
+//! Readers at `$a_i$` measure a tag's power with log-distance path loss and log-normal shadowing,
+//! ```math
+//! \mathrm{RSS}_i = P_0 - 10\,n\log_{10}\frac{\lVert x - a_i\rVert}{d_0} + \varepsilon_i,
+//! \qquad \varepsilon_i \sim \mathcal N(0, \sigma^2).
+//! ```
+//! The position is the weighted least-squares solution found by Levenberg–Marquardt, with the
+//! covariance `$(J^\top J)^{-1}$`; the fixes are measurements for the GM-PHD filter of the
+//! `gmphd` crate (J. Chen, Paper IV).
+//!
+//! | concept | items |
+//! | --- | --- |
+//! | radio | [`PathLoss`], [`Reader`], [`Layout`], [`ReadSettings`], [`simulate_readings`] |
+//! | solver | [`LevenbergMarquardt`], [`LeastSquaresProblem`], [`Minimization`], [`Termination`], [`numeric_jacobian`] |
+//! | localisation | [`Localiser`], [`Start`], [`Fix`] |
+//! | calibration | [`calibrate_global`], [`calibrate_per_reader`], [`Reference`], [`Calibration`] |
+//! | the physical limit | [`crlb`], [`crlb_rmse`] |
+//! | tracking | [`RfidTracker`], [`TrackerSettings`], [`TaggedEstimate`], [`Scan`] |
+//!
+//! # Example
+//! ```
+//! use rfid_lm::{Layout, Localiser, PathLoss, ReadSettings, simulate_readings};
+//! use rfid_lm::imss_core::{TagId, nalgebra::Point3};
+//! use rand::{SeedableRng, rngs::StdRng};
+//!
+//! let model = PathLoss::new(-40.0, 1.0, 2.2, 2.0)?;
+//! let corners = [(0.0, 0.0), (6.0, 0.0), (6.0, 5.0), (0.0, 5.0)].map(|(x, y)| Point3::new(x, y, 2.5));
+//! let layout = Layout::with_model(&corners, model)?;
+//! let tag = Point3::new(2.0, 3.0, 1.0);
+//! let mut rng = StdRng::seed_from_u64(1);
+//! let readings = simulate_readings(&layout, TagId(7), &tag, 0.0, &ReadSettings::default(), &mut rng)?;
+//! let fix = Localiser::<2>::new(layout, 1.0)?.locate(&readings)?;
+//! assert!(fix.termination.converged());
+//! assert!((fix.position - tag.xy().coords).norm() < 2.0);
+//! # Ok::<(), rfid_lm::Error>(())
+//! ```
+//!
+//! # Where we depart from the thesis
+//! Paper IV's own settings are not available; the solver, its robust start and the tag
+//! labelling of tracks are ours. The LM solver is written once, generic over the number of
+//! unknowns (`Const<N>` or `Dyn`), so other crates can train with it.
+//!
+//! # References
+//! - J. Chen et al., "RFID multi-target tracking using the probability hypothesis density
+//!   algorithm for a health care application", ICST IT Revolutions 2011 (Paper IV).
+//! - N. Patwari et al., "Relative location estimation in wireless sensor networks", IEEE TSP
+//!   51(8), 2003 (the CRLB).
+//! - J. Nocedal, S. Wright, *Numerical Optimization*, 2nd ed., §10.3.
+#![deny(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub use crate::{
+    calibrate::{Calibration, Reference, calibrate_global, calibrate_per_reader},
+    crlb::{crlb, crlb_rmse},
+    error::{Error, Result},
+    lm::{Bounds, LeastSquaresProblem, LevenbergMarquardt, Minimization, Termination, numeric_jacobian},
+    locate::{Fix, Localiser, Start},
+    radio::{Layout, PathLoss, ReadSettings, Reader, simulate_readings},
+    track::{RfidTracker, Scan, TaggedEstimate, TrackerSettings},
+};
+pub use imss_core::{self, nalgebra};
+
+mod calibrate;
+mod crlb;
+mod error;
+mod lm;
+mod locate;
+mod radio;
+mod track;

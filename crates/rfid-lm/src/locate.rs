@@ -1,0 +1,299 @@
+//! Locating one tag from its readings by Levenberg–Marquardt, with a robust start.
+//!
+//! The weighted residuals `$r_i(x) = (h_i(x) - \mathrm{RSS}_i)/\sigma_i$` with
+//! `$h_i(x) = P_0 - 10 n \log_{10}(\lVert x - a_i\rVert/d_0)$` have the Jacobian
+//! ```math
+//! \frac{\partial r_i}{\partial x} = -\frac{10 n}{\sigma_i \ln 10}\,\frac{x - a_i}{\lVert x - a_i\rVert^2},
+//! ```
+//! and the fix's covariance is `$(J^\top J)^{-1}$` at the solution. The cost surface has local
+//! minima (from the room centre a plain solve ends in the wrong basin for a share of tags), so
+//! the default start tries the RSS-weighted centroid of the readers, the lateration solution
+//! and a 3 × 3 grid over the readers' extent, and keeps the lowest cost.
+
+use imss_core::nalgebra::{Const, DVector, Dyn, OMatrix, Point3, SMatrix, SVector};
+use imss_core::{ReaderId, RssReading, TagId, check};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::lm::{LeastSquaresProblem, LevenbergMarquardt, Termination};
+use crate::radio::{Layout, PathLoss};
+
+/// Where the solver starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Start<const N: usize> {
+    /// A fixed point (e.g. the room centre): the plain solver.
+    Point(SVector<f64, N>),
+    /// The readers' centroid weighted by `$10^{\mathrm{RSS}_i / (10 n)}$` (`$\propto 1/d_i$`).
+    WeightedCentroid,
+    /// Two starts, the weighted centroid and the lateration solution (linear least squares on
+    /// the ranges `$\hat d_i = d_0 10^{(P_0 - \mathrm{RSS}_i)/(10 n)}$`), then a `grid`-per-axis
+    /// grid of starts over the readers' extent; the lowest cost wins.
+    Robust {
+        /// Starts per axis.
+        grid: usize,
+    },
+}
+
+/// A tag position with its covariance and the solver's report.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Fix<const N: usize> {
+    /// The tag.
+    pub tag: TagId,
+    /// Time of the readings.
+    pub time: f64,
+    /// Position (the first `N` coordinates).
+    pub position: SVector<f64, N>,
+    /// Covariance `$(J^\top J)^{-1}$` of the position.
+    pub covariance: SMatrix<f64, N, N>,
+    /// Final cost `$\tfrac12 \sum r_i^2$` (in units of σ²).
+    pub cost: f64,
+    /// Why the (winning) solve stopped.
+    pub termination: Termination,
+    /// Solver starts used.
+    pub starts: usize,
+    /// Readings used.
+    pub readings: usize,
+}
+
+/// Solves for tag positions with a fixed layout.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Localiser<const N: usize> {
+    layout: Layout,
+    fixed: Point3<f64>,
+    solver: LevenbergMarquardt,
+    start: Start<N>,
+    bounds: Option<(SVector<f64, N>, SVector<f64, N>)>,
+}
+
+/// A reader's position and model with the power it measured.
+type Observation = (Point3<f64>, PathLoss, f64);
+
+struct RssProblem<'a, const N: usize> {
+    obs: &'a [Observation],
+    fixed: Point3<f64>,
+}
+
+impl<const N: usize> RssProblem<'_, N> {
+    fn point(&self, x: &SVector<f64, N>) -> Point3<f64> {
+        let mut p = self.fixed;
+        for k in 0..N {
+            p[k] = x[k];
+        }
+        p
+    }
+}
+
+impl<const N: usize> LeastSquaresProblem<Const<N>> for RssProblem<'_, N> {
+    fn residual_count(&self) -> usize {
+        self.obs.len()
+    }
+    fn residuals(&self, x: &SVector<f64, N>, r: &mut DVector<f64>) {
+        let p = self.point(x);
+        for (i, (a, m, rss)) in self.obs.iter().enumerate() {
+            r[i] = (m.mean_rss((p - a).norm()) - rss) / m.sigma().max(1e-3);
+        }
+    }
+    fn jacobian(&self, x: &SVector<f64, N>, j: &mut OMatrix<f64, Dyn, Const<N>>) {
+        let p = self.point(x);
+        for (i, (a, m, _)) in self.obs.iter().enumerate() {
+            let d = p - a;
+            let d2 = d.norm_squared().max(m.min_distance().powi(2));
+            let s = -10.0 * m.exponent() / (std::f64::consts::LN_10 * m.sigma().max(1e-3) * d2);
+            for k in 0..N {
+                j[(i, k)] = s * d[k];
+            }
+        }
+    }
+}
+
+impl<const N: usize> Localiser<N> {
+    /// A localiser for the first `N` coordinates (2: `x, y` at a known tag height; 3: `x, y, z`),
+    /// with the robust start.
+    ///
+    /// # Errors
+    /// `N` not 2 or 3; a non-finite tag height.
+    pub fn new(layout: Layout, tag_height: f64) -> Result<Self> {
+        if !(2..=3).contains(&N) {
+            return Err(imss_core::Error::DimensionMismatch { field: "unknowns", expected: 3, found: N }.into());
+        }
+        check::finite("tag_height", tag_height)?;
+        Ok(Self {
+            layout,
+            fixed: Point3::new(0.0, 0.0, tag_height),
+            solver: LevenbergMarquardt::default(),
+            start: Start::Robust { grid: 3 },
+            bounds: None,
+        })
+    }
+
+    /// The same localiser with another start.
+    #[must_use]
+    pub fn with_start(self, start: Start<N>) -> Self {
+        Self { start, ..self }
+    }
+
+    /// The same localiser searching only inside the box `[lo, hi]` (the room): the fix is the
+    /// best position in the room, never a better-fitting one behind a wall.
+    ///
+    /// # Errors
+    /// Non-finite bounds or `hi ≤ lo` on an axis.
+    pub fn with_bounds(self, lo: SVector<f64, N>, hi: SVector<f64, N>) -> Result<Self> {
+        check::all_finite("bounds", lo.iter().chain(hi.iter()))?;
+        for k in 0..N {
+            check::positive("bounds.extent", hi[k] - lo[k])?;
+        }
+        Ok(Self { bounds: Some((lo, hi)), ..self })
+    }
+
+    /// The same localiser with other solver settings.
+    #[must_use]
+    pub fn with_solver(self, solver: LevenbergMarquardt) -> Self {
+        Self { solver, ..self }
+    }
+
+    /// The layout.
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    fn observations(&self, readings: &[RssReading]) -> Result<(TagId, f64, Vec<Observation>)> {
+        let first = readings.first().ok_or(Error::TooFewReadings { readings: 0, unknowns: N })?;
+        let mut obs = Vec::with_capacity(readings.len());
+        let mut seen: Vec<ReaderId> = Vec::new();
+        for r in readings {
+            if r.tag() != first.tag() {
+                return Err(imss_core::Error::Invalid {
+                    field: "readings",
+                    reason: "readings of more than one tag".into(),
+                }
+                .into());
+            }
+            if seen.contains(&r.reader()) {
+                return Err(imss_core::Error::Invalid {
+                    field: "readings",
+                    reason: format!("reader {} appears twice", r.reader().0),
+                }
+                .into());
+            }
+            seen.push(r.reader());
+            let reader = self.layout.reader(r.reader())?;
+            obs.push((reader.position, reader.model, r.rss_dbm()));
+        }
+        if obs.len() < N {
+            return Err(Error::TooFewReadings { readings: obs.len(), unknowns: N });
+        }
+        Ok((first.tag(), first.time(), obs))
+    }
+
+    /// The RSS-weighted centroid of the readers that heard the tag.
+    fn centroid(obs: &[Observation]) -> SVector<f64, N> {
+        let (mut sum, mut w_sum) = (SVector::<f64, N>::zeros(), 0.0);
+        for (a, m, rss) in obs {
+            let w = 10f64.powf((rss - m.p0()) / (10.0 * m.exponent()));
+            sum += SVector::<f64, N>::from_fn(|k, _| a[k]) * w;
+            w_sum += w;
+        }
+        if w_sum > 0.0 && sum.iter().all(|v| v.is_finite()) {
+            sum / w_sum
+        } else {
+            SVector::from_fn(|k, _| obs.iter().map(|o| o.0[k]).sum::<f64>() / obs.len() as f64)
+        }
+    }
+
+    /// Locates one tag from its readings (one per reader, all of the same tag).
+    ///
+    /// # Errors
+    /// No readings or fewer than `N` ([`Error::TooFewReadings`]); an unknown reader; readings
+    /// of several tags or a reader twice.
+    pub fn locate(&self, readings: &[RssReading]) -> Result<Fix<N>> {
+        let (tag, time, obs) = self.observations(readings)?;
+        let problem = RssProblem::<N> { obs: &obs, fixed: self.fixed };
+        let bounds = self.bounds.as_ref().map(|(lo, hi)| (lo, hi));
+        let solve = |x0: SVector<f64, N>| self.solver.minimize_in(&problem, x0, bounds);
+        let (best, starts) = match self.start {
+            Start::Point(p) => (solve(p), 1),
+            Start::WeightedCentroid => (solve(Self::centroid(&obs)), 1),
+            Start::Robust { grid } => {
+                let mut first = solve(Self::centroid(&obs));
+                let mut tried = 1;
+                if let Some(x0) = self.lateration(&obs) {
+                    let second = solve(x0);
+                    tried += 1;
+                    if second.cost < first.cost {
+                        first = second;
+                    }
+                }
+                if grid == 0 {
+                    (first, tried)
+                } else {
+                    let (lo, hi) = self.extent();
+                    let mut best = first;
+                    let mut starts = tried;
+                    let levels = grid.max(1);
+                    let total = levels.pow(N as u32);
+                    for idx in 0..total {
+                        let x0 = SVector::<f64, N>::from_fn(|k, _| {
+                            let i = (idx / levels.pow(k as u32)) % levels;
+                            lo[k] + (hi[k] - lo[k]) * (i as f64 + 0.5) / levels as f64
+                        });
+                        let s = solve(x0);
+                        starts += 1;
+                        if s.cost < best.cost {
+                            best = s;
+                        }
+                    }
+                    (best, starts)
+                }
+            }
+        };
+        let covariance = best.jtj.try_inverse().unwrap_or_else(|| SMatrix::<f64, N, N>::identity() * f64::INFINITY);
+        Ok(Fix {
+            tag,
+            time,
+            position: best.x,
+            covariance,
+            cost: best.cost,
+            termination: best.termination,
+            starts,
+            readings: obs.len(),
+        })
+    }
+
+    /// The lateration start: ranges from the inverted path loss, then the linear least-squares
+    /// position from the differences of the squared-range equations (known coordinates beyond
+    /// `N` moved to the right-hand side). `None` when the readers are collinear in the unknowns.
+    fn lateration(&self, obs: &[Observation]) -> Option<SVector<f64, N>> {
+        if obs.len() <= N {
+            return None;
+        }
+        let range2 = |(_, m, rss): &Observation| (m.d0() * 10f64.powf((m.p0() - rss) / (10.0 * m.exponent()))).powi(2);
+        let (a0, d0) = (obs[0].0, range2(&obs[0]));
+        let (mut ata, mut atb) = (SMatrix::<f64, N, N>::zeros(), SVector::<f64, N>::zeros());
+        for o in &obs[1..] {
+            let a = o.0;
+            let row = SVector::<f64, N>::from_fn(|k, _| 2.0 * (a[k] - a0[k]));
+            // ‖a‖² − ‖a0‖² − (d² − d0²), minus the known coordinates' share.
+            let mut rhs = a.coords.norm_squared() - a0.coords.norm_squared() - (range2(o) - d0);
+            for k in N..3 {
+                rhs -= 2.0 * (a[k] - a0[k]) * self.fixed[k];
+            }
+            ata += row * row.transpose();
+            atb += row * rhs;
+        }
+        let x = ata.try_inverse()? * atb;
+        x.iter().all(|v| v.is_finite()).then_some(x)
+    }
+
+    /// The search box: the bounds if set, else the readers' bounding box.
+    fn extent(&self) -> (SVector<f64, N>, SVector<f64, N>) {
+        if let Some(b) = self.bounds {
+            return b;
+        }
+        let rs = self.layout.readers();
+        let lo = SVector::<f64, N>::from_fn(|k, _| rs.iter().map(|r| r.position[k]).fold(f64::INFINITY, f64::min));
+        let hi = SVector::<f64, N>::from_fn(|k, _| rs.iter().map(|r| r.position[k]).fold(f64::NEG_INFINITY, f64::max));
+        // A flat layout (all readers at one height) still needs an extent in z.
+        let hi = SVector::from_fn(|k, _| if hi[k] - lo[k] < 1e-6 { lo[k] + 1.0 } else { hi[k] });
+        (lo, hi)
+    }
+}

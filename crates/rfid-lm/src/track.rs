@@ -1,0 +1,153 @@
+//! Tracking tagged people: LM fixes with their covariance as GM-PHD measurements (Paper IV),
+//! with the tag identity attached to each track.
+
+use std::collections::BTreeMap;
+
+use gmphd::{Clutter, ConstantVelocity, GmPhd, GmPhdParams, Label, MeasurementBirth, ProcessNoise, Sensor};
+use imss_core::nalgebra::{Matrix2, Matrix2x4, Matrix4, SMatrix, Vector2, Vector4};
+use imss_core::{Gaussian, LinearMeasurement, RssReading, SensorId, TagId, check};
+use serde::{Deserialize, Serialize};
+
+use crate::error::Result;
+use crate::locate::{Fix, Localiser};
+
+/// Tracker settings for a room.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrackerSettings {
+    /// Process noise: white acceleration (m/s²) of the constant-velocity model.
+    pub sigma_a: f64,
+    /// Probability that a tag yields a fix in a scan.
+    pub p_d: f64,
+    /// Expected spurious fixes per scan (multipath).
+    pub clutter_rate: f64,
+    /// The room's floor, lower corner `(x, y)`.
+    pub room_lo: [f64; 2],
+    /// The room's floor, upper corner.
+    pub room_hi: [f64; 2],
+    /// Birth weight of an unexplained fix.
+    pub birth_weight: f64,
+    /// Prior standard deviation of a newborn's speed (m/s).
+    pub velocity_std: f64,
+    /// Factor on the fix covariance (multipath, model error).
+    pub inflation: f64,
+}
+
+impl TrackerSettings {
+    /// Defaults for people walking in a room of the given floor.
+    pub fn room(lo: [f64; 2], hi: [f64; 2]) -> Self {
+        Self {
+            sigma_a: 0.5,
+            p_d: 0.98,
+            clutter_rate: 0.1,
+            room_lo: lo,
+            room_hi: hi,
+            birth_weight: 0.1,
+            velocity_std: 0.7,
+            inflation: 1.5,
+        }
+    }
+}
+
+/// A track with the tag it follows.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TaggedEstimate {
+    /// The tracker's label.
+    pub label: Label,
+    /// The tag most often associated with this label, if any.
+    pub tag: Option<TagId>,
+    /// State `$[x, \dot x, y, \dot y]$`.
+    pub state: Vector4<f64>,
+    /// Its covariance.
+    pub cov: Matrix4<f64>,
+}
+
+/// One scan's output.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scan {
+    /// The fixes of every tag heard by enough readers.
+    pub fixes: Vec<Fix<2>>,
+    /// The tracks.
+    pub estimates: Vec<TaggedEstimate>,
+}
+
+/// A GM-PHD tracker fed by LM fixes, with measurement-driven birth and tag labels.
+pub struct RfidTracker {
+    localiser: Localiser<2>,
+    filter: GmPhd<4, ConstantVelocity<4>>,
+    sensor: Sensor<4, 2, LinearMeasurement<4, 2>>,
+    birth: MeasurementBirth<4, 2>,
+    inflation: f64,
+    votes: BTreeMap<Label, BTreeMap<TagId, usize>>,
+}
+
+impl RfidTracker {
+    /// A tracker using `localiser` for the fixes.
+    ///
+    /// # Errors
+    /// Invalid settings (probabilities, rates, a room with no extent).
+    pub fn new(localiser: Localiser<2>, s: TrackerSettings) -> Result<Self> {
+        check::positive("inflation", s.inflation)?;
+        check::positive("velocity_std", s.velocity_std)?;
+        let motion = ConstantVelocity::<4>::new(ProcessNoise::DiscreteAcceleration(s.sigma_a))?;
+        let cfg = GmPhdParams::default().measurement_driven_birth(true).gate(Some(13.8)).check()?;
+        let filter = GmPhd::new(cfg, motion, Vec::new())?;
+        let h = Matrix2x4::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+        let clutter = Clutter::uniform(s.clutter_rate, Vector2::from(s.room_lo), Vector2::from(s.room_hi))?;
+        // The model noise is a placeholder: every fix brings its own covariance.
+        let sensor = Sensor::new(SensorId(1000), LinearMeasurement::new(h, Matrix2::identity())?, s.p_d, clutter)?;
+        let v2 = s.velocity_std * s.velocity_std;
+        let birth = MeasurementBirth::new(s.birth_weight, 0.5, move |z: &Vector2<f64>| {
+            Gaussian::new(Vector4::new(z.x, 0.0, z.y, 0.0), Matrix4::from_diagonal(&Vector4::new(0.5, v2, 0.5, v2)))
+                .unwrap_or_else(|_| Gaussian::new_unchecked(Vector4::new(z.x, 0.0, z.y, 0.0), Matrix4::identity()))
+        })?;
+        Ok(Self { localiser, filter, sensor, birth, inflation: s.inflation, votes: BTreeMap::new() })
+    }
+
+    /// One scan: locate every tag, update the filter with the fixes, label tracks by tag.
+    ///
+    /// # Errors
+    /// A non-monotonic time; invalid readings.
+    pub fn step(&mut self, time: f64, readings: &[RssReading]) -> Result<Scan> {
+        let mut by_tag: BTreeMap<TagId, Vec<RssReading>> = BTreeMap::new();
+        for r in readings {
+            by_tag.entry(r.tag()).or_default().push(*r);
+        }
+        let mut fixes = Vec::new();
+        for rs in by_tag.values() {
+            match self.localiser.locate(rs) {
+                Ok(f) if f.covariance.iter().all(|v| v.is_finite()) => fixes.push(f),
+                Ok(_) | Err(crate::Error::TooFewReadings { .. }) => {}
+                Err(e) => return Err(e),
+            }
+        }
+        let zs: Vec<Vector2<f64>> = fixes.iter().map(|f| f.position).collect();
+        let rs: Vec<SMatrix<f64, 2, 2>> = fixes.iter().map(|f| f.covariance * self.inflation).collect();
+        self.filter.predict_to(time)?;
+        let report = self.filter.update_with_noise(&self.sensor, &zs, &rs)?;
+        self.filter.add_births(self.birth.propose(&report, &zs))?;
+        self.filter.reduce();
+        let est = self.filter.extract();
+        // Vote: the fix nearest each estimate (Mahalanobis, gated) names its tag.
+        let mut estimates = Vec::with_capacity(est.len());
+        for e in &est {
+            let p = Vector2::new(e.mean[0], e.mean[2]);
+            let pc = Matrix2::new(e.cov[(0, 0)], e.cov[(0, 2)], e.cov[(2, 0)], e.cov[(2, 2)]);
+            let nearest = fixes
+                .iter()
+                .zip(&rs)
+                .filter_map(|(f, r)| {
+                    let d = f.position - p;
+                    let inv = (pc + r).try_inverse()?;
+                    let d2 = d.dot(&(inv * d));
+                    (d2 < 9.0).then_some((f.tag, d2))
+                })
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((tag, _)) = nearest {
+                *self.votes.entry(e.label).or_default().entry(tag).or_insert(0) += 1;
+            }
+            let tag = self.votes.get(&e.label).and_then(|v| v.iter().max_by_key(|(_, n)| **n).map(|(t, _)| *t));
+            estimates.push(TaggedEstimate { label: e.label, tag, state: e.mean, cov: e.cov });
+        }
+        Ok(Scan { fixes, estimates })
+    }
+}

@@ -1,0 +1,243 @@
+//! Integration tests of `rfid-lm`: the solver, the localiser, calibration, the CRLB and bad
+//! input.
+
+use approx::assert_relative_eq;
+use rand::{Rng, SeedableRng, rngs::StdRng};
+use rfid_lm::imss_core::{ReaderId, RssReading, TagId};
+use rfid_lm::nalgebra::{Const, DVector, Dyn, OMatrix, Point3, SVector, Vector2};
+use rfid_lm::*;
+
+fn model() -> PathLoss {
+    PathLoss::new(-40.0, 1.0, 2.2, 2.0).expect("valid")
+}
+
+fn corners() -> Layout {
+    let p = [(0.0, 0.0), (6.0, 0.0), (6.0, 5.0), (0.0, 5.0)].map(|(x, y)| Point3::new(x, y, 2.5));
+    Layout::with_model(&p, model()).expect("valid")
+}
+
+fn exact(layout: &Layout, tag: &Point3<f64>) -> Vec<RssReading> {
+    layout
+        .readers()
+        .iter()
+        .map(|r| RssReading::new(0.0, r.id, TagId(1), r.model.mean_rss((tag - r.position).norm())).expect("finite"))
+        .collect()
+}
+
+/// Rosenbrock as least squares: r = (10 (y - x²), 1 - x).
+struct Rosenbrock;
+impl LeastSquaresProblem<Dyn> for Rosenbrock {
+    fn residual_count(&self) -> usize {
+        2
+    }
+    fn residuals(&self, x: &DVector<f64>, r: &mut DVector<f64>) {
+        r[0] = 10.0 * (x[1] - x[0] * x[0]);
+        r[1] = 1.0 - x[0];
+    }
+    fn jacobian(&self, x: &DVector<f64>, j: &mut OMatrix<f64, Dyn, Dyn>) {
+        j[(0, 0)] = -20.0 * x[0];
+        j[(0, 1)] = 10.0;
+        j[(1, 0)] = -1.0;
+        j[(1, 1)] = 0.0;
+    }
+}
+
+#[test]
+fn lm_solves_rosenbrock_with_dynamic_size() {
+    let m = LevenbergMarquardt::default().minimize(&Rosenbrock, DVector::from_vec(vec![-1.2, 1.0]));
+    assert!(m.termination.converged(), "{:?}", m.termination);
+    assert_relative_eq!(m.x[0], 1.0, epsilon = 1e-6);
+    assert_relative_eq!(m.x[1], 1.0, epsilon = 1e-6);
+    let nj = numeric_jacobian(&Rosenbrock, &DVector::from_vec(vec![0.3, -0.7]), 1e-6);
+    assert_relative_eq!(nj[(0, 0)], -6.0, epsilon = 1e-6);
+    let capped = LevenbergMarquardt::default()
+        .with_max_iterations(2)
+        .expect("valid")
+        .minimize(&Rosenbrock, DVector::from_vec(vec![-1.2, 1.0]));
+    assert_eq!(capped.termination, Termination::IterationLimit);
+}
+
+#[test]
+fn lm_reports_non_finite_starts() {
+    struct Nan;
+    impl LeastSquaresProblem<Const<1>> for Nan {
+        fn residual_count(&self) -> usize {
+            1
+        }
+        fn residuals(&self, _x: &SVector<f64, 1>, r: &mut DVector<f64>) {
+            r[0] = f64::NAN;
+        }
+        fn jacobian(&self, _x: &SVector<f64, 1>, j: &mut OMatrix<f64, Dyn, Const<1>>) {
+            j[(0, 0)] = 1.0;
+        }
+    }
+    let m = LevenbergMarquardt::default().minimize(&Nan, SVector::<f64, 1>::new(0.0));
+    assert_eq!(m.termination, Termination::NonFinite);
+    assert!(LevenbergMarquardt::default().with_tolerances(-1.0, 0.0, 0.0).is_err());
+    assert!(LevenbergMarquardt::default().with_max_iterations(0).is_err());
+}
+
+#[test]
+fn noise_free_readings_give_the_exact_position() {
+    let layout = corners();
+    for tag in [Point3::new(1.0, 1.0, 1.0), Point3::new(4.5, 2.0, 1.0), Point3::new(3.0, 4.0, 1.0)] {
+        let fix =
+            Localiser::<2>::new(layout.clone(), 1.0).expect("valid").locate(&exact(&layout, &tag)).expect("solves");
+        assert!((fix.position - tag.xy().coords).norm() < 1e-6, "{:?}", fix.position);
+        assert!(fix.cost < 1e-10);
+        let fix3 =
+            Localiser::<3>::new(layout.clone(), 0.0).expect("valid").locate(&exact(&layout, &tag)).expect("solves");
+        // With all readers at one height, z is found only up to its mirror image about it.
+        assert!((fix3.position.xy() - tag.xy().coords).norm() < 1e-4, "{:?}", fix3.position);
+    }
+}
+
+#[test]
+fn the_jacobian_matches_central_differences_and_the_covariance_the_crlb() {
+    // At the noise-free solution (JᵀJ)⁻¹ is the CRLB.
+    let layout = corners();
+    let tag = Point3::new(2.0, 3.0, 1.0);
+    let fix = Localiser::<2>::new(layout.clone(), 1.0).expect("valid").locate(&exact(&layout, &tag)).expect("solves");
+    let bound = crlb::<2>(&layout, &tag).expect("informative");
+    assert_relative_eq!(fix.covariance, bound, max_relative = 1e-6);
+}
+
+#[test]
+fn robust_start_beats_the_room_centre() {
+    let layout = corners();
+    let robust = Localiser::<2>::new(layout.clone(), 1.0).expect("valid");
+    let centre = robust.clone().with_start(Start::Point(Vector2::new(3.0, 2.5)));
+    let mut rng = StdRng::seed_from_u64(9);
+    let (mut worse, mut better) = (0, 0);
+    for _ in 0..400 {
+        let tag = Point3::new(rng.random_range(0.2..5.8), rng.random_range(0.2..4.8), 1.0);
+        let rs = simulate_readings(&layout, TagId(3), &tag, 0.0, &ReadSettings::default(), &mut rng).expect("valid");
+        let (a, b) = (robust.locate(&rs).expect("solves"), centre.locate(&rs).expect("solves"));
+        if a.cost > b.cost * (1.0 + 1e-6) + 1e-9 {
+            worse += 1;
+        }
+        if b.cost > a.cost * (1.0 + 1e-6) + 1e-9 {
+            better += 1;
+        }
+    }
+    assert_eq!(worse, 0, "the robust start includes better starts than the centre");
+    assert!(better > 0, "some solves from the centre end in a worse basin");
+}
+
+#[test]
+fn bounds_keep_the_fix_in_the_room() {
+    let layout = corners();
+    let loc = Localiser::<2>::new(layout.clone(), 1.0)
+        .expect("valid")
+        .with_bounds(Vector2::new(0.0, 0.0), Vector2::new(6.0, 5.0))
+        .expect("valid");
+    let mut rng = StdRng::seed_from_u64(4);
+    for _ in 0..200 {
+        let tag = Point3::new(rng.random_range(0.0..0.5), rng.random_range(0.0..5.0), 1.0);
+        let rs = simulate_readings(&layout, TagId(3), &tag, 0.0, &ReadSettings::default(), &mut rng).expect("valid");
+        let f = loc.locate(&rs).expect("solves");
+        assert!(f.position.x >= 0.0 && f.position.x <= 6.0 && f.position.y >= 0.0 && f.position.y <= 5.0);
+    }
+    assert!(
+        Localiser::<2>::new(layout, 1.0)
+            .expect("valid")
+            .with_bounds(Vector2::new(1.0, 0.0), Vector2::new(1.0, 5.0))
+            .is_err()
+    );
+}
+
+#[test]
+fn calibration_recovers_the_model() {
+    let layout = corners();
+    let mut rng = StdRng::seed_from_u64(2);
+    let mut refs = Vec::new();
+    for _ in 0..60 {
+        let p = Point3::new(rng.random_range(0.5..5.5), rng.random_range(0.5..4.5), 1.0);
+        for r in simulate_readings(
+            &layout,
+            TagId(9),
+            &p,
+            0.0,
+            &ReadSettings { sensitivity_dbm: -120.0, miss_probability: 0.0 },
+            &mut rng,
+        )
+        .expect("valid")
+        {
+            refs.push(Reference { position: p, reading: r });
+        }
+    }
+    let c = calibrate_global(&layout, &refs, 1.0).expect("fits");
+    assert!((c.p0 + 40.0).abs() < 4.0 * c.u_p0, "{c:?}");
+    assert!((c.exponent - 2.2).abs() < 4.0 * c.u_exponent, "{c:?}");
+    assert!((c.sigma - 2.0).abs() < 0.4);
+    let per = calibrate_per_reader(&layout, &refs, 1.0).expect("fits");
+    assert_eq!(per.len(), 4);
+    let fitted = layout
+        .with_models(&per.iter().map(|(_, c)| c.model(1.0).expect("positive")).collect::<Vec<_>>())
+        .expect("same count");
+    assert_eq!(fitted.readers().len(), 4);
+}
+
+mod bad_input {
+    use super::*;
+
+    #[test]
+    fn models_and_layouts_are_validated() {
+        assert!(PathLoss::new(-40.0, 1.0, -2.0, 2.0).is_err(), "negative exponent");
+        assert!(PathLoss::new(-40.0, 0.0, 2.0, 2.0).is_err());
+        assert!(PathLoss::new(f64::NAN, 1.0, 2.0, 2.0).is_err());
+        assert!(PathLoss::new(-40.0, 1.0, 2.0, -1.0).is_err());
+        let p = Point3::new(1.0, 1.0, 2.5);
+        assert!(matches!(Layout::with_model(&[p, p], model()), Err(Error::CoincidentReaders { .. })));
+        assert!(Layout::with_model(&[], model()).is_err());
+        assert!(Layout::with_model(&[Point3::new(f64::INFINITY, 0.0, 0.0)], model()).is_err());
+    }
+
+    #[test]
+    fn too_few_or_foreign_readings_are_errors() {
+        let layout = corners();
+        let loc = Localiser::<2>::new(layout.clone(), 1.0).expect("valid");
+        let rs = exact(&layout, &Point3::new(2.0, 2.0, 1.0));
+        assert!(matches!(loc.locate(&rs[..1]), Err(Error::TooFewReadings { readings: 1, unknowns: 2 })));
+        assert!(matches!(loc.locate(&[]), Err(Error::TooFewReadings { .. })));
+        let foreign = RssReading::new(0.0, ReaderId(99), TagId(1), -50.0).expect("finite");
+        assert!(matches!(loc.locate(&[rs[0], foreign]), Err(Error::UnknownReader(ReaderId(99)))));
+        let other_tag = RssReading::new(0.0, ReaderId(1), TagId(2), -50.0).expect("finite");
+        assert!(loc.locate(&[rs[0], other_tag]).is_err());
+        assert!(loc.locate(&[rs[0], rs[0]]).is_err(), "a reader twice");
+        assert!(RssReading::new(0.0, ReaderId(0), TagId(1), f64::NAN).is_err(), "non-finite RSS");
+        assert!(Localiser::<4>::new(layout, 1.0).is_err());
+    }
+
+    #[test]
+    fn a_tag_at_a_reader_gets_an_honest_answer() {
+        let layout = corners();
+        let at = Point3::new(0.0, 0.0, 2.5);
+        let rs = exact(&layout, &at);
+        let fix = Localiser::<3>::new(layout, 0.0).expect("valid").locate(&rs).expect("finite readings");
+        assert!(fix.position.iter().all(|v| v.is_finite()));
+        assert!((fix.position - at.coords).norm() < 0.1, "{:?} {:?}", fix.position, fix.termination);
+    }
+
+    #[test]
+    fn calibration_without_spread_is_an_error() {
+        let layout = corners();
+        // Every reference at the same distance from reader 0 only.
+        let refs: Vec<Reference> = (0..5)
+            .map(|k| {
+                let a = k as f64;
+                let p = Point3::new(2.0 * a.cos().abs(), 2.0 * a.sin().abs(), 2.5);
+                Reference {
+                    position: p,
+                    reading: RssReading::new(0.0, ReaderId(0), TagId(1), -46.0 + 0.1 * a).expect("finite"),
+                }
+            })
+            .collect();
+        assert!(matches!(calibrate_global(&layout, &refs, 1.0), Err(Error::NoSpread { reader: None })));
+        assert!(matches!(
+            calibrate_per_reader(&layout, &refs, 1.0),
+            Err(Error::NoSpread { reader: Some(ReaderId(0)) })
+        ));
+        assert!(calibrate_global(&layout, &refs[..2], 1.0).is_err(), "too few");
+    }
+}
