@@ -76,6 +76,7 @@ pub struct GmPhd<const S: usize, T> {
     last_estimates: Vec<Estimate<S>>,
     lost: Vec<LostTrack<S>>,
     hits: std::collections::BTreeMap<Label, usize>,
+    split_from: std::collections::BTreeMap<Label, Label>,
 }
 
 impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
@@ -104,6 +105,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             last_estimates: Vec::new(),
             lost: Vec::new(),
             hits: std::collections::BTreeMap::new(),
+            split_from: std::collections::BTreeMap::new(),
         })
     }
 
@@ -277,6 +279,9 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         let mut detected: Vec<(usize, bool, Component<S>)> = Vec::new();
         let mut missed = Vec::with_capacity(self.components.len());
         let mut gated_pairs = 0;
+        // Each detection of a birth term is a different candidate target: it gets a label of
+        // its own, so that two targets born from one term never share (and swap) a label.
+        let mut next_label = self.next_label;
         for c in &self.components {
             let p_d = sensor.detection.at(&c.mean);
             if p_d < 1.0 {
@@ -316,11 +321,24 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                 }
                 gated_pairs += 1;
                 let weight = p_d * c.weight * (gain.log_norm - 0.5 * d2).exp();
-                let term =
-                    Component { weight, mean: c.mean + gain.K * nu, cov: gain.P, undetected_birth: false, ..c.clone() };
+                let label = if c.undetected_birth {
+                    next_label += 1;
+                    Label(next_label)
+                } else {
+                    c.label
+                };
+                let term = Component {
+                    weight,
+                    mean: c.mean + gain.K * nu,
+                    cov: gain.P,
+                    label,
+                    undetected_birth: false,
+                    ..c.clone()
+                };
                 detected.push((zi, c.undetected_birth, term));
             }
         }
+        self.next_label = next_label;
         // Normalise per measurement.
         let mut denom: Vec<f64> = measurements.iter().map(|z| sensor.clutter.intensity(z)).collect();
         for (zi, _, d) in &detected {
@@ -428,7 +446,9 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                     Some(t) if !seen.contains(&t) => t,
                     _ => {
                         split_off.insert(i);
-                        self.fresh_label()
+                        let fresh = self.fresh_label();
+                        self.split_from.insert(fresh, self.components[i].label);
+                        fresh
                     }
                 };
                 self.components[i].label = l;
@@ -437,6 +457,19 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             }
         }
         idx.retain(|i| !split_off.contains(i));
+        // A split-off that outlives the label it split from takes that label back (the sibling
+        // that kept it was the spurious one).
+        for &i in &idx {
+            let l = self.components[i].label;
+            if let Some(&from) = self.split_from.get(&l) {
+                if !seen.contains(&from) {
+                    seen.remove(&l);
+                    seen.insert(from);
+                    self.components[i].label = from;
+                    self.split_from.remove(&l);
+                }
+            }
+        }
         // Tracks extracted last scan and not now join the lost ones (already predicted to now).
         for prev in std::mem::take(&mut self.last_estimates) {
             if !seen.contains(&prev.label) && !self.lost.iter().any(|l| l.label == prev.label) {
@@ -510,6 +543,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             .chain(self.lost.iter().map(|l| l.label))
             .collect();
         self.hits.retain(|l, _| alive.contains(l));
+        self.split_from.retain(|l, _| alive.contains(l));
         self.extracted = now;
         self.last_estimates.clone_from(&out);
         out

@@ -16,7 +16,7 @@
 //! | localisation | [`Localiser`], [`Start`], [`Fix`] |
 //! | calibration | [`calibrate_global`], [`calibrate_per_reader`], [`Reference`], [`Calibration`] |
 //! | the physical limit | [`crlb`], [`crlb_rmse`] |
-//! | tracking | [`RfidTracker`], [`TrackerSettings`], [`TaggedEstimate`], [`Scan`] |
+//! | tracking | [`RfidTracker`], [`Labelling`], [`TrackerSettings`], [`TaggedEstimate`], [`Scan`] |
 //!
 //! # Example
 //! ```
@@ -57,7 +57,7 @@ pub use crate::{
     lm::{Bounds, LeastSquaresProblem, LevenbergMarquardt, Minimization, Termination, numeric_jacobian},
     locate::{Fix, Localiser, Start},
     radio::{Layout, PathLoss, ReadSettings, Reader, simulate_readings},
-    track::{RfidTracker, Scan, TaggedEstimate, TrackerSettings},
+    track::{Labelling, RfidTracker, Scan, TaggedEstimate, TrackerSettings},
 };
 pub use imss_core::{self, nalgebra};
 

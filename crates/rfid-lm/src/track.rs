@@ -30,6 +30,10 @@ pub struct TrackerSettings {
     pub velocity_std: f64,
     /// Factor on the fix covariance (multipath, model error).
     pub inflation: f64,
+    /// With [`Labelling::ByTag`], a tag's track is reported while its heaviest component weighs
+    /// at least this much, so that a scan or two without a fix (missed reads) coasts on the
+    /// prediction instead of dropping the person.
+    pub coast_weight: f64,
 }
 
 impl TrackerSettings {
@@ -37,13 +41,14 @@ impl TrackerSettings {
     pub fn room(lo: [f64; 2], hi: [f64; 2]) -> Self {
         Self {
             sigma_a: 0.5,
-            p_d: 0.98,
+            p_d: 0.9,
             clutter_rate: 0.1,
             room_lo: lo,
             room_hi: hi,
             birth_weight: 0.1,
             velocity_std: 0.7,
             inflation: 1.5,
+            coast_weight: 0.005,
         }
     }
 }
@@ -70,27 +75,55 @@ pub struct Scan {
     pub estimates: Vec<TaggedEstimate>,
 }
 
+/// How tracks get their identity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Labelling {
+    /// One GM-PHD filter per tag, fed by that tag's fixes: the tag is the label, so identities
+    /// cannot swap (beyond the thesis: RFID tells who each fix is).
+    ByTag,
+    /// One GM-PHD filter for all fixes, as Paper IV: the filter's labels, with the tag most
+    /// often associated with each label reported beside it.
+    Anonymous,
+}
+
+type Filter = GmPhd<4, ConstantVelocity<4>>;
+
 /// A GM-PHD tracker fed by LM fixes, with measurement-driven birth and tag labels.
 pub struct RfidTracker {
     localiser: Localiser<2>,
-    filter: GmPhd<4, ConstantVelocity<4>>,
+    settings: TrackerSettings,
+    labelling: Labelling,
+    anonymous: Filter,
+    per_tag: BTreeMap<TagId, Filter>,
     sensor: Sensor<4, 2, LinearMeasurement<4, 2>>,
     birth: MeasurementBirth<4, 2>,
-    inflation: f64,
     votes: BTreeMap<Label, BTreeMap<TagId, usize>>,
 }
 
 impl RfidTracker {
-    /// A tracker using `localiser` for the fixes.
+    /// A tracker using `localiser` for the fixes, labelling tracks by tag.
     ///
     /// # Errors
     /// Invalid settings (probabilities, rates, a room with no extent).
     pub fn new(localiser: Localiser<2>, s: TrackerSettings) -> Result<Self> {
-        check::positive("inflation", s.inflation)?;
-        check::positive("velocity_std", s.velocity_std)?;
+        Self::with_labelling(localiser, s, Labelling::ByTag)
+    }
+
+    fn filter(s: &TrackerSettings) -> Result<Filter> {
         let motion = ConstantVelocity::<4>::new(ProcessNoise::DiscreteAcceleration(s.sigma_a))?;
         let cfg = GmPhdParams::default().measurement_driven_birth(true).gate(Some(13.8)).check()?;
-        let filter = GmPhd::new(cfg, motion, Vec::new())?;
+        Ok(GmPhd::new(cfg, motion, Vec::new())?)
+    }
+
+    /// A tracker with the given labelling.
+    ///
+    /// # Errors
+    /// As [`RfidTracker::new`].
+    pub fn with_labelling(localiser: Localiser<2>, s: TrackerSettings, labelling: Labelling) -> Result<Self> {
+        check::positive("inflation", s.inflation)?;
+        check::positive("velocity_std", s.velocity_std)?;
+        check::probability("coast_weight", s.coast_weight)?;
+        let anonymous = Self::filter(&s)?;
         let h = Matrix2x4::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0);
         let clutter = Clutter::uniform(s.clutter_rate, Vector2::from(s.room_lo), Vector2::from(s.room_hi))?;
         // The model noise is a placeholder: every fix brings its own covariance.
@@ -100,7 +133,33 @@ impl RfidTracker {
             Gaussian::new(Vector4::new(z.x, 0.0, z.y, 0.0), Matrix4::from_diagonal(&Vector4::new(0.5, v2, 0.5, v2)))
                 .unwrap_or_else(|_| Gaussian::new_unchecked(Vector4::new(z.x, 0.0, z.y, 0.0), Matrix4::identity()))
         })?;
-        Ok(Self { localiser, filter, sensor, birth, inflation: s.inflation, votes: BTreeMap::new() })
+        Ok(Self {
+            localiser,
+            settings: s,
+            labelling,
+            anonymous,
+            per_tag: BTreeMap::new(),
+            sensor,
+            birth,
+            votes: BTreeMap::new(),
+        })
+    }
+
+    /// One filter's scan: predict, update with the fixes and their covariances, propose births
+    /// from unexplained fixes, reduce, extract.
+    fn run_filter(
+        filter: &mut Filter,
+        sensor: &Sensor<4, 2, LinearMeasurement<4, 2>>,
+        birth: &MeasurementBirth<4, 2>,
+        time: f64,
+        zs: &[Vector2<f64>],
+        rs: &[SMatrix<f64, 2, 2>],
+    ) -> Result<Vec<gmphd::Estimate<4>>> {
+        filter.predict_to(time)?;
+        let report = filter.update_with_noise(sensor, zs, rs)?;
+        filter.add_births(birth.propose(&report, zs))?;
+        filter.reduce();
+        Ok(filter.extract())
     }
 
     /// One scan: locate every tag, update the filter with the fixes, label tracks by tag.
@@ -120,33 +179,57 @@ impl RfidTracker {
                 Err(e) => return Err(e),
             }
         }
-        let zs: Vec<Vector2<f64>> = fixes.iter().map(|f| f.position).collect();
-        let rs: Vec<SMatrix<f64, 2, 2>> = fixes.iter().map(|f| f.covariance * self.inflation).collect();
-        self.filter.predict_to(time)?;
-        let report = self.filter.update_with_noise(&self.sensor, &zs, &rs)?;
-        self.filter.add_births(self.birth.propose(&report, &zs))?;
-        self.filter.reduce();
-        let est = self.filter.extract();
-        // Vote: the fix nearest each estimate (Mahalanobis, gated) names its tag.
-        let mut estimates = Vec::with_capacity(est.len());
-        for e in &est {
-            let p = Vector2::new(e.mean[0], e.mean[2]);
-            let pc = Matrix2::new(e.cov[(0, 0)], e.cov[(0, 2)], e.cov[(2, 0)], e.cov[(2, 2)]);
-            let nearest = fixes
-                .iter()
-                .zip(&rs)
-                .filter_map(|(f, r)| {
-                    let d = f.position - p;
-                    let inv = (pc + r).try_inverse()?;
-                    let d2 = d.dot(&(inv * d));
-                    (d2 < 9.0).then_some((f.tag, d2))
-                })
-                .min_by(|a, b| a.1.total_cmp(&b.1));
-            if let Some((tag, _)) = nearest {
-                *self.votes.entry(e.label).or_default().entry(tag).or_insert(0) += 1;
+        let inflation = self.settings.inflation;
+        let mut estimates = Vec::new();
+        match self.labelling {
+            Labelling::ByTag => {
+                for f in &fixes {
+                    if !self.per_tag.contains_key(&f.tag) {
+                        self.per_tag.insert(f.tag, Self::filter(&self.settings)?);
+                    }
+                }
+                for (tag, filter) in &mut self.per_tag {
+                    let own: Vec<&Fix<2>> = fixes.iter().filter(|f| f.tag == *tag).collect();
+                    let zs: Vec<Vector2<f64>> = own.iter().map(|f| f.position).collect();
+                    let rs: Vec<SMatrix<f64, 2, 2>> = own.iter().map(|f| f.covariance * inflation).collect();
+                    Self::run_filter(filter, &self.sensor, &self.birth, time, &zs, &rs)?;
+                    // One person per tag: the heaviest component, coasting through missed fixes.
+                    let heaviest = filter.components().iter().max_by(|a, b| a.weight.total_cmp(&b.weight));
+                    if let Some(c) = heaviest.filter(|c| c.weight >= self.settings.coast_weight) {
+                        estimates.push(TaggedEstimate {
+                            label: Label(tag.0),
+                            tag: Some(*tag),
+                            state: c.mean,
+                            cov: c.cov,
+                        });
+                    }
+                }
             }
-            let tag = self.votes.get(&e.label).and_then(|v| v.iter().max_by_key(|(_, n)| **n).map(|(t, _)| *t));
-            estimates.push(TaggedEstimate { label: e.label, tag, state: e.mean, cov: e.cov });
+            Labelling::Anonymous => {
+                let zs: Vec<Vector2<f64>> = fixes.iter().map(|f| f.position).collect();
+                let rs: Vec<SMatrix<f64, 2, 2>> = fixes.iter().map(|f| f.covariance * inflation).collect();
+                let est = Self::run_filter(&mut self.anonymous, &self.sensor, &self.birth, time, &zs, &rs)?;
+                // Vote: the fix nearest each estimate (Mahalanobis, gated) names its tag.
+                for e in &est {
+                    let p = Vector2::new(e.mean[0], e.mean[2]);
+                    let pc = Matrix2::new(e.cov[(0, 0)], e.cov[(0, 2)], e.cov[(2, 0)], e.cov[(2, 2)]);
+                    let nearest = fixes
+                        .iter()
+                        .zip(&rs)
+                        .filter_map(|(f, r)| {
+                            let d = f.position - p;
+                            let inv = (pc + r).try_inverse()?;
+                            let d2 = d.dot(&(inv * d));
+                            (d2 < 9.0).then_some((f.tag, d2))
+                        })
+                        .min_by(|a, b| a.1.total_cmp(&b.1));
+                    if let Some((tag, _)) = nearest {
+                        *self.votes.entry(e.label).or_default().entry(tag).or_insert(0) += 1;
+                    }
+                    let tag = self.votes.get(&e.label).and_then(|v| v.iter().max_by_key(|(_, n)| **n).map(|(t, _)| *t));
+                    estimates.push(TaggedEstimate { label: e.label, tag, state: e.mean, cov: e.cov });
+                }
+            }
         }
         Ok(Scan { fixes, estimates })
     }

@@ -7,6 +7,7 @@
 mod claim;
 mod gmphd;
 mod report;
+mod rfid;
 mod stereo;
 
 use std::path::{Path, PathBuf};
@@ -80,6 +81,7 @@ pub struct Group {
 pub const GROUPS: &[Group] = &[
     Group { prefix: "stereo", title: "stereo geometry (Papers I, III, XIV)", run: stereo::run },
     Group { prefix: "gmphd", title: "GM-PHD tracking (Papers VII, IX)", run: gmphd::run },
+    Group { prefix: "rfid", title: "RFID localisation and tracking (Paper IV)", run: rfid::run },
 ];
 
 /// Computes the claims selected by `only` into `dir` (plots) and returns the report.

@@ -1,0 +1,375 @@
+//! Claims `rfid.*`: RSS localisation by Levenberg–Marquardt against the Cramér–Rao bound, the
+//! robust start, calibration, and GM-PHD tracking of tagged people (Paper IV).
+
+use anyhow::Result;
+use gmphd::TrackPoint;
+use imss_core::nalgebra::{Point3, Vector2};
+use imss_core::{RssReading, TagId};
+use plotters::prelude::*;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use rfid_lm::{
+    Labelling, Layout, Localiser, PathLoss, ReadSettings, Reference, RfidTracker, Start, TrackerSettings,
+    calibrate_global, crlb, crlb_rmse, simulate_readings,
+};
+use serde_json::json;
+
+use super::{Check, Claim, Context};
+use crate::plot::{colour_bar, err, palette, ramp};
+
+const ROOM: (f64, f64) = (6.0, 5.0);
+const TAG_HEIGHT: f64 = 1.0;
+
+fn model() -> Result<PathLoss> {
+    Ok(PathLoss::new(-40.0, 1.0, 2.2, 2.0)?)
+}
+
+/// The 4-corner and the 8-reader layouts at 2.5 m.
+fn layouts() -> Result<[(&'static str, Layout); 2]> {
+    let corners = [(0.0, 0.0), (6.0, 0.0), (6.0, 5.0), (0.0, 5.0)];
+    let mids = [(3.0, 0.0), (6.0, 2.5), (3.0, 5.0), (0.0, 2.5)];
+    let at = |v: &[(f64, f64)]| v.iter().map(|&(x, y)| Point3::new(x, y, 2.5)).collect::<Vec<_>>();
+    let eight: Vec<(f64, f64)> = corners.iter().chain(&mids).copied().collect();
+    Ok([("4", Layout::with_model(&at(&corners), model()?)?), ("8", Layout::with_model(&at(&eight), model()?)?)])
+}
+
+/// Runs every `rfid.*` claim and writes the RFID plots.
+pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let mut claims = Vec::new();
+    for (name, layout) in layouts()? {
+        claims.extend(localisation(ctx, name, &layout)?);
+    }
+    claims.push(calibration(ctx)?);
+    claims.extend(tracking(ctx)?);
+    plot_crlb(ctx)?;
+    Ok(claims)
+}
+
+fn localisation(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec<Claim>> {
+    let robust = Localiser::<2>::new(layout.clone(), TAG_HEIGHT)?;
+    let centre = robust.clone().with_start(Start::Point(Vector2::new(ROOM.0 / 2.0, ROOM.1 / 2.0)));
+    let centroid = robust.clone().with_start(Start::WeightedCentroid);
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for(&format!("rfid.localisation.{name}")));
+    let settings = ReadSettings { sensitivity_dbm: -90.0, miss_probability: 0.0 };
+    let reps = ctx.size(160, 30);
+    let (mut se, mut crlb_sum, mut n) = (0.0, 0.0, 0usize);
+    let (mut global, mut global_centre, mut global_centroid) = (0usize, 0usize, 0usize);
+    for ix in 0..12 {
+        for iy in 0..10 {
+            let tag = Point3::new(0.25 + 0.5 * ix as f64, 0.25 + 0.5 * iy as f64, TAG_HEIGHT);
+            let bound = crlb::<2>(layout, &tag).map_or(f64::NAN, |c| c.trace());
+            for _ in 0..reps {
+                let rs = simulate_readings(layout, TagId(1), &tag, 0.0, &settings, &mut rng)?;
+                let fix = robust.locate(&rs)?;
+                // The global minimum: the best of the robust solve and a 5 × 5 grid of starts.
+                let mut best = fix.cost;
+                for i in 0..5 {
+                    for j in 0..5 {
+                        let x0 = Vector2::new(ROOM.0 * (i as f64 + 0.5) / 5.0, ROOM.1 * (j as f64 + 0.5) / 5.0);
+                        best = best.min(robust.clone().with_start(Start::Point(x0)).locate(&rs)?.cost);
+                    }
+                }
+                let reached = |c: f64| c <= best * (1.0 + 1e-6) + 1e-9;
+                global += usize::from(reached(fix.cost));
+                global_centre += usize::from(reached(centre.locate(&rs)?.cost));
+                global_centroid += usize::from(reached(centroid.locate(&rs)?.cost));
+                se += (fix.position - tag.xy().coords).norm_squared();
+                crlb_sum += bound;
+                n += 1;
+            }
+        }
+    }
+    let (rmse, bound) = ((se / n as f64).sqrt(), (crlb_sum / n as f64).sqrt());
+    let share = |k: usize| k as f64 / n as f64;
+    Ok(vec![
+        Claim::new(
+            &format!("rfid.localisation.efficiency_{name}"),
+            "IV",
+            &format!("{name} readers at 2.5 m in a 6 × 5 m room (P0 −40 dBm at 1 m, n 2.2, σ 2 dB, tags at 1 m): localisation RMSE over the room is within 10 % of the CRLB-implied error (RMSE / √mean CRLB)"),
+            "Cramér–Rao bound (Patwari et al. 2003)",
+            Check::Absolute { reference: 1.0, tolerance: 0.10 },
+            rmse / bound,
+        )
+        .with("rmse_m", json!(rmse))
+        .with("crlb_rmse_m", json!(bound))
+        .with("fixes", json!(n))
+        .with("grid", json!("12 × 10 positions, 0.5 m apart")),
+        Claim::new(
+            &format!("rfid.localisation.global_{name}"),
+            "IV",
+            &format!("{name} readers: share of robust solves that reach the global minimum (best of 36 starts)"),
+            "issue target",
+            Check::AtLeast(0.99),
+            share(global),
+        )
+        .with("share_from_room_centre", json!(share(global_centre)))
+        .with("share_from_weighted_centroid", json!(share(global_centroid)))
+        .with("starts_in_robust_solve", json!(11)),
+    ])
+}
+
+fn calibration(ctx: &mut Context) -> Result<Claim> {
+    let [_, (_, layout)] = layouts()?;
+    let truth = model()?;
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for("rfid.calibration"));
+    let trials = 10_000;
+    let settings = ReadSettings { sensitivity_dbm: -120.0, miss_probability: 0.0 };
+    let (mut in_p0, mut in_n) = (0usize, 0usize);
+    let k = 2.0;
+    for _ in 0..trials {
+        let mut refs = Vec::new();
+        for _ in 0..20 {
+            let p = Point3::new(rng.random_range(0.3..5.7), rng.random_range(0.3..4.7), TAG_HEIGHT);
+            for r in simulate_readings(&layout, TagId(0), &p, 0.0, &settings, &mut rng)? {
+                refs.push(Reference { position: p, reading: r });
+            }
+        }
+        let c = calibrate_global(&layout, &refs, 1.0)?;
+        in_p0 += usize::from((c.p0 - truth.p0()).abs() <= k * c.u_p0);
+        in_n += usize::from((c.exponent - truth.exponent()).abs() <= k * c.u_exponent);
+    }
+    let (c0, c1) = (in_p0 as f64 / trials as f64, in_n as f64 / trials as f64);
+    Ok(Claim::new(
+        "rfid.calibration.coverage",
+        "IV",
+        "calibration from 20 reference tags × 8 readers recovers P0 and n within their expanded uncertainty (k = 2) in at least 95 % of trials (the smaller of the two shares)",
+        "GUM coverage, k = 2 (≈ 95.4 %)",
+        Check::AtLeast(0.95),
+        c0.min(c1),
+    )
+    .with("trials", json!(trials))
+    .with("coverage_p0", json!(c0))
+    .with("coverage_exponent", json!(c1)))
+}
+
+/// Piecewise-straight walks between random waypoints at walking speed.
+fn walk(rng: &mut StdRng, steps: usize, dt: f64) -> Vec<Vector2<f64>> {
+    let pick =
+        |rng: &mut StdRng| Vector2::new(rng.random_range(0.6..ROOM.0 - 0.6), rng.random_range(0.6..ROOM.1 - 0.6));
+    let speed = rng.random_range(0.5..0.9);
+    let (mut p, mut goal) = (pick(rng), pick(rng));
+    let mut out = Vec::with_capacity(steps);
+    for _ in 0..steps {
+        out.push(p);
+        let d = goal - p;
+        if d.norm() < speed * dt {
+            goal = pick(rng);
+        } else {
+            p += d / d.norm() * speed * dt;
+        }
+    }
+    out
+}
+
+/// What a tracker made of the walk.
+struct TrackRun {
+    ospa: f64,
+    stats: gmphd::LabelStats,
+    est: Vec<Vec<TrackPoint<2>>>,
+    tag_agreement: f64,
+}
+
+fn run_tracker(
+    layout: &Layout,
+    labelling: Labelling,
+    scans: &[Vec<RssReading>],
+    paths: &[Vec<Vector2<f64>>],
+    dt: f64,
+    c: f64,
+) -> Result<(TrackRun, f64)> {
+    let localiser =
+        Localiser::<2>::new(layout.clone(), TAG_HEIGHT)?.with_bounds(Vector2::zeros(), Vector2::new(ROOM.0, ROOM.1))?;
+    let mut tracker =
+        RfidTracker::with_labelling(localiser, TrackerSettings::room([0.0, 0.0], [ROOM.0, ROOM.1]), labelling)?;
+    let (mut truth, mut est) = (Vec::new(), Vec::new());
+    let (mut ospa_raw, mut ospa_track) = (0.0, 0.0);
+    let mut agree = (0usize, 0usize);
+    for (k, readings) in scans.iter().enumerate() {
+        let scan = tracker.step(k as f64 * dt, readings)?;
+        let xs: Vec<Vector2<f64>> = paths.iter().map(|p| p[k]).collect();
+        let fixes: Vec<Vector2<f64>> = scan.fixes.iter().map(|f| f.position).collect();
+        let tracks: Vec<Vector2<f64>> = scan.estimates.iter().map(|e| Vector2::new(e.state[0], e.state[2])).collect();
+        ospa_raw += gmphd::ospa(&xs, &fixes, c, 1.0)?.total;
+        ospa_track += gmphd::ospa(&xs, &tracks, c, 1.0)?.total;
+        truth.push(xs.iter().enumerate().map(|(i, x)| TrackPoint { id: i as u64, x: *x }).collect::<Vec<_>>());
+        est.push(
+            scan.estimates
+                .iter()
+                .map(|e| TrackPoint { id: e.label.0, x: Vector2::new(e.state[0], e.state[2]) })
+                .collect::<Vec<_>>(),
+        );
+        // Does each track's tag name the person it is nearest to?
+        for e in &scan.estimates {
+            let pos = Vector2::new(e.state[0], e.state[2]);
+            let nearest = xs
+                .iter()
+                .enumerate()
+                .min_by(|a, b| (a.1 - pos).norm().total_cmp(&(b.1 - pos).norm()))
+                .map(|(i, _)| i as u64);
+            agree.1 += 1;
+            agree.0 += usize::from(e.tag.map(|t| t.0) == nearest);
+        }
+    }
+    let n = scans.len() as f64;
+    let stats = gmphd::label_statistics(&truth, &est, 1.5)?;
+    Ok((
+        TrackRun { ospa: ospa_track / n, stats, est, tag_agreement: agree.0 as f64 / agree.1.max(1) as f64 },
+        ospa_raw / n,
+    ))
+}
+
+fn tracking(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let [(_, layout), _] = layouts()?;
+    let (dt, steps) = (0.5, 240); // two minutes at 2 Hz
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for("rfid.tracking"));
+    let paths: Vec<Vec<Vector2<f64>>> = (0..3).map(|_| walk(&mut rng, steps, dt)).collect();
+    let settings = ReadSettings::default();
+    let mut scans = Vec::with_capacity(steps);
+    for k in 0..steps {
+        let mut readings: Vec<RssReading> = Vec::new();
+        for (i, path) in paths.iter().enumerate() {
+            let pos = Point3::new(path[k].x, path[k].y, TAG_HEIGHT);
+            readings.extend(simulate_readings(&layout, TagId(i as u64), &pos, k as f64 * dt, &settings, &mut rng)?);
+        }
+        scans.push(readings);
+    }
+    let c = 2.0;
+    let (by_tag, ospa_raw) = run_tracker(&layout, Labelling::ByTag, &scans, &paths, dt, c)?;
+    let (anon, _) = run_tracker(&layout, Labelling::Anonymous, &scans, &paths, dt, c)?;
+    let extra =
+        |s: &gmphd::LabelStats| s.per_target.values().map(|l| l.len().saturating_sub(1)).sum::<usize>() + s.switches;
+    // By identity: the track labelled with a person's tag, scan by scan.
+    let (mut breaks, mut duplicates, mut se, mut n_se) = (0usize, 0usize, 0.0, 0usize);
+    for (i, path) in paths.iter().enumerate() {
+        let mut started = false;
+        for (k, est) in by_tag.est.iter().enumerate() {
+            let own: Vec<&TrackPoint<2>> = est.iter().filter(|e| e.id == i as u64).collect();
+            match own.len() {
+                0 if started => breaks += 1,
+                0 => {}
+                1 => {
+                    started = true;
+                    se += (own[0].x - path[k]).norm_squared();
+                    n_se += 1;
+                }
+                _ => duplicates += 1,
+            }
+        }
+    }
+    plot_paths(ctx, &layout, &paths, &by_tag.est)?;
+    let anonymous = json!({
+        "ospa_m": anon.ospa,
+        "extra_labels_and_switches": extra(&anon.stats),
+        "labels_per_person": anon.stats.per_target,
+        "tag_names_nearest_person": anon.tag_agreement,
+    });
+    Ok(vec![
+        Claim::new(
+            "rfid.tracking.ospa",
+            "IV",
+            "three tagged people walking for 2 minutes (2 Hz scans, 4 corner readers): GM-PHD on the LM fixes (one filter per tag) has a lower mean OSPA (c = 2 m, p = 1) than the raw fixes",
+            "the raw fixes' OSPA",
+            Check::AtMost(ospa_raw),
+            by_tag.ospa,
+        )
+        .with("ospa_raw_fixes_m", json!(ospa_raw))
+        .with("anonymous_single_filter", anonymous.clone()),
+        Claim::new(
+            "rfid.tracking.labels",
+            "IV",
+            "each person keeps one label over the 2 minutes: the track labelled with the person's tag is present in every scan after its first, never twice (breaks plus duplicates)",
+            "Paper IV; tag identity as the track label (beyond the thesis)",
+            Check::AtMost(0.0),
+            (breaks + duplicates) as f64,
+        )
+        .with("rmse_track_to_its_person_m", json!((se / n_se.max(1) as f64).sqrt()))
+        .with("position_matched_labels_per_person", json!(by_tag.stats.per_target))
+        .with("position_matched_switches", json!(by_tag.stats.switches))
+        .with("note", json!("position-matched statistics swap people that pass within the fix accuracy (about 1 m with four readers); the tag decides identity"))
+        .with("track_tag_names_nearest_person", json!(by_tag.tag_agreement))
+        .with("anonymous_single_filter", anonymous),
+    ])
+}
+
+fn plot_crlb(ctx: &mut Context) -> Result<()> {
+    for (name, layout) in layouts()? {
+        let path = ctx.plot_path(&format!("rfid-crlb-{name}-readers.svg"));
+        let root = SVGBackend::new(&path, (700, 520)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let (left, right) = root.split_horizontally(590);
+        let step = 0.1;
+        let cells: Vec<(f64, f64, f64)> = (0..60)
+            .flat_map(|i| (0..50).map(move |j| (step * (i as f64 + 0.5), step * (j as f64 + 0.5))))
+            .filter_map(|(x, y)| crlb_rmse::<2>(&layout, &Point3::new(x, y, TAG_HEIGHT)).map(|v| (x, y, v)))
+            .collect();
+        let hi = cells.iter().map(|c| c.2).fold(0.0, f64::max);
+        let lo = cells.iter().map(|c| c.2).fold(hi, f64::min);
+        let mut chart = ChartBuilder::on(&left)
+            .caption(format!("√CRLB (m) of a tag at 1 m, {name} readers (σ 2 dB, n 2.2)"), ("sans-serif", 14))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(0.0..ROOM.0, 0.0..ROOM.1)
+            .map_err(err)?;
+        chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").draw().map_err(err)?;
+        chart
+            .draw_series(cells.iter().map(|&(x, y, v)| {
+                Rectangle::new(
+                    [(x - step / 2.0, y - step / 2.0), (x + step / 2.0, y + step / 2.0)],
+                    ramp((v - lo) / (hi - lo).max(1e-12)).filled(),
+                )
+            }))
+            .map_err(err)?;
+        chart
+            .draw_series(
+                layout.readers().iter().map(|r| TriangleMarker::new((r.position.x, r.position.y), 8, BLACK.filled())),
+            )
+            .map_err(err)?;
+        colour_bar(&right, lo, hi, "√CRLB (m)")?;
+        root.present().map_err(err)?;
+    }
+    Ok(())
+}
+
+fn plot_paths(
+    ctx: &mut Context,
+    layout: &Layout,
+    paths: &[Vec<Vector2<f64>>],
+    est: &[Vec<TrackPoint<2>>],
+) -> Result<()> {
+    let path = ctx.plot_path("rfid-tracks.svg");
+    let root = SVGBackend::new(&path, (700, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Three tagged people: true paths (lines) and GM-PHD tracks by label (dots)", ("sans-serif", 14))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(45)
+        .build_cartesian_2d(0.0..ROOM.0, 0.0..ROOM.1)
+        .map_err(err)?;
+    chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").draw().map_err(err)?;
+    for (i, p) in paths.iter().enumerate() {
+        chart.draw_series(LineSeries::new(p.iter().map(|v| (v.x, v.y)), palette(i).stroke_width(2))).map_err(err)?;
+    }
+    let mut labels: Vec<u64> = est.iter().flatten().map(|e| e.id).collect();
+    labels.sort_unstable();
+    labels.dedup();
+    for (i, l) in labels.iter().enumerate() {
+        let c = palette(i + 3);
+        chart
+            .draw_series(
+                est.iter().flatten().filter(|e| e.id == *l).map(|e| Circle::new((e.x.x, e.x.y), 2, c.filled())),
+            )
+            .map_err(err)?
+            .label(format!("label {l}"))
+            .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
+    }
+    chart
+        .draw_series(
+            layout.readers().iter().map(|r| TriangleMarker::new((r.position.x, r.position.y), 8, BLACK.filled())),
+        )
+        .map_err(err)?;
+    chart.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).draw().map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
