@@ -88,3 +88,10 @@ fn gmphd_claims_pass_in_quick_mode() {
     assert!(report.all_pass(), "{}", report.table());
     assert!(report.claims.iter().any(|c| c.id == "gmphd.vo_ma.labels"));
 }
+
+#[test]
+fn rfid_claims_pass_in_quick_mode() {
+    let dir = scratch("rfid");
+    let report = xtask::validate::compute(5, true, Some("rfid"), &dir).expect("claims run");
+    assert!(report.all_pass(), "{}", report.table());
+}

@@ -241,3 +241,40 @@ mod bad_input {
         assert!(calibrate_global(&layout, &refs[..2], 1.0).is_err(), "too few");
     }
 }
+
+#[test]
+fn the_tracker_follows_two_tagged_people_by_tag() {
+    let layout = corners();
+    let loc = Localiser::<2>::new(layout.clone(), 1.0)
+        .expect("valid")
+        .with_bounds(Vector2::new(0.0, 0.0), Vector2::new(6.0, 5.0))
+        .expect("valid");
+    let mut tracker = RfidTracker::new(loc.clone(), TrackerSettings::room([0.0, 0.0], [6.0, 5.0])).expect("valid");
+    let mut anonymous =
+        RfidTracker::with_labelling(loc, TrackerSettings::room([0.0, 0.0], [6.0, 5.0]), Labelling::Anonymous)
+            .expect("valid");
+    let mut rng = StdRng::seed_from_u64(8);
+    let mut err = 0.0;
+    for k in 0..120 {
+        let t = 0.5 * k as f64;
+        let people = [Point3::new(1.0 + 0.03 * k as f64, 1.5, 1.0), Point3::new(5.0, 4.0 - 0.02 * k as f64, 1.0)];
+        let mut rs = Vec::new();
+        for (i, p) in people.iter().enumerate() {
+            rs.extend(
+                simulate_readings(&layout, TagId(i as u64), p, t, &ReadSettings::default(), &mut rng).expect("valid"),
+            );
+        }
+        let scan = tracker.step(t, &rs).expect("step");
+        anonymous.step(t, &rs).expect("step");
+        if k > 5 {
+            assert_eq!(scan.estimates.len(), 2, "scan {k}");
+            for e in &scan.estimates {
+                let tag = e.tag.expect("tagged").0 as usize;
+                assert_eq!(e.label.0 as usize, tag, "the tag is the label");
+                err += (Vector2::new(e.state[0], e.state[2]) - people[tag].xy().coords).norm();
+            }
+        }
+    }
+    assert!(err / (2.0 * 114.0) < 1.0, "mean error {}", err / 228.0);
+    assert!(tracker.step(1.0, &[]).is_err(), "time went backwards");
+}
