@@ -5,6 +5,7 @@
 //! check (`stereo.rs`, …) and are registered in [`GROUPS`], which fixes the report order.
 
 mod claim;
+mod dither;
 mod gmphd;
 mod report;
 mod rfid;
@@ -80,6 +81,7 @@ pub struct Group {
 /// Every claim group, in report order.
 pub const GROUPS: &[Group] = &[
     Group { prefix: "stereo", title: "stereo geometry (Papers I, III, XIV)", run: stereo::run },
+    Group { prefix: "dither", title: "dithering (Papers II, III)", run: dither::run },
     Group { prefix: "gmphd", title: "GM-PHD tracking (Papers VII, IX)", run: gmphd::run },
     Group { prefix: "rfid", title: "RFID localisation and tracking (Paper IV)", run: rfid::run },
 ];

@@ -1,0 +1,67 @@
+//! Dithered stereo depth: sub-pixel offsets of the pixel grids over several image pairs reduce
+//! the depth quantisation uncertainty (J. Chen, Papers II and III).
+//!
+//! A camera is a quantiser of step `p`. Offsetting its grid by `$\delta_k = k p/N$` over `N`
+//! captures and averaging the compensated pixel centres makes it a quantiser of step `p/N`
+//! (deterministic dither), so with two stages per camera (four image pairs)
+//! ```math
+//! \sigma_Z \approx \frac{Z^2 p}{f b \sqrt 6} \;\longrightarrow\; \frac{Z^2 p}{2 f b \sqrt 6},
+//! ```
+//! half the undithered uncertainty, and the maximum error halves with it. The offset is applied
+//! by moving the sensor (Paper III, the sensor-shifted camera) or the camera
+//! (`$\Delta = p Z_0/(2f)$`, Paper II, which needs the rough depth `$Z_0$` of step 1).
+//!
+//! | concept | items |
+//! | --- | --- |
+//! | design | [`DitherPlan`], [`Actuation`], [`Dither`], [`Capture`] |
+//! | combination | [`Dither::combine`], [`DitheredDepth`] (average and set-membership) |
+//! | the four steps | [`Dither::four_step`], [`Dither::estimate_point`], [`FourStep`] |
+//! | images | [`render`], [`Marker`], [`SensorNoise`], [`Image`], [`detect`], [`Detection`] |
+//! | validation | [`DepthDifference`] |
+//!
+//! # Example
+//! ```
+//! use dither_depth::{Actuation, Dither, DitherPlan};
+//! use dither_depth::stereo_geom::{StereoPair, imss_core::{Intrinsics, nalgebra::Point3}};
+//!
+//! let pair = StereoPair::parallel(Intrinsics::new(8e-3, 6e-6, 640, 480)?, 0.1)?;
+//! let dither = Dither::new(pair, DitherPlan::four_pairs(), Actuation::SensorShift)?;
+//! let result = dither.estimate_point(&Point3::new(0.05, 0.0, 2.0))?;
+//! let plain = pair.triangulate(&pair.pixel_centres(&pair.quantise(&Point3::new(0.05, 0.0, 2.0))?.expect("seen")))?.expect("in front");
+//! assert!((result.estimate.depth() - 2.0).abs() <= 0.016); // half the 30 mm plane spacing
+//! assert!((result.estimate.sigma_z - 0.5 * pair.depth_std(&plain)?.expect("in front")).abs() < 1e-4);
+//! # Ok::<(), dither_depth::Error>(())
+//! ```
+//!
+//! # Where we depart from the thesis
+//! Paper II's own implementation is not available; the half-pixel dither is re-derived (the
+//! sentence giving it is cut in our copy), generalised to `N` stages and any offsets, and the
+//! camera-translation variant is fused by linear triangulation over every view.
+//!
+//! # References
+//! - J. Chen et al., "Depth reconstruction uncertainty analysis and improvement — the dithering
+//!   approach", Image and Vision Computing 28(9), 2010 (Paper II).
+//! - J. Chen et al., "Applying dithering to improve depth measurement using a sensor-shifted
+//!   stereo camera", Metrology and Measurement Systems 17(3), 2010 (Paper III).
+//! - R. A. Wannamaker, *The theory of dithered quantization*, PhD thesis, Waterloo, 1997.
+#![deny(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub use crate::{
+    combine::DitheredDepth,
+    detect::{Detection, detect},
+    differential::DepthDifference,
+    error::{Error, Result},
+    plan::{Actuation, Capture, Dither, DitherPlan},
+    procedure::FourStep,
+    render::{Image, Marker, SensorNoise, render},
+};
+pub use stereo_geom::{self, imss_core, nalgebra};
+
+mod combine;
+mod detect;
+mod differential;
+mod error;
+mod plan;
+mod procedure;
+mod render;

@@ -1,0 +1,477 @@
+//! Claims `dither.*`: the dithering algorithm of Papers II and III at point and image level.
+
+use anyhow::Result;
+use dither_depth::{Actuation, Capture, DepthDifference, Dither, DitherPlan, Marker, SensorNoise, detect, render};
+use imss_core::nalgebra::Point3;
+use imss_core::{ImagePoint, Intrinsics};
+use plotters::prelude::*;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use serde_json::json;
+use stereo_geom::{StereoPair, StereoPoint};
+
+use super::{Check, Claim, Context};
+use crate::plot::{colour_bar, err, palette, ramp};
+
+fn camera() -> Result<Intrinsics> {
+    Ok(Intrinsics::new(8e-3, 6e-6, 640, 480)?)
+}
+
+/// Quantisation errors `(plain, dithered)` of `n` points around depth `z0`, normalised to `z0`.
+fn point_errors(
+    pair: &StereoPair,
+    plan: DitherPlan,
+    actuation: Actuation,
+    z0: f64,
+    n: usize,
+    rng: &mut StdRng,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let dither = Dither::new(*pair, plan, actuation)?;
+    let (f, b, p) = (pair.left().focal_length(), pair.baseline(), pair.left().pixel_pitch());
+    let w = (0.05 * z0).max(2.0 * p * z0 * z0 / (f * b));
+    let (mut plain, mut dith) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    while plain.len() < n {
+        let z = z0 + rng.random_range(-w..w);
+        let half = 0.4 * pair.common_fov_width(z)?;
+        let q = Point3::new(rng.random_range(-half..half), rng.random_range(-0.1..0.1) * z, z);
+        let Some(px) = pair.quantise(&q)? else { continue };
+        let Some(est) = pair.triangulate(&pair.pixel_centres(&px))? else { continue };
+        let Ok(res) = dither.estimate_point(&q) else { continue };
+        let scale = (z0 / z).powi(2);
+        plain.push((est.z - z) * scale);
+        dith.push((res.estimate.depth() - z) * scale);
+    }
+    Ok((plain, dith))
+}
+
+/// A polyline for a plot.
+type Curve = Vec<(f64, f64)>;
+
+fn rms(v: &[f64]) -> f64 {
+    (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt()
+}
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, e| m.max(e.abs()))
+}
+
+/// Runs every `dither.*` claim and writes the dithering plots.
+pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let pair = StereoPair::parallel(camera()?, 0.1)?;
+    let n = ctx.size(40_000, 5_000);
+    let mut claims = Vec::new();
+
+    // Four pairs, parallel pair, 1–5 m.
+    let (mut rows, mut worst_rms, mut worst_max) = (Vec::new(), f64::INFINITY, f64::INFINITY);
+    let mut curves = (Vec::new(), Vec::new());
+    let mut hist = (Vec::new(), Vec::new());
+    for z0 in [1.0, 2.0, 3.0, 4.0, 5.0] {
+        let mut rng = StdRng::seed_from_u64(ctx.seed_for(&format!("dither.point.{z0}")));
+        let (plain, dith) = point_errors(&pair, DitherPlan::four_pairs(), Actuation::SensorShift, z0, n, &mut rng)?;
+        let (g_rms, g_max) = (rms(&plain) / rms(&dith), max_abs(&plain) / max_abs(&dith));
+        worst_rms = worst_rms.min(g_rms);
+        worst_max = worst_max.min(g_max);
+        rows.push(json!({"z_m": z0, "rms_plain_m": rms(&plain), "rms_dithered_m": rms(&dith), "max_plain_m": max_abs(&plain), "max_dithered_m": max_abs(&dith)}));
+        curves.0.push((z0, 1e3 * rms(&plain)));
+        curves.1.push((z0, 1e3 * rms(&dith)));
+        if z0 == 2.0 {
+            hist = (plain, dith);
+        }
+    }
+    claims.push(
+        Claim::new(
+            "dither.point.rms_gain",
+            "II",
+            "point level, parallel pair, 1–5 m: four-pair dithering reduces the RMS depth quantisation error by at least 1.8 (smallest gain over the depths)",
+            "thesis: by half",
+            Check::AtLeast(1.8),
+            worst_rms,
+        )
+        .with("depths", json!(rows))
+        .with("points_per_depth", json!(n)),
+    );
+    claims.push(Claim::new(
+        "dither.point.max_gain",
+        "II",
+        "point level, parallel pair, 1–5 m: four-pair dithering reduces the maximum depth quantisation error by at least 1.8 (smallest gain)",
+        "thesis: by half",
+        Check::AtLeast(1.8),
+        worst_max,
+    ));
+
+    // One camera only.
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for("dither.one_camera"));
+    let (plain, one) = point_errors(&pair, DitherPlan::one_camera(), Actuation::SensorShift, 2.0, n, &mut rng)?;
+    let predicted = ((1.0f64 / 6.0) / (5.0 / 48.0)).sqrt();
+    claims.push(
+        Claim::new(
+            "dither.point.one_camera",
+            "II",
+            "dithering one camera only (two image pairs) gives the intermediate RMS gain predicted by uniform(p) ⊕ uniform(p/2): √((1/6)/(5/48)) = 1.265",
+            "closed form",
+            Check::Relative { reference: predicted, tolerance: 0.05 },
+            rms(&plain) / rms(&one),
+        )
+        .with("four_pair_gain_at_2m", json!(rows[1]["rms_plain_m"].as_f64().unwrap_or(0.0) / rows[1]["rms_dithered_m"].as_f64().unwrap_or(1.0))),
+    );
+
+    // N stages.
+    let mut pts = Vec::new();
+    let m = ctx.size(20_000, 3_000);
+    for stages in 1..=8usize {
+        let mut rng = StdRng::seed_from_u64(ctx.seed_for(&format!("dither.stages.{stages}")));
+        let (_, d) = point_errors(&pair, DitherPlan::stages(stages)?, Actuation::SensorShift, 2.0, m, &mut rng)?;
+        pts.push(((stages as f64).ln(), rms(&d).ln()));
+    }
+    let k = pts.len() as f64;
+    let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / k, pts.iter().map(|p| p.1).sum::<f64>() / k);
+    let slope =
+        pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+    claims.push(
+        Claim::new(
+            "dither.point.n_stage_exponent",
+            "II (generalised)",
+            "N-stage dithering, N = 1…8 per camera: the RMS error falls as 1/N (fitted exponent of RMS against N)",
+            "deterministic dither: quantiser step p/N",
+            Check::Absolute { reference: -1.0, tolerance: 0.05 },
+            slope,
+        )
+        .with("rms_m", json!(pts.iter().map(|p| p.1.exp()).collect::<Vec<_>>())),
+    );
+
+    // Camera translation and the sensor-shifted pair.
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for("dither.translation"));
+    let (plain_t, trans) =
+        point_errors(&pair, DitherPlan::four_pairs(), Actuation::CameraTranslation, 2.0, n / 4, &mut rng)?;
+    let shifted = StereoPair::sensor_shifted_at(camera()?, 0.1, 2.0)?;
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for("dither.shifted"));
+    let (plain_s, shift_d) =
+        point_errors(&shifted, DitherPlan::four_pairs(), Actuation::SensorShift, 2.0, n, &mut rng)?;
+    claims.push(
+        Claim::new(
+            "dither.shifted.gain",
+            "III",
+            "sensor-shifted pair (Z0 = 2 m) dithered by micro-movement of its shifted sensors: the same ≥ 1.8 RMS gain as the parallel pair, with no rectification step",
+            "thesis statement",
+            Check::AtLeast(1.8),
+            rms(&plain_s) / rms(&shift_d),
+        )
+        .with("max_gain", json!(max_abs(&plain_s) / max_abs(&shift_d)))
+        .with("camera_translation_gain_parallel_2m", json!(rms(&plain_t) / rms(&trans))),
+    );
+
+    claims.push(differential(ctx, &pair)?);
+    claims.extend(image_level(ctx, &pair)?);
+    plot_errors(ctx, &curves, &hist)?;
+    Ok(claims)
+}
+
+fn differential(ctx: &mut Context, pair: &StereoPair) -> Result<Claim> {
+    let dither = Dither::new(*pair, DitherPlan::four_pairs(), Actuation::SensorShift)?;
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for("dither.differential"));
+    let s = 0.005; // 5 mm, below the 30 mm plane spacing at 2 m
+    let trials = ctx.size(20_000, 3_000);
+    let (mut z2, mut resolved, mut resolved_plain) = (0.0, 0usize, 0usize);
+    for _ in 0..trials {
+        let z = 2.0 + rng.random_range(-0.1..0.1);
+        let a = Point3::new(rng.random_range(-0.3..-0.05), rng.random_range(-0.1..0.1), z);
+        let b = Point3::new(rng.random_range(0.05..0.3), rng.random_range(-0.1..0.1), z + s);
+        let (ea, eb) = (dither.estimate_point(&a)?.estimate, dither.estimate_point(&b)?.estimate);
+        let d = DepthDifference::between(&ea, &eb);
+        z2 += d.normalised_error(s).powi(2);
+        resolved += usize::from(d.difference > 0.0);
+        let plain = |q: &Point3<f64>| -> Result<f64> {
+            let px = pair.quantise(q)?.ok_or_else(|| anyhow::anyhow!("in view"))?;
+            Ok(pair.triangulate(&pair.pixel_centres(&px))?.map_or(f64::NAN, |p| p.z))
+        };
+        resolved_plain += usize::from(plain(&b)? - plain(&a)? > 0.0);
+    }
+    let rms_norm = (z2 / trials as f64).sqrt();
+    Ok(Claim::new(
+        "dither.differential.consistency",
+        "II",
+        "differential depth: two targets 5 mm apart in depth at 2 m; the measured differences agree with the separation within the predicted uncertainty (RMS of (ΔZ − s)/σ_ΔZ)",
+        "predicted σ_ΔZ = √(σ₁² + σ₂²)",
+        Check::Absolute { reference: 1.0, tolerance: 0.15 },
+        rms_norm,
+    )
+    .with("trials", json!(trials))
+    .with("sign_resolved_dithered", json!(resolved as f64 / trials as f64))
+    .with("sign_resolved_plain", json!(resolved_plain as f64 / trials as f64)))
+}
+
+/// Markers on a plane at `z0`, jittered so that their sub-pixel phases vary.
+fn markers(rng: &mut StdRng, z0: f64, flux: f64) -> Vec<Marker> {
+    let mut out = Vec::new();
+    for i in 0..10 {
+        for j in 0..10 {
+            let x = -0.3 + 0.06 * i as f64 + rng.random_range(-0.01..0.01);
+            let y = -0.22 + 0.045 * j as f64 + rng.random_range(-0.01..0.01);
+            out.push(Marker { position: Point3::new(x, y, z0 + rng.random_range(-0.03..0.03)), radius: 0.3e-3, flux });
+        }
+    }
+    out
+}
+
+/// The detected image-plane positions of every marker in one capture, matched to the marker's
+/// predicted pixel within 1.5 px.
+fn observe_markers(
+    c: &Capture,
+    ms: &[Marker],
+    noise: &SensorNoise,
+    rng: &mut StdRng,
+) -> Result<Vec<Option<StereoPoint>>> {
+    let side = |left: bool, rng: &mut StdRng| -> Result<Vec<Option<ImagePoint>>> {
+        let (cam, pose) = if left {
+            (c.pair.left(), c.pair.rig_to_left().retag())
+        } else {
+            (c.pair.right(), c.pair.rig_to_right().retag())
+        };
+        let img = render(cam, &pose, ms, noise, rng)?;
+        let dets = detect(
+            &img,
+            noise.background,
+            6.0 * noise.read.max(1.0) + 3.0 * noise.background.sqrt(),
+            2,
+            noise.full_well,
+        )?;
+        Ok(ms
+            .iter()
+            .map(|m| {
+                let pc = pose.transform(&m.position);
+                let f = cam.focal_length();
+                let want = cam.to_pixel(ImagePoint::new(f * pc.x / pc.z, f * pc.y / pc.z));
+                dets.iter()
+                    .filter(|d| (d.position.col - want.col).hypot(d.position.row - want.row) < 1.5)
+                    .min_by(|a, b| (a.position.col - want.col).abs().total_cmp(&(b.position.col - want.col).abs()))
+                    .map(|d| cam.to_image(d.position))
+            })
+            .collect())
+    };
+    let (l, r) = (side(true, rng)?, side(false, rng)?);
+    Ok(l.into_iter().zip(r).map(|(a, b)| Some(StereoPoint { left: a?, right: b? })).collect())
+}
+
+/// RMS depth errors of rendered markers at noise `noise` and flux `flux`: one image pair,
+/// four undithered pairs averaged (the fair baseline: as many frames, no offsets), and four
+/// dithered pairs.
+struct ImageErrors {
+    plain: f64,
+    repeated: f64,
+    dithered: f64,
+    markers: usize,
+}
+
+fn image_errors(
+    pair: &StereoPair,
+    frames: usize,
+    flux: f64,
+    noise: &SensorNoise,
+    rng: &mut StdRng,
+) -> Result<ImageErrors> {
+    let dither = Dither::new(*pair, DitherPlan::four_pairs(), Actuation::SensorShift)?;
+    let repeat = Dither::new(*pair, DitherPlan::with_offsets(&[0.0, 0.0], &[0.0, 0.0])?, Actuation::SensorShift)?;
+    let z0 = 2.0;
+    let (captures, repeats) = (dither.captures(z0)?, repeat.captures(z0)?);
+    let (mut sp, mut sr, mut sd, mut n) = (0.0, 0.0, 0.0, 0usize);
+    for _ in 0..frames {
+        let ms = markers(rng, z0, flux);
+        let per: Vec<Vec<Option<StereoPoint>>> =
+            captures.iter().map(|c| observe_markers(c, &ms, noise, rng)).collect::<Result<_>>()?;
+        let rep: Vec<Vec<Option<StereoPoint>>> =
+            repeats.iter().map(|c| observe_markers(c, &ms, noise, rng)).collect::<Result<_>>()?;
+        for (k, m) in ms.iter().enumerate() {
+            let (Some(obs), Some(robs)) = (
+                per.iter().map(|o| o[k]).collect::<Option<Vec<_>>>(),
+                rep.iter().map(|o| o[k]).collect::<Option<Vec<_>>>(),
+            ) else {
+                continue;
+            };
+            let Some(plain) = pair.triangulate(&robs[0])? else { continue };
+            let (Ok(est), Ok(avg)) = (dither.combine(&captures, &obs), repeat.combine(&repeats, &robs)) else {
+                continue;
+            };
+            sp += (plain.z - m.position.z).powi(2);
+            sr += (avg.depth() - m.position.z).powi(2);
+            sd += (est.depth() - m.position.z).powi(2);
+            n += 1;
+        }
+    }
+    let r = |s: f64| (s / n.max(1) as f64).sqrt();
+    Ok(ImageErrors { plain: r(sp), repeated: r(sr), dithered: r(sd), markers: n })
+}
+
+fn image_level(ctx: &mut Context, pair: &StereoPair) -> Result<Vec<Claim>> {
+    let frames = ctx.size(12, 3);
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for("dither.image"));
+    // Moderate noise: a typical sensor, markers of 20 000 e⁻.
+    let noise = SensorNoise::typical();
+    let e = image_errors(pair, frames, 20_000.0, &noise, &mut rng)?;
+    // Raise the read noise (and dim the markers) until dithering gains nothing over as many
+    // undithered frames.
+    let mut sweep = Vec::new();
+    let mut vanishes = None;
+    for (read, flux) in [
+        (2.0, 40_000.0),
+        (5.0, 20_000.0),
+        (20.0, 10_000.0),
+        (50.0, 6_000.0),
+        (100.0, 5_000.0),
+        (200.0, 4_000.0),
+        (300.0, 4_000.0),
+    ] {
+        let nz = SensorNoise { read, ..noise };
+        let x = image_errors(pair, frames.div_ceil(2), flux, &nz, &mut rng)?;
+        if x.markers == 0 {
+            continue;
+        }
+        let snr = flux / (flux + 25.0 * (read * read + noise.background)).sqrt();
+        let over_repeats = x.repeated / x.dithered;
+        sweep.push(json!({"read_noise_e": read, "flux_e": flux, "snr": snr, "rms_plain_m": x.plain, "rms_repeated_m": x.repeated,
+            "rms_dithered_m": x.dithered, "gain_over_one_pair": x.plain / x.dithered, "gain_over_repeats": over_repeats, "markers": x.markers}));
+        if vanishes.is_none() && over_repeats < 1.1 {
+            vanishes = Some(json!({"read_noise_e": read, "flux_e": flux, "snr": snr}));
+        }
+    }
+    plot_frames(ctx, pair)?;
+    Ok(vec![
+        Claim::new(
+            "dither.image.gain",
+            "II",
+            "image level: rendered markers (σ 0.3 mm at 2 m, area-integrating pixels, shot noise, 5 e⁻ read noise, 20 e⁻ background), centroid detection: four dithered pairs keep an RMS depth gain of at least 1.5 over one pair",
+            "issue target",
+            Check::AtLeast(1.5),
+            e.plain / e.dithered,
+        )
+        .with("rms_one_pair_m", json!(e.plain))
+        .with("rms_four_undithered_pairs_m", json!(e.repeated))
+        .with("rms_four_dithered_pairs_m", json!(e.dithered))
+        .with("gain_over_four_undithered_pairs", json!(e.repeated / e.dithered))
+        .with("markers", json!(e.markers))
+        .with("note", json!("half-pixel offsets cancel the first harmonic of the centroid's pixel-locking error, so for small bright spots the gain exceeds the factor 2 of pure quantisation"))
+        .with("noise_sweep", json!(sweep))
+        .with("gain_over_repeats_below_1_1_at", vanishes.unwrap_or(json!(null))),
+    ])
+}
+
+fn plot_errors(ctx: &mut Context, curves: &(Curve, Curve), hist: &(Vec<f64>, Vec<f64>)) -> Result<()> {
+    let path = ctx.plot_path("dither-error-vs-depth.svg");
+    let root = SVGBackend::new(&path, (1100, 440)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (a, b) = root.split_horizontally(550);
+    let hi = curves.0.iter().map(|p| p.1).fold(0.0, f64::max) * 1.1;
+    let mut chart = ChartBuilder::on(&a)
+        .caption("RMS depth quantisation error (f 8 mm, 6 µm, b 0.1 m)", ("sans-serif", 14))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.8..5.2, 0.0..hi)
+        .map_err(err)?;
+    chart.configure_mesh().x_desc("Z (m)").y_desc("RMS error (mm)").draw().map_err(err)?;
+    for (i, (name, pts)) in [("one image pair", &curves.0), ("four dithered pairs", &curves.1)].into_iter().enumerate()
+    {
+        let c = palette(i);
+        chart
+            .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
+            .map_err(err)?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled()))).map_err(err)?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
+    // Histograms at 2 m.
+    let bins = 60;
+    let lim = 0.035;
+    let count = |v: &[f64]| {
+        let mut h = vec![0usize; bins];
+        for e in v {
+            let k = ((e + lim) / (2.0 * lim) * bins as f64).floor();
+            if (0.0..bins as f64).contains(&k) {
+                h[k as usize] += 1;
+            }
+        }
+        h
+    };
+    let (hp, hd) = (count(&hist.0), count(&hist.1));
+    let top = hp.iter().chain(&hd).copied().max().unwrap_or(1) as f64 / hist.0.len().max(1) as f64;
+    let mut chart = ChartBuilder::on(&b)
+        .caption("Depth error distribution at 2 m", ("sans-serif", 14))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(50)
+        .build_cartesian_2d(-1e3 * lim..1e3 * lim, 0.0..top * 1.1)
+        .map_err(err)?;
+    chart.configure_mesh().x_desc("error (mm)").y_desc("share").draw().map_err(err)?;
+    for (i, (name, h)) in [("one image pair", hp), ("four dithered pairs", hd)].into_iter().enumerate() {
+        let c = palette(i);
+        let n = hist.0.len().max(1) as f64;
+        let pts: Vec<(f64, f64)> = h
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| (1e3 * (-lim + (k as f64 + 0.5) * 2.0 * lim / bins as f64), v as f64 / n))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+            .map_err(err)?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    chart.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).draw().map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+fn plot_frames(ctx: &mut Context, pair: &StereoPair) -> Result<()> {
+    // A crop around one marker at sensor shifts 0 and ½ pixel.
+    let path = ctx.plot_path("dither-frames.svg");
+    let root = SVGBackend::new(&path, (900, 440)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (a, rest) = root.split_horizontally(400);
+    let (b, bar) = rest.split_horizontally(400);
+    let m = [Marker { position: Point3::new(0.0123, 0.0071, 2.0), radius: 0.6e-3, flux: 20_000.0 }];
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for("dither.frames"));
+    let cam = pair.left();
+    let mut crops = Vec::new();
+    for shift in [0.0, 0.5] {
+        let shifted = cam.with_sensor_shift(cam.sensor_shift().x + shift * cam.pixel_pitch(), cam.sensor_shift().y)?;
+        let img = render(&shifted, &pair.rig_to_left().retag(), &m, &SensorNoise::typical(), &mut rng)?;
+        let pc = pair.rig_to_left().transform(&m[0].position);
+        let f = cam.focal_length();
+        let c = shifted.to_pixel(ImagePoint::new(f * pc.x / pc.z, f * pc.y / pc.z));
+        crops.push((shift, img, c.col.round() as i64, c.row.round() as i64));
+    }
+    let hi = crops
+        .iter()
+        .flat_map(|(_, img, ci, cj)| {
+            (-3..=3)
+                .flat_map(move |dj| (-3..=3).map(move |di| f64::from(img.at((ci + di) as usize, (cj + dj) as usize))))
+        })
+        .fold(1.0, f64::max);
+    for (area, (shift, img, ci, cj)) in [&a, &b].into_iter().zip(&crops) {
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("left frame, sensor shift {shift} px"), ("sans-serif", 14))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(40)
+            .build_cartesian_2d(-3.5..3.5, -3.5..3.5)
+            .map_err(err)?;
+        chart.configure_mesh().disable_mesh().x_desc("column − c").y_desc("row − c").draw().map_err(err)?;
+        chart
+            .draw_series((-3..=3).flat_map(|dj| (-3..=3).map(move |di| (di, dj))).map(|(di, dj)| {
+                let v = f64::from(img.at((ci + di) as usize, (cj + dj) as usize));
+                Rectangle::new(
+                    [(di as f64 - 0.5, dj as f64 - 0.5), (di as f64 + 0.5, dj as f64 + 0.5)],
+                    ramp(v / hi).filled(),
+                )
+            }))
+            .map_err(err)?;
+    }
+    colour_bar(&bar, 0.0, hi, "e⁻")?;
+    root.present().map_err(err)?;
+    Ok(())
+}
