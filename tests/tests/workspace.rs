@@ -95,3 +95,10 @@ fn rfid_claims_pass_in_quick_mode() {
     let report = xtask::validate::compute(5, true, Some("rfid"), &dir).expect("claims run");
     assert!(report.all_pass(), "{}", report.table());
 }
+
+#[test]
+fn dither_claims_pass_in_quick_mode() {
+    let dir = scratch("dither");
+    let report = xtask::validate::compute(3, true, Some("dither"), &dir).expect("claims run");
+    assert!(report.all_pass(), "{}", report.table());
+}
