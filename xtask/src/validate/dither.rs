@@ -27,13 +27,10 @@ fn point_errors(
     rng: &mut StdRng,
 ) -> Result<(Vec<f64>, Vec<f64>)> {
     let dither = Dither::new(*pair, plan, actuation)?;
-    let (f, b, p) = (pair.left().focal_length(), pair.baseline(), pair.left().pixel_pitch());
-    let w = (0.05 * z0).max(2.0 * p * z0 * z0 / (f * b));
     let (mut plain, mut dith) = (Vec::with_capacity(n), Vec::with_capacity(n));
     while plain.len() < n {
-        let z = z0 + rng.random_range(-w..w);
-        let half = 0.4 * pair.common_fov_width(z)?;
-        let q = Point3::new(rng.random_range(-half..half), rng.random_range(-0.1..0.1) * z, z);
+        let q = super::stereo::sample_near_depth(pair, z0, rng)?;
+        let z = q.z;
         let Some(px) = pair.quantise(&q)? else { continue };
         let Some(est) = pair.triangulate(&pair.pixel_centres(&px))? else { continue };
         let Ok(res) = dither.estimate_point(&q) else { continue };

@@ -18,6 +18,16 @@ fn camera() -> Result<Intrinsics> {
     Ok(Intrinsics::new(8e-3, 6e-6, 640, 480)?)
 }
 
+/// A random point seen by a parallel pair near depth `z0`: depth uniform over a window of at
+/// least two plane spacings (so the disparity phases mix), lateral position inside the overlap.
+pub(super) fn sample_near_depth(pair: &StereoPair, z0: f64, rng: &mut StdRng) -> Result<Point3<f64>> {
+    let (f, b, p) = (pair.left().focal_length(), pair.baseline(), pair.left().pixel_pitch());
+    let w = (0.05 * z0).max(2.0 * p * z0 * z0 / (f * b));
+    let z = z0 + rng.random_range(-w..w);
+    let half = 0.4 * pair.common_fov_width(z)?;
+    Ok(Point3::new(rng.random_range(-half..half), rng.random_range(-0.1..0.1) * z, z))
+}
+
 /// Runs every `stereo.*` claim and writes the stereo plots.
 pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     let mut claims = Vec::new();
@@ -103,12 +113,10 @@ fn parallel(ctx: &mut Context) -> Result<Vec<Claim>> {
         let sigma = z0 * z0 * p / (f * b * 6f64.sqrt());
         // A depth window over several plane spacings mixes the disparity phases; errors are
         // normalised to z0 by (z0/Z)², the first-order growth of σ_Z.
-        let w = (0.05 * z0).max(2.0 * p * z0 * z0 / (f * b));
         let (mut se, mut max, mut used) = (0.0, 0.0f64, 0usize);
         while used < n {
-            let z = z0 + rng.random_range(-w..w);
-            let half = 0.4 * pair.common_fov_width(z)?;
-            let q = Point3::new(rng.random_range(-half..half), rng.random_range(-0.3..0.3) * z * 0.36, z);
+            let q = sample_near_depth(&pair, z0, &mut rng)?;
+            let z = q.z;
             let Some(px) = pair.quantise(&q)? else {
                 continue;
             };
