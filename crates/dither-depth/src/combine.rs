@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use stereo_geom::StereoPoint;
 
 use crate::error::{Error, Result};
-use crate::plan::{Actuation, Capture, Dither, DitherPlan};
+use crate::plan::{Actuation, Capture, Dither};
 
 /// A dithered depth estimate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -76,9 +76,8 @@ impl Dither {
             reason: "the observations give no point in front of the cameras",
         })?;
         // Predicted uncertainty from the effective quantisation step per camera.
-        let plan: &DitherPlan = self.plan();
         let (pl, pr) = (pair.left().pixel_pitch(), pair.right().pixel_pitch());
-        let (sl, sr) = (DitherPlan::effective_step(plan.left()) * pl, DitherPlan::effective_step(plan.right()) * pr);
+        let (sl, sr) = (self.effective_steps().0 * pl, self.effective_steps().1 * pr);
         let sigma_z = pair
             .triangulation_covariance(&point, sl * sl / 12.0, sr * sr / 12.0)?
             .map_or(f64::NAN, |c| c[(2, 2)].sqrt());

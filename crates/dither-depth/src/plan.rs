@@ -129,11 +129,13 @@ pub struct Capture {
 /// assert!((dither.translation(0.5, 2.0) - 0.75e-3).abs() < 1e-12);
 /// # Ok::<(), dither_depth::Error>(())
 /// ```
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Dither {
     pair: StereoPair,
     plan: DitherPlan,
     actuation: Actuation,
+    /// Effective quantisation steps after fusion (pixels), left and right.
+    steps: (f64, f64),
 }
 
 impl Dither {
@@ -151,7 +153,8 @@ impl Dither {
             }
             .into());
         }
-        Ok(Self { pair, plan, actuation })
+        let steps = (DitherPlan::effective_step(plan.left()), DitherPlan::effective_step(plan.right()));
+        Ok(Self { pair, plan, actuation, steps })
     }
 
     /// The undithered pair.
@@ -165,6 +168,10 @@ impl Dither {
     /// The actuation.
     pub fn actuation(&self) -> Actuation {
         self.actuation
+    }
+    /// The effective quantisation steps after fusion, in pixels: `(left, right)`.
+    pub fn effective_steps(&self) -> (f64, f64) {
+        self.steps
     }
 
     /// The camera translation that offsets the projection of a point at `Z0` by `offset`
