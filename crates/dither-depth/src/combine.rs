@@ -61,11 +61,13 @@ impl Dither {
         let (fl, fr, b) = (pair.left().focal_length(), pair.right().focal_length(), pair.baseline());
         let point = match self.actuation() {
             Actuation::SensorShift => {
-                let n = obs.len() as f64;
-                let mean = |f: fn(&StereoPoint) -> f64| obs.iter().map(f).sum::<f64>() / n;
+                let inv_n = 1.0 / obs.len() as f64;
+                let sum = obs
+                    .iter()
+                    .fold([0.0; 4], |s, o| [s[0] + o.left.u, s[1] + o.left.v, s[2] + o.right.u, s[3] + o.right.v]);
                 let avg = StereoPoint {
-                    left: ImagePoint::new(mean(|o| o.left.u), mean(|o| o.left.v)),
-                    right: ImagePoint::new(mean(|o| o.right.u), mean(|o| o.right.v)),
+                    left: ImagePoint::new(sum[0] * inv_n, sum[1] * inv_n),
+                    right: ImagePoint::new(sum[2] * inv_n, sum[3] * inv_n),
                 };
                 stereo_geom::triangulate_parallel(fl, fr, b, &avg)
             }
@@ -78,9 +80,8 @@ impl Dither {
         // Predicted uncertainty from the effective quantisation step per camera.
         let (pl, pr) = (pair.left().pixel_pitch(), pair.right().pixel_pitch());
         let (sl, sr) = (self.effective_steps().0 * pl, self.effective_steps().1 * pr);
-        let sigma_z = pair
-            .triangulation_covariance(&point, sl * sl / 12.0, sr * sr / 12.0)?
-            .map_or(f64::NAN, |c| c[(2, 2)].sqrt());
+        // σ_Z from ∂Z/∂a = −Z²/b, ∂Z/∂c = Z²/b with a = u_l/f_l, c = u_r/f_r (parallel pair).
+        let sigma_z = point.z * point.z / b * ((sl / fl).powi(2) + (sr / fr).powi(2)).sqrt() * (1.0 / 12f64.sqrt());
         let interval = self.set_membership(captures, obs, point.z);
         Ok(DitheredDepth { point, sigma_z, interval })
     }
