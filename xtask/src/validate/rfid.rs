@@ -54,9 +54,11 @@ fn localisation(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec<Cl
     let reps = ctx.size(160, 30);
     let (mut se, mut crlb_sum, mut n) = (0.0, 0.0, 0usize);
     let (mut global, mut global_centre, mut global_centroid) = (0usize, 0usize, 0usize);
+    let mut cells = Vec::with_capacity(120);
     for ix in 0..12 {
         for iy in 0..10 {
             let tag = Point3::new(0.25 + 0.5 * ix as f64, 0.25 + 0.5 * iy as f64, TAG_HEIGHT);
+            let se_before = se;
             let bound = crlb::<2>(layout, &tag).map_or(f64::NAN, |c| c.trace());
             for _ in 0..reps {
                 let rs = simulate_readings(layout, TagId(1), &tag, 0.0, &settings, &mut rng)?;
@@ -77,8 +79,10 @@ fn localisation(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec<Cl
                 crlb_sum += bound;
                 n += 1;
             }
+            cells.push((tag.x, tag.y, ((se - se_before) / reps as f64).sqrt() / bound.sqrt()));
         }
     }
+    plot_efficiency(ctx, name, layout, &cells)?;
     let (rmse, bound) = ((se / n as f64).sqrt(), (crlb_sum / n as f64).sqrt());
     let share = |k: usize| k as f64 / n as f64;
     Ok(vec![
@@ -328,6 +332,36 @@ fn plot_crlb(ctx: &mut Context) -> Result<()> {
         colour_bar(&right, lo, hi, "√CRLB (m)")?;
         root.present().map_err(err)?;
     }
+    Ok(())
+}
+
+fn plot_efficiency(ctx: &mut Context, name: &str, layout: &Layout, cells: &[(f64, f64, f64)]) -> Result<()> {
+    let path = ctx.plot_path(&format!("rfid-efficiency-{name}-readers.svg"));
+    let root = SVGBackend::new(&path, (700, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (left, right) = root.split_horizontally(590);
+    let hi = cells.iter().map(|c| c.2).fold(1.0, f64::max);
+    let lo = cells.iter().map(|c| c.2).fold(hi, f64::min).min(1.0);
+    let mut chart = ChartBuilder::on(&left)
+        .caption(format!("Solver efficiency RMSE / √CRLB over the room, {name} readers"), ("sans-serif", 14))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(45)
+        .build_cartesian_2d(0.0..ROOM.0, 0.0..ROOM.1)
+        .map_err(err)?;
+    chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").draw().map_err(err)?;
+    chart
+        .draw_series(cells.iter().map(|&(x, y, v)| {
+            Rectangle::new([(x - 0.25, y - 0.25), (x + 0.25, y + 0.25)], ramp((v - lo) / (hi - lo).max(1e-12)).filled())
+        }))
+        .map_err(err)?;
+    chart
+        .draw_series(
+            layout.readers().iter().map(|r| TriangleMarker::new((r.position.x, r.position.y), 8, BLACK.filled())),
+        )
+        .map_err(err)?;
+    colour_bar(&right, lo, hi, "RMSE / √CRLB")?;
+    root.present().map_err(err)?;
     Ok(())
 }
 
