@@ -1,0 +1,117 @@
+//! Cameras on the rail: a pose (position, pan, tilt) and a field of view in spherical
+//! coordinates about the optical axis (Paper V).
+//!
+//! In the camera frame a point has azimuth `$\alpha = \operatorname{atan2}(x_c, z_c)$` and elevation
+//! `$\beta = \operatorname{atan2}(y_c, \sqrt{x_c^2 + z_c^2})$`; the camera sees it when
+//! `$|\alpha| \le \gamma_h/2$`, `$|\beta| \le \beta_{max}$` and `$\rho_{min} \le \rho \le \rho_{max}$`.
+//! We take `$\beta_{max} = \arctan(\tan(\gamma_v/2)\cos(\gamma_h/2))$`, the spherical box inscribed
+//! in the rectangular frustum, so that everything the model counts as seen is on the sensor
+//! (the paper's spherical box is slightly generous at the corners).
+
+use imss_core::nalgebra::{Matrix3, Point3, Rotation3, Vector3};
+use imss_core::{Camera, Intrinsics, Pose, World, check};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::person::Target;
+use crate::space::Space;
+
+/// A camera's optics and the limits of useful viewing.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CameraModel {
+    /// The pinhole camera.
+    pub intrinsics: Intrinsics,
+    /// Nearest useful range (m).
+    pub min_range: f64,
+    /// Farthest useful range (m).
+    pub max_range: f64,
+    /// A face counts as seen when the angle between its normal and the direction to the camera
+    /// is at most this (radians).
+    pub max_view_angle: f64,
+}
+
+impl CameraModel {
+    /// A camera model.
+    ///
+    /// # Errors
+    /// Non-finite or negative ranges, `min_range > max_range`, a view angle outside `(0, π/2]`.
+    pub fn new(intrinsics: Intrinsics, min_range: f64, max_range: f64, max_view_angle: f64) -> Result<Self> {
+        check::non_negative("min_range", min_range)?;
+        check::positive("max_range", max_range)?;
+        if min_range > max_range {
+            return Err(Error::InvertedRange { field: "range", min: min_range, max: max_range });
+        }
+        check::in_range("max_view_angle", max_view_angle, 1e-6, std::f64::consts::FRAC_PI_2)?;
+        Ok(Self { intrinsics, min_range, max_range, max_view_angle })
+    }
+
+    /// Half the horizontal field of view, `$\gamma_h / 2$` (for a centred sensor).
+    pub fn half_azimuth(&self) -> f64 {
+        0.5 * self.intrinsics.horizontal_fov()
+    }
+
+    /// The elevation limit `$\beta_{max}$` of the inscribed spherical box.
+    pub fn half_elevation(&self) -> f64 {
+        ((0.5 * self.intrinsics.vertical_fov()).tan() * self.half_azimuth().cos()).atan()
+    }
+}
+
+/// Where a camera stands and points: `pan` is the azimuth of the optical axis from `+x` towards
+/// `+y`, `tilt` its elevation (negative looks down), in the world frame with `z` up.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CameraPose {
+    /// Lens centre (m).
+    pub position: Point3<f64>,
+    /// Pan (radians).
+    pub pan: f64,
+    /// Tilt (radians).
+    pub tilt: f64,
+}
+
+impl CameraPose {
+    /// The camera's axes in the world: `(x_c, y_c, z_c)` = right, down, optical axis.
+    pub fn axes(&self) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        let (sp, cp) = self.pan.sin_cos();
+        let (st, ct) = self.tilt.sin_cos();
+        let z = Vector3::new(cp * ct, sp * ct, st);
+        let x = Vector3::new(sp, -cp, 0.0); // right of the axis, horizontal
+        let y = z.cross(&x); // completes a right-handed frame pointing down-ish
+        (x, y, z)
+    }
+
+    /// The world-to-camera pose (OpenCV camera convention).
+    ///
+    /// # Errors
+    /// Non-finite values.
+    pub fn world_to_camera(&self) -> Result<Pose<World, Camera>> {
+        let (x, y, z) = self.axes();
+        let r = Rotation3::from_matrix_unchecked(Matrix3::from_rows(&[x.transpose(), y.transpose(), z.transpose()]));
+        Ok(Pose::from_centre(r, self.position)?)
+    }
+
+    /// Whether the camera sees `t` in the model: in the spherical field of view, within range,
+    /// facing it (for a face), and not occluded.
+    pub fn sees(&self, model: &CameraModel, t: &Target, space: &Space) -> bool {
+        let d = t.point - self.position;
+        let rho = d.norm();
+        if rho < model.min_range || rho > model.max_range || rho == 0.0 {
+            return false;
+        }
+        let (x, y, z) = self.axes();
+        let (xc, yc, zc) = (d.dot(&x), d.dot(&y), d.dot(&z));
+        if zc <= 0.0 {
+            return false;
+        }
+        let alpha = xc.atan2(zc);
+        let beta = yc.atan2(xc.hypot(zc));
+        if alpha.abs() > model.half_azimuth() || beta.abs() > model.half_elevation() {
+            return false;
+        }
+        if let Some(n) = t.normal {
+            if n.dot(&(-d)) < model.max_view_angle.cos() * rho {
+                return false;
+            }
+        }
+        space.clear(&self.position, &t.point)
+    }
+}

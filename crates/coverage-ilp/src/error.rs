@@ -1,0 +1,44 @@
+//! The error type of `coverage-ilp`.
+
+/// Why a planning call rejected its input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A value is invalid (non-finite, non-positive, …); names the field.
+    #[error(transparent)]
+    Core(#[from] imss_core::Error),
+    /// The stereo geometry rejected a camera or pair.
+    #[error(transparent)]
+    Stereo(#[from] stereo_geom::Error),
+    /// A target lies outside the room.
+    #[error("target {index} at ({x}, {y}, {z}) lies outside the room")]
+    OutsideRoom {
+        /// The target's index.
+        index: usize,
+        /// Coordinates.
+        x: f64,
+        /// Coordinates.
+        y: f64,
+        /// Coordinates.
+        z: f64,
+    },
+    /// `B_min > B_max`, or another inverted range.
+    #[error("`{field}`: minimum {min} exceeds maximum {max}")]
+    InvertedRange {
+        /// The range.
+        field: &'static str,
+        /// Its minimum.
+        min: f64,
+        /// Its maximum.
+        max: f64,
+    },
+    /// An instance refers to a target or candidate that does not exist.
+    #[error("instance: {0}")]
+    BadInstance(String),
+    /// The solver failed for a reason other than infeasibility.
+    #[error("solver: {0}")]
+    Solver(String),
+}
+
+/// `Result` with [`Error`] as the default error type.
+pub type Result<T, E = Error> = core::result::Result<T, E>;

@@ -1,0 +1,199 @@
+//! The set-cover instance: which candidate covers which target, computed once, in parallel,
+//! stored sparsely and serialisable (the `plan --export` format).
+
+use imss_core::check;
+use imss_core::nalgebra::Point3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use stereo_geom::StereoPair;
+
+use crate::camera::CameraModel;
+use crate::error::{Error, Result};
+use crate::person::{Target, TargetKind, Tetrahedron};
+use crate::rail::{Mount, Rail, StereoCandidate, candidates};
+use crate::space::Space;
+
+/// How many candidates must cover each target.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Demand {
+    /// The same `k` for every target.
+    Uniform(u32),
+    /// One `k` per target.
+    PerTarget(Vec<u32>),
+}
+
+impl Demand {
+    /// The demand of target `t`.
+    pub fn of(&self, t: usize) -> u32 {
+        match self {
+            Self::Uniform(k) => *k,
+            Self::PerTarget(v) => v.get(t).copied().unwrap_or(0),
+        }
+    }
+}
+
+/// A covering instance: `covers[s]` lists the targets candidate `s` covers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Instance {
+    /// Number of targets.
+    pub targets: usize,
+    /// Covered targets per candidate.
+    pub covers: Vec<Vec<u32>>,
+    /// Coverage required per target.
+    pub demand: Demand,
+    /// Cost per candidate (all 1 when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cost: Option<Vec<f64>>,
+    /// Groups of candidates of which at most one may be chosen (candidates sharing a mount).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub conflicts: Vec<Vec<u32>>,
+}
+
+impl Instance {
+    /// Checks indices, lengths and costs.
+    ///
+    /// # Errors
+    /// [`Error::BadInstance`] naming the problem.
+    pub fn validate(&self) -> Result<()> {
+        for (s, c) in self.covers.iter().enumerate() {
+            if let Some(&t) = c.iter().find(|&&t| t as usize >= self.targets) {
+                return Err(Error::BadInstance(format!("candidate {s} covers target {t} of {}", self.targets)));
+            }
+        }
+        if let Demand::PerTarget(v) = &self.demand {
+            if v.len() != self.targets {
+                return Err(Error::BadInstance(format!("{} demands for {} targets", v.len(), self.targets)));
+            }
+        }
+        if let Some(cost) = &self.cost {
+            if cost.len() != self.covers.len() {
+                return Err(Error::BadInstance(format!("{} costs for {} candidates", cost.len(), self.covers.len())));
+            }
+            check::all_finite("cost", cost.iter())?;
+            if let Some(c) = cost.iter().find(|c| **c < 0.0) {
+                return Err(Error::BadInstance(format!("negative cost {c}")));
+            }
+        }
+        for g in &self.conflicts {
+            if let Some(&s) = g.iter().find(|&&s| s as usize >= self.covers.len()) {
+                return Err(Error::BadInstance(format!("conflict names candidate {s} of {}", self.covers.len())));
+            }
+        }
+        Ok(())
+    }
+
+    /// The cost of candidate `s`.
+    pub fn cost_of(&self, s: usize) -> f64 {
+        self.cost.as_ref().map_or(1.0, |c| c[s])
+    }
+
+    /// Parses and validates an instance from JSON.
+    ///
+    /// # Errors
+    /// [`Error::BadInstance`] for malformed JSON or inconsistent contents.
+    pub fn from_json(text: &str) -> Result<Self> {
+        let inst: Self = serde_json::from_str(text).map_err(|e| Error::BadInstance(e.to_string()))?;
+        inst.validate()?;
+        Ok(inst)
+    }
+}
+
+/// Everything needed to plan a room.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Planner {
+    /// The room.
+    pub space: Space,
+    /// The cameras.
+    pub camera: CameraModel,
+    /// The rail.
+    pub rail: Rail,
+    /// Smallest baseline (m).
+    pub b_min: f64,
+    /// Largest baseline (m).
+    pub b_max: f64,
+    /// Required depth quantisation step at a target (m).
+    pub accuracy: f64,
+    /// The person model.
+    pub person: Tetrahedron,
+    /// Faces or vertices.
+    pub kind: TargetKind,
+}
+
+/// The result of building an instance: mounts, candidates, targets and the instance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Built {
+    /// The rail mounts.
+    pub mounts: Vec<Mount>,
+    /// The stereo candidates.
+    pub candidates: Vec<StereoCandidate>,
+    /// The targets.
+    pub targets: Vec<Target>,
+    /// The covering instance.
+    pub instance: Instance,
+}
+
+impl Planner {
+    /// The targets of persons at `positions` (`x, y, heading`).
+    ///
+    /// # Errors
+    /// A position whose tetrahedron leaves the room ([`Error::OutsideRoom`]).
+    pub fn targets(&self, positions: &[(f64, f64, f64)]) -> Result<Vec<Target>> {
+        let mut out = Vec::new();
+        for (k, &(x, y, h)) in positions.iter().enumerate() {
+            check::finite("position.x", x)?;
+            check::finite("position.y", y)?;
+            check::finite("position.heading", h)?;
+            for t in self.person.targets(x, y, h, self.kind, k) {
+                self.space.check_inside(out.len(), &t.point)?;
+                out.push(t);
+            }
+        }
+        Ok(out)
+    }
+
+    /// The depth quantisation step of a candidate at `p`: the plane spacing of the parallel pair
+    /// with the baseline component perpendicular to the optical axis, from `stereo-geom`.
+    pub fn depth_step(&self, c: &StereoCandidate, p: &Point3<f64>) -> Option<f64> {
+        let (x, y, z) = c.poses.0.axes();
+        let base = c.poses.1.position - c.poses.0.position;
+        let b = base.dot(&x);
+        let pair = StereoPair::parallel(self.camera.intrinsics, b.abs().max(1e-9)).ok()?;
+        let d = p - c.poses.0.position;
+        let q = Point3::new(d.dot(&x) - b / 2.0, d.dot(&y), d.dot(&z));
+        pair.depth_interval(&q).ok().flatten().map(|i| i.length)
+    }
+
+    /// Builds the covering instance for `targets` with coverage demand `k`.
+    ///
+    /// # Errors
+    /// Invalid rail or baselines; `accuracy` not positive.
+    pub fn build(&self, targets: Vec<Target>, k: u32) -> Result<Built> {
+        check::positive("accuracy", self.accuracy)?;
+        let mounts = self.rail.mounts(&self.space)?;
+        let cands = candidates(&mounts, &self.rail, self.b_min, self.b_max)?;
+        let covers: Vec<Vec<u32>> = cands
+            .par_iter()
+            .map(|c| {
+                targets
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, t)| {
+                        c.poses.0.sees(&self.camera, t, &self.space)
+                            && c.poses.1.sees(&self.camera, t, &self.space)
+                            && self.depth_step(c, &t.point).is_some_and(|s| s <= self.accuracy)
+                    })
+                    .map(|(i, _)| i as u32)
+                    .collect()
+            })
+            .collect();
+        let mut by_mount: Vec<Vec<u32>> = vec![Vec::new(); mounts.len()];
+        for (s, c) in cands.iter().enumerate() {
+            by_mount[c.mounts.0].push(s as u32);
+            by_mount[c.mounts.1].push(s as u32);
+        }
+        let conflicts = by_mount.into_iter().filter(|g| g.len() > 1).collect();
+        let instance = Instance { targets: targets.len(), covers, demand: Demand::Uniform(k), cost: None, conflicts };
+        Ok(Built { mounts, candidates: cands, targets, instance })
+    }
+}
