@@ -62,13 +62,36 @@ fn uncoverable(inst: &Instance) -> Vec<usize> {
 }
 
 /// The greedy plan: repeatedly the candidate with the most still-needed coverage per cost,
-/// skipping candidates that conflict with chosen ones. `None` when it gets stuck.
+/// among those whose choice leaves every still-needed target enough unblocked candidates (a
+/// one-step look-ahead over the mount conflicts). `None` when it gets stuck.
 pub fn greedy(inst: &Instance) -> Option<Vec<usize>> {
+    let n = inst.covers.len();
     let mut need: Vec<u32> = (0..inst.targets).map(|t| inst.demand.of(t)).collect();
-    let mut blocked = vec![false; inst.covers.len()];
+    let mut blocked = vec![false; n];
+    let mut avail = vec![0u32; inst.targets];
+    for c in &inst.covers {
+        for &t in c {
+            avail[t as usize] += 1;
+        }
+    }
+    // The candidates blocked by choosing `s` (its conflict groups, itself included).
+    let blocks = |s: usize, blocked: &[bool]| -> Vec<usize> {
+        let mut v: Vec<usize> = inst
+            .conflicts
+            .iter()
+            .filter(|g| g.contains(&(s as u32)))
+            .flatten()
+            .map(|&o| o as usize)
+            .filter(|&o| !blocked[o])
+            .collect();
+        v.push(s);
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
     let mut chosen = Vec::new();
-    while need.iter().any(|&n| n > 0) {
-        let best = (0..inst.covers.len())
+    while need.iter().any(|&k| k > 0) {
+        let mut order: Vec<(usize, f64)> = (0..n)
             .filter(|&s| !blocked[s])
             .map(|s| {
                 (
@@ -78,15 +101,39 @@ pub fn greedy(inst: &Instance) -> Option<Vec<usize>> {
                 )
             })
             .filter(|(_, g)| *g > 0.0)
-            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))?;
-        let s = best.0;
-        chosen.push(s);
-        blocked[s] = true;
-        for g in inst.conflicts.iter().filter(|g| g.contains(&(s as u32))) {
-            for &o in g {
-                blocked[o as usize] = true;
+            .collect();
+        order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        let safe = order.iter().map(|&(s, _)| s).find(|&s| {
+            let mut lost = vec![0u32; inst.targets];
+            for o in blocks(s, &blocked) {
+                if o != s {
+                    for &t in &inst.covers[o] {
+                        lost[t as usize] += 1;
+                    }
+                }
+            }
+            let covers_s: Vec<bool> = {
+                let mut v = vec![false; inst.targets];
+                for &t in &inst.covers[s] {
+                    v[t as usize] = true;
+                }
+                v
+            };
+            // After choosing s: remaining need ≤ remaining available (excluding s itself).
+            (0..inst.targets).all(|t| {
+                let still = need[t].saturating_sub(u32::from(covers_s[t]));
+                let left = avail[t] - lost[t] - u32::from(covers_s[t]);
+                still <= left
+            })
+        });
+        let s = safe.or_else(|| order.first().map(|&(s, _)| s))?;
+        for o in blocks(s, &blocked) {
+            blocked[o] = true;
+            for &t in &inst.covers[o] {
+                avail[t as usize] -= 1;
             }
         }
+        chosen.push(s);
         for &t in &inst.covers[s] {
             need[t as usize] = need[t as usize].saturating_sub(1);
         }

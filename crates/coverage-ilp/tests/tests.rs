@@ -62,6 +62,18 @@ fn ilp_agrees_with_brute_force_on_tiny_instances() {
         };
         let bf = brute_force(&inst).expect("small");
         let sol = solve(&inst, 10.0).expect("solves");
+        // A greedy plan, when found, is feasible and never cheaper than the optimum.
+        if let Some(g) = greedy(&inst) {
+            let mut have = vec![0u32; m];
+            for &s in &g {
+                for &t in &inst.covers[s] {
+                    have[t as usize] += 1;
+                }
+            }
+            assert!(have.iter().all(|&h| h >= 1), "greedy covers everything");
+            assert!(inst.conflicts.iter().all(|grp| grp.iter().filter(|s| g.contains(&(**s as usize))).count() <= 1));
+            assert!(sol.objective <= g.len() as f64);
+        }
         match bf {
             Some((cost, _)) => {
                 assert_eq!(sol.status, Status::Optimal);
