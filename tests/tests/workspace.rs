@@ -102,3 +102,18 @@ fn dither_claims_pass_in_quick_mode() {
     let report = xtask::validate::compute(3, true, Some("dither"), &dir).expect("claims run");
     assert!(report.all_pass(), "{}", report.table());
 }
+
+#[test]
+fn the_default_room_instance_round_trips_and_solves() {
+    let (planner, positions) = xtask::plan::default_room().expect("valid");
+    // A third of the positions keeps the test quick; the full room is solved in CI.
+    let built = planner.build(planner.targets(&positions[..30]).expect("inside"), 1).expect("builds");
+    let json = serde_json::to_string(&built.instance).expect("serialise");
+    let back = coverage_ilp::Instance::from_json(&json).expect("valid instance");
+    assert_eq!(back, built.instance);
+    let sol = coverage_ilp::solve(&back, 30.0).expect("solves");
+    assert_eq!(sol.status, coverage_ilp::Status::Optimal);
+    assert!(sol.objective <= sol.greedy.expect("greedy finds a plan"));
+    let report = coverage_ilp::verify(&planner, &built, &sol.selected, 0.1).expect("valid");
+    assert_eq!(report.share(), 1.0, "{:?}", report.short);
+}

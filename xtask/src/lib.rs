@@ -2,6 +2,7 @@
 //! workspace tests (`tests/`) can run claims directly.
 
 pub mod circular_test;
+pub mod plan;
 pub mod plot;
 pub mod track;
 pub mod validate;

@@ -25,6 +25,8 @@ enum Task {
     Track(xtask::track::Args),
     /// The Paper VII sweep: GM-PHD on the 3-D circular test signal over speed × angular velocity.
     CircularTest(xtask::circular_test::Args),
+    /// Export the covering instance of the default room, or solve an instance file.
+    Plan(xtask::plan::Args),
 }
 
 fn main() -> ExitCode {
@@ -33,6 +35,7 @@ fn main() -> ExitCode {
         Task::Validate(args) => xtask::validate::run(&args),
         Task::Track(args) => xtask::track::run(&args).map(|()| true),
         Task::CircularTest(args) => xtask::circular_test::run(&args).map(|()| true),
+        Task::Plan(args) => xtask::plan::run(&args).map(|()| true),
     };
     match outcome {
         Ok(true) => ExitCode::SUCCESS,
