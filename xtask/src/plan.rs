@@ -26,13 +26,16 @@ pub struct Args {
     pub time_limit: f64,
 }
 
+/// A person position `(x, y, heading)`.
+pub type Position = (f64, f64, f64);
+
 /// The default room: 5 × 5 × 3 m, rail at 2.8 m every 0.5 m, pans every 30°, tilts −30°/−50°,
 /// 3.6 mm lenses on 640 × 480 × 6 µm sensors, baselines 0.5–1 m, 10 cm depth accuracy, a person
 /// (tetrahedron 0.3 m × 1.7 m) on a 0.5 m grid with two headings.
 ///
 /// # Errors
 /// Never for these constants; the `Result` carries the model's validation.
-pub fn default_room() -> Result<(Planner, Vec<(f64, f64, f64)>)> {
+pub fn default_room() -> Result<(Planner, Vec<Position>)> {
     let deg = std::f64::consts::PI / 180.0;
     let planner = Planner {
         space: Space::new(Vector3::new(5.0, 5.0, 3.0), vec![])?,
