@@ -149,13 +149,19 @@ fn model(inst: &Instance, binary: bool) -> (ProblemVariables, Vec<Variable>) {
     (vars, xs)
 }
 
-fn constraints(inst: &Instance, xs: &[Variable]) -> Vec<good_lp::Constraint> {
-    let mut covering: Vec<Expression> = vec![Expression::from(0.0); inst.targets];
+/// Per target, the sum of the variables of the candidates covering it.
+fn covering(inst: &Instance, xs: &[Variable]) -> Vec<Expression> {
+    let mut out: Vec<Expression> = vec![Expression::from(0.0); inst.targets];
     for (s, c) in inst.covers.iter().enumerate() {
         for &t in c {
-            covering[t as usize] += xs[s];
+            out[t as usize] += xs[s];
         }
     }
+    out
+}
+
+fn constraints(inst: &Instance, xs: &[Variable]) -> Vec<good_lp::Constraint> {
+    let covering = covering(inst, xs);
     let mut out: Vec<good_lp::Constraint> =
         covering.into_iter().enumerate().map(|(t, e)| constraint!(e >= f64::from(inst.demand.of(t)))).collect();
     for g in &inst.conflicts {
@@ -276,12 +282,7 @@ pub fn max_coverage(inst: &Instance, budget: usize, time_limit: f64) -> Result<(
     let ys: Vec<Variable> = (0..inst.targets).map(|_| vars.add(variable().binary())).collect();
     let objective: Expression = ys.iter().copied().sum();
     let mut p = vars.maximise(objective).using(good_lp::microlp).with_time_limit(time_limit);
-    let mut covering: Vec<Expression> = vec![Expression::from(0.0); inst.targets];
-    for (s, c) in inst.covers.iter().enumerate() {
-        for &t in c {
-            covering[t as usize] += xs[s];
-        }
-    }
+    let covering = covering(inst, &xs);
     for (t, e) in covering.into_iter().enumerate() {
         p = p.with(constraint!(ys[t] <= e));
     }

@@ -71,7 +71,6 @@ pub struct GmPhd<const S: usize, T> {
     components: Vec<Component<S>>,
     next_label: u64,
     time: Option<f64>,
-    last_dt: f64,
     extracted: BTreeSet<Label>,
     last_estimates: Vec<Estimate<S>>,
     lost: Vec<LostTrack<S>>,
@@ -100,7 +99,6 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             components: Vec::new(),
             next_label: 0,
             time: None,
-            last_dt: 0.0,
             extracted: BTreeSet::new(),
             last_estimates: Vec::new(),
             lost: Vec::new(),
@@ -178,26 +176,19 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
     }
 
     fn advance(&mut self, dt: f64) {
-        self.last_dt = dt;
         if dt > 0.0 {
             let (F, Q) = (self.motion.transition(dt), self.motion.process_noise(dt));
             let ps = self.cfg.survival;
             for c in &mut self.components {
                 c.weight *= ps;
-                c.mean = F * c.mean;
-                let P = F * c.cov * F.transpose() + Q;
-                c.cov = (P + P.transpose()) * 0.5;
+                predict_moments(&F, &Q, &mut c.mean, &mut c.cov);
             }
             for l in &mut self.lost {
-                l.mean = F * l.mean;
-                let P = F * l.cov * F.transpose() + Q;
-                l.cov = (P + P.transpose()) * 0.5;
+                predict_moments(&F, &Q, &mut l.mean, &mut l.cov);
                 l.age += 1;
             }
             for e in &mut self.last_estimates {
-                e.mean = F * e.mean;
-                let P = F * e.cov * F.transpose() + Q;
-                e.cov = (P + P.transpose()) * 0.5;
+                predict_moments(&F, &Q, &mut e.mean, &mut e.cov);
             }
             let memory = self.cfg.label_memory;
             self.lost.retain(|l| l.age <= memory);
@@ -597,4 +588,17 @@ fn chi2_999(dof: usize) -> f64 {
     let k = dof.max(1) as f64;
     let a = 2.0 / (9.0 * k);
     k * (1.0 - a + 3.090_232 * a.sqrt()).powi(3)
+}
+
+/// The Kalman prediction of a mean and covariance, `$m \leftarrow F m$`,
+/// `$P \leftarrow F P F^\top + Q$`, exactly symmetrised.
+fn predict_moments<const S: usize>(
+    F: &SMatrix<f64, S, S>,
+    Q: &SMatrix<f64, S, S>,
+    mean: &mut SVector<f64, S>,
+    cov: &mut SMatrix<f64, S, S>,
+) {
+    *mean = F * *mean;
+    let P = F * *cov * F.transpose() + Q;
+    *cov = (P + P.transpose()) * 0.5;
 }

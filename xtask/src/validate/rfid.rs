@@ -297,10 +297,6 @@ fn tracking(ctx: &mut Context) -> Result<Vec<Claim>> {
 
 fn plot_crlb(ctx: &mut Context) -> Result<()> {
     for (name, layout) in layouts()? {
-        let path = ctx.plot_path(&format!("rfid-crlb-{name}-readers.svg"));
-        let root = SVGBackend::new(&path, (700, 520)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
-        let (left, right) = root.split_horizontally(590);
         let step = 0.1;
         let cells: Vec<(f64, f64, f64)> = (0..60)
             .flat_map(|i| (0..50).map(move |j| (step * (i as f64 + 0.5), step * (j as f64 + 0.5))))
@@ -308,60 +304,86 @@ fn plot_crlb(ctx: &mut Context) -> Result<()> {
             .collect();
         let hi = cells.iter().map(|c| c.2).fold(0.0, f64::max);
         let lo = cells.iter().map(|c| c.2).fold(hi, f64::min);
-        let mut chart = ChartBuilder::on(&left)
-            .caption(format!("√CRLB (m) of a tag at 1 m, {name} readers (σ 2 dB, n 2.2)"), ("sans-serif", 14))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(45)
-            .build_cartesian_2d(0.0..ROOM.0, 0.0..ROOM.1)
-            .map_err(err)?;
-        chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").draw().map_err(err)?;
-        chart
-            .draw_series(cells.iter().map(|&(x, y, v)| {
-                Rectangle::new(
-                    [(x - step / 2.0, y - step / 2.0), (x + step / 2.0, y + step / 2.0)],
-                    ramp((v - lo) / (hi - lo).max(1e-12)).filled(),
-                )
-            }))
-            .map_err(err)?;
-        chart
-            .draw_series(
-                layout.readers().iter().map(|r| TriangleMarker::new((r.position.x, r.position.y), 8, BLACK.filled())),
-            )
-            .map_err(err)?;
-        colour_bar(&right, lo, hi, "√CRLB (m)")?;
-        root.present().map_err(err)?;
+        let caption = format!("√CRLB (m) of a tag at 1 m, {name} readers (σ 2 dB, n 2.2)");
+        plot_room_map(
+            ctx,
+            &format!("rfid-crlb-{name}-readers.svg"),
+            &caption,
+            &layout,
+            &cells,
+            step,
+            (lo, hi),
+            "√CRLB (m)",
+        )?;
     }
     Ok(())
 }
 
 fn plot_efficiency(ctx: &mut Context, name: &str, layout: &Layout, cells: &[(f64, f64, f64)]) -> Result<()> {
-    let path = ctx.plot_path(&format!("rfid-efficiency-{name}-readers.svg"));
+    let hi = cells.iter().map(|c| c.2).fold(1.0, f64::max);
+    let lo = cells.iter().map(|c| c.2).fold(hi, f64::min).min(1.0);
+    let caption = format!("Solver efficiency RMSE / √CRLB over the room, {name} readers");
+    plot_room_map(
+        ctx,
+        &format!("rfid-efficiency-{name}-readers.svg"),
+        &caption,
+        layout,
+        cells,
+        0.5,
+        (lo, hi),
+        "RMSE / √CRLB",
+    )
+}
+
+/// A heat map of `(x, y, value)` cells of side `step` over the room floor, with the readers and a
+/// colour bar over `range`.
+#[allow(clippy::too_many_arguments)]
+fn plot_room_map(
+    ctx: &mut Context,
+    file: &str,
+    caption: &str,
+    layout: &Layout,
+    cells: &[(f64, f64, f64)],
+    step: f64,
+    (lo, hi): (f64, f64),
+    label: &str,
+) -> Result<()> {
+    let path = ctx.plot_path(file);
     let root = SVGBackend::new(&path, (700, 520)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let (left, right) = root.split_horizontally(590);
-    let hi = cells.iter().map(|c| c.2).fold(1.0, f64::max);
-    let lo = cells.iter().map(|c| c.2).fold(hi, f64::min).min(1.0);
     let mut chart = ChartBuilder::on(&left)
-        .caption(format!("Solver efficiency RMSE / √CRLB over the room, {name} readers"), ("sans-serif", 14))
+        .caption(caption, ("sans-serif", 14))
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(45)
         .build_cartesian_2d(0.0..ROOM.0, 0.0..ROOM.1)
         .map_err(err)?;
     chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").draw().map_err(err)?;
+    let h = step / 2.0;
     chart
         .draw_series(cells.iter().map(|&(x, y, v)| {
-            Rectangle::new([(x - 0.25, y - 0.25), (x + 0.25, y + 0.25)], ramp((v - lo) / (hi - lo).max(1e-12)).filled())
+            Rectangle::new([(x - h, y - h), (x + h, y + h)], ramp((v - lo) / (hi - lo).max(1e-12)).filled())
         }))
         .map_err(err)?;
+    draw_readers(&mut chart, layout)?;
+    colour_bar(&right, lo, hi, label)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+type RoomChart<'a, 'b> = ChartContext<
+    'a,
+    SVGBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+fn draw_readers(chart: &mut RoomChart<'_, '_>, layout: &Layout) -> Result<()> {
     chart
         .draw_series(
             layout.readers().iter().map(|r| TriangleMarker::new((r.position.x, r.position.y), 8, BLACK.filled())),
         )
         .map_err(err)?;
-    colour_bar(&right, lo, hi, "RMSE / √CRLB")?;
-    root.present().map_err(err)?;
     Ok(())
 }
 
@@ -398,11 +420,7 @@ fn plot_paths(
             .label(format!("label {l}"))
             .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
     }
-    chart
-        .draw_series(
-            layout.readers().iter().map(|r| TriangleMarker::new((r.position.x, r.position.y), 8, BLACK.filled())),
-        )
-        .map_err(err)?;
+    draw_readers(&mut chart, layout)?;
     chart.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).draw().map_err(err)?;
     root.present().map_err(err)?;
     Ok(())
