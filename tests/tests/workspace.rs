@@ -104,10 +104,17 @@ fn dither_claims_pass_in_quick_mode() {
 }
 
 #[test]
+fn coverage_claims_pass_in_quick_mode() {
+    let dir = scratch("coverage");
+    let report = xtask::validate::compute(9, true, Some("coverage"), &dir).expect("claims run");
+    assert!(report.all_pass(), "{}", report.table());
+    assert!(report.plots.iter().any(|p| p == "coverage-room-top.svg"));
+}
+
+#[test]
 fn the_default_room_instance_round_trips_and_solves() {
-    let (planner, positions) = xtask::plan::default_room().expect("valid");
-    // A third of the positions keeps the test quick; the full room is solved in CI.
-    let built = planner.build(planner.targets(&positions[..30]).expect("inside"), 1).expect("builds");
+    let (planner, positions) = coverage_ilp::presets::default_room().expect("valid");
+    let built = planner.build(planner.targets(&positions).expect("inside"), 1).expect("builds");
     let json = serde_json::to_string(&built.instance).expect("serialise");
     let back = coverage_ilp::Instance::from_json(&json).expect("valid instance");
     assert_eq!(back, built.instance);

@@ -1,13 +1,12 @@
-//! `cargo xtask plan`: export the covering instance of the default room, or solve any instance
-//! file (the way other solvers are compared).
+//! `cargo xtask plan`: plan the default room (the plan as JSON and SVG views), export its
+//! covering instance, or solve any instance file (the way other solvers are compared).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context as _, Result};
-use coverage_ilp::imss_core::Intrinsics;
-use coverage_ilp::nalgebra::Vector3;
-use coverage_ilp::{CameraModel, Instance, Planner, Rail, Space, Status, TargetKind, Tetrahedron, solve};
+use coverage_ilp::presets::default_room;
+use coverage_ilp::{Instance, Status, solve, verify};
 
 /// Command-line options of `cargo xtask plan`.
 #[derive(Debug, Clone, clap::Args)]
@@ -24,43 +23,54 @@ pub struct Args {
     /// Solver time limit (s).
     #[arg(long, default_value_t = 60.0)]
     pub time_limit: f64,
+    /// Where the default room's plan goes (`plan.json`, `plan-top.svg`, `plan-side.svg`);
+    /// default `target/imss-plan`.
+    #[arg(long, conflicts_with_all = ["export", "instance"])]
+    pub out: Option<PathBuf>,
 }
 
-/// A person position `(x, y, heading)`.
-pub type Position = (f64, f64, f64);
-
-/// The default room: 5 × 5 × 3 m, rail at 2.8 m every 0.5 m, pans every 30°, tilts −30°/−50°,
-/// 3.6 mm lenses on 640 × 480 × 6 µm sensors, baselines 0.5–1 m, 10 cm depth accuracy, a person
-/// (tetrahedron 0.3 m × 1.7 m) on a 0.5 m grid with two headings.
-///
-/// # Errors
-/// Never for these constants; the `Result` carries the model's validation.
-pub fn default_room() -> Result<(Planner, Vec<Position>)> {
-    let deg = std::f64::consts::PI / 180.0;
-    let planner = Planner {
-        space: Space::new(Vector3::new(5.0, 5.0, 3.0), vec![])?,
-        camera: CameraModel::new(Intrinsics::new(3.6e-3, 6e-6, 640, 480)?, 0.3, 9.0, 75.0 * deg)?,
-        rail: Rail {
-            height: 2.8,
-            spacing: 0.5,
-            inset: 0.05,
-            pans: [-60.0, -30.0, 0.0, 30.0, 60.0].map(|p| p * deg).to_vec(),
-            tilts: vec![-30.0 * deg, -50.0 * deg],
+/// Plans the default room into `dir`.
+fn plan_default(dir: &Path, time_limit: f64) -> Result<()> {
+    let (planner, positions) = default_room()?;
+    let built = planner.build(planner.targets(&positions)?, 1)?;
+    let start = Instant::now();
+    let sol = solve(&built.instance, time_limit)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let check = verify(&planner, &built, &sol.selected, 0.1)?;
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let pairs: Vec<_> = sol.selected.iter().map(|&s| built.candidates[s]).collect();
+    let plan = serde_json::json!({
+        "planner": planner,
+        "solution": sol,
+        "pairs": pairs,
+        "check": check,
+        "candidates": built.candidates.len(),
+        "targets": built.targets.len(),
+        "seconds": seconds,
+    });
+    std::fs::write(dir.join("plan.json"), serde_json::to_string_pretty(&plan)? + "\n")?;
+    let centre = [(2.5, 2.5, 0.0)];
+    crate::plan_views::write(
+        &crate::plan_views::Scene {
+            planner: &planner,
+            built: &built,
+            selected: &sol.selected,
+            people: &centre,
+            caption: "default 5 × 5 × 3 m room",
         },
-        b_min: 0.5,
-        b_max: 1.0,
-        accuracy: 0.1,
-        person: Tetrahedron::new(0.3, 1.7)?,
-        kind: TargetKind::Faces,
-    };
-    let positions = (0..7)
-        .flat_map(|i| {
-            (0..7).flat_map(move |j| {
-                [0.0, std::f64::consts::PI].map(move |h| (1.0 + 0.5 * i as f64, 1.0 + 0.5 * j as f64, h))
-            })
-        })
-        .collect();
-    Ok((planner, positions))
+        &dir.join("plan-top.svg"),
+        &dir.join("plan-side.svg"),
+    )?;
+    println!(
+        "{} pairs (greedy {}), {:?}, {} of {} targets pass the independent check, {seconds:.2} s; written to {}",
+        sol.selected.len(),
+        sol.greedy.map_or("none".into(), |g| g.to_string()),
+        sol.status,
+        check.covered,
+        check.targets,
+        dir.display()
+    );
+    Ok(())
 }
 
 /// Runs the task.
@@ -81,7 +91,10 @@ pub fn run(args: &Args) -> Result<()> {
         );
         return Ok(());
     }
-    let path = args.instance.as_ref().context("give --export FILE or --instance FILE")?;
+    let Some(path) = args.instance.as_ref() else {
+        let dir = args.out.clone().unwrap_or_else(|| crate::project_root().join("target").join("imss-plan"));
+        return plan_default(&dir, args.time_limit);
+    };
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let inst = Instance::from_json(&text)?;
     let start = Instant::now();

@@ -59,7 +59,14 @@ pub fn colour_bar<DB: DrawingBackend>(
         .caption(label, ("sans-serif", 14))
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(err)?;
-    chart.configure_mesh().disable_x_mesh().disable_x_axis().disable_y_mesh().draw().map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .disable_x_axis()
+        .disable_y_mesh()
+        .y_label_style(("sans-serif", 12))
+        .draw()
+        .map_err(err)?;
     let n = 100;
     chart
         .draw_series((0..n).map(|i| {

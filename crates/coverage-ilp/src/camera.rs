@@ -89,6 +89,28 @@ impl CameraPose {
         Ok(Pose::from_centre(r, self.position)?)
     }
 
+    /// The outline of the field of view on the plane `z = height`, for drawing: the spherical
+    /// box's edges sampled with `n` rays each, every ray cut where it meets the plane or at the
+    /// maximum range, whichever comes first (so the outline stays inside the range sphere).
+    pub fn footprint(&self, model: &CameraModel, height: f64, n: usize) -> Vec<Point3<f64>> {
+        let (x, y, z) = self.axes();
+        let (a, b) = (model.half_azimuth(), model.half_elevation());
+        let n = n.max(2);
+        let lerp = |u: f64, v: f64, k: usize| u + (v - u) * k as f64 / (n - 1) as f64;
+        let edge = |(a0, b0): (f64, f64), (a1, b1): (f64, f64)| (0..n).map(move |k| (lerp(a0, a1, k), lerp(b0, b1, k)));
+        edge((-a, -b), (a, -b))
+            .chain(edge((a, -b), (a, b)))
+            .chain(edge((a, b), (-a, b)))
+            .chain(edge((-a, b), (-a, -b)))
+            .map(|(al, be)| {
+                let d = x * (be.cos() * al.sin()) + y * be.sin() + z * (be.cos() * al.cos());
+                let hit = if d.z < -1e-12 { (height - self.position.z) / d.z } else { f64::INFINITY };
+                let t = if hit > 0.0 { hit.min(model.max_range) } else { model.max_range };
+                self.position + d * t
+            })
+            .collect()
+    }
+
     /// Whether the camera sees `t` in the model: in the spherical field of view, within range,
     /// facing it (for a face), and not occluded.
     pub fn sees(&self, model: &CameraModel, t: &Target, space: &Space) -> bool {

@@ -35,6 +35,15 @@ pub enum Error {
     /// An instance refers to a target or candidate that does not exist.
     #[error("instance: {0}")]
     BadInstance(String),
+    /// A step of a moving-camera path that no plan covers.
+    #[error("step {step}: no plan covers targets {targets:?}")]
+    UncoverableStep {
+        /// The step.
+        step: usize,
+        /// The step's targets no candidate set covers (empty when only the mount conflicts or
+        /// the number of pairs make it infeasible).
+        targets: Vec<usize>,
+    },
     /// The solver failed for a reason other than infeasibility.
     #[error("solver: {0}")]
     Solver(String),

@@ -164,6 +164,14 @@ impl Planner {
         pair.depth_interval(&q).ok().flatten().map(|i| i.length)
     }
 
+    /// Whether candidate `c` covers target `t`: both cameras see it and its depth step is within
+    /// the accuracy demand.
+    pub fn covers(&self, c: &StereoCandidate, t: &Target) -> bool {
+        c.poses.0.sees(&self.camera, t, &self.space)
+            && c.poses.1.sees(&self.camera, t, &self.space)
+            && self.depth_step(c, &t.point).is_some_and(|s| s <= self.accuracy)
+    }
+
     /// Builds the covering instance for `targets` with coverage demand `k`.
     ///
     /// # Errors
@@ -174,18 +182,7 @@ impl Planner {
         let cands = candidates(&mounts, &self.rail, self.b_min, self.b_max)?;
         let covers: Vec<Vec<u32>> = cands
             .par_iter()
-            .map(|c| {
-                targets
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, t)| {
-                        c.poses.0.sees(&self.camera, t, &self.space)
-                            && c.poses.1.sees(&self.camera, t, &self.space)
-                            && self.depth_step(c, &t.point).is_some_and(|s| s <= self.accuracy)
-                    })
-                    .map(|(i, _)| i as u32)
-                    .collect()
-            })
+            .map(|c| targets.iter().enumerate().filter(|(_, t)| self.covers(c, t)).map(|(i, _)| i as u32).collect())
             .collect();
         let mut by_mount: Vec<Vec<u32>> = vec![Vec::new(); mounts.len()];
         for (s, c) in cands.iter().enumerate() {

@@ -18,8 +18,11 @@
 //! | person | [`Tetrahedron`], [`Target`], [`TargetKind`] |
 //! | cameras and rail | [`CameraModel`], [`CameraPose`], [`Rail`], [`Mount`], [`StereoCandidate`], [`candidates`] |
 //! | instance | [`Planner`], [`Built`], [`Instance`], [`Demand`] |
-//! | solving | [`greedy`], [`solve`], [`max_coverage`], [`brute_force`], [`Solution`], [`Status`] |
+//! | solving | [`greedy`], [`solve`], [`solve_with`], [`Options`], [`Backend`], [`presolve`], [`Presolved`], [`max_coverage`], [`max_coverage_with`], [`brute_force`], [`Solution`], [`Status`] |
+//! | moving cameras | [`MovingPlan`], [`MovingStep`], [`Planner::plan_moving`] |
+//! | plan views | [`FloorMap`], [`Planner::floor_map`] |
 //! | checking | [`verify`], [`CheckReport`] |
+//! | ready-made rooms | [`presets`] |
 //!
 //! # Example
 //! ```
@@ -39,11 +42,23 @@
 //! # Ok::<(), coverage_ilp::Error>(())
 //! ```
 //!
+//! Before solving, [`presolve`] drops dominated targets and candidates; an objective with
+//! integer costs is proven optimal as soon as incumbent − bound < 1. Cameras may also move:
+//! [`Planner::plan_moving`] keeps a path of person positions covered with the fewest pairs
+//! while minimising rail travel (an assignment ILP per step).
+//!
+//! # Solvers
+//! The pure-Rust `microlp` backend is the default, so nothing but the Rust toolchain is needed.
+//! The `highs` feature adds the `Backend::Highs` variant of [`Backend`] (HiGHS through `good_lp`; building it needs
+//! `cmake` and `libclang-dev`). Every solve has a time limit; [`Status::Feasible`] carries the
+//! gap to the LP-relaxation bound when the limit stops it.
+//!
 //! # Where we depart from the thesis
 //! Papers V and VI's constraint equations are not available; the formulation is reconstructed
 //! (after Hörster & Lienhart's camera-placement ILP). The spherical field of view is the box
 //! inscribed in the rectangular frustum (the paper's box is slightly generous at the corners),
-//! and a stereo pair is two mounts on one wall with a shared pan and tilt.
+//! and a stereo pair is two mounts on one wall with a shared pan and tilt. Paper V's rooms,
+//! angles and grids are unknown; [`presets`] holds the rooms we use instead.
 //!
 //! # References
 //! - J. Chen et al., "Optimal camera planning under versatile user constraints in multi-camera
@@ -57,9 +72,14 @@ pub use crate::{
     check::{CheckReport, verify},
     error::{Error, Result},
     instance::{Built, Demand, Instance, Planner},
+    map::FloorMap,
+    moving::{MovingPlan, MovingStep},
     person::{Target, TargetKind, Tetrahedron},
+    presolve::{Presolved, presolve},
     rail::{Mount, Rail, StereoCandidate, candidates},
-    solve::{Solution, Status, brute_force, greedy, max_coverage, solve},
+    solve::{
+        Backend, Options, Solution, Status, brute_force, greedy, max_coverage, max_coverage_with, solve, solve_with,
+    },
     space::{Cuboid, Space},
 };
 pub use stereo_geom::{self, imss_core, nalgebra};
@@ -68,7 +88,16 @@ mod camera;
 mod check;
 mod error;
 mod instance;
+mod map;
+mod moving;
 mod person;
+pub mod presets;
+mod presolve;
 mod rail;
 mod solve;
 mod space;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

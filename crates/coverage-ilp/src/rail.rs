@@ -20,6 +20,9 @@ pub struct Mount {
     pub position: Point3<f64>,
     /// Azimuth of the wall's inward normal (radians).
     pub inward: f64,
+    /// Arc length along the rail loop (m), counter-clockwise seen from above, from the corner
+    /// `(inset, inset)`.
+    pub arc: f64,
 }
 
 /// The rail and the poses a camera may take on it.
@@ -52,23 +55,41 @@ impl Rail {
         let (i, z) = (self.inset, self.height);
         let along = |len: f64| -> Vec<f64> {
             let n = ((len - 2.0 * i) / self.spacing).floor() as usize;
-            (1..n.max(1)).map(|k| i + k as f64 * self.spacing).filter(|s| *s < len - i).collect()
+            (1..=n).map(|k| i + k as f64 * self.spacing).filter(|s| *s < len - i - 1e-9).collect()
         };
         let pi = std::f64::consts::PI;
+        let (lw, ld) = (w - 2.0 * i, d - 2.0 * i);
         let mut out = Vec::new();
         for s in along(w) {
-            out.push(Mount { wall: 0, position: Point3::new(s, i, z), inward: pi / 2.0 });
+            out.push(Mount { wall: 0, position: Point3::new(s, i, z), inward: pi / 2.0, arc: s - i });
         }
         for s in along(d) {
-            out.push(Mount { wall: 1, position: Point3::new(w - i, s, z), inward: pi });
+            out.push(Mount { wall: 1, position: Point3::new(w - i, s, z), inward: pi, arc: lw + s - i });
         }
         for s in along(w) {
-            out.push(Mount { wall: 2, position: Point3::new(w - s, d - i, z), inward: -pi / 2.0 });
+            out.push(Mount {
+                wall: 2,
+                position: Point3::new(w - s, d - i, z),
+                inward: -pi / 2.0,
+                arc: lw + ld + s - i,
+            });
         }
         for s in along(d) {
-            out.push(Mount { wall: 3, position: Point3::new(i, d - s, z), inward: 0.0 });
+            out.push(Mount { wall: 3, position: Point3::new(i, d - s, z), inward: 0.0, arc: 2.0 * lw + ld + s - i });
         }
         Ok(out)
+    }
+
+    /// The length of the rail loop in `space` (m).
+    pub fn loop_length(&self, space: &Space) -> f64 {
+        2.0 * (space.room.hi.x + space.room.hi.y) - 8.0 * self.inset
+    }
+
+    /// The distance along the rail between two mounts (the shorter way round the loop).
+    pub fn distance(&self, space: &Space, a: &Mount, b: &Mount) -> f64 {
+        let l = self.loop_length(space);
+        let d = (a.arc - b.arc).abs() % l;
+        d.min(l - d)
     }
 }
 

@@ -1,6 +1,6 @@
 //! Solving the covering instance: greedy (the thesis's baseline and our warm start), integer
-//! linear programming through `good_lp` (pure-Rust `microlp` by default), a budget variant, and
-//! brute force for tiny instances.
+//! linear programming through `good_lp` (pure-Rust `microlp` by default, HiGHS with the `highs`
+//! feature), a budget variant, and brute force for tiny instances.
 //!
 //! ```math
 //! \min \sum_s c_s x_s \quad\text{s.t.}\quad \sum_{s \ni t} x_s \ge k_t\ \ \forall t,\qquad
@@ -8,14 +8,15 @@
 //! ```
 
 use good_lp::{
-    Expression, ProblemVariables, Solution as _, SolverModel, Variable, WithInitialSolution, WithTimeLimit, constraint,
-    variable,
+    Constraint, Expression, ProblemVariables, ResolutionError, Solution as _, SolverModel, Variable,
+    WithInitialSolution, WithMipGap, WithTimeLimit, constraint, variable,
 };
 use imss_core::check;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::instance::Instance;
+use crate::presolve::presolve;
 
 /// How a solve ended.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -141,6 +142,35 @@ pub fn greedy(inst: &Instance) -> Option<Vec<usize>> {
     Some(chosen)
 }
 
+/// The MIP solver behind `good_lp`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum Backend {
+    /// The pure-Rust `microlp` (branch and bound over a dual simplex); always available.
+    #[default]
+    Microlp,
+    /// HiGHS (C++, feature `highs`), run to a zero relative gap.
+    #[cfg(feature = "highs")]
+    Highs,
+}
+
+/// How [`solve_with`] runs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Options {
+    /// Wall-clock limit of the MIP solve (s).
+    pub time_limit: f64,
+    /// The solver.
+    pub backend: Backend,
+    /// Apply [`presolve`] reductions first.
+    pub presolve: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self { time_limit: 60.0, backend: Backend::Microlp, presolve: true }
+    }
+}
+
 fn model(inst: &Instance, binary: bool) -> (ProblemVariables, Vec<Variable>) {
     let mut vars = ProblemVariables::new();
     let xs = (0..inst.covers.len())
@@ -160,79 +190,175 @@ fn covering(inst: &Instance, xs: &[Variable]) -> Vec<Expression> {
     out
 }
 
-fn constraints(inst: &Instance, xs: &[Variable]) -> Vec<good_lp::Constraint> {
+/// At most one candidate per mount group.
+fn conflict_rows(inst: &Instance, xs: &[Variable]) -> Vec<Constraint> {
+    inst.conflicts
+        .iter()
+        .map(|g| {
+            let e: Expression = g.iter().map(|&s| xs[s as usize]).sum();
+            constraint!(e <= 1.0)
+        })
+        .collect()
+}
+
+fn constraints(inst: &Instance, xs: &[Variable]) -> Vec<Constraint> {
     let covering = covering(inst, xs);
-    let mut out: Vec<good_lp::Constraint> =
+    let mut out: Vec<Constraint> =
         covering.into_iter().enumerate().map(|(t, e)| constraint!(e >= f64::from(inst.demand.of(t)))).collect();
-    for g in &inst.conflicts {
-        let e: Expression = g.iter().map(|&s| xs[s as usize]).sum();
-        out.push(constraint!(e <= 1.0));
-    }
+    out.extend(conflict_rows(inst, xs));
     out
 }
 
-/// The LP-relaxation bound (a lower bound on any plan's cost).
-fn relaxation(inst: &Instance) -> Result<f64> {
-    let (vars, xs) = model(inst, false);
-    let objective: Expression = xs.iter().enumerate().map(|(s, &x)| inst.cost_of(s) * x).sum();
-    let mut p = vars.minimise(objective.clone()).using(good_lp::microlp);
-    for c in constraints(inst, &xs) {
+/// A model ready for a backend.
+pub(crate) struct Milp {
+    pub(crate) vars: ProblemVariables,
+    pub(crate) objective: Expression,
+    pub(crate) maximise: bool,
+    pub(crate) constraints: Vec<Constraint>,
+    pub(crate) start: Option<Vec<(Variable, f64)>>,
+    /// When the objective takes only integer values: an upper bound on any incumbent's value,
+    /// which lets a relative gap below `$1/U$` prove optimality.
+    pub(crate) integral_upper: Option<f64>,
+    /// The variables whose values are returned.
+    pub(crate) read: Vec<Variable>,
+}
+
+/// The values of `read` and whether optimality was proven; `None` when infeasible.
+pub(crate) type Outcome = Option<(Vec<f64>, bool)>;
+
+fn run_with<S>(mut solver: S, milp: Milp, time_limit: f64) -> Result<Outcome>
+where
+    S: good_lp::Solver,
+    S::Model: SolverModel<Error = ResolutionError> + WithTimeLimit + WithInitialSolution + WithMipGap,
+{
+    let Milp { vars, objective, maximise, constraints, start, integral_upper, read } = milp;
+    let unsolved = if maximise { vars.maximise(objective) } else { vars.minimise(objective) };
+    let mut p = solver.create_model(unsolved).with_time_limit(time_limit);
+    // An integral objective is optimal once incumbent − bound < 1: stop at that relative gap.
+    let integral = integral_upper.filter(|u| *u >= 1.0);
+    if let Some(u) = integral {
+        p = p.with_mip_gap((0.99 / u) as f32).map_err(|e| Error::Solver(e.to_string()))?;
+    }
+    if let Some(start) = start {
+        p = p.with_initial_solution(start);
+    }
+    for c in constraints {
         p = p.with(c);
     }
     match p.solve() {
-        Ok(sol) => Ok(sol.eval(&objective)),
-        Err(good_lp::ResolutionError::Infeasible) => Ok(f64::INFINITY),
+        Ok(sol) => {
+            let optimal = match sol.status() {
+                good_lp::SolutionStatus::Optimal => true,
+                good_lp::SolutionStatus::GapLimit => integral.is_some(),
+                good_lp::SolutionStatus::TimeLimit => false,
+            };
+            Ok(Some((read.iter().map(|&v| sol.value(v)).collect(), optimal)))
+        }
+        Err(ResolutionError::Infeasible) => Ok(None),
         Err(e) => Err(Error::Solver(e.to_string())),
     }
 }
 
-/// Minimises the plan's cost by ILP within `time_limit` seconds, warm-started from greedy.
+/// Solves `milp` with `backend` within `time_limit` seconds.
+pub(crate) fn run(backend: Backend, milp: Milp, time_limit: f64) -> Result<Outcome> {
+    match backend {
+        Backend::Microlp => run_with(good_lp::microlp, milp, time_limit),
+        #[cfg(feature = "highs")]
+        Backend::Highs => run_with(
+            |p| {
+                let mut m = good_lp::highs(p).set_threads(1).set_option("mip_rel_gap", 0.0);
+                m.set_verbose(false);
+                m
+            },
+            milp,
+            time_limit,
+        ),
+    }
+}
+
+/// The LP-relaxation bound (a lower bound on any plan's cost).
+fn relaxation(inst: &Instance, backend: Backend, time_limit: f64) -> Result<f64> {
+    let (vars, xs) = model(inst, false);
+    let objective: Expression = xs.iter().enumerate().map(|(s, &x)| inst.cost_of(s) * x).sum();
+    let milp = Milp {
+        vars,
+        objective,
+        maximise: false,
+        constraints: constraints(inst, &xs),
+        start: None,
+        integral_upper: None,
+        read: xs.clone(),
+    };
+    Ok(match run(backend, milp, time_limit)? {
+        Some((x, _)) => x.iter().enumerate().map(|(s, v)| inst.cost_of(s) * v).sum(),
+        None => f64::INFINITY,
+    })
+}
+
+fn cost(inst: &Instance, sel: &[usize]) -> f64 {
+    sel.iter().map(|&s| inst.cost_of(s)).sum()
+}
+
+/// Minimises the plan's cost by ILP within `time_limit` seconds, warm-started from greedy, with
+/// presolve and the default backend (see [`solve_with`]).
 ///
 /// # Errors
 /// An invalid instance; a non-positive time limit; a solver failure.
 pub fn solve(inst: &Instance, time_limit: f64) -> Result<Solution> {
+    solve_with(inst, &Options { time_limit, ..Options::default() })
+}
+
+/// Minimises the plan's cost by ILP: infeasibility is diagnosed first (the targets with fewer
+/// covering candidates than their demand), then the instance is presolved (optional), the
+/// LP-relaxation bound computed, and the MIP solved warm-started from greedy.
+///
+/// # Errors
+/// An invalid instance; a non-positive time limit; a solver failure.
+pub fn solve_with(inst: &Instance, opts: &Options) -> Result<Solution> {
     inst.validate()?;
-    check::positive("time_limit", time_limit)?;
+    check::positive("time_limit", opts.time_limit)?;
     let missing = uncoverable(inst);
-    let g = greedy(inst);
-    let greedy_cost = g.as_ref().map(|sel| sel.iter().map(|&s| inst.cost_of(s)).sum::<f64>());
-    if !missing.is_empty() {
-        return Ok(Solution {
-            status: Status::Infeasible { uncoverable: missing },
-            selected: Vec::new(),
-            objective: f64::NAN,
-            greedy: greedy_cost,
-            bound: f64::INFINITY,
-        });
-    }
-    let bound = relaxation(inst)?;
-    let (vars, xs) = model(inst, true);
-    let objective: Expression = xs.iter().enumerate().map(|(s, &x)| inst.cost_of(s) * x).sum();
-    let mut p = vars.minimise(objective.clone()).using(good_lp::microlp).with_time_limit(time_limit);
-    if let Some(sel) = &g {
-        p = p.with_initial_solution(xs.iter().enumerate().map(|(s, &x)| (x, if sel.contains(&s) { 1.0 } else { 0.0 })));
-    }
-    for c in constraints(inst, &xs) {
-        p = p.with(c);
-    }
-    let sol = match p.solve() {
-        Ok(s) => s,
-        Err(good_lp::ResolutionError::Infeasible) => {
-            return Ok(Solution {
-                status: Status::Infeasible { uncoverable: Vec::new() },
-                selected: Vec::new(),
-                objective: f64::NAN,
-                greedy: greedy_cost,
-                bound,
-            });
-        }
-        Err(e) => return Err(Error::Solver(e.to_string())),
+    let greedy_cost = greedy(inst).map(|sel| cost(inst, &sel));
+    let infeasible = |uncoverable, bound| Solution {
+        status: Status::Infeasible { uncoverable },
+        selected: Vec::new(),
+        objective: f64::NAN,
+        greedy: greedy_cost,
+        bound,
     };
-    let selected: Vec<usize> = xs.iter().enumerate().filter(|(_, x)| sol.value(**x) > 0.5).map(|(s, _)| s).collect();
-    let value: f64 = selected.iter().map(|&s| inst.cost_of(s)).sum();
-    let status = match sol.status() {
-        good_lp::SolutionStatus::Optimal => Status::Optimal,
-        _ => Status::Feasible { gap: if value > 0.0 { (value - (bound - 1e-9).ceil()).max(0.0) / value } else { 0.0 } },
+    if !missing.is_empty() {
+        return Ok(infeasible(missing, f64::INFINITY));
+    }
+    let reduced = if opts.presolve { Some(presolve(inst)?) } else { None };
+    let work = reduced.as_ref().map_or(inst, |p| &p.instance);
+    let bound = relaxation(work, opts.backend, opts.time_limit)?;
+    let (vars, xs) = model(work, true);
+    let objective: Expression = xs.iter().enumerate().map(|(s, &x)| work.cost_of(s) * x).sum();
+    let warm = greedy(work);
+    let integral = (0..work.covers.len()).all(|s| work.cost_of(s).fract() == 0.0);
+    let upper =
+        warm.as_ref().map_or_else(|| (0..work.covers.len()).map(|s| work.cost_of(s)).sum(), |sel| cost(work, sel));
+    let start =
+        warm.map(|sel| xs.iter().enumerate().map(|(s, &x)| (x, f64::from(u8::from(sel.contains(&s))))).collect());
+    let milp = Milp {
+        vars,
+        objective,
+        maximise: false,
+        constraints: constraints(work, &xs),
+        start,
+        integral_upper: integral.then_some(upper),
+        read: xs.clone(),
+    };
+    let Some((values, optimal)) = run(opts.backend, milp, opts.time_limit)? else {
+        return Ok(infeasible(Vec::new(), bound));
+    };
+    let chosen: Vec<usize> = values.iter().enumerate().filter(|(_, v)| **v > 0.5).map(|(s, _)| s).collect();
+    let selected = reduced.as_ref().map_or_else(|| chosen.clone(), |p| p.lift(&chosen));
+    let value = cost(inst, &selected);
+    let status = if optimal {
+        Status::Optimal
+    } else {
+        Status::Feasible { gap: if value > 0.0 { (value - (bound - 1e-9).ceil()).max(0.0) / value } else { 0.0 } }
     };
     Ok(Solution { status, selected, objective: value, greedy: greedy_cost, bound })
 }
@@ -271,29 +397,53 @@ pub fn brute_force(inst: &Instance) -> Result<Option<(f64, Vec<usize>)>> {
 }
 
 /// The budget variant: the largest share of targets covered (at least once) by at most
-/// `budget` candidates.
+/// `budget` candidates, with the default backend.
 ///
 /// # Errors
 /// As [`solve`].
 pub fn max_coverage(inst: &Instance, budget: usize, time_limit: f64) -> Result<(f64, Vec<usize>)> {
+    max_coverage_with(inst, budget, &Options { time_limit, presolve: false, ..Options::default() })
+}
+
+/// The budget variant with explicit options (`presolve` is ignored: its reductions assume full
+/// coverage).
+///
+/// ```math
+/// \max \sum_t y_t \quad\text{s.t.}\quad y_t \le \sum_{s \ni t} x_s,\quad \sum_s x_s \le N,\quad
+/// \sum_{s \in G} x_s \le 1,\quad x, y \in \{0, 1\}.
+/// ```
+///
+/// # Errors
+/// As [`solve`].
+pub fn max_coverage_with(inst: &Instance, budget: usize, opts: &Options) -> Result<(f64, Vec<usize>)> {
     inst.validate()?;
-    check::positive("time_limit", time_limit)?;
+    check::positive("time_limit", opts.time_limit)?;
     let (mut vars, xs) = model(inst, true);
     let ys: Vec<Variable> = (0..inst.targets).map(|_| vars.add(variable().binary())).collect();
     let objective: Expression = ys.iter().copied().sum();
-    let mut p = vars.maximise(objective).using(good_lp::microlp).with_time_limit(time_limit);
-    let covering = covering(inst, &xs);
-    for (t, e) in covering.into_iter().enumerate() {
-        p = p.with(constraint!(ys[t] <= e));
-    }
+    let mut rows: Vec<Constraint> =
+        covering(inst, &xs).into_iter().enumerate().map(|(t, e)| constraint!(ys[t] <= e)).collect();
     let total: Expression = xs.iter().copied().sum();
-    p = p.with(constraint!(total <= budget as f64));
-    for g in &inst.conflicts {
-        let e: Expression = g.iter().map(|&s| xs[s as usize]).sum();
-        p = p.with(constraint!(e <= 1.0));
+    rows.push(constraint!(total <= budget as f64));
+    rows.extend(conflict_rows(inst, &xs));
+    let milp = Milp {
+        vars,
+        objective,
+        maximise: true,
+        constraints: rows,
+        start: None,
+        integral_upper: None,
+        read: xs.clone(),
+    };
+    let (values, _) = run(opts.backend, milp, opts.time_limit)?
+        .ok_or_else(|| Error::Solver("the budget model is always feasible (x = 0)".into()))?;
+    let selected: Vec<usize> = values.iter().enumerate().filter(|(_, v)| **v > 0.5).map(|(s, _)| s).collect();
+    let mut hit = vec![false; inst.targets];
+    for &s in &selected {
+        for &t in &inst.covers[s] {
+            hit[t as usize] = true;
+        }
     }
-    let sol = p.solve().map_err(|e| Error::Solver(e.to_string()))?;
-    let selected: Vec<usize> = xs.iter().enumerate().filter(|(_, x)| sol.value(**x) > 0.5).map(|(s, _)| s).collect();
-    let covered = ys.iter().filter(|y| sol.value(**y) > 0.5).count();
+    let covered = hit.iter().filter(|h| **h).count();
     Ok((covered as f64 / inst.targets.max(1) as f64, selected))
 }

@@ -116,6 +116,159 @@ fn the_budget_variant_covers_more_with_more_pairs() {
     assert_eq!(sel.len(), 2);
 }
 
+/// A small seeded generator for random instances (no dev-dependency needed).
+fn lcg(seed: u64) -> impl FnMut() -> u32 {
+    let mut state = seed;
+    move || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 33) as u32
+    }
+}
+
+#[test]
+fn presolve_keeps_the_optimum_and_lifts_to_a_feasible_plan() {
+    let mut rand = lcg(7);
+    for round in 0..60 {
+        let (n, m) = (6 + rand() as usize % 10, 4 + rand() as usize % 8);
+        let inst = Instance {
+            targets: m,
+            covers: (0..n).map(|_| (0..m as u32).filter(|_| rand() % 3 == 0).collect()).collect(),
+            demand: if round % 4 == 0 { Demand::Uniform(2) } else { Demand::Uniform(1) },
+            cost: (round % 2 == 0).then(|| (0..n).map(|_| f64::from(1 + rand() % 3)).collect()),
+            conflicts: (0..n as u32 / 3).map(|g| vec![3 * g, 3 * g + 1]).collect(),
+        };
+        let reduced = presolve(&inst).expect("valid");
+        assert!(reduced.instance.covers.len() <= n && reduced.instance.targets <= m);
+        let full = brute_force(&inst).expect("small");
+        let small = brute_force(&reduced.instance).expect("small");
+        match (full, small) {
+            (Some((a, _)), Some((b, sel))) => {
+                assert_eq!(a, b, "round {round}");
+                let lifted = reduced.lift(&sel);
+                let mut have = vec![0u32; m];
+                lifted.iter().flat_map(|&s| &inst.covers[s]).for_each(|&t| have[t as usize] += 1);
+                assert!((0..m).all(|t| have[t] >= inst.demand.of(t)), "round {round}: lifted plan covers");
+            }
+            (None, None) => {}
+            (a, b) => panic!("round {round}: feasibility differs: {a:?} vs {b:?}"),
+        }
+        let with = solve_with(&inst, &Options { time_limit: 10.0, ..Options::default() }).expect("solves");
+        let without =
+            solve_with(&inst, &Options { time_limit: 10.0, presolve: false, ..Options::default() }).expect("solves");
+        let same = (with.objective - without.objective).abs() < 1e-9
+            || (with.objective.is_nan() && without.objective.is_nan());
+        assert!(same, "round {round}: {} vs {}", with.objective, without.objective);
+    }
+}
+
+#[test]
+fn moving_pairs_follow_a_walking_person() {
+    let (p, _) = presets::default_room().expect("valid");
+    let path: Vec<Vec<presets::Position>> =
+        [(1.5, 1.5, 0.0), (2.5, 2.0, 0.5), (3.5, 2.5, 1.0)].iter().map(|&q| vec![q]).collect();
+    let plan = p.plan_moving(&path, 1, &Options::default()).expect("plans");
+    assert_eq!(plan.steps.len(), 3);
+    let n = plan.pairs();
+    assert!(n >= 2, "three faces 120° apart need two pairs");
+    for step in &plan.steps {
+        assert_eq!(step.pairs.len(), n);
+        assert!(step.minimum <= n);
+        let check = verify(&p, &step.built, &step.pairs, 0.1).expect("valid");
+        assert_eq!(check.short, Vec::<usize>::new());
+        assert!(step.movement >= 0.0);
+    }
+    assert_eq!(plan.steps[0].movement, 0.0);
+    assert!((plan.movement - plan.steps.iter().map(|s| s.movement).sum::<f64>()).abs() < 1e-12);
+    assert!(matches!(p.plan_moving(&[], 1, &Options::default()), Err(Error::Core(_))), "empty path");
+}
+
+#[test]
+fn rail_distance_goes_the_short_way_round() {
+    let (p, _) = presets::default_room().expect("valid");
+    let mounts = p.rail.mounts(&p.space).expect("valid");
+    let l = p.rail.loop_length(&p.space);
+    assert!((l - 4.0 * 4.9).abs() < 1e-12);
+    let (first, last) = (&mounts[0], &mounts[mounts.len() - 1]);
+    // The first mount (0.55, 0.05) and the last (0.05, 0.45) are 0.9 m apart round the corner.
+    assert!((first.position.x - 0.55).abs() < 1e-12 && (last.position.y - 0.45).abs() < 1e-12);
+    assert!((p.rail.distance(&p.space, first, last) - 0.9).abs() < 1e-9);
+    for a in &mounts {
+        for b in &mounts {
+            let d = p.rail.distance(&p.space, a, b);
+            assert!(d >= 0.0 && d <= l / 2.0 + 1e-12);
+            assert!(d + 1e-9 >= (a.position - b.position).norm() / 2f64.sqrt(), "never shorter than the chord allows");
+        }
+    }
+}
+
+#[test]
+fn the_floor_map_counts_the_pairs_that_cover_each_cell() {
+    let (p, positions) = presets::default_room().expect("valid");
+    let built = p.build(p.targets(&positions).expect("inside"), 1).expect("builds");
+    let sol = solve(&built.instance, 20.0).expect("solves");
+    let map = p.floor_map(&built, &sol.selected, 0.5, 0.6).expect("valid");
+    assert_eq!((map.nx, map.ny), (10, 10));
+    for (ix, iy) in [(0, 0), (4, 5), (9, 2)] {
+        let t = Target {
+            point: Point3::new(0.25 + 0.5 * ix as f64, 0.25 + 0.5 * iy as f64, 0.6),
+            normal: None,
+            position: 0,
+        };
+        let direct = sol.selected.iter().filter(|&&s| p.covers(&built.candidates[s], &t)).count() as u32;
+        assert_eq!(map.at(ix, iy), direct);
+    }
+    assert!(map.at(5, 5) >= 2, "the room's centre is seen by several pairs");
+    assert!(p.floor_map(&built, &sol.selected, 0.0, 0.6).is_err());
+    assert!(p.floor_map(&built, &sol.selected, 0.5, 9.0).is_err());
+}
+
+#[test]
+fn footprints_lie_on_their_plane_or_at_the_range_limit() {
+    let (p, _) = presets::default_room().expect("valid");
+    let pose = CameraPose { position: Point3::new(2.5, 0.05, 2.8), pan: std::f64::consts::FRAC_PI_2, tilt: -0.7 };
+    let outline = pose.footprint(&p.camera, 0.6, 8);
+    assert_eq!(outline.len(), 32);
+    for q in outline {
+        let on_plane = (q.z - 0.6).abs() < 1e-9;
+        let at_range = ((q - pose.position).norm() - p.camera.max_range).abs() < 1e-9;
+        assert!(on_plane || at_range, "{q:?}");
+    }
+}
+
+#[cfg(feature = "highs")]
+#[test]
+fn highs_finds_the_same_optimum_as_microlp() {
+    let (p, positions) = presets::default_room().expect("valid");
+    let built = p.build(p.targets(&positions).expect("inside"), 1).expect("builds");
+    let micro = solve_with(&built.instance, &Options::default()).expect("solves");
+    for presolve in [true, false] {
+        let highs = solve_with(&built.instance, &Options { backend: Backend::Highs, presolve, ..Options::default() })
+            .expect("solves");
+        assert_eq!(highs.status, Status::Optimal);
+        assert_eq!(highs.objective, micro.objective);
+        assert_eq!(verify(&p, &built, &highs.selected, 0.1).expect("valid").short, Vec::<usize>::new());
+    }
+    let infeasible = Instance {
+        targets: 2,
+        covers: vec![vec![0, 1], vec![1]],
+        demand: Demand::PerTarget(vec![2, 1]),
+        cost: None,
+        conflicts: vec![],
+    };
+    let sol = solve_with(&infeasible, &Options { backend: Backend::Highs, ..Options::default() }).expect("diagnosed");
+    assert_eq!(sol.status, Status::Infeasible { uncoverable: vec![0] });
+    let conflicted = Instance {
+        targets: 2,
+        covers: vec![vec![0], vec![1]],
+        demand: Demand::Uniform(1),
+        cost: None,
+        conflicts: vec![vec![0, 1]],
+    };
+    let sol = solve_with(&conflicted, &Options { backend: Backend::Highs, presolve: false, ..Options::default() })
+        .expect("solves");
+    assert_eq!(sol.status, Status::Infeasible { uncoverable: vec![] });
+}
+
 mod bad_input {
     use super::*;
 
@@ -138,5 +291,12 @@ mod bad_input {
         let sol = solve(&ok, 5.0).expect("solves");
         assert_eq!(sol.status, Status::Infeasible { uncoverable: vec![1] }, "target 1 needs two covering candidates");
         assert!(solve(&ok, 0.0).is_err(), "time limit");
+        assert!(solve(&ok, f64::NAN).is_err(), "time limit");
+        let negative = r#"{"targets": 1, "covers": [[0]], "demand": 1, "cost": [-1.0]}"#;
+        assert!(Instance::from_json(negative).is_err(), "negative cost");
+        let wrong_group = r#"{"targets": 1, "covers": [[0]], "demand": 1, "conflicts": [[0, 3]]}"#;
+        assert!(Instance::from_json(wrong_group).is_err(), "conflict names a missing candidate");
+        assert!(presets::room(5.0, 5.0, 3.0, 0.0).is_err(), "zero grid");
+        assert!(p.targets(&[(f64::NAN, 1.0, 0.0)]).is_err(), "NaN position");
     }
 }

@@ -5,6 +5,7 @@
 //! check (`stereo.rs`, …) and are registered in [`GROUPS`], which fixes the report order.
 
 mod claim;
+mod coverage;
 mod dither;
 mod gmphd;
 mod report;
@@ -84,6 +85,7 @@ pub const GROUPS: &[Group] = &[
     Group { prefix: "dither", title: "dithering (Papers II, III)", run: dither::run },
     Group { prefix: "gmphd", title: "GM-PHD tracking (Papers VII, IX)", run: gmphd::run },
     Group { prefix: "rfid", title: "RFID localisation and tracking (Paper IV)", run: rfid::run },
+    Group { prefix: "coverage", title: "camera planning (Papers V, VI)", run: coverage::run },
 ];
 
 /// Computes the claims selected by `only` into `dir` (plots) and returns the report.

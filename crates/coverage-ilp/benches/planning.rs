@@ -1,0 +1,36 @@
+//! Building and solving the default 5 × 5 × 3 m room, and building the 10 × 10 × 3 m room's
+//! coverage matrix at 0.25 m resolution.
+
+use coverage_ilp::presets::{default_room, room};
+use coverage_ilp::{Options, greedy, presolve, solve_with};
+use criterion::{Criterion, criterion_group, criterion_main};
+
+fn planning(c: &mut Criterion) {
+    let (planner, positions) = default_room().expect("valid");
+    let targets = planner.targets(&positions).expect("inside");
+    let built = planner.build(targets.clone(), 1).expect("builds");
+    let mut g = c.benchmark_group("room 5x5x3");
+    g.sample_size(10);
+    g.bench_function("build", |b| b.iter(|| planner.build(targets.clone(), 1).expect("builds")));
+    g.bench_function("presolve", |b| b.iter(|| presolve(&built.instance).expect("valid")));
+    g.bench_function("greedy", |b| b.iter(|| greedy(&built.instance)));
+    g.bench_function("solve (microlp, presolve)", |b| {
+        b.iter(|| solve_with(&built.instance, &Options::default()).expect("solves"))
+    });
+    g.bench_function("build + solve", |b| {
+        b.iter(|| {
+            let built = planner.build(targets.clone(), 1).expect("builds");
+            solve_with(&built.instance, &Options::default()).expect("solves")
+        })
+    });
+    g.finish();
+    let (big, positions) = room(10.0, 10.0, 3.0, 0.25).expect("valid");
+    let targets = big.targets(&positions).expect("inside");
+    let mut g = c.benchmark_group("room 10x10x3 @0.25 m");
+    g.sample_size(10);
+    g.bench_function("build", |b| b.iter(|| big.build(targets.clone(), 1).expect("builds")));
+    g.finish();
+}
+
+criterion_group!(benches, planning);
+criterion_main!(benches);

@@ -1,0 +1,217 @@
+//! Moving cameras (Paper V): the stereo pairs ride the rail and follow the people, so a few
+//! pairs can cover a whole path that a fixed plan would need many more for. The plan keeps
+//! coverage at every step while minimising the rail movement between steps (the thesis's
+//! camera-movement constraint).
+//!
+//! The number of physical pairs is `$N = \max_t n_t$`, the largest per-step optimum. Step 0
+//! installs an optimal plan of that step (padded to `$N$` with pairs from later steps' optima).
+//! Each later step solves an assignment ILP: `$y_{js} = 1$` when physical pair `$j$` takes
+//! candidate `$s$` (the candidates covering some target of the step, plus where the pairs stand),
+//! ```math
+//! \min \sum_{j,s} m_{js}\, y_{js} \quad\text{s.t.}\quad \sum_s y_{js} = 1\ \forall j,\quad
+//! \sum_j y_{js} \le 1\ \forall s,\quad \sum_{s \ni t} \sum_j y_{js} \ge k\ \forall t,\quad
+//! \sum_{s \in G} \sum_j y_{js} \le 1\ \forall G,
+//! ```
+//! where `$m_{js}$` is the rail distance both cameras of pair `$j$` travel to reach `$s$` (the
+//! better of the two ways of matching cameras to mounts). Pan and tilt changes are free; pairs
+//! passing each other on the rail are not modelled.
+
+use good_lp::{Expression, ProblemVariables, constraint, variable};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::instance::{Built, Planner};
+use crate::presets::Position;
+use crate::rail::{Mount, StereoCandidate};
+use crate::solve::{Milp, Options, Status, run, solve_with};
+
+/// One step of a moving-camera plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MovingStep {
+    /// The step's instance (its targets only; the same mounts and candidates at every step).
+    pub built: Built,
+    /// The candidate each physical pair holds at this step.
+    pub pairs: Vec<usize>,
+    /// The rail distance travelled into this step (m).
+    pub movement: f64,
+    /// The fewest pairs that could cover this step alone.
+    pub minimum: usize,
+}
+
+/// A plan for a sequence of person positions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MovingPlan {
+    /// The steps.
+    pub steps: Vec<MovingStep>,
+    /// Total rail movement (m).
+    pub movement: f64,
+}
+
+impl MovingPlan {
+    /// The number of physical pairs.
+    pub fn pairs(&self) -> usize {
+        self.steps.first().map_or(0, |s| s.pairs.len())
+    }
+}
+
+impl Planner {
+    /// The rail distance both cameras travel to move a pair from candidate `a` to `b`.
+    pub fn pair_movement(&self, mounts: &[Mount], a: &StereoCandidate, b: &StereoCandidate) -> f64 {
+        let d = |i: usize, j: usize| self.rail.distance(&self.space, &mounts[i], &mounts[j]);
+        let straight = d(a.mounts.0, b.mounts.0) + d(a.mounts.1, b.mounts.1);
+        let crossed = d(a.mounts.0, b.mounts.1) + d(a.mounts.1, b.mounts.0);
+        straight.min(crossed)
+    }
+
+    /// The least rail movement that takes pairs standing at `from` to any arrangement holding
+    /// every candidate of `to` (pairs not needed stay where they are), by enumeration of the
+    /// assignments; `None` when `to` has more candidates than there are pairs or more than 8
+    /// pairs are involved.
+    pub fn replan_movement(&self, built: &Built, from: &[usize], to: &[usize]) -> Option<f64> {
+        if to.len() > from.len() || from.len() > 8 {
+            return None;
+        }
+        let cands = &built.candidates;
+        let mut best = f64::INFINITY;
+        let mut used = vec![false; from.len()];
+        fn go(
+            k: usize,
+            to: &[usize],
+            cost: f64,
+            used: &mut [bool],
+            best: &mut f64,
+            step: &dyn Fn(usize, usize) -> f64,
+        ) {
+            if cost >= *best {
+                return;
+            }
+            if k == to.len() {
+                *best = cost;
+                return;
+            }
+            for j in 0..used.len() {
+                if !used[j] {
+                    used[j] = true;
+                    go(k + 1, to, cost + step(j, to[k]), used, best, step);
+                    used[j] = false;
+                }
+            }
+        }
+        let step = |j: usize, s: usize| self.pair_movement(&built.mounts, &cands[from[j]], &cands[s]);
+        go(0, to, 0.0, &mut used, &mut best, &step);
+        Some(best)
+    }
+
+    /// Plans the pairs along `path` (per step, the positions of the people then) with coverage
+    /// demand `k`, minimising rail movement.
+    ///
+    /// # Errors
+    /// An empty path; invalid positions; a step no plan can cover
+    /// ([`Error::UncoverableStep`]); solver failures.
+    pub fn plan_moving(&self, path: &[Vec<Position>], k: u32, opts: &Options) -> Result<MovingPlan> {
+        if path.is_empty() {
+            return Err(imss_core::Error::Empty { field: "path" }.into());
+        }
+        let mut builts = Vec::with_capacity(path.len());
+        let mut optima = Vec::with_capacity(path.len());
+        for (t, people) in path.iter().enumerate() {
+            let built = self.build(self.targets(people)?, k)?;
+            let sol = solve_with(&built.instance, opts)?;
+            if let Status::Infeasible { uncoverable } = sol.status {
+                return Err(Error::UncoverableStep { step: t, targets: uncoverable });
+            }
+            optima.push(sol.selected);
+            builts.push(built);
+        }
+        let n = optima.iter().map(Vec::len).max().unwrap_or(0);
+        let first = &builts[0];
+        let mut pairs = optima[0].clone();
+        let disjoint = |held: &[usize], s: usize| {
+            let c = &first.candidates[s];
+            held.iter().all(|&h| {
+                let o = &first.candidates[h];
+                ![o.mounts.0, o.mounts.1].contains(&c.mounts.0) && ![o.mounts.0, o.mounts.1].contains(&c.mounts.1)
+            })
+        };
+        for s in optima.iter().skip(1).flatten().copied().chain(0..first.candidates.len()) {
+            if pairs.len() >= n {
+                break;
+            }
+            if disjoint(&pairs, s) {
+                pairs.push(s);
+            }
+        }
+        let minimum = optima[0].len();
+        let mut steps = vec![MovingStep { built: builts[0].clone(), pairs: pairs.clone(), movement: 0.0, minimum }];
+        for (t, built) in builts.into_iter().enumerate().skip(1) {
+            let (next, movement) = match self.follow(&built, &pairs, false, opts)? {
+                Some(found) => found,
+                None => self
+                    .follow(&built, &pairs, true, opts)?
+                    .ok_or(Error::UncoverableStep { step: t, targets: vec![] })?,
+            };
+            pairs = next;
+            steps.push(MovingStep { built, pairs: pairs.clone(), movement, minimum: optima[t].len() });
+        }
+        let movement = steps.iter().map(|s| s.movement).sum();
+        Ok(MovingPlan { steps, movement })
+    }
+
+    /// One assignment step: where the pairs standing at `held` go to cover `built`'s targets,
+    /// choosing among the covering candidates (or, with `all`, every candidate, for when the
+    /// idle pairs must make room); `None` when no assignment exists.
+    fn follow(&self, built: &Built, held: &[usize], all: bool, opts: &Options) -> Result<Option<(Vec<usize>, f64)>> {
+        let inst = &built.instance;
+        let mut pool: Vec<usize> = (0..inst.covers.len()).filter(|&s| all || !inst.covers[s].is_empty()).collect();
+        pool.extend_from_slice(held);
+        pool.sort_unstable();
+        pool.dedup();
+        let at: std::collections::HashMap<usize, usize> = pool.iter().enumerate().map(|(i, &s)| (s, i)).collect();
+        let cost =
+            |j: usize, s: usize| self.pair_movement(&built.mounts, &built.candidates[held[j]], &built.candidates[s]);
+        let mut vars = ProblemVariables::new();
+        let y: Vec<Vec<good_lp::Variable>> =
+            held.iter().map(|_| pool.iter().map(|_| vars.add(variable().binary())).collect()).collect();
+        let objective: Expression = (0..held.len())
+            .flat_map(|j| pool.iter().enumerate().map(move |(i, &s)| (j, i, s)))
+            .map(|(j, i, s)| cost(j, s) * y[j][i])
+            .sum();
+        let taken = |i: usize| -> Expression { y.iter().map(|row| row[i]).sum() };
+        let mut rows = Vec::new();
+        for row in &y {
+            let e: Expression = row.iter().copied().sum();
+            rows.push(constraint!(e == 1.0));
+        }
+        for i in 0..pool.len() {
+            rows.push(constraint!(taken(i) <= 1.0));
+        }
+        let mut cover: Vec<Expression> = vec![Expression::from(0.0); inst.targets];
+        for (i, &s) in pool.iter().enumerate() {
+            for &t in &inst.covers[s] {
+                cover[t as usize] += taken(i);
+            }
+        }
+        for (t, e) in cover.into_iter().enumerate() {
+            rows.push(constraint!(e >= f64::from(inst.demand.of(t))));
+        }
+        for g in &inst.conflicts {
+            let e: Expression = g.iter().filter_map(|s| at.get(&(*s as usize))).map(|&i| taken(i)).sum();
+            rows.push(constraint!(e <= 1.0));
+        }
+        let read: Vec<good_lp::Variable> = y.iter().flatten().copied().collect();
+        let milp =
+            Milp { vars, objective, maximise: false, constraints: rows, start: None, integral_upper: None, read };
+        let Some((values, _)) = run(opts.backend, milp, opts.time_limit)? else {
+            return Ok(None);
+        };
+        let next: Vec<usize> = (0..held.len())
+            .map(|j| {
+                let row = &values[j * pool.len()..(j + 1) * pool.len()];
+                let i = (0..pool.len()).max_by(|&a, &b| row[a].total_cmp(&row[b])).unwrap_or(0);
+                pool[i]
+            })
+            .collect();
+        let movement = (0..held.len()).map(|j| cost(j, next[j])).sum();
+        Ok(Some((next, movement)))
+    }
+}

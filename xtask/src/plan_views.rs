@@ -1,0 +1,171 @@
+//! SVG views of a camera plan: the room from above (a heat map of how many pairs see each floor
+//! cell, the cameras and their field-of-view footprints, the people) and from the side.
+
+use std::path::Path;
+
+use anyhow::Result;
+use coverage_ilp::presets::Position;
+use coverage_ilp::{Built, Planner};
+use plotters::prelude::*;
+
+use crate::plot::{colour_bar, err, palette, ramp};
+
+/// Height of the heat map's sample points and of the footprints: a person's face centroids.
+const FACE_HEIGHT: f64 = 0.6;
+
+/// What a view shows: the `selected` candidates of `built` and the `people`.
+pub struct Scene<'a> {
+    /// The room, cameras and rail.
+    pub planner: &'a Planner,
+    /// Mounts and candidates.
+    pub built: &'a Built,
+    /// The chosen candidates.
+    pub selected: &'a [usize],
+    /// People to draw.
+    pub people: &'a [Position],
+    /// The title's start.
+    pub caption: &'a str,
+}
+
+/// Writes the `top` and `side` SVG views of `scene`.
+///
+/// # Errors
+/// When drawing or writing fails, or the map cannot be computed.
+pub fn write(scene: &Scene<'_>, top: &Path, side: &Path) -> Result<()> {
+    write_top(scene, top)?;
+    write_side(scene, side)
+}
+
+fn write_top(scene: &Scene<'_>, path: &Path) -> Result<()> {
+    let Scene { planner, built, selected, people, caption } = *scene;
+    let room = planner.space.room.hi;
+    let map = planner.floor_map(built, selected, 0.1, FACE_HEIGHT)?;
+    let hi = f64::from(map.counts.iter().copied().max().unwrap_or(0).max(1));
+    let width = 620.0_f64.min(620.0 * room.x / room.y);
+    let (w, h) = (width as u32 + 150, (width * room.y / room.x) as u32 + 90);
+    let root = SVGBackend::new(path, (w, h)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (left, right) = root.split_horizontally(w - 100);
+    let mut chart = ChartBuilder::on(&left)
+        .caption(format!("{caption}: from above, pairs seeing each cell at {FACE_HEIGHT} m"), ("sans-serif", 13))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(40)
+        .build_cartesian_2d(0.0..room.x, 0.0..room.y)
+        .map_err(err)?;
+    chart.configure_mesh().disable_mesh().x_desc("x (m)").y_desc("y (m)").draw().map_err(err)?;
+    chart
+        .draw_series((0..map.ny).flat_map(|iy| (0..map.nx).map(move |ix| (ix, iy))).map(|(ix, iy)| {
+            let (x0, y0) = (ix as f64 * map.cell, iy as f64 * map.cell);
+            let v = f64::from(map.at(ix, iy)) / hi;
+            Rectangle::new([(x0, y0), (x0 + map.cell, y0 + map.cell)], ramp(v).filled())
+        }))
+        .map_err(err)?;
+    for o in &planner.space.obstacles {
+        chart
+            .draw_series([Rectangle::new([(o.lo.x, o.lo.y), (o.hi.x, o.hi.y)], RGBColor(120, 120, 120).filled())])
+            .map_err(err)?;
+    }
+    for (i, &s) in selected.iter().enumerate() {
+        let c = &built.candidates[s];
+        let colour = palette(i);
+        // The left camera's footprint stands for the pair's (the right one is the same, shifted).
+        let outline: Vec<(f64, f64)> = c
+            .poses
+            .0
+            .footprint(&planner.camera, FACE_HEIGHT, 12)
+            .iter()
+            .map(|p| (p.x.clamp(0.0, room.x), p.y.clamp(0.0, room.y)))
+            .collect();
+        let mut closed = outline.clone();
+        closed.extend(outline.first().copied());
+        chart.draw_series([PathElement::new(closed, colour.mix(0.7).stroke_width(1))]).map_err(err)?;
+        let (a, b) = (c.poses.0.position, c.poses.1.position);
+        chart
+            .draw_series([PathElement::new(vec![(a.x, a.y), (b.x, b.y)], colour.stroke_width(4))])
+            .map_err(err)?
+            .label(format!(
+                "pair {s}: B {:.2} m, pan {:.0}°, tilt {:.0}°",
+                c.baseline,
+                c.poses.0.pan.to_degrees(),
+                c.poses.0.tilt.to_degrees()
+            ))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], colour.stroke_width(4)));
+        chart.draw_series([a, b].map(|p| Circle::new((p.x, p.y), 4, colour.filled()))).map_err(err)?;
+    }
+    for &(x, y, heading) in people {
+        let v = planner.person.vertices(x, y, heading);
+        let tri: Vec<(f64, f64)> = v[..3].iter().chain(&v[..1]).map(|p| (p.x, p.y)).collect();
+        chart.draw_series([PathElement::new(tri, BLACK.stroke_width(2))]).map_err(err)?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.7))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 11))
+        .draw()
+        .map_err(err)?;
+    colour_bar(&right, 0.0, hi, "pairs")?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+fn write_side(scene: &Scene<'_>, path: &Path) -> Result<()> {
+    let Scene { planner, built, selected, people, caption } = *scene;
+    let room = planner.space.room.hi;
+    let root = SVGBackend::new(path, (700, (520.0 * room.z / room.x).max(260.0) as u32 + 60)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{caption}: from the side (y towards the viewer), optical axes and elevation limits of the cameras looking along x"), ("sans-serif", 13))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(40)
+        .build_cartesian_2d(0.0..room.x, 0.0..room.z)
+        .map_err(err)?;
+    chart.configure_mesh().disable_mesh().x_desc("x (m)").y_desc("z (m)").draw().map_err(err)?;
+    for o in &planner.space.obstacles {
+        chart
+            .draw_series([Rectangle::new([(o.lo.x, o.lo.z), (o.hi.x, o.hi.z)], RGBColor(160, 160, 160).filled())])
+            .map_err(err)?;
+    }
+    chart
+        .draw_series([PathElement::new(
+            vec![(0.0, planner.rail.height), (room.x, planner.rail.height)],
+            BLACK.mix(0.4),
+        )])
+        .map_err(err)?;
+    let reach = planner.camera.max_range.min(room.x.hypot(room.z));
+    for (i, &s) in selected.iter().enumerate() {
+        let c = &built.candidates[s];
+        let colour = palette(i);
+        for pose in [c.poses.0, c.poses.1] {
+            let (_, _, axis) = pose.axes();
+            let horizontal = axis.x.hypot(axis.y).max(1e-9);
+            chart.draw_series([Circle::new((pose.position.x, pose.position.z), 4, colour.filled())]).map_err(err)?;
+            if (axis.x / horizontal).abs() < 0.3 {
+                continue; // looking along y: its rays would collapse onto a vertical line
+            }
+            // The elevation limits in the optical axis' vertical plane, projected onto x–z.
+            for dt in [-planner.camera.half_elevation(), 0.0, planner.camera.half_elevation()] {
+                let e = pose.tilt + dt;
+                let d = (axis.x / horizontal * e.cos(), e.sin());
+                let t = if d.1 < 0.0 { (pose.position.z / -d.1).min(reach) } else { reach };
+                let end = (pose.position.x + d.0 * t, pose.position.z + d.1 * t);
+                let style = if dt == 0.0 { colour.stroke_width(2) } else { colour.mix(0.6).stroke_width(1) };
+                chart
+                    .draw_series([PathElement::new(vec![(pose.position.x, pose.position.z), end], style)])
+                    .map_err(err)?;
+            }
+        }
+    }
+    for &(x, y, heading) in people {
+        let v = planner.person.vertices(x, y, heading);
+        let xs = v[..3].iter().map(|p| p.x);
+        let (lo, hi) = (xs.clone().fold(f64::INFINITY, f64::min), xs.fold(f64::NEG_INFINITY, f64::max));
+        let outline = vec![(lo, 0.0), (v[3].x, v[3].z), (hi, 0.0), (lo, 0.0)];
+        chart.draw_series([PathElement::new(outline, BLACK.stroke_width(2))]).map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}

@@ -1,0 +1,348 @@
+//! Claims `coverage.*`: planning the stereo pairs of a room (Papers V and VI) — the Paper V
+//! case, ILP against greedy on the 5 × 5 × 3 m room, the independent check, brute force on tiny
+//! instances, presolve, and the moving-camera plan along a tracked path.
+
+use anyhow::Result;
+use coverage_ilp::nalgebra::{Point3, Vector3};
+use coverage_ilp::presets::{Position, default_room, room};
+use coverage_ilp::{
+    Cuboid, Demand, Instance, Options, Planner, Space, Status, TargetKind, brute_force, max_coverage, presolve,
+    solve_with, verify,
+};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use serde_json::json;
+
+use super::{Check, Claim, Context};
+
+/// The independent check's allowance for the general-pair depth interval over the parallel model.
+const SLACK: f64 = 0.1;
+
+/// Runs every `coverage.*` claim and writes the plan views.
+pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let mut claims = paper_v(ctx)?;
+    claims.extend(room_cases(ctx)?);
+    claims.push(brute(ctx)?);
+    claims.extend(moving(ctx)?);
+    Ok(claims)
+}
+
+fn options() -> Options {
+    Options { time_limit: 60.0, ..Options::default() }
+}
+
+fn status_name(s: &Status) -> &'static str {
+    match s {
+        Status::Optimal => "optimal",
+        Status::Feasible { .. } => "feasible",
+        Status::Infeasible { .. } => "infeasible",
+        _ => "unknown",
+    }
+}
+
+/// Paper V's setting as far as it is known: a room about 8 m wide with cameras on the rail, the
+/// tetrahedron at three positions.
+fn paper_v_room() -> Result<(Planner, Vec<Position>)> {
+    let (mut planner, _) = room(8.0, 6.0, 3.0, 1.0)?;
+    planner.space = Space::new(Vector3::new(8.0, 6.0, 3.0), vec![])?;
+    let positions = vec![(2.0, 3.5, 0.3), (4.0, 2.5, 0.9), (6.0, 2.0, 1.5)];
+    Ok((planner, positions))
+}
+
+fn paper_v(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let (planner, positions) = paper_v_room()?;
+    let mut per_position = Vec::new();
+    let (mut worst_min, mut best_single) = (0.0_f64, 0.0_f64);
+    let mut proven = true;
+    for (k, &p) in positions.iter().enumerate() {
+        let built = planner.build(planner.targets(&[p])?, 1)?;
+        let sol = solve_with(&built.instance, &options())?;
+        let (single, _) = max_coverage(&built.instance, 1, 60.0)?;
+        let check = verify(&planner, &built, &sol.selected, SLACK)?;
+        proven &= sol.status == Status::Optimal;
+        worst_min = worst_min.max(sol.objective);
+        best_single = best_single.max(single);
+        per_position.push(json!({
+            "position": k, "x": p.0, "y": p.1, "heading_deg": p.2.to_degrees(),
+            "pairs": sol.objective, "status": status_name(&sol.status), "lp_bound": sol.bound,
+            "best_single_pair_share": single, "check_share": check.share(),
+            "selected": sol.selected.iter().map(|&s| built.candidates[s]).collect::<Vec<_>>(),
+        }));
+        if k == 1 {
+            crate::plan_views::write(
+                &crate::plan_views::Scene {
+                    planner: &planner,
+                    built: &built,
+                    selected: &sol.selected,
+                    people: &[p],
+                    caption: "Paper V room, position 2",
+                },
+                &ctx.plot_path("coverage-paper-v-top.svg"),
+                &ctx.plot_path("coverage-paper-v-side.svg"),
+            )?;
+        }
+    }
+    let two = Claim::new(
+        "coverage.paper_v.two_pairs",
+        "V",
+        "At each of three positions of the tetrahedron two stereo pairs cover its three upward faces (proven optimal)",
+        "Paper V: two pairs (four cameras) suffice",
+        Check::Absolute { reference: 2.0, tolerance: 0.0 },
+        if proven { worst_min } else { f64::NAN },
+    )
+    .with("positions", json!(per_position));
+    let one = Claim::new(
+        "coverage.paper_v.one_pair_short",
+        "V",
+        "No single pair covers all three faces at any position (best share by the budget ILP)",
+        "the faces point 120° apart; ILP with budget 1",
+        Check::AtMost(2.0 / 3.0 + 1e-9),
+        best_single,
+    );
+    Ok(vec![two, one])
+}
+
+/// A default-room variant on which ILP and greedy are compared.
+struct Case {
+    name: &'static str,
+    planner: Planner,
+    positions: Vec<Position>,
+}
+
+/// The variants: the default room, looser and stricter accuracy, wider baselines, vertex
+/// targets, and a bed in a corner.
+fn cases() -> Result<Vec<Case>> {
+    let (base, positions) = default_room()?;
+    let with = |name, f: &dyn Fn(&mut Planner)| {
+        let mut planner = base.clone();
+        f(&mut planner);
+        Case { name, planner, positions: positions.clone() }
+    };
+    let mut out = vec![
+        with("faces", &|_| {}),
+        with("faces, 15 cm accuracy", &|p| p.accuracy = 0.15),
+        with("faces, baselines 0.5–1.5 m", &|p| p.b_max = 1.5),
+        with("faces, 6 cm accuracy", &|p| p.accuracy = 0.06),
+        with("vertices", &|p| p.kind = TargetKind::Vertices),
+    ];
+    let bed = Cuboid::new(Point3::new(0.0, 3.9, 0.0), Point3::new(2.0, 5.0, 0.6))?;
+    let space = Space::new(Vector3::new(5.0, 5.0, 3.0), vec![bed])?;
+    let mut furnished = with("faces, a bed in a corner", &|_| {});
+    furnished.planner.space = space;
+    furnished.positions.retain(|p| !(p.0 < 2.4 && p.1 > 3.5));
+    out.push(furnished);
+    Ok(out)
+}
+
+fn room_cases(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let (mut worst, mut better, mut min_share, mut presolve_diff) = (f64::NEG_INFINITY, 0usize, 1.0_f64, 0.0_f64);
+    let mut rows = Vec::new();
+    for Case { name, planner, positions } in cases()? {
+        let built = planner.build(planner.targets(&positions)?, 1)?;
+        let sol = solve_with(&built.instance, &options())?;
+        // Greedy can get stuck on the mount conflicts; then any ILP plan is better.
+        let greedy = sol.greedy.unwrap_or(f64::INFINITY);
+        if sol.status != Status::Optimal {
+            worst = f64::NAN; // an unproven optimum cannot support the claim
+        }
+        worst = worst.max(sol.objective - greedy);
+        better += usize::from(sol.objective < greedy);
+        let check = verify(&planner, &built, &sol.selected, SLACK)?;
+        min_share = min_share.min(check.share());
+        let reduced = presolve(&built.instance)?;
+        let plain = solve_with(&built.instance, &Options { presolve: false, ..options() })?;
+        presolve_diff = presolve_diff.max((plain.objective - sol.objective).abs());
+        rows.push(json!({
+            "case": name, "candidates": built.instance.covers.len(), "targets": built.instance.targets,
+            "presolved_candidates": reduced.instance.covers.len(), "presolved_targets": reduced.instance.targets,
+            "ilp": sol.objective, "greedy": sol.greedy, "lp_bound": sol.bound, "status": status_name(&sol.status),
+            "without_presolve": plain.objective, "check_share": check.share(),
+        }));
+        if name == "faces, a bed in a corner" {
+            crate::plan_views::write(
+                &crate::plan_views::Scene {
+                    planner: &planner,
+                    built: &built,
+                    selected: &sol.selected,
+                    people: &[(2.5, 2.5, 0.0)],
+                    caption: "5 × 5 × 3 m room with a bed",
+                },
+                &ctx.plot_path("coverage-room-top.svg"),
+                &ctx.plot_path("coverage-room-side.svg"),
+            )?;
+        }
+    }
+    let rows = json!(rows);
+    Ok(vec![
+        Claim::new(
+            "coverage.room.ilp_not_worse",
+            "V",
+            "5 × 5 × 3 m room, five variants: the proven ILP optimum never needs more pairs than greedy (max ILP − greedy)",
+            "ILP optimality",
+            Check::AtMost(0.0),
+            worst,
+        )
+        .with("cases", rows.clone()),
+        Claim::new(
+            "coverage.room.ilp_better",
+            "V",
+            "The ILP needs strictly fewer pairs than greedy on at least one variant (count)",
+            "Paper V: greedy enumerates, the ILP minimises",
+            Check::AtLeast(1.0),
+            better as f64,
+        ),
+        Claim::new(
+            "coverage.room.independent_check",
+            "V",
+            "Every plan passes the independent re-projection check (smallest covered share)",
+            "stereo-geom general pair, re-projected afresh",
+            Check::Absolute { reference: 1.0, tolerance: 0.0 },
+            min_share,
+        )
+        .with("slack", json!(SLACK)),
+        Claim::new(
+            "coverage.room.presolve",
+            "closed form",
+            "Presolve (dominated candidates and targets) leaves the optimum unchanged (max |difference|)",
+            "dominance arguments",
+            Check::AtMost(0.0),
+            presolve_diff,
+        ),
+    ])
+}
+
+/// Brute force against the ILP: random tiny instances with mount conflicts, and single-position
+/// sub-instances of the Paper V room cut to their 18 best candidates.
+fn brute(ctx: &mut Context) -> Result<Claim> {
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for("coverage.brute_force"));
+    let mut instances = Vec::new();
+    for _ in 0..ctx.size(60, 20) {
+        let (n, m) = (rng.random_range(6..=16), rng.random_range(4..=12));
+        let covers: Vec<Vec<u32>> = (0..n).map(|_| (0..m as u32).filter(|_| rng.random_bool(0.3)).collect()).collect();
+        let conflicts: Vec<Vec<u32>> =
+            (0..n as u32 / 3).map(|g| vec![3 * g, 3 * g + 1]).filter(|g| g[1] < n as u32).collect();
+        let demand = if rng.random_bool(0.3) { Demand::Uniform(2) } else { Demand::Uniform(1) };
+        let cost = rng.random_bool(0.5).then(|| (0..n).map(|_| rng.random_range(1..=3) as f64).collect());
+        instances.push(Instance { targets: m, covers, demand, cost, conflicts });
+    }
+    let (planner, positions) = paper_v_room()?;
+    for p in positions {
+        let built = planner.build(planner.targets(&[p])?, 1)?;
+        let mut order: Vec<usize> = (0..built.instance.covers.len()).collect();
+        order.sort_by_key(|&s| std::cmp::Reverse(built.instance.covers[s].len()));
+        order.truncate(18);
+        let keep: std::collections::HashMap<usize, u32> =
+            order.iter().enumerate().map(|(i, &s)| (s, i as u32)).collect();
+        let conflicts = built
+            .instance
+            .conflicts
+            .iter()
+            .map(|g| g.iter().filter_map(|s| keep.get(&(*s as usize)).copied()).collect::<Vec<_>>())
+            .filter(|g| g.len() > 1)
+            .collect();
+        let covers = order.iter().map(|&s| built.instance.covers[s].clone()).collect();
+        instances.push(Instance {
+            targets: built.instance.targets,
+            covers,
+            demand: Demand::Uniform(1),
+            cost: None,
+            conflicts,
+        });
+    }
+    let (mut disagree, mut feasible) = (0usize, 0usize);
+    for inst in &instances {
+        let ilp = solve_with(inst, &options())?;
+        let exact = brute_force(inst)?;
+        let agree = match (&ilp.status, &exact) {
+            (Status::Optimal, Some((c, _))) => (ilp.objective - c).abs() < 1e-9,
+            (Status::Infeasible { .. }, None) => true,
+            _ => false,
+        };
+        feasible += usize::from(exact.is_some());
+        disagree += usize::from(!agree);
+    }
+    Ok(Claim::new(
+        "coverage.brute_force",
+        "closed form",
+        "On tiny instances (random, with conflicts, costs and k = 2; and cut-down room instances) the ILP optimum equals exhaustive search (disagreements)",
+        "enumeration of every subset",
+        Check::AtMost(0.0),
+        disagree as f64,
+    )
+    .with("instances", json!(instances.len()))
+    .with("feasible", json!(feasible)))
+}
+
+/// A person walking a circle of radius 1.2 m about the centre of the default room, facing along
+/// the path, sampled at `n` steps.
+fn circle(n: usize) -> Vec<Vec<Position>> {
+    (0..n)
+        .map(|i| {
+            let a = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+            vec![(2.5 + 1.2 * a.cos(), 2.5 + 1.2 * a.sin(), a + std::f64::consts::FRAC_PI_2)]
+        })
+        .collect()
+}
+
+fn moving(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let (planner, _) = default_room()?;
+    let path = circle(ctx.size(24, 12));
+    let plan = planner.plan_moving(&path, 1, &options())?;
+    let mut min_share = 1.0_f64;
+    let mut replan = 0.0;
+    for (before, step) in plan.steps.iter().zip(plan.steps.iter().skip(1)) {
+        let check = verify(&planner, &step.built, &step.pairs, SLACK)?;
+        min_share = min_share.min(check.share());
+        // From the same arrangement: move to a fewest-pairs plan of this step, pairs assigned optimally.
+        let optimum = solve_with(&step.built.instance, &options())?.selected;
+        replan += planner.replan_movement(&step.built, &before.pairs, &optimum).unwrap_or(f64::NAN);
+    }
+    min_share = min_share.min(verify(&planner, &plan.steps[0].built, &plan.steps[0].pairs, SLACK)?.share());
+    let everyone: Vec<Position> = path.iter().flatten().copied().collect();
+    let fixed_built = planner.build(planner.targets(&everyone)?, 1)?;
+    let fixed = solve_with(&fixed_built.instance, &options())?;
+    let first = &plan.steps[0];
+    crate::plan_views::write(
+        &crate::plan_views::Scene {
+            planner: &planner,
+            built: &first.built,
+            selected: &first.pairs,
+            people: &path[0],
+            caption: "moving plan, first step",
+        },
+        &ctx.plot_path("coverage-moving-top.svg"),
+        &ctx.plot_path("coverage-moving-side.svg"),
+    )?;
+    let details = json!({
+        "steps": plan.steps.len(), "pairs": plan.pairs(), "movement_m": plan.movement,
+        "replan_movement_m": replan, "fixed_plan_pairs": fixed.objective,
+        "per_step_movement_m": plan.steps.iter().map(|s| s.movement).collect::<Vec<_>>(),
+    });
+    Ok(vec![
+        Claim::new(
+            "coverage.moving.coverage",
+            "V",
+            "Moving pairs following a person on a circular path cover every face at every step (smallest share, independent check)",
+            "Paper V: the pairs move along the rail as the person moves",
+            Check::Absolute { reference: 1.0, tolerance: 0.0 },
+            min_share,
+        )
+        .with("plan", details),
+        Claim::new(
+            "coverage.moving.fewer_pairs",
+            "V",
+            "The moving plan needs fewer pairs than a fixed plan covering the whole path (fixed − moving)",
+            "a fixed plan must cover every step at once",
+            Check::AtLeast(1.0),
+            fixed.objective - plan.pairs() as f64,
+        ),
+        Claim::new(
+            "coverage.moving.less_travel",
+            "V",
+            "Minimising movement travels no farther than moving, from the same arrangement, to each step's fewest-pairs plan (moving − re-plan, m)",
+            "the fewest-pairs plan is one arrangement the movement ILP considers",
+            Check::AtMost(1e-9),
+            plan.movement - replan,
+        ),
+    ])
+}
