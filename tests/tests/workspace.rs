@@ -112,6 +112,14 @@ fn coverage_claims_pass_in_quick_mode() {
 }
 
 #[test]
+fn fdv_claims_pass_in_quick_mode() {
+    let dir = scratch("fdv");
+    let report = xtask::validate::compute(4, true, Some("fdv"), &dir).expect("claims run");
+    assert!(report.all_pass(), "{}", report.table());
+    assert!(report.plots.iter().any(|p| p == "fdv-predicted-vs-panel.svg"));
+}
+
+#[test]
 fn the_default_room_instance_round_trips_and_solves() {
     let (planner, positions) = coverage_ilp::presets::default_room().expect("valid");
     let built = planner.build(planner.targets(&positions).expect("inside"), 1).expect("builds");

@@ -7,6 +7,7 @@
 mod claim;
 mod coverage;
 mod dither;
+mod fdv;
 mod gmphd;
 mod report;
 mod rfid;
@@ -86,6 +87,7 @@ pub const GROUPS: &[Group] = &[
     Group { prefix: "gmphd", title: "GM-PHD tracking (Papers VII, IX)", run: gmphd::run },
     Group { prefix: "rfid", title: "RFID localisation and tracking (Paper IV)", run: rfid::run },
     Group { prefix: "coverage", title: "camera planning (Papers V, VI)", run: coverage::run },
+    Group { prefix: "fdv", title: "quality index (Paper VIII)", run: fdv::run },
 ];
 
 /// Computes the claims selected by `only` into `dir` (plots) and returns the report.

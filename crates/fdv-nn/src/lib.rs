@@ -1,0 +1,90 @@
+//! The Fuzzily Defined Variable (J. Chen, Paper VIII): a quality index (QI) that merges
+//! qualitative factors (panel ratings, linguistic terms) and quantitative factors (image
+//! metrics) through a neural network trained on a panel, reported with its uncertainty.
+//!
+//! Perceived image quality has no traceable calibration: it can only be measured through
+//! people. The FDV treats it as a measurand defined by a panel: the factors of an item go into
+//! a multilayer perceptron
+//! ```math
+//! \mathrm{QI}(x) = W_L\,\phi(\cdots \phi(W_1 x + b_1) \cdots) + b_L ,
+//! ```
+//! trained by Levenberg–Marquardt (or Adam) to the panel's mean scores; a bootstrap ensemble
+//! gives each QI a standard uncertainty, checked against held-out panel scores.
+//!
+//! | concept | items |
+//! | --- | --- |
+//! | images | [`Gray`], [`procedural::render`], [`Pattern`], [`Distortion`], [`distort`] |
+//! | quantitative factors | [`metrics`]: [`mse`], [`psnr`], [`uqi`], [`uqi_components`], [`ssim`], [`ssim_with`], [`SsimOptions`], [`sharpness`], [`gradient_energy`], [`noise_sigma`], [`contrast`], [`brightness`] |
+//! | qualitative factors | [`Membership`], [`LinguisticVariable`], [`Scale`], [`PanelSummary`] |
+//! | network | [`Architecture`], [`Activation`], [`Training`], [`Method`], [`EarlyStopping`], [`Network`], [`Scaler`] |
+//! | baseline | [`Ridge`], [`LinearModel`] |
+//! | validation | [`kfold`], [`group_kfold`], [`cross_validate`], [`CvScores`], [`rmse`], [`pearson`], [`spearman`] |
+//! | quality index | [`Ensemble`], [`QualityModel`], [`Prediction`], [`permutation_importance`] |
+//! | data | [`Dataset`], [`data::generate`], [`Dataset::from_csv`] |
+//!
+//! # Example
+//! ```
+//! use fdv_nn::{Distortion, Gray, ssim, uqi};
+//! let x = Gray::from_fn(32, 32, |i, j| ((i * 7 + j * 3) % 17) as f64 * 12.0)?;
+//! let y = Distortion::Blur(1.0).apply(&x, &mut rand::rng())?;
+//! assert_eq!(uqi(&x, &x)?, 1.0);
+//! assert!(ssim(&x, &y)? < 1.0);
+//! # Ok::<(), fdv_nn::Error>(())
+//! ```
+//!
+//! # Where we depart from the thesis
+//! Paper VIII's network size, inputs and data are unknown; ours is reconstructed (one hidden
+//! layer of tanh units, LM training, inputs standardised rather than scaled to [−1, 1]) and
+//! its data set is generated: procedural images, graded distortions and a simulated panel whose
+//! formula is documented in [`data`]. The uncertainty is a bootstrap-ensemble estimate rather
+//! than a full GUM budget.
+//!
+//! # References
+//! - J. Chen et al., "Fuzzily defined variable and a neural network for quality measurement"
+//!   (Paper VIII), IEEE Trans. Instrum. Meas., 2009.
+//! - Z. Wang, A. C. Bovik, "A universal image quality index", IEEE Signal Process. Lett. 9(3), 2002.
+//! - Z. Wang et al., "Image quality assessment: from error visibility to structural
+//!   similarity", IEEE Trans. Image Process. 13(4), 2004.
+//! - J. Immerkær, "Fast noise variance estimation", CVIU 64(2), 1996.
+#![deny(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub use crate::{
+    cv::{CvScores, cross_validate, group_kfold, kfold},
+    data::Dataset,
+    distort::Distortion,
+    error::{Error, Result},
+    fuzzy::{LinguisticVariable, Membership, PanelSummary, Scale, Term},
+    gray::Gray,
+    linear::{LinearModel, Ridge},
+    metrics::{
+        SsimOptions, UqiComponents, Window, brightness, contrast, gradient_energy, mse, noise_sigma, psnr, sharpness,
+        ssim, ssim_with, uqi, uqi_components, uqi_with,
+    },
+    mlp::{Activation, Architecture},
+    procedural::Pattern,
+    qi::{Ensemble, Prediction, QualityModel, permutation_importance},
+    stats::{pearson, ranks, rmse, spearman},
+    train::{EarlyStopping, Method, Network, Scaler, Training},
+};
+pub use imss_core::{self, nalgebra};
+
+mod cv;
+pub mod data;
+pub mod distort;
+mod error;
+mod filter;
+mod fuzzy;
+mod gray;
+mod linear;
+pub mod metrics;
+mod mlp;
+pub mod procedural;
+mod qi;
+mod stats;
+mod train;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

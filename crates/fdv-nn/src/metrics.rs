@@ -1,0 +1,344 @@
+//! Quantitative factors: full-reference metrics of a test image `y` against a reference `x`
+//! (MSE, PSNR, the Wang–Bovik universal quality index, SSIM) and no-reference features of one
+//! image (sharpness, gradient energy, noise, contrast, brightness).
+//!
+//! **UQI** (Wang & Bovik 2002), per `$B \times B$` window stepped pixel by pixel, averaged over
+//! all windows:
+//! ```math
+//! Q = \frac{4\,\sigma_{xy}\,\bar x\,\bar y}{(\sigma_x^2 + \sigma_y^2)(\bar x^2 + \bar y^2)}
+//!   = \frac{\sigma_{xy}}{\sigma_x \sigma_y} \cdot \frac{2 \bar x \bar y}{\bar x^2 + \bar y^2}
+//!     \cdot \frac{2 \sigma_x \sigma_y}{\sigma_x^2 + \sigma_y^2},
+//! ```
+//! with the authors' conventions for degenerate windows: both windows constant gives
+//! `$2\bar x\bar y/(\bar x^2+\bar y^2)$` (1 when both are zero).
+//!
+//! **SSIM** (Wang, Bovik, Sheikh & Simoncelli 2004), with `$C_1 = (K_1 L)^2$`, `$C_2 = (K_2 L)^2$`:
+//! ```math
+//! \mathrm{SSIM} = \frac{(2\mu_x\mu_y + C_1)(2\sigma_{xy} + C_2)}{(\mu_x^2 + \mu_y^2 + C_1)(\sigma_x^2 + \sigma_y^2 + C_2)},
+//! ```
+//! averaged over the valid windows: an 11 × 11 Gaussian window of σ 1.5 as in the paper
+//! ([`SsimOptions::wang2004`]) or scikit-image's default 7 × 7 uniform window with sample
+//! covariances ([`SsimOptions::skimage`]).
+//!
+//! **PSNR** `$= 10 \log_{10}(255^2/\mathrm{MSE})$` (infinite for identical images).
+//! **Noise**: Immerkær's estimator (1996),
+//! `$\hat\sigma = \sqrt{\pi/2}\,\frac{1}{6(W-2)(H-2)} \sum |I * N|$` with the mask
+//! `$N = [1, -2, 1; -2, 4, -2; 1, -2, 1]$`.
+//! **Sharpness**: the variance of the 4-neighbour Laplacian; **gradient energy**: the mean
+//! squared Sobel gradient; **contrast**: the RMS contrast (standard deviation of the pixels);
+//! **brightness**: the mean.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::filter::{Plane, gaussian, valid};
+use crate::gray::Gray;
+
+/// The UQI window side of Wang & Bovik (2002).
+pub const UQI_WINDOW: usize = 8;
+
+/// An offset subtracted before forming window sums, to keep them small (variances and
+/// covariances do not depend on it; means add it back).
+const OFFSET: f64 = 127.5;
+
+/// Mean squared error.
+///
+/// # Errors
+/// Images of different sizes.
+pub fn mse(x: &Gray, y: &Gray) -> Result<f64> {
+    x.same_size(y)?;
+    let s: f64 = x.pixels().iter().zip(y.pixels()).map(|(a, b)| (a - b) * (a - b)).sum();
+    Ok(s / x.pixels().len() as f64)
+}
+
+/// Peak signal-to-noise ratio (dB) for 8-bit images; `+∞` for identical images.
+///
+/// # Errors
+/// Images of different sizes.
+pub fn psnr(x: &Gray, y: &Gray) -> Result<f64> {
+    let e = mse(x, y)?;
+    Ok(if e == 0.0 { f64::INFINITY } else { 10.0 * (255.0 * 255.0 / e).log10() })
+}
+
+fn check_window(img: &Gray, window: usize) -> Result<()> {
+    if window == 0 || window > img.width() || window > img.height() {
+        return Err(Error::WindowTooLarge { window, width: img.width(), height: img.height() });
+    }
+    Ok(())
+}
+
+/// The windowed first and second moments of `x` and `y` (offset by [`OFFSET`]) under kernel `k`.
+struct Moments {
+    mx: Plane,
+    my: Plane,
+    mxx: Plane,
+    myy: Plane,
+    mxy: Plane,
+}
+
+fn moments(x: &Gray, y: &Gray, k: &[f64]) -> Moments {
+    let (w, h) = (x.width(), x.height());
+    let xs: Vec<f64> = x.pixels().iter().map(|p| p - OFFSET).collect();
+    let ys: Vec<f64> = y.pixels().iter().map(|p| p - OFFSET).collect();
+    let prod = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).collect::<Vec<f64>>();
+    Moments {
+        mxx: valid(&prod(&xs, &xs), w, h, k),
+        myy: valid(&prod(&ys, &ys), w, h, k),
+        mxy: valid(&prod(&xs, &ys), w, h, k),
+        mx: valid(&xs, w, h, k),
+        my: valid(&ys, w, h, k),
+    }
+}
+
+/// The UQI with the 8 × 8 window of the paper.
+///
+/// # Errors
+/// Images of different sizes; an image smaller than the window.
+pub fn uqi(x: &Gray, y: &Gray) -> Result<f64> {
+    uqi_with(x, y, UQI_WINDOW)
+}
+
+/// The UQI with a `window × window` sliding window.
+///
+/// # Errors
+/// Images of different sizes; a window of zero or larger than the image.
+pub fn uqi_with(x: &Gray, y: &Gray, window: usize) -> Result<f64> {
+    x.same_size(y)?;
+    check_window(x, window)?;
+    let n = (window * window) as f64;
+    let m = moments(x, y, &vec![1.0; window]);
+    let mut total = 0.0;
+    for i in 0..m.mx.v.len() {
+        let (sx, sy) = (m.mx.v[i], m.my.v[i]);
+        // Sums of the un-offset values.
+        let (tx, ty) = (sx + n * OFFSET, sy + n * OFFSET);
+        let cov = n * m.mxy.v[i] - sx * sy;
+        let var = n * (m.mxx.v[i] + m.myy.v[i]) - sx * sx - sy * sy;
+        let lum = tx * tx + ty * ty;
+        total += if var * lum != 0.0 {
+            4.0 * cov * tx * ty / (var * lum)
+        } else if var == 0.0 && lum != 0.0 {
+            2.0 * tx * ty / lum
+        } else {
+            1.0
+        };
+    }
+    Ok(total / m.mx.v.len() as f64)
+}
+
+/// The three factors of the UQI, each averaged over the windows, and `q`, the mean of their
+/// per-window product (equal to [`uqi_with`] when no window is degenerate).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct UqiComponents {
+    /// Loss of correlation `$\sigma_{xy}/(\sigma_x\sigma_y)$`.
+    pub correlation: f64,
+    /// Luminance distortion `$2\bar x\bar y/(\bar x^2+\bar y^2)$`.
+    pub luminance: f64,
+    /// Contrast distortion `$2\sigma_x\sigma_y/(\sigma_x^2+\sigma_y^2)$`.
+    pub contrast: f64,
+    /// The mean of the per-window products.
+    pub q: f64,
+}
+
+/// The UQI's three factors.
+///
+/// # Errors
+/// As [`uqi_with`]; [`Error::Undefined`] when a window of either image is constant (its
+/// correlation is undefined) or both windows are black.
+pub fn uqi_components(x: &Gray, y: &Gray, window: usize) -> Result<UqiComponents> {
+    x.same_size(y)?;
+    check_window(x, window)?;
+    let n = (window * window) as f64;
+    let m = moments(x, y, &vec![1.0; window]);
+    let (mut c, mut l, mut s, mut q) = (0.0, 0.0, 0.0, 0.0);
+    for i in 0..m.mx.v.len() {
+        let (sx, sy) = (m.mx.v[i], m.my.v[i]);
+        let (mx, my) = (sx / n + OFFSET, sy / n + OFFSET);
+        let vx = (m.mxx.v[i] / n - (sx / n).powi(2)).max(0.0);
+        let vy = (m.myy.v[i] / n - (sy / n).powi(2)).max(0.0);
+        let cxy = m.mxy.v[i] / n - sx * sy / (n * n);
+        if vx == 0.0 || vy == 0.0 || mx * mx + my * my == 0.0 {
+            return Err(Error::Undefined(format!("window {i} is constant: its correlation is undefined")));
+        }
+        let (ci, li, si) =
+            (cxy / (vx * vy).sqrt(), 2.0 * mx * my / (mx * mx + my * my), 2.0 * (vx * vy).sqrt() / (vx + vy));
+        c += ci;
+        l += li;
+        s += si;
+        q += ci * li * si;
+    }
+    let k = m.mx.v.len() as f64;
+    Ok(UqiComponents { correlation: c / k, luminance: l / k, contrast: s / k, q: q / k })
+}
+
+/// The SSIM window.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Window {
+    /// A normalised Gaussian of `size` taps and standard deviation `sigma`.
+    Gaussian {
+        /// Taps per side.
+        size: usize,
+        /// Standard deviation (pixels).
+        sigma: f64,
+    },
+    /// A uniform `size × size` window.
+    Uniform(usize),
+}
+
+/// SSIM settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SsimOptions {
+    /// The window.
+    pub window: Window,
+    /// `$K_1$`.
+    pub k1: f64,
+    /// `$K_2$`.
+    pub k2: f64,
+    /// The dynamic range `$L$`.
+    pub data_range: f64,
+    /// Use sample (`N − 1`) rather than population variances (uniform windows only).
+    pub sample_covariance: bool,
+}
+
+impl SsimOptions {
+    /// Wang et al. (2004): 11 × 11 Gaussian window, σ 1.5, `K1 = 0.01`, `K2 = 0.03`, `L = 255`.
+    pub fn wang2004() -> Self {
+        Self {
+            window: Window::Gaussian { size: 11, sigma: 1.5 },
+            k1: 0.01,
+            k2: 0.03,
+            data_range: 255.0,
+            sample_covariance: false,
+        }
+    }
+
+    /// scikit-image's `structural_similarity` defaults: 7 × 7 uniform window, sample
+    /// covariances, `L = 255`.
+    pub fn skimage() -> Self {
+        Self { window: Window::Uniform(7), sample_covariance: true, ..Self::wang2004() }
+    }
+}
+
+impl Default for SsimOptions {
+    fn default() -> Self {
+        Self::wang2004()
+    }
+}
+
+/// SSIM with the settings of Wang et al. (2004).
+///
+/// # Errors
+/// As [`ssim_with`].
+pub fn ssim(x: &Gray, y: &Gray) -> Result<f64> {
+    ssim_with(x, y, &SsimOptions::wang2004())
+}
+
+/// SSIM with explicit settings.
+///
+/// # Errors
+/// Images of different sizes; a window larger than the image; non-positive `L`, a non-finite
+/// `K`, or a Gaussian with non-positive σ.
+pub fn ssim_with(x: &Gray, y: &Gray, opts: &SsimOptions) -> Result<f64> {
+    x.same_size(y)?;
+    imss_core::check::positive("data_range", opts.data_range)?;
+    imss_core::check::non_negative("k1", opts.k1)?;
+    imss_core::check::non_negative("k2", opts.k2)?;
+    let (k, n) = match opts.window {
+        Window::Gaussian { size, sigma } => {
+            imss_core::check::positive("sigma", sigma)?;
+            (gaussian(size, sigma), size)
+        }
+        Window::Uniform(size) => (vec![1.0 / size.max(1) as f64; size], size),
+    };
+    check_window(x, n)?;
+    let m = moments(x, y, &k);
+    let np = (n * n) as f64;
+    let norm = if opts.sample_covariance && matches!(opts.window, Window::Uniform(_)) && np > 1.0 {
+        np / (np - 1.0)
+    } else {
+        1.0
+    };
+    let (c1, c2) = ((opts.k1 * opts.data_range).powi(2), (opts.k2 * opts.data_range).powi(2));
+    let total: f64 = (0..m.mx.v.len())
+        .map(|i| {
+            let (ox, oy) = (m.mx.v[i], m.my.v[i]);
+            let (mx, my) = (ox + OFFSET, oy + OFFSET);
+            let vx = norm * (m.mxx.v[i] - ox * ox);
+            let vy = norm * (m.myy.v[i] - oy * oy);
+            let cxy = norm * (m.mxy.v[i] - ox * oy);
+            ((2.0 * mx * my + c1) * (2.0 * cxy + c2)) / ((mx * mx + my * my + c1) * (vx + vy + c2))
+        })
+        .sum();
+    Ok(total / m.mx.v.len() as f64)
+}
+
+fn interior(img: &Gray, what: &str) -> Result<()> {
+    if img.width() < 3 || img.height() < 3 {
+        return Err(Error::Undefined(format!("{what} needs an image of at least 3 × 3 pixels")));
+    }
+    Ok(())
+}
+
+/// Applies a 3 × 3 mask at every interior pixel.
+fn mask3(img: &Gray, m: [[f64; 3]; 3]) -> Vec<f64> {
+    let (w, h) = (img.width(), img.height());
+    let mut out = Vec::with_capacity((w - 2) * (h - 2));
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let mut s = 0.0;
+            for (j, row) in m.iter().enumerate() {
+                for (i, &c) in row.iter().enumerate() {
+                    s += c * img.at(x + i - 1, y + j - 1);
+                }
+            }
+            out.push(s);
+        }
+    }
+    out
+}
+
+fn variance(v: &[f64]) -> f64 {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    v.iter().map(|a| (a - mean) * (a - mean)).sum::<f64>() / n
+}
+
+/// Sharpness: the variance of the 4-neighbour Laplacian over the interior.
+///
+/// # Errors
+/// An image smaller than 3 × 3.
+pub fn sharpness(img: &Gray) -> Result<f64> {
+    interior(img, "sharpness")?;
+    Ok(variance(&mask3(img, [[0.0, 1.0, 0.0], [1.0, -4.0, 1.0], [0.0, 1.0, 0.0]])))
+}
+
+/// Gradient energy: the mean of `$g_x^2 + g_y^2$` with Sobel derivatives over the interior.
+///
+/// # Errors
+/// An image smaller than 3 × 3.
+pub fn gradient_energy(img: &Gray) -> Result<f64> {
+    interior(img, "gradient energy")?;
+    let gx = mask3(img, [[-1.0, 0.0, 1.0], [-2.0, 0.0, 2.0], [-1.0, 0.0, 1.0]]);
+    let gy = mask3(img, [[-1.0, -2.0, -1.0], [0.0, 0.0, 0.0], [1.0, 2.0, 1.0]]);
+    Ok(gx.iter().zip(&gy).map(|(a, b)| a * a + b * b).sum::<f64>() / gx.len() as f64)
+}
+
+/// Immerkær's noise standard deviation estimate.
+///
+/// # Errors
+/// An image smaller than 3 × 3.
+pub fn noise_sigma(img: &Gray) -> Result<f64> {
+    interior(img, "the noise estimate")?;
+    let r = mask3(img, [[1.0, -2.0, 1.0], [-2.0, 4.0, -2.0], [1.0, -2.0, 1.0]]);
+    Ok((std::f64::consts::FRAC_PI_2).sqrt() * r.iter().map(|v| v.abs()).sum::<f64>() / (6.0 * r.len() as f64))
+}
+
+/// RMS contrast: the standard deviation of the pixels.
+pub fn contrast(img: &Gray) -> f64 {
+    variance(img.pixels()).sqrt()
+}
+
+/// Brightness: the mean pixel value.
+pub fn brightness(img: &Gray) -> f64 {
+    img.pixels().iter().sum::<f64>() / img.pixels().len() as f64
+}

@@ -1,0 +1,186 @@
+//! The quality index with its uncertainty: a bootstrap ensemble of networks. Each member trains
+//! on a bootstrap resample (seed `seed + m`); the prediction is the members' mean and its
+//! standard uncertainty combines the ensemble spread `$s(x)$` with the out-of-bag error `$r$`
+//! of the training samples, each predicted by the members that never saw it:
+//! ```math
+//! u(x)^2 = \max\!\big(r^2 - \overline{s^2},\, 0\big) + s(x)^2 ,
+//! ```
+//! so that `$u^2$` averages to the out-of-bag mean squared error and grows where the members
+//! disagree. With [`Ensemble::fit_grouped`] the resampling draws whole groups (all items of one
+//! source image), so the out-of-bag error is that of unseen images, as in grouped
+//! cross-validation; a calibrated `$u$` has about 68 % of held-out panel scores within `$\pm u$`.
+//!
+//! Which factors matter: the permutation importance, the rise in RMSE when one input column is
+//! shuffled (Breiman 2001).
+
+use imss_core::nalgebra::{DMatrix, DVector};
+use rand::rngs::StdRng;
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::stats::rmse;
+use crate::train::{Network, Training, check_set};
+
+/// A bootstrap ensemble of networks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Ensemble {
+    /// How each member trains (member `m` uses seed `training.seed + m`).
+    pub training: Training,
+    /// Number of members, at least 2.
+    pub members: usize,
+}
+
+/// A fitted quality-index model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct QualityModel {
+    /// The members.
+    pub networks: Vec<Network>,
+    /// The out-of-bag RMS error `$r$`.
+    pub residual: f64,
+    /// The mean squared out-of-bag spread `$\overline{s^2}$`.
+    pub mean_spread2: f64,
+}
+
+/// A predicted quality index.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Prediction {
+    /// The QI.
+    pub value: f64,
+    /// Its standard uncertainty `$u$`.
+    pub uncertainty: f64,
+    /// The members' spread `$s$`.
+    pub spread: f64,
+}
+
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    (m, (v.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt())
+}
+
+impl Ensemble {
+    /// Trains the members (in parallel; the result does not depend on the thread count).
+    ///
+    /// # Errors
+    /// Fewer than two members; what [`Training::fit`] rejects; no sample out of bag.
+    pub fn fit(&self, x: &DMatrix<f64>, y: &DVector<f64>) -> Result<QualityModel> {
+        let own: Vec<usize> = (0..y.len()).collect();
+        self.fit_grouped(x, y, &own)
+    }
+
+    /// Trains the members on bootstrap resamples of whole groups (e.g. all items of one source
+    /// image), so that the out-of-bag error measures prediction for unseen groups, as grouped
+    /// cross-validation does.
+    ///
+    /// # Errors
+    /// As [`Ensemble::fit`]; a group list of the wrong length.
+    pub fn fit_grouped(&self, x: &DMatrix<f64>, y: &DVector<f64>, groups: &[usize]) -> Result<QualityModel> {
+        if groups.len() != y.len() {
+            return Err(Error::Shape(format!("{} groups for {} samples", groups.len(), y.len())));
+        }
+        if self.members < 2 {
+            return Err(Error::Undefined("an ensemble needs at least two members".into()));
+        }
+        check_set(x, y)?;
+        self.training.validate()?;
+        let n = y.len();
+        let mut ids: Vec<usize> = groups.to_vec();
+        ids.sort_unstable();
+        ids.dedup();
+        let members: Vec<Vec<usize>> = ids.iter().map(|g| (0..n).filter(|&i| groups[i] == *g).collect()).collect();
+        let fitted: Vec<(Network, Vec<bool>)> = (0..self.members)
+            .into_par_iter()
+            .map(|m| {
+                let seed = self.training.seed.wrapping_add(m as u64);
+                let mut rng = StdRng::seed_from_u64(seed ^ 0x5eed_b007);
+                let idx: Vec<usize> =
+                    (0..ids.len()).flat_map(|_| members[rng.random_range(0..ids.len())].iter().copied()).collect();
+                let mut in_bag = vec![false; n];
+                idx.iter().for_each(|&i| in_bag[i] = true);
+                let yb = DVector::from_iterator(idx.len(), idx.iter().map(|&i| y[i]));
+                let net = Training { seed, ..self.training.clone() }.fit(&x.select_rows(&idx), &yb)?;
+                Ok((net, in_bag))
+            })
+            .collect::<Result<_>>()?;
+        let preds: Vec<DVector<f64>> = fitted.iter().map(|(net, _)| net.predict(x)).collect::<Result<_>>()?;
+        let (mut errors, mut s2): (Vec<f64>, f64) = (Vec::new(), 0.0);
+        for i in 0..n {
+            let oob: Vec<f64> = fitted.iter().zip(&preds).filter(|((_, bag), _)| !bag[i]).map(|(_, p)| p[i]).collect();
+            if oob.len() >= 2 {
+                let (m, s) = mean_std(&oob);
+                errors.push((m - y[i]).abs());
+                s2 += s * s;
+            }
+        }
+        if errors.is_empty() {
+            return Err(Error::Undefined("no sample is out of bag for two members: add members".into()));
+        }
+        let count = errors.len() as f64;
+        let residual = (errors.iter().map(|e| e * e).sum::<f64>() / count).sqrt();
+        Ok(QualityModel { networks: fitted.into_iter().map(|(n, _)| n).collect(), residual, mean_spread2: s2 / count })
+    }
+}
+
+impl QualityModel {
+    /// The QI of each row of `x`, with its uncertainty.
+    ///
+    /// # Errors
+    /// As [`Network::predict`].
+    pub fn predict(&self, x: &DMatrix<f64>) -> Result<Vec<Prediction>> {
+        let preds: Vec<DVector<f64>> = self.networks.iter().map(|n| n.predict(x)).collect::<Result<_>>()?;
+        let base = (self.residual * self.residual - self.mean_spread2).max(0.0);
+        Ok((0..x.nrows())
+            .map(|i| {
+                let v: Vec<f64> = preds.iter().map(|p| p[i]).collect();
+                let (value, spread) = mean_std(&v);
+                Prediction { value, uncertainty: (base + spread * spread).sqrt(), spread }
+            })
+            .collect())
+    }
+
+    /// The predicted values only.
+    ///
+    /// # Errors
+    /// As [`Network::predict`].
+    pub fn predict_values(&self, x: &DMatrix<f64>) -> Result<DVector<f64>> {
+        let p = self.predict(x)?;
+        Ok(DVector::from_iterator(p.len(), p.iter().map(|q| q.value)))
+    }
+}
+
+/// The rise in RMSE of `predict` on `(x, y)` when each column in turn is shuffled, averaged
+/// over `repeats` shuffles seeded by `seed`.
+///
+/// # Errors
+/// Shapes that disagree; zero repeats; what `predict` returns.
+pub fn permutation_importance<F>(
+    predict: F,
+    x: &DMatrix<f64>,
+    y: &DVector<f64>,
+    repeats: usize,
+    seed: u64,
+) -> Result<Vec<f64>>
+where
+    F: Fn(&DMatrix<f64>) -> Result<DVector<f64>>,
+{
+    check_set(x, y)?;
+    imss_core::check::positive("repeats", repeats as f64)?;
+    let base = rmse(predict(x)?.as_slice(), y.as_slice())?;
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut out = Vec::with_capacity(x.ncols());
+    for j in 0..x.ncols() {
+        let mut rise = 0.0;
+        for _ in 0..repeats {
+            let mut col: Vec<f64> = x.column(j).iter().copied().collect();
+            col.shuffle(&mut rng);
+            let mut xp = x.clone();
+            xp.set_column(j, &DVector::from_vec(col));
+            rise += rmse(predict(&xp)?.as_slice(), y.as_slice())? - base;
+        }
+        out.push(rise / repeats as f64);
+    }
+    Ok(out)
+}

@@ -1,0 +1,244 @@
+//! Integration tests of `fdv-nn`: factors, distortions, the network and its training, the
+//! quality index, data sets and bad input.
+
+use fdv_nn::nalgebra::{DMatrix, DVector};
+use fdv_nn::*;
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+
+fn scene(size: usize) -> Gray {
+    procedural::render(Pattern::Scene, size, 3).expect("renders")
+}
+
+#[test]
+fn stronger_distortions_lower_the_full_reference_metrics() {
+    let x = procedural::render(Pattern::ValueNoise, 64, 5).expect("renders");
+    let mut rng = StdRng::seed_from_u64(1);
+    for kind in data::levels() {
+        let scores: Vec<(f64, f64)> = kind
+            .iter()
+            .map(|d| {
+                let y = d.apply(&x, &mut rng).expect("distorts");
+                (ssim(&x, &y).expect("same size"), psnr(&x, &y).expect("same size"))
+            })
+            .collect();
+        let ordered = |v: Vec<f64>| v.windows(2).filter(|w| w[1] <= w[0] + 0.02).count();
+        // Brightness and contrast grades alternate in sign; their magnitude still grows.
+        assert!(ordered(scores.iter().map(|s| s.0).collect()) >= 3, "{kind:?}: {scores:?}");
+    }
+}
+
+#[test]
+fn no_reference_features_respond_to_their_distortion() {
+    let x = scene(96);
+    let mut rng = StdRng::seed_from_u64(2);
+    let blurred = distort::blur(&x, 2.0).expect("valid");
+    assert!(sharpness(&blurred).expect("big enough") < 0.5 * sharpness(&x).expect("big enough"));
+    assert!(gradient_energy(&blurred).expect("big enough") < gradient_energy(&x).expect("big enough"));
+    let flat = Gray::from_fn(128, 128, |i, _| 60.0 + i as f64).expect("valid");
+    let noisy = distort::noise(&flat, 8.0, &mut rng).expect("valid");
+    let est = noise_sigma(&noisy).expect("big enough");
+    assert!((est - 8.0).abs() < 0.8, "Immerkær estimate {est}");
+    assert!((brightness(&distort::brightness(&flat, 20.0).expect("valid")) - brightness(&flat) - 20.0).abs() < 1e-9);
+    assert!((contrast(&distort::contrast(&flat, 0.5).expect("valid")) / contrast(&flat) - 0.5).abs() < 0.02);
+    let q = |quality| ssim(&x, &distort::jpeg(&x, quality).expect("encodes")).expect("same size");
+    assert!(q(90) > q(30) && q(30) > q(5));
+}
+
+#[test]
+fn uqi_components_multiply_to_the_index() {
+    let x = scene(40);
+    let y = distort::noise(&x, 6.0, &mut StdRng::seed_from_u64(3)).expect("valid");
+    let c = uqi_components(&x, &y, 8).expect("no constant window");
+    assert!(c.correlation <= 1.0 && c.luminance <= 1.0 && c.contrast <= 1.0);
+    assert!((c.q - uqi(&x, &y).expect("same size")).abs() < 1e-9);
+}
+
+#[test]
+fn gaussian_ssim_equals_a_direct_weighted_window() {
+    // One 11 × 11 window: the Gaussian-weighted moments by hand.
+    let x = procedural::render(Pattern::Sinusoids, 11, 4).expect("renders");
+    let y = x.map(|v| 0.8 * v + 20.0 + (v * 0.37).sin() * 5.0);
+    let k: Vec<f64> = (0..11).map(|i| (-((i as f64 - 5.0).powi(2)) / 4.5).exp()).collect();
+    let s: f64 = k.iter().sum();
+    let w = |i: usize, j: usize| k[i] * k[j] / (s * s);
+    let e = |f: &dyn Fn(usize, usize) -> f64| {
+        (0..11).flat_map(|j| (0..11).map(move |i| (i, j))).map(|(i, j)| w(i, j) * f(i, j)).sum::<f64>()
+    };
+    let (mx, my) = (e(&|i, j| x.at(i, j)), e(&|i, j| y.at(i, j)));
+    let vx = e(&|i, j| (x.at(i, j) - mx).powi(2));
+    let vy = e(&|i, j| (y.at(i, j) - my).powi(2));
+    let cxy = e(&|i, j| (x.at(i, j) - mx) * (y.at(i, j) - my));
+    let (c1, c2) = (6.5025, 58.5225);
+    let direct = ((2.0 * mx * my + c1) * (2.0 * cxy + c2)) / ((mx * mx + my * my + c1) * (vx + vy + c2));
+    assert!((ssim(&x, &y).expect("fits") - direct).abs() < 1e-12);
+}
+
+#[test]
+fn images_round_trip_through_png_and_pgm() {
+    let dir = std::env::temp_dir().join(format!("fdv-nn-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let x = scene(33);
+    for ext in ["png", "pgm"] {
+        let path = dir.join(format!("scene.{ext}"));
+        x.save(&path).expect("writes");
+        assert_eq!(Gray::open(&path).expect("reads"), x);
+    }
+    assert!(matches!(Gray::open(dir.join("missing.png")), Err(Error::Image(_))));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn membership_functions_and_panels() {
+    let v = LinguisticVariable::three("sharpness", ["blurred", "soft", "sharp"], 0.0, 1.0).expect("valid");
+    assert_eq!(v.fuzzify(0.5), vec![0.0, 1.0, 0.0]);
+    assert_eq!(v.describe(0.9), "sharp");
+    assert!((v.centroid("soft").expect("a term") - 0.5).abs() < 1e-12);
+    assert!((Membership::Trapezoidal(0.0, 1.0, 2.0, 3.0).centroid() - 1.5).abs() < 1e-12);
+    assert!((Membership::Triangular(0.0, 0.0, 3.0).centroid() - 1.0).abs() < 1e-12);
+    assert!(v.centroid("crisp").is_err());
+    let p = Scale { min: 1.0, max: 5.0 }.summarise(&[3.0, 4.0, 5.0]).expect("valid");
+    assert_eq!((p.mean, p.spread, p.raters), (4.0, 1.0, 3));
+    assert!((p.uncertainty() - 1.0 / 3f64.sqrt()).abs() < 1e-12);
+}
+
+fn smooth_set(n: usize) -> (DMatrix<f64>, DVector<f64>) {
+    let x = DMatrix::from_fn(n, 2, |i, j| ((i * (j + 3)) as f64 * 0.731).sin());
+    let y = DVector::from_iterator(n, (0..n).map(|i| (2.0 * x[(i, 0)]).tanh() + 0.5 * x[(i, 1)] * x[(i, 1)]));
+    (x, y)
+}
+
+#[test]
+fn both_optimisers_fit_a_smooth_function_better_than_a_line() {
+    let (x, y) = smooth_set(200);
+    let lin = Ridge { alpha: 0.0 }.fit(&x, &y).expect("fits").predict(&x).expect("predicts");
+    let lin_err = rmse(lin.as_slice(), y.as_slice()).expect("same length");
+    for method in [
+        Method::LevenbergMarquardt { max_iterations: 300 },
+        Method::Adam { learning_rate: 0.01, epochs: 1500, batch: 32 },
+    ] {
+        let t = Training { method, weight_decay: 1e-4, early_stopping: None, ..Training::default() };
+        let net = t.fit(&x, &y).expect("fits");
+        let err = rmse(net.predict(&x).expect("predicts").as_slice(), y.as_slice()).expect("same length");
+        assert!(err < 0.3 * lin_err, "{method:?}: {err} vs linear {lin_err}");
+        assert_eq!(t.fit(&x, &y).expect("fits"), net, "seeded: the same network twice");
+    }
+}
+
+#[test]
+fn the_ensemble_is_deterministic_and_gives_uncertainties() {
+    let (x, y) = smooth_set(120);
+    let e = Ensemble { training: Training::default(), members: 4 };
+    let a = e.fit(&x, &y).expect("fits");
+    assert_eq!(a, e.fit(&x, &y).expect("fits"));
+    let p = a.predict(&x).expect("predicts");
+    assert!(p.iter().all(|q| q.uncertainty >= q.spread && q.uncertainty > 0.0));
+    let imp = permutation_importance(|m| a.predict_values(m), &x, &y, 3, 1).expect("valid");
+    assert!(imp[0] > 0.0 && imp[1] > 0.0);
+}
+
+#[test]
+fn grouped_folds_keep_groups_whole() {
+    let groups: Vec<usize> = (0..50).map(|i| i / 5).collect();
+    let folds = group_kfold(&groups, 4, 9).expect("enough groups");
+    let mut seen = [0; 50];
+    for f in &folds {
+        for &i in f {
+            seen[i] += 1;
+            assert!(f.iter().all(|&j| groups[j] != groups[i] || f.contains(&j)));
+        }
+        let gs: std::collections::BTreeSet<usize> = f.iter().map(|&i| groups[i]).collect();
+        for g in gs {
+            assert_eq!(f.iter().filter(|&&i| groups[i] == g).count(), 5, "group {g} split");
+        }
+    }
+    assert!(seen.iter().all(|&s| s == 1));
+    assert_eq!(kfold(10, 3, 1).expect("valid").iter().map(Vec::len).sum::<usize>(), 10);
+}
+
+#[test]
+fn the_generated_set_is_deterministic_and_csv_round_trips() {
+    let a = data::generate(24, 1, 5).expect("generates");
+    assert_eq!(a, data::generate(24, 1, 5).expect("generates"));
+    assert_eq!(a.features.ncols(), data::FACTORS.len());
+    assert_eq!(a.target.len(), 5 * 25);
+    assert!(a.target.iter().all(|t| (1.0..=5.0).contains(t)));
+    let mut csv = String::from("group,qi,spread,");
+    csv += &a.names.join(",");
+    csv += "\n";
+    for i in 0..a.target.len() {
+        let f: Vec<String> = a.features.row(i).iter().map(|v| format!("{v:e}")).collect();
+        csv += &format!("{},{:e},{:e},{}\n", a.groups[i], a.target[i], a.spread[i], f.join(","));
+    }
+    let b = Dataset::from_csv(&csv).expect("parses");
+    assert_eq!(
+        (b.features.clone(), b.target.clone(), b.groups.clone()),
+        (a.features.clone(), a.target.clone(), a.groups.clone())
+    );
+}
+
+mod bad_input {
+    use super::*;
+
+    #[test]
+    fn images() {
+        let a = scene(16);
+        let b = scene(17);
+        assert!(matches!(uqi(&a, &b), Err(Error::SizeMismatch { .. })));
+        assert!(matches!(ssim(&a, &b), Err(Error::SizeMismatch { .. })));
+        assert!(mse(&a, &b).is_err() && psnr(&a, &b).is_err());
+        assert!(Gray::new(0, 5, vec![]).is_err(), "empty image");
+        assert!(Gray::new(2, 2, vec![1.0; 3]).is_err(), "wrong pixel count");
+        assert!(Gray::new(1, 1, vec![f64::NAN]).is_err(), "NaN pixel");
+        let tiny = Gray::new(5, 5, vec![10.0; 25]).expect("valid");
+        assert!(matches!(uqi(&tiny, &tiny), Err(Error::WindowTooLarge { .. })));
+        assert!(matches!(ssim(&tiny, &tiny), Err(Error::WindowTooLarge { .. })));
+        assert!(sharpness(&Gray::new(2, 2, vec![0.0; 4]).expect("valid")).is_err());
+        // Constant images: the index follows Wang & Bovik's convention, its factors are undefined.
+        let flat = Gray::new(8, 8, vec![100.0; 64]).expect("valid");
+        assert_eq!(uqi(&flat, &flat).expect("defined"), 1.0);
+        assert!(matches!(uqi_components(&flat, &flat, 8), Err(Error::Undefined(_))));
+        assert!(matches!(pearson(&[1.0, 1.0], &[1.0, 2.0]), Err(Error::Undefined(_))));
+        assert!(
+            distort::blur(&a, -1.0).is_err()
+                && distort::jpeg(&a, 0).is_err()
+                && distort::contrast(&a, f64::NAN).is_err()
+        );
+        assert!(ssim_with(&a, &a, &SsimOptions { data_range: 0.0, ..SsimOptions::default() }).is_err());
+    }
+
+    #[test]
+    fn ratings_folds_and_training_sets() {
+        let scale = Scale { min: 1.0, max: 5.0 };
+        assert!(matches!(scale.summarise(&[3.0, 6.0]), Err(Error::RatingOutOfScale { .. })));
+        assert!(scale.summarise(&[]).is_err() && scale.summarise(&[f64::NAN]).is_err());
+        assert!(matches!(kfold(3, 5, 0), Err(Error::TooFewSamples { samples: 3, folds: 5 })));
+        assert!(matches!(group_kfold(&[0, 0, 1, 1], 3, 0), Err(Error::TooFewSamples { samples: 2, folds: 3 })));
+        assert!(kfold(10, 1, 0).is_err());
+        let (x, mut y) = smooth_set(20);
+        let t = Training::default();
+        assert!(t.fit(&x, &DVector::zeros(5)).is_err(), "shapes");
+        y[3] = f64::INFINITY;
+        assert!(t.fit(&x, &y).is_err(), "non-finite target");
+        let (mut x2, y2) = smooth_set(20);
+        x2[(0, 1)] = f64::NAN;
+        assert!(t.fit(&x2, &y2).is_err() && Ridge { alpha: 1.0 }.fit(&x2, &y2).is_err(), "non-finite feature");
+        assert!(Training { hidden: vec![0], ..Training::default() }.fit(&x2, &y2).is_err());
+        assert!(Ensemble { training: t.clone(), members: 1 }.fit(&smooth_set(20).0, &smooth_set(20).1).is_err());
+        let net = t.fit(&smooth_set(20).0, &smooth_set(20).1).expect("fits");
+        assert!(net.predict(&DMatrix::zeros(2, 3)).is_err(), "wrong input count");
+        assert!(LinguisticVariable::new("v", &[("a", Membership::Triangular(2.0, 1.0, 3.0))]).is_err());
+        assert!(LinguisticVariable::three("v", ["a", "b", "c"], 1.0, 1.0).is_err());
+    }
+
+    #[test]
+    fn csv_files() {
+        assert!(matches!(Dataset::from_csv(""), Err(Error::Core(_))));
+        assert!(matches!(Dataset::from_csv("qi,a\n1,2\n"), Err(Error::Csv { line: 1, .. })));
+        assert!(matches!(Dataset::from_csv("group,qi,a\n1,2\n"), Err(Error::Csv { line: 2, .. })));
+        assert!(matches!(Dataset::from_csv("group,qi,a\n1,2,3\n1,x,3\n"), Err(Error::Csv { line: 3, .. })));
+        assert!(matches!(Dataset::from_csv("group,qi,a\n1,2,inf\n"), Err(Error::Csv { line: 2, .. })));
+        assert!(matches!(Dataset::from_csv("group,qi,a\n"), Err(Error::Core(_))));
+        assert!(Dataset::from_csv("group,qi\n1,2\n").is_err(), "no factors");
+    }
+}

@@ -1,0 +1,348 @@
+//! Claims `fdv.*`: the quantitative factors against their definitions and closed forms, the
+//! network against a linear baseline under grouped cross-validation, and the calibration of the
+//! quality index's uncertainty (Paper VIII).
+
+use anyhow::Result;
+use fdv_nn::nalgebra::DVector;
+use fdv_nn::{
+    Dataset, Ensemble, Gray, Pattern, Ridge, SsimOptions, Training, Window, cross_validate, data, group_kfold,
+    permutation_importance, procedural, psnr, rmse, ssim_with, uqi, uqi_with,
+};
+use plotters::prelude::*;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use serde_json::json;
+
+use super::{Check, Claim, Context};
+use crate::plot::{err, palette};
+
+const FOLDS: usize = 5;
+
+/// Runs every `fdv.*` claim and writes the FDV plots.
+pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let mut claims = metric_claims(ctx)?;
+    claims.extend(model_claims(ctx)?);
+    Ok(claims)
+}
+
+/// The per-window UQI straight from its definition (population moments), averaged over windows.
+fn uqi_direct(x: &Gray, y: &Gray, b: usize) -> f64 {
+    let (mut total, mut count) = (0.0, 0usize);
+    for oy in 0..=x.height() - b {
+        for ox in 0..=x.width() - b {
+            let px: Vec<f64> = (0..b * b).map(|k| x.at(ox + k % b, oy + k / b)).collect();
+            let py: Vec<f64> = (0..b * b).map(|k| y.at(ox + k % b, oy + k / b)).collect();
+            let n = (b * b) as f64;
+            let (mx, my) = (px.iter().sum::<f64>() / n, py.iter().sum::<f64>() / n);
+            let vx = px.iter().map(|v| (v - mx).powi(2)).sum::<f64>() / n;
+            let vy = py.iter().map(|v| (v - my).powi(2)).sum::<f64>() / n;
+            let cxy = px.iter().zip(&py).map(|(a, c)| (a - mx) * (c - my)).sum::<f64>() / n;
+            total += 4.0 * cxy * mx * my / ((vx + vy) * (mx * mx + my * my));
+            count += 1;
+        }
+    }
+    total / count as f64
+}
+
+/// SSIM of one uniform window from its definition.
+fn ssim_direct(x: &Gray, y: &Gray, sample: bool) -> f64 {
+    let n = x.pixels().len() as f64;
+    let norm = if sample { n - 1.0 } else { n };
+    let (mx, my) = (x.pixels().iter().sum::<f64>() / n, y.pixels().iter().sum::<f64>() / n);
+    let vx = x.pixels().iter().map(|v| (v - mx).powi(2)).sum::<f64>() / norm;
+    let vy = y.pixels().iter().map(|v| (v - my).powi(2)).sum::<f64>() / norm;
+    let cxy = x.pixels().iter().zip(y.pixels()).map(|(a, b)| (a - mx) * (b - my)).sum::<f64>() / norm;
+    let (c1, c2) = ((0.01f64 * 255.0).powi(2), (0.03f64 * 255.0).powi(2));
+    ((2.0 * mx * my + c1) * (2.0 * cxy + c2)) / ((mx * mx + my * my + c1) * (vx + vy + c2))
+}
+
+fn metric_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for("fdv.metrics"));
+    let images: Vec<Gray> = Pattern::ALL
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| procedural::render(p, 48, i as u64 + 1))
+        .collect::<Result<_, _>>()?;
+    let (mut identity, mut symmetry, mut direct, mut affine) = (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
+    let (mut direct_cases, mut affine_cases) = (0usize, 0usize);
+    for x in &images {
+        identity = identity.max((uqi(x, x)? - 1.0).abs());
+        let y = fdv_nn::Distortion::Noise(8.0).apply(x, &mut rng)?;
+        symmetry = symmetry.max((uqi(x, &y)? - uqi(&y, x)?).abs());
+        // Against the per-window definition (10 × 10 crops: nine 8 × 8 windows).
+        let crop = |g: &Gray| Gray::from_fn(10, 10, |i, j| g.at(i + 7, j + 5));
+        let (cx, cy) = (crop(x)?, crop(&y)?);
+        if fdv_nn::contrast(&cx) > 1.0 && fdv_nn::contrast(&cy) > 1.0 {
+            direct = direct.max((uqi_with(&cx, &cy, 8)? - uqi_direct(&cx, &cy, 8)).abs());
+            direct_cases += 1;
+        }
+        // y = a x + b on one window: Q = [2 x̄ ȳ / (x̄² + ȳ²)] · [2a / (1 + a²)].
+        let (a, b) = (rng.random_range(0.3..0.9), rng.random_range(5.0..40.0));
+        let window = Gray::from_fn(8, 8, |i, j| x.at(i + 20, j + 20))?;
+        if fdv_nn::contrast(&window) > 1.0 {
+            let lin = window.map(|v| a * v + b);
+            let (mx, my) = (fdv_nn::brightness(&window), fdv_nn::brightness(&lin));
+            let closed = 2.0 * mx * my / (mx * mx + my * my) * 2.0 * a / (1.0 + a * a);
+            affine = affine.max((uqi_with(&window, &lin, 8)? - closed).abs());
+            affine_cases += 1;
+        }
+    }
+    // SSIM and PSNR on hand-computed cases: one 7 × 7 uniform window; a constant offset.
+    let (mut ssim_err, mut psnr_err) = (0.0_f64, 0.0_f64);
+    for _ in 0..20 {
+        let x = Gray::from_fn(7, 7, |_, _| rng.random_range(0.0..255.0))?;
+        let y = Gray::new(
+            7,
+            7,
+            x.pixels().iter().map(|v| (v + rng.random_range(-30.0..30.0)).clamp(0.0, 255.0)).collect(),
+        )?;
+        for sample in [false, true] {
+            let opts = SsimOptions { window: Window::Uniform(7), sample_covariance: sample, ..SsimOptions::wang2004() };
+            ssim_err = ssim_err.max((ssim_with(&x, &y, &opts)? - ssim_direct(&x, &y, sample)).abs());
+        }
+        let delta: f64 = rng.random_range(1.0..20.0);
+        let x = Gray::from_fn(16, 16, |i, j| 100.0 + (i + j) as f64)?;
+        let shifted = x.map(|v| v + delta);
+        psnr_err = psnr_err.max((psnr(&x, &shifted)? - 10.0 * (255.0f64 * 255.0 / (delta * delta)).log10()).abs());
+    }
+    let same = images
+        .iter()
+        .map(|x| ssim_with(x, x, &SsimOptions::wang2004()).map(|s| (s - 1.0).abs()))
+        .collect::<Result<Vec<_>, _>>()?;
+    ssim_err = ssim_err.max(same.iter().copied().fold(0.0, f64::max));
+    let tol = Check::AtMost(1e-12);
+    // A comparison that ran on too few cases proves nothing.
+    let enough = |v: f64, cases: usize| if cases >= 3 { v } else { f64::NAN };
+    Ok(vec![
+        Claim::new(
+            "fdv.uqi.identity",
+            "closed form",
+            "UQI of an image with itself is 1 (max |Q − 1| over the procedural images)",
+            "Wang & Bovik 2002",
+            tol,
+            identity,
+        ),
+        Claim::new(
+            "fdv.uqi.symmetry",
+            "closed form",
+            "UQI is symmetric, Q(x, y) = Q(y, x) (max difference)",
+            "Wang & Bovik 2002",
+            tol,
+            symmetry,
+        ),
+        Claim::new(
+            "fdv.uqi.definition",
+            "closed form",
+            "UQI equals the per-window definition averaged over nine 8 × 8 windows (max difference)",
+            "direct moments per window",
+            Check::AtMost(1e-9),
+            enough(direct, direct_cases),
+        )
+        .with("cases", json!(direct_cases)),
+        Claim::new(
+            "fdv.uqi.affine",
+            "closed form",
+            "For y = a x + b in one window, Q = [2x̄ȳ/(x̄² + ȳ²)] · [2a/(1 + a²)] (max difference)",
+            "closed form (correlation 1)",
+            Check::AtMost(1e-9),
+            enough(affine, affine_cases),
+        )
+        .with("cases", json!(affine_cases)),
+        Claim::new(
+            "fdv.ssim.definition",
+            "closed form",
+            "SSIM equals its definition on one 7 × 7 window (population and sample moments), and SSIM(x, x) = 1 (max difference)",
+            "Wang et al. 2004",
+            Check::AtMost(1e-9),
+            ssim_err,
+        ),
+        Claim::new(
+            "fdv.psnr.definition",
+            "closed form",
+            "PSNR of a constant offset δ is 10 log10(255²/δ²) (max difference, dB)",
+            "definition",
+            tol,
+            psnr_err,
+        ),
+    ])
+}
+
+/// Out-of-fold predictions with uncertainties, from ensembles trained without each fold.
+fn held_out(set: &Dataset, folds: &[Vec<usize>], ensemble: &Ensemble) -> Result<(Vec<f64>, Vec<f64>)> {
+    let n = set.target.len();
+    let (mut value, mut u) = (vec![0.0; n], vec![0.0; n]);
+    for test in folds {
+        let train: Vec<usize> = (0..n).filter(|i| !test.contains(i)).collect();
+        let yt = DVector::from_iterator(train.len(), train.iter().map(|&i| set.target[i]));
+        let groups: Vec<usize> = train.iter().map(|&i| set.groups[i]).collect();
+        let model = ensemble.fit_grouped(&set.features.select_rows(&train), &yt, &groups)?;
+        for (k, p) in model.predict(&set.features.select_rows(test))?.into_iter().enumerate() {
+            value[test[k]] = p.value;
+            u[test[k]] = p.uncertainty;
+        }
+    }
+    Ok((value, u))
+}
+
+fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let set = data::generate(64, 3, ctx.seed_for("fdv.data"))?;
+    let folds = group_kfold(&set.groups, FOLDS, ctx.seed_for("fdv.folds"))?;
+    let training = Training { seed: ctx.seed_for("fdv.training"), ..Training::default() };
+    let ridge = Ridge { alpha: 1e-3 };
+    let lin = cross_validate(&set.features, &set.target, &folds, |x, y, t| ridge.fit(x, y)?.predict(t))?;
+    let nn = cross_validate(&set.features, &set.target, &folds, |x, y, t| training.fit(x, y)?.predict(t))?;
+    let ensemble = Ensemble { training: training.clone(), members: 10 };
+    let (value, u) = held_out(&set, &folds, &ensemble)?;
+    let inside = value.iter().zip(&u).zip(set.target.iter()).filter(|((v, u), t)| (*v - *t).abs() <= **u).count();
+    let coverage = inside as f64 / value.len() as f64;
+    let ens_rmse = rmse(&value, set.target.as_slice())?;
+    let panel_u: f64 = (set.spread.iter().zip(&set.raters).map(|(s, r)| s * s / *r as f64).sum::<f64>()
+        / set.spread.len() as f64)
+        .sqrt();
+    let mean_u = u.iter().sum::<f64>() / u.len() as f64;
+    // Which factors matter: permutation importance of a model trained on the first four folds,
+    // scored on the fifth.
+    let train: Vec<usize> = folds[..FOLDS - 1].iter().flatten().copied().collect();
+    let test = &folds[FOLDS - 1];
+    let yt = DVector::from_iterator(train.len(), train.iter().map(|&i| set.target[i]));
+    let model = training.fit(&set.features.select_rows(&train), &yt)?;
+    let yv = DVector::from_iterator(test.len(), test.iter().map(|&i| set.target[i]));
+    let importance = permutation_importance(
+        |x| model.predict(x),
+        &set.features.select_rows(test),
+        &yv,
+        5,
+        ctx.seed_for("fdv.importance"),
+    )?;
+    let importance: serde_json::Map<String, serde_json::Value> =
+        set.names.iter().zip(&importance).map(|(n, v)| (n.clone(), json!(v))).collect();
+    plot_predictions(ctx, &set, &value, &u)?;
+    plot_levels(ctx, &set, &value)?;
+    let summary = json!({
+        "items": set.target.len(), "groups": FOLDS, "factors": set.names,
+        "ridge": {"rmse": lin.rmse, "pearson": lin.pearson, "spearman": lin.spearman},
+        "network": {"rmse": nn.rmse, "pearson": nn.pearson, "spearman": nn.spearman},
+        "ensemble_rmse": ens_rmse,
+    });
+    Ok(vec![
+        Claim::new(
+            "fdv.nn.rmse",
+            "VIII",
+            "Grouped 5-fold CV (no image in both train and test): network RMSE / linear-regression RMSE",
+            "the network must beat the ridge baseline",
+            Check::AtMost(0.9),
+            nn.rmse / lin.rmse,
+        )
+        .with("scores", summary),
+        Claim::new(
+            "fdv.nn.pearson",
+            "VIII",
+            "Grouped CV: Pearson correlation with the panel mean, network − linear",
+            "the network must beat the ridge baseline",
+            Check::AtLeast(0.0),
+            nn.pearson - lin.pearson,
+        ),
+        Claim::new(
+            "fdv.nn.spearman",
+            "VIII",
+            "Grouped CV: Spearman correlation with the panel mean, network − linear",
+            "the network must beat the ridge baseline",
+            Check::AtLeast(0.0),
+            nn.spearman - lin.spearman,
+        ),
+        Claim::new(
+            "fdv.qi.calibration",
+            "VIII",
+            "Share of held-out panel means within ± the predicted standard uncertainty (bootstrap ensemble)",
+            "a standard uncertainty covers about 68.3 %; ± 0.1 is about two standard deviations of the share across seeds (375 items in 15 correlated groups)",
+            Check::Absolute { reference: 0.683, tolerance: 0.1 },
+            coverage,
+        )
+        .with("mean_uncertainty", json!(mean_u))
+        .with("ensemble_rmse", json!(ens_rmse))
+        .with("panel_uncertainty_of_mean", json!(panel_u))
+        .with("permutation_importance", json!(importance)),
+    ])
+}
+
+fn plot_predictions(ctx: &mut Context, set: &Dataset, value: &[f64], u: &[f64]) -> Result<()> {
+    let path = ctx.plot_path("fdv-predicted-vs-panel.svg");
+    let root = SVGBackend::new(&path, (640, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Held-out QI (± standard uncertainty) against the panel mean, by distortion", ("sans-serif", 14))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(45)
+        .build_cartesian_2d(0.8..5.2, 0.5..5.5)
+        .map_err(err)?;
+    chart.configure_mesh().x_desc("panel mean").y_desc("predicted QI").draw().map_err(err)?;
+    chart.draw_series([PathElement::new(vec![(1.0, 1.0), (5.0, 5.0)], BLACK.mix(0.5))]).map_err(err)?;
+    let kinds = kinds(set);
+    for (k, kind) in kinds.iter().enumerate() {
+        let c = palette(k);
+        let idx: Vec<usize> =
+            (0..value.len()).filter(|&i| set.info[i].as_ref().is_some_and(|f| &f.kind == kind)).collect();
+        chart
+            .draw_series(idx.iter().map(|&i| {
+                PathElement::new(vec![(set.target[i], value[i] - u[i]), (set.target[i], value[i] + u[i])], c.mix(0.35))
+            }))
+            .map_err(err)?;
+        chart
+            .draw_series(idx.iter().map(|&i| Circle::new((set.target[i], value[i]), 2, c.filled())))
+            .map_err(err)?
+            .label(kind.clone())
+            .legend(move |(x, y)| Circle::new((x + 6, y), 4, c.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+fn kinds(set: &Dataset) -> Vec<String> {
+    let mut k: Vec<String> = set.info.iter().flatten().map(|i| i.kind.clone()).collect();
+    k.dedup();
+    k.sort();
+    k.dedup();
+    k
+}
+
+fn plot_levels(ctx: &mut Context, set: &Dataset, value: &[f64]) -> Result<()> {
+    let path = ctx.plot_path("fdv-qi-vs-level.svg");
+    let root = SVGBackend::new(&path, (640, 480)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Mean QI per distortion grade: predicted (lines) and panel (crosses)", ("sans-serif", 14))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(45)
+        .build_cartesian_2d(-0.2..4.2, 1.0..5.0)
+        .map_err(err)?;
+    chart.configure_mesh().x_desc("distortion grade (0 mildest)").y_desc("QI").draw().map_err(err)?;
+    for (k, kind) in kinds(set).iter().enumerate() {
+        let c = palette(k);
+        let mean_at = |grade: usize, v: &dyn Fn(usize) -> f64| {
+            let idx: Vec<usize> = (0..value.len())
+                .filter(|&i| set.info[i].as_ref().is_some_and(|f| &f.kind == kind && f.grade == grade))
+                .collect();
+            idx.iter().map(|&i| v(i)).sum::<f64>() / idx.len().max(1) as f64
+        };
+        let pred: Vec<(f64, f64)> = (0..5).map(|g| (g as f64, mean_at(g, &|i| value[i]))).collect();
+        let panel: Vec<(f64, f64)> = (0..5).map(|g| (g as f64, mean_at(g, &|i| set.target[i]))).collect();
+        chart
+            .draw_series(LineSeries::new(pred, c.stroke_width(2)))
+            .map_err(err)?
+            .label(kind.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], c.stroke_width(2)));
+        chart.draw_series(panel.iter().map(|&p| Cross::new(p, 5, c.stroke_width(2)))).map_err(err)?;
+    }
+    chart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw().map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
