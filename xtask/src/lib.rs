@@ -5,6 +5,7 @@ pub mod circular_test;
 pub mod plan;
 pub mod plan_views;
 pub mod plot;
+pub mod quality;
 pub mod track;
 pub mod validate;
 

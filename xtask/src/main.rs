@@ -3,7 +3,8 @@
 //!
 //! `cargo xtask validate` reproduces every claim of the project end to end and writes a
 //! report with plots to `target/imss-report/`; `cargo xtask circular-test` runs the Paper VII
-//! sweep of the tracker; `cargo xtask track` runs the tracker on a scenario file.
+//! sweep of the tracker; `cargo xtask track` runs the tracker on a scenario file; `cargo xtask
+//! plan` plans camera pairs; `cargo xtask quality` runs the quality index on a user's data.
 
 use std::process::ExitCode;
 
@@ -25,8 +26,10 @@ enum Task {
     Track(xtask::track::Args),
     /// The Paper VII sweep: GM-PHD on the 3-D circular test signal over speed × angular velocity.
     CircularTest(xtask::circular_test::Args),
-    /// Export the covering instance of the default room, or solve an instance file.
+    /// Plan the default room, export its covering instance, or solve an instance file.
     Plan(xtask::plan::Args),
+    /// The quality index: cross-validate on a CSV, export the generated set, or print metrics.
+    Quality(xtask::quality::Args),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +39,7 @@ fn main() -> ExitCode {
         Task::Track(args) => xtask::track::run(&args).map(|()| true),
         Task::CircularTest(args) => xtask::circular_test::run(&args).map(|()| true),
         Task::Plan(args) => xtask::plan::run(&args).map(|()| true),
+        Task::Quality(args) => xtask::quality::run(&args).map(|()| true),
     };
     match outcome {
         Ok(true) => ExitCode::SUCCESS,

@@ -60,6 +60,8 @@ pub struct Dataset {
     pub groups: Vec<usize>,
     /// What each item is, when known.
     pub info: Vec<Option<ItemInfo>>,
+    /// A given cross-validation fold per item (the CSV's optional `fold` column).
+    pub fold: Option<Vec<usize>>,
 }
 
 /// The factor names of the generated set, in column order.
@@ -196,14 +198,15 @@ pub fn generate(size: usize, variants: usize, seed: u64) -> Result<Dataset> {
         raters: vec![12; n],
         groups: rows.iter().map(|r| r.3).collect(),
         info: rows.into_iter().map(|r| Some(r.4)).collect(),
+        fold: None,
     })
 }
 
 impl Dataset {
     /// Reads a CSV of factors and panel scores: a header row, then one row per item. Columns
     /// `group` (the item's source, an integer) and `qi` (the panel score) are required;
-    /// `spread` (the panel's standard deviation) and `raters` are optional; every other column
-    /// is a factor.
+    /// `spread` (the panel's standard deviation), `raters` and `fold` (a given cross-validation
+    /// split, 0-based) are optional; every other column is a factor.
     ///
     /// # Errors
     /// [`Error::Csv`] naming the line for a missing column, a ragged row or a value that is not
@@ -215,9 +218,9 @@ impl Dataset {
         let find = |name: &str| cols.iter().position(|c| *c == name);
         let group = find("group").ok_or(Error::Csv { line: 1, message: "no `group` column".into() })?;
         let qi = find("qi").ok_or(Error::Csv { line: 1, message: "no `qi` column".into() })?;
-        let (spread, raters) = (find("spread"), find("raters"));
-        let factor_cols: Vec<usize> =
-            (0..cols.len()).filter(|&c| ![Some(group), Some(qi), spread, raters].contains(&Some(c))).collect();
+        let (spread, raters, fold) = (find("spread"), find("raters"), find("fold"));
+        let reserved = [Some(group), Some(qi), spread, raters, fold];
+        let factor_cols: Vec<usize> = (0..cols.len()).filter(|&c| !reserved.contains(&Some(c))).collect();
         if factor_cols.is_empty() {
             return Err(Error::Csv { line: 1, message: "no factor columns".into() });
         }
@@ -234,12 +237,17 @@ impl Dataset {
                     message: format!("`{}` in column `{}` is not a finite number", cells[c], cols[c]),
                 })
             };
-            let g = cells[group]
-                .parse::<usize>()
-                .map_err(|_| Error::Csv { line, message: format!("group `{}` is not an integer", cells[group]) })?;
+            let int = |c: usize| {
+                cells[c].parse::<usize>().map_err(|_| Error::Csv {
+                    line,
+                    message: format!("`{}` in column `{}` is not a non-negative integer", cells[c], cols[c]),
+                })
+            };
+            let g = int(group)?;
+            let k = fold.map(int).transpose()?;
             let f: Vec<f64> = factor_cols.iter().map(|&c| num(c)).collect::<Result<_>>()?;
             let r = raters.map(&num).transpose()?.map_or(1, |v| v.max(1.0) as usize);
-            rows.push((f, num(qi)?, spread.map(&num).transpose()?.unwrap_or(0.0), r, g));
+            rows.push((f, num(qi)?, spread.map(&num).transpose()?.unwrap_or(0.0), r, g, k));
         }
         if rows.is_empty() {
             return Err(imss_core::Error::Empty { field: "csv rows" }.into());
@@ -253,6 +261,7 @@ impl Dataset {
             raters: rows.iter().map(|r| r.3).collect(),
             groups: rows.iter().map(|r| r.4).collect(),
             info: vec![None; n],
+            fold: fold.map(|_| rows.iter().map(|r| r.5.unwrap_or(0)).collect()),
         })
     }
 
@@ -266,6 +275,7 @@ impl Dataset {
             raters: idx.iter().map(|&i| self.raters[i]).collect(),
             groups: idx.iter().map(|&i| self.groups[i]).collect(),
             info: idx.iter().map(|&i| self.info[i].clone()).collect(),
+            fold: self.fold.as_ref().map(|f| idx.iter().map(|&i| f[i]).collect()),
         }
     }
 }

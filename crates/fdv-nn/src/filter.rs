@@ -1,65 +1,110 @@
 //! Separable filtering over the 'valid' region (every window fully inside the image), the
-//! building block of the windowed statistics of UQI and SSIM.
+//! building block of the windowed statistics of UQI and SSIM: the five moments
+//! `x, y, x², y², xy` of every window are filtered in one fused pass, rows in parallel, with
+//! running sums when the kernel is uniform, and reduced on the fly.
 
 use rayon::prelude::*;
 
-/// A `w × h` plane of values, row-major.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Plane {
-    pub(crate) w: usize,
-    pub(crate) h: usize,
-    pub(crate) v: Vec<f64>,
-}
-
 /// Rows per parallel task: enough work to outweigh the scheduling.
-const ROWS_PER_TASK: usize = 32;
+const ROWS_PER_TASK: usize = 16;
 
-/// Correlates `src` (`w × h`) with the separable kernel `k ⊗ k` over the valid region: the
-/// result is `(w − n + 1) × (h − n + 1)` with `n = k.len()`, entry `(x, y)` the weighted sum of
-/// the window whose top-left corner is `(x, y)`. The caller ensures `n ≤ w, h`.
-pub(crate) fn valid(src: &[f64], w: usize, h: usize, k: &[f64]) -> Plane {
+/// Reduces every valid window of `x` and `y` (both `w × h`, offset by `offset`) to `f` of its
+/// five moments `[Σx, Σy, Σx², Σy², Σxy]` weighted by the separable kernel `k ⊗ k`, and sums
+/// the results over the `(w − n + 1) × (h − n + 1)` windows (`n = k.len()`). `None` from `f`
+/// makes the whole reduction `None`. The caller ensures `n ≤ w, h`.
+///
+/// The horizontal pass stores the five filtered rows of every input row; the vertical pass
+/// filters bands of output rows in parallel and reduces them on the fly, so no moment image is
+/// stored.
+pub(crate) fn reduce_windows<const K: usize>(
+    x: &[f64],
+    y: &[f64],
+    (w, h): (usize, usize),
+    offset: f64,
+    k: &[f64],
+    f: impl Fn([f64; 5]) -> Option<[f64; K]> + Sync,
+) -> Option<[f64; K]> {
     let n = k.len();
     let (ow, oh) = (w + 1 - n, h + 1 - n);
     let uniform = k.iter().all(|&c| c == k[0]);
-    // Horizontal pass over every row.
-    let mut horizontal = vec![0.0; ow * h];
-    horizontal.par_chunks_mut(ow * ROWS_PER_TASK).enumerate().for_each(|(chunk, out)| {
-        for (r, row_out) in out.chunks_mut(ow).enumerate() {
-            let y = chunk * ROWS_PER_TASK + r;
-            let row = &src[y * w..(y + 1) * w];
-            if uniform {
-                // Running sum: O(1) per output pixel.
-                let mut s: f64 = row[..n].iter().sum();
-                row_out[0] = s * k[0];
-                for x in 1..ow {
-                    s += row[x + n - 1] - row[x - 1];
-                    row_out[x] = s * k[0];
-                }
-            } else {
-                row_out.fill(0.0);
-                for (i, &c) in k.iter().enumerate() {
-                    for (o, &p) in row_out.iter_mut().zip(&row[i..i + ow]) {
-                        *o += c * p;
+    // Horizontal pass: per input row, the five filtered quantities side by side.
+    let mut horizontal = vec![0.0; 5 * ow * h];
+    horizontal.par_chunks_mut(5 * ow * ROWS_PER_TASK).enumerate().for_each(|(chunk, out)| {
+        let mut q = vec![0.0; 5 * w];
+        for (r, row_out) in out.chunks_mut(5 * ow).enumerate() {
+            let yy = chunk * ROWS_PER_TASK + r;
+            let (xr, yr) = (&x[yy * w..(yy + 1) * w], &y[yy * w..(yy + 1) * w]);
+            for i in 0..w {
+                let (a, b) = (xr[i] - offset, yr[i] - offset);
+                q[i] = a;
+                q[w + i] = b;
+                q[2 * w + i] = a * a;
+                q[3 * w + i] = b * b;
+                q[4 * w + i] = a * b;
+            }
+            for m in 0..5 {
+                let src = &q[m * w..(m + 1) * w];
+                let dst = &mut row_out[m * ow..(m + 1) * ow];
+                if uniform {
+                    let mut s: f64 = src[..n].iter().sum();
+                    dst[0] = s * k[0];
+                    for i in 1..ow {
+                        s += src[i + n - 1] - src[i - 1];
+                        dst[i] = s * k[0];
+                    }
+                } else {
+                    dst.fill(0.0);
+                    for (t, &c) in k.iter().enumerate() {
+                        for (o, &p) in dst.iter_mut().zip(&src[t..t + ow]) {
+                            *o += c * p;
+                        }
                     }
                 }
             }
         }
     });
-    // Vertical pass: whole rows at a time, which vectorises.
-    let mut out = vec![0.0; ow * oh];
-    out.par_chunks_mut(ow * ROWS_PER_TASK).enumerate().for_each(|(chunk, block)| {
-        for (r, row_out) in block.chunks_mut(ow).enumerate() {
-            let y = chunk * ROWS_PER_TASK + r;
-            row_out.fill(0.0);
-            for (i, &c) in k.iter().enumerate() {
-                let src_row = &horizontal[(y + i) * ow..(y + i + 1) * ow];
-                for (o, &p) in row_out.iter_mut().zip(src_row) {
-                    *o += c * p;
+    let src = |yy: usize| &horizontal[yy * 5 * ow..(yy + 1) * 5 * ow];
+    let bands = oh.div_ceil(ROWS_PER_TASK);
+    // Vertical pass per band of output rows, reduced on the fly.
+    let partial: Option<Vec<[f64; K]>> = (0..bands)
+        .into_par_iter()
+        .map(|band| {
+            let first = band * ROWS_PER_TASK;
+            let rows = ROWS_PER_TASK.min(oh - first);
+            let mut s = vec![0.0; 5 * ow];
+            let mut acc = [0.0; K];
+            for r in 0..rows {
+                if uniform {
+                    if r == 0 {
+                        for t in 0..n {
+                            s.iter_mut().zip(src(first + t)).for_each(|(a, &b)| *a += b);
+                        }
+                    } else {
+                        let (add, sub) = (src(first + r + n - 1), src(first + r - 1));
+                        s.iter_mut().zip(add).zip(sub).for_each(|((a, &p), &m)| *a += p - m);
+                    }
+                } else {
+                    s.fill(0.0);
+                    for (t, &c) in k.iter().enumerate() {
+                        s.iter_mut().zip(src(first + r + t)).for_each(|(a, &b)| *a += c * b);
+                    }
+                }
+                let scale = if uniform { k[0] } else { 1.0 };
+                for i in 0..ow {
+                    let m = [s[i], s[ow + i], s[2 * ow + i], s[3 * ow + i], s[4 * ow + i]].map(|v| v * scale);
+                    let v = f(m)?;
+                    acc.iter_mut().zip(v).for_each(|(a, b)| *a += b);
                 }
             }
-        }
-    });
-    Plane { w: ow, h: oh, v: out }
+            Some(acc)
+        })
+        .collect();
+    // Bands are summed in order, so the result does not depend on the thread count.
+    let mut total = [0.0; K];
+    for p in partial? {
+        total.iter_mut().zip(p).for_each(|(a, b)| *a += b);
+    }
+    Some(total)
 }
 
 /// The normalised Gaussian kernel of `n` taps and standard deviation `sigma`.
@@ -75,24 +120,47 @@ mod tests {
     use super::*;
 
     #[test]
-    fn valid_filtering_matches_direct_window_sums() {
-        let (w, h) = (9, 7);
-        let src: Vec<f64> = (0..w * h).map(|i| ((i * 37) % 11) as f64).collect();
-        for k in [vec![1.0; 3], vec![0.25, 0.5, 0.25], gaussian(5, 1.0)] {
-            let p = valid(&src, w, h, &k);
+    fn window_reductions_match_direct_window_sums() {
+        let (w, h) = (41, 37);
+        let x: Vec<f64> = (0..w * h).map(|i| ((i * 37) % 11) as f64).collect();
+        let y: Vec<f64> = (0..w * h).map(|i| ((i * 13) % 7) as f64 - 2.0).collect();
+        for k in [vec![1.0; 3], vec![0.25, 0.5, 0.25], gaussian(5, 1.0), vec![0.125; 8]] {
             let n = k.len();
-            assert_eq!((p.w, p.h), (w - n + 1, h - n + 1));
-            for y in 0..p.h {
-                for x in 0..p.w {
-                    let mut direct = 0.0;
-                    for j in 0..n {
-                        for i in 0..n {
-                            direct += k[i] * k[j] * src[(y + j) * w + x + i];
+            let quantity = |m: usize, i: usize| {
+                let (a, b) = (x[i] - 1.5, y[i] - 1.5);
+                [a, b, a * a, b * b, a * b][m]
+            };
+            // Sum over windows of each moment, and of its square (a nonlinear reduction).
+            let got = reduce_windows(&x, &y, (w, h), 1.5, &k, |m| {
+                Some([m[0], m[1], m[2], m[3], m[4], m[0] * m[0] + m[4] * m[4]])
+            })
+            .expect("defined");
+            let mut want = [0.0; 6];
+            for r in 0..h - n + 1 {
+                for c in 0..w - n + 1 {
+                    let mut mo = [0.0; 5];
+                    for (q, slot) in mo.iter_mut().enumerate() {
+                        for j in 0..n {
+                            for i in 0..n {
+                                *slot += k[i] * k[j] * quantity(q, (r + j) * w + c + i);
+                            }
                         }
                     }
-                    assert!((p.v[y * p.w + x] - direct).abs() < 1e-12);
+                    for q in 0..5 {
+                        want[q] += mo[q];
+                    }
+                    want[5] += mo[0] * mo[0] + mo[4] * mo[4];
                 }
             }
+            for q in 0..6 {
+                assert!(
+                    (got[q] - want[q]).abs() < 1e-9 * want[q].abs().max(1.0),
+                    "reduction {q}: {} vs {}",
+                    got[q],
+                    want[q]
+                );
+            }
+            assert!(reduce_windows(&x, &y, (w, h), 0.0, &k, |_| None::<[f64; 1]>).is_none());
         }
     }
 }

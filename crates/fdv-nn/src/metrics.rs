@@ -31,7 +31,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::filter::{Plane, gaussian, valid};
+use crate::filter::{self, gaussian};
 use crate::gray::Gray;
 
 /// The UQI window side of Wang & Bovik (2002).
@@ -67,27 +67,17 @@ fn check_window(img: &Gray, window: usize) -> Result<()> {
     Ok(())
 }
 
-/// The windowed first and second moments of `x` and `y` (offset by [`OFFSET`]) under kernel `k`.
-struct Moments {
-    mx: Plane,
-    my: Plane,
-    mxx: Plane,
-    myy: Plane,
-    mxy: Plane,
-}
-
-fn moments(x: &Gray, y: &Gray, k: &[f64]) -> Moments {
-    let (w, h) = (x.width(), x.height());
-    let xs: Vec<f64> = x.pixels().iter().map(|p| p - OFFSET).collect();
-    let ys: Vec<f64> = y.pixels().iter().map(|p| p - OFFSET).collect();
-    let prod = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).collect::<Vec<f64>>();
-    Moments {
-        mxx: valid(&prod(&xs, &xs), w, h, k),
-        myy: valid(&prod(&ys, &ys), w, h, k),
-        mxy: valid(&prod(&xs, &ys), w, h, k),
-        mx: valid(&xs, w, h, k),
-        my: valid(&ys, w, h, k),
-    }
+/// Sums `f` of the windowed moments `[Σx, Σy, Σx², Σy², Σxy]` (offset by [`OFFSET`], weighted by
+/// `k ⊗ k`) over every valid window, and returns the sums and the window count.
+fn over_windows<const K: usize>(
+    x: &Gray,
+    y: &Gray,
+    k: &[f64],
+    f: impl Fn([f64; 5]) -> Option<[f64; K]> + Sync,
+) -> (Option<[f64; K]>, f64) {
+    let n = k.len();
+    let count = ((x.width() + 1 - n) * (x.height() + 1 - n)) as f64;
+    (filter::reduce_windows(x.pixels(), y.pixels(), (x.width(), x.height()), OFFSET, k, f), count)
 }
 
 /// The UQI with the 8 × 8 window of the paper.
@@ -106,24 +96,21 @@ pub fn uqi_with(x: &Gray, y: &Gray, window: usize) -> Result<f64> {
     x.same_size(y)?;
     check_window(x, window)?;
     let n = (window * window) as f64;
-    let m = moments(x, y, &vec![1.0; window]);
-    let mut total = 0.0;
-    for i in 0..m.mx.v.len() {
-        let (sx, sy) = (m.mx.v[i], m.my.v[i]);
+    let (total, count) = over_windows(x, y, &vec![1.0; window], |[sx, sy, sxx, syy, sxy]| {
         // Sums of the un-offset values.
         let (tx, ty) = (sx + n * OFFSET, sy + n * OFFSET);
-        let cov = n * m.mxy.v[i] - sx * sy;
-        let var = n * (m.mxx.v[i] + m.myy.v[i]) - sx * sx - sy * sy;
+        let cov = n * sxy - sx * sy;
+        let var = n * (sxx + syy) - sx * sx - sy * sy;
         let lum = tx * tx + ty * ty;
-        total += if var * lum != 0.0 {
+        Some([if var * lum != 0.0 {
             4.0 * cov * tx * ty / (var * lum)
         } else if var == 0.0 && lum != 0.0 {
             2.0 * tx * ty / lum
         } else {
             1.0
-        };
-    }
-    Ok(total / m.mx.v.len() as f64)
+        }])
+    });
+    Ok(total.map_or(f64::NAN, |t| t[0]) / count)
 }
 
 /// The three factors of the UQI, each averaged over the windows, and `q`, the mean of their
@@ -149,26 +136,22 @@ pub fn uqi_components(x: &Gray, y: &Gray, window: usize) -> Result<UqiComponents
     x.same_size(y)?;
     check_window(x, window)?;
     let n = (window * window) as f64;
-    let m = moments(x, y, &vec![1.0; window]);
-    let (mut c, mut l, mut s, mut q) = (0.0, 0.0, 0.0, 0.0);
-    for i in 0..m.mx.v.len() {
-        let (sx, sy) = (m.mx.v[i], m.my.v[i]);
-        let (mx, my) = (sx / n + OFFSET, sy / n + OFFSET);
-        let vx = (m.mxx.v[i] / n - (sx / n).powi(2)).max(0.0);
-        let vy = (m.myy.v[i] / n - (sy / n).powi(2)).max(0.0);
-        let cxy = m.mxy.v[i] / n - sx * sy / (n * n);
+    let (sums, count) = over_windows(x, y, &vec![1.0 / n.sqrt(); window], |[ox, oy, oxx, oyy, oxy]| {
+        // The kernel 1/√n per axis makes these means.
+        let (mx, my) = (ox + OFFSET, oy + OFFSET);
+        let vx = (oxx - ox * ox).max(0.0);
+        let vy = (oyy - oy * oy).max(0.0);
+        let cxy = oxy - ox * oy;
         if vx == 0.0 || vy == 0.0 || mx * mx + my * my == 0.0 {
-            return Err(Error::Undefined(format!("window {i} is constant: its correlation is undefined")));
+            return None;
         }
-        let (ci, li, si) =
+        let (c, l, s) =
             (cxy / (vx * vy).sqrt(), 2.0 * mx * my / (mx * mx + my * my), 2.0 * (vx * vy).sqrt() / (vx + vy));
-        c += ci;
-        l += li;
-        s += si;
-        q += ci * li * si;
-    }
-    let k = m.mx.v.len() as f64;
-    Ok(UqiComponents { correlation: c / k, luminance: l / k, contrast: s / k, q: q / k })
+        Some([c, l, s, c * l * s])
+    });
+    let [c, l, s, q] =
+        sums.ok_or_else(|| Error::Undefined("a window is constant: its correlation is undefined".into()))?;
+    Ok(UqiComponents { correlation: c / count, luminance: l / count, contrast: s / count, q: q / count })
 }
 
 /// The SSIM window.
@@ -251,7 +234,6 @@ pub fn ssim_with(x: &Gray, y: &Gray, opts: &SsimOptions) -> Result<f64> {
         Window::Uniform(size) => (vec![1.0 / size.max(1) as f64; size], size),
     };
     check_window(x, n)?;
-    let m = moments(x, y, &k);
     let np = (n * n) as f64;
     let norm = if opts.sample_covariance && matches!(opts.window, Window::Uniform(_)) && np > 1.0 {
         np / (np - 1.0)
@@ -259,17 +241,14 @@ pub fn ssim_with(x: &Gray, y: &Gray, opts: &SsimOptions) -> Result<f64> {
         1.0
     };
     let (c1, c2) = ((opts.k1 * opts.data_range).powi(2), (opts.k2 * opts.data_range).powi(2));
-    let total: f64 = (0..m.mx.v.len())
-        .map(|i| {
-            let (ox, oy) = (m.mx.v[i], m.my.v[i]);
-            let (mx, my) = (ox + OFFSET, oy + OFFSET);
-            let vx = norm * (m.mxx.v[i] - ox * ox);
-            let vy = norm * (m.myy.v[i] - oy * oy);
-            let cxy = norm * (m.mxy.v[i] - ox * oy);
-            ((2.0 * mx * my + c1) * (2.0 * cxy + c2)) / ((mx * mx + my * my + c1) * (vx + vy + c2))
-        })
-        .sum();
-    Ok(total / m.mx.v.len() as f64)
+    let (total, count) = over_windows(x, y, &k, |[ox, oy, oxx, oyy, oxy]| {
+        let (mx, my) = (ox + OFFSET, oy + OFFSET);
+        let vx = norm * (oxx - ox * ox);
+        let vy = norm * (oyy - oy * oy);
+        let cxy = norm * (oxy - ox * oy);
+        Some([((2.0 * mx * my + c1) * (2.0 * cxy + c2)) / ((mx * mx + my * my + c1) * (vx + vy + c2))])
+    });
+    Ok(total.map_or(f64::NAN, |t| t[0]) / count)
 }
 
 fn interior(img: &Gray, what: &str) -> Result<()> {

@@ -98,15 +98,18 @@ pub struct Training {
 }
 
 impl Default for Training {
-    /// One hidden layer of 8 tanh units trained by Levenberg–Marquardt (at most 200 steps),
-    /// weight decay 0.01, early stopping on 15 % with patience 4 every 5 steps, seed 0.
+    /// One hidden layer of 8 tanh units trained by Levenberg–Marquardt for at most 50 steps
+    /// with weight decay 0.3 (on standardised data) and no early stopping, seed 0: on the
+    /// generated set this is the best grouped-CV RMSE among the settings tried (decay 0.01–1,
+    /// 6–10 units, 30–200 steps, early stopping on 15 %), and holding out data for early
+    /// stopping cost more accuracy than it saved.
     fn default() -> Self {
         Self {
             hidden: vec![8],
             activation: Activation::Tanh,
-            method: Method::LevenbergMarquardt { max_iterations: 200 },
-            weight_decay: 1e-2,
-            early_stopping: Some(EarlyStopping { validation: 0.15, patience: 4, every: 5 }),
+            method: Method::LevenbergMarquardt { max_iterations: 50 },
+            weight_decay: 0.3,
+            early_stopping: None,
             seed: 0,
         }
     }

@@ -240,5 +240,11 @@ mod bad_input {
         assert!(matches!(Dataset::from_csv("group,qi,a\n1,2,inf\n"), Err(Error::Csv { line: 2, .. })));
         assert!(matches!(Dataset::from_csv("group,qi,a\n"), Err(Error::Core(_))));
         assert!(Dataset::from_csv("group,qi\n1,2\n").is_err(), "no factors");
+        assert!(
+            matches!(Dataset::from_csv("group,qi,fold,a\n1,2,-1,3\n"), Err(Error::Csv { line: 2, .. })),
+            "negative fold"
+        );
+        let given = Dataset::from_csv("group,qi,fold,a\n1,2,1,3\n2,3,0,4\n").expect("valid");
+        assert_eq!((given.fold, given.names), (Some(vec![1, 0]), vec!["a".to_owned()]));
     }
 }
