@@ -120,6 +120,14 @@ fn fdv_claims_pass_in_quick_mode() {
 }
 
 #[test]
+fn system_claims_pass() {
+    let dir = scratch("system");
+    let report = xtask::validate::compute(6, true, Some("system"), &dir).expect("claims run");
+    assert!(report.all_pass(), "{}", report.table());
+    assert!(report.plots.iter().any(|p| p == "system-ospa.svg"));
+}
+
+#[test]
 fn the_default_room_instance_round_trips_and_solves() {
     let (planner, positions) = coverage_ilp::presets::default_room().expect("valid");
     let built = planner.build(planner.targets(&positions).expect("inside"), 1).expect("builds");

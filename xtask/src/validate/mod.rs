@@ -12,6 +12,7 @@ mod gmphd;
 mod report;
 mod rfid;
 mod stereo;
+mod system;
 
 use std::path::{Path, PathBuf};
 
@@ -88,6 +89,7 @@ pub const GROUPS: &[Group] = &[
     Group { prefix: "rfid", title: "RFID localisation and tracking (Paper IV)", run: rfid::run },
     Group { prefix: "coverage", title: "camera planning (Papers V, VI)", run: coverage::run },
     Group { prefix: "fdv", title: "quality index (Paper VIII)", run: fdv::run },
+    Group { prefix: "system", title: "the whole system in a care-home room", run: system::run },
 ];
 
 /// Computes the claims selected by `only` into `dir` (plots) and returns the report.

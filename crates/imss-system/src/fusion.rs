@@ -1,0 +1,251 @@
+//! One GM-PHD filter over the floor plane, fed by every sensor: per frame it predicts, updates
+//! with the RFID fixes when a scan arrives (each fix with its solver's covariance), then with
+//! each stereo pair in turn (each a sensor with its own detection probability — zero where that
+//! pair cannot see — and clutter), proposes births from unexplained measurements, and reduces
+//! (the iterated-corrector multi-sensor PHD).
+//!
+//! State `$[x, \dot x, y, \dot y]$`, constant-velocity motion with white acceleration
+//! `$\sigma_a$`; every measurement is a floor position `$z = (x, y)$`.
+//!
+//! A pair's detection probability at an estimate is its `$p_D$` times the share of a
+//! 0.6 m square about the estimate that the pair sees: a person has extent and the estimate
+//! has uncertainty, and a sharp visibility edge would drop a track the moment its person steps
+//! behind a screen, before the next RFID scan can hold it.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::Arc;
+
+use gmphd::{Clutter, ConstantVelocity, Estimate, GmPhd, GmPhdParams, MeasurementBirth, ProcessNoise, Sensor};
+use imss_core::nalgebra::{Matrix2, Matrix2x4, Matrix4, Point3, SMatrix, SVector, Vector2, Vector4};
+use imss_core::{Gaussian, LinearMeasurement, SensorId};
+use serde::{Deserialize, Serialize};
+
+use crate::error::Result;
+use crate::scenario::Scenario;
+use crate::vision::{Measurement, View};
+
+type Filter = GmPhd<4, ConstantVelocity<4>>;
+
+/// Half-width of the square about an estimate over which a pair's visibility is averaged (m).
+const MARGIN: f64 = 0.3;
+
+/// The 3 × 3 sample offsets of that square, in units of [`MARGIN`].
+const MARGIN_GRID: [(f64, f64); 9] =
+    [(-1.0, -1.0), (0.0, -1.0), (1.0, -1.0), (-1.0, 0.0), (0.0, 0.0), (1.0, 0.0), (-1.0, 1.0), (0.0, 1.0), (1.0, 1.0)];
+type FloorSensor = Sensor<4, 2, LinearMeasurement<4, 2>>;
+
+/// Which sensors feed the filter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+pub enum Mode {
+    /// Stereo pairs only.
+    Vision,
+    /// RFID fixes only.
+    Rfid,
+    /// Both.
+    Fused,
+}
+
+impl Mode {
+    /// Every mode.
+    pub const ALL: [Mode; 3] = [Mode::Vision, Mode::Rfid, Mode::Fused];
+
+    /// A short name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Vision => "vision",
+            Self::Rfid => "rfid",
+            Self::Fused => "fused",
+        }
+    }
+}
+
+/// Identities at or above this are tags: `TAG_IDENTITY + tag`.
+pub const TAG_IDENTITY: u64 = 1 << 32;
+
+/// Votes a track needs before it is reported under its tag.
+const VOTES: usize = 3;
+
+/// How long a named track keeps its tag after it was last reported (s).
+const HOLD: f64 = 1.5;
+
+/// A reported track: the tracker's label, or the tag the RFID fixes near it name.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Track {
+    /// The identity: [`TAG_IDENTITY`]` + tag` once RFID names the person, else the GM-PHD
+    /// label.
+    pub id: u64,
+    /// The GM-PHD label.
+    pub label: u64,
+    /// Floor position (m).
+    pub x: f64,
+    /// Floor position (m).
+    pub y: f64,
+}
+
+/// The fusion tracker.
+pub struct Tracker {
+    filter: Filter,
+    vision: Vec<FloorSensor>,
+    rfid: FloorSensor,
+    birth: MeasurementBirth<4, 2>,
+    mode: Mode,
+    /// Births proposed by the last RFID scan, held for the next one.
+    held: Vec<(f64, Gaussian<4>)>,
+    /// Per GM-PHD label, how often each tag's fix was the nearest to it.
+    votes: BTreeMap<u64, BTreeMap<u32, usize>>,
+    /// The tag each named label carries.
+    named: BTreeMap<u64, u32>,
+    /// When each label was last reported.
+    last_seen: BTreeMap<u64, f64>,
+}
+
+impl Tracker {
+    /// A tracker for `scenario` with the given pair views.
+    ///
+    /// # Errors
+    /// Invalid tracker settings.
+    pub fn new(scenario: &Scenario, views: &[View], mode: Mode) -> Result<Self> {
+        let t = &scenario.tracker;
+        let motion = ConstantVelocity::<4>::new(ProcessNoise::DiscreteAcceleration(t.sigma_a))?;
+        let cfg = GmPhdParams::default()
+            .survival(t.survival)
+            .measurement_driven_birth(true)
+            .gate(Some(13.8))
+            .label_memory((5.0 * scenario.frame_rate) as usize)
+            .confirm(3)
+            .check()?;
+        let filter = GmPhd::new(cfg, motion, Vec::new())?;
+        let h = Matrix2x4::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+        let (lo, hi) = scenario.floor();
+        // Every measurement brings its own covariance; the model's is a placeholder.
+        let model = || LinearMeasurement::new(h, Matrix2::identity());
+        let height = scenario.cameras.feature_height;
+        let mut vision = Vec::with_capacity(views.len());
+        for (i, v) in views.iter().enumerate() {
+            let clutter = Clutter::uniform(scenario.cameras.clutter_per_frame, lo, hi)?;
+            let view = Arc::new(v.clone());
+            let p_d = scenario.cameras.detection_probability;
+            let sensor =
+                Sensor::new(SensorId(i as u32), model()?, p_d, clutter)?.with_detection(move |x: &SVector<f64, 4>| {
+                    let seen = MARGIN_GRID
+                        .iter()
+                        .filter(|(dx, dy)| view.sees(&Point3::new(x[0] + dx * MARGIN, x[2] + dy * MARGIN, height)))
+                        .count();
+                    p_d * seen as f64 / MARGIN_GRID.len() as f64
+                });
+            vision.push(sensor);
+        }
+        let clutter = Clutter::uniform(t.rfid_clutter, lo, hi)?;
+        let rfid = Sensor::new(SensorId(1000), model()?, t.rfid_detection_probability, clutter)?;
+        let birth = MeasurementBirth::new(t.birth_weight, 0.5, |z: &Vector2<f64>| {
+            Gaussian::new(Vector4::new(z.x, 0.0, z.y, 0.0), Matrix4::from_diagonal(&Vector4::new(0.1, 0.5, 0.1, 0.5)))
+                .unwrap_or_else(|_| Gaussian::new_unchecked(Vector4::new(z.x, 0.0, z.y, 0.0), Matrix4::identity()))
+        })?;
+        Ok(Self {
+            filter,
+            vision,
+            rfid,
+            birth,
+            mode,
+            held: Vec::new(),
+            votes: BTreeMap::new(),
+            named: BTreeMap::new(),
+            last_seen: BTreeMap::new(),
+        })
+    }
+
+    /// Each tagged fix votes for the estimate it is nearest to (Mahalanobis, gated at χ² 9).
+    fn vote(&mut self, est: &[Estimate<4>], fixes: &[Measurement]) {
+        for f in fixes {
+            let Some(tag) = f.tag else { continue };
+            let nearest = est
+                .iter()
+                .filter_map(|e| {
+                    let d = f.z - Vector2::new(e.mean[0], e.mean[2]);
+                    let s = Matrix2::new(e.cov[(0, 0)], e.cov[(0, 2)], e.cov[(2, 0)], e.cov[(2, 2)]) + f.r;
+                    let d2 = d.dot(&(s.try_inverse()? * d));
+                    (d2 < 9.0).then_some((e.label.0, d2))
+                })
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((label, _)) = nearest {
+                *self.votes.entry(label).or_default().entry(tag).or_insert(0) += 1;
+            }
+        }
+    }
+
+    /// The reported tracks. A label is named after a tag once at least [`VOTES`] fixes, and
+    /// more than half of its votes, name it, unless a track reported within the last [`HOLD`]
+    /// seconds holds that tag; a name, once given, stays with its label (a new label can take a
+    /// tag over only from a track that has been gone that long).
+    fn identify(&mut self, time: f64, est: &[Estimate<4>]) -> Vec<Track> {
+        let current: BTreeSet<u64> = est.iter().map(|e| e.label.0).collect();
+        for &l in &current {
+            self.last_seen.insert(l, time);
+        }
+        // A holder keeps its tag while it was reported within the hold time.
+        let alive = |l: &u64| self.last_seen.get(l).is_some_and(|t| time - t <= HOLD);
+        let mut held: BTreeMap<u32, u64> = self.named.iter().filter(|(l, _)| alive(l)).map(|(l, t)| (*t, *l)).collect();
+        for &label in &current {
+            if self.named.contains_key(&label) {
+                continue;
+            }
+            let Some(v) = self.votes.get(&label) else { continue };
+            let total: usize = v.values().sum();
+            let Some((&tag, &n)) = v.iter().max_by_key(|(t, n)| (**n, std::cmp::Reverse(**t))) else { continue };
+            if n >= VOTES && 2 * n > total && !held.contains_key(&tag) {
+                self.named.retain(|_, t| *t != tag);
+                self.named.insert(label, tag);
+                held.insert(tag, label);
+            }
+        }
+        est.iter()
+            .map(|e| {
+                let id = self.named.get(&e.label.0).map_or(e.label.0, |t| TAG_IDENTITY + u64::from(*t));
+                Track { id, label: e.label.0, x: e.mean[0], y: e.mean[2] }
+            })
+            .collect()
+    }
+
+    /// Updates with one sensor's measurements; returns the births they propose.
+    fn update(&mut self, sensor: usize, ms: &[Measurement]) -> Result<Vec<(f64, Gaussian<4>)>> {
+        let zs: Vec<Vector2<f64>> = ms.iter().map(|m| m.z).collect();
+        let rs: Vec<SMatrix<f64, 2, 2>> = ms.iter().map(|m| m.r).collect();
+        let s = if sensor == usize::MAX { &self.rfid } else { &self.vision[sensor] };
+        let report = self.filter.update_with_noise(s, &zs, &rs)?;
+        Ok(self.birth.propose(&report, &zs))
+    }
+
+    /// One frame at `time`: the pairs' detections (one list per pair) and, when a scan
+    /// arrived, the RFID fixes; returns the confirmed tracks, each under its tag once the fixes
+    /// nearest to it have named the same tag three times (RFID identifies people; a track
+    /// reborn after an occlusion is recognised by its tag).
+    ///
+    /// # Errors
+    /// A time before the last frame; invalid covariances.
+    pub fn step(&mut self, time: f64, vision: &[Vec<Measurement>], rfid: Option<&[Measurement]>) -> Result<Vec<Track>> {
+        // A birth term lives only until the next update: the births of an RFID scan are held
+        // for the next scan and that scan updates first, so that a person only RFID sees (out of
+        // every camera's view) can be born; the cameras' births meet the next frame's pairs.
+        let scan = self.mode != Mode::Vision && rfid.is_some();
+        if scan {
+            let held = std::mem::take(&mut self.held);
+            self.filter.add_births(held)?;
+        }
+        self.filter.predict_to(time)?;
+        if let (true, Some(fixes)) = (scan, rfid) {
+            self.held = self.update(usize::MAX, fixes)?;
+        }
+        if self.mode != Mode::Rfid {
+            for (i, ms) in vision.iter().enumerate() {
+                let births = self.update(i, ms)?;
+                self.filter.add_births(births)?;
+            }
+        }
+        self.filter.reduce();
+        let est: Vec<Estimate<4>> = self.filter.extract().into_iter().filter(|e| e.confirmed).collect();
+        if let (true, Some(fixes)) = (scan, rfid) {
+            self.vote(&est, fixes);
+        }
+        Ok(self.identify(time, &est))
+    }
+}

@@ -1,0 +1,58 @@
+//! The whole intelligent multi-sensor system (J. Chen 2011, Figures 1.1–1.3) in one loop:
+//! stereo pairs planned on a rail around the upper walls, RFID readers on the walls, people
+//! walking among furniture, and one tracker fusing what the sensors report.
+//!
+//! ```text
+//! Scenario ──► plan (coverage-ilp) ──► pairs ──► detections (stereo-geom, dither-depth) ─┐
+//!          └─► readers ──► RSS ──► fixes (rfid-lm) ─────────────────────────────────────┤
+//!                                                       GM-PHD fusion (gmphd) ◄──────────┘
+//!                                                       └─► OSPA, GOSPA, labels per person
+//! ```
+//!
+//! | concept | items |
+//! | --- | --- |
+//! | scenario | [`Scenario`], [`RoomSpec`], [`ObstacleSpec`], [`ZoneSpec`], [`CameraSpec`], [`RfidSpec`], [`PersonSpec`], [`PathSpec`], [`TrackerSpec`] |
+//! | the loop | [`System`], [`PlanSummary`], [`Streams`], [`Frame`] |
+//! | sensors | [`View`], [`CameraPair`], [`Detection`], [`Measurement`] |
+//! | fusion | [`Tracker`], [`Track`], [`Mode`], [`TAG_IDENTITY`] |
+//! | scores | [`ModeScore`], [`Hidden`] |
+//!
+//! # Example
+//! ```
+//! use imss_system::{Mode, Scenario, System};
+//! let mut scenario = Scenario::care_home();
+//! scenario.duration = 4.0; // a short run
+//! let system = System::new(scenario)?;
+//! let streams = system.simulate(false)?;
+//! let fused = system.track(&streams, Mode::Fused)?;
+//! assert_eq!(fused.ospa.len(), 100);
+//! # Ok::<(), imss_system::Error>(())
+//! ```
+//!
+//! # Where we depart from the thesis
+//! The thesis' IMSS is described, not specified: the detector is simulated at the level of a
+//! feature point (the torso), the RFID channel by log-distance path loss, and the intelligent
+//! agent's decisions by the planner and the tracker. Moving cameras and the quality index of
+//! camera frames are not yet part of the loop.
+#![deny(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub use crate::{
+    error::{Error, Result},
+    fusion::{Mode, TAG_IDENTITY, Track, Tracker},
+    scenario::{CameraSpec, ObstacleSpec, PathSpec, PersonSpec, RfidSpec, RoomSpec, Scenario, TrackerSpec, ZoneSpec},
+    system::{Frame, Hidden, ModeScore, PlanSummary, Streams, System},
+    vision::{CameraPair, Detection, Measurement, View},
+};
+
+mod error;
+mod fusion;
+mod paths;
+mod scenario;
+mod system;
+mod vision;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

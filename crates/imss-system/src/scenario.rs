@@ -1,0 +1,523 @@
+//! The scenario format: a room with obstacles, cameras on a rail, RFID readers, people with
+//! paths and tags, and the run's duration, rates and seed. JSON, with unknown fields rejected
+//! and every error naming its field (`people[2].path.speed`); [`Scenario::care_home`] is the
+//! built-in default.
+//!
+//! ```json
+//! {
+//!   "room": {"size": [6, 5, 3], "obstacles": [{"name": "bed", "lo": [0.2, 3.2, 0], "hi": [2.2, 4.8, 0.6]}]},
+//!   "cameras": {"focal_length": 0.0036, "pixel_pitch": 6e-6, "width": 640, "height": 480, …},
+//!   "rfid": {"readers": [[0, 0, 2.5], …], "p0_dbm": -40, "exponent": 2.2, "shadowing_db": 2, …},
+//!   "people": [{"name": "A", "tag": 1, "path": {"circle": {"centre": [3, 2.5], "radius": 1, "speed": 0.6}}}],
+//!   "duration": 120, "frame_rate": 25, "seed": 2011
+//! }
+//! ```
+
+use imss_core::nalgebra::{Point3, Vector2};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// An axis-aligned obstacle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSpec {
+    /// A name for reports (e.g. `bed`).
+    pub name: String,
+    /// Lower corner (m).
+    pub lo: [f64; 3],
+    /// Upper corner (m).
+    pub hi: [f64; 3],
+}
+
+/// The room.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoomSpec {
+    /// Width, depth, height (m); the floor is `[0, w] × [0, d]`.
+    pub size: [f64; 3],
+    /// Occluding furniture.
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+}
+
+/// The cameras, their rail and the detector.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSpec {
+    /// Focal length (m).
+    pub focal_length: f64,
+    /// Pixel pitch (m).
+    pub pixel_pitch: f64,
+    /// Sensor width (pixels).
+    pub width: u32,
+    /// Sensor height (pixels).
+    pub height: u32,
+    /// Useful range (m).
+    pub range: [f64; 2],
+    /// Rail height (m).
+    pub rail_height: f64,
+    /// Mount spacing on the rail (m).
+    pub rail_spacing: f64,
+    /// Pan offsets from the wall normal (degrees).
+    pub pans_deg: Vec<f64>,
+    /// Tilts (degrees, negative looks down).
+    pub tilts_deg: Vec<f64>,
+    /// Baseline range (m).
+    pub baseline: [f64; 2],
+    /// Depth-quantisation step demanded at the planning points (m).
+    pub accuracy: f64,
+    /// Height of the tracked feature above the floor (m), e.g. the torso.
+    pub feature_height: f64,
+    /// Detection probability of a visible person in one frame.
+    pub detection_probability: f64,
+    /// Mean false detections per pair and frame.
+    pub clutter_per_frame: f64,
+    /// Standard deviation of the detected feature about the person's centre (m): body shape
+    /// and detector jitter.
+    pub feature_noise: f64,
+    /// Dither the pairs (four sub-pixel sensor shifts per detection, Papers II and III).
+    #[serde(default)]
+    pub dither: bool,
+}
+
+/// The RFID readers and the radio channel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RfidSpec {
+    /// Reader antenna positions (m).
+    pub readers: Vec<[f64; 3]>,
+    /// Received power at the reference distance (dBm).
+    pub p0_dbm: f64,
+    /// Path-loss exponent.
+    pub exponent: f64,
+    /// Log-normal shadowing (dB).
+    pub shadowing_db: f64,
+    /// Reader sensitivity (dBm).
+    pub sensitivity_dbm: f64,
+    /// Probability that a reader misses a tag in one scan.
+    pub miss_probability: f64,
+    /// Scans per second.
+    pub rate: f64,
+    /// Height of the tags (m).
+    pub tag_height: f64,
+}
+
+/// How a person moves.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum PathSpec {
+    /// The circular test motion (Paper VII): centre, radius (m), speed (m/s), start angle (rad).
+    Circle {
+        /// Centre `(x, y)`.
+        centre: [f64; 2],
+        /// Radius (m).
+        radius: f64,
+        /// Speed (m/s).
+        speed: f64,
+        /// Start angle (radians).
+        #[serde(default)]
+        phase: f64,
+    },
+    /// Straight legs between waypoints at constant speed, pausing `pause` seconds at each,
+    /// back and forth when the end is reached.
+    Waypoints {
+        /// The waypoints `(x, y)`.
+        points: Vec<[f64; 2]>,
+        /// Speed (m/s).
+        speed: f64,
+        /// Pause at each waypoint (s).
+        #[serde(default)]
+        pause: f64,
+    },
+    /// A random walk: constant speed, heading diffusing with `turn_std` rad/√s, reflected at
+    /// a margin of 0.5 m from the walls.
+    RandomWalk {
+        /// Start `(x, y)`.
+        start: [f64; 2],
+        /// Speed (m/s).
+        speed: f64,
+        /// Heading diffusion (rad/√s).
+        turn_std: f64,
+    },
+}
+
+/// A floor rectangle the cameras must not watch (a privacy zone, e.g. the bed side): it is left
+/// out of the planning and detections inside it are masked.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ZoneSpec {
+    /// A name for reports.
+    pub name: String,
+    /// Lower corner `(x, y)`.
+    pub lo: [f64; 2],
+    /// Upper corner `(x, y)`.
+    pub hi: [f64; 2],
+}
+
+impl ZoneSpec {
+    /// Whether the floor point `(x, y)` lies in the zone.
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        x >= self.lo[0] && x <= self.hi[0] && y >= self.lo[1] && y <= self.hi[1]
+    }
+}
+
+/// A person.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PersonSpec {
+    /// A name for reports.
+    pub name: String,
+    /// The RFID tag carried, if any.
+    #[serde(default)]
+    pub tag: Option<u32>,
+    /// The motion.
+    pub path: PathSpec,
+}
+
+/// The tracker's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackerSpec {
+    /// White-acceleration process noise (m/s²).
+    pub sigma_a: f64,
+    /// Survival probability per frame.
+    pub survival: f64,
+    /// Birth weight of an unexplained measurement.
+    pub birth_weight: f64,
+    /// RFID detection probability per scan.
+    pub rfid_detection_probability: f64,
+    /// RFID false fixes per scan.
+    pub rfid_clutter: f64,
+    /// Factor on the RFID fix covariance.
+    pub rfid_inflation: f64,
+    /// OSPA cut-off (m).
+    pub ospa_cutoff: f64,
+}
+
+impl Default for TrackerSpec {
+    fn default() -> Self {
+        Self {
+            sigma_a: 0.6,
+            survival: 0.999,
+            birth_weight: 0.05,
+            rfid_detection_probability: 0.85,
+            rfid_clutter: 0.05,
+            rfid_inflation: 1.5,
+            ospa_cutoff: 1.0,
+        }
+    }
+}
+
+/// A whole scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// The room.
+    pub room: RoomSpec,
+    /// Floor areas the cameras must not watch.
+    #[serde(default)]
+    pub privacy_zones: Vec<ZoneSpec>,
+    /// The cameras.
+    pub cameras: CameraSpec,
+    /// The RFID system.
+    pub rfid: RfidSpec,
+    /// The people.
+    pub people: Vec<PersonSpec>,
+    /// The tracker.
+    #[serde(default)]
+    pub tracker: TrackerSpec,
+    /// Length of the run (s).
+    pub duration: f64,
+    /// Camera frames per second.
+    pub frame_rate: f64,
+    /// Seed of every random generator.
+    pub seed: u64,
+}
+
+fn finite(field: &str, v: f64) -> Result<()> {
+    if v.is_finite() { Ok(()) } else { Err(Error::invalid(field, format!("{v} is not finite"))) }
+}
+
+fn positive(field: &str, v: f64) -> Result<()> {
+    finite(field, v)?;
+    if v > 0.0 { Ok(()) } else { Err(Error::invalid(field, format!("{v} must be positive"))) }
+}
+
+fn probability(field: &str, v: f64) -> Result<()> {
+    finite(field, v)?;
+    if (0.0..=1.0).contains(&v) { Ok(()) } else { Err(Error::invalid(field, format!("{v} is not a probability"))) }
+}
+
+impl Scenario {
+    /// Parses and validates a scenario.
+    ///
+    /// # Errors
+    /// [`Error::Malformed`] (with the path of the offending field) for JSON that does not
+    /// match the format; [`Error::Invalid`] from [`Scenario::validate`].
+    pub fn from_json(text: &str) -> Result<Self> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let s: Self = serde_path_to_error::deserialize(de)
+            .map_err(|e| Error::Malformed { path: e.path().to_string(), message: e.inner().to_string() })?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Checks every value and their consistency.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming the field: non-finite or non-positive sizes and rates, a zero
+    /// duration, probabilities outside `[0, 1]`, obstacles outside the room, readers closer than
+    /// 10 cm to each other, a rail mount inside an obstacle, a person whose path leaves the room
+    /// or enters an obstacle, repeated tags.
+    pub fn validate(&self) -> Result<()> {
+        for (i, v) in self.room.size.iter().enumerate() {
+            positive(&format!("room.size[{i}]"), *v)?;
+        }
+        let [w, d, h] = self.room.size;
+        for (i, o) in self.room.obstacles.iter().enumerate() {
+            for k in 0..3 {
+                finite(&format!("room.obstacles[{i}].lo"), o.lo[k])?;
+                finite(&format!("room.obstacles[{i}].hi"), o.hi[k])?;
+                if o.hi[k] <= o.lo[k] {
+                    return Err(Error::invalid(format!("room.obstacles[{i}]"), format!("`{}` has no extent", o.name)));
+                }
+                if o.lo[k] < -1e-9 || o.hi[k] > self.room.size[k] + 1e-9 {
+                    return Err(Error::invalid(
+                        format!("room.obstacles[{i}]"),
+                        format!("`{}` leaves the room", o.name),
+                    ));
+                }
+            }
+        }
+        for (i, z) in self.privacy_zones.iter().enumerate() {
+            if !z.lo.iter().chain(&z.hi).all(|v| v.is_finite()) || z.lo[0] >= z.hi[0] || z.lo[1] >= z.hi[1] {
+                return Err(Error::invalid(format!("privacy_zones[{i}]"), format!("`{}` is not a rectangle", z.name)));
+            }
+        }
+        let c = &self.cameras;
+        positive("cameras.focal_length", c.focal_length)?;
+        positive("cameras.pixel_pitch", c.pixel_pitch)?;
+        if c.width == 0 || c.height == 0 {
+            return Err(Error::invalid("cameras.width", "an empty sensor"));
+        }
+        positive("cameras.range[1]", c.range[1])?;
+        finite("cameras.range[0]", c.range[0])?;
+        positive("cameras.rail_spacing", c.rail_spacing)?;
+        positive("cameras.accuracy", c.accuracy)?;
+        positive("cameras.feature_height", c.feature_height)?;
+        probability("cameras.detection_probability", c.detection_probability)?;
+        finite("cameras.clutter_per_frame", c.clutter_per_frame)?;
+        finite("cameras.feature_noise", c.feature_noise)?;
+        if c.clutter_per_frame < 0.0 || c.feature_noise < 0.0 {
+            return Err(Error::invalid("cameras.clutter_per_frame", "negative clutter or noise"));
+        }
+        if !(0.0..h).contains(&c.rail_height) {
+            return Err(Error::invalid(
+                "cameras.rail_height",
+                format!("{} is not inside the room's height {h}", c.rail_height),
+            ));
+        }
+        if c.baseline[0] > c.baseline[1] || c.baseline[0] <= 0.0 {
+            return Err(Error::invalid(
+                "cameras.baseline",
+                format!("{:?} is not a range of positive lengths", c.baseline),
+            ));
+        }
+        // A mount inside an obstacle (a camera inside a wardrobe).
+        let space = self.space()?;
+        for m in self.rail()?.mounts(&space)? {
+            if let Some(i) = space.obstacles.iter().position(|o| o.contains(&m.position)) {
+                return Err(Error::invalid(
+                    format!("room.obstacles[{i}]"),
+                    format!(
+                        "`{}` encloses the rail mount at ({:.2}, {:.2}, {:.2}): a camera would sit inside it",
+                        self.room.obstacles[i].name, m.position.x, m.position.y, m.position.z
+                    ),
+                ));
+            }
+        }
+        let r = &self.rfid;
+        if r.readers.len() < 3 {
+            return Err(Error::invalid("rfid.readers", "at least three readers are needed for a 2-D fix"));
+        }
+        for (i, a) in r.readers.iter().enumerate() {
+            for v in a {
+                finite(&format!("rfid.readers[{i}]"), *v)?;
+            }
+            if let Some(j) =
+                r.readers[..i].iter().position(|b| (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>() < 0.01)
+            {
+                return Err(Error::invalid(format!("rfid.readers[{i}]"), format!("overlaps rfid.readers[{j}]")));
+            }
+        }
+        finite("rfid.p0_dbm", r.p0_dbm)?;
+        positive("rfid.exponent", r.exponent)?;
+        positive("rfid.shadowing_db", r.shadowing_db)?;
+        finite("rfid.sensitivity_dbm", r.sensitivity_dbm)?;
+        probability("rfid.miss_probability", r.miss_probability)?;
+        positive("rfid.rate", r.rate)?;
+        positive("rfid.tag_height", r.tag_height)?;
+        positive("duration", self.duration)?;
+        positive("frame_rate", self.frame_rate)?;
+        if self.people.is_empty() {
+            return Err(Error::invalid("people", "no people"));
+        }
+        let t = &self.tracker;
+        positive("tracker.sigma_a", t.sigma_a)?;
+        probability("tracker.survival", t.survival)?;
+        probability("tracker.birth_weight", t.birth_weight)?;
+        probability("tracker.rfid_detection_probability", t.rfid_detection_probability)?;
+        finite("tracker.rfid_clutter", t.rfid_clutter)?;
+        positive("tracker.rfid_inflation", t.rfid_inflation)?;
+        positive("tracker.ospa_cutoff", t.ospa_cutoff)?;
+        for (i, p) in self.people.iter().enumerate() {
+            if let Some(tag) = p.tag {
+                if self.people[..i].iter().any(|q| q.tag == Some(tag)) {
+                    return Err(Error::invalid(format!("people[{i}].tag"), format!("tag {tag} is carried twice")));
+                }
+            }
+            let path = crate::paths::Path::new(&p.path, self, i).map_err(|e| match e {
+                Error::Invalid { field, message } => Error::invalid(format!("people[{i}].path.{field}"), message),
+                other => other,
+            })?;
+            // Sample the path: inside the room and outside every obstacle.
+            let steps = ((self.duration * 10.0).ceil() as usize).max(1);
+            for k in 0..=steps {
+                let time = self.duration * k as f64 / steps as f64;
+                let q = path.position(time);
+                if q.x < 0.0 || q.y < 0.0 || q.x > w || q.y > d {
+                    return Err(Error::invalid(
+                        format!("people[{i}].path"),
+                        format!("`{}` is outside the room at t = {time:.1} s ({:.2}, {:.2})", p.name, q.x, q.y),
+                    ));
+                }
+                if let Some(o) = self
+                    .room
+                    .obstacles
+                    .iter()
+                    .find(|o| q.x > o.lo[0] && q.x < o.hi[0] && q.y > o.lo[1] && q.y < o.hi[1])
+                {
+                    return Err(Error::invalid(
+                        format!("people[{i}].path"),
+                        format!("`{}` walks through `{}` at t = {time:.1} s", p.name, o.name),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The built-in default: a 6 × 5 × 3 m care-home room with a bed, a table and a privacy
+    /// screen by the bed; cameras on a rail at 2.8 m; six RFID readers; three people for two
+    /// minutes at 25 frames per second: a resident walking the circular test motion (tagged),
+    /// a carer walking between the door, the bed side behind the screen and the table (tagged),
+    /// and a visitor without a tag wandering. The bed side is a privacy zone: no camera watches
+    /// it, so the carer is out of every camera's view while there.
+    pub fn care_home() -> Self {
+        Self {
+            room: RoomSpec {
+                size: [6.0, 5.0, 3.0],
+                obstacles: vec![
+                    ObstacleSpec { name: "bed".into(), lo: [0.3, 3.0, 0.0], hi: [2.3, 4.0, 0.6] },
+                    ObstacleSpec { name: "privacy screen".into(), lo: [0.3, 2.85, 0.0], hi: [2.3, 2.95, 1.9] },
+                    ObstacleSpec { name: "table".into(), lo: [4.3, 0.6, 0.0], hi: [5.3, 1.4, 0.75] },
+                ],
+            },
+            privacy_zones: vec![ZoneSpec { name: "bed side".into(), lo: [0.0, 2.9], hi: [2.6, 5.0] }],
+            cameras: CameraSpec {
+                focal_length: 3.6e-3,
+                pixel_pitch: 6e-6,
+                width: 640,
+                height: 480,
+                range: [0.3, 9.0],
+                rail_height: 2.8,
+                rail_spacing: 0.5,
+                pans_deg: vec![-45.0, 0.0, 45.0],
+                tilts_deg: vec![-35.0],
+                baseline: [0.3, 0.6],
+                accuracy: 0.15,
+                feature_height: 1.1,
+                detection_probability: 0.9,
+                clutter_per_frame: 0.2,
+                feature_noise: 0.03,
+                dither: false,
+            },
+            rfid: RfidSpec {
+                readers: vec![
+                    [0.0, 0.0, 2.5],
+                    [3.0, 0.0, 2.5],
+                    [6.0, 0.0, 2.5],
+                    [0.0, 5.0, 2.5],
+                    [3.0, 5.0, 2.5],
+                    [6.0, 5.0, 2.5],
+                ],
+                p0_dbm: -40.0,
+                exponent: 2.2,
+                shadowing_db: 2.0,
+                sensitivity_dbm: -90.0,
+                miss_probability: 0.05,
+                rate: 5.0,
+                tag_height: 1.0,
+            },
+            people: vec![
+                PersonSpec {
+                    name: "resident".into(),
+                    tag: Some(1),
+                    path: PathSpec::Circle { centre: [3.6, 2.6], radius: 0.9, speed: 0.5, phase: 0.0 },
+                },
+                PersonSpec {
+                    name: "carer".into(),
+                    tag: Some(2),
+                    path: PathSpec::Waypoints {
+                        points: vec![[5.5, 4.5], [2.8, 4.5], [1.3, 4.55], [2.8, 4.5], [4.8, 2.0]],
+                        speed: 0.7,
+                        pause: 6.0,
+                    },
+                },
+                PersonSpec {
+                    name: "visitor".into(),
+                    tag: None,
+                    path: PathSpec::RandomWalk { start: [2.0, 1.5], speed: 0.4, turn_std: 0.5 },
+                },
+            ],
+            tracker: TrackerSpec::default(),
+            duration: 120.0,
+            frame_rate: 25.0,
+            seed: 2011,
+        }
+    }
+
+    /// The obstacles as the planner's boxes.
+    pub(crate) fn space(&self) -> Result<coverage_ilp::Space> {
+        let obstacles = self
+            .room
+            .obstacles
+            .iter()
+            .map(|o| coverage_ilp::Cuboid::new(Point3::from(o.lo), Point3::from(o.hi)))
+            .collect::<coverage_ilp::Result<Vec<_>>>()?;
+        Ok(coverage_ilp::Space::new(imss_core::nalgebra::Vector3::from(self.room.size), obstacles)?)
+    }
+
+    /// The rail the cameras ride on (5 cm from the walls).
+    pub(crate) fn rail(&self) -> Result<coverage_ilp::Rail> {
+        let deg = std::f64::consts::PI / 180.0;
+        Ok(coverage_ilp::Rail {
+            height: self.cameras.rail_height,
+            spacing: self.cameras.rail_spacing,
+            inset: 0.05,
+            pans: self.cameras.pans_deg.iter().map(|p| p * deg).collect(),
+            tilts: self.cameras.tilts_deg.iter().map(|t| t * deg).collect(),
+        })
+    }
+
+    /// Number of camera frames.
+    pub fn frames(&self) -> usize {
+        (self.duration * self.frame_rate).round().max(1.0) as usize
+    }
+
+    /// The floor's corners.
+    pub(crate) fn floor(&self) -> (Vector2<f64>, Vector2<f64>) {
+        (Vector2::zeros(), Vector2::new(self.room.size[0], self.room.size[1]))
+    }
+}
