@@ -9,6 +9,7 @@ mod coverage;
 mod dither;
 mod fdv;
 mod gmphd;
+mod html;
 mod report;
 mod rfid;
 mod stereo;

@@ -34,13 +34,14 @@ impl Report {
         Ok(serde_json::to_string_pretty(self)? + "\n")
     }
 
-    /// Writes `report.json` and `report.md` into `dir`.
+    /// Writes `report.json`, `report.md` and `index.html` into `dir` (where the plots are).
     ///
     /// # Errors
-    /// When a file cannot be written.
+    /// When a file cannot be written or a plot read.
     pub fn write(&self, dir: &Path) -> Result<()> {
         std::fs::write(dir.join("report.json"), self.to_json()?).context("writing report.json")?;
         std::fs::write(dir.join("report.md"), self.markdown()).context("writing report.md")?;
+        std::fs::write(dir.join("index.html"), super::html::render(self, dir)?).context("writing index.html")?;
         Ok(())
     }
 
