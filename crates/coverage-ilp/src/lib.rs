@@ -19,7 +19,7 @@
 //! | cameras and rail | [`CameraModel`], [`CameraPose`], [`Rail`], [`Mount`], [`StereoCandidate`], [`candidates`] |
 //! | instance | [`Planner`], [`Built`], [`Instance`], [`Demand`] |
 //! | solving | [`greedy`], [`solve`], [`solve_with`], [`Options`], [`Backend`], [`presolve`], [`Presolved`], [`max_coverage`], [`max_coverage_with`], [`brute_force`], [`Solution`], [`Status`] |
-//! | moving cameras | [`MovingPlan`], [`MovingStep`], [`Planner::plan_moving`] |
+//! | moving cameras | [`MovingPlan`], [`MovingStep`], [`Planner::plan_moving`], [`Planner::retarget`], [`Retarget`] |
 //! | plan views | [`FloorMap`], [`Planner::floor_map`] |
 //! | checking | [`verify`], [`CheckReport`] |
 //! | ready-made rooms | [`presets`] |
@@ -73,7 +73,7 @@ pub use crate::{
     error::{Error, Result},
     instance::{Built, Demand, Instance, Planner},
     map::FloorMap,
-    moving::{MovingPlan, MovingStep},
+    moving::{CHANGE, MovingPlan, MovingStep, Retarget},
     person::{Target, TargetKind, Tetrahedron},
     presolve::{Presolved, presolve},
     rail::{Mount, Rail, StereoCandidate, candidates},

@@ -162,20 +162,123 @@ impl Planner {
     /// idle pairs must make room); `None` when no assignment exists.
     fn follow(&self, built: &Built, held: &[usize], all: bool, opts: &Options) -> Result<Option<(Vec<usize>, f64)>> {
         let inst = &built.instance;
+        let mut a = Assignment::new(self, built, held, all);
+        for (t, e) in std::mem::take(&mut a.cover).into_iter().enumerate() {
+            a.rows.push(constraint!(e >= f64::from(inst.demand.of(t))));
+        }
+        a.solve(Expression::from(0.0), opts)
+    }
+
+    /// Where the pairs standing at `held` go to cover as many of `built`'s targets as they can
+    /// (each to its demand), and among such arrangements the one of least rail movement: the
+    /// assignment ILP above with the coverage rows made soft,
+    /// ```math
+    /// \min \sum_{j,s} m_{js}\, y_{js} - W \sum_t w_t\, c_t \quad\text{s.t.}\quad
+    /// c_t \le \sum_{s \ni t} \sum_j y_{js},\quad 0 \le c_t \le k_t ,
+    /// ```
+    /// with `$w_t = 1$` and `$W$` larger than any movement, so coverage comes first (see
+    /// [`Planner::retarget_weighted`] for other trade-offs), and a change of
+    /// pose that travels nothing (a new pan or tilt) costing [`CHANGE`] metres, so pairs that
+    /// need not change stay as they are. This is the step a tracker takes in a loop: the people
+    /// it tracks are the targets, and some may be out of reach.
+    ///
+    /// # Errors
+    /// No pairs held; a held index out of range ([`Error::BadInstance`]); more pairs than the
+    /// mounts can hold apart, or another solver failure ([`Error::Solver`]).
+    pub fn retarget(&self, built: &Built, held: &[usize], opts: &Options) -> Result<Retarget> {
+        // W: more than both cameras of every pair could travel (half the rail loop each).
+        let w = 1.0 + held.len() as f64 * self.rail.loop_length(&self.space);
+        self.retarget_weighted(built, held, &vec![w; built.instance.targets], opts)
+    }
+
+    /// [`Planner::retarget`] with a worth per target, in metres of rail travel: the objective is
+    /// `$\sum m_{js} y_{js} - \sum_t w_t c_t$` (`$W = 1$`). A worth above any possible movement
+    /// puts a target first; a small one trades coverage against travel (e.g. the tracked
+    /// people at 1000 m each and each free-floor point at a few centimetres, so that pairs not
+    /// needed for a person keep watching for new ones without wandering for every point).
+    ///
+    /// # Errors
+    /// As [`Planner::retarget`]; weights that are not positive and finite, or not one per
+    /// target.
+    pub fn retarget_weighted(
+        &self,
+        built: &Built,
+        held: &[usize],
+        weights: &[f64],
+        opts: &Options,
+    ) -> Result<Retarget> {
+        if held.is_empty() {
+            return Err(imss_core::Error::Empty { field: "held" }.into());
+        }
+        if let Some(&s) = held.iter().find(|&&s| s >= built.candidates.len()) {
+            return Err(Error::BadInstance(format!("held candidate {s} of {}", built.candidates.len())));
+        }
+        let inst = &built.instance;
+        if weights.len() != inst.targets {
+            return Err(Error::BadInstance(format!("{} weights for {} targets", weights.len(), inst.targets)));
+        }
+        for &w in weights {
+            imss_core::check::positive("weights", w)?;
+        }
+        let mut a = Assignment::new(self, built, held, false);
+        a.change = CHANGE;
+        let mut reward = Expression::from(0.0);
+        for (t, e) in std::mem::take(&mut a.cover).into_iter().enumerate() {
+            let c = a.vars.add(variable().min(0.0).max(f64::from(inst.demand.of(t))));
+            a.rows.push(constraint!(c <= e));
+            reward += weights[t] * c;
+        }
+        let (pairs, movement) = a
+            .solve(-reward, opts)?
+            .ok_or_else(|| Error::Solver("no arrangement of the pairs respects the one-pose-per-mount rule".into()))?;
+        let mut count = vec![0u32; inst.targets];
+        pairs.iter().flat_map(|&s| &inst.covers[s]).for_each(|&t| count[t as usize] += 1);
+        let covered = (0..inst.targets).filter(|&t| count[t] >= inst.demand.of(t)).count();
+        Ok(Retarget { pairs, movement, covered })
+    }
+}
+
+/// What [`Planner::retarget`] charges for changing a pair's pose without rail travel (m).
+pub const CHANGE: f64 = 1e-3;
+
+/// The outcome of [`Planner::retarget`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Retarget {
+    /// The candidate each pair takes, in the order of `held`.
+    pub pairs: Vec<usize>,
+    /// The rail distance travelled (m).
+    pub movement: f64,
+    /// Targets covered to their demand.
+    pub covered: usize,
+}
+
+/// The assignment model shared by [`Planner::plan_moving`]'s steps and [`Planner::retarget`]:
+/// `$y_{js}$` binaries, one candidate per pair, one pair per candidate, one pose per mount, and
+/// per target the expression of how many chosen candidates cover it.
+struct Assignment<'a> {
+    planner: &'a Planner,
+    built: &'a Built,
+    held: &'a [usize],
+    pool: Vec<usize>,
+    vars: ProblemVariables,
+    y: Vec<Vec<good_lp::Variable>>,
+    rows: Vec<good_lp::Constraint>,
+    cover: Vec<Expression>,
+    /// The cost of any change of candidate, on top of the travel.
+    change: f64,
+}
+
+impl<'a> Assignment<'a> {
+    fn new(planner: &'a Planner, built: &'a Built, held: &'a [usize], all: bool) -> Self {
+        let inst = &built.instance;
         let mut pool: Vec<usize> = (0..inst.covers.len()).filter(|&s| all || !inst.covers[s].is_empty()).collect();
         pool.extend_from_slice(held);
         pool.sort_unstable();
         pool.dedup();
         let at: std::collections::HashMap<usize, usize> = pool.iter().enumerate().map(|(i, &s)| (s, i)).collect();
-        let cost =
-            |j: usize, s: usize| self.pair_movement(&built.mounts, &built.candidates[held[j]], &built.candidates[s]);
         let mut vars = ProblemVariables::new();
         let y: Vec<Vec<good_lp::Variable>> =
             held.iter().map(|_| pool.iter().map(|_| vars.add(variable().binary())).collect()).collect();
-        let objective: Expression = (0..held.len())
-            .flat_map(|j| pool.iter().enumerate().map(move |(i, &s)| (j, i, s)))
-            .map(|(j, i, s)| cost(j, s) * y[j][i])
-            .sum();
         let taken = |i: usize| -> Expression { y.iter().map(|row| row[i]).sum() };
         let mut rows = Vec::new();
         for row in &y {
@@ -191,27 +294,54 @@ impl Planner {
                 cover[t as usize] += taken(i);
             }
         }
-        for (t, e) in cover.into_iter().enumerate() {
-            rows.push(constraint!(e >= f64::from(inst.demand.of(t))));
-        }
         for g in &inst.conflicts {
             let e: Expression = g.iter().filter_map(|s| at.get(&(*s as usize))).map(|&i| taken(i)).sum();
             rows.push(constraint!(e <= 1.0));
         }
-        let read: Vec<good_lp::Variable> = y.iter().flatten().copied().collect();
-        let milp =
-            Milp { vars, objective, maximise: false, constraints: rows, start: None, integral_upper: None, read };
+        Self { planner, built, held, pool, vars, y, rows, cover, change: 0.0 }
+    }
+
+    /// The movement of pair `j` to candidate `s`.
+    fn movement(&self, j: usize, s: usize) -> f64 {
+        let c = &self.built.candidates;
+        self.planner.pair_movement(&self.built.mounts, &c[self.held[j]], &c[s])
+    }
+
+    /// The objective's cost of pair `j` taking candidate `s`.
+    fn cost(&self, j: usize, s: usize) -> f64 {
+        self.movement(j, s) + if s == self.held[j] { 0.0 } else { self.change }
+    }
+
+    /// Solves `movement + extra`; the candidate per pair and the movement, `None` when
+    /// infeasible.
+    fn solve(mut self, extra: Expression, opts: &Options) -> Result<Option<(Vec<usize>, f64)>> {
+        let objective: Expression = (0..self.held.len())
+            .flat_map(|j| self.pool.iter().enumerate().map(move |(i, &s)| (j, i, s)))
+            .map(|(j, i, s)| self.cost(j, s) * self.y[j][i])
+            .sum::<Expression>()
+            + extra;
+        let read: Vec<good_lp::Variable> = self.y.iter().flatten().copied().collect();
+        let n = self.pool.len();
+        let milp = Milp {
+            vars: std::mem::take(&mut self.vars),
+            objective,
+            maximise: false,
+            constraints: std::mem::take(&mut self.rows),
+            start: None,
+            integral_upper: None,
+            read,
+        };
         let Some((values, _)) = run(opts.backend, milp, opts.time_limit)? else {
             return Ok(None);
         };
-        let next: Vec<usize> = (0..held.len())
+        let next: Vec<usize> = (0..self.held.len())
             .map(|j| {
-                let row = &values[j * pool.len()..(j + 1) * pool.len()];
-                let i = (0..pool.len()).max_by(|&a, &b| row[a].total_cmp(&row[b])).unwrap_or(0);
-                pool[i]
+                let row = &values[j * n..(j + 1) * n];
+                let i = (0..n).max_by(|&a, &b| row[a].total_cmp(&row[b])).unwrap_or(0);
+                self.pool[i]
             })
             .collect();
-        let movement = (0..held.len()).map(|j| cost(j, next[j])).sum();
+        let movement = (0..self.held.len()).map(|j| self.movement(j, next[j])).sum();
         Ok(Some((next, movement)))
     }
 }

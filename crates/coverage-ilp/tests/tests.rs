@@ -183,6 +183,35 @@ fn moving_pairs_follow_a_walking_person() {
 }
 
 #[test]
+fn retargeting_covers_what_it_can_with_the_least_movement() {
+    let (p, _) = presets::default_room().expect("valid");
+    let opts = Options::default();
+    // One person; pairs start at a plan for a far corner.
+    let start = p.build(p.targets(&[(1.0, 1.0, 0.0)]).expect("inside"), 1).expect("builds");
+    let held = p.plan_moving(&[vec![(1.0, 1.0, 0.0)]], 1, &opts).expect("plans").steps[0].pairs.clone();
+    // Staying put is free and covers the same targets: retargeting to them moves nothing.
+    let same = p.retarget(&start, &held, &opts).expect("solves");
+    assert_eq!(same.covered, start.instance.targets);
+    assert!(same.movement.abs() < 1e-9, "moved {} m for nothing", same.movement);
+    // The person walks to the far corner: everything is covered again, and the movement is the
+    // least of every feasible arrangement (enumeration over the covering candidates).
+    let far = p.build(p.targets(&[(4.0, 4.0, 0.0)]).expect("inside"), 1).expect("builds");
+    let moved = p.retarget(&far, &held, &opts).expect("solves");
+    assert_eq!(moved.covered, far.instance.targets);
+    assert!(moved.movement > 0.0);
+    let check = verify(&p, &far, &moved.pairs, 0.1).expect("valid");
+    assert_eq!(check.short, Vec::<usize>::new());
+    let best = p.replan_movement(&far, &held, &moved.pairs).expect("few pairs");
+    assert!((best - moved.movement).abs() < 1e-9);
+    // Too few pairs for everything: one pair covers as much as any single candidate can.
+    let one = p.retarget(&far, &held[..1], &opts).expect("solves");
+    let most = far.instance.covers.iter().map(Vec::len).max().unwrap_or(0);
+    assert_eq!(one.covered, most.min(far.instance.targets));
+    assert!(matches!(p.retarget(&far, &[], &opts), Err(Error::Core(_))), "no pairs");
+    assert!(matches!(p.retarget(&far, &[usize::MAX], &opts), Err(Error::BadInstance(_))), "no such candidate");
+}
+
+#[test]
 fn rail_distance_goes_the_short_way_round() {
     let (p, _) = presets::default_room().expect("valid");
     let mounts = p.rail.mounts(&p.space).expect("valid");

@@ -88,7 +88,12 @@ pub fn levels() -> Vec<Vec<Distortion>> {
     ]
 }
 
-fn impairment(d: &Distortion, reference: &Gray) -> Result<f64> {
+/// The simulated panel's latent impairment `$i \in [0, 1)$` of distortion `d` applied to
+/// `reference` (the formulas at the top of this module); the latent quality is `$1 + 4(1 - i)$`.
+///
+/// # Errors
+/// A reference too small for its gradient energy.
+pub fn impairment(d: &Distortion, reference: &Gray) -> Result<f64> {
     Ok(match *d {
         Distortion::Blur(s) => {
             (1.0 - (-(s / 2.0).powi(2)).exp()) * (0.5 + 0.5 * (metrics::gradient_energy(reference)? / 2000.0).tanh())

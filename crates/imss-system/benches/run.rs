@@ -1,5 +1,6 @@
 //! The default care-home scenario end to end: planning, simulating two minutes at 25 frames per
-//! second, and fused tracking (the real-time factor is 120 s over the measured time).
+//! second (frame quality included), fused tracking, and the closed loop with a moving pair (the
+//! real-time factor is 120 s over the measured time).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use imss_system::{Mode, Scenario, System};
@@ -12,6 +13,7 @@ fn run(c: &mut Criterion) {
     g.bench_function("simulate", |b| b.iter(|| system.simulate(false).expect("simulates")));
     let streams = system.simulate(false).expect("simulates");
     g.bench_function("track fused", |b| b.iter(|| system.track(&streams, Mode::Fused).expect("tracks")));
+    g.bench_function("moving pair, closed loop", |b| b.iter(|| system.run_moving(false).expect("runs")));
     g.bench_function("end to end (plan, simulate, fused)", |b| {
         b.iter(|| {
             let s = System::new(Scenario::care_home()).expect("plans");

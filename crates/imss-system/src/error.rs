@@ -38,6 +38,9 @@ pub enum Error {
     /// RFID localisation failed.
     #[error(transparent)]
     Rfid(#[from] rfid_lm::Error),
+    /// The frame-quality index failed.
+    #[error(transparent)]
+    Quality(#[from] fdv_nn::Error),
 }
 
 impl Error {

@@ -85,7 +85,9 @@ pub struct Track {
 /// The fusion tracker.
 pub struct Tracker {
     filter: Filter,
-    vision: Vec<FloorSensor>,
+    scenario: Scenario,
+    /// Per pair, its sensor model; `None` while the pair is moving on the rail.
+    vision: Vec<Option<FloorSensor>>,
     rfid: FloorSensor,
     birth: MeasurementBirth<4, 2>,
     mode: Mode,
@@ -115,34 +117,18 @@ impl Tracker {
             .confirm(3)
             .check()?;
         let filter = GmPhd::new(cfg, motion, Vec::new())?;
-        let h = Matrix2x4::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0);
         let (lo, hi) = scenario.floor();
-        // Every measurement brings its own covariance; the model's is a placeholder.
-        let model = || LinearMeasurement::new(h, Matrix2::identity());
-        let height = scenario.cameras.feature_height;
-        let mut vision = Vec::with_capacity(views.len());
-        for (i, v) in views.iter().enumerate() {
-            let clutter = Clutter::uniform(scenario.cameras.clutter_per_frame, lo, hi)?;
-            let view = Arc::new(v.clone());
-            let p_d = scenario.cameras.detection_probability;
-            let sensor =
-                Sensor::new(SensorId(i as u32), model()?, p_d, clutter)?.with_detection(move |x: &SVector<f64, 4>| {
-                    let seen = MARGIN_GRID
-                        .iter()
-                        .filter(|(dx, dy)| view.sees(&Point3::new(x[0] + dx * MARGIN, x[2] + dy * MARGIN, height)))
-                        .count();
-                    p_d * seen as f64 / MARGIN_GRID.len() as f64
-                });
-            vision.push(sensor);
-        }
+        let vision =
+            views.iter().enumerate().map(|(i, v)| vision_sensor(scenario, i, v).map(Some)).collect::<Result<_>>()?;
         let clutter = Clutter::uniform(t.rfid_clutter, lo, hi)?;
-        let rfid = Sensor::new(SensorId(1000), model()?, t.rfid_detection_probability, clutter)?;
+        let rfid = Sensor::new(SensorId(1000), floor_model()?, t.rfid_detection_probability, clutter)?;
         let birth = MeasurementBirth::new(t.birth_weight, 0.5, |z: &Vector2<f64>| {
             Gaussian::new(Vector4::new(z.x, 0.0, z.y, 0.0), Matrix4::from_diagonal(&Vector4::new(0.1, 0.5, 0.1, 0.5)))
                 .unwrap_or_else(|_| Gaussian::new_unchecked(Vector4::new(z.x, 0.0, z.y, 0.0), Matrix4::identity()))
         })?;
         Ok(Self {
             filter,
+            scenario: scenario.clone(),
             vision,
             rfid,
             birth,
@@ -152,6 +138,18 @@ impl Tracker {
             named: BTreeMap::new(),
             last_seen: BTreeMap::new(),
         })
+    }
+
+    /// Tells the tracker where pair `i` now looks (`None` while it moves on the rail): its
+    /// detection model follows the view.
+    ///
+    /// # Errors
+    /// An index beyond the pairs the tracker was built with.
+    pub fn set_view(&mut self, i: usize, view: Option<&View>) -> Result<()> {
+        let sensor = view.map(|v| vision_sensor(&self.scenario, i, v)).transpose()?;
+        let slot = self.vision.get_mut(i).ok_or_else(|| crate::Error::invalid("pair", format!("no pair {i}")))?;
+        *slot = sensor;
+        Ok(())
     }
 
     /// Each tagged fix votes for the estimate it is nearest to (Mahalanobis, gated at χ² 9).
@@ -210,19 +208,32 @@ impl Tracker {
     fn update(&mut self, sensor: usize, ms: &[Measurement]) -> Result<Vec<(f64, Gaussian<4>)>> {
         let zs: Vec<Vector2<f64>> = ms.iter().map(|m| m.z).collect();
         let rs: Vec<SMatrix<f64, 2, 2>> = ms.iter().map(|m| m.r).collect();
-        let s = if sensor == usize::MAX { &self.rfid } else { &self.vision[sensor] };
+        let s = if sensor == usize::MAX {
+            &self.rfid
+        } else {
+            match self.vision.get(sensor) {
+                Some(Some(s)) => s,
+                _ => return Ok(Vec::new()),
+            }
+        };
         let report = self.filter.update_with_noise(s, &zs, &rs)?;
         Ok(self.birth.propose(&report, &zs))
     }
 
-    /// One frame at `time`: the pairs' detections (one list per pair) and, when a scan
-    /// arrived, the RFID fixes; returns the confirmed tracks, each under its tag once the fixes
+    /// One frame at `time`: the pairs' detections (one list per pair, `None` for a pair that
+    /// delivered no frame: moving, or dropped by the quality gate) and, when a scan arrived,
+    /// the RFID fixes; returns the confirmed tracks, each under its tag once the fixes
     /// nearest to it have named the same tag three times (RFID identifies people; a track
     /// reborn after an occlusion is recognised by its tag).
     ///
     /// # Errors
     /// A time before the last frame; invalid covariances.
-    pub fn step(&mut self, time: f64, vision: &[Vec<Measurement>], rfid: Option<&[Measurement]>) -> Result<Vec<Track>> {
+    pub fn step(
+        &mut self,
+        time: f64,
+        vision: &[Option<&[Measurement]>],
+        rfid: Option<&[Measurement]>,
+    ) -> Result<Vec<Track>> {
         // A birth term lives only until the next update: the births of an RFID scan are held
         // for the next scan and that scan updates first, so that a person only RFID sees (out of
         // every camera's view) can be born; the cameras' births meet the next frame's pairs.
@@ -237,6 +248,7 @@ impl Tracker {
         }
         if self.mode != Mode::Rfid {
             for (i, ms) in vision.iter().enumerate() {
+                let Some(ms) = ms else { continue };
                 let births = self.update(i, ms)?;
                 self.filter.add_births(births)?;
             }
@@ -248,4 +260,28 @@ impl Tracker {
         }
         Ok(self.identify(time, &est))
     }
+}
+
+/// Every measurement is a floor position and brings its own covariance; the model's is a
+/// placeholder.
+fn floor_model() -> Result<LinearMeasurement<4, 2>> {
+    let h = Matrix2x4::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+    Ok(LinearMeasurement::new(h, Matrix2::identity())?)
+}
+
+/// Pair `i` as a sensor: its detection probability at an estimate is `$p_D$` times the share
+/// of the square about it the pair sees.
+fn vision_sensor(scenario: &Scenario, i: usize, view: &View) -> Result<FloorSensor> {
+    let (lo, hi) = scenario.floor();
+    let clutter = Clutter::uniform(scenario.cameras.clutter_per_frame, lo, hi)?;
+    let view = Arc::new(view.clone());
+    let p_d = scenario.cameras.detection_probability;
+    let height = scenario.cameras.feature_height;
+    Ok(Sensor::new(SensorId(i as u32), floor_model()?, p_d, clutter)?.with_detection(move |x: &SVector<f64, 4>| {
+        let seen = MARGIN_GRID
+            .iter()
+            .filter(|(dx, dy)| view.sees(&Point3::new(x[0] + dx * MARGIN, x[2] + dy * MARGIN, height)))
+            .count();
+        p_d * seen as f64 / MARGIN_GRID.len() as f64
+    }))
 }

@@ -12,10 +12,12 @@
 //! | concept | items |
 //! | --- | --- |
 //! | scenario | [`Scenario`], [`RoomSpec`], [`ObstacleSpec`], [`ZoneSpec`], [`CameraSpec`], [`RfidSpec`], [`PersonSpec`], [`PathSpec`], [`TrackerSpec`] |
-//! | the loop | [`System`], [`PlanSummary`], [`Streams`], [`Frame`] |
+//! | the loop | [`System`], [`PlanSummary`], [`Streams`], [`Frame`], [`MovingRun`], [`Move`] |
 //! | sensors | [`View`], [`CameraPair`], [`Detection`], [`Measurement`] |
+//! | frame quality | [`FrameQuality`], [`Assessment`], [`Episode`], [`QualitySpec`] |
+//! | moving cameras | [`MovingSpec`], [`System::run_moving`] |
 //! | fusion | [`Tracker`], [`Track`], [`Mode`], [`TAG_IDENTITY`] |
-//! | scores | [`ModeScore`], [`Hidden`] |
+//! | scores | [`ModeScore`], [`PersonScore`], [`Hidden`] |
 //!
 //! # Example
 //! ```
@@ -32,22 +34,27 @@
 //! # Where we depart from the thesis
 //! The thesis' IMSS is described, not specified: the detector is simulated at the level of a
 //! feature point (the torso), the RFID channel by log-distance path loss, and the intelligent
-//! agent's decisions by the planner and the tracker. Moving cameras and the quality index of
-//! camera frames are not yet part of the loop.
+//! agent's decisions by the planner and the tracker. The quality index of a camera frame is
+//! computed on a thumbnail of the pair's reference view as the frame's condition degrades it,
+//! by a network trained on quantitative factors only (no panel rates live frames); a pair in
+//! transit on the rail delivers no frames, and pan and tilt changes are instantaneous.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
 pub use crate::{
     error::{Error, Result},
     fusion::{Mode, TAG_IDENTITY, Track, Tracker},
+    quality::{Assessment, Episode, FrameQuality},
     scenario::{CameraSpec, ObstacleSpec, PathSpec, PersonSpec, RfidSpec, RoomSpec, Scenario, TrackerSpec, ZoneSpec},
-    system::{Frame, Hidden, ModeScore, PlanSummary, Streams, System},
+    scenario::{MovingSpec, QualitySpec},
+    system::{Frame, Hidden, ModeScore, Move, MovingRun, PersonScore, PlanSummary, Streams, System},
     vision::{CameraPair, Detection, Measurement, View},
 };
 
 mod error;
 mod fusion;
 mod paths;
+mod quality;
 mod scenario;
 mod system;
 mod vision;

@@ -209,6 +209,55 @@ impl Default for TrackerSpec {
     }
 }
 
+/// The image quality of the camera frames and the quality-index gate (Paper VIII in the loop).
+///
+/// Each pair now and then suffers a degradation episode (a Poisson process per pair): one of
+/// `fdv-nn`'s distortions (blur, noise, JPEG, brightness, contrast) at one of its three harsher
+/// grades. Every `assess_every` frames each pair's frame is scored: a `thumbnail`-pixel patch of
+/// the pair's reference view of the empty room, as the frame degrades it, gives the
+/// quantitative factors, and the FDV network (trained on `fdv-nn`'s generated panel set) turns
+/// them into a quality index on the panel's 1–5 scale. Frames whose QI is below `gate` are
+/// dropped before the tracker sees them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QualitySpec {
+    /// Degradation episodes per pair and minute (0 for none).
+    pub episodes_per_minute: f64,
+    /// Shortest and longest episode (s).
+    pub episode_seconds: [f64; 2],
+    /// Frames between two quality assessments of a pair.
+    pub assess_every: usize,
+    /// Side of the thumbnail the quality index is computed on (pixels, at least 16).
+    pub thumbnail: usize,
+    /// Drop a pair's frames while its QI is below this (1–5); `None` keeps every frame.
+    pub gate: Option<f64>,
+}
+
+impl Default for QualitySpec {
+    fn default() -> Self {
+        Self { episodes_per_minute: 1.5, episode_seconds: [2.0, 6.0], assess_every: 5, thumbnail: 48, gate: Some(3.0) }
+    }
+}
+
+/// The cameras' movement on the rail when they follow the tracked people (Paper V's moving
+/// cameras in the loop).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MovingSpec {
+    /// Physical pairs on the rail.
+    pub pairs: usize,
+    /// Seconds between two replans from the tracked positions.
+    pub replan_seconds: f64,
+    /// Rail speed of a camera (m/s); a pair delivers no frames while it moves.
+    pub rail_speed: f64,
+}
+
+impl Default for MovingSpec {
+    fn default() -> Self {
+        Self { pairs: 1, replan_seconds: 1.0, rail_speed: 1.0 }
+    }
+}
+
 /// A whole scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -227,6 +276,12 @@ pub struct Scenario {
     /// The tracker.
     #[serde(default)]
     pub tracker: TrackerSpec,
+    /// Frame quality and its gate.
+    #[serde(default)]
+    pub quality: QualitySpec,
+    /// Moving cameras.
+    #[serde(default)]
+    pub moving: MovingSpec,
     /// Length of the run (s).
     pub duration: f64,
     /// Camera frames per second.
@@ -371,6 +426,35 @@ impl Scenario {
         finite("tracker.rfid_clutter", t.rfid_clutter)?;
         positive("tracker.rfid_inflation", t.rfid_inflation)?;
         positive("tracker.ospa_cutoff", t.ospa_cutoff)?;
+        let q = &self.quality;
+        finite("quality.episodes_per_minute", q.episodes_per_minute)?;
+        if q.episodes_per_minute < 0.0 {
+            return Err(Error::invalid("quality.episodes_per_minute", "a negative rate"));
+        }
+        positive("quality.episode_seconds[0]", q.episode_seconds[0])?;
+        if !(q.episode_seconds[1].is_finite() && q.episode_seconds[1] >= q.episode_seconds[0]) {
+            return Err(Error::invalid("quality.episode_seconds", format!("{:?} is not a range", q.episode_seconds)));
+        }
+        if q.assess_every == 0 {
+            return Err(Error::invalid("quality.assess_every", "must be at least one frame"));
+        }
+        if q.thumbnail < 16 {
+            return Err(Error::invalid(
+                "quality.thumbnail",
+                format!("{} pixels is below the 16 the metrics need", q.thumbnail),
+            ));
+        }
+        if let Some(g) = q.gate {
+            if !(1.0..=5.0).contains(&g) {
+                return Err(Error::invalid("quality.gate", format!("{g} is outside the 1–5 scale")));
+            }
+        }
+        let m = &self.moving;
+        if m.pairs == 0 {
+            return Err(Error::invalid("moving.pairs", "no pairs"));
+        }
+        positive("moving.replan_seconds", m.replan_seconds)?;
+        positive("moving.rail_speed", m.rail_speed)?;
         for (i, p) in self.people.iter().enumerate() {
             if let Some(tag) = p.tag {
                 if self.people[..i].iter().any(|q| q.tag == Some(tag)) {
@@ -482,6 +566,8 @@ impl Scenario {
                 },
             ],
             tracker: TrackerSpec::default(),
+            quality: QualitySpec::default(),
+            moving: MovingSpec::default(),
             duration: 120.0,
             frame_rate: 25.0,
             seed: 2011,

@@ -9,13 +9,24 @@
 //!    `dither-depth`), plus Poisson clutter; per RFID scan, each tag's signal strengths at the
 //!    readers (log-distance path loss, shadowing, misses) are located by Levenberg–Marquardt
 //!    (`rfid-lm`), plus Poisson false fixes.
-//! 3. **Track** (`gmphd`): vision only, RFID only and fused, see [`crate::Tracker`].
-//! 4. **Score**: OSPA and GOSPA (`$c$` from the scenario, `$p = 2$`) per frame, label switches
-//!    and the labels each person was given.
+//!    Every few frames each pair's frame is scored by the FDV quality index
+//!    ([`crate::FrameQuality`]); degradation episodes impair the detector.
+//! 3. **Track** (`gmphd`): vision only, RFID only and fused, see [`crate::Tracker`]; frames whose
+//!    quality index is below the gate are dropped.
+//! 4. **Move** (optional, [`System::run_moving`]): fewer pairs ride the rail and follow the
+//!    tracked people; every replan, `coverage-ilp`'s [`coverage_ilp::Planner::retarget`] covers
+//!    as many tracked positions as it can with the least rail movement, and a pair delivers no
+//!    frames while it travels. This closes the loop: what the cameras see depends on what the
+//!    tracker believes.
+//! 5. **Score**: OSPA and GOSPA (`$c$` from the scenario, `$p = 2$`) per frame, label switches,
+//!    the labels each person was given, and per person the share of frames tracked and the
+//!    mean error.
 
 use std::collections::BTreeMap;
 
-use coverage_ilp::{CameraModel, Demand, Instance, Planner, Status, StereoCandidate, Target, TargetKind, Tetrahedron};
+use coverage_ilp::{
+    Built, CameraModel, Demand, Instance, Options, Planner, Status, StereoCandidate, Target, TargetKind, Tetrahedron,
+};
 use gmphd::{TrackPoint, gospa, label_statistics, ospa};
 use imss_core::nalgebra::{Matrix2, Point3, Vector2};
 use imss_core::{Intrinsics, TagId};
@@ -26,10 +37,18 @@ use rfid_lm::{Layout, Localiser, PathLoss, ReadSettings, simulate_readings};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::fusion::{Mode, Tracker};
+use crate::fusion::{Mode, Track, Tracker};
 use crate::paths::Path;
+use crate::quality::{Assessment, Episode, FrameQuality, condition, episodes};
 use crate::scenario::Scenario;
 use crate::vision::{CameraPair, Measurement, View};
+
+/// What covering a tracked person is worth when the moving pairs are retargeted (m of rail
+/// travel): more than any move.
+pub const TRACKED_WORTH: f64 = 1000.0;
+
+/// What covering one free-floor planning point (0.5 m grid) is worth (m of rail travel).
+pub const FLOOR_WORTH: f64 = 0.02;
 
 /// The plan the loop runs with.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -51,8 +70,13 @@ pub struct Frame {
     pub time: f64,
     /// True floor positions, by person index.
     pub truth: Vec<Vector2<f64>>,
-    /// Per pair, its detections (clutter included).
-    pub vision: Vec<Vec<Measurement>>,
+    /// Per pair, its detections (clutter included); `None` when the pair delivered no frame
+    /// (moving on the rail).
+    pub vision: Vec<Option<Vec<Measurement>>>,
+    /// Per pair, the quality index of its latest assessed frame (1–5).
+    pub quality: Vec<f64>,
+    /// Per pair, the panel's latent impairment of this frame's condition (0 when clean).
+    pub impairment: Vec<f64>,
     /// The RFID fixes, when a scan completed in this frame.
     pub rfid: Option<Vec<Measurement>>,
     /// Per person, whether any pair could see them.
@@ -88,6 +112,50 @@ pub struct ModeScore {
     /// Per frame and person, the label of the estimate matched to them (optimal assignment,
     /// within the OSPA cut-off).
     pub assigned: Vec<Vec<Option<u64>>>,
+    /// Per person (by name): the share of frames with an estimate matched to them, and the
+    /// mean distance of the matched estimates (m).
+    pub per_person: BTreeMap<String, PersonScore>,
+    /// Pair frames the quality gate dropped.
+    pub gated: usize,
+}
+
+/// How well one person was tracked.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PersonScore {
+    /// Share of frames with an estimate matched within the OSPA cut-off.
+    pub tracked: f64,
+    /// Mean distance of the matched estimates (m).
+    pub mean_error: f64,
+}
+
+/// A pair's move along the rail in a moving-camera run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Move {
+    /// When it set off (s).
+    pub time: f64,
+    /// The physical pair.
+    pub pair: usize,
+    /// Where it stood.
+    pub from: StereoCandidate,
+    /// Where it goes.
+    pub to: StereoCandidate,
+    /// Rail distance of both cameras together (m).
+    pub distance: f64,
+    /// Travel time: the longer camera's distance at rail speed (s).
+    pub seconds: f64,
+}
+
+/// A closed-loop run with moving cameras.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MovingRun {
+    /// What the sensors reported.
+    pub streams: Streams,
+    /// The fused tracker's score.
+    pub score: ModeScore,
+    /// Every move of a pair.
+    pub moves: Vec<Move>,
+    /// Per frame, the candidate each pair stands at or travels to.
+    pub poses: Vec<Vec<StereoCandidate>>,
 }
 
 /// A stretch of frames `[start, end)` in which a person is out of every camera's view.
@@ -146,32 +214,34 @@ impl ModeScore {
     }
 }
 
-/// Per truth point, the label of the estimate assigned to it within `gate`.
-fn assigned_labels(truth: &[Vector2<f64>], est: &[(u64, Vector2<f64>)], gate: f64) -> Vec<Option<u64>> {
-    let mut out = vec![None; truth.len()];
+/// Per truth point, the label of the estimate assigned to it within `gate` and its distance.
+fn assigned_labels(
+    truth: &[Vector2<f64>],
+    est: &[(u64, Vector2<f64>)],
+    gate: f64,
+) -> (Vec<Option<u64>>, Vec<Option<f64>>) {
+    let (mut ids, mut dists) = (vec![None; truth.len()], vec![None; truth.len()]);
     if truth.is_empty() || est.is_empty() {
-        return out;
+        return (ids, dists);
     }
     let big = 10.0 * gate;
     let d = |i: usize, j: usize| (truth[i] - est[j].1).norm().min(big);
-    if truth.len() <= est.len() {
+    let pairs: Vec<(usize, usize)> = if truth.len() <= est.len() {
         let cost: Vec<f64> =
             (0..truth.len()).flat_map(|i| (0..est.len()).map(move |j| (i, j))).map(|(i, j)| d(i, j)).collect();
-        for (i, j) in gmphd::assign(&cost, truth.len(), est.len()).into_iter().enumerate() {
-            if d(i, j) <= gate {
-                out[i] = Some(est[j].0);
-            }
-        }
+        gmphd::assign(&cost, truth.len(), est.len()).into_iter().enumerate().collect()
     } else {
         let cost: Vec<f64> =
             (0..est.len()).flat_map(|j| (0..truth.len()).map(move |i| (i, j))).map(|(i, j)| d(i, j)).collect();
-        for (j, i) in gmphd::assign(&cost, est.len(), truth.len()).into_iter().enumerate() {
-            if d(i, j) <= gate {
-                out[i] = Some(est[j].0);
-            }
+        gmphd::assign(&cost, est.len(), truth.len()).into_iter().enumerate().map(|(j, i)| (i, j)).collect()
+    };
+    for (i, j) in pairs {
+        if d(i, j) <= gate {
+            ids[i] = Some(est[j].0);
+            dists[i] = Some(d(i, j));
         }
     }
-    out
+    (ids, dists)
 }
 
 /// The whole system of a scenario, planned and ready to simulate.
@@ -184,6 +254,10 @@ pub struct System {
     paths: Vec<Path>,
     localiser: Localiser<2>,
     layout: Layout,
+    planner: Planner,
+    /// The full-floor instance: every candidate on the rail (the moving pairs' universe).
+    built: Built,
+    quality: FrameQuality,
 }
 
 fn planner(s: &Scenario) -> Result<Planner> {
@@ -255,6 +329,8 @@ impl System {
                 )
             })
             .collect::<Result<Vec<_>>>()?;
+        let slots = views.len().max(scenario.moving.pairs);
+        let quality = FrameQuality::new(&scenario.quality, slots, scenario.seed)?;
         let paths = scenario
             .people
             .iter()
@@ -267,7 +343,8 @@ impl System {
         // Fixes are kept on the floor: a tag is never outside the room.
         let localiser = Localiser::<2>::new(layout.clone(), r.tag_height)?
             .with_bounds(imss_core::nalgebra::Vector2::zeros(), imss_core::nalgebra::Vector2::new(w, d))?;
-        Ok(Self { scenario, plan, views, paths, localiser, layout })
+        let built = coverage_ilp::Built { instance, ..built };
+        Ok(Self { scenario, plan, views, paths, localiser, layout, planner, built, quality })
     }
 
     /// The pairs' views.
@@ -280,62 +357,177 @@ impl System {
         self.paths[i].position(time)
     }
 
-    /// Simulates every sensor over the run, dithered or not; deterministic in the scenario's
-    /// seed (the detection draws do not depend on `dither`).
+    /// Simulates every sensor over the run with the planned pairs, dithered or not;
+    /// deterministic in the scenario's seed (the detection draws do not depend on `dither`).
     ///
     /// # Errors
     /// Invalid sensor settings.
     pub fn simulate(&self, dither: bool) -> Result<Streams> {
-        let s = &self.scenario;
         let pairs = self.views.iter().map(|v| CameraPair::new(v.clone(), dither)).collect::<Result<Vec<_>>>()?;
-        let mut rng = StdRng::seed_from_u64(s.seed);
-        let mut jitter_rng = StdRng::seed_from_u64(s.seed ^ 0x6a09_e667_f3bc_c908);
-        let h = s.cameras.feature_height;
-        let (p_d, clutter) = (s.cameras.detection_probability, s.cameras.clutter_per_frame);
-        let poisson = |rate: f64| Poisson::new(rate.max(1e-12)).map_err(|e| Error::invalid("clutter", e.to_string()));
-        let (vision_clutter, rfid_clutter) = (poisson(clutter)?, poisson(s.tracker.rfid_clutter)?);
-        let settings =
-            ReadSettings { sensitivity_dbm: s.rfid.sensitivity_dbm, miss_probability: s.rfid.miss_probability };
-        let scan_every = (s.frame_rate / s.rfid.rate).round().max(1.0) as usize;
-        let [w, d, _] = s.room.size;
-        let clutter_r = Matrix2::identity() * 0.05f64.powi(2);
-        let mut frames = Vec::with_capacity(s.frames());
-        let mut depth_errors = Vec::new();
+        let slots: Vec<Option<&CameraPair>> = pairs.iter().map(Some).collect();
+        let mut sim = Simulator::new(self, pairs.len())?;
+        let frames = (0..self.scenario.frames()).map(|k| sim.frame(k, &slots)).collect::<Result<Vec<_>>>()?;
+        Ok(Streams { frames, depth_errors: sim.depth_errors, dithered: dither })
+    }
+
+    /// The closed loop with moving cameras: `moving.pairs` pairs start at the plan that covers
+    /// the most of the floor, and every `moving.replan_seconds` they are retargeted to the fused
+    /// tracker's confirmed positions ([`Planner::retarget_weighted`]: the most tracked
+    /// positions covered, then the most free floor, then the least rail movement). A moving
+    /// pair delivers no frames until it arrives.
+    ///
+    /// # Errors
+    /// Invalid settings; planner or tracker failures.
+    pub fn run_moving(&self, dither: bool) -> Result<MovingRun> {
+        let s = &self.scenario;
+        let n = s.moving.pairs;
+        let (_, start) = coverage_ilp::max_coverage(&self.built.instance, n, 20.0)?;
+        let mut held: Vec<usize> = start;
+        // Fewer useful candidates than pairs: the rest wait at mounts of their own.
+        for c in 0..self.built.candidates.len() {
+            if held.len() >= n {
+                break;
+            }
+            let m = self.built.candidates[c].mounts;
+            let free = held.iter().all(|&h| {
+                let o = self.built.candidates[h].mounts;
+                ![o.0, o.1].contains(&m.0) && ![o.0, o.1].contains(&m.1)
+            });
+            if free {
+                held.push(c);
+            }
+        }
+        let view = |c: usize| self.view_of(self.built.candidates[c]);
+        let views = held.iter().map(|&c| view(c)).collect::<Result<Vec<_>>>()?;
+        let mut pairs: Vec<Option<CameraPair>> =
+            views.iter().map(|v| CameraPair::new(v.clone(), dither).map(Some)).collect::<Result<_>>()?;
+        let mut arrive = vec![0.0; held.len()];
+        let mut tracker = Tracker::new(s, &views, Mode::Fused)?;
+        let mut sim = Simulator::new(self, held.len())?;
+        let mut scorer = Scorer::default();
+        let (mut frames, mut moves, mut poses) = (Vec::new(), Vec::new(), Vec::new());
+        let replan_every = (s.moving.replan_seconds * s.frame_rate).round().max(1.0) as usize;
+        let opts = Options { time_limit: 5.0, ..Options::default() };
         for k in 0..s.frames() {
             let time = k as f64 / s.frame_rate;
-            let truth: Vec<Vector2<f64>> = (0..self.paths.len()).map(|i| self.position(i, time)).collect();
-            let mut seen = vec![false; truth.len()];
-            let mut vision = Vec::with_capacity(pairs.len());
-            for pair in &pairs {
-                let mut ms = Vec::new();
-                for (i, q) in truth.iter().enumerate() {
-                    let p = Point3::new(q.x, q.y, h);
-                    let visible = pair.view.sees(&p);
-                    seen[i] |= visible;
-                    // Draw the detection whether or not it is visible, so the stream of draws
-                    // is the same for every plan and dither setting.
-                    let hit = rng.random_bool(p_d);
-                    if visible && hit {
-                        if let Some(det) = pair.detect(&p, s.cameras.feature_noise, &mut jitter_rng)? {
-                            depth_errors.push(det.depth_error);
-                            ms.push(det.measurement);
-                        }
-                    }
+            for j in 0..held.len() {
+                if pairs[j].is_none() && time + 1e-9 >= arrive[j] {
+                    let v = view(held[j])?;
+                    tracker.set_view(j, Some(&v))?;
+                    pairs[j] = Some(CameraPair::new(v, dither)?);
                 }
-                for _ in 0..vision_clutter.sample(&mut rng) as usize {
-                    let z = Vector2::new(rng.random_range(0.0..w), rng.random_range(0.0..d));
-                    ms.push(Measurement { z, r: clutter_r, tag: None });
-                }
-                vision.push(ms);
             }
-            let rfid = if k % scan_every == 0 {
-                Some(self.rfid_scan(time, &truth, &settings, &rfid_clutter, &mut rng)?)
-            } else {
-                None
-            };
-            frames.push(Frame { time, truth, vision, rfid, seen });
+            let slots: Vec<Option<&CameraPair>> = pairs.iter().map(Option::as_ref).collect();
+            let frame = sim.frame(k, &slots)?;
+            let est = tracker.step(time, &self.gated(&frame, s.quality.gate), frame.rfid.as_deref())?;
+            scorer.push(&frame, &est, s.tracker.ospa_cutoff, self.gate_drops(&frame, s.quality.gate))?;
+            frames.push(frame);
+            poses.push(held.iter().map(|&c| self.built.candidates[c]).collect());
+            if k % replan_every != replan_every - 1 {
+                continue;
+            }
+            let targets: Vec<Target> = est
+                .iter()
+                .filter(|e| self.plannable(e.x, e.y))
+                .enumerate()
+                .map(|(i, e)| Target {
+                    point: Point3::new(e.x, e.y, s.cameras.feature_height),
+                    normal: None,
+                    position: i,
+                })
+                .collect();
+            if targets.is_empty() {
+                continue;
+            }
+            let (built, weights) = self.with_floor(self.planner.build(targets, 1)?);
+            let next = self.planner.retarget_weighted(&built, &held, &weights, &opts)?;
+            for (j, &to) in next.pairs.iter().enumerate() {
+                if to == held[j] {
+                    continue;
+                }
+                let (from, to_c) = (self.built.candidates[held[j]], self.built.candidates[to]);
+                let (distance, longest) = self.travel(&from, &to_c);
+                let seconds = longest / s.moving.rail_speed;
+                moves.push(Move { time, pair: j, from, to: to_c, distance, seconds });
+                held[j] = to;
+                arrive[j] = time + seconds;
+                pairs[j] = None;
+                tracker.set_view(j, None)?;
+            }
         }
-        Ok(Streams { frames, depth_errors, dithered: dither })
+        let streams = Streams { frames, depth_errors: sim.depth_errors, dithered: dither };
+        Ok(MovingRun { score: scorer.finish(s)?, streams, moves, poses })
+    }
+
+    /// The tracked positions' instance joined with the free floor's, and what covering each is
+    /// worth in rail travel: a tracked position [`TRACKED_WORTH`], a floor point
+    /// [`FLOOR_WORTH`]; so the pairs cover the people first and, with what they can spare, the
+    /// floor where new people appear, without wandering for a few floor points.
+    fn with_floor(&self, tracked: Built) -> (Built, Vec<f64>) {
+        let (m, floor) = (tracked.instance.targets, &self.built.instance);
+        let covers = tracked
+            .instance
+            .covers
+            .iter()
+            .zip(&floor.covers)
+            .map(|(a, b)| a.iter().copied().chain(b.iter().map(|t| t + m as u32)).collect())
+            .collect();
+        let demand =
+            Demand::PerTarget((0..m).map(|_| 1).chain((0..floor.targets).map(|t| floor.demand.of(t))).collect());
+        let weights = (0..m).map(|_| TRACKED_WORTH).chain((0..floor.targets).map(|_| FLOOR_WORTH)).collect();
+        let instance = Instance { targets: m + floor.targets, covers, demand, ..tracked.instance };
+        (Built { instance, ..tracked }, weights)
+    }
+
+    /// The rail distance of both cameras from `a` to `b` (the better matching of cameras to
+    /// mounts) and the longer of the two cameras' distances.
+    fn travel(&self, a: &StereoCandidate, b: &StereoCandidate) -> (f64, f64) {
+        let m = &self.built.mounts;
+        let d = |i: usize, j: usize| self.planner.rail.distance(&self.planner.space, &m[i], &m[j]);
+        let straight = (d(a.mounts.0, b.mounts.0), d(a.mounts.1, b.mounts.1));
+        let crossed = (d(a.mounts.0, b.mounts.1), d(a.mounts.1, b.mounts.0));
+        let best = if straight.0 + straight.1 <= crossed.0 + crossed.1 { straight } else { crossed };
+        (best.0 + best.1, best.0.max(best.1))
+    }
+
+    /// Whether a floor point can be planned for: inside the room, off the obstacles' margins
+    /// and outside the privacy zones.
+    fn plannable(&self, x: f64, y: f64) -> bool {
+        let s = &self.scenario;
+        let [w, d, _] = s.room.size;
+        x > 0.05
+            && y > 0.05
+            && x < w - 0.05
+            && y < d - 0.05
+            && !s.privacy_zones.iter().any(|z| z.contains(x, y))
+            && !s.room.obstacles.iter().any(|o| x > o.lo[0] && x < o.hi[0] && y > o.lo[1] && y < o.hi[1])
+    }
+
+    /// The view of a candidate.
+    fn view_of(&self, c: StereoCandidate) -> Result<View> {
+        View::new(
+            c,
+            self.planner.camera.intrinsics,
+            self.planner.camera,
+            self.planner.space.clone(),
+            self.scenario.privacy_zones.clone(),
+        )
+    }
+
+    /// The frame's pair detections as the tracker gets them: `None` for a pair without a frame
+    /// or whose quality index is below `gate`.
+    fn gated<'f>(&self, frame: &'f Frame, gate: Option<f64>) -> Vec<Option<&'f [Measurement]>> {
+        frame
+            .vision
+            .iter()
+            .zip(&frame.quality)
+            .map(|(ms, q)| ms.as_deref().filter(|_| gate.is_none_or(|g| *q >= g)))
+            .collect()
+    }
+
+    /// Pair frames of `frame` the gate drops.
+    fn gate_drops(&self, frame: &Frame, gate: Option<f64>) -> usize {
+        frame.vision.iter().zip(&frame.quality).filter(|(ms, q)| ms.is_some() && gate.is_some_and(|g| **q < g)).count()
     }
 
     fn rfid_scan(
@@ -376,39 +568,188 @@ impl System {
         Ok(fixes)
     }
 
-    /// Tracks `streams` with the sensors of `mode` and scores the result.
+    /// Tracks `streams` with the sensors of `mode`, gated at the scenario's `quality.gate`,
+    /// and scores the result.
     ///
     /// # Errors
     /// A tracker failure.
     pub fn track(&self, streams: &Streams, mode: Mode) -> Result<ModeScore> {
-        let s = &self.scenario;
-        let mut tracker = Tracker::new(s, &self.views, mode)?;
-        let c = s.tracker.ospa_cutoff;
-        let (mut ospas, mut gospas, mut tracks, mut assigned) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        let (mut truth_pts, mut est_pts) = (Vec::new(), Vec::new());
-        for f in &streams.frames {
-            let est = tracker.step(f.time, &f.vision, f.rfid.as_deref())?;
-            let xs: Vec<Vector2<f64>> = f.truth.clone();
-            let ys: Vec<Vector2<f64>> = est.iter().map(|e| Vector2::new(e.x, e.y)).collect();
-            ospas.push(ospa(&xs, &ys, c, 2.0)?.total);
-            gospas.push(gospa(&xs, &ys, c, 2.0)?.total);
-            truth_pts.push(xs.iter().enumerate().map(|(i, x)| TrackPoint { id: i as u64, x: *x }).collect::<Vec<_>>());
-            est_pts.push(est.iter().zip(&ys).map(|(e, y)| TrackPoint { id: e.id, x: *y }).collect::<Vec<_>>());
-            tracks.push(est.iter().map(|e| (e.id, e.x, e.y)).collect());
-            let labelled: Vec<(u64, Vector2<f64>)> = est.iter().zip(&ys).map(|(e, y)| (e.id, *y)).collect();
-            assigned.push(assigned_labels(&xs, &labelled, c));
+        self.track_with(streams, mode, self.scenario.quality.gate)
+    }
+
+    /// Tracks `streams` with the sensors of `mode`, dropping pair frames whose quality index
+    /// is below `gate` (`None` keeps every frame), and scores the result.
+    ///
+    /// # Errors
+    /// A gate outside the 1–5 scale; a tracker failure.
+    pub fn track_with(&self, streams: &Streams, mode: Mode, gate: Option<f64>) -> Result<ModeScore> {
+        if let Some(g) = gate.filter(|g| !(1.0..=5.0).contains(g)) {
+            return Err(Error::invalid("quality.gate", format!("{g} is outside the 1–5 scale")));
         }
-        let stats = label_statistics(&truth_pts, &est_pts, c)?;
+        let s = &self.scenario;
+        let n = streams.frames.first().map_or(0, |f| f.vision.len());
+        let views: Vec<View> = self.views.iter().take(n).cloned().collect();
+        if views.len() != n {
+            return Err(Error::invalid("streams", format!("{n} pairs for a plan of {}", self.views.len())));
+        }
+        let mut tracker = Tracker::new(s, &views, mode)?;
+        let mut scorer = Scorer::default();
+        for f in &streams.frames {
+            let vision = if mode == Mode::Rfid { vec![None; n] } else { self.gated(f, gate) };
+            let est = tracker.step(f.time, &vision, f.rfid.as_deref())?;
+            let drops = if mode == Mode::Rfid { 0 } else { self.gate_drops(f, gate) };
+            scorer.push(f, &est, s.tracker.ospa_cutoff, drops)?;
+        }
+        scorer.finish(s)
+    }
+}
+
+/// The per-frame scores of a tracker, accumulated.
+#[derive(Default)]
+struct Scorer {
+    ospa: Vec<f64>,
+    gospa: Vec<f64>,
+    tracks: Vec<Vec<(u64, f64, f64)>>,
+    assigned: Vec<Vec<Option<u64>>>,
+    errors: Vec<Vec<Option<f64>>>,
+    truth: Vec<Vec<TrackPoint<2>>>,
+    est: Vec<Vec<TrackPoint<2>>>,
+    gated: usize,
+}
+
+impl Scorer {
+    fn push(&mut self, f: &Frame, est: &[Track], c: f64, gated: usize) -> Result<()> {
+        let xs: Vec<Vector2<f64>> = f.truth.clone();
+        let ys: Vec<Vector2<f64>> = est.iter().map(|e| Vector2::new(e.x, e.y)).collect();
+        self.ospa.push(ospa(&xs, &ys, c, 2.0)?.total);
+        self.gospa.push(gospa(&xs, &ys, c, 2.0)?.total);
+        self.truth.push(xs.iter().enumerate().map(|(i, x)| TrackPoint { id: i as u64, x: *x }).collect());
+        self.est.push(est.iter().zip(&ys).map(|(e, y)| TrackPoint { id: e.id, x: *y }).collect());
+        self.tracks.push(est.iter().map(|e| (e.id, e.x, e.y)).collect());
+        let labelled: Vec<(u64, Vector2<f64>)> = est.iter().zip(&ys).map(|(e, y)| (e.id, *y)).collect();
+        let (ids, dists) = assigned_labels(&xs, &labelled, c);
+        self.assigned.push(ids);
+        self.errors.push(dists);
+        self.gated += gated;
+        Ok(())
+    }
+
+    fn finish(self, s: &Scenario) -> Result<ModeScore> {
+        let c = s.tracker.ospa_cutoff;
+        let stats = label_statistics(&self.truth, &self.est, c)?;
         let labels = stats.per_target.iter().map(|(i, l)| (s.people[*i as usize].name.clone(), l.clone())).collect();
-        let n = ospas.len().max(1) as f64;
+        let n = self.ospa.len().max(1) as f64;
+        let per_person = s
+            .people
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let hits: Vec<f64> = self.errors.iter().filter_map(|e| e[i]).collect();
+                let mean_error = if hits.is_empty() { f64::NAN } else { hits.iter().sum::<f64>() / hits.len() as f64 };
+                (p.name.clone(), PersonScore { tracked: hits.len() as f64 / n, mean_error })
+            })
+            .collect();
         Ok(ModeScore {
-            mean_ospa: ospas.iter().sum::<f64>() / n,
-            mean_gospa: gospas.iter().sum::<f64>() / n,
-            ospa: ospas,
+            mean_ospa: self.ospa.iter().sum::<f64>() / n,
+            mean_gospa: self.gospa.iter().sum::<f64>() / n,
+            ospa: self.ospa,
             switches: stats.switches,
             labels,
-            tracks,
-            assigned,
+            tracks: self.tracks,
+            assigned: self.assigned,
+            per_person,
+            gated: self.gated,
         })
+    }
+}
+
+/// The simulated sensors, frame by frame: one generator for the detection draws and clutter,
+/// one for the feature jitter, one for the frame-quality assessments.
+struct Simulator<'a> {
+    system: &'a System,
+    rng: StdRng,
+    jitter: StdRng,
+    quality_rng: StdRng,
+    rfid_clutter: Poisson<f64>,
+    settings: ReadSettings,
+    scan_every: usize,
+    episodes: Vec<Vec<Episode>>,
+    assessed: Vec<Assessment>,
+    depth_errors: Vec<f64>,
+}
+
+fn poisson(rate: f64) -> Result<Poisson<f64>> {
+    Poisson::new(rate.max(1e-12)).map_err(|e| Error::invalid("clutter", e.to_string()))
+}
+
+impl<'a> Simulator<'a> {
+    fn new(system: &'a System, pairs: usize) -> Result<Self> {
+        let s = &system.scenario;
+        Ok(Self {
+            system,
+            rng: StdRng::seed_from_u64(s.seed),
+            jitter: StdRng::seed_from_u64(s.seed ^ 0x6a09_e667_f3bc_c908),
+            quality_rng: StdRng::seed_from_u64(s.seed ^ 0xbb67_ae85_84ca_a73b),
+            rfid_clutter: poisson(s.tracker.rfid_clutter)?,
+            settings: ReadSettings {
+                sensitivity_dbm: s.rfid.sensitivity_dbm,
+                miss_probability: s.rfid.miss_probability,
+            },
+            scan_every: (s.frame_rate / s.rfid.rate).round().max(1.0) as usize,
+            episodes: episodes(&s.quality, pairs, s.duration, s.seed)?,
+            assessed: vec![Assessment { qi: 5.0, impairment: 0.0 }; pairs],
+            depth_errors: Vec::new(),
+        })
+    }
+
+    /// Frame `k` as seen by the pairs in `slots` (`None`: a pair that delivers no frame).
+    fn frame(&mut self, k: usize, slots: &[Option<&CameraPair>]) -> Result<Frame> {
+        let sys = self.system;
+        let s = &sys.scenario;
+        let time = k as f64 / s.frame_rate;
+        let truth: Vec<Vector2<f64>> = (0..sys.paths.len()).map(|i| sys.position(i, time)).collect();
+        let h = s.cameras.feature_height;
+        let [w, d, _] = s.room.size;
+        let clutter_r = Matrix2::identity() * 0.05f64.powi(2);
+        let mut seen = vec![false; truth.len()];
+        let (mut vision, mut impairment) = (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
+        for (j, slot) in slots.iter().enumerate() {
+            let cond = condition(&self.episodes[j], time);
+            if k % s.quality.assess_every == 0 {
+                self.assessed[j] = sys.quality.assess(j, cond, &mut self.quality_rng)?;
+            }
+            let i_now = sys.quality.impairment(j, cond)?;
+            impairment.push(i_now);
+            let p_d = s.cameras.detection_probability * (1.0 - 0.6 * i_now);
+            let jitter = s.cameras.feature_noise * (1.0 + 6.0 * i_now);
+            let clutter = poisson(s.cameras.clutter_per_frame * (1.0 + 15.0 * i_now))?;
+            let mut ms = Vec::new();
+            for (i, q) in truth.iter().enumerate() {
+                let p = Point3::new(q.x, q.y, h);
+                let visible = slot.is_some_and(|pair| pair.view.sees(&p));
+                seen[i] |= visible;
+                // Draw the detection whether or not it is visible, so the stream of draws
+                // is the same for every plan and dither setting.
+                let hit = self.rng.random_bool(p_d);
+                if let (true, true, Some(pair)) = (visible, hit, slot) {
+                    if let Some(det) = pair.detect(&p, jitter, &mut self.jitter)? {
+                        self.depth_errors.push(det.depth_error);
+                        ms.push(det.measurement);
+                    }
+                }
+            }
+            for _ in 0..clutter.sample(&mut self.rng) as usize {
+                let z = Vector2::new(self.rng.random_range(0.0..w), self.rng.random_range(0.0..d));
+                ms.push(Measurement { z, r: clutter_r, tag: None });
+            }
+            vision.push(slot.map(|_| ms));
+        }
+        let rfid = if k % self.scan_every == 0 {
+            Some(sys.rfid_scan(time, &truth, &self.settings, &self.rfid_clutter, &mut self.rng)?)
+        } else {
+            None
+        };
+        let quality = self.assessed.iter().map(|a| a.qi).collect();
+        Ok(Frame { time, truth, vision, rfid, seen, quality, impairment })
     }
 }

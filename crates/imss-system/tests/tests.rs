@@ -35,6 +35,65 @@ fn dithering_lowers_the_depth_error_and_runs_repeat() {
 }
 
 #[test]
+fn the_quality_gate_drops_the_degraded_frames_and_only_those() {
+    let mut s = short();
+    s.duration = 30.0;
+    s.quality.episodes_per_minute = 20.0;
+    let system = System::new(s).expect("plans");
+    let streams = system.simulate(false).expect("simulates");
+    let (mut degraded, mut caught, mut clean, mut false_drops) = (0, 0, 0, 0);
+    for f in &streams.frames {
+        assert_eq!(f.quality.len(), f.vision.len());
+        for (q, i) in f.quality.iter().zip(&f.impairment) {
+            assert!(q.is_finite() && (0.0..1.0).contains(i));
+            if 1.0 + 4.0 * (1.0 - i) < 2.8 {
+                degraded += 1;
+                caught += usize::from(*q < 3.0);
+            } else if *i == 0.0 {
+                clean += 1;
+                false_drops += usize::from(*q < 3.0);
+            }
+        }
+    }
+    assert!(degraded > 100, "episodes happen ({degraded} badly degraded frames)");
+    assert!(caught as f64 > 0.9 * degraded as f64, "{caught} of {degraded} caught");
+    assert!((false_drops as f64) < 0.02 * clean as f64, "{false_drops} of {clean} clean frames dropped");
+    let gated = system.track(&streams, Mode::Vision).expect("tracks");
+    let open = system.track_with(&streams, Mode::Vision, None).expect("tracks");
+    assert!(gated.gated > 0 && open.gated == 0);
+    assert!(matches!(system.track_with(&streams, Mode::Vision, Some(7.0)), Err(Error::Invalid { .. })));
+    assert!(matches!(system.track_with(&streams, Mode::Vision, Some(f64::NAN)), Err(Error::Invalid { .. })));
+}
+
+#[test]
+fn a_moving_pair_follows_the_tracks() {
+    let mut s = short();
+    s.duration = 20.0;
+    let system = System::new(s.clone()).expect("plans");
+    let run = system.run_moving(false).expect("runs");
+    assert_eq!(run.streams.frames.len(), 500);
+    assert_eq!(run.poses.len(), 500);
+    assert!(run.poses.iter().all(|p| p.len() == 1), "one physical pair");
+    for m in &run.moves {
+        assert!(m.distance >= 0.0 && m.seconds >= 0.0 && m.from != m.to);
+        assert!((m.seconds - 0.5 * m.distance / s.moving.rail_speed).abs() <= 0.5 * m.distance + 1e-9);
+        // The pair delivers no frame while it travels.
+        let k = (m.time * s.frame_rate).round() as usize + 1;
+        if m.seconds > 2.0 / s.frame_rate && k < run.streams.frames.len() {
+            assert!(run.streams.frames[k].vision[m.pair].is_none(), "frame {k} while moving");
+        }
+    }
+    // Every frame's pair stands where the last move before it sent it.
+    for (k, p) in run.poses.iter().enumerate() {
+        let t = k as f64 / s.frame_rate;
+        if let Some(m) = run.moves.iter().rev().find(|m| m.time < t - 1e-9) {
+            assert_eq!(p[0], m.to);
+        }
+    }
+    assert_eq!(run, system.run_moving(false).expect("runs"), "deterministic");
+}
+
+#[test]
 fn scenarios_round_trip_through_json() {
     let s = Scenario::care_home();
     let text = serde_json::to_string_pretty(&s).expect("serialises");
@@ -81,6 +140,24 @@ mod bad_input {
         let mut s = Scenario::care_home();
         s.room.size[0] = f64::NAN;
         assert_eq!(field(s.validate().expect_err("NaN room")), "room.size[0]");
+        let mut s = Scenario::care_home();
+        s.quality.gate = Some(0.5);
+        assert_eq!(field(s.validate().expect_err("gate off the scale")), "quality.gate");
+        let mut s = Scenario::care_home();
+        s.quality.thumbnail = 8;
+        assert_eq!(field(s.validate().expect_err("tiny thumbnail")), "quality.thumbnail");
+        let mut s = Scenario::care_home();
+        s.quality.episode_seconds = [5.0, 2.0];
+        assert_eq!(field(s.validate().expect_err("inverted episodes")), "quality.episode_seconds");
+        let mut s = Scenario::care_home();
+        s.quality.assess_every = 0;
+        assert_eq!(field(s.validate().expect_err("never assessed")), "quality.assess_every");
+        let mut s = Scenario::care_home();
+        s.moving.pairs = 0;
+        assert_eq!(field(s.validate().expect_err("no moving pairs")), "moving.pairs");
+        let mut s = Scenario::care_home();
+        s.moving.rail_speed = -1.0;
+        assert_eq!(field(s.validate().expect_err("negative speed")), "moving.rail_speed");
     }
 
     #[test]

@@ -13,11 +13,13 @@ use super::claim::fmt;
 use super::report::Report;
 
 /// The plots shown first, in order, when present.
-const GLANCE: [(&str, &str); 4] = [
+const GLANCE: [(&str, &str); 6] = [
     ("system-tracks.svg", "The care-home room: true paths and fused tracks"),
+    ("system-paths-small.svg", "True paths and fused tracks, 20 s at a time"),
     ("system-ospa.svg", "Tracking error over time: vision, RFID, fused"),
     ("coverage-room-top.svg", "A planned room: cameras, fields of view, pairs per floor cell"),
     ("stereo-uncertainty-floor.svg", "Depth uncertainty of a stereo pair over the floor"),
+    ("system-quality.svg", "Frame quality index per pair, degradation episodes and the gate"),
 ];
 
 const STYLE: &str = "body{font-family:system-ui,sans-serif;margin:2rem auto;max-width:1200px;color:#222;padding:0 1rem}\
@@ -72,6 +74,23 @@ pub fn render(report: &Report, dir: &Path) -> Result<String> {
             s += &figure(dir, p, caption)?;
         }
         s += "</div>\n";
+    }
+    for t in &report.tables {
+        writeln!(s, "<h2 id=\"{}\">{}</h2>", escape(&t.id), escape(&t.title))?;
+        s += "<table class=\"results\"><thead><tr>";
+        for h in &t.header {
+            write!(s, "<th>{}</th>", escape(h))?;
+        }
+        s += "</tr></thead><tbody>\n";
+        for r in &t.rows {
+            s += "<tr>";
+            for c in r {
+                let num = c.parse::<f64>().is_ok();
+                write!(s, "<td{}>{}</td>", if num { " class=\"num\"" } else { "" }, escape(c))?;
+            }
+            s += "</tr>\n";
+        }
+        s += "</tbody></table>\n";
     }
     s += "<h2>Claims</h2>\n";
     let mut groups: Vec<&str> = report.claims.iter().map(|c| c.id.split('.').next().unwrap_or("")).collect();

@@ -21,7 +21,7 @@ use anyhow::{Context as _, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
 pub use claim::{Check, Claim};
-pub use report::Report;
+pub use report::{Report, Table};
 
 /// Command-line options of `cargo xtask validate`.
 #[derive(Debug, Clone, clap::Args)]
@@ -50,6 +50,8 @@ pub struct Context {
     pub dir: PathBuf,
     /// The plots written so far, relative to `dir`.
     pub plots: Vec<String>,
+    /// The tables produced so far.
+    pub tables: Vec<Table>,
 }
 
 impl Context {
@@ -98,7 +100,7 @@ pub const GROUPS: &[Group] = &[
 /// # Errors
 /// When a group fails to run (a bug, or a plot that cannot be written), not when a claim fails.
 pub fn compute(seed: u64, quick: bool, only: Option<&str>, dir: &Path) -> Result<Report> {
-    let mut ctx = Context { seed, quick, dir: dir.to_owned(), plots: Vec::new() };
+    let mut ctx = Context { seed, quick, dir: dir.to_owned(), plots: Vec::new(), tables: Vec::new() };
     let selected: Vec<&Group> =
         GROUPS.iter().filter(|g| only.is_none_or(|o| o.starts_with(g.prefix) || g.prefix.starts_with(o))).collect();
     let bar = ProgressBar::new(selected.len() as u64);
@@ -114,7 +116,7 @@ pub fn compute(seed: u64, quick: bool, only: Option<&str>, dir: &Path) -> Result
         bar.inc(1);
     }
     bar.finish_and_clear();
-    Ok(Report { seed, quick, claims, plots: ctx.plots })
+    Ok(Report { seed, quick, claims, plots: ctx.plots, tables: ctx.tables })
 }
 
 /// Runs `cargo xtask validate`: computes, prints the table, writes the report atomically.

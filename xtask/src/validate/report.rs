@@ -18,6 +18,33 @@ pub struct Report {
     pub claims: Vec<Claim>,
     /// Plot files, relative to the report folder.
     pub plots: Vec<String>,
+    /// Tables of results that are not claims (e.g. the system's evaluation grid).
+    pub tables: Vec<Table>,
+}
+
+/// A table of results.
+#[derive(Debug, Clone, Serialize)]
+pub struct Table {
+    /// A short id (HTML anchor).
+    pub id: String,
+    /// The caption.
+    pub title: String,
+    /// Column names.
+    pub header: Vec<String>,
+    /// Rows of cells.
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// The table as Markdown.
+    pub fn markdown(&self) -> String {
+        let mut s =
+            format!("### {}\n\n| {} |\n|{}\n", self.title, self.header.join(" | "), " --- |".repeat(self.header.len()));
+        for r in &self.rows {
+            s += &format!("| {} |\n", r.join(" | "));
+        }
+        s
+    }
 }
 
 impl Report {
@@ -90,6 +117,13 @@ impl Report {
                 c.criterion(),
                 if c.pass { "pass" } else { "**FAIL**" }
             );
+        }
+        if !self.tables.is_empty() {
+            s += "\n## Tables\n\n";
+            for t in &self.tables {
+                s += &t.markdown();
+                s += "\n";
+            }
         }
         if !self.plots.is_empty() {
             s += "\n## Plots\n\n";

@@ -1,0 +1,151 @@
+//! The quality of the camera frames (Paper VIII in the loop): degradation episodes, the
+//! quality index of each pair's frames from `fdv-nn`'s network, and what a degraded frame does
+//! to the detector.
+//!
+//! **Episodes.** Per pair, a Poisson process of `episodes_per_minute`; each episode lasts
+//! `$U(\text{episode\_seconds})$` and applies one distortion kind (uniform) at one of its three
+//! harsher grades of [`fdv_nn::data::levels`] (uniform). Outside episodes a frame carries only
+//! the sensor's own noise (σ = 2 grey levels).
+//!
+//! **Quality index.** The camera keeps a reference view of the empty room, taken when it was
+//! installed (a procedural scene, `thumbnail` pixels a side, seeded per pair). A frame's
+//! thumbnail is that reference as the frame's condition degrades it; its quantitative factors
+//! against the reference ([`fdv_nn::data::quantitative`]: PSNR, UQI, SSIM, sharpness ratio,
+//! noise, contrast ratio, brightness shift) go into the FDV network, trained once on
+//! `fdv-nn`'s generated panel set with the same factors. The panel's qualitative factors are
+//! not available for live frames, so this network is trained without them.
+//!
+//! **The detector on a degraded frame.** With the panel's latent impairment
+//! `$i$` ([`fdv_nn::data::impairment`]) of the frame's condition, the detection probability
+//! is `$p_D (1 - 0.6\,i)$`, the false detections `$\lambda (1 + 15\,i)$` per frame, and the
+//! feature jitter `$\sigma (1 + 6\,i)$`; the detections still carry the nominal covariance, as a
+//! detector that does not know its frame is poor would report.
+
+use fdv_nn::data::{self, impairment, quantitative};
+use fdv_nn::nalgebra::DMatrix;
+use fdv_nn::{Distortion, Gray, Network, Pattern, Training};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Exp};
+
+use crate::error::{Error, Result};
+use crate::scenario::QualitySpec;
+
+/// The sensor's own noise on every frame (grey levels).
+const SENSOR_NOISE: f64 = 2.0;
+
+/// Raters' items in the training set per pattern.
+const VARIANTS: usize = 2;
+
+/// A stretch of degraded frames of one pair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Episode {
+    /// Start (s).
+    pub start: f64,
+    /// End (s).
+    pub end: f64,
+    /// What degrades the frames.
+    pub distortion: Distortion,
+}
+
+/// The degradation episodes of every pair over a run, drawn from `seed`.
+///
+/// # Errors
+/// Invalid settings (checked by the scenario).
+pub fn episodes(spec: &QualitySpec, pairs: usize, duration: f64, seed: u64) -> Result<Vec<Vec<Episode>>> {
+    let levels = data::levels();
+    (0..pairs)
+        .map(|p| {
+            let mut out = Vec::new();
+            if spec.episodes_per_minute <= 0.0 {
+                return Ok(out);
+            }
+            let mut rng = StdRng::seed_from_u64(seed ^ 0xa076_1d64_78bd_642f_u64.wrapping_mul(p as u64 + 1));
+            let gap =
+                Exp::new(spec.episodes_per_minute / 60.0).map_err(|e| Error::invalid("quality", e.to_string()))?;
+            let mut t = gap.sample(&mut rng);
+            while t < duration {
+                let [lo, hi] = spec.episode_seconds;
+                let length = if hi > lo { rng.random_range(lo..hi) } else { lo };
+                let kind = &levels[rng.random_range(0..levels.len())];
+                let distortion = kind[rng.random_range(kind.len() - 3..kind.len())];
+                out.push(Episode { start: t, end: t + length, distortion });
+                t += length + gap.sample(&mut rng);
+            }
+            Ok(out)
+        })
+        .collect()
+}
+
+/// The condition of a pair's frame at `time`: the episode's distortion, if any.
+pub fn condition(episodes: &[Episode], time: f64) -> Option<Distortion> {
+    episodes.iter().find(|e| time >= e.start && time < e.end).map(|e| e.distortion)
+}
+
+/// The FDV network and each pair's reference view.
+#[derive(Debug, Clone)]
+pub struct FrameQuality {
+    network: Network,
+    references: Vec<Gray>,
+}
+
+/// The assessment of one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Assessment {
+    /// The predicted quality index (1–5).
+    pub qi: f64,
+    /// The panel's latent impairment of the frame's condition (0 for a clean frame).
+    pub impairment: f64,
+}
+
+impl FrameQuality {
+    /// Trains the network on the generated panel set (`thumbnail` pixels, seeded) and renders
+    /// one reference view per pair.
+    ///
+    /// # Errors
+    /// A thumbnail below 16 pixels; training failures.
+    pub fn new(spec: &QualitySpec, pairs: usize, seed: u64) -> Result<Self> {
+        let set = data::generate(spec.thumbnail, VARIANTS, seed)?;
+        let x = set.features.columns(0, 7).into_owned();
+        let network = Training { seed, ..Training::default() }.fit(&x, &set.target)?;
+        let references = (0..pairs)
+            .map(|p| fdv_nn::procedural::render(Pattern::Scene, spec.thumbnail, seed.wrapping_add(1000 + p as u64)))
+            .collect::<fdv_nn::Result<Vec<_>>>()?;
+        Ok(Self { network, references })
+    }
+
+    /// Scores pair `pair`'s frame under `condition`: the degraded thumbnail's factors, the
+    /// network's QI, and the latent impairment the detector suffers.
+    ///
+    /// # Errors
+    /// A pair without a reference; metric failures.
+    pub fn assess<R: Rng + ?Sized>(
+        &self,
+        pair: usize,
+        condition: Option<Distortion>,
+        rng: &mut R,
+    ) -> Result<Assessment> {
+        let x = self.references.get(pair).ok_or_else(|| Error::invalid("quality", format!("no pair {pair}")))?;
+        let mut y = Distortion::Noise(SENSOR_NOISE).apply(x, rng)?;
+        let mut imp = 0.0;
+        if let Some(d) = condition {
+            y = d.apply(&y, rng)?;
+            imp = impairment(&d, x)?;
+        }
+        let f = quantitative(x, &y)?;
+        let qi = self.network.predict(&DMatrix::from_row_slice(1, 7, &f))?[0];
+        Ok(Assessment { qi, impairment: imp })
+    }
+
+    /// The latent impairment of `condition` on pair `pair`'s view.
+    ///
+    /// # Errors
+    /// A pair without a reference.
+    pub fn impairment(&self, pair: usize, condition: Option<Distortion>) -> Result<f64> {
+        let x = self.references.get(pair).ok_or_else(|| Error::invalid("quality", format!("no pair {pair}")))?;
+        Ok(match condition {
+            Some(d) => impairment(&d, x)?,
+            None => 0.0,
+        })
+    }
+}
