@@ -6,6 +6,7 @@ pub mod plan;
 pub mod plan_views;
 pub mod plot;
 pub mod quality;
+pub mod system;
 pub mod track;
 pub mod validate;
 

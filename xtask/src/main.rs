@@ -4,7 +4,8 @@
 //! `cargo xtask validate` reproduces every claim of the project end to end and writes a
 //! report with plots to `target/imss-report/`; `cargo xtask circular-test` runs the Paper VII
 //! sweep of the tracker; `cargo xtask track` runs the tracker on a scenario file; `cargo xtask
-//! plan` plans camera pairs; `cargo xtask quality` runs the quality index on a user's data.
+//! plan` plans camera pairs; `cargo xtask quality` runs the quality index on a user's data;
+//! `cargo xtask system` runs the whole loop on a user's scenario file.
 
 use std::process::ExitCode;
 
@@ -30,6 +31,8 @@ enum Task {
     Plan(xtask::plan::Args),
     /// The quality index: cross-validate on a CSV, export the generated set, or print metrics.
     Quality(xtask::quality::Args),
+    /// The whole system on a scenario file: plan, simulate, track, evaluate; write a report.
+    System(xtask::system::Args),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +43,7 @@ fn main() -> ExitCode {
         Task::CircularTest(args) => xtask::circular_test::run(&args).map(|()| true),
         Task::Plan(args) => xtask::plan::run(&args).map(|()| true),
         Task::Quality(args) => xtask::quality::run(&args).map(|()| true),
+        Task::System(args) => xtask::system::run(&args).map(|()| true),
     };
     match outcome {
         Ok(true) => ExitCode::SUCCESS,

@@ -103,6 +103,8 @@ pub struct ModeScore {
     pub mean_gospa: f64,
     /// OSPA per frame.
     pub ospa: Vec<f64>,
+    /// GOSPA per frame (`$\alpha = 2$`).
+    pub gospa: Vec<f64>,
     /// Label switches over all people.
     pub switches: usize,
     /// Per person (by name), the labels assigned, in order of first use.
@@ -653,6 +655,7 @@ impl Scorer {
             mean_ospa: self.ospa.iter().sum::<f64>() / n,
             mean_gospa: self.gospa.iter().sum::<f64>() / n,
             ospa: self.ospa,
+            gospa: self.gospa,
             switches: stats.switches,
             labels,
             tracks: self.tracks,

@@ -16,7 +16,7 @@ use super::report::Report;
 const GLANCE: [(&str, &str); 6] = [
     ("system-tracks.svg", "The care-home room: true paths and fused tracks"),
     ("system-paths-small.svg", "True paths and fused tracks, 20 s at a time"),
-    ("system-ospa.svg", "Tracking error over time: vision, RFID, fused"),
+    ("system-ospa.svg", "Tracking error over time (OSPA, GOSPA): vision, RFID, fused"),
     ("coverage-room-top.svg", "A planned room: cameras, fields of view, pairs per floor cell"),
     ("stereo-uncertainty-floor.svg", "Depth uncertainty of a stereo pair over the floor"),
     ("system-quality.svg", "Frame quality index per pair, degradation episodes and the gate"),
@@ -57,16 +57,26 @@ fn figure(dir: &Path, name: &str, caption: &str) -> Result<String> {
 pub fn render(report: &Report, dir: &Path) -> Result<String> {
     let passed = report.claims.iter().filter(|c| c.pass).count();
     let failed = report.claims.len() - passed;
+    // A report without claims is one scenario's run (`cargo xtask system`).
+    let title = if report.claims.is_empty() { "imss system report" } else { "imss validation report" };
     let mut s = String::from("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">");
-    writeln!(s, "<title>imss validation report</title><style>{STYLE}</style></head><body>")?;
-    s += "<h1>imss validation report</h1>\n";
-    let class = if failed == 0 { "ok" } else { "fail" };
-    writeln!(s, "<p class=\"verdict {class}\" id=\"summary\">{}</p>", escape(&report.summary()))?;
-    writeln!(
-        s,
-        "<p>{}. Every claim below is reproduced by <code>cargo xtask validate</code>; <code>report.json</code> holds the same with all supporting figures.</p>",
-        escape(&report.settings())
-    )?;
+    writeln!(s, "<title>{title}</title><style>{STYLE}</style></head><body>")?;
+    writeln!(s, "<h1>{title}</h1>")?;
+    if report.claims.is_empty() {
+        writeln!(
+            s,
+            "<p class=\"verdict\" id=\"summary\">One scenario, seed {}, run end to end by <code>cargo xtask system</code>; <code>report.json</code> holds the tables.</p>",
+            report.seed
+        )?;
+    } else {
+        let class = if failed == 0 { "ok" } else { "fail" };
+        writeln!(s, "<p class=\"verdict {class}\" id=\"summary\">{}</p>", escape(&report.summary()))?;
+        writeln!(
+            s,
+            "<p>{}. Every claim below is reproduced by <code>cargo xtask validate</code>; <code>report.json</code> holds the same with all supporting figures.</p>",
+            escape(&report.settings())
+        )?;
+    }
     let glance: Vec<&(&str, &str)> = GLANCE.iter().filter(|(p, _)| report.plots.iter().any(|q| q == p)).collect();
     if !glance.is_empty() {
         s += "<h2>At a glance</h2>\n<div class=\"grid\">\n";
@@ -92,7 +102,9 @@ pub fn render(report: &Report, dir: &Path) -> Result<String> {
         }
         s += "</tbody></table>\n";
     }
-    s += "<h2>Claims</h2>\n";
+    if !report.claims.is_empty() {
+        s += "<h2>Claims</h2>\n";
+    }
     let mut groups: Vec<&str> = report.claims.iter().map(|c| c.id.split('.').next().unwrap_or("")).collect();
     groups.dedup();
     for g in groups {

@@ -13,7 +13,7 @@ mod html;
 mod report;
 mod rfid;
 mod stereo;
-mod system;
+pub mod system;
 
 use std::path::{Path, PathBuf};
 
@@ -126,16 +126,27 @@ pub fn compute(seed: u64, quick: bool, only: Option<&str>, dir: &Path) -> Result
 /// When the claims cannot be computed or the report cannot be written.
 pub fn run(args: &Args) -> Result<bool> {
     let out = args.out.clone().unwrap_or_else(|| crate::project_root().join("target").join("imss-report"));
+    let report = write_atomically(&out, |dir| compute(args.seed, args.quick, args.only.as_deref(), dir))?;
+    print!("{}", report.table());
+    println!("report: {}", out.join("report.md").display());
+    Ok(report.all_pass())
+}
+
+/// Builds a report into a fresh sibling folder of `out` and swaps it in only when complete, so
+/// a failed run never leaves a half-written report (and the old one stays until the new one
+/// is whole).
+///
+/// # Errors
+/// What `build` returns; folders that cannot be created, removed or renamed.
+pub fn write_atomically(out: &Path, build: impl FnOnce(&Path) -> Result<Report>) -> Result<Report> {
     let parent = out.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
     std::fs::create_dir_all(&parent).with_context(|| format!("creating {}", parent.display()))?;
-    // Build into a fresh sibling folder and swap it in only when complete, so a failed run
-    // never leaves a half-written report.
     let staging = parent.join(format!(".imss-report-staging-{}", std::process::id()));
     if staging.exists() {
         std::fs::remove_dir_all(&staging)?;
     }
     std::fs::create_dir_all(&staging)?;
-    let result = compute(args.seed, args.quick, args.only.as_deref(), &staging).and_then(|r| {
+    let result = build(&staging).and_then(|r| {
         r.write(&staging)?;
         Ok(r)
     });
@@ -147,10 +158,8 @@ pub fn run(args: &Args) -> Result<bool> {
         }
     };
     if out.exists() {
-        std::fs::remove_dir_all(&out).with_context(|| format!("removing the old {}", out.display()))?;
+        std::fs::remove_dir_all(out).with_context(|| format!("removing the old {}", out.display()))?;
     }
-    std::fs::rename(&staging, &out).with_context(|| format!("moving the report to {}", out.display()))?;
-    print!("{}", report.table());
-    println!("report: {}", out.join("report.md").display());
-    Ok(report.all_pass())
+    std::fs::rename(&staging, out).with_context(|| format!("moving the report to {}", out.display()))?;
+    Ok(report)
 }

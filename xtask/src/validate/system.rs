@@ -21,23 +21,77 @@ fn seen(s: &Streams) -> usize {
     s.frames.iter().map(|f| f.seen.iter().filter(|v| **v).count()).sum()
 }
 
+/// Every run of one scenario that the report shows: the three sensor choices on the plain
+/// streams, the gate turned off, dithering, and one moving pair against the same pair standing.
+pub struct Runs {
+    /// The streams without dithering.
+    pub plain: Streams,
+    /// The streams with dithering.
+    pub dithered: Streams,
+    /// Vision, RFID and fused tracking of `plain`, gated.
+    pub scores: Vec<(Mode, ModeScore)>,
+    /// Vision and fused tracking of `plain` without the quality gate.
+    pub ungated: [ModeScore; 2],
+    /// The closed loop with `moving.pairs` moving pairs.
+    pub moving: MovingRun,
+    /// The same pairs standing at their first pose.
+    pub still: MovingRun,
+}
+
+impl Runs {
+    /// Runs everything for `system`.
+    ///
+    /// # Errors
+    /// Invalid scenarios; planner or tracker failures.
+    pub fn new(system: &System) -> Result<Self> {
+        let plain = system.simulate(false)?;
+        let dithered = system.simulate(true)?;
+        let scores = Mode::ALL.iter().map(|&m| Ok((m, system.track(&plain, m)?))).collect::<Result<_>>()?;
+        let ungated = [system.track_with(&plain, Mode::Vision, None)?, system.track_with(&plain, Mode::Fused, None)?];
+        let moving = system.run_moving(false)?;
+        let still = standing(&system.scenario)?;
+        Ok(Self { plain, dithered, scores, ungated, moving, still })
+    }
+
+    /// The score of one mode on the plain streams.
+    pub fn score(&self, m: Mode) -> &ModeScore {
+        self.scores.iter().find(|(k, _)| *k == m).map(|(_, s)| s).unwrap_or(&self.scores[0].1)
+    }
+
+    /// Writes the system plots and the evaluation table into `ctx`.
+    ///
+    /// # Errors
+    /// A plot that cannot be written.
+    pub fn draw(&self, ctx: &mut Context, system: &System) -> Result<()> {
+        let fused = self.score(Mode::Fused);
+        plot_ospa(ctx, &self.scores, system.scenario.frame_rate)?;
+        plot_tracks(ctx, system, &self.plain, fused)?;
+        plot_small_multiples(ctx, system, &self.plain, fused)?;
+        plot_quality(ctx, system, &self.plain)?;
+        plot_moving(ctx, &self.moving, &self.still, system.scenario.frame_rate)?;
+        let [uv, uf] = &self.ungated;
+        ctx.tables.push(evaluation(system, &self.dithered, &self.scores, [uv, uf], [&self.moving, &self.still])?);
+        Ok(())
+    }
+}
+
+/// The moving pairs of `scenario` standing still at their first pose.
+fn standing(scenario: &Scenario) -> Result<MovingRun> {
+    let mut still = scenario.clone();
+    still.moving.replan_seconds = 2.0 * scenario.duration;
+    Ok(System::new(still)?.run_moving(false)?)
+}
+
 /// Runs every `system.*` claim and writes the system plots and the evaluation table.
 pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     let mut scenario = Scenario::care_home();
     scenario.seed = ctx.seed_for("system.scenario");
     let system = System::new(scenario.clone())?;
-    let plain = system.simulate(false)?;
-    let dithered = system.simulate(true)?;
-    let scores: Vec<(Mode, ModeScore)> =
-        Mode::ALL.iter().map(|&m| Ok((m, system.track(&plain, m)?))).collect::<Result<_>>()?;
-    let score = |m: Mode| scores.iter().find(|(k, _)| *k == m).map(|(_, s)| s).expect("every mode is scored");
-    let (vision, rfid, fused) = (score(Mode::Vision), score(Mode::Rfid), score(Mode::Fused));
-    plot_ospa(ctx, &scores, scenario.frame_rate)?;
-    plot_tracks(ctx, &system, &plain, fused)?;
-    plot_small_multiples(ctx, &system, &plain, fused)?;
-    plot_quality(ctx, &system, &plain)?;
-    let (ungated_vision, ungated_fused) =
-        (system.track_with(&plain, Mode::Vision, None)?, system.track_with(&plain, Mode::Fused, None)?);
+    let runs = Runs::new(&system)?;
+    runs.draw(ctx, &system)?;
+    let Runs { plain, dithered, moving, still, .. } = &runs;
+    let (vision, rfid, fused) = (runs.score(Mode::Vision), runs.score(Mode::Rfid), runs.score(Mode::Fused));
+    let [ungated_vision, ungated_fused] = &runs.ungated;
     let mut claims = vec![
         Claim::new(
             "system.plan.pairs",
@@ -61,7 +115,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         .with("switches", json!({"vision": vision.switches, "rfid": rfid.switches, "fused": fused.switches}))
         .with("per_person", json!({"vision": vision.per_person, "rfid": rfid.per_person, "fused": fused.per_person})),
     ];
-    claims.extend(occlusion(ctx, &system, &plain, [vision, &ungated_vision], [fused, &ungated_fused])?);
+    claims.extend(occlusion(ctx, &system, plain, [vision, ungated_vision], [fused, ungated_fused])?);
     let rms =
         |s: &Streams| (s.depth_errors.iter().map(|e| e * e).sum::<f64>() / s.depth_errors.len().max(1) as f64).sqrt();
     claims.push(
@@ -71,16 +125,16 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
             "RMS depth error of the loop's vision detections, dithered / plain (four sub-pixel sensor shifts)",
             "dithering halves the quantisation part of the error",
             Check::AtMost(0.95),
-            rms(&dithered) / rms(&plain),
+            rms(dithered) / rms(plain),
         )
         .with(
             "rms_depth_error_m",
-            json!({"plain": rms(&plain), "dithered": rms(&dithered), "detections": plain.depth_errors.len()}),
+            json!({"plain": rms(plain), "dithered": rms(dithered), "detections": plain.depth_errors.len()}),
         ),
     );
     // The quality gate: which frames it drops.
     let gate = scenario.quality.gate.unwrap_or(3.0);
-    let gs = gate_stats(&plain, gate);
+    let gs = gate_stats(plain, gate);
     claims.push(
         Claim::new(
             "system.quality.recall",
@@ -107,16 +161,8 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     );
     // Moving cameras: one pair that follows the tracked people against the same pair standing
     // still at its best floor-covering pose, over several scenario seeds.
-    let still_of = |s: &Scenario| {
-        let mut still = s.clone();
-        still.moving.replan_seconds = 2.0 * s.duration;
-        System::new(still)?.run_moving(false).map_err(anyhow::Error::from)
-    };
-    let moving = system.run_moving(false)?;
-    let still = still_of(&scenario)?;
-    plot_moving(ctx, &moving, &still, scenario.frame_rate)?;
     let (mut seen_moving, mut seen_still, mut per_seed) = (0usize, 0usize, Vec::new());
-    let seeds = ctx.size(MOVING_SWEEP, 2);
+    let seeds = MOVING_SWEEP;
     for k in 0..seeds {
         let mut s = scenario.clone();
         s.seed = ctx.seed_for(&format!("system.moving.{k}"));
@@ -124,7 +170,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
             s.seed = scenario.seed;
             (moving.clone(), still.clone())
         } else {
-            (System::new(s.clone())?.run_moving(false)?, still_of(&s)?)
+            (System::new(s.clone())?.run_moving(false)?, standing(&s)?)
         };
         let (a, b) = (seen(&m.streams), seen(&st.streams));
         seen_moving += a;
@@ -145,10 +191,9 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
             seen_moving as f64 / seen_still.max(1) as f64,
         )
         .with("per_seed", json!(per_seed))
-        .with("fixed_plan_seen", json!(seen(&plain)))
+        .with("fixed_plan_seen", json!(seen(plain)))
         .with("moving", json!(scenario.moving)),
     );
-    ctx.tables.push(evaluation(&system, &dithered, &scores, [&ungated_vision, &ungated_fused], [&moving, &still])?);
     // Determinism: a second system from the same scenario gives the same scores.
     let again = System::new(scenario)?;
     let second = again.track(&again.simulate(false)?, Mode::Fused)?;
@@ -336,35 +381,41 @@ fn occlusion(
 
 fn plot_ospa(ctx: &mut Context, scores: &[(Mode, ModeScore)], fps: f64) -> Result<()> {
     let path = ctx.plot_path("system-ospa.svg");
-    let root = SVGBackend::new(&path, (760, 380)).into_drawing_area();
+    let root = SVGBackend::new(&path, (760, 620)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let n = scores.first().map_or(1, |s| s.1.ospa.len());
-    let mut chart = ChartBuilder::on(&root)
-        .caption("OSPA over time in the care-home room (2 s moving average)", ("sans-serif", 14))
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(45)
-        .build_cartesian_2d(0.0..n as f64 / fps, 0.0..1.05)
-        .map_err(err)?;
-    chart.configure_mesh().x_desc("time (s)").y_desc("OSPA (m)").draw().map_err(err)?;
     let w = (2.0 * fps) as usize;
-    for (i, (mode, s)) in scores.iter().enumerate() {
-        let c = palette(i);
-        let smooth: Vec<(f64, f64)> = (0..s.ospa.len())
+    let smooth = |v: &[f64]| -> Vec<(f64, f64)> {
+        (0..v.len())
             .step_by(5)
             .map(|k| {
-                let lo = k.saturating_sub(w / 2);
-                let hi = (k + w / 2).min(s.ospa.len());
-                (k as f64 / fps, s.ospa[lo..hi].iter().sum::<f64>() / (hi - lo) as f64)
+                let (lo, hi) = (k.saturating_sub(w / 2), (k + w / 2).min(v.len()));
+                (k as f64 / fps, v[lo..hi].iter().sum::<f64>() / (hi - lo) as f64)
             })
-            .collect();
-        chart
-            .draw_series(LineSeries::new(smooth, c.stroke_width(2)))
-            .map_err(err)?
-            .label(format!("{} (mean {:.3})", mode.name(), s.mean_ospa))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], c.stroke_width(2)));
+            .collect()
+    };
+    let panels = root.split_evenly((2, 1));
+    let top = scores.iter().flat_map(|(_, s)| smooth(&s.gospa)).map(|p| p.1).fold(1.0, f64::max);
+    for (area, (metric, ceiling)) in panels.iter().zip([("OSPA", 1.05), ("GOSPA", top * 1.05)]) {
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("{metric} over time in the room (c = 1 m, p = 2; 2 s moving average)"), ("sans-serif", 14))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(0.0..n as f64 / fps, 0.0..ceiling)
+            .map_err(err)?;
+        chart.configure_mesh().x_desc("time (s)").y_desc(format!("{metric} (m)")).draw().map_err(err)?;
+        for (i, (mode, s)) in scores.iter().enumerate() {
+            let c = palette(i);
+            let (series, mean) = if metric == "OSPA" { (&s.ospa, s.mean_ospa) } else { (&s.gospa, s.mean_gospa) };
+            chart
+                .draw_series(LineSeries::new(smooth(series), c.stroke_width(2)))
+                .map_err(err)?
+                .label(format!("{} (mean {mean:.3})", mode.name()))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], c.stroke_width(2)));
+        }
+        chart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw().map_err(err)?;
     }
-    chart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw().map_err(err)?;
     root.present().map_err(err)?;
     Ok(())
 }
@@ -516,7 +567,7 @@ fn plot_quality(ctx: &mut Context, system: &System, streams: &Streams) -> Result
     let (title, body) = root.split_vertically(28);
     title
         .draw(&Text::new(
-            "FDV quality index of each pair's frames (line), latent panel quality (shaded: degraded), gate (dashed)",
+            "FDV quality index of each pair's frames (blue), the panel's latent quality (red; shaded: degraded), gate (dashed)",
             (10, 8),
             ("sans-serif", 13),
         ))
@@ -532,12 +583,19 @@ fn plot_quality(ctx: &mut Context, system: &System, streams: &Streams) -> Result
             .build_cartesian_2d(0.0..end, 1.0..5.2)
             .map_err(err)?;
         chart.configure_mesh().disable_mesh().y_desc("QI").x_desc("time (s)").draw().map_err(err)?;
+        let dt = 1.0 / system.scenario.frame_rate;
         chart
-            .draw_series(streams.frames.iter().filter(|f| f.impairment[j] > 0.0).map(|f| {
-                let q = 1.0 + 4.0 * (1.0 - f.impairment[j]);
-                Rectangle::new([(f.time, 1.0), (f.time + 0.04, q)], RGBColor(250, 200, 200).filled())
-            }))
+            .draw_series(
+                streams
+                    .frames
+                    .iter()
+                    .filter(|f| f.impairment[j] > 0.0)
+                    .map(|f| Rectangle::new([(f.time, 1.0), (f.time + dt, 5.2)], RGBColor(252, 215, 215).filled())),
+            )
             .map_err(err)?;
+        let latent: Vec<(f64, f64)> =
+            streams.frames.iter().map(|f| (f.time, 1.0 + 4.0 * (1.0 - f.impairment[j]))).collect();
+        chart.draw_series(LineSeries::new(latent, RGBColor(190, 40, 40).stroke_width(1))).map_err(err)?;
         let line: Vec<(f64, f64)> = streams.frames.iter().map(|f| (f.time, f.quality[j].clamp(1.0, 5.2))).collect();
         chart.draw_series(LineSeries::new(line, palette(0).stroke_width(1))).map_err(err)?;
         if let Some(g) = gate {
