@@ -128,6 +128,14 @@ fn system_claims_pass() {
 }
 
 #[test]
+fn net_claims_pass_in_quick_mode() {
+    let dir = scratch("net");
+    let report = xtask::validate::compute(2011, true, Some("net"), &dir).expect("claims run");
+    assert!(report.all_pass(), "{}", report.table());
+    assert_eq!(report.claims.len(), 6);
+}
+
+#[test]
 fn a_users_scenario_runs_and_a_bad_one_names_its_field_and_writes_nothing() {
     let dir = scratch("scenario");
     let mut scenario = imss_system::Scenario::care_home();

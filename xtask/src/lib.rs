@@ -2,6 +2,7 @@
 //! workspace tests (`tests/`) can run claims directly.
 
 pub mod circular_test;
+pub mod node;
 pub mod plan;
 pub mod plan_views;
 pub mod plot;

@@ -5,7 +5,8 @@
 //! report with plots to `target/imss-report/`; `cargo xtask circular-test` runs the Paper VII
 //! sweep of the tracker; `cargo xtask track` runs the tracker on a scenario file; `cargo xtask
 //! plan` plans camera pairs; `cargo xtask quality` runs the quality index on a user's data;
-//! `cargo xtask system` runs the whole loop on a user's scenario file.
+//! `cargo xtask system` runs the whole loop on a user's scenario file; `cargo xtask node` runs
+//! the room as separate processes over Zenoh.
 
 use std::process::ExitCode;
 
@@ -33,6 +34,8 @@ enum Task {
     Quality(xtask::quality::Args),
     /// The whole system on a scenario file: plan, simulate, track, evaluate; write a report.
     System(xtask::system::Args),
+    /// The room as separate processes over Zenoh: a camera, RFID or fusion node, or all.
+    Node(xtask::node::Args),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +47,7 @@ fn main() -> ExitCode {
         Task::Plan(args) => xtask::plan::run(&args).map(|()| true),
         Task::Quality(args) => xtask::quality::run(&args).map(|()| true),
         Task::System(args) => xtask::system::run(&args).map(|()| true),
+        Task::Node(args) => xtask::node::run(&args),
     };
     match outcome {
         Ok(true) => ExitCode::SUCCESS,

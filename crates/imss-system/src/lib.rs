@@ -50,6 +50,7 @@ pub use crate::{
     system::{Frame, Hidden, ModeScore, Move, MovingRun, PersonScore, PlanSummary, Streams, System},
     vision::{CameraPair, Detection, Measurement, View},
 };
+pub use imss_core::{self, nalgebra};
 
 mod error;
 mod fusion;

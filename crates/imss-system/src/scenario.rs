@@ -597,6 +597,11 @@ impl Scenario {
         })
     }
 
+    /// Camera frames between two RFID scans (a scan completes in frames `0, n, 2n, …`).
+    pub fn scan_every(&self) -> usize {
+        (self.frame_rate / self.rfid.rate).round().max(1.0) as usize
+    }
+
     /// Number of camera frames.
     pub fn frames(&self) -> usize {
         (self.duration * self.frame_rate).round().max(1.0) as usize

@@ -698,7 +698,7 @@ impl<'a> Simulator<'a> {
                 sensitivity_dbm: s.rfid.sensitivity_dbm,
                 miss_probability: s.rfid.miss_probability,
             },
-            scan_every: (s.frame_rate / s.rfid.rate).round().max(1.0) as usize,
+            scan_every: s.scan_every(),
             episodes: episodes(&s.quality, pairs, s.duration, s.seed)?,
             assessed: vec![Assessment { qi: 5.0, impairment: 0.0 }; pairs],
             depth_errors: Vec::new(),

@@ -10,6 +10,7 @@ mod dither;
 mod fdv;
 mod gmphd;
 mod html;
+pub mod net;
 mod report;
 mod rfid;
 mod stereo;
@@ -93,6 +94,7 @@ pub const GROUPS: &[Group] = &[
     Group { prefix: "coverage", title: "camera planning (Papers V, VI)", run: coverage::run },
     Group { prefix: "fdv", title: "quality index (Paper VIII)", run: fdv::run },
     Group { prefix: "system", title: "the whole system in a care-home room", run: system::run },
+    Group { prefix: "net", title: "the room as separate nodes over Zenoh", run: net::run },
 ];
 
 /// Computes the claims selected by `only` into `dir` (plots) and returns the report.

@@ -1,0 +1,61 @@
+//! The fusion node's own cost, without a transport: the encoded messages of 20 s of the
+//! care-home room (three pairs and the RFID node, in frame order) decoded, validated, ordered
+//! and fused. Detections per second = the room's detections over the measured time. The
+//! loopback figures (latency, ten rooms) come from `cargo xtask node load`.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use imss_net::{Body, Envelope, FusionConfig, FusionCore, NodeId, VERSION, encode, floor_point};
+use imss_system::{Scenario, System};
+
+fn fusion(c: &mut Criterion) {
+    let mut s = Scenario::care_home();
+    s.duration = 20.0;
+    let system = System::new(s).expect("plans");
+    let streams = system.simulate(false).expect("simulates");
+    let mut messages = Vec::new();
+    let mut detections = 0u64;
+    for (k, f) in streams.frames.iter().enumerate() {
+        let mut push = |node: NodeId, body: Body| {
+            messages.push(encode(&Envelope {
+                v: VERSION,
+                room: "bench".into(),
+                node,
+                seq: k as u64,
+                frame: k as u64,
+                time: f.time,
+                sent: 0.0,
+                body,
+            }))
+        };
+        for (n, ms) in f.vision.iter().enumerate() {
+            let ms = ms.as_ref().expect("fixed pairs");
+            detections += ms.len() as u64;
+            push(
+                NodeId::Camera(n as u32),
+                Body::Detections { points: ms.iter().map(floor_point).collect(), quality: f.quality[n] },
+            );
+        }
+        if let Some(fixes) = &f.rfid {
+            detections += fixes.len() as u64;
+            push(NodeId::Rfid, Body::Fixes { points: fixes.iter().map(floor_point).collect() });
+        }
+    }
+    let mut g = c.benchmark_group("fusion node, 20 s of the care-home room");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(detections));
+    g.bench_function("decode, order, fuse", |b| {
+        b.iter(|| {
+            let mut core = FusionCore::new(&system, "bench", FusionConfig::default(), 0.0).expect("starts");
+            let mut out = 0;
+            for m in &messages {
+                core.receive(m, 0.0).expect("valid");
+                out += core.poll(0.0, false).expect("fuses").len();
+            }
+            out + core.poll(0.0, true).expect("fuses").len()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, fusion);
+criterion_main!(benches);

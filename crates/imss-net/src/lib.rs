@@ -1,0 +1,63 @@
+//! The intelligent multi-sensor system as separate processes: camera-pair nodes, an RFID node
+//! and a fusion node talking over Eclipse Zenoh (peer to peer, no broker, explicit endpoints,
+//! scouting off), the same pipeline as `imss-system`'s in-process loop.
+//!
+//! ```text
+//!  camera node 0 ─┐  imss/<room>/camera/0
+//!  camera node 1 ─┼─────────────────────────►  fusion node ──► imss/<room>/tracks
+//!  rfid node     ─┘  imss/<room>/rfid/0        (reorder window, stale sensors, checkpoint)
+//! ```
+//!
+//! | concept | items |
+//! | --- | --- |
+//! | messages | [`Envelope`], [`Body`], [`NodeId`], [`FloorPoint`], [`TrackPoint`], [`encode`], [`decode`], [`Reject`], [`VERSION`], [`Keys`], [`wall_clock`] |
+//! | fusion | [`FusionCore`], [`FusionConfig`], [`Counters`], [`FrameInput`] |
+//! | nodes | [`run_sensor`], [`run_fusion`], [`await_fusion`], [`SensorOptions`], [`Faults`], [`SensorReport`], [`FusionReport`] |
+//! | transport | [`Bus`], [`ZenohBus`], [`Endpoints`], [`MemoryBus`] |
+//!
+//! Only this crate knows the transport; the nodes are generic over [`Bus`].
+//!
+//! # Example
+//! The whole room on an in-process bus (the same code runs over Zenoh with [`ZenohBus`]):
+//! ```
+//! use std::time::Duration;
+//! use imss_net::{FusionConfig, Keys, MemoryBus, NodeId, SensorOptions, run_fusion, run_sensor};
+//! use imss_system::{Mode, Scenario, System};
+//! let mut scenario = Scenario::care_home();
+//! scenario.duration = 2.0;
+//! let system = System::new(scenario)?;
+//! let streams = system.simulate(false)?;
+//! let keys = Keys::new("room-1")?;
+//! let net = MemoryBus::network();
+//! let fusion_bus = net.endpoint(&["imss/room-1/camera", "imss/room-1/rfid"]);
+//! let sensors = net.endpoint(&[]);
+//! for n in 0..system.views().len() as u32 {
+//!     run_sensor(&sensors, &keys, NodeId::Camera(n), &streams, &SensorOptions::default())?;
+//! }
+//! run_sensor(&sensors, &keys, NodeId::Rfid, &streams, &SensorOptions::default())?;
+//! let (report, _) = run_fusion(&fusion_bus, &system, &keys, FusionConfig::default(), Duration::from_secs(1), None)?;
+//! let local = system.track(&streams, Mode::Fused)?;
+//! assert_eq!(report.tracks.len(), local.tracks.len());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! # Where we depart from the thesis
+//! The thesis describes a distributed IMSS without a protocol; this one is ours: JSON messages
+//! (human-readable, versioned) on Zenoh key expressions per room and sensor. The RFID node
+//! locates the tags itself and sends fixes rather than raw signal strengths.
+#![deny(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub use crate::{
+    bus::{Bus, Endpoints, MemoryBus, ZenohBus},
+    error::{Error, Result},
+    fusion::{Counters, FrameInput, FusionConfig, FusionCore, floor_point},
+    msg::{Body, Envelope, FloorPoint, Keys, NodeId, Reject, TrackPoint, VERSION, decode, encode, wall_clock},
+    node::{Faults, FusionReport, SensorOptions, SensorReport, await_fusion, run_fusion, run_sensor},
+};
+
+mod bus;
+mod error;
+mod fusion;
+mod msg;
+mod node;

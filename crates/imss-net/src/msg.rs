@@ -1,0 +1,265 @@
+//! The messages between the nodes, versioned, as JSON on the wire, validated on decode.
+//!
+//! Every message is an [`Envelope`]: the format version ([`VERSION`]), the room, the sending
+//! node, its sequence number, the camera frame the content belongs to and that frame's time,
+//! and a [`Body`]:
+//!
+//! | body | from | carries |
+//! | --- | --- | --- |
+//! | [`Body::Detections`] | a camera node | one pair's detections of one frame, each with its covariance, and the frame's quality index |
+//! | [`Body::Fixes`] | the RFID node | one scan's tag fixes (located on the RFID node by Levenberg–Marquardt) with their covariances |
+//! | [`Body::Tracks`] | the fusion node | the confirmed tracks of one frame |
+//! | [`Body::Rail`] | the fusion node | a rail command: where a pair should stand |
+//! | [`Body::Heartbeat`] | every node | that it is alive, and the last frame it has sent |
+//!
+//! [`decode`] rejects, with a [`Reject`] saying why: bytes that are not JSON or miss a field
+//! (naming it), another version, non-finite numbers (JSON has no NaN: a NaN sent by a
+//! careless encoder arrives as `null` and is rejected as malformed), covariances that are not
+//! symmetric positive definite, a time that disagrees with the frame index, unknown fields.
+
+use serde::{Deserialize, Serialize};
+
+/// The format version this crate writes and accepts.
+pub const VERSION: u16 = 1;
+
+/// Which node sent a message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum NodeId {
+    /// Camera pair `n`.
+    Camera(u32),
+    /// The RFID readers' node.
+    Rfid,
+    /// The fusion node.
+    Fusion,
+}
+
+/// A floor measurement: position and covariance `[σxx, σxy, σyy]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FloorPoint {
+    /// `(x, y)` (m).
+    pub z: [f64; 2],
+    /// Covariance `[xx, xy, yy]` (m²).
+    pub r: [f64; 3],
+    /// The tag a fix names, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tag: Option<u32>,
+}
+
+/// A reported track.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackPoint {
+    /// The identity (a tag's or the tracker's label).
+    pub id: u64,
+    /// Floor position (m).
+    pub x: f64,
+    /// Floor position (m).
+    pub y: f64,
+}
+
+/// What a message carries.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Body {
+    /// One pair's detections of one frame.
+    Detections {
+        /// The detections, clutter included.
+        points: Vec<FloorPoint>,
+        /// The frame's quality index (1–5).
+        quality: f64,
+    },
+    /// One RFID scan's fixes.
+    Fixes {
+        /// The fixes.
+        points: Vec<FloorPoint>,
+    },
+    /// The fusion node's confirmed tracks of one frame.
+    Tracks {
+        /// The tracks.
+        tracks: Vec<TrackPoint>,
+    },
+    /// Where pair `pair` should stand: its mounts' indices on the rail and its pan and tilt.
+    Rail {
+        /// The pair.
+        pair: u32,
+        /// The rail mounts of its two cameras.
+        mounts: [usize; 2],
+        /// Pan (rad).
+        pan: f64,
+        /// Tilt (rad).
+        tilt: f64,
+    },
+    /// The node is alive.
+    Heartbeat,
+}
+
+/// One message.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Envelope {
+    /// The format version.
+    pub v: u16,
+    /// The room.
+    pub room: String,
+    /// The sender.
+    pub node: NodeId,
+    /// The sender's sequence number (from 0, one per message).
+    pub seq: u64,
+    /// The camera frame the content belongs to.
+    pub frame: u64,
+    /// That frame's time (s).
+    pub time: f64,
+    /// Wall-clock time of publishing (s since the Unix epoch; 0 when unknown), for latency.
+    #[serde(default)]
+    pub sent: f64,
+    /// The content.
+    pub body: Body,
+}
+
+/// The wall-clock time now, in seconds since the Unix epoch.
+pub fn wall_clock() -> f64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// Why a message was rejected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Reject {
+    /// Not JSON, or not an envelope; names the field.
+    #[error("malformed at `{path}`: {message}")]
+    Malformed {
+        /// Where (e.g. `body.detections.quality`).
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A version this node does not speak.
+    #[error("version {0} (this node speaks {VERSION})")]
+    Version(u16),
+    /// A value that cannot be right; names the field.
+    #[error("`{field}`: {message}")]
+    Invalid {
+        /// The field.
+        field: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// The version alone, read before the rest so that a newer format is rejected as such.
+#[derive(Deserialize)]
+struct Versioned {
+    v: u16,
+}
+
+/// Encodes a message.
+pub fn encode(m: &Envelope) -> Vec<u8> {
+    // An envelope of plain data always serialises.
+    serde_json::to_vec(m).unwrap_or_default()
+}
+
+fn invalid(field: &'static str, message: impl Into<String>) -> Reject {
+    Reject::Invalid { field, message: message.into() }
+}
+
+fn check_point(p: &FloorPoint, field: &'static str) -> Result<(), Reject> {
+    if !p.z.iter().chain(&p.r).all(|v| v.is_finite()) {
+        return Err(invalid(field, "a non-finite number"));
+    }
+    let [xx, xy, yy] = p.r;
+    if !(xx > 0.0 && yy > 0.0 && xx * yy - xy * xy > 0.0) {
+        return Err(invalid(field, format!("covariance {:?} is not positive definite", p.r)));
+    }
+    Ok(())
+}
+
+/// Decodes and validates a message of a room run at `frame_rate` frames per second.
+///
+/// # Errors
+/// See the module documentation.
+pub fn decode(bytes: &[u8], frame_rate: f64) -> Result<Envelope, Reject> {
+    let malformed = |e: serde_json::Error| Reject::Malformed { path: String::new(), message: e.to_string() };
+    let v: Versioned = serde_json::from_slice(bytes).map_err(malformed)?;
+    if v.v != VERSION {
+        return Err(Reject::Version(v.v));
+    }
+    let de = &mut serde_json::Deserializer::from_slice(bytes);
+    let m: Envelope = serde_path_to_error::deserialize(de)
+        .map_err(|e| Reject::Malformed { path: e.path().to_string(), message: e.inner().to_string() })?;
+    if !m.time.is_finite() {
+        return Err(invalid("time", "not finite"));
+    }
+    if !(m.sent.is_finite() && m.sent >= 0.0) {
+        return Err(invalid("sent", "not a wall-clock time"));
+    }
+    if (m.time - m.frame as f64 / frame_rate).abs() > 1e-6 * (1.0 + m.time.abs()) {
+        return Err(invalid("time", format!("{} s is not the time of frame {}", m.time, m.frame)));
+    }
+    match &m.body {
+        Body::Detections { points, quality } => {
+            if !quality.is_finite() {
+                return Err(invalid("body.detections.quality", "not finite"));
+            }
+            points.iter().try_for_each(|p| check_point(p, "body.detections.points"))?;
+        }
+        Body::Fixes { points } => points.iter().try_for_each(|p| check_point(p, "body.fixes.points"))?,
+        Body::Tracks { tracks } => {
+            if !tracks.iter().all(|t| t.x.is_finite() && t.y.is_finite()) {
+                return Err(invalid("body.tracks.tracks", "a non-finite position"));
+            }
+        }
+        Body::Rail { pan, tilt, .. } => {
+            if !(pan.is_finite() && tilt.is_finite()) {
+                return Err(invalid("body.rail", "a non-finite angle"));
+            }
+        }
+        Body::Heartbeat => {}
+    }
+    Ok(m)
+}
+
+/// The key expressions of a room: `imss/<room>/<kind>/<node>`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Keys {
+    /// The room.
+    pub room: String,
+}
+
+impl Keys {
+    /// The keys of `room` (letters, digits, `-` and `_` only).
+    ///
+    /// # Errors
+    /// A room name with other characters (they have meaning in key expressions).
+    pub fn new(room: &str) -> Result<Self, Reject> {
+        if room.is_empty() || !room.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+            return Err(invalid("room", format!("`{room}` is not a plain name")));
+        }
+        Ok(Self { room: room.to_owned() })
+    }
+
+    /// Where a sensor publishes.
+    pub fn sensor(&self, node: NodeId) -> String {
+        match node {
+            NodeId::Camera(n) => format!("imss/{}/camera/{n}", self.room),
+            NodeId::Rfid => format!("imss/{}/rfid/0", self.room),
+            NodeId::Fusion => format!("imss/{}/fusion/0", self.room),
+        }
+    }
+
+    /// Every sensor of the room (what the fusion node subscribes to).
+    pub fn sensors(&self) -> String {
+        format!("imss/{}/*/*", self.room)
+    }
+
+    /// Where the fusion node publishes tracks.
+    pub fn tracks(&self) -> String {
+        format!("imss/{}/tracks", self.room)
+    }
+
+    /// Where the fusion node sends rail commands.
+    pub fn rail(&self) -> String {
+        format!("imss/{}/rail", self.room)
+    }
+}

@@ -1,0 +1,276 @@
+//! `cargo xtask node`: the room as separate processes over Zenoh on loopback.
+//!
+//! - `node fusion` listens on `tcp/127.0.0.1:PORT`, fuses, and writes its report (`--out`).
+//! - `node camera --pair N` and `node rfid` connect to it, wait for its heartbeat, and publish
+//!   their part of the scenario's simulated sensors (`--pace` simulated seconds per wall second,
+//!   `--drop/--reorder/--duplicate` faults, `--from/--to` frames).
+//! - `node all` starts the fusion node and every sensor as child processes, optionally kills
+//!   camera 0 for a while and restarts it (`--kill-at`, `--kill-for`, in simulated seconds),
+//!   waits, and compares the fused tracks with the in-process run of the same scenario: with no
+//!   faults and no kill they must be identical (exit 1 otherwise).
+
+use std::path::PathBuf;
+use std::process::{Child, Command};
+use std::time::Duration;
+
+use anyhow::{Context as _, Result, bail};
+use imss_net::{
+    Endpoints, Faults, FusionConfig, FusionReport, Keys, NodeId, SensorOptions, ZenohBus, await_fusion, run_fusion,
+    run_sensor,
+};
+use imss_system::{Mode, Scenario, System};
+
+/// Command-line options of `cargo xtask node`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Which node.
+    #[command(subcommand)]
+    pub role: Role,
+    /// The scenario file (JSON); the built-in care-home room when absent.
+    #[arg(long, global = true)]
+    pub scenario: Option<PathBuf>,
+    /// Shorten the scenario to this many seconds.
+    #[arg(long, global = true)]
+    pub duration: Option<f64>,
+    /// The room's name (key expressions `imss/<room>/…`).
+    #[arg(long, global = true, default_value = "room-1")]
+    pub room: String,
+    /// The fusion node's loopback port.
+    #[arg(long, global = true, default_value_t = 17447)]
+    pub port: u16,
+    /// Simulated seconds per wall second of the sensors.
+    #[arg(long, global = true, default_value_t = 10.0)]
+    pub pace: f64,
+    /// Probability that a sensor message is lost.
+    #[arg(long, global = true, default_value_t = 0.0)]
+    pub drop: f64,
+    /// Probability that a sensor message is reordered.
+    #[arg(long, global = true, default_value_t = 0.0)]
+    pub reorder: f64,
+    /// Probability that a sensor message is duplicated.
+    #[arg(long, global = true, default_value_t = 0.0)]
+    pub duplicate: f64,
+    /// First frame a sensor sends.
+    #[arg(long, global = true, default_value_t = 0)]
+    pub from: u64,
+    /// One past the last frame a sensor sends.
+    #[arg(long, global = true)]
+    pub to: Option<u64>,
+    /// The fusion node's stale timeout (wall s).
+    #[arg(long, global = true, default_value_t = 0.5)]
+    pub stale: f64,
+    /// Where the fusion node writes its report (JSON).
+    #[arg(long, global = true)]
+    pub out: Option<PathBuf>,
+    /// `all`: kill camera 0 at this simulated time (s)…
+    #[arg(long, global = true)]
+    pub kill_at: Option<f64>,
+    /// …for this long (simulated s), then restart it.
+    #[arg(long, global = true, default_value_t = 10.0)]
+    pub kill_for: f64,
+}
+
+/// The node to run.
+#[derive(Debug, Clone, clap::Subcommand)]
+pub enum Role {
+    /// A camera pair's node.
+    Camera {
+        /// The pair (0-based, as planned).
+        #[arg(long)]
+        pair: u32,
+    },
+    /// The RFID readers' node.
+    Rfid,
+    /// The fusion node.
+    Fusion,
+    /// The whole room, each node a process.
+    All,
+    /// A load test: `rooms` rooms at once in this process (a Zenoh session per node, loopback),
+    /// each a fusion node and its sensors; prints the detections per second the fusion nodes
+    /// sustained and the publish-to-tracks latency (p50, p99).
+    Load {
+        /// Rooms run at once.
+        #[arg(long, default_value_t = 1)]
+        rooms: usize,
+    },
+}
+
+fn scenario(args: &Args) -> Result<Scenario> {
+    let mut s = match &args.scenario {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            Scenario::from_json(&text).with_context(|| format!("in {}", p.display()))?
+        }
+        None => Scenario::care_home(),
+    };
+    if let Some(d) = args.duration {
+        s.duration = d;
+        s.validate()?;
+    }
+    Ok(s)
+}
+
+fn out_path(args: &Args) -> PathBuf {
+    args.out.clone().unwrap_or_else(|| crate::project_root().join("target").join("imss-net").join("fusion.json"))
+}
+
+/// Runs the task; `Ok(false)` when `all` finds tracks that differ from the in-process run
+/// although nothing was lost.
+///
+/// # Errors
+/// Invalid scenarios or options; transport failures; a child process that fails.
+pub fn run(args: &Args) -> Result<bool> {
+    let endpoint = format!("tcp/127.0.0.1:{}", args.port);
+    let keys = Keys::new(&args.room)?;
+    match &args.role {
+        Role::All => return all(args),
+        Role::Load { rooms } => return load(args, *rooms),
+        Role::Fusion => {
+            let system = System::new(scenario(args)?)?;
+            let bus = ZenohBus::open(
+                &Endpoints { listen: vec![endpoint], connect: vec![] },
+                &[format!("imss/{}/camera/*", args.room), format!("imss/{}/rfid/*", args.room)],
+            )?;
+            let config = FusionConfig { stale_after: args.stale, ..FusionConfig::default() };
+            let (report, _) = run_fusion(&bus, &system, &keys, config, Duration::from_secs(10), None)?;
+            let out = out_path(args);
+            if let Some(dir) = out.parent() {
+                std::fs::create_dir_all(dir)?;
+            }
+            std::fs::write(&out, serde_json::to_string(&report)?)?;
+            let c = report.counters;
+            println!(
+                "fusion: {} frames in {:.2} s; missing {}, duplicate {}, late {}, malformed {}, stale events {}",
+                c.frames, report.seconds, c.missing, c.duplicate, c.late, c.malformed, c.stale
+            );
+        }
+        role => {
+            let node = match role {
+                Role::Camera { pair } => NodeId::Camera(*pair),
+                _ => NodeId::Rfid,
+            };
+            let system = System::new(scenario(args)?)?;
+            let streams = system.simulate(false)?;
+            let bus =
+                ZenohBus::open(&Endpoints { listen: vec![], connect: vec![endpoint] }, &[keys.sensor(NodeId::Fusion)])?;
+            // A node that joins a running room starts where the room is.
+            let live = await_fusion(&bus, &keys, Duration::from_secs(30))?;
+            let faults = Faults { drop: args.drop, reorder: args.reorder, duplicate: args.duplicate, seed: 2011 };
+            let from = args.from.max(live);
+            let opts = SensorOptions { pace: args.pace, from, to: args.to, faults, ..SensorOptions::default() };
+            let r = run_sensor(&bus, &keys, node, &streams, &opts)?;
+            println!("{node:?}: {} messages, {} bytes, {} dropped", r.sent, r.bytes, r.dropped);
+        }
+    }
+    Ok(true)
+}
+
+/// Spawns `xtask node <role…>` with the shared options.
+fn spawn(args: &Args, role: &[&str], extra: &[String]) -> Result<Child> {
+    let exe = std::env::current_exe()?;
+    let mut cmd = Command::new(exe);
+    cmd.arg("node").args(role);
+    if let Some(s) = &args.scenario {
+        cmd.arg("--scenario").arg(s);
+    }
+    if let Some(d) = args.duration {
+        cmd.arg("--duration").arg(d.to_string());
+    }
+    cmd.args(["--room", &args.room, "--port", &args.port.to_string(), "--pace", &args.pace.to_string()]);
+    cmd.args(["--drop", &args.drop.to_string(), "--reorder", &args.reorder.to_string()]);
+    cmd.args(["--duplicate", &args.duplicate.to_string(), "--stale", &args.stale.to_string()]);
+    cmd.args(extra);
+    Ok(cmd.spawn()?)
+}
+
+fn all(args: &Args) -> Result<bool> {
+    let s = scenario(args)?;
+    let system = System::new(s.clone())?;
+    let out = out_path(args);
+    let _ = std::fs::remove_file(&out);
+    let mut fusion = spawn(args, &["fusion"], &["--out".into(), out.display().to_string()])?;
+    let mut sensors: Vec<(String, Child)> = Vec::new();
+    for n in 0..system.views().len() {
+        sensors.push((format!("camera {n}"), spawn(args, &["camera", "--pair", &n.to_string()], &[])?));
+    }
+    sensors.push(("rfid".into(), spawn(args, &["rfid"], &[])?));
+    if let Some(at) = args.kill_at {
+        // Camera 0 dies at `at` (simulated) and comes back `kill_for` later.
+        std::thread::sleep(Duration::from_secs_f64(1.0 + at / args.pace));
+        let (_, child) = &mut sensors[0];
+        child.kill()?;
+        child.wait()?;
+        println!("camera 0 killed at about {at} s");
+        std::thread::sleep(Duration::from_secs_f64(args.kill_for / args.pace));
+        let back = ((at + args.kill_for) * s.frame_rate) as u64;
+        sensors[0].1 = spawn(args, &["camera", "--pair", "0"], &["--from".into(), back.to_string()])?;
+        println!("camera 0 restarted from frame {back}");
+    }
+    for (name, mut child) in sensors {
+        if !child.wait()?.success() {
+            bail!("the {name} node failed");
+        }
+    }
+    if !fusion.wait()?.success() {
+        bail!("the fusion node failed");
+    }
+    let report: FusionReport = serde_json::from_str(&std::fs::read_to_string(&out)?)?;
+    let local = system.track(&system.simulate(false)?, Mode::Fused)?;
+    let differ = report
+        .tracks
+        .iter()
+        .zip(&local.tracks)
+        .filter(|(a, b)| a.iter().map(|t| (t.id, t.x, t.y)).ne(b.iter().copied()))
+        .count()
+        + report.tracks.len().abs_diff(local.tracks.len());
+    let lossless = args.drop == 0.0 && args.reorder == 0.0 && args.duplicate == 0.0 && args.kill_at.is_none();
+    println!(
+        "all: {} frames fused, {} differ from the in-process run{}",
+        report.tracks.len(),
+        differ,
+        if lossless { " (must be 0: nothing was lost)" } else { "" }
+    );
+    Ok(!(lossless && differ > 0) && report.tracks.len() == local.tracks.len())
+}
+
+fn load(args: &Args, rooms: usize) -> Result<bool> {
+    use crate::validate::net::{NetPlan, room_over_zenoh};
+    if rooms == 0 {
+        bail!("--rooms must be at least 1");
+    }
+    let system = System::new(scenario(args)?)?;
+    let streams = system.simulate(false)?;
+    let detections: usize = streams.frames.iter().flat_map(|f| f.vision.iter().flatten()).map(Vec::len).sum::<usize>()
+        + streams.frames.iter().filter_map(|f| f.rfid.as_ref()).map(Vec::len).sum::<usize>();
+    let faults = Faults { drop: args.drop, reorder: args.reorder, duplicate: args.duplicate, seed: 2011 };
+    let plan = NetPlan { faults, pace: args.pace, kill: None, stale_after: args.stale.max(2.0) };
+    let start = std::time::Instant::now();
+    let runs = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..rooms)
+            .map(|r| {
+                let (system, streams) = (&system, &streams);
+                scope.spawn(move || room_over_zenoh(system, streams, &format!("load-{r}"), plan))
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().map_err(|_| anyhow::anyhow!("a room panicked"))?)
+            .collect::<Result<Vec<_>>>()
+    })?;
+    let wall = start.elapsed().as_secs_f64();
+    let mut latency: Vec<f64> = runs.iter().flat_map(|r| r.fusion.latency.iter().copied()).collect();
+    latency.sort_by(f64::total_cmp);
+    let q = |p: f64| latency.get(((latency.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(f64::NAN);
+    let fused: f64 = runs.iter().map(|r| r.fusion.seconds).fold(0.0, f64::max);
+    println!(
+        "{rooms} room(s), pace {}: {} detections per room; {:.0} detections/s sustained over {:.2} s (wall {:.2} s); latency p50 {:.2} ms, p99 {:.2} ms",
+        args.pace,
+        detections,
+        (detections * rooms) as f64 / fused,
+        fused,
+        wall,
+        1e3 * q(0.5),
+        1e3 * q(0.99)
+    );
+    Ok(runs.iter().all(|r| r.fusion.tracks.len() == streams.frames.len()))
+}

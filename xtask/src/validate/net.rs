@@ -1,0 +1,242 @@
+//! Claims `net.*`: the care-home room as separate nodes (a Zenoh session each, peers on
+//! loopback TCP, scouting off) against the in-process loop: the same tracks without loss,
+//! graceful degradation with lost and reordered messages, and a camera node killed and
+//! restarted.
+
+use std::net::TcpListener;
+use std::time::Duration;
+
+use anyhow::{Context as _, Result};
+use imss_net::{
+    Endpoints, Faults, FusionConfig, FusionReport, Keys, NodeId, SensorOptions, SensorReport, TrackPoint, ZenohBus,
+    await_fusion, run_fusion, run_sensor,
+};
+use imss_system::nalgebra::Vector2;
+use imss_system::{Mode, Scenario, Streams, System};
+use serde_json::json;
+
+use super::{Check, Claim, Context};
+
+/// How one distributed run goes.
+#[derive(Debug, Clone, Copy)]
+pub struct NetPlan {
+    /// Faults on every sensor.
+    pub faults: Faults,
+    /// Simulated seconds per wall second.
+    pub pace: f64,
+    /// Camera 0 killed at this time for this long (s of the run).
+    pub kill: Option<(f64, f64)>,
+    /// The fusion node's stale timeout (wall s).
+    pub stale_after: f64,
+}
+
+/// What a distributed run gave.
+pub struct NetRun {
+    /// The fusion node's report.
+    pub fusion: FusionReport,
+    /// Per sensor, what it sent.
+    pub sensors: Vec<(NodeId, SensorReport)>,
+}
+
+/// A free loopback port.
+fn free_port() -> Result<u16> {
+    Ok(TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
+}
+
+/// Runs the room of `system` as nodes over Zenoh on loopback, each in its own thread and
+/// session.
+///
+/// # Errors
+/// Transport failures; a sensor that never hears the fusion node.
+pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: NetPlan) -> Result<NetRun> {
+    let keys = Keys::new(room)?;
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
+    let fusion_bus = ZenohBus::open(
+        &Endpoints { listen: vec![endpoint.clone()], connect: vec![] },
+        &[format!("imss/{room}/camera/*"), format!("imss/{room}/rfid/*")],
+    )?;
+    let config = FusionConfig { stale_after: plan.stale_after, ..FusionConfig::default() };
+    let nodes: Vec<NodeId> = (0..system.views().len() as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
+    let fps = system.scenario.frame_rate;
+    let connect = || -> Result<(ZenohBus, u64)> {
+        let bus = ZenohBus::open(
+            &Endpoints { listen: vec![], connect: vec![endpoint.clone()] },
+            &[keys.sensor(NodeId::Fusion)],
+        )?;
+        let live = await_fusion(&bus, &keys, Duration::from_secs(20))?;
+        Ok((bus, live))
+    };
+    std::thread::scope(|scope| {
+        let fusion = scope.spawn(|| run_fusion(&fusion_bus, system, &keys, config, Duration::from_secs(5), None));
+        let senders: Vec<_> = nodes
+            .iter()
+            .map(|&node| {
+                let keys = &keys;
+                let connect = &connect;
+                scope.spawn(move || -> Result<(NodeId, SensorReport)> {
+                    let opts = SensorOptions { pace: plan.pace, faults: plan.faults, ..SensorOptions::default() };
+                    let (bus, _) = connect()?;
+                    let Some((at, gone)) = plan.kill.filter(|_| node == NodeId::Camera(0)) else {
+                        return Ok((node, run_sensor(&bus, keys, node, streams, &opts)?));
+                    };
+                    // Killed: the session closes mid-run; a new one comes back later.
+                    let (stop, back) = ((at * fps) as u64, ((at + gone) * fps) as u64);
+                    let mut first = run_sensor(&bus, keys, node, streams, &SensorOptions { to: Some(stop), ..opts })?;
+                    bus.close()?;
+                    std::thread::sleep(Duration::from_secs_f64(gone / plan.pace));
+                    let (bus, live) = connect()?;
+                    let second =
+                        run_sensor(&bus, keys, node, streams, &SensorOptions { from: back.max(live), ..opts })?;
+                    first.sent += second.sent;
+                    first.bytes += second.bytes;
+                    first.dropped += second.dropped;
+                    Ok((node, first))
+                })
+            })
+            .collect();
+        let sensors = senders
+            .into_iter()
+            .map(|h| h.join().map_err(|_| anyhow::anyhow!("a sensor thread panicked"))?)
+            .collect::<Result<Vec<_>>>()?;
+        let (fusion, _) = fusion.join().map_err(|_| anyhow::anyhow!("the fusion thread panicked"))??;
+        Ok(NetRun { fusion, sensors })
+    })
+}
+
+/// Mean OSPA (c from the scenario, p = 2) of `tracks` against the truth of `streams`.
+fn mean_ospa(system: &System, streams: &Streams, tracks: &[Vec<TrackPoint>]) -> Result<f64> {
+    let c = system.scenario.tracker.ospa_cutoff;
+    let mut sum = 0.0;
+    for (f, ts) in streams.frames.iter().zip(tracks) {
+        let ys: Vec<Vector2<f64>> = ts.iter().map(|t| Vector2::new(t.x, t.y)).collect();
+        sum += gmphd::ospa(&f.truth, &ys, c, 2.0)?.total;
+    }
+    Ok(sum / tracks.len().max(1) as f64)
+}
+
+/// Frames in which two tracks carry the same identity.
+fn duplicated(tracks: &[Vec<TrackPoint>]) -> usize {
+    tracks
+        .iter()
+        .filter(|ts| {
+            let mut ids: Vec<u64> = ts.iter().map(|t| t.id).collect();
+            ids.sort_unstable();
+            ids.windows(2).any(|w| w[0] == w[1])
+        })
+        .count()
+}
+
+fn percentile(v: &[f64], q: f64) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s.get(((s.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(f64::NAN)
+}
+
+/// Runs every `net.*` claim.
+pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let mut scenario = Scenario::care_home();
+    scenario.seed = ctx.seed_for("system.scenario");
+    if ctx.quick {
+        scenario.duration = 40.0;
+    }
+    let system = System::new(scenario.clone())?;
+    let streams = system.simulate(false)?;
+    let local = system.track(&streams, Mode::Fused)?;
+    let local_tracks: Vec<Vec<TrackPoint>> =
+        local.tracks.iter().map(|ts| ts.iter().map(|&(id, x, y)| TrackPoint { id, x, y }).collect()).collect();
+    let clean = NetPlan { faults: Faults::default(), pace: 40.0, kill: None, stale_after: 5.0 };
+    let lossless = room_over_zenoh(&system, &streams, "lossless", clean).context("the lossless run")?;
+    let same_ids = lossless
+        .fusion
+        .tracks
+        .iter()
+        .zip(&local_tracks)
+        .filter(|(a, b)| a.iter().map(|t| t.id).ne(b.iter().map(|t| t.id)))
+        .count()
+        + lossless.fusion.tracks.len().abs_diff(local_tracks.len());
+    let ospa_local = mean_ospa(&system, &streams, &local_tracks)?;
+    let ospa_net = mean_ospa(&system, &streams, &lossless.fusion.tracks)?;
+    let lat = &lossless.fusion.latency;
+    let bytes: Vec<_> = lossless
+        .sensors
+        .iter()
+        .map(|(n, r)| json!({"node": format!("{n:?}"), "messages": r.sent, "bytes": r.bytes, "bytes_per_message": r.bytes as f64 / r.sent.max(1) as f64}))
+        .collect();
+    let mut claims = vec![
+        Claim::new(
+            "net.lossless.labels",
+            "the distributed IMSS",
+            "Frames whose fused tracks over Zenoh (separate sessions, loopback TCP) carry other identities than the in-process run's",
+            "the same scenario and seed give the same tracks",
+            Check::AtMost(0.0),
+            same_ids as f64,
+        )
+        .with("frames", json!(local_tracks.len()))
+        .with("counters", json!(lossless.fusion.counters))
+        .with("sensors", json!(bytes))
+        .with(
+            "latency_s",
+            json!({"p50": percentile(lat, 0.5), "p99": percentile(lat, 0.99), "pace": clean.pace}),
+        ),
+        Claim::new(
+            "net.lossless.ospa",
+            "the distributed IMSS",
+            "|mean OSPA over Zenoh − mean OSPA in process| (m)",
+            "the issue: below 1e-9",
+            Check::AtMost(1e-9),
+            (ospa_net - ospa_local).abs(),
+        )
+        .with("mean_ospa", json!({"net": ospa_net, "in_process": ospa_local})),
+    ];
+    let faults = Faults { drop: 0.05, reorder: 0.05, duplicate: 0.0, seed: ctx.seed_for("net.faults") };
+    let lossy = room_over_zenoh(&system, &streams, "lossy", NetPlan { faults, ..clean }).context("the lossy run")?;
+    let ospa_lossy = mean_ospa(&system, &streams, &lossy.fusion.tracks)?;
+    claims.push(
+        Claim::new(
+            "net.lossy.ospa",
+            "the distributed IMSS",
+            "Mean OSPA with 5 % of messages lost and 5 % reordered / without",
+            "graceful degradation: a lost frame is a missed update, not a failure",
+            Check::AtMost(1.25),
+            ospa_lossy / ospa_net,
+        )
+        .with("mean_ospa", json!({"lossy": ospa_lossy, "lossless": ospa_net}))
+        .with("counters", json!(lossy.fusion.counters))
+        .with("dropped", json!(lossy.sensors.iter().map(|(_, r)| r.dropped).sum::<u64>())),
+    );
+    claims.push(Claim::new(
+        "net.lossy.duplicates",
+        "the distributed IMSS",
+        "Frames of the lossy run in which one identity is reported twice",
+        "labels stay unique under loss and reordering",
+        Check::AtMost(0.0),
+        duplicated(&lossy.fusion.tracks) as f64,
+    ));
+    let kill = NetPlan { pace: 10.0, kill: Some((15.0, 10.0)), stale_after: 0.4, ..clean };
+    let restarted = room_over_zenoh(&system, &streams, "restart", kill).context("the restart run")?;
+    let c = restarted.fusion.counters;
+    let ospa_restart = mean_ospa(&system, &streams, &restarted.fusion.tracks)?;
+    claims.push(
+        Claim::new(
+            "net.restart.frames",
+            "the distributed IMSS",
+            "Share of frames fused when camera node 0 is killed at 15 s for 10 s and restarted (no process crashes)",
+            "the fusion node marks it stale, tracks on the other pairs and RFID, and takes it back",
+            Check::Absolute { reference: 1.0, tolerance: 0.0 },
+            restarted.fusion.tracks.len() as f64 / streams.frames.len() as f64,
+        )
+        .with("stale_events", json!(c.stale))
+        .with("missing_sensor_frames", json!(c.missing))
+        .with("mean_ospa", json!({"restart": ospa_restart, "lossless": ospa_net}))
+        .with("duplicated_label_frames", json!(duplicated(&restarted.fusion.tracks))),
+    );
+    claims.push(Claim::new(
+        "net.restart.stale",
+        "the distributed IMSS",
+        "Times the fusion node marked a sensor stale in the restart run",
+        "the killed camera goes stale at least once",
+        Check::AtLeast(1.0),
+        c.stale as f64,
+    ));
+    Ok(claims)
+}
