@@ -234,7 +234,7 @@ fn all(args: &Args) -> Result<bool> {
 }
 
 fn load(args: &Args, rooms: usize) -> Result<bool> {
-    use crate::validate::net::{NetPlan, room_over_zenoh};
+    use crate::validate::net::{NetPlan, percentile, room_over_zenoh};
     if rooms == 0 {
         bail!("--rooms must be at least 1");
     }
@@ -258,9 +258,8 @@ fn load(args: &Args, rooms: usize) -> Result<bool> {
             .collect::<Result<Vec<_>>>()
     })?;
     let wall = start.elapsed().as_secs_f64();
-    let mut latency: Vec<f64> = runs.iter().flat_map(|r| r.fusion.latency.iter().copied()).collect();
-    latency.sort_by(f64::total_cmp);
-    let q = |p: f64| latency.get(((latency.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(f64::NAN);
+    let latency: Vec<f64> = runs.iter().flat_map(|r| r.fusion.latency.iter().copied()).collect();
+    let q = |p: f64| percentile(&latency, p);
     let fused: f64 = runs.iter().map(|r| r.fusion.seconds).fold(0.0, f64::max);
     println!(
         "{rooms} room(s), pace {}: {} detections per room; {:.0} detections/s sustained over {:.2} s (wall {:.2} s); latency p50 {:.2} ms, p99 {:.2} ms",

@@ -57,10 +57,17 @@ impl MovingPlan {
 impl Planner {
     /// The rail distance both cameras travel to move a pair from candidate `a` to `b`.
     pub fn pair_movement(&self, mounts: &[Mount], a: &StereoCandidate, b: &StereoCandidate) -> f64 {
+        let (first, second) = self.pair_travel(mounts, a, b);
+        first + second
+    }
+
+    /// The rail distance each camera of a pair travels from candidate `a` to `b`, with the
+    /// cameras matched to `b`'s mounts the way that travels least in all.
+    pub fn pair_travel(&self, mounts: &[Mount], a: &StereoCandidate, b: &StereoCandidate) -> (f64, f64) {
         let d = |i: usize, j: usize| self.rail.distance(&self.space, &mounts[i], &mounts[j]);
-        let straight = d(a.mounts.0, b.mounts.0) + d(a.mounts.1, b.mounts.1);
-        let crossed = d(a.mounts.0, b.mounts.1) + d(a.mounts.1, b.mounts.0);
-        straight.min(crossed)
+        let straight = (d(a.mounts.0, b.mounts.0), d(a.mounts.1, b.mounts.1));
+        let crossed = (d(a.mounts.0, b.mounts.1), d(a.mounts.1, b.mounts.0));
+        if straight.0 + straight.1 <= crossed.0 + crossed.1 { straight } else { crossed }
     }
 
     /// The least rail movement that takes pairs standing at `from` to any arrangement holding

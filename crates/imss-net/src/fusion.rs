@@ -74,6 +74,17 @@ pub struct Counters {
     pub frames: u64,
 }
 
+/// A message the fusion node took.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Taken {
+    /// Its frame.
+    pub frame: u64,
+    /// When its sender published it (s since the Unix epoch).
+    pub sent: f64,
+    /// Whether it was a heartbeat.
+    pub heartbeat: bool,
+}
+
 /// What a camera pair delivered for a frame: its detections and quality index.
 type PairFrame = (Vec<FloorPoint>, f64);
 
@@ -202,10 +213,11 @@ impl FusionCore {
     }
 
     /// Takes one message's bytes at wall time `now`; a rejection is counted and returned.
+    /// Returns what was taken: the frame and the sender's publishing time.
     ///
     /// # Errors
     /// The [`Reject`] of a message that is not taken.
-    pub fn receive(&mut self, bytes: &[u8], now: f64) -> std::result::Result<(), Reject> {
+    pub fn receive(&mut self, bytes: &[u8], now: f64) -> std::result::Result<Taken, Reject> {
         self.counters.received += 1;
         let m = match decode(bytes, self.scenario.frame_rate) {
             Ok(m) => m,
@@ -237,6 +249,7 @@ impl FusionCore {
         let latest = self.latest.entry(m.node).or_insert(m.frame);
         *latest = (*latest).max(m.frame);
         let late = m.frame < self.next;
+        let taken = Taken { frame: m.frame, sent: m.sent, heartbeat: matches!(m.body, Body::Heartbeat) };
         match (m.body, m.node) {
             (Body::Heartbeat, _) => {}
             (_, _) if late => {
@@ -265,7 +278,7 @@ impl FusionCore {
             }
         }
         self.counters.accepted += 1;
-        Ok(())
+        Ok(taken)
     }
 
     fn is_stale(&mut self, node: NodeId, now: f64) -> bool {

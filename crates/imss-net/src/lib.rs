@@ -11,7 +11,7 @@
 //! | concept | items |
 //! | --- | --- |
 //! | messages | [`Envelope`], [`Body`], [`NodeId`], [`FloorPoint`], [`TrackPoint`], [`encode`], [`decode`], [`Reject`], [`VERSION`], [`Keys`], [`wall_clock`] |
-//! | fusion | [`FusionCore`], [`FusionConfig`], [`Counters`], [`FrameInput`] |
+//! | fusion | [`FusionCore`], [`FusionConfig`], [`Counters`], [`FrameInput`], [`Taken`] |
 //! | nodes | [`run_sensor`], [`run_fusion`], [`await_fusion`], [`SensorOptions`], [`Faults`], [`SensorReport`], [`FusionReport`] |
 //! | transport | [`Bus`], [`ZenohBus`], [`Endpoints`], [`MemoryBus`] |
 //!
@@ -51,7 +51,7 @@
 pub use crate::{
     bus::{Bus, Endpoints, MemoryBus, ZenohBus},
     error::{Error, Result},
-    fusion::{Counters, FrameInput, FusionConfig, FusionCore, floor_point},
+    fusion::{Counters, FrameInput, FusionConfig, FusionCore, Taken, floor_point},
     msg::{Body, Envelope, FloorPoint, Keys, NodeId, Reject, TrackPoint, VERSION, decode, encode, wall_clock},
     node::{Faults, FusionReport, SensorOptions, SensorReport, await_fusion, run_fusion, run_sensor},
 };

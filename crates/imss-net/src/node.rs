@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::bus::Bus;
 use crate::error::{Error, Result};
 use crate::fusion::{Counters, FusionConfig, FusionCore, floor_point};
-use crate::msg::{Body, Envelope, Keys, NodeId, TrackPoint, VERSION, decode, encode, wall_clock};
+use crate::msg::{Body, Envelope, Keys, NodeId, TrackPoint, VERSION, encode, wall_clock};
 
 /// Faults a sensor node injects into what it sends.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -279,14 +279,13 @@ pub fn run_fusion<B: Bus>(
         let flush = idle.elapsed() > timeout;
         if let Some((_, bytes)) = bus.recv(Duration::from_millis(2))? {
             idle = Instant::now();
-            if let Ok(m) = decode(&bytes, fps) {
-                if !matches!(m.body, Body::Heartbeat) {
+            // A rejected message is counted by the core; the node keeps serving.
+            if let Ok(m) = core.receive(&bytes, now()) {
+                if !m.heartbeat {
                     let t = last_sent.entry(m.frame).or_insert(m.sent);
                     *t = t.max(m.sent);
                 }
             }
-            // A rejected message is counted by the core; the node keeps serving.
-            let _ = core.receive(&bytes, now());
         }
         for mut e in core.poll(now(), flush)? {
             e.sent = wall_clock();

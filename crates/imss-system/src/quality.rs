@@ -77,9 +77,9 @@ pub fn episodes(spec: &QualitySpec, pairs: usize, duration: f64, seed: u64) -> R
         .collect()
 }
 
-/// The condition of a pair's frame at `time`: the episode's distortion, if any.
-pub fn condition(episodes: &[Episode], time: f64) -> Option<Distortion> {
-    episodes.iter().find(|e| time >= e.start && time < e.end).map(|e| e.distortion)
+/// The episode of a pair under way at `time`, if any (its index).
+pub fn active(episodes: &[Episode], time: f64) -> Option<usize> {
+    episodes.iter().position(|e| time >= e.start && time < e.end)
 }
 
 /// The FDV network and each pair's reference view.

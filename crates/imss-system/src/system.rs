@@ -39,7 +39,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::fusion::{Mode, Track, Tracker};
 use crate::paths::Path;
-use crate::quality::{Assessment, Episode, FrameQuality, condition, episodes};
+use crate::quality::{Assessment, Episode, FrameQuality, active, episodes};
 use crate::scenario::Scenario;
 use crate::vision::{CameraPair, Measurement, View};
 
@@ -484,12 +484,8 @@ impl System {
     /// The rail distance of both cameras from `a` to `b` (the better matching of cameras to
     /// mounts) and the longer of the two cameras' distances.
     fn travel(&self, a: &StereoCandidate, b: &StereoCandidate) -> (f64, f64) {
-        let m = &self.built.mounts;
-        let d = |i: usize, j: usize| self.planner.rail.distance(&self.planner.space, &m[i], &m[j]);
-        let straight = (d(a.mounts.0, b.mounts.0), d(a.mounts.1, b.mounts.1));
-        let crossed = (d(a.mounts.0, b.mounts.1), d(a.mounts.1, b.mounts.0));
-        let best = if straight.0 + straight.1 <= crossed.0 + crossed.1 { straight } else { crossed };
-        (best.0 + best.1, best.0.max(best.1))
+        let (first, second) = self.planner.pair_travel(&self.built.mounts, a, b);
+        (first + second, first.max(second))
     }
 
     /// Whether a floor point can be planned for: inside the room, off the obstacles' margins
@@ -677,6 +673,8 @@ struct Simulator<'a> {
     settings: ReadSettings,
     scan_every: usize,
     episodes: Vec<Vec<Episode>>,
+    /// Per pair and episode, the panel's latent impairment (computed once per episode).
+    impairments: Vec<Vec<f64>>,
     assessed: Vec<Assessment>,
     depth_errors: Vec<f64>,
 }
@@ -688,6 +686,7 @@ fn poisson(rate: f64) -> Result<Poisson<f64>> {
 impl<'a> Simulator<'a> {
     fn new(system: &'a System, pairs: usize) -> Result<Self> {
         let s = &system.scenario;
+        let episodes = episodes(&s.quality, pairs, s.duration, s.seed)?;
         Ok(Self {
             system,
             rng: StdRng::seed_from_u64(s.seed),
@@ -699,7 +698,12 @@ impl<'a> Simulator<'a> {
                 miss_probability: s.rfid.miss_probability,
             },
             scan_every: s.scan_every(),
-            episodes: episodes(&s.quality, pairs, s.duration, s.seed)?,
+            impairments: episodes
+                .iter()
+                .enumerate()
+                .map(|(j, es)| es.iter().map(|e| system.quality.impairment(j, Some(e.distortion))).collect())
+                .collect::<Result<_>>()?,
+            episodes,
             assessed: vec![Assessment { qi: 5.0, impairment: 0.0 }; pairs],
             depth_errors: Vec::new(),
         })
@@ -717,11 +721,12 @@ impl<'a> Simulator<'a> {
         let mut seen = vec![false; truth.len()];
         let (mut vision, mut impairment) = (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
         for (j, slot) in slots.iter().enumerate() {
-            let cond = condition(&self.episodes[j], time);
+            let now = active(&self.episodes[j], time);
             if k % s.quality.assess_every == 0 {
+                let cond = now.map(|e| self.episodes[j][e].distortion);
                 self.assessed[j] = sys.quality.assess(j, cond, &mut self.quality_rng)?;
             }
-            let i_now = sys.quality.impairment(j, cond)?;
+            let i_now = now.map_or(0.0, |e| self.impairments[j][e]);
             impairment.push(i_now);
             let p_d = s.cameras.detection_probability * (1.0 - 0.6 * i_now);
             let jitter = s.cameras.feature_noise * (1.0 + 6.0 * i_now);

@@ -126,7 +126,8 @@ fn duplicated(tracks: &[Vec<TrackPoint>]) -> usize {
         .count()
 }
 
-fn percentile(v: &[f64], q: f64) -> f64 {
+/// The `q`-quantile of `v` (nearest rank; NaN when empty).
+pub fn percentile(v: &[f64], q: f64) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
     s.get(((s.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(f64::NAN)
