@@ -4,19 +4,28 @@
 //! - `node camera --pair N` and `node rfid` connect to it, wait for its heartbeat, and publish
 //!   their part of the scenario's simulated sensors (`--pace` simulated seconds per wall second,
 //!   `--drop/--reorder/--duplicate` faults, `--from/--to` frames).
+//! - `--moving`: the room runs the scenario's moving pairs; the fusion node sends them rail
+//!   commands and the camera nodes follow them.
 //! - `node all` starts the fusion node and every sensor as child processes, optionally kills
 //!   camera 0 for a while and restarts it (`--kill-at`, `--kill-for`, in simulated seconds),
-//!   waits, and compares the fused tracks with the in-process run of the same scenario: with no
-//!   faults and no kill they must be identical (exit 1 otherwise).
+//!   or kills the fusion node and restarts it from its checkpoint (`--kill-fusion-at`,
+//!   `--kill-fusion-for`), while an observer session records the published tracks; it then
+//!   compares the fused tracks with the in-process run of the same scenario: with no faults
+//!   and no kill they must be identical, and no frame may carry a label twice (exit 1
+//!   otherwise).
+//!
+//! Rejected messages are logged to stderr (`RUST_LOG`, default `imss_net=warn`).
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::{Child, Command};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use anyhow::{Context as _, Result, bail};
 use imss_net::{
-    Endpoints, Faults, FusionConfig, FusionReport, Keys, NodeId, SensorOptions, ZenohBus, await_fusion, run_fusion,
-    run_sensor,
+    Body, Bus, Endpoints, Faults, FusionConfig, FusionOptions, FusionReport, Keys, NodeId, SensorOptions, TrackPoint,
+    ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor, run_sensor,
 };
 use imss_system::{Mode, Scenario, System};
 
@@ -68,6 +77,18 @@ pub struct Args {
     /// …for this long (simulated s), then restart it.
     #[arg(long, global = true, default_value_t = 10.0)]
     pub kill_for: f64,
+    /// `all`: kill the fusion node at this simulated time (s)…
+    #[arg(long, global = true)]
+    pub kill_fusion_at: Option<f64>,
+    /// …for this long (simulated s), then restart it from its checkpoint.
+    #[arg(long, global = true, default_value_t = 3.0)]
+    pub kill_fusion_for: f64,
+    /// The fusion node's checkpoint file (JSON lines): resumed from when it exists.
+    #[arg(long, global = true)]
+    pub checkpoint: Option<PathBuf>,
+    /// Run the scenario's moving pairs, steered by the fusion node's rail commands.
+    #[arg(long, global = true)]
+    pub moving: bool,
 }
 
 /// The node to run.
@@ -122,6 +143,7 @@ fn out_path(args: &Args) -> PathBuf {
 pub fn run(args: &Args) -> Result<bool> {
     let endpoint = format!("tcp/127.0.0.1:{}", args.port);
     let keys = Keys::new(&args.room)?;
+    log_to_stderr();
     match &args.role {
         Role::All => return all(args),
         Role::Load { rooms } => return load(args, *rooms),
@@ -131,8 +153,17 @@ pub fn run(args: &Args) -> Result<bool> {
                 &Endpoints { listen: vec![endpoint], connect: vec![] },
                 &[format!("imss/{}/camera/*", args.room), format!("imss/{}/rfid/*", args.room)],
             )?;
-            let config = FusionConfig { stale_after: args.stale, ..FusionConfig::default() };
-            let (report, _) = run_fusion(&bus, &system, &keys, config, Duration::from_secs(10), None)?;
+            if let Some(dir) = args.checkpoint.as_deref().and_then(std::path::Path::parent) {
+                std::fs::create_dir_all(dir)?;
+            }
+            let config = FusionConfig { stale_after: args.stale, moving: args.moving, ..FusionConfig::default() };
+            let opts = FusionOptions {
+                config,
+                idle: Duration::from_secs(10),
+                checkpoint: args.checkpoint.clone(),
+                stop_after: None,
+            };
+            let report = run_fusion(&bus, &system, &keys, &opts)?;
             let out = out_path(args);
             if let Some(dir) = out.parent() {
                 std::fs::create_dir_all(dir)?;
@@ -140,8 +171,16 @@ pub fn run(args: &Args) -> Result<bool> {
             std::fs::write(&out, serde_json::to_string(&report)?)?;
             let c = report.counters;
             println!(
-                "fusion: {} frames in {:.2} s; missing {}, duplicate {}, late {}, malformed {}, stale events {}",
-                c.frames, report.seconds, c.missing, c.duplicate, c.late, c.malformed, c.stale
+                "fusion: frames {}–{} in {:.2} s; missing {}, duplicate {}, late {}, malformed {}, stale events {}, rail commands {}",
+                report.first,
+                c.frames,
+                report.seconds,
+                c.missing,
+                c.duplicate,
+                c.late,
+                c.malformed,
+                c.stale,
+                report.rail.len()
             );
         }
         role => {
@@ -150,19 +189,40 @@ pub fn run(args: &Args) -> Result<bool> {
                 _ => NodeId::Rfid,
             };
             let system = System::new(scenario(args)?)?;
-            let streams = system.simulate(false)?;
-            let bus =
-                ZenohBus::open(&Endpoints { listen: vec![], connect: vec![endpoint] }, &[keys.sensor(NodeId::Fusion)])?;
+            let bus = ZenohBus::open(
+                &Endpoints { listen: vec![], connect: vec![endpoint] },
+                &[keys.sensor(NodeId::Fusion), keys.rail()],
+            )?;
             // A node that joins a running room starts where the room is.
             let live = await_fusion(&bus, &keys, Duration::from_secs(30))?;
             let faults = Faults { drop: args.drop, reorder: args.reorder, duplicate: args.duplicate, seed: 2011 };
             let from = args.from.max(live);
             let opts = SensorOptions { pace: args.pace, from, to: args.to, faults, ..SensorOptions::default() };
-            let r = run_sensor(&bus, &keys, node, &streams, &opts)?;
-            println!("{node:?}: {} messages, {} bytes, {} dropped", r.sent, r.bytes, r.dropped);
+            let r = if args.moving {
+                run_moving_sensor(&bus, &keys, node, &system, &opts)?
+            } else {
+                run_sensor(&bus, &keys, node, &system.simulate(false)?, &opts)?
+            };
+            println!(
+                "{node:?}: {} messages, {} bytes, {} dropped, {} rail commands taken",
+                r.sent, r.bytes, r.dropped, r.commands
+            );
         }
     }
     Ok(true)
+}
+
+/// Logs to stderr (`RUST_LOG`, default `imss_net=warn`: the rejected messages), in colour on
+/// a terminal only.
+fn log_to_stderr() {
+    use std::io::IsTerminal as _;
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("imss_net=warn"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .try_init();
 }
 
 /// Spawns `xtask node <role…>` with the shared options.
@@ -179,58 +239,130 @@ fn spawn(args: &Args, role: &[&str], extra: &[String]) -> Result<Child> {
     cmd.args(["--room", &args.room, "--port", &args.port.to_string(), "--pace", &args.pace.to_string()]);
     cmd.args(["--drop", &args.drop.to_string(), "--reorder", &args.reorder.to_string()]);
     cmd.args(["--duplicate", &args.duplicate.to_string(), "--stale", &args.stale.to_string()]);
+    if args.moving {
+        cmd.arg("--moving");
+    }
     cmd.args(extra);
     Ok(cmd.spawn()?)
+}
+
+/// Records the tracks the fusion node publishes (the last version of each frame) until `stop`.
+fn observe(bus: &ZenohBus, fps: f64, stop: &AtomicBool) -> Result<BTreeMap<u64, Vec<TrackPoint>>> {
+    let mut seen = BTreeMap::new();
+    while !stop.load(Ordering::Relaxed) {
+        if let Some((_, bytes)) = bus.recv(Duration::from_millis(20))? {
+            if let Ok(imss_net::Envelope { frame, body: Body::Tracks { tracks }, .. }) = decode(&bytes, fps) {
+                seen.insert(frame, tracks);
+            }
+        }
+    }
+    Ok(seen)
 }
 
 fn all(args: &Args) -> Result<bool> {
     let s = scenario(args)?;
     let system = System::new(s.clone())?;
+    let keys = Keys::new(&args.room)?;
     let out = out_path(args);
-    let _ = std::fs::remove_file(&out);
-    let mut fusion = spawn(args, &["fusion"], &["--out".into(), out.display().to_string()])?;
-    let mut sensors: Vec<(String, Child)> = Vec::new();
-    for n in 0..system.views().len() {
-        sensors.push((format!("camera {n}"), spawn(args, &["camera", "--pair", &n.to_string()], &[])?));
+    let checkpoint = out.with_extension("checkpoint.jsonl");
+    for f in [&out, &checkpoint] {
+        let _ = std::fs::remove_file(f);
     }
-    sensors.push(("rfid".into(), spawn(args, &["rfid"], &[])?));
-    if let Some(at) = args.kill_at {
-        // Camera 0 dies at `at` (simulated) and comes back `kill_for` later.
-        std::thread::sleep(Duration::from_secs_f64(1.0 + at / args.pace));
-        let (_, child) = &mut sensors[0];
-        child.kill()?;
-        child.wait()?;
-        println!("camera 0 killed at about {at} s");
-        std::thread::sleep(Duration::from_secs_f64(args.kill_for / args.pace));
-        let back = ((at + args.kill_for) * s.frame_rate) as u64;
-        sensors[0].1 = spawn(args, &["camera", "--pair", "0"], &["--from".into(), back.to_string()])?;
-        println!("camera 0 restarted from frame {back}");
-    }
-    for (name, mut child) in sensors {
-        if !child.wait()?.success() {
-            bail!("the {name} node failed");
-        }
-    }
-    if !fusion.wait()?.success() {
-        bail!("the fusion node failed");
-    }
+    let fusion_args =
+        ["--out".into(), out.display().to_string(), "--checkpoint".into(), checkpoint.display().to_string()];
+    let mut fusion = spawn(args, &["fusion"], &fusion_args)?;
+    let observer = ZenohBus::open(
+        &Endpoints { listen: vec![], connect: vec![format!("tcp/127.0.0.1:{}", args.port)] },
+        &[keys.tracks(), keys.sensor(NodeId::Fusion)],
+    )?;
+    await_fusion(&observer, &keys, Duration::from_secs(30))?;
+    let stop = AtomicBool::new(false);
+    let pairs = if args.moving { s.moving.pairs } else { system.views().len() };
+    let (seen, run) = std::thread::scope(|scope| {
+        let watcher = scope.spawn(|| observe(&observer, s.frame_rate, &stop));
+        let run = (|| -> Result<()> {
+            let mut sensors: Vec<(String, Child)> = Vec::new();
+            for n in 0..pairs {
+                sensors.push((format!("camera {n}"), spawn(args, &["camera", "--pair", &n.to_string()], &[])?));
+            }
+            sensors.push(("rfid".into(), spawn(args, &["rfid"], &[])?));
+            if let Some(at) = args.kill_at {
+                // Camera 0 dies at `at` (simulated) and comes back `kill_for` later.
+                std::thread::sleep(Duration::from_secs_f64(1.0 + at / args.pace));
+                let (_, child) = &mut sensors[0];
+                child.kill()?;
+                child.wait()?;
+                println!("camera 0 killed at about {at} s");
+                std::thread::sleep(Duration::from_secs_f64(args.kill_for / args.pace));
+                let back = ((at + args.kill_for) * s.frame_rate) as u64;
+                sensors[0].1 = spawn(args, &["camera", "--pair", "0"], &["--from".into(), back.to_string()])?;
+                println!("camera 0 restarted from frame {back}");
+            }
+            if let Some(at) = args.kill_fusion_at {
+                // The fusion node dies at `at` and is restarted from its checkpoint.
+                std::thread::sleep(Duration::from_secs_f64(1.0 + at / args.pace));
+                fusion.kill()?;
+                fusion.wait()?;
+                println!("fusion node killed at about {at} s");
+                std::thread::sleep(Duration::from_secs_f64(args.kill_fusion_for / args.pace));
+                fusion = spawn(args, &["fusion"], &fusion_args)?;
+                println!("fusion node restarted from {}", checkpoint.display());
+            }
+            for (name, mut child) in sensors {
+                if !child.wait()?.success() {
+                    bail!("the {name} node failed");
+                }
+            }
+            if !fusion.wait()?.success() {
+                bail!("the fusion node failed");
+            }
+            Ok(())
+        })();
+        stop.store(true, Ordering::Relaxed);
+        (watcher.join().map_err(|_| anyhow::anyhow!("the observer panicked")), run)
+    });
+    run?;
+    let seen = seen??;
     let report: FusionReport = serde_json::from_str(&std::fs::read_to_string(&out)?)?;
-    let local = system.track(&system.simulate(false)?, Mode::Fused)?;
-    let differ = report
-        .tracks
+    // The last fusion process's report from its first frame; before it, what was published.
+    let first = report.first as usize;
+    let mut tracks: Vec<Vec<TrackPoint>> =
+        (0..first as u64).map(|k| seen.get(&k).cloned().unwrap_or_default()).collect();
+    let unseen = (0..first as u64).filter(|k| !seen.contains_key(k)).count();
+    tracks.extend(report.tracks.iter().cloned());
+    let local = if args.moving {
+        system.run_moving(false)?.score.tracks
+    } else {
+        system.track(&system.simulate(false)?, Mode::Fused)?.tracks
+    };
+    let differ =
+        tracks.iter().zip(&local).filter(|(a, b)| a.iter().map(|t| (t.id, t.x, t.y)).ne(b.iter().copied())).count()
+            + tracks.len().abs_diff(local.len());
+    let twice = tracks
         .iter()
-        .zip(&local.tracks)
-        .filter(|(a, b)| a.iter().map(|t| (t.id, t.x, t.y)).ne(b.iter().copied()))
-        .count()
-        + report.tracks.len().abs_diff(local.tracks.len());
-    let lossless = args.drop == 0.0 && args.reorder == 0.0 && args.duplicate == 0.0 && args.kill_at.is_none();
+        .filter(|ts| {
+            let mut ids: Vec<u64> = ts.iter().map(|t| t.id).collect();
+            ids.sort_unstable();
+            ids.windows(2).any(|w| w[0] == w[1])
+        })
+        .count();
+    let lossless = args.drop == 0.0
+        && args.reorder == 0.0
+        && args.duplicate == 0.0
+        && args.kill_at.is_none()
+        && args.kill_fusion_at.is_none();
     println!(
-        "all: {} frames fused, {} differ from the in-process run{}",
+        "all: {} frames fused ({} by the last fusion process, {} before it of which {} not observed), {} differ from the in-process run{}, {} with a label twice, {} rail commands",
+        tracks.len(),
         report.tracks.len(),
+        first,
+        unseen,
         differ,
-        if lossless { " (must be 0: nothing was lost)" } else { "" }
+        if lossless { " (must be 0: nothing was lost)" } else { "" },
+        twice,
+        report.rail.len()
     );
-    Ok(!(lossless && differ > 0) && report.tracks.len() == local.tracks.len())
+    Ok(!(lossless && differ > 0) && tracks.len() == local.len() && twice == 0 && unseen == 0)
 }
 
 fn load(args: &Args, rooms: usize) -> Result<bool> {
@@ -243,7 +375,14 @@ fn load(args: &Args, rooms: usize) -> Result<bool> {
     let detections: usize = streams.frames.iter().flat_map(|f| f.vision.iter().flatten()).map(Vec::len).sum::<usize>()
         + streams.frames.iter().filter_map(|f| f.rfid.as_ref()).map(Vec::len).sum::<usize>();
     let faults = Faults { drop: args.drop, reorder: args.reorder, duplicate: args.duplicate, seed: 2011 };
-    let plan = NetPlan { faults, pace: args.pace, kill: None, stale_after: args.stale.max(2.0) };
+    let plan = NetPlan {
+        faults,
+        pace: args.pace,
+        kill: None,
+        stale_after: args.stale.max(2.0),
+        fusion_kill: None,
+        moving: args.moving,
+    };
     let start = std::time::Instant::now();
     let runs = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..rooms)

@@ -4,7 +4,7 @@
 //! loopback figures (latency, ten rooms) come from `cargo xtask node load`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use imss_net::{Body, Envelope, FusionConfig, FusionCore, NodeId, VERSION, encode, floor_point};
+use imss_net::{Envelope, FusionConfig, FusionCore, NodeId, VERSION, encode, sensor_body};
 use imss_system::{Scenario, System};
 
 fn fusion(c: &mut Criterion) {
@@ -15,7 +15,8 @@ fn fusion(c: &mut Criterion) {
     let mut messages = Vec::new();
     let mut detections = 0u64;
     for (k, f) in streams.frames.iter().enumerate() {
-        let mut push = |node: NodeId, body: Body| {
+        let nodes = (0..f.vision.len() as u32).map(NodeId::Camera).chain([NodeId::Rfid]);
+        for (node, body) in nodes.filter_map(|n| sensor_body(f, n, None).map(|b| (n, b))) {
             messages.push(encode(&Envelope {
                 v: VERSION,
                 room: "bench".into(),
@@ -25,20 +26,9 @@ fn fusion(c: &mut Criterion) {
                 time: f.time,
                 sent: 0.0,
                 body,
-            }))
-        };
-        for (n, ms) in f.vision.iter().enumerate() {
-            let ms = ms.as_ref().expect("fixed pairs");
-            detections += ms.len() as u64;
-            push(
-                NodeId::Camera(n as u32),
-                Body::Detections { points: ms.iter().map(floor_point).collect(), quality: f.quality[n] },
-            );
+            }));
         }
-        if let Some(fixes) = &f.rfid {
-            detections += fixes.len() as u64;
-            push(NodeId::Rfid, Body::Fixes { points: fixes.iter().map(floor_point).collect() });
-        }
+        detections += f.vision.iter().flatten().chain(&f.rfid).map(|ms| ms.len() as u64).sum::<u64>();
     }
     let mut g = c.benchmark_group("fusion node, 20 s of the care-home room");
     g.sample_size(10);

@@ -62,6 +62,11 @@ impl ZenohBus {
             ("scouting/gossip/enabled", "false".to_owned()),
             ("listen/endpoints", json_list(&endpoints.listen)),
             ("connect/endpoints", json_list(&endpoints.connect)),
+            // A lost peer (a fusion node restarted) is dialled again soon, then every second.
+            (
+                "connect/retry",
+                r#"{"period_init_ms": 100, "period_max_ms": 1000, "period_increase_factor": 2}"#.to_owned(),
+            ),
         ] {
             c.insert_json5(key, &value).map_err(transport)?;
         }

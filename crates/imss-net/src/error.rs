@@ -16,6 +16,9 @@ pub enum Error {
     /// The transport failed.
     #[error("transport: {0}")]
     Transport(String),
+    /// A checkpoint file that is not one.
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
     /// A file could not be read or written.
     #[error(transparent)]
     Io(#[from] std::io::Error),

@@ -6,26 +6,42 @@
 //! delivered it, or has since delivered a message `$W$` frames later (the message for `$k$` is
 //! then lost), or is stale (nothing heard from it for `stale_after` seconds); and some sensor
 //! has delivered frame `$k$` or later, so that a node that hears nobody does not run ahead. A
-//! stale sensor rejoins with its next message. A pair that delivered nothing for a frame, or a frame whose
+//! stale sensor rejoins with its next message. (A sensor never heard is stale only `join_grace`
+//! seconds after the first message of any sensor, so that a node slower to start than the
+//! others does not miss the start.) A pair that delivered nothing for a frame, or a frame whose
 //! quality index is below the gate, does not update the filter (as in the in-process loop).
 //!
-//! **Rejections, counted, never fatal:** malformed bytes, another version, invalid values,
-//! another room, duplicates (a sensor's second message for a frame), late messages (for a frame
-//! already processed), and messages more than `horizon` frames ahead of the next frame to
-//! process (far-future timestamps, or a flood that would fill the buffer).
+//! **Rejections, counted and logged, never fatal:** malformed bytes, another version, invalid
+//! values, another room, duplicates (a sensor's second message for a frame), late messages (for
+//! a frame already processed), and messages more than `horizon` frames ahead of the next frame
+//! to process (far-future timestamps, or a flood that would fill the buffer). Each is counted
+//! ([`Counters`]), kept among the last [`RECENT`] ([`FusionCore::rejections`]), and logged as
+//! a `tracing` warning (target `imss_net::fusion`): the first ten of each kind, then every
+//! thousandth, so that a flood cannot flood the log.
 //!
-//! **Checkpoint.** Every processed frame's inputs are kept ([`FusionCore::checkpoint`]); a
-//! fusion node restarted from them ([`FusionCore::resume`]) replays them through a fresh
-//! tracker and reaches the same state, so its labels continue without duplicates.
+//! **Moving pairs** ([`FusionConfig::moving`]): the pairs are the scenario's moving pairs,
+//! starting where `imss_system::System::rail_start` puts them. A camera node reports where its
+//! pair stood with each frame, or that it is travelling; the tracker's view of the pair
+//! follows the report. After every `replan_every`-th frame the node retargets the pairs to its
+//! confirmed tracks (`imss_system::System::retarget`, the in-process loop's policy) and emits
+//! a [`Body::Rail`] command for every pair.
+//!
+//! **Checkpoint.** Every processed frame's inputs are kept ([`FusionCore::checkpoint`], and
+//! on disk by the node, [`crate::Checkpoint`]); a fusion node restarted from them
+//! ([`FusionCore::resume`]) replays them through a fresh tracker (and rail policy) and reaches
+//! the same state, so its labels continue without duplicates.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
 use imss_system::nalgebra::{Matrix2, Vector2};
-use imss_system::{Measurement, Mode, Scenario, System, Tracker};
+use imss_system::{Measurement, Mode, Rail, System, Tracker};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::msg::{Body, Envelope, FloorPoint, Keys, NodeId, Reject, TrackPoint, VERSION, decode};
+use crate::msg::{Body, Envelope, FloorPoint, Keys, NodeId, Pose, Reject, TrackPoint, VERSION, decode};
+
+/// How many recent rejections [`FusionCore::rejections`] keeps.
+pub const RECENT: usize = 64;
 
 /// The fusion node's settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -34,14 +50,26 @@ pub struct FusionConfig {
     pub window: u64,
     /// Seconds of silence after which a sensor is stale.
     pub stale_after: f64,
+    /// Seconds after the first sensor is heard for the others to be heard, before a sensor
+    /// never heard is stale.
+    #[serde(default = "default_grace")]
+    pub join_grace: f64,
     /// How far ahead of the next frame to process a message may be (frames; the default is
     /// a minute at 25 frames per second). This bounds the buffer.
     pub horizon: u64,
+    /// Whether the room runs the scenario's moving pairs (and this node sends them rail
+    /// commands) rather than its planned fixed pairs.
+    #[serde(default)]
+    pub moving: bool,
+}
+
+fn default_grace() -> f64 {
+    5.0
 }
 
 impl Default for FusionConfig {
     fn default() -> Self {
-        Self { window: 10, stale_after: 1.0, horizon: 1500 }
+        Self { window: 10, stale_after: 1.0, join_grace: default_grace(), horizon: 1500, moving: false }
     }
 }
 
@@ -85,42 +113,80 @@ pub struct Taken {
     pub heartbeat: bool,
 }
 
-/// What a camera pair delivered for a frame: its detections and quality index.
-type PairFrame = (Vec<FloorPoint>, f64);
+/// What a camera pair delivered for a frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum PairInput {
+    /// A frame.
+    Frame {
+        /// Its detections.
+        points: Vec<FloorPoint>,
+        /// Its quality index.
+        quality: f64,
+        /// Where the pair stood (moving pairs): the candidate's index.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
+    },
+    /// No frame: the pair was travelling.
+    Travelling,
+}
 
 /// The inputs of one processed frame (the checkpoint's unit).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct FrameInput {
     /// The frame.
     pub frame: u64,
     /// Per pair, what it delivered.
-    pub vision: Vec<Option<PairFrame>>,
+    pub vision: Vec<Option<PairInput>>,
     /// The RFID fixes, on scan frames when they arrived.
     pub rfid: Option<Vec<FloorPoint>>,
 }
 
+/// A rejected message, as logged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rejection {
+    /// When (s of the node's clock).
+    pub time: f64,
+    /// The counter it went to (`malformed`, `version`, `invalid`, `foreign`, `duplicate`,
+    /// `late`, `future`).
+    pub kind: &'static str,
+    /// The sender, when the message said.
+    pub node: Option<NodeId>,
+    /// Why.
+    pub reason: Reject,
+}
+
+/// A rail command: a pair and the candidate it should go to.
+type Command = (u32, usize);
+
 #[derive(Debug, Clone, Default)]
 struct Slot {
-    vision: BTreeMap<u32, PairFrame>,
+    vision: BTreeMap<u32, PairInput>,
     rfid: Option<Vec<FloorPoint>>,
 }
 
 /// The fusion node's state.
-pub struct FusionCore {
-    scenario: Scenario,
+pub struct FusionCore<'s> {
+    system: &'s System,
     keys: Keys,
     config: FusionConfig,
     tracker: Tracker,
     pairs: u32,
     gate: Option<f64>,
+    /// Moving pairs: the rail as commanded, and the candidate each pair's view is at.
+    rail: Option<(Rail, Vec<Option<usize>>)>,
     next: u64,
     pending: BTreeMap<u64, Slot>,
     latest: BTreeMap<NodeId, u64>,
     heard: BTreeMap<NodeId, f64>,
     stale: BTreeSet<NodeId>,
     started: f64,
+    /// When the first sensor was heard.
+    first_heard: Option<f64>,
     log: Vec<FrameInput>,
     counters: Counters,
+    recent: VecDeque<Rejection>,
     seq: u64,
 }
 
@@ -134,22 +200,38 @@ pub fn floor_point(m: &Measurement) -> FloorPoint {
     FloorPoint { z: [m.z.x, m.z.y], r: [m.r[(0, 0)], 0.5 * (m.r[(0, 1)] + m.r[(1, 0)]), m.r[(1, 1)]], tag: m.tag }
 }
 
-impl FusionCore {
+impl<'s> FusionCore<'s> {
     /// A fusion node for `system`'s room, started at wall time `now` (s).
     ///
     /// # Errors
-    /// An invalid room name or settings; tracker failures.
-    pub fn new(system: &System, room: &str, config: FusionConfig, now: f64) -> Result<Self> {
-        if config.window == 0 || config.horizon <= config.window || !(config.stale_after > 0.0) {
-            return Err(Error::Config(format!("{config:?}: need 0 < window < horizon and stale_after > 0")));
+    /// An invalid room name or settings; tracker or planner failures.
+    pub fn new(system: &'s System, room: &str, config: FusionConfig, now: f64) -> Result<Self> {
+        if config.window == 0
+            || config.horizon <= config.window
+            || !(config.stale_after > 0.0 && config.stale_after.is_finite())
+            || !(config.join_grace >= 0.0 && config.join_grace.is_finite())
+        {
+            return Err(Error::Config(format!(
+                "{config:?}: need 0 < window < horizon, stale_after > 0 and join_grace ≥ 0, finite"
+            )));
         }
-        let scenario = system.scenario.clone();
+        let scenario = &system.scenario;
+        let (tracker, rail) = if config.moving {
+            let rail = system.rail_start()?;
+            let views =
+                rail.held().iter().map(|&c| system.candidate_view(c)).collect::<imss_system::Result<Vec<_>>>()?;
+            let at = rail.held().iter().map(|&c| Some(c)).collect();
+            (Tracker::new(scenario, &views, Mode::Fused)?, Some((rail, at)))
+        } else {
+            (Tracker::new(scenario, system.views(), Mode::Fused)?, None)
+        };
         Ok(Self {
-            tracker: Tracker::new(&scenario, system.views(), Mode::Fused)?,
-            pairs: system.views().len() as u32,
+            pairs: rail.as_ref().map_or(system.views().len(), |(r, _)| r.pairs()) as u32,
+            tracker,
+            rail,
             gate: scenario.quality.gate,
             keys: Keys::new(room)?,
-            scenario,
+            system,
             config,
             next: 0,
             pending: BTreeMap::new(),
@@ -157,8 +239,10 @@ impl FusionCore {
             heard: BTreeMap::new(),
             stale: BTreeSet::new(),
             started: now,
+            first_heard: None,
             log: Vec::new(),
             counters: Counters::default(),
+            recent: VecDeque::new(),
             seq: 0,
         })
     }
@@ -168,7 +252,13 @@ impl FusionCore {
     ///
     /// # Errors
     /// As [`FusionCore::new`]; a checkpoint whose frames are not consecutive from 0.
-    pub fn resume(system: &System, room: &str, config: FusionConfig, now: f64, log: Vec<FrameInput>) -> Result<Self> {
+    pub fn resume(
+        system: &'s System,
+        room: &str,
+        config: FusionConfig,
+        now: f64,
+        log: Vec<FrameInput>,
+    ) -> Result<Self> {
         let mut core = Self::new(system, room, config, now)?;
         for (k, input) in log.into_iter().enumerate() {
             if input.frame != k as u64 || input.vision.len() != core.pairs as usize {
@@ -194,9 +284,14 @@ impl FusionCore {
         &self.log
     }
 
+    /// The most recent rejections (at most [`RECENT`]), oldest first.
+    pub fn rejections(&self) -> impl Iterator<Item = &Rejection> {
+        self.recent.iter()
+    }
+
     /// Whether every frame of the run has been processed.
     pub fn done(&self) -> bool {
-        self.next >= self.scenario.frames() as u64
+        self.next >= self.system.scenario.frames() as u64
     }
 
     /// The sensors currently stale.
@@ -206,84 +301,135 @@ impl FusionCore {
 
     fn expected(&self, k: u64) -> Vec<NodeId> {
         let mut s: Vec<NodeId> = (0..self.pairs).map(NodeId::Camera).collect();
-        if k % self.scenario.scan_every() as u64 == 0 {
+        if k % self.system.scenario.scan_every() as u64 == 0 {
             s.push(NodeId::Rfid);
         }
         s
     }
 
-    /// Takes one message's bytes at wall time `now`; a rejection is counted and returned.
-    /// Returns what was taken: the frame and the sender's publishing time.
+    /// Takes one message's bytes at wall time `now`; a rejection is counted, logged and
+    /// returned. Returns what was taken: the frame and the sender's publishing time.
     ///
     /// # Errors
     /// The [`Reject`] of a message that is not taken.
     pub fn receive(&mut self, bytes: &[u8], now: f64) -> std::result::Result<Taken, Reject> {
         self.counters.received += 1;
-        let m = match decode(bytes, self.scenario.frame_rate) {
-            Ok(m) => m,
-            Err(e) => {
-                match e {
-                    Reject::Malformed { .. } => self.counters.malformed += 1,
-                    Reject::Version(_) => self.counters.version += 1,
-                    _ => self.counters.invalid += 1,
-                }
-                return Err(e);
+        let (kind, node, reason) = match self.take(bytes, now) {
+            Ok(taken) => {
+                self.counters.accepted += 1;
+                return Ok(taken);
             }
+            Err(e) => e,
         };
+        let c = &mut self.counters;
+        let count = match kind {
+            "malformed" => &mut c.malformed,
+            "version" => &mut c.version,
+            "foreign" => &mut c.foreign,
+            "duplicate" => &mut c.duplicate,
+            "late" => &mut c.late,
+            "future" => &mut c.future,
+            _ => &mut c.invalid,
+        };
+        *count += 1;
+        let n = *count;
+        if n <= 10 || n % 1000 == 0 {
+            tracing::warn!(target: "imss_net::fusion", room = %self.keys.room, ?node, kind, count = n, "rejected: {reason}");
+        }
+        if self.recent.len() == RECENT {
+            self.recent.pop_front();
+        }
+        self.recent.push_back(Rejection { time: now, kind, node, reason: reason.clone() });
+        Err(reason)
+    }
+
+    /// [`FusionCore::receive`] without the bookkeeping of rejections: the counter a rejection
+    /// goes to, and its sender when known.
+    fn take(&mut self, bytes: &[u8], now: f64) -> std::result::Result<Taken, (&'static str, Option<NodeId>, Reject)> {
+        let m = decode(bytes, self.system.scenario.frame_rate).map_err(|e| {
+            let kind = match e {
+                Reject::Malformed { .. } => "malformed",
+                Reject::Version(_) => "version",
+                _ => "invalid",
+            };
+            (kind, None, e)
+        })?;
+        let node = Some(m.node);
+        let reject = |kind, field, message: String| Err((kind, node, Reject::Invalid { field, message }));
         let belongs = match m.node {
             NodeId::Camera(n) => n < self.pairs,
             NodeId::Rfid => true,
             NodeId::Fusion => false,
         };
         if m.room != self.keys.room || !belongs {
-            self.counters.foreign += 1;
-            return Err(Reject::Invalid { field: "node", message: format!("{:?} of room `{}`", m.node, m.room) });
+            return reject("foreign", "node", format!("{:?} of room `{}`", m.node, m.room));
         }
         if m.frame >= self.next + self.config.horizon {
-            self.counters.future += 1;
-            return Err(Reject::Invalid { field: "frame", message: format!("{} is beyond the horizon", m.frame) });
+            return reject("future", "frame", format!("{} is beyond the horizon", m.frame));
         }
         // Heard: the sensor is alive, whatever its message.
+        self.first_heard.get_or_insert(now);
         self.heard.insert(m.node, now);
         self.stale.remove(&m.node);
         let latest = self.latest.entry(m.node).or_insert(m.frame);
         *latest = (*latest).max(m.frame);
-        let late = m.frame < self.next;
         let taken = Taken { frame: m.frame, sent: m.sent, heartbeat: matches!(m.body, Body::Heartbeat) };
-        match (m.body, m.node) {
-            (Body::Heartbeat, _) => {}
-            (_, _) if late => {
-                self.counters.late += 1;
-                return Err(Reject::Invalid { field: "frame", message: format!("{} was already processed", m.frame) });
+        if taken.heartbeat {
+            return Ok(taken);
+        }
+        if m.frame < self.next {
+            return reject("late", "frame", format!("{} was already processed", m.frame));
+        }
+        let (n, input) = match (m.body, m.node) {
+            (Body::Detections { points, quality, at }, NodeId::Camera(n)) => {
+                (n, PairInput::Frame { points, quality, at: self.candidate(at).map_err(|e| ("invalid", node, e))? })
             }
-            (Body::Detections { points, quality }, NodeId::Camera(n)) => {
-                let slot = self.pending.entry(m.frame).or_default();
-                if slot.vision.contains_key(&n) {
-                    self.counters.duplicate += 1;
-                    return Err(Reject::Invalid { field: "seq", message: format!("a second frame {}", m.frame) });
-                }
-                slot.vision.insert(n, (points, quality));
+            (Body::Travelling { to }, NodeId::Camera(n)) if self.rail.is_some() => {
+                self.candidate(Some(to)).map_err(|e| ("invalid", node, e))?;
+                (n, PairInput::Travelling)
             }
             (Body::Fixes { points }, NodeId::Rfid) => {
                 let slot = self.pending.entry(m.frame).or_default();
                 if slot.rfid.is_some() {
-                    self.counters.duplicate += 1;
-                    return Err(Reject::Invalid { field: "seq", message: format!("a second scan {}", m.frame) });
+                    return reject("duplicate", "seq", format!("a second scan {}", m.frame));
                 }
                 slot.rfid = Some(points);
+                return Ok(taken);
             }
-            _ => {
-                self.counters.foreign += 1;
-                return Err(Reject::Invalid { field: "body", message: "not a message this node takes".into() });
-            }
+            _ => return reject("foreign", "body", "not a message this node takes".into()),
+        };
+        let slot = self.pending.entry(m.frame).or_default();
+        if slot.vision.contains_key(&n) {
+            return reject("duplicate", "seq", format!("a second frame {}", m.frame));
         }
-        self.counters.accepted += 1;
+        slot.vision.insert(n, input);
         Ok(taken)
     }
 
+    /// The candidate a moving pair reports it stands at; `None` for a fixed pair.
+    fn candidate(&self, at: Option<Pose>) -> std::result::Result<Option<usize>, Reject> {
+        match (at, self.rail.is_some()) {
+            (None, false) => Ok(None),
+            (Some(p), true) => self.system.candidate_at(p.mounts, p.pan, p.tilt).map(Some).ok_or_else(|| {
+                Reject::Invalid { field: "body.at", message: format!("{p:?} is not a candidate of this rail") }
+            }),
+            (None, true) => {
+                Err(Reject::Invalid { field: "body.at", message: "a moving pair must say where it stood".into() })
+            }
+            (Some(_), false) => {
+                Err(Reject::Invalid { field: "body.at", message: "this room's pairs are fixed".into() })
+            }
+        }
+    }
+
     fn is_stale(&mut self, node: NodeId, now: f64) -> bool {
-        let since = self.heard.get(&node).copied().unwrap_or(self.started);
-        let stale = now - since > self.config.stale_after;
+        let silent = match self.heard.get(&node) {
+            Some(&t) => now - t - self.config.stale_after,
+            None => {
+                now - self.first_heard.unwrap_or(self.started) - self.config.stale_after.max(self.config.join_grace)
+            }
+        };
+        let stale = silent > 0.0;
         if stale && self.stale.insert(node) {
             self.counters.stale += 1;
         }
@@ -305,54 +451,93 @@ impl FusionCore {
         })
     }
 
-    fn step(&mut self, input: FrameInput) -> Result<Vec<TrackPoint>> {
+    /// Fuses one frame; returns its tracks and, after a replan frame of moving pairs, where
+    /// each pair should go.
+    fn step(&mut self, input: FrameInput) -> Result<(Vec<TrackPoint>, Vec<Command>)> {
+        let system = self.system;
+        if let Some((_, views)) = &mut self.rail {
+            // The tracker's view of a moving pair follows what the pair reports.
+            for (j, v) in input.vision.iter().enumerate() {
+                let now = match v {
+                    Some(PairInput::Frame { at, .. }) => *at,
+                    Some(PairInput::Travelling) => None,
+                    None => continue,
+                };
+                if now != views[j] {
+                    let view = now.map(|c| system.candidate_view(c)).transpose()?;
+                    self.tracker.set_view(j, view.as_ref())?;
+                    views[j] = now;
+                }
+            }
+        }
         let owned: Vec<Option<Vec<Measurement>>> = input
             .vision
             .iter()
-            .map(|v| {
-                v.as_ref()
-                    .filter(|(_, q)| self.gate.is_none_or(|g| *q >= g))
-                    .map(|(ps, _)| ps.iter().map(measurement).collect())
+            .map(|v| match v {
+                Some(PairInput::Frame { points, quality, .. }) if self.gate.is_none_or(|g| *quality >= g) => {
+                    Some(points.iter().map(measurement).collect())
+                }
+                _ => None,
             })
             .collect();
         let vision: Vec<Option<&[Measurement]>> = owned.iter().map(|v| v.as_deref()).collect();
         let rfid: Option<Vec<Measurement>> = input.rfid.as_ref().map(|ps| ps.iter().map(measurement).collect());
-        let time = input.frame as f64 / self.scenario.frame_rate;
-        let tracks = self.tracker.step(time, &vision, rfid.as_deref())?;
+        let time = input.frame as f64 / system.scenario.frame_rate;
+        let est = self.tracker.step(time, &vision, rfid.as_deref())?;
+        let every = system.replan_every() as u64;
+        let mut commands = Vec::new();
+        if let Some((rail, _)) = &mut self.rail {
+            if input.frame % every == every - 1 {
+                for (j, to) in system.retarget(rail, &est)?.into_iter().enumerate() {
+                    system.send(rail, j, to, time)?;
+                    commands.push((j as u32, to));
+                }
+            }
+        }
         self.next = input.frame + 1;
         self.counters.frames += 1;
         self.log.push(input);
-        Ok(tracks.iter().map(|t| TrackPoint { id: t.id, x: t.x, y: t.y }).collect())
+        Ok((est.iter().map(|t| TrackPoint { id: t.id, x: t.x, y: t.y }).collect(), commands))
     }
 
     /// Processes every frame that is complete at wall time `now` (or, with `flush`, every
-    /// frame of the run, as at its end) and returns their track messages, in frame order.
+    /// frame of the run, as at its end) and returns, in frame order, each frame's track
+    /// message and, after a replan frame of moving pairs, a rail command for every pair.
     ///
     /// # Errors
-    /// Tracker failures.
+    /// Tracker or planner failures.
     pub fn poll(&mut self, now: f64, flush: bool) -> Result<Vec<Envelope>> {
         let mut out = Vec::new();
         while !self.done() && (flush || self.complete(self.next, now)) {
             let k = self.next;
             let slot = self.pending.remove(&k).unwrap_or_default();
             let expected = self.expected(k);
-            let vision: Vec<Option<PairFrame>> = (0..self.pairs).map(|n| slot.vision.get(&n).cloned()).collect();
+            let vision: Vec<Option<PairInput>> = (0..self.pairs).map(|n| slot.vision.get(&n).cloned()).collect();
             let rfid = if expected.contains(&NodeId::Rfid) { slot.rfid } else { None };
             self.counters.missing += vision.iter().filter(|v| v.is_none()).count() as u64
                 + u64::from(expected.contains(&NodeId::Rfid) && rfid.is_none());
-            let tracks = self.step(FrameInput { frame: k, vision, rfid })?;
-            out.push(Envelope {
-                v: VERSION,
-                room: self.keys.room.clone(),
-                node: NodeId::Fusion,
-                seq: self.seq,
-                frame: k,
-                time: k as f64 / self.scenario.frame_rate,
-                sent: 0.0,
-                body: Body::Tracks { tracks },
-            });
-            self.seq += 1;
+            let (tracks, commands) = self.step(FrameInput { frame: k, vision, rfid })?;
+            out.push(self.envelope(k, Body::Tracks { tracks }));
+            for (pair, c) in commands {
+                if let Some(to) = Pose::of(self.system, c) {
+                    out.push(self.envelope(k, Body::Rail { pair, to }));
+                }
+            }
         }
         Ok(out)
+    }
+
+    fn envelope(&mut self, frame: u64, body: Body) -> Envelope {
+        self.seq += 1;
+        Envelope {
+            v: VERSION,
+            room: self.keys.room.clone(),
+            node: NodeId::Fusion,
+            seq: self.seq - 1,
+            frame,
+            time: frame as f64 / self.system.scenario.frame_rate,
+            sent: 0.0,
+            body,
+        }
     }
 }

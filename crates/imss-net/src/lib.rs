@@ -6,13 +6,16 @@
 //!  camera node 0 ─┐  imss/<room>/camera/0
 //!  camera node 1 ─┼─────────────────────────►  fusion node ──► imss/<room>/tracks
 //!  rfid node     ─┘  imss/<room>/rfid/0        (reorder window, stale sensors, checkpoint)
+//!        ▲                                          │
+//!        └──────────── imss/<room>/rail ◄───────────┘ (moving pairs: where to stand)
 //! ```
 //!
 //! | concept | items |
 //! | --- | --- |
-//! | messages | [`Envelope`], [`Body`], [`NodeId`], [`FloorPoint`], [`TrackPoint`], [`encode`], [`decode`], [`Reject`], [`VERSION`], [`Keys`], [`wall_clock`] |
-//! | fusion | [`FusionCore`], [`FusionConfig`], [`Counters`], [`FrameInput`], [`Taken`] |
-//! | nodes | [`run_sensor`], [`run_fusion`], [`await_fusion`], [`SensorOptions`], [`Faults`], [`SensorReport`], [`FusionReport`] |
+//! | messages | [`Envelope`], [`Body`], [`NodeId`], [`FloorPoint`], [`TrackPoint`], [`Pose`], [`encode`], [`decode`], [`Reject`], [`VERSION`], [`Keys`], [`wall_clock`] |
+//! | fusion | [`FusionCore`], [`FusionConfig`], [`Counters`], [`FrameInput`], [`PairInput`], [`Taken`], [`Rejection`], [`RECENT`] |
+//! | checkpoint | [`Checkpoint`] |
+//! | nodes | [`run_sensor`], [`run_moving_sensor`], [`sensor_body`], [`run_fusion`], [`await_fusion`], [`FusionOptions`], [`SensorOptions`], [`Faults`], [`SensorReport`], [`FusionReport`] |
 //! | transport | [`Bus`], [`ZenohBus`], [`Endpoints`], [`MemoryBus`] |
 //!
 //! Only this crate knows the transport; the nodes are generic over [`Bus`].
@@ -21,7 +24,7 @@
 //! The whole room on an in-process bus (the same code runs over Zenoh with [`ZenohBus`]):
 //! ```
 //! use std::time::Duration;
-//! use imss_net::{FusionConfig, Keys, MemoryBus, NodeId, SensorOptions, run_fusion, run_sensor};
+//! use imss_net::{FusionOptions, Keys, MemoryBus, NodeId, SensorOptions, run_fusion, run_sensor};
 //! use imss_system::{Mode, Scenario, System};
 //! let mut scenario = Scenario::care_home();
 //! scenario.duration = 2.0;
@@ -35,7 +38,8 @@
 //!     run_sensor(&sensors, &keys, NodeId::Camera(n), &streams, &SensorOptions::default())?;
 //! }
 //! run_sensor(&sensors, &keys, NodeId::Rfid, &streams, &SensorOptions::default())?;
-//! let (report, _) = run_fusion(&fusion_bus, &system, &keys, FusionConfig::default(), Duration::from_secs(1), None)?;
+//! let opts = FusionOptions { idle: Duration::from_secs(1), ..FusionOptions::default() };
+//! let report = run_fusion(&fusion_bus, &system, &keys, &opts)?;
 //! let local = system.track(&streams, Mode::Fused)?;
 //! assert_eq!(report.tracks.len(), local.tracks.len());
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -50,13 +54,18 @@
 
 pub use crate::{
     bus::{Bus, Endpoints, MemoryBus, ZenohBus},
+    checkpoint::Checkpoint,
     error::{Error, Result},
-    fusion::{Counters, FrameInput, FusionConfig, FusionCore, Taken, floor_point},
-    msg::{Body, Envelope, FloorPoint, Keys, NodeId, Reject, TrackPoint, VERSION, decode, encode, wall_clock},
-    node::{Faults, FusionReport, SensorOptions, SensorReport, await_fusion, run_fusion, run_sensor},
+    fusion::{Counters, FrameInput, FusionConfig, FusionCore, PairInput, RECENT, Rejection, Taken, floor_point},
+    msg::{Body, Envelope, FloorPoint, Keys, NodeId, Pose, Reject, TrackPoint, VERSION, decode, encode, wall_clock},
+    node::{
+        Faults, FusionOptions, FusionReport, SensorOptions, SensorReport, await_fusion, run_fusion, run_moving_sensor,
+        run_sensor, sensor_body,
+    },
 };
 
 mod bus;
+mod checkpoint;
 mod error;
 mod fusion;
 mod msg;

@@ -6,10 +6,11 @@
 //!
 //! | body | from | carries |
 //! | --- | --- | --- |
-//! | [`Body::Detections`] | a camera node | one pair's detections of one frame, each with its covariance, and the frame's quality index |
+//! | [`Body::Detections`] | a camera node | one pair's detections of one frame, each with its covariance, the frame's quality index, and where a moving pair stood |
+//! | [`Body::Travelling`] | a moving camera node | no frame: the pair is on its way along the rail |
 //! | [`Body::Fixes`] | the RFID node | one scan's tag fixes (located on the RFID node by Levenberg–Marquardt) with their covariances |
 //! | [`Body::Tracks`] | the fusion node | the confirmed tracks of one frame |
-//! | [`Body::Rail`] | the fusion node | a rail command: where a pair should stand |
+//! | [`Body::Rail`] | the fusion node | a rail command: where a moving pair should stand from the next frame on (sent for every pair at every replan, so that a lost command is mended by the next) |
 //! | [`Body::Heartbeat`] | every node | that it is alive, and the last frame it has sent |
 //!
 //! [`decode`] rejects, with a [`Reject`] saying why: bytes that are not JSON or miss a field
@@ -17,6 +18,7 @@
 //! careless encoder arrives as `null` and is rejected as malformed), covariances that are not
 //! symmetric positive definite, a time that disagrees with the frame index, unknown fields.
 
+use imss_system::System;
 use serde::{Deserialize, Serialize};
 
 /// The format version this crate writes and accepts.
@@ -47,6 +49,19 @@ pub struct FloorPoint {
     pub tag: Option<u32>,
 }
 
+/// Where a moving pair stands: its cameras' rail mounts and the left camera's pan and tilt
+/// (a candidate of the room's rail, `imss_system::System::candidate_at`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pose {
+    /// The rail mounts of the left and right cameras.
+    pub mounts: [usize; 2],
+    /// Pan (rad).
+    pub pan: f64,
+    /// Tilt (rad).
+    pub tilt: f64,
+}
+
 /// A reported track.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -69,6 +84,14 @@ pub enum Body {
         points: Vec<FloorPoint>,
         /// The frame's quality index (1–5).
         quality: f64,
+        /// Where a moving pair stood (absent for a fixed pair).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<Pose>,
+    },
+    /// A moving pair has no frame: it travels along the rail.
+    Travelling {
+        /// Where it goes.
+        to: Pose,
     },
     /// One RFID scan's fixes.
     Fixes {
@@ -80,16 +103,12 @@ pub enum Body {
         /// The tracks.
         tracks: Vec<TrackPoint>,
     },
-    /// Where pair `pair` should stand: its mounts' indices on the rail and its pan and tilt.
+    /// Where moving pair `pair` should stand from the frame after the envelope's on.
     Rail {
         /// The pair.
         pair: u32,
-        /// The rail mounts of its two cameras.
-        mounts: [usize; 2],
-        /// Pan (rad).
-        pan: f64,
-        /// Tilt (rad).
-        tilt: f64,
+        /// Where.
+        to: Pose,
     },
     /// The node is alive.
     Heartbeat,
@@ -121,6 +140,18 @@ pub struct Envelope {
 /// The wall-clock time now, in seconds since the Unix epoch.
 pub fn wall_clock() -> f64 {
     std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
+}
+
+impl Pose {
+    /// Where candidate `c` of `system`'s rail ([`System::candidates`]) stands.
+    pub fn of(system: &System, c: usize) -> Option<Self> {
+        let k = system.candidates().get(c)?;
+        Some(Self { mounts: [k.mounts.0, k.mounts.1], pan: k.poses.0.pan, tilt: k.poses.0.tilt })
+    }
+
+    fn finite(&self) -> bool {
+        self.pan.is_finite() && self.tilt.is_finite()
+    }
 }
 
 /// Why a message was rejected.
@@ -198,9 +229,12 @@ pub fn decode(bytes: &[u8], frame_rate: f64) -> Result<Envelope, Reject> {
         return Err(invalid("time", format!("{} s is not the time of frame {}", m.time, m.frame)));
     }
     match &m.body {
-        Body::Detections { points, quality } => {
+        Body::Detections { points, quality, at } => {
             if !quality.is_finite() {
                 return Err(invalid("body.detections.quality", "not finite"));
+            }
+            if at.is_some_and(|p| !p.finite()) {
+                return Err(invalid("body.detections.at", "a non-finite angle"));
             }
             points.iter().try_for_each(|p| check_point(p, "body.detections.points"))?;
         }
@@ -210,9 +244,9 @@ pub fn decode(bytes: &[u8], frame_rate: f64) -> Result<Envelope, Reject> {
                 return Err(invalid("body.tracks.tracks", "a non-finite position"));
             }
         }
-        Body::Rail { pan, tilt, .. } => {
-            if !(pan.is_finite() && tilt.is_finite()) {
-                return Err(invalid("body.rail", "a non-finite angle"));
+        Body::Rail { to, .. } | Body::Travelling { to } => {
+            if !to.finite() {
+                return Err(invalid("body.to", "a non-finite angle"));
             }
         }
         Body::Heartbeat => {}

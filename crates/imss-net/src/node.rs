@@ -6,18 +6,31 @@
 //! possible), can stop and resume at given frames (a node killed and restarted), and can inject
 //! the faults of a real network ([`Faults`]): lost, duplicated and reordered messages, drawn
 //! from a seeded generator.
+//!
+//! **Moving pairs** ([`run_moving_sensor`]): a camera node of a moving pair simulates the room
+//! frame by frame with the pairs where the fusion node's rail commands have sent them (every
+//! sensor node simulates the whole room from the scenario's seed, so that its draws are those of
+//! the in-process loop), reports where its pair stood, or that it travels, and waits at each
+//! replan for the commands (up to `rail_wait`; then it goes on where it is).
+//!
+//! **The fusion node** ([`run_fusion`]) appends every processed frame to its checkpoint file
+//! ([`Checkpoint`]) when given one and resumes from it when it exists: a fusion process killed
+//! and restarted continues the same tracks under the same labels.
 
+use std::collections::BTreeMap;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use imss_system::{Streams, System};
+use imss_system::{CameraPair, Frame, Streams, System};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 use crate::bus::Bus;
+use crate::checkpoint::Checkpoint;
 use crate::error::{Error, Result};
 use crate::fusion::{Counters, FusionConfig, FusionCore, floor_point};
-use crate::msg::{Body, Envelope, Keys, NodeId, TrackPoint, VERSION, encode, wall_clock};
+use crate::msg::{Body, Envelope, Keys, NodeId, Pose, TrackPoint, VERSION, decode, encode, wall_clock};
 
 /// Faults a sensor node injects into what it sends.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -57,11 +70,26 @@ pub struct SensorOptions {
     /// Frames past the last one that the closing heartbeat announces (the fusion node's
     /// reorder window), so that the fusion node need not wait for a stale timeout.
     pub closing: u64,
+    /// A moving camera pair: how long to wait at each replan for the fusion node's rail
+    /// commands (wall s; 0: never wait, take them as they come).
+    pub rail_wait: f64,
 }
 
 impl Default for SensorOptions {
     fn default() -> Self {
-        Self { pace: 0.0, from: 0, to: None, faults: Faults::default(), closing: 10 }
+        Self { pace: 0.0, from: 0, to: None, faults: Faults::default(), closing: 10, rail_wait: 2.0 }
+    }
+}
+
+impl SensorOptions {
+    fn validate(&self) -> Result<()> {
+        self.faults.validate()?;
+        for (name, v) in [("pace", self.pace), ("rail_wait", self.rail_wait)] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(Error::Config(format!("{name} {v} must be finite and non-negative")));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -74,6 +102,10 @@ pub struct SensorReport {
     pub bytes: u64,
     /// Messages the fault injector dropped.
     pub dropped: u64,
+    /// Rail commands taken (moving pairs).
+    pub commands: u64,
+    /// Messages received and rejected (logged).
+    pub rejected: u64,
 }
 
 /// Waits until the fusion node of `keys`' room is heard (its heartbeat on
@@ -107,7 +139,22 @@ struct Sender<'a, B: Bus> {
     report: SensorReport,
 }
 
-impl<B: Bus> Sender<'_, B> {
+impl<'a, B: Bus> Sender<'a, B> {
+    fn new(bus: &'a B, keys: &Keys, node: NodeId, faults: Faults) -> Self {
+        let salt = match node {
+            NodeId::Camera(n) => u64::from(n) + 1,
+            _ => 0x5f,
+        };
+        Self {
+            bus,
+            key: keys.sensor(node),
+            rng: StdRng::seed_from_u64(faults.seed ^ salt.wrapping_mul(0x9e37_79b9_7f4a_7c15)),
+            faults,
+            held: None,
+            report: SensorReport::default(),
+        }
+    }
+
     fn send(&mut self, bytes: Vec<u8>) -> Result<()> {
         let f = self.faults;
         let (lost, hold, twice) =
@@ -143,8 +190,65 @@ impl<B: Bus> Sender<'_, B> {
     }
 }
 
+/// What sensor `node` reports of `frame`: a camera pair's detections and quality index (with
+/// where it stood, `at`, for a moving pair) or, travelling, where it goes; the RFID node's
+/// fixes on scan frames. `None` when there is nothing to send.
+pub fn sensor_body(frame: &Frame, node: NodeId, at: Option<Pose>) -> Option<Body> {
+    match node {
+        NodeId::Camera(n) => {
+            let n = n as usize;
+            match (frame.vision.get(n)?, at) {
+                (Some(ms), at) => Some(Body::Detections {
+                    points: ms.iter().map(floor_point).collect(),
+                    quality: frame.quality[n],
+                    at,
+                }),
+                (None, Some(to)) => Some(Body::Travelling { to }),
+                (None, None) => None,
+            }
+        }
+        NodeId::Rfid => frame.rfid.as_ref().map(|ms| Body::Fixes { points: ms.iter().map(floor_point).collect() }),
+        NodeId::Fusion => None,
+    }
+}
+
+/// Envelopes of one sensor, numbered in order.
+struct Stamp<'k> {
+    keys: &'k Keys,
+    node: NodeId,
+    seq: u64,
+}
+
+impl Stamp<'_> {
+    fn envelope(&mut self, frame: u64, time: f64, body: Body) -> Vec<u8> {
+        let e = Envelope {
+            v: VERSION,
+            room: self.keys.room.clone(),
+            node: self.node,
+            seq: self.seq,
+            frame,
+            time,
+            sent: wall_clock(),
+            body,
+        };
+        self.seq += 1;
+        encode(&e)
+    }
+}
+
+/// Sleeps until frame time `time` is due at `pace` (simulated s per wall s) from `start`,
+/// when the first frame sent had time `first`.
+fn pace_to(pace: f64, start: Instant, first: f64, time: f64) {
+    if pace > 0.0 {
+        let due = Duration::from_secs_f64(((time - first) / pace).max(0.0));
+        if let Some(wait) = due.checked_sub(start.elapsed()) {
+            std::thread::sleep(wait);
+        }
+    }
+}
+
 /// Runs a sensor node: camera pair `NodeId::Camera(n)` or `NodeId::Rfid`, publishing its part
-/// of `streams` on `bus`.
+/// of `streams` (the fixed pairs' simulated run) on `bus`.
 ///
 /// # Errors
 /// A pair the plan does not have, invalid options, transport failures.
@@ -155,73 +259,176 @@ pub fn run_sensor<B: Bus>(
     streams: &Streams,
     opts: &SensorOptions,
 ) -> Result<SensorReport> {
-    opts.faults.validate()?;
-    if !(opts.pace >= 0.0 && opts.pace.is_finite()) {
-        return Err(Error::Config(format!("pace {} must be finite and non-negative", opts.pace)));
-    }
+    opts.validate()?;
     let pairs = streams.frames.first().map_or(0, |f| f.vision.len()) as u32;
-    match node {
-        NodeId::Camera(n) if n >= pairs => return Err(Error::Config(format!("no pair {n} (the plan has {pairs})"))),
-        NodeId::Fusion => return Err(Error::Config("the fusion node is not a sensor".into())),
-        _ => {}
-    }
-    let salt = match node {
-        NodeId::Camera(n) => u64::from(n) + 1,
-        _ => 0x5f,
-    };
-    let mut tx = Sender {
-        bus,
-        key: keys.sensor(node),
-        rng: StdRng::seed_from_u64(opts.faults.seed ^ salt.wrapping_mul(0x9e37_79b9_7f4a_7c15)),
-        faults: opts.faults,
-        held: None,
-        report: SensorReport::default(),
-    };
-    let to = opts.to.unwrap_or(streams.frames.len() as u64).min(streams.frames.len() as u64);
-    let start = Instant::now();
-    let first_time = streams.frames.get(opts.from as usize).map_or(0.0, |f| f.time);
-    let mut seq = 0;
-    let mut envelope = |frame: u64, time: f64, body: Body| {
-        let e = Envelope { v: VERSION, room: keys.room.clone(), node, seq, frame, time, sent: wall_clock(), body };
-        seq += 1;
-        encode(&e)
-    };
+    check_sensor(node, pairs)?;
+    let mut tx = Sender::new(bus, keys, node, opts.faults);
+    let frames = streams.frames.len() as u64;
+    let to = opts.to.unwrap_or(frames).min(frames);
+    let fps = streams.frames.get(1).map_or(1.0, |f| 1.0 / f.time.max(1e-12));
+    let mut stamp = Stamp { keys, node, seq: 0 };
+    let (start, first) = (Instant::now(), streams.frames.get(opts.from as usize).map_or(0.0, |f| f.time));
     for k in opts.from..to {
         let f = &streams.frames[k as usize];
-        if opts.pace > 0.0 {
-            let due = Duration::from_secs_f64((f.time - first_time) / opts.pace);
-            if let Some(wait) = due.checked_sub(start.elapsed()) {
-                std::thread::sleep(wait);
+        pace_to(opts.pace, start, first, f.time);
+        if let Some(body) = sensor_body(f, node, None) {
+            tx.send(stamp.envelope(k, f.time, body))?;
+        }
+    }
+    close(&mut tx, &mut stamp, to, frames, fps, opts)?;
+    Ok(tx.report)
+}
+
+fn check_sensor(node: NodeId, pairs: u32) -> Result<()> {
+    match node {
+        NodeId::Camera(n) if n >= pairs => Err(Error::Config(format!("no pair {n} (the room has {pairs})"))),
+        NodeId::Fusion => Err(Error::Config("the fusion node is not a sensor".into())),
+        _ => Ok(()),
+    }
+}
+
+/// Sends what is held back and, at the end of the run, the closing heartbeat: nothing more
+/// will come for the frames before it.
+fn close<B: Bus>(
+    tx: &mut Sender<'_, B>,
+    stamp: &mut Stamp<'_>,
+    to: u64,
+    frames: u64,
+    fps: f64,
+    opts: &SensorOptions,
+) -> Result<()> {
+    tx.flush()?;
+    if to == frames && frames > 0 {
+        let last = to - 1 + opts.closing;
+        tx.put(stamp.envelope(last, last as f64 / fps, Body::Heartbeat))?;
+    }
+    Ok(())
+}
+
+/// Runs a sensor node of a room with moving pairs (see the module documentation): camera
+/// pair `NodeId::Camera(n)` of the scenario's `moving.pairs`, or `NodeId::Rfid`. `bus` must
+/// subscribe to the room's rail commands ([`Keys::rail`]).
+///
+/// # Errors
+/// A pair the room does not have, invalid options, simulation or transport failures.
+pub fn run_moving_sensor<B: Bus>(
+    bus: &B,
+    keys: &Keys,
+    node: NodeId,
+    system: &System,
+    opts: &SensorOptions,
+) -> Result<SensorReport> {
+    opts.validate()?;
+    let mut rail = system.rail_start()?;
+    check_sensor(node, rail.pairs() as u32)?;
+    let standing = |c: usize| -> Result<CameraPair> { Ok(CameraPair::new(system.candidate_view(c)?, false)?) };
+    let mut pairs: Vec<Option<CameraPair>> =
+        rail.held().iter().map(|&c| standing(c).map(Some)).collect::<Result<_>>()?;
+    let mut sensors = system.sensors(rail.pairs())?;
+    let mut tx = Sender::new(bus, keys, node, opts.faults);
+    let fps = system.scenario.frame_rate;
+    let frames = system.scenario.frames() as u64;
+    let to = opts.to.unwrap_or(frames).min(frames);
+    let mut stamp = Stamp { keys, node, seq: 0 };
+    let every = system.replan_every() as u64;
+    let camera = matches!(node, NodeId::Camera(_));
+    // Per frame of the fusion node, per pair, the commanded candidate.
+    let mut commands: BTreeMap<u64, BTreeMap<u32, usize>> = BTreeMap::new();
+    let (start, first) = (Instant::now(), opts.from as f64 / fps);
+    for k in 0..to {
+        if camera {
+            let replanned = k > 0 && (k - 1) % every == every - 1;
+            let deadline = Instant::now() + Duration::from_secs_f64(opts.rail_wait);
+            if replanned && k > opts.from && opts.rail_wait > 0.0 {
+                // Lock step: the commands decided after frame k - 1 apply from frame k.
+                tx.flush()?;
+                while commands.get(&(k - 1)).map_or(0, BTreeMap::len) < rail.pairs() && Instant::now() < deadline {
+                    take_commands(bus, keys, system, &mut commands, deadline - Instant::now(), &mut tx.report)?;
+                }
+            }
+            take_commands(bus, keys, system, &mut commands, Duration::ZERO, &mut tx.report)?;
+            let due: Vec<u64> = commands.range(..k).map(|(&f, _)| f).collect();
+            for f in due {
+                let time = f.max(k.saturating_sub(1)) as f64 / fps;
+                for (j, c) in commands.remove(&f).unwrap_or_default() {
+                    if system.send(&mut rail, j as usize, c, time)?.is_some() {
+                        pairs[j as usize] = None;
+                    }
+                }
+            }
+            let time = k as f64 / fps;
+            for (j, pair) in pairs.iter_mut().enumerate() {
+                if pair.is_none() && rail.standing(j, time) {
+                    *pair = Some(standing(rail.held()[j])?);
+                }
             }
         }
-        let body = match node {
-            NodeId::Camera(n) => f.vision[n as usize].as_ref().map(|ms| Body::Detections {
-                points: ms.iter().map(floor_point).collect(),
-                quality: f.quality[n as usize],
-            }),
-            _ => f.rfid.as_ref().map(|ms| Body::Fixes { points: ms.iter().map(floor_point).collect() }),
+        let slots: Vec<Option<&CameraPair>> = pairs.iter().map(Option::as_ref).collect();
+        let f = sensors.frame(k as usize, &slots)?;
+        if k < opts.from {
+            continue;
+        }
+        pace_to(opts.pace, start, first, f.time);
+        let at = match node {
+            NodeId::Camera(n) => Pose::of(system, rail.held()[n as usize]),
+            _ => None,
         };
-        if let Some(body) = body {
-            let bytes = envelope(k, f.time, body);
-            tx.send(bytes)?;
+        if let Some(body) = sensor_body(&f, node, at) {
+            tx.send(stamp.envelope(k, f.time, body))?;
         }
     }
-    tx.flush()?;
-    // The closing heartbeat: nothing more will come for the frames before it.
-    if to == streams.frames.len() as u64 {
-        let fps = streams.frames.get(1).map_or(1.0, |f| 1.0 / f.time.max(1e-12));
-        let last = to - 1 + opts.closing;
-        let bytes = envelope(last, last as f64 / fps, Body::Heartbeat);
-        tx.put(bytes)?;
-    }
+    close(&mut tx, &mut stamp, to, frames, fps, opts)?;
     Ok(tx.report)
+}
+
+/// Takes the rail commands on `bus` (waiting up to `wait` for the first), rejecting and
+/// logging anything else.
+fn take_commands<B: Bus>(
+    bus: &B,
+    keys: &Keys,
+    system: &System,
+    commands: &mut BTreeMap<u64, BTreeMap<u32, usize>>,
+    wait: Duration,
+    report: &mut SensorReport,
+) -> Result<()> {
+    let rail = keys.rail();
+    let mut timeout = wait;
+    while let Some((key, bytes)) = bus.recv(timeout)? {
+        timeout = Duration::ZERO;
+        if key != rail {
+            continue;
+        }
+        let command =
+            decode(&bytes, system.scenario.frame_rate).map_err(|e| e.to_string()).and_then(|m| match m.body {
+                Body::Rail { pair, to } if m.node == NodeId::Fusion && m.room == keys.room => system
+                    .candidate_at(to.mounts, to.pan, to.tilt)
+                    .map(|c| (m.frame, pair, c))
+                    .ok_or_else(|| format!("{to:?} is not a candidate of this rail")),
+                _ => Err(format!("not a rail command of room `{}`", keys.room)),
+            });
+        match command {
+            Ok((frame, pair, c)) => {
+                report.commands += 1;
+                commands.entry(frame).or_default().insert(pair, c);
+            }
+            Err(why) => {
+                report.rejected += 1;
+                tracing::warn!(target: "imss_net::node", room = %keys.room, "rail command rejected: {why}");
+            }
+        }
+    }
+    Ok(())
 }
 
 /// What the fusion node produced.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FusionReport {
-    /// Per frame, the tracks published.
+    /// The first frame this node processed (after the frames it resumed from its checkpoint).
+    pub first: u64,
+    /// Per frame from `first`, the tracks published.
     pub tracks: Vec<Vec<TrackPoint>>,
+    /// The rail commands sent: frame, pair, where to.
+    pub rail: Vec<(u64, u32, Pose)>,
     /// The counters.
     pub counters: Counters,
     /// Wall seconds from start to the last frame.
@@ -232,29 +439,47 @@ pub struct FusionReport {
     pub latency: Vec<f64>,
 }
 
-/// Runs a fusion node on `bus` until every frame is processed or `timeout` passes with nothing
-/// received (then the rest is flushed); publishes each frame's tracks, and a heartbeat every
-/// 100 ms on `imss/<room>/fusion/0` (what [`await_fusion`] waits for).
+/// How the fusion node runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FusionOptions {
+    /// The fusion logic's settings.
+    pub config: FusionConfig,
+    /// With nothing received for this long, the rest of the run is flushed and the node ends.
+    pub idle: Duration,
+    /// The checkpoint file: resumed from when it exists, appended to as frames are fused.
+    pub checkpoint: Option<PathBuf>,
+    /// Stop, as if killed, once this frame is processed (for tests of a restart).
+    pub stop_after: Option<u64>,
+}
+
+impl Default for FusionOptions {
+    fn default() -> Self {
+        Self { config: FusionConfig::default(), idle: Duration::from_secs(5), checkpoint: None, stop_after: None }
+    }
+}
+
+/// Runs a fusion node on `bus` until every frame is processed or `opts.idle` passes with
+/// nothing received (then the rest is flushed); publishes each frame's tracks on
+/// [`Keys::tracks`], rail commands on [`Keys::rail`], and a heartbeat every 100 ms on
+/// `imss/<room>/fusion/0` (what [`await_fusion`] waits for).
 ///
 /// # Errors
-/// Invalid settings; transport or tracker failures (never a rejected message).
-pub fn run_fusion<B: Bus>(
-    bus: &B,
-    system: &System,
-    keys: &Keys,
-    config: FusionConfig,
-    timeout: Duration,
-    resume: Option<Vec<crate::fusion::FrameInput>>,
-) -> Result<(FusionReport, FusionCore)> {
+/// Invalid settings; a checkpoint that cannot be read or written; transport, tracker or
+/// planner failures (never a rejected message).
+pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionOptions) -> Result<FusionReport> {
     let start = Instant::now();
     let now = || start.elapsed().as_secs_f64();
-    let mut core = match resume {
-        Some(log) => FusionCore::resume(system, &keys.room, config, now(), log)?,
-        None => FusionCore::new(system, &keys.room, config, now())?,
+    let (mut checkpoint, mut core) = match &opts.checkpoint {
+        Some(path) => {
+            let (file, log) = Checkpoint::open(path)?;
+            (Some(file), FusionCore::resume(system, &keys.room, opts.config, now(), log)?)
+        }
+        None => (None, FusionCore::new(system, &keys.room, opts.config, now())?),
     };
-    let mut tracks = Vec::new();
-    let mut latency = Vec::new();
-    let mut last_sent: std::collections::BTreeMap<u64, f64> = std::collections::BTreeMap::new();
+    let first = core.next_frame();
+    let mut written = core.checkpoint().len();
+    let (mut tracks, mut rail, mut latency) = (Vec::new(), Vec::new(), Vec::new());
+    let mut last_sent: BTreeMap<u64, f64> = BTreeMap::new();
     let mut idle = Instant::now();
     let fps = system.scenario.frame_rate;
     let mut beat: Option<Instant> = None;
@@ -276,10 +501,10 @@ pub fn run_fusion<B: Bus>(
             beats += 1;
             beat = Some(Instant::now());
         }
-        let flush = idle.elapsed() > timeout;
+        let flush = idle.elapsed() > opts.idle;
         if let Some((_, bytes)) = bus.recv(Duration::from_millis(2))? {
             idle = Instant::now();
-            // A rejected message is counted by the core; the node keeps serving.
+            // A rejected message is counted and logged by the core; the node keeps serving.
             if let Ok(m) = core.receive(&bytes, now()) {
                 if !m.heartbeat {
                     let t = last_sent.entry(m.frame).or_insert(m.sent);
@@ -287,16 +512,31 @@ pub fn run_fusion<B: Bus>(
                 }
             }
         }
-        for mut e in core.poll(now(), flush)? {
+        let out = core.poll(now(), flush)?;
+        if let Some(file) = &mut checkpoint {
+            file.append(&core.checkpoint()[written..])?;
+            written = core.checkpoint().len();
+        }
+        for mut e in out {
             e.sent = wall_clock();
-            if let Some(s) = last_sent.remove(&e.frame) {
-                latency.push(e.sent - s);
+            match &e.body {
+                Body::Tracks { tracks: ts } => {
+                    if let Some(s) = last_sent.remove(&e.frame) {
+                        latency.push(e.sent - s);
+                    }
+                    tracks.push(ts.clone());
+                    bus.publish(&keys.tracks(), encode(&e))?;
+                }
+                Body::Rail { pair, to } => {
+                    rail.push((e.frame, *pair, *to));
+                    bus.publish(&keys.rail(), encode(&e))?;
+                }
+                _ => {}
             }
-            if let Body::Tracks { tracks: ts } = &e.body {
-                tracks.push(ts.clone());
-            }
-            bus.publish(&keys.tracks(), encode(&e))?;
+        }
+        if opts.stop_after.is_some_and(|s| core.next_frame() > s) {
+            break;
         }
     }
-    Ok((FusionReport { tracks, counters: core.counters(), seconds: now(), latency }, core))
+    Ok(FusionReport { first, tracks, rail, counters: core.counters(), seconds: now(), latency })
 }

@@ -29,7 +29,12 @@ fn run(system: &System, streams: &Streams, faults: Faults) -> FusionReport {
         let opts = SensorOptions { faults, ..SensorOptions::default() };
         run_sensor(&out, &keys, node, streams, &opts).expect("sends");
     }
-    run_fusion(&fusion, system, &keys, FusionConfig::default(), Duration::from_millis(200), None).expect("fuses").0
+    run_fusion(&fusion, system, &keys, &quick()).expect("fuses")
+}
+
+/// A fusion node that ends 200 ms after the last message.
+fn quick() -> FusionOptions {
+    FusionOptions { idle: Duration::from_millis(200), ..FusionOptions::default() }
 }
 
 fn as_points(tracks: &[(u64, f64, f64)]) -> Vec<TrackPoint> {
@@ -110,7 +115,11 @@ fn message(node: NodeId, frame: u64, body: Body) -> Envelope {
 }
 
 fn detections() -> Body {
-    Body::Detections { points: vec![FloorPoint { z: [3.0, 2.0], r: [0.01, 0.0, 0.01], tag: None }], quality: 4.5 }
+    Body::Detections {
+        points: vec![FloorPoint { z: [3.0, 2.0], r: [0.01, 0.0, 0.01], tag: None }],
+        quality: 4.5,
+        at: None,
+    }
 }
 
 #[test]
@@ -126,7 +135,7 @@ fn bad_messages_are_rejected_counted_and_the_node_keeps_serving() {
         other => panic!("{other:?}"),
     }
     // NaN (JSON writes it as null).
-    let nan = encode(&message(NodeId::Camera(0), 0, Body::Detections { points: vec![], quality: f64::NAN }));
+    let nan = encode(&message(NodeId::Camera(0), 0, Body::Detections { points: vec![], quality: f64::NAN, at: None }));
     assert!(matches!(core.receive(&nan, 0.0), Err(Reject::Malformed { .. })));
     // An unknown version.
     let mut v2 = message(NodeId::Camera(0), 0, detections());
@@ -139,8 +148,11 @@ fn bad_messages_are_rejected_counted_and_the_node_keeps_serving() {
     wrong_time.time = 99.0;
     assert!(matches!(core.receive(&encode(&wrong_time), 0.0), Err(Reject::Invalid { field: "time", .. })));
     // A covariance that is not positive definite; another room; garbage.
-    let bad_cov =
-        Body::Detections { points: vec![FloorPoint { z: [1.0, 1.0], r: [0.01, 0.2, 0.01], tag: None }], quality: 4.0 };
+    let bad_cov = Body::Detections {
+        points: vec![FloorPoint { z: [1.0, 1.0], r: [0.01, 0.2, 0.01], tag: None }],
+        quality: 4.0,
+        at: None,
+    };
     assert!(matches!(core.receive(&encode(&message(NodeId::Camera(0), 0, bad_cov)), 0.0), Err(Reject::Invalid { .. })));
     let mut other = message(NodeId::Camera(0), 0, detections());
     other.room = "r2".into();
@@ -154,6 +166,11 @@ fn bad_messages_are_rejected_counted_and_the_node_keeps_serving() {
     let c = core.counters();
     assert_eq!((c.duplicate, c.version, c.future, c.foreign), (1000, 1, 1, 1));
     assert!(c.malformed >= 3 && c.invalid >= 2, "{c:?}");
+    // Logged: the last RECENT rejections are kept, each with its kind, sender and reason.
+    let recent: Vec<&Rejection> = core.rejections().collect();
+    assert_eq!(recent.len(), RECENT);
+    assert!(recent.iter().all(|r| r.kind == "duplicate" && r.node == Some(NodeId::Camera(0))));
+    assert!(recent[0].reason.to_string().contains("a second frame 0"), "{}", recent[0].reason);
     // Still serving: the other sensors' frame 0 completes it.
     for n in 1..system.views().len() as u32 {
         core.receive(&encode(&message(NodeId::Camera(n), 0, detections())), 0.0).expect("taken");
@@ -167,20 +184,11 @@ fn bad_messages_are_rejected_counted_and_the_node_keeps_serving() {
 #[test]
 fn a_silent_sensor_goes_stale_and_rejoins() {
     let (system, streams) = room(4.0);
-    let config = FusionConfig { stale_after: 0.5, ..FusionConfig::default() };
+    let config = FusionConfig { stale_after: 0.5, join_grace: 0.5, ..FusionConfig::default() };
     let mut core = FusionCore::new(&system, "r1", config, 0.0).expect("starts");
-    let send = |core: &mut FusionCore, node: NodeId, k: usize, now: f64| {
+    let send = |core: &mut FusionCore<'_>, node: NodeId, k: usize, now: f64| {
         let f = &streams.frames[k];
-        let body = match node {
-            NodeId::Camera(n) => Body::Detections {
-                points: f.vision[n as usize].as_ref().expect("fixed pairs").iter().map(floor_point).collect(),
-                quality: f.quality[n as usize],
-            },
-            _ => match &f.rfid {
-                Some(ms) => Body::Fixes { points: ms.iter().map(floor_point).collect() },
-                None => return,
-            },
-        };
+        let Some(body) = sensor_body(f, node, None) else { return };
         core.receive(&encode(&message(node, k as u64, body)), now).expect("taken");
     };
     // Camera 0 is silent for frames 0..40; the others report.
@@ -209,51 +217,174 @@ fn a_silent_sensor_goes_stale_and_rejoins() {
 }
 
 #[test]
-fn a_restarted_fusion_node_resumes_from_its_checkpoint() {
+fn a_sensor_slow_to_start_is_given_the_join_grace() {
+    let (system, streams) = room(4.0);
+    let config = FusionConfig { stale_after: 0.5, join_grace: 2.0, ..FusionConfig::default() };
+    let mut core = FusionCore::new(&system, "r1", config, 0.0).expect("starts");
+    // Camera 0 has not started; the others report from t = 1 s.
+    for k in 0..40 {
+        for node in sensors(&system).into_iter().filter(|n| *n != NodeId::Camera(0)) {
+            if let Some(body) = sensor_body(&streams.frames[k], node, None) {
+                core.receive(&encode(&message(node, k as u64, body)), 1.0).expect("taken");
+            }
+        }
+    }
+    assert!(core.poll(2.5, false).expect("fuses").is_empty(), "within the grace: waits");
+    assert_eq!(core.poll(3.1, false).expect("fuses").len(), 40, "then it is stale");
+    assert_eq!(core.stale(), vec![NodeId::Camera(0)]);
+}
+
+#[test]
+fn a_restarted_fusion_node_resumes_from_its_checkpoint_file() {
     let (system, streams) = room(8.0);
     let whole = run(&system, &streams, Faults::default());
-    // Process the first half, checkpoint, and resume a new node from it.
+    let dir = std::env::temp_dir().join(format!("imss-net-checkpoint-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    let path = dir.join("fusion.jsonl");
+    let _ = std::fs::remove_file(&path);
     let keys = Keys::new("r1").expect("name");
     let net = MemoryBus::network();
     let fusion = net.endpoint(&["imss/r1/camera", "imss/r1/rfid"]);
     let out = net.endpoint(&[]);
+    // The node dies about halfway.
     let half = streams.frames.len() as u64 / 2;
     for node in sensors(&system) {
         let opts = SensorOptions { to: Some(half + 20), ..SensorOptions::default() };
         run_sensor(&out, &keys, node, &streams, &opts).expect("sends");
     }
-    let mut core = FusionCore::new(&system, "r1", FusionConfig::default(), 0.0).expect("starts");
-    let mut first = Vec::new();
-    while let Some((_, bytes)) = fusion.recv(Duration::from_millis(50)).expect("bus") {
-        let _ = core.receive(&bytes, 0.0);
-        first.extend(core.poll(0.0, false).expect("fuses"));
-    }
-    let checkpoint = core.checkpoint().to_vec();
-    assert!(checkpoint.len() as u64 >= half);
-    drop(core);
+    let dies = FusionOptions { checkpoint: Some(path.clone()), stop_after: Some(half), ..quick() };
+    let first = run_fusion(&fusion, &system, &keys, &dies).expect("fuses");
+    let n = first.tracks.len();
+    assert!(first.first == 0 && n as u64 > half, "{n}");
+    // It died while writing its last frame: that line is cut short.
+    let text = std::fs::read_to_string(&path).expect("written");
+    assert_eq!(text.lines().count(), n);
+    std::fs::write(&path, &text[..text.len() - 9]).expect("cut");
+    // Restarted: it resumes after the last whole frame; the sensors send from there.
     for node in sensors(&system) {
-        let opts = SensorOptions { from: checkpoint.len() as u64, ..SensorOptions::default() };
+        let opts = SensorOptions { from: n as u64 - 1, ..SensorOptions::default() };
         run_sensor(&out, &keys, node, &streams, &opts).expect("sends");
     }
-    let (rest, _) =
-        run_fusion(&fusion, &system, &keys, FusionConfig::default(), Duration::from_millis(200), Some(checkpoint))
-            .expect("resumes");
-    let mut tracks: Vec<Vec<TrackPoint>> = first
-        .iter()
-        .map(|e| match &e.body {
-            Body::Tracks { tracks } => tracks.clone(),
-            _ => Vec::new(),
-        })
-        .collect();
+    let again = FusionOptions { checkpoint: Some(path.clone()), ..quick() };
+    let rest = run_fusion(&fusion, &system, &keys, &again).expect("resumes");
+    assert_eq!(rest.first, n as u64 - 1);
+    let mut tracks = first.tracks[..n - 1].to_vec();
     tracks.extend(rest.tracks);
     assert_eq!(tracks, whole.tracks, "the same labels as a node that never stopped");
+    assert_eq!(std::fs::read_to_string(&path).expect("written").lines().count(), streams.frames.len());
+    // A damaged line inside the file is an error, not skipped.
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines[3] = "{\"frame\": 3, \"vision\": oops}";
+    std::fs::write(&path, lines.join("\n") + "\n").expect("written");
+    assert!(matches!(Checkpoint::open(&path), Err(Error::Checkpoint(m)) if m.contains("line 4")));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn moving_room(seconds: f64) -> System {
+    let mut s = Scenario::care_home();
+    s.duration = seconds;
+    System::new(s).expect("plans")
+}
+
+/// Runs a room of moving pairs on an in-process bus: every sensor in its own thread.
+fn run_moving_room(system: &System, faults: Faults) -> (FusionReport, Vec<SensorReport>) {
+    let keys = Keys::new("r1").expect("a plain name");
+    let net = MemoryBus::network();
+    let fusion = net.endpoint(&["imss/r1/camera", "imss/r1/rfid"]);
+    let nodes: Vec<NodeId> =
+        (0..system.scenario.moving.pairs as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
+    let buses: Vec<MemoryBus> = nodes.iter().map(|_| net.endpoint(&["imss/r1/rail"])).collect();
+    let opts = FusionOptions { config: FusionConfig { moving: true, ..FusionConfig::default() }, ..quick() };
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = nodes
+            .iter()
+            .zip(&buses)
+            .map(|(&node, bus)| {
+                let keys = &keys;
+                scope.spawn(move || {
+                    let opts = SensorOptions { faults, ..SensorOptions::default() };
+                    run_moving_sensor(bus, keys, node, system, &opts).expect("sends")
+                })
+            })
+            .collect();
+        let report = run_fusion(&fusion, system, &keys, &opts).expect("fuses");
+        (report, handles.into_iter().map(|h| h.join().expect("a sensor")).collect())
+    })
+}
+
+#[test]
+fn moving_pairs_follow_the_fusion_nodes_rail_commands() {
+    let system = moving_room(12.0);
+    let local = system.run_moving(false).expect("the in-process loop");
+    assert!(!local.moves.is_empty(), "the pair moves in this room");
+    let (report, sensors) = run_moving_room(&system, Faults::default());
+    assert_eq!(report.tracks.len(), local.score.tracks.len());
+    for (k, (a, b)) in report.tracks.iter().zip(&local.score.tracks).enumerate() {
+        assert_eq!(a, &as_points(b), "frame {k}");
+    }
+    // A command for every pair at every replan; those that change the pose are the moves.
+    let replans = system.scenario.frames() / system.replan_every();
+    assert_eq!(report.rail.len(), replans * system.scenario.moving.pairs);
+    let mut at: Vec<usize> = system.rail_start().expect("starts").held().to_vec();
+    let mut moved = 0;
+    for (_, pair, to) in &report.rail {
+        let c = system.candidate_at(to.mounts, to.pan, to.tilt).expect("a candidate");
+        moved += usize::from(at[*pair as usize] != c);
+        at[*pair as usize] = c;
+    }
+    assert_eq!(moved, local.moves.len());
+    // The camera took every command but those after its last frame.
+    let taken = sensors[0].commands as usize;
+    assert!(taken + system.scenario.moving.pairs >= report.rail.len() && sensors[0].rejected == 0, "{:?}", sensors[0]);
+}
+
+#[test]
+fn moving_pairs_survive_lost_messages() {
+    let system = moving_room(8.0);
+    let faults = Faults { drop: 0.05, reorder: 0.05, duplicate: 0.05, seed: 4 };
+    let (report, _) = run_moving_room(&system, faults);
+    assert_eq!(report.tracks.len(), system.scenario.frames(), "every frame is fused");
+    assert!(report.counters.missing > 0);
+}
+
+#[test]
+fn a_moving_pair_must_say_where_it_stood() {
+    let system = moving_room(4.0);
+    let config = FusionConfig { moving: true, ..FusionConfig::default() };
+    let mut core = FusionCore::new(&system, "r1", config, 0.0).expect("starts");
+    let start = system.rail_start().expect("starts").held()[0];
+    let here = Pose::of(&system, start).expect("a pose");
+    let with = |at: Option<Pose>| {
+        let ps = vec![FloorPoint { z: [3.0, 2.0], r: [0.01, 0.0, 0.01], tag: None }];
+        encode(&message(NodeId::Camera(0), 0, Body::Detections { points: ps, quality: 4.5, at }))
+    };
+    assert!(matches!(core.receive(&with(None), 0.0), Err(Reject::Invalid { field: "body.at", .. })));
+    let nowhere = Pose { mounts: [9999, 10000], ..here };
+    assert!(matches!(core.receive(&with(Some(nowhere)), 0.0), Err(Reject::Invalid { field: "body.at", .. })));
+    assert!(core.receive(&with(Some(here)), 0.0).is_ok());
+    let travelling = encode(&message(NodeId::Camera(0), 1, Body::Travelling { to: here }));
+    assert!(core.receive(&travelling, 0.0).is_ok());
+    assert_eq!(core.counters().invalid, 2);
+    // A fixed room takes no poses and no travelling pairs.
+    let (fixed_system, _) = room(2.0);
+    let mut fixed = FusionCore::new(&fixed_system, "r1", FusionConfig::default(), 0.0).expect("starts");
+    assert!(fixed.receive(&with(Some(here)), 0.0).is_err());
+    assert!(fixed.receive(&travelling, 0.0).is_err());
+    assert_eq!(fixed.rejections().map(|r| r.kind).collect::<Vec<_>>(), ["invalid", "foreign"]);
 }
 
 #[test]
 fn settings_and_names_are_checked() {
     let (system, streams) = room(2.0);
     assert!(Keys::new("room 1/*").is_err());
-    assert!(FusionCore::new(&system, "r1", FusionConfig { window: 0, ..FusionConfig::default() }, 0.0).is_err());
+    for bad in [
+        FusionConfig { window: 0, ..FusionConfig::default() },
+        FusionConfig { stale_after: f64::NAN, ..FusionConfig::default() },
+        FusionConfig { join_grace: -1.0, ..FusionConfig::default() },
+        FusionConfig { horizon: 5, ..FusionConfig::default() },
+    ] {
+        assert!(FusionCore::new(&system, "r1", bad, 0.0).is_err(), "{bad:?}");
+    }
     let bus = MemoryBus::network().endpoint(&[]);
     let keys = Keys::new("r1").expect("name");
     let bad = SensorOptions { faults: Faults { drop: 1.5, ..Faults::default() }, ..SensorOptions::default() };

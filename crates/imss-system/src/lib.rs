@@ -15,7 +15,7 @@
 //! | the loop | [`System`], [`PlanSummary`], [`Streams`], [`Frame`], [`MovingRun`], [`Move`] |
 //! | sensors | [`View`], [`CameraPair`], [`Detection`], [`Measurement`] |
 //! | frame quality | [`FrameQuality`], [`Assessment`], [`Episode`], [`QualitySpec`] |
-//! | moving cameras | [`MovingSpec`], [`System::run_moving`] |
+//! | moving cameras | [`MovingSpec`], [`System::run_moving`], built from [`Rail`], [`System::rail_start`], [`System::retarget`], [`System::send`], [`System::candidates`], [`System::candidate_at`], [`System::candidate_view`], [`System::replan_every`], and the live simulator [`Sensors`] ([`System::sensors`]) |
 //! | fusion | [`Tracker`], [`Track`], [`Mode`], [`TAG_IDENTITY`] |
 //! | scores | [`ModeScore`], [`PersonScore`], [`Hidden`] |
 //!
@@ -45,6 +45,7 @@ pub use crate::{
     error::{Error, Result},
     fusion::{Mode, TAG_IDENTITY, Track, Tracker},
     quality::{Assessment, Episode, FrameQuality},
+    rail::{Rail, Sensors},
     scenario::{CameraSpec, ObstacleSpec, PathSpec, PersonSpec, RfidSpec, RoomSpec, Scenario, TrackerSpec, ZoneSpec},
     scenario::{MovingSpec, QualitySpec},
     system::{Frame, Hidden, ModeScore, Move, MovingRun, PersonScore, PlanSummary, Streams, System},
@@ -56,6 +57,7 @@ mod error;
 mod fusion;
 mod paths;
 mod quality;
+mod rail;
 mod scenario;
 mod system;
 mod vision;

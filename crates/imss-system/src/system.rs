@@ -25,7 +25,7 @@
 use std::collections::BTreeMap;
 
 use coverage_ilp::{
-    Built, CameraModel, Demand, Instance, Options, Planner, Status, StereoCandidate, Target, TargetKind, Tetrahedron,
+    Built, CameraModel, Demand, Instance, Planner, Status, StereoCandidate, Target, TargetKind, Tetrahedron,
 };
 use gmphd::{TrackPoint, gospa, label_statistics, ospa};
 use imss_core::nalgebra::{Matrix2, Point3, Vector2};
@@ -256,9 +256,9 @@ pub struct System {
     paths: Vec<Path>,
     localiser: Localiser<2>,
     layout: Layout,
-    planner: Planner,
+    pub(crate) planner: Planner,
     /// The full-floor instance: every candidate on the rail (the moving pairs' universe).
-    built: Built,
+    pub(crate) built: Built,
     quality: FrameQuality,
 }
 
@@ -382,41 +382,22 @@ impl System {
     /// Invalid settings; planner or tracker failures.
     pub fn run_moving(&self, dither: bool) -> Result<MovingRun> {
         let s = &self.scenario;
-        let n = s.moving.pairs;
-        let (_, start) = coverage_ilp::max_coverage(&self.built.instance, n, 20.0)?;
-        let mut held: Vec<usize> = start;
-        // Fewer useful candidates than pairs: the rest wait at mounts of their own.
-        for c in 0..self.built.candidates.len() {
-            if held.len() >= n {
-                break;
-            }
-            let m = self.built.candidates[c].mounts;
-            let free = held.iter().all(|&h| {
-                let o = self.built.candidates[h].mounts;
-                ![o.0, o.1].contains(&m.0) && ![o.0, o.1].contains(&m.1)
-            });
-            if free {
-                held.push(c);
-            }
-        }
-        let view = |c: usize| self.view_of(self.built.candidates[c]);
-        let views = held.iter().map(|&c| view(c)).collect::<Result<Vec<_>>>()?;
+        let mut rail = self.rail_start()?;
+        let views = rail.held().iter().map(|&c| self.candidate_view(c)).collect::<Result<Vec<_>>>()?;
         let mut pairs: Vec<Option<CameraPair>> =
             views.iter().map(|v| CameraPair::new(v.clone(), dither).map(Some)).collect::<Result<_>>()?;
-        let mut arrive = vec![0.0; held.len()];
         let mut tracker = Tracker::new(s, &views, Mode::Fused)?;
-        let mut sim = Simulator::new(self, held.len())?;
+        let mut sim = Simulator::new(self, rail.pairs())?;
         let mut scorer = Scorer::default();
         let (mut frames, mut moves, mut poses) = (Vec::new(), Vec::new(), Vec::new());
-        let replan_every = (s.moving.replan_seconds * s.frame_rate).round().max(1.0) as usize;
-        let opts = Options { time_limit: 5.0, ..Options::default() };
+        let replan_every = self.replan_every();
         for k in 0..s.frames() {
             let time = k as f64 / s.frame_rate;
-            for j in 0..held.len() {
-                if pairs[j].is_none() && time + 1e-9 >= arrive[j] {
-                    let v = view(held[j])?;
+            for (j, pair) in pairs.iter_mut().enumerate() {
+                if pair.is_none() && rail.standing(j, time) {
+                    let v = self.candidate_view(rail.held()[j])?;
                     tracker.set_view(j, Some(&v))?;
-                    pairs[j] = Some(CameraPair::new(v, dither)?);
+                    *pair = Some(CameraPair::new(v, dither)?);
                 }
             }
             let slots: Vec<Option<&CameraPair>> = pairs.iter().map(Option::as_ref).collect();
@@ -424,37 +405,16 @@ impl System {
             let est = tracker.step(time, &self.gated(&frame, s.quality.gate), frame.rfid.as_deref())?;
             scorer.push(&frame, &est, s.tracker.ospa_cutoff, self.gate_drops(&frame, s.quality.gate))?;
             frames.push(frame);
-            poses.push(held.iter().map(|&c| self.built.candidates[c]).collect());
+            poses.push(rail.held().iter().map(|&c| self.built.candidates[c]).collect());
             if k % replan_every != replan_every - 1 {
                 continue;
             }
-            let targets: Vec<Target> = est
-                .iter()
-                .filter(|e| self.plannable(e.x, e.y))
-                .enumerate()
-                .map(|(i, e)| Target {
-                    point: Point3::new(e.x, e.y, s.cameras.feature_height),
-                    normal: None,
-                    position: i,
-                })
-                .collect();
-            if targets.is_empty() {
-                continue;
-            }
-            let (built, weights) = self.with_floor(self.planner.build(targets, 1)?);
-            let next = self.planner.retarget_weighted(&built, &held, &weights, &opts)?;
-            for (j, &to) in next.pairs.iter().enumerate() {
-                if to == held[j] {
-                    continue;
+            for (j, to) in self.retarget(&rail, &est)?.into_iter().enumerate() {
+                if let Some(m) = self.send(&mut rail, j, to, time)? {
+                    moves.push(m);
+                    pairs[j] = None;
+                    tracker.set_view(j, None)?;
                 }
-                let (from, to_c) = (self.built.candidates[held[j]], self.built.candidates[to]);
-                let (distance, longest) = self.travel(&from, &to_c);
-                let seconds = longest / s.moving.rail_speed;
-                moves.push(Move { time, pair: j, from, to: to_c, distance, seconds });
-                held[j] = to;
-                arrive[j] = time + seconds;
-                pairs[j] = None;
-                tracker.set_view(j, None)?;
             }
         }
         let streams = Streams { frames, depth_errors: sim.depth_errors, dithered: dither };
@@ -465,7 +425,7 @@ impl System {
     /// worth in rail travel: a tracked position [`TRACKED_WORTH`], a floor point
     /// [`FLOOR_WORTH`]; so the pairs cover the people first and, with what they can spare, the
     /// floor where new people appear, without wandering for a few floor points.
-    fn with_floor(&self, tracked: Built) -> (Built, Vec<f64>) {
+    pub(crate) fn with_floor(&self, tracked: Built) -> (Built, Vec<f64>) {
         let (m, floor) = (tracked.instance.targets, &self.built.instance);
         let covers = tracked
             .instance
@@ -481,16 +441,9 @@ impl System {
         (Built { instance, ..tracked }, weights)
     }
 
-    /// The rail distance of both cameras from `a` to `b` (the better matching of cameras to
-    /// mounts) and the longer of the two cameras' distances.
-    fn travel(&self, a: &StereoCandidate, b: &StereoCandidate) -> (f64, f64) {
-        let (first, second) = self.planner.pair_travel(&self.built.mounts, a, b);
-        (first + second, first.max(second))
-    }
-
     /// Whether a floor point can be planned for: inside the room, off the obstacles' margins
     /// and outside the privacy zones.
-    fn plannable(&self, x: f64, y: f64) -> bool {
+    pub(crate) fn plannable(&self, x: f64, y: f64) -> bool {
         let s = &self.scenario;
         let [w, d, _] = s.room.size;
         x > 0.05
@@ -502,7 +455,7 @@ impl System {
     }
 
     /// The view of a candidate.
-    fn view_of(&self, c: StereoCandidate) -> Result<View> {
+    pub(crate) fn view_of(&self, c: StereoCandidate) -> Result<View> {
         View::new(
             c,
             self.planner.camera.intrinsics,
@@ -664,7 +617,7 @@ impl Scorer {
 
 /// The simulated sensors, frame by frame: one generator for the detection draws and clutter,
 /// one for the feature jitter, one for the frame-quality assessments.
-struct Simulator<'a> {
+pub(crate) struct Simulator<'a> {
     system: &'a System,
     rng: StdRng,
     jitter: StdRng,
@@ -676,7 +629,7 @@ struct Simulator<'a> {
     /// Per pair and episode, the panel's latent impairment (computed once per episode).
     impairments: Vec<Vec<f64>>,
     assessed: Vec<Assessment>,
-    depth_errors: Vec<f64>,
+    pub(crate) depth_errors: Vec<f64>,
 }
 
 fn poisson(rate: f64) -> Result<Poisson<f64>> {
@@ -684,7 +637,7 @@ fn poisson(rate: f64) -> Result<Poisson<f64>> {
 }
 
 impl<'a> Simulator<'a> {
-    fn new(system: &'a System, pairs: usize) -> Result<Self> {
+    pub(crate) fn new(system: &'a System, pairs: usize) -> Result<Self> {
         let s = &system.scenario;
         let episodes = episodes(&s.quality, pairs, s.duration, s.seed)?;
         Ok(Self {
@@ -709,8 +662,13 @@ impl<'a> Simulator<'a> {
         })
     }
 
+    /// The number of pair slots.
+    pub(crate) fn pairs(&self) -> usize {
+        self.assessed.len()
+    }
+
     /// Frame `k` as seen by the pairs in `slots` (`None`: a pair that delivers no frame).
-    fn frame(&mut self, k: usize, slots: &[Option<&CameraPair>]) -> Result<Frame> {
+    pub(crate) fn frame(&mut self, k: usize, slots: &[Option<&CameraPair>]) -> Result<Frame> {
         let sys = self.system;
         let s = &sys.scenario;
         let time = k as f64 / s.frame_rate;

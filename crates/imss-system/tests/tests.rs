@@ -94,6 +94,38 @@ fn a_moving_pair_follows_the_tracks() {
 }
 
 #[test]
+fn the_rail_pieces_rebuild_the_moving_loop_and_check_their_input() {
+    let system = System::new(short()).expect("plans");
+    let mut rail = system.rail_start().expect("starts");
+    assert_eq!(rail.pairs(), 1);
+    let c = rail.held()[0];
+    let k = system.candidates()[c];
+    assert_eq!(system.candidate_at([k.mounts.0, k.mounts.1], k.poses.0.pan, k.poses.0.tilt), Some(c));
+    assert_eq!(system.candidate_at([k.mounts.0, k.mounts.1], k.poses.0.pan + 0.1, k.poses.0.tilt), None);
+    assert!(rail.standing(0, 0.0) && !rail.standing(1, 0.0));
+    // Staying is no move; a move takes the longer camera's distance at rail speed.
+    assert_eq!(system.send(&mut rail, 0, c, 1.0).expect("stays"), None);
+    let other = (0..system.candidates().len()).find(|&o| system.candidates()[o].mounts != k.mounts).expect("another");
+    let m = system.send(&mut rail, 0, other, 1.0).expect("moves").expect("a move");
+    assert!(m.seconds > 0.0 && !rail.standing(0, 1.0) && rail.standing(0, 1.0 + m.seconds));
+    assert_eq!(rail.held(), [other]);
+    // Bad input: a pair or candidate the rail does not have, a non-finite time, slots.
+    assert!(system.send(&mut rail, 1, c, 1.0).is_err());
+    assert!(system.send(&mut rail, 0, usize::MAX, 1.0).is_err());
+    assert!(system.send(&mut rail, 0, c, f64::NAN).is_err());
+    assert!(system.candidate_view(usize::MAX).is_err());
+    let mut sensors = system.sensors(1).expect("simulates");
+    assert!(sensors.frame(0, &[None, None]).is_err());
+    // The first frame with no pair delivering: RFID only.
+    let f = sensors.frame(0, &[None]).expect("a frame");
+    assert!(f.vision[0].is_none() && f.rfid.is_some());
+    // Before any track the policy keeps the pair where it is.
+    let rail = system.rail_start().expect("starts");
+    assert_eq!(system.retarget(&rail, &[]).expect("plans"), rail.held());
+    assert_eq!(system.replan_every(), 25);
+}
+
+#[test]
 fn scenarios_round_trip_through_json() {
     let s = Scenario::care_home();
     let text = serde_json::to_string_pretty(&s).expect("serialises");

@@ -1,15 +1,16 @@
 //! Claims `net.*`: the care-home room as separate nodes (a Zenoh session each, peers on
 //! loopback TCP, scouting off) against the in-process loop: the same tracks without loss,
-//! graceful degradation with lost and reordered messages, and a camera node killed and
-//! restarted.
+//! graceful degradation with lost and reordered messages, a camera node killed and
+//! restarted, the fusion node killed and restarted from its checkpoint, and moving pairs
+//! steered by the fusion node's rail commands.
 
 use std::net::TcpListener;
 use std::time::Duration;
 
 use anyhow::{Context as _, Result};
 use imss_net::{
-    Endpoints, Faults, FusionConfig, FusionReport, Keys, NodeId, SensorOptions, SensorReport, TrackPoint, ZenohBus,
-    await_fusion, run_fusion, run_sensor,
+    Endpoints, Faults, FusionConfig, FusionOptions, FusionReport, Keys, NodeId, SensorOptions, SensorReport,
+    TrackPoint, ZenohBus, await_fusion, run_fusion, run_moving_sensor, run_sensor,
 };
 use imss_system::nalgebra::Vector2;
 use imss_system::{Mode, Scenario, Streams, System};
@@ -28,12 +29,21 @@ pub struct NetPlan {
     pub kill: Option<(f64, f64)>,
     /// The fusion node's stale timeout (wall s).
     pub stale_after: f64,
+    /// The fusion node killed after this time for this long (s of the run), then restarted
+    /// from its checkpoint.
+    pub fusion_kill: Option<(f64, f64)>,
+    /// The scenario's moving pairs, steered by rail commands (the sensors simulate the room
+    /// live; `streams` is not used).
+    pub moving: bool,
 }
 
 /// What a distributed run gave.
 pub struct NetRun {
-    /// The fusion node's report.
+    /// The fusion node's report (of both fusion processes, when it was restarted: the tracks
+    /// of every frame, the counters and latencies of the second).
     pub fusion: FusionReport,
+    /// The frame the restarted fusion node resumed at.
+    pub resumed: Option<u64>,
     /// Per sensor, what it sent.
     pub sensors: Vec<(NodeId, SensorReport)>,
 }
@@ -51,42 +61,75 @@ fn free_port() -> Result<u16> {
 pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: NetPlan) -> Result<NetRun> {
     let keys = Keys::new(room)?;
     let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
-    let fusion_bus = ZenohBus::open(
-        &Endpoints { listen: vec![endpoint.clone()], connect: vec![] },
-        &[format!("imss/{room}/camera/*"), format!("imss/{room}/rfid/*")],
-    )?;
-    let config = FusionConfig { stale_after: plan.stale_after, ..FusionConfig::default() };
-    let nodes: Vec<NodeId> = (0..system.views().len() as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
+    let fusion_bus = || {
+        ZenohBus::open(
+            &Endpoints { listen: vec![endpoint.clone()], connect: vec![] },
+            &[format!("imss/{room}/camera/*"), format!("imss/{room}/rfid/*")],
+        )
+    };
+    let first_bus = fusion_bus()?;
     let fps = system.scenario.frame_rate;
+    let checkpoint = std::env::temp_dir().join(format!("imss-validate-{}-{room}.jsonl", std::process::id()));
+    let _ = std::fs::remove_file(&checkpoint);
+    let config = FusionConfig { stale_after: plan.stale_after, moving: plan.moving, ..FusionConfig::default() };
+    let opts = FusionOptions {
+        config,
+        idle: Duration::from_secs(5),
+        checkpoint: Some(checkpoint.clone()),
+        stop_after: plan.fusion_kill.map(|(at, _)| (at * fps) as u64),
+    };
+    let cameras = if plan.moving { system.scenario.moving.pairs } else { system.views().len() };
+    let nodes: Vec<NodeId> = (0..cameras as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
     let connect = || -> Result<(ZenohBus, u64)> {
         let bus = ZenohBus::open(
             &Endpoints { listen: vec![], connect: vec![endpoint.clone()] },
-            &[keys.sensor(NodeId::Fusion)],
+            &[keys.sensor(NodeId::Fusion), keys.rail()],
         )?;
         let live = await_fusion(&bus, &keys, Duration::from_secs(20))?;
         Ok((bus, live))
     };
-    std::thread::scope(|scope| {
-        let fusion = scope.spawn(|| run_fusion(&fusion_bus, system, &keys, config, Duration::from_secs(5), None));
+    let sense = |bus: &ZenohBus, node: NodeId, opts: &SensorOptions| -> Result<SensorReport> {
+        Ok(if plan.moving {
+            run_moving_sensor(bus, &keys, node, system, opts)?
+        } else {
+            run_sensor(bus, &keys, node, streams, opts)?
+        })
+    };
+    let run = std::thread::scope(|scope| {
+        let fusion = scope.spawn(|| -> Result<(FusionReport, Option<u64>)> {
+            let first = run_fusion(&first_bus, system, &keys, &opts)?;
+            let Some((_, gone)) = plan.fusion_kill else { return Ok((first, None)) };
+            // Killed: the session closes; a new process comes back on the same port later
+            // and resumes from the checkpoint.
+            first_bus.close()?;
+            std::thread::sleep(Duration::from_secs_f64(gone / plan.pace));
+            let bus = fusion_bus()?;
+            let mut second = run_fusion(&bus, system, &keys, &FusionOptions { stop_after: None, ..opts.clone() })?;
+            let resumed = second.first;
+            let mut tracks = first.tracks;
+            tracks.truncate(resumed as usize);
+            tracks.append(&mut second.tracks);
+            second.tracks = tracks;
+            second.first = 0;
+            Ok((second, Some(resumed)))
+        });
         let senders: Vec<_> = nodes
             .iter()
             .map(|&node| {
-                let keys = &keys;
-                let connect = &connect;
+                let (connect, sense) = (&connect, &sense);
                 scope.spawn(move || -> Result<(NodeId, SensorReport)> {
                     let opts = SensorOptions { pace: plan.pace, faults: plan.faults, ..SensorOptions::default() };
                     let (bus, _) = connect()?;
                     let Some((at, gone)) = plan.kill.filter(|_| node == NodeId::Camera(0)) else {
-                        return Ok((node, run_sensor(&bus, keys, node, streams, &opts)?));
+                        return Ok((node, sense(&bus, node, &opts)?));
                     };
                     // Killed: the session closes mid-run; a new one comes back later.
                     let (stop, back) = ((at * fps) as u64, ((at + gone) * fps) as u64);
-                    let mut first = run_sensor(&bus, keys, node, streams, &SensorOptions { to: Some(stop), ..opts })?;
+                    let mut first = sense(&bus, node, &SensorOptions { to: Some(stop), ..opts })?;
                     bus.close()?;
                     std::thread::sleep(Duration::from_secs_f64(gone / plan.pace));
                     let (bus, live) = connect()?;
-                    let second =
-                        run_sensor(&bus, keys, node, streams, &SensorOptions { from: back.max(live), ..opts })?;
+                    let second = sense(&bus, node, &SensorOptions { from: back.max(live), ..opts })?;
                     first.sent += second.sent;
                     first.bytes += second.bytes;
                     first.dropped += second.dropped;
@@ -98,9 +141,11 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
             .into_iter()
             .map(|h| h.join().map_err(|_| anyhow::anyhow!("a sensor thread panicked"))?)
             .collect::<Result<Vec<_>>>()?;
-        let (fusion, _) = fusion.join().map_err(|_| anyhow::anyhow!("the fusion thread panicked"))??;
-        Ok(NetRun { fusion, sensors })
-    })
+        let (fusion, resumed) = fusion.join().map_err(|_| anyhow::anyhow!("the fusion thread panicked"))??;
+        Ok(NetRun { fusion, resumed, sensors })
+    });
+    let _ = std::fs::remove_file(&checkpoint);
+    run
 }
 
 /// Mean OSPA (c from the scenario, p = 2) of `tracks` against the truth of `streams`.
@@ -145,7 +190,14 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     let local = system.track(&streams, Mode::Fused)?;
     let local_tracks: Vec<Vec<TrackPoint>> =
         local.tracks.iter().map(|ts| ts.iter().map(|&(id, x, y)| TrackPoint { id, x, y }).collect()).collect();
-    let clean = NetPlan { faults: Faults::default(), pace: 40.0, kill: None, stale_after: 5.0 };
+    let clean = NetPlan {
+        faults: Faults::default(),
+        pace: 40.0,
+        kill: None,
+        stale_after: 5.0,
+        fusion_kill: None,
+        moving: false,
+    };
     let lossless = room_over_zenoh(&system, &streams, "lossless", clean).context("the lossless run")?;
     let same_ids = lossless
         .fusion
@@ -239,5 +291,85 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         Check::AtLeast(1.0),
         c.stale as f64,
     ));
+    claims.extend(fusion_restart(&system, &streams, clean, ospa_net)?);
+    claims.push(moving(&system, &streams, clean)?);
     Ok(claims)
+}
+
+/// Identities other than tags' seen after frame `resumed` that had been used before it but
+/// were not alive at the checkpoint's last frame (`resumed - 1`): a restarted node that
+/// reused a dead track's label.
+fn reused_labels(tracks: &[Vec<TrackPoint>], resumed: usize) -> usize {
+    use std::collections::BTreeSet;
+    let ids = |ts: &[Vec<TrackPoint>]| -> BTreeSet<u64> {
+        ts.iter().flatten().map(|t| t.id).filter(|&id| id < imss_system::TAG_IDENTITY).collect()
+    };
+    let (before, after) = tracks.split_at(resumed.min(tracks.len()));
+    let alive = ids(&before[before.len().saturating_sub(1)..]);
+    ids(after).iter().filter(|id| !alive.contains(id) && ids(before).contains(id)).count()
+}
+
+/// Claims `net.fusion_restart.*`: the fusion node killed at 20 s for 3 s and restarted from
+/// its checkpoint file.
+fn fusion_restart(system: &System, streams: &Streams, clean: NetPlan, ospa_net: f64) -> Result<Vec<Claim>> {
+    let plan = NetPlan { pace: 10.0, stale_after: 0.4, fusion_kill: Some((20.0, 3.0)), ..clean };
+    let run = room_over_zenoh(system, streams, "fusion-restart", plan).context("the fusion restart run")?;
+    let tracks = &run.fusion.tracks;
+    let resumed = run.resumed.unwrap_or(0);
+    let ospa = mean_ospa(system, streams, tracks)?;
+    let c = run.fusion.counters;
+    Ok(vec![
+        Claim::new(
+            "net.fusion_restart.frames",
+            "the distributed IMSS",
+            "Share of frames with tracks when the fusion node is killed at 20 s and restarted 3 s later from its checkpoint file",
+            "the issue: tracks resume from a checkpoint",
+            Check::Absolute { reference: 1.0, tolerance: 0.0 },
+            tracks.len() as f64 / streams.frames.len() as f64,
+        )
+        .with("resumed_at_frame", json!(resumed))
+        .with("missing_sensor_frames_after_restart", json!(c.missing))
+        .with("mean_ospa", json!({"fusion_restart": ospa, "lossless": ospa_net})),
+        Claim::new(
+            "net.fusion_restart.labels",
+            "the distributed IMSS",
+            "Frames with a label twice, plus labels of dead tracks reused after the restart",
+            "the issue: without duplicate labels (a node restarted without its checkpoint would reuse them)",
+            Check::AtMost(0.0),
+            (duplicated(tracks) + reused_labels(tracks, resumed as usize)) as f64,
+        )
+        .with("duplicated_label_frames", json!(duplicated(tracks)))
+        .with("reused_labels", json!(reused_labels(tracks, resumed as usize))),
+    ])
+}
+
+/// Claim `net.moving.same`: moving pairs steered over Zenoh by the fusion node's rail
+/// commands give the in-process closed loop's tracks and moves.
+fn moving(system: &System, streams: &Streams, clean: NetPlan) -> Result<Claim> {
+    let local = system.run_moving(false)?;
+    let run =
+        room_over_zenoh(system, streams, "moving", NetPlan { moving: true, ..clean }).context("the moving run")?;
+    let local_tracks: Vec<Vec<TrackPoint>> =
+        local.score.tracks.iter().map(|ts| ts.iter().map(|&(id, x, y)| TrackPoint { id, x, y }).collect()).collect();
+    let differ = run.fusion.tracks.iter().zip(&local_tracks).filter(|(a, b)| a != b).count()
+        + run.fusion.tracks.len().abs_diff(local_tracks.len());
+    let mut at: Vec<usize> = system.rail_start()?.held().to_vec();
+    let mut moves = 0;
+    for (_, pair, to) in &run.fusion.rail {
+        let c = system.candidate_at(to.mounts, to.pan, to.tilt).context("a rail command to no candidate")?;
+        moves += usize::from(at[*pair as usize] != c);
+        at[*pair as usize] = c;
+    }
+    Ok(Claim::new(
+        "net.moving.same",
+        "the distributed IMSS",
+        "Frames whose fused tracks differ from the in-process closed loop's, plus moves that differ in number, when the fusion node steers the moving pair over Zenoh",
+        "the issue: the fusion node sends rail commands from the moving-camera plan; lossless, the loop is the in-process one",
+        Check::AtMost(0.0),
+        (differ + moves.abs_diff(local.moves.len())) as f64,
+    )
+    .with("frames", json!(local_tracks.len()))
+    .with("moves", json!({"net": moves, "in_process": local.moves.len()}))
+    .with("rail_commands", json!(run.fusion.rail.len()))
+    .with("commands_taken", json!(run.sensors.iter().map(|(_, r)| r.commands).sum::<u64>())))
 }
