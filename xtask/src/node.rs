@@ -86,6 +86,10 @@ pub struct Args {
     /// The fusion node's checkpoint file (JSON lines): resumed from when it exists.
     #[arg(long, global = true)]
     pub checkpoint: Option<PathBuf>,
+    /// The fusion node writes a new snapshot to its checkpoint every this many frames (0:
+    /// never; the file then holds every frame since the start).
+    #[arg(long, global = true, default_value_t = 250)]
+    pub snapshot_every: u64,
     /// Run the scenario's moving pairs, steered by the fusion node's rail commands.
     #[arg(long, global = true)]
     pub moving: bool,
@@ -161,6 +165,7 @@ pub fn run(args: &Args) -> Result<bool> {
                 config,
                 idle: Duration::from_secs(10),
                 checkpoint: args.checkpoint.clone(),
+                snapshot_every: args.snapshot_every,
                 stop_after: None,
             };
             let report = run_fusion(&bus, &system, &keys, &opts)?;
@@ -242,6 +247,7 @@ fn spawn(args: &Args, role: &[&str], extra: &[String]) -> Result<Child> {
     if args.moving {
         cmd.arg("--moving");
     }
+    cmd.args(["--snapshot-every", &args.snapshot_every.to_string()]);
     cmd.args(extra);
     Ok(cmd.spawn()?)
 }

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 pub struct Label(pub u64);
 
 /// One weighted, labelled Gaussian of the intensity `$v(x) = \sum_i w_i \mathcal N(x; m_i, P_i)$`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Component<const S: usize> {
     /// Weight `$w_i$` (the expected number of targets it represents).
     pub weight: f64,
@@ -21,6 +21,7 @@ pub struct Component<const S: usize> {
     /// The label of a second target it stands for once its weight rounds to two or more.
     pub twin: Option<Label>,
     /// A birth term of this scan not yet detected by any sensor.
+    #[serde(default)]
     pub(crate) undetected_birth: bool,
 }
 

@@ -14,6 +14,9 @@ pub enum Error {
     /// A scenario file could not be read.
     #[error("scenario: {0}")]
     Scenario(String),
+    /// A saved filter state ([`crate::FilterState`]) that no filter could have been in.
+    #[error("filter state: {0}")]
+    State(String),
 }
 
 /// `Result` with [`Error`] as the default error type.

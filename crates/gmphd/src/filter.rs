@@ -5,6 +5,7 @@ use std::collections::BTreeSet;
 
 use imss_core::nalgebra::{SMatrix, SVector};
 use imss_core::{Gaussian, MeasurementModel, MotionModel, check};
+use serde::{Deserialize, Serialize};
 
 use crate::component::{Component, Estimate, Label};
 use crate::error::{Error, Result};
@@ -22,12 +23,31 @@ pub struct UpdateReport {
 }
 
 /// A lost track whose label may be given back.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct LostTrack<const S: usize> {
     label: Label,
     mean: SVector<f64, S>,
     cov: SMatrix<f64, S, S>,
     age: usize,
+}
+
+/// Everything a filter carries from one scan to the next, apart from its configuration, motion
+/// model and static birth terms: the components, the label counter, the labels extracted and
+/// confirmed so far, the lost tracks whose labels may be given back. A checkpoint
+/// ([`GmPhd::state`], [`GmPhd::restore`]): a filter restored from the state of another with
+/// the same configuration continues exactly as that one would have.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilterState<const S: usize> {
+    pending: Vec<(f64, Gaussian<S>)>,
+    components: Vec<Component<S>>,
+    next_label: u64,
+    time: Option<f64>,
+    extracted: BTreeSet<Label>,
+    last_estimates: Vec<Estimate<S>>,
+    lost: Vec<LostTrack<S>>,
+    hits: std::collections::BTreeMap<Label, usize>,
+    split_from: std::collections::BTreeMap<Label, Label>,
 }
 
 /// A labelled Gaussian-mixture PHD filter over `S`-dimensional states.
@@ -67,15 +87,7 @@ pub struct GmPhd<const S: usize, T> {
     cfg: GmPhdConfig,
     motion: T,
     birth: Vec<(f64, Gaussian<S>)>,
-    pending: Vec<(f64, Gaussian<S>)>,
-    components: Vec<Component<S>>,
-    next_label: u64,
-    time: Option<f64>,
-    extracted: BTreeSet<Label>,
-    last_estimates: Vec<Estimate<S>>,
-    lost: Vec<LostTrack<S>>,
-    hits: std::collections::BTreeMap<Label, usize>,
-    split_from: std::collections::BTreeMap<Label, Label>,
+    state: FilterState<S>,
 }
 
 impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
@@ -95,15 +107,17 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             cfg,
             motion,
             birth,
-            pending: Vec::new(),
-            components: Vec::new(),
-            next_label: 0,
-            time: None,
-            extracted: BTreeSet::new(),
-            last_estimates: Vec::new(),
-            lost: Vec::new(),
-            hits: std::collections::BTreeMap::new(),
-            split_from: std::collections::BTreeMap::new(),
+            state: FilterState {
+                pending: Vec::new(),
+                components: Vec::new(),
+                next_label: 0,
+                time: None,
+                extracted: BTreeSet::new(),
+                last_estimates: Vec::new(),
+                lost: Vec::new(),
+                hits: std::collections::BTreeMap::new(),
+                split_from: std::collections::BTreeMap::new(),
+            },
         })
     }
 
@@ -114,22 +128,63 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
 
     /// The current components.
     pub fn components(&self) -> &[Component<S>] {
-        &self.components
+        &self.state.components
     }
 
     /// The expected number of targets, `$\hat N = \sum_i w_i$`.
     pub fn cardinality(&self) -> f64 {
-        self.components.iter().map(|c| c.weight).sum()
+        self.state.components.iter().map(|c| c.weight).sum()
     }
 
     /// The time of the last prediction, if any.
     pub fn time(&self) -> Option<f64> {
-        self.time
+        self.state.time
+    }
+
+    /// The filter's state between scans (see [`FilterState`]).
+    pub fn state(&self) -> FilterState<S> {
+        self.state.clone()
+    }
+
+    /// Puts the filter in a saved state (from [`GmPhd::state`], perhaps read back from a
+    /// file).
+    ///
+    /// # Errors
+    /// [`Error::State`] for a state no filter could have been in: non-finite or negative
+    /// weights, non-finite means or covariances or time, a label at or beyond the counter.
+    pub fn restore(&mut self, state: FilterState<S>) -> Result<()> {
+        let finite = |m: &[f64]| m.iter().all(|v| v.is_finite());
+        let bad = |what: &str| Err(Error::State(what.to_owned()));
+        if state.time.is_some_and(|t| !t.is_finite()) {
+            return bad("a non-finite time");
+        }
+        for c in &state.components {
+            if !(c.weight.is_finite() && c.weight >= 0.0 && finite(c.mean.as_slice()) && finite(c.cov.as_slice())) {
+                return bad("a component with a non-finite or negative weight, mean or covariance");
+            }
+        }
+        if !state.pending.iter().all(|(w, _)| w.is_finite() && *w >= 0.0)
+            || !state.lost.iter().all(|l| finite(l.mean.as_slice()) && finite(l.cov.as_slice()))
+            || !state.last_estimates.iter().all(|e| finite(e.mean.as_slice()) && finite(e.cov.as_slice()))
+        {
+            return bad("a birth term, lost track or estimate with non-finite values");
+        }
+        let labels = state
+            .components
+            .iter()
+            .flat_map(|c| std::iter::once(c.label).chain(c.twin))
+            .chain(state.lost.iter().map(|l| l.label))
+            .chain(state.extracted.iter().copied());
+        if labels.into_iter().any(|l| l.0 > state.next_label) {
+            return bad("a label beyond the label counter");
+        }
+        self.state = state;
+        Ok(())
     }
 
     fn fresh_label(&mut self) -> Label {
-        self.next_label += 1;
-        Label(self.next_label)
+        self.state.next_label += 1;
+        Label(self.state.next_label)
     }
 
     /// Adds birth terms for the next scan only (measurement-driven birth).
@@ -139,7 +194,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
     pub fn add_births(&mut self, births: impl IntoIterator<Item = (f64, Gaussian<S>)>) -> Result<()> {
         for (w, g) in births {
             check::non_negative("birth.weight", w)?;
-            self.pending.push((w, g));
+            self.state.pending.push((w, g));
         }
         Ok(())
     }
@@ -152,14 +207,14 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
     /// [`imss_core::Error::NonMonotonicTime`] when `t` does not follow the previous time.
     pub fn predict_to(&mut self, t: f64) -> Result<()> {
         check::finite("t", t)?;
-        let dt = match self.time {
+        let dt = match self.state.time {
             None => 0.0,
             Some(prev) if t > prev => t - prev,
             Some(prev) => {
                 return Err(imss_core::Error::NonMonotonicTime { field: "t", index: 0, earlier: prev, later: t }.into());
             }
         };
-        self.time = Some(t);
+        self.state.time = Some(t);
         self.advance(dt);
         Ok(())
     }
@@ -170,7 +225,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
     /// A negative or non-finite `dt`.
     pub fn predict(&mut self, dt: f64) -> Result<()> {
         check::non_negative("dt", dt)?;
-        self.time = Some(self.time.unwrap_or(0.0) + dt);
+        self.state.time = Some(self.state.time.unwrap_or(0.0) + dt);
         self.advance(dt);
         Ok(())
     }
@@ -179,24 +234,24 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         if dt > 0.0 {
             let (F, Q) = (self.motion.transition(dt), self.motion.process_noise(dt));
             let ps = self.cfg.survival;
-            for c in &mut self.components {
+            for c in &mut self.state.components {
                 c.weight *= ps;
                 predict_moments(&F, &Q, &mut c.mean, &mut c.cov);
             }
-            for l in &mut self.lost {
+            for l in &mut self.state.lost {
                 predict_moments(&F, &Q, &mut l.mean, &mut l.cov);
                 l.age += 1;
             }
-            for e in &mut self.last_estimates {
+            for e in &mut self.state.last_estimates {
                 predict_moments(&F, &Q, &mut e.mean, &mut e.cov);
             }
             let memory = self.cfg.label_memory;
-            self.lost.retain(|l| l.age <= memory);
+            self.state.lost.retain(|l| l.age <= memory);
         }
-        let births: Vec<(f64, Gaussian<S>)> = self.birth.iter().cloned().chain(self.pending.drain(..)).collect();
+        let births: Vec<(f64, Gaussian<S>)> = self.birth.iter().cloned().chain(self.state.pending.drain(..)).collect();
         for (w, g) in births {
             let label = self.fresh_label();
-            self.components.push(Component {
+            self.state.components.push(Component {
                 weight: w,
                 mean: *g.mean(),
                 cov: *g.cov(),
@@ -268,12 +323,12 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
 
         // Detection terms: (measurement, from a birth term of this scan, component).
         let mut detected: Vec<(usize, bool, Component<S>)> = Vec::new();
-        let mut missed = Vec::with_capacity(self.components.len());
+        let mut missed = Vec::with_capacity(self.state.components.len());
         let mut gated_pairs = 0;
         // Each detection of a birth term is a different candidate target: it gets a label of
         // its own, so that two targets born from one term never share (and swap) a label.
-        let mut next_label = self.next_label;
-        for c in &self.components {
+        let mut next_label = self.state.next_label;
+        for c in &self.state.components {
             let p_d = sensor.detection.at(&c.mean);
             if p_d < 1.0 {
                 missed.push(Component { weight: c.weight * (1.0 - p_d), ..c.clone() });
@@ -329,7 +384,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                 detected.push((zi, c.undetected_birth, term));
             }
         }
-        self.next_label = next_label;
+        self.state.next_label = next_label;
         // Normalise per measurement.
         let mut denom: Vec<f64> = measurements.iter().map(|z| sensor.clutter.intensity(z)).collect();
         for (zi, _, d) in &detected {
@@ -343,7 +398,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             }
         }
         missed.extend(detected.into_iter().map(|(_, _, d)| d).filter(|d| d.weight > 0.0 && d.weight.is_finite()));
-        self.components = missed;
+        self.state.components = missed;
         Ok(UpdateReport { explained, gated_pairs })
     }
 
@@ -352,7 +407,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
     /// member's label), and keeps the `J_max` heaviest.
     pub fn reduce(&mut self) {
         let cfg = self.cfg;
-        let mut comps: Vec<Component<S>> = std::mem::take(&mut self.components)
+        let mut comps: Vec<Component<S>> = std::mem::take(&mut self.state.components)
             .into_iter()
             .filter(|c| cfg.keep_undetected_births || !c.undetected_birth)
             .filter(|c| c.weight >= cfg.prune)
@@ -411,7 +466,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             });
         }
         merged.truncate(cfg.cap);
-        self.components = merged;
+        self.state.components = merged;
     }
 
     /// Extracts estimates: every component heavier than the extraction threshold, repeated
@@ -423,27 +478,27 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
     /// [`GmPhdConfig::confirm`] times.
     pub fn extract(&mut self) -> Vec<Estimate<S>> {
         let mut idx: Vec<usize> =
-            (0..self.components.len()).filter(|&i| self.components[i].weight > self.cfg.extract).collect();
-        idx.sort_by(|&a, &b| self.components[b].weight.total_cmp(&self.components[a].weight));
+            (0..self.state.components.len()).filter(|&i| self.state.components[i].weight > self.cfg.extract).collect();
+        idx.sort_by(|&a, &b| self.state.components[b].weight.total_cmp(&self.state.components[a].weight));
         let mut seen = BTreeSet::new();
         let mut split_off = BTreeSet::new();
         for &i in &idx {
-            if !seen.insert(self.components[i].label) {
+            if !seen.insert(self.state.components[i].label) {
                 // A duplicate takes its twin label if free (two targets separating after a
                 // merge); otherwise it split off this scan (clutter near a track, or a new
                 // target beside it): it gets a fresh label and is reported only once it holds
                 // its own weight in a later scan.
-                let l = match self.components[i].twin {
+                let l = match self.state.components[i].twin {
                     Some(t) if !seen.contains(&t) => t,
                     _ => {
                         split_off.insert(i);
                         let fresh = self.fresh_label();
-                        self.split_from.insert(fresh, self.components[i].label);
+                        self.state.split_from.insert(fresh, self.state.components[i].label);
                         fresh
                     }
                 };
-                self.components[i].label = l;
-                self.components[i].twin = None;
+                self.state.components[i].label = l;
+                self.state.components[i].twin = None;
                 seen.insert(l);
             }
         }
@@ -451,38 +506,39 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         // A split-off that outlives the label it split from takes that label back (the sibling
         // that kept it was the spurious one).
         for &i in &idx {
-            let l = self.components[i].label;
-            if let Some(&from) = self.split_from.get(&l) {
+            let l = self.state.components[i].label;
+            if let Some(&from) = self.state.split_from.get(&l) {
                 if !seen.contains(&from) {
                     seen.remove(&l);
                     seen.insert(from);
-                    self.components[i].label = from;
-                    self.split_from.remove(&l);
+                    self.state.components[i].label = from;
+                    self.state.split_from.remove(&l);
                 }
             }
         }
         // Tracks extracted last scan and not now join the lost ones (already predicted to now).
-        for prev in std::mem::take(&mut self.last_estimates) {
-            if !seen.contains(&prev.label) && !self.lost.iter().any(|l| l.label == prev.label) {
-                self.lost.push(LostTrack { label: prev.label, mean: prev.mean, cov: prev.cov, age: 0 });
+        for prev in std::mem::take(&mut self.state.last_estimates) {
+            if !seen.contains(&prev.label) && !self.state.lost.iter().any(|l| l.label == prev.label) {
+                self.state.lost.push(LostTrack { label: prev.label, mean: prev.mean, cov: prev.cov, age: 0 });
             }
         }
         if self.cfg.label_memory > 0 {
             let gate = self.cfg.relabel_gate.unwrap_or_else(|| chi2_999(S));
             for &i in &idx {
-                let c = &self.components[i];
-                let own = self.hits.get(&c.label).copied().unwrap_or(0);
+                let c = &self.state.components[i];
+                let own = self.state.hits.get(&c.label).copied().unwrap_or(0);
                 // Only new, returning or tentative tracks may take an older label.
-                if self.extracted.contains(&c.label) && own >= self.cfg.confirm {
+                if self.state.extracted.contains(&c.label) && own >= self.cfg.confirm {
                     continue;
                 }
                 let best = self
+                    .state
                     .lost
                     .iter()
                     .enumerate()
                     .filter(|(_, l)| l.label != c.label && !seen.contains(&l.label))
                     .filter(|(_, l)| {
-                        let h = self.hits.get(&l.label).copied().unwrap_or(0);
+                        let h = self.state.hits.get(&l.label).copied().unwrap_or(0);
                         h > own && h >= self.cfg.confirm
                     })
                     .filter_map(|(k, l)| {
@@ -493,30 +549,30 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                     })
                     .min_by(|a, b| a.1.total_cmp(&b.1));
                 if let Some((k, _)) = best {
-                    let old = self.lost.remove(k).label;
-                    let from = self.components[i].label;
+                    let old = self.state.lost.remove(k).label;
+                    let from = self.state.components[i].label;
                     seen.remove(&from);
                     seen.insert(old);
-                    let gained = self.hits.remove(&from).unwrap_or(0);
-                    *self.hits.entry(old).or_insert(0) += gained;
-                    self.components[i].label = old;
+                    let gained = self.state.hits.remove(&from).unwrap_or(0);
+                    *self.state.hits.entry(old).or_insert(0) += gained;
+                    self.state.components[i].label = old;
                 }
             }
         }
         let mut out = Vec::new();
         for &i in &idx {
-            let copies = (self.components[i].weight.round() as usize).max(1);
-            if copies >= 2 && self.components[i].twin.is_none() {
-                self.components[i].twin = Some(self.fresh_label());
+            let copies = (self.state.components[i].weight.round() as usize).max(1);
+            if copies >= 2 && self.state.components[i].twin.is_none() {
+                self.state.components[i].twin = Some(self.fresh_label());
             }
-            let c = self.components[i].clone();
+            let c = self.state.components[i].clone();
             for k in 0..copies {
                 let label = match (k, c.twin) {
                     (0, _) => c.label,
                     (1, Some(t)) => t,
                     _ => self.fresh_label(),
                 };
-                let hits = self.hits.entry(label).or_insert(0);
+                let hits = self.state.hits.entry(label).or_insert(0);
                 *hits += 1;
                 let confirmed = *hits >= self.cfg.confirm;
                 out.push(Estimate { label, mean: c.mean, cov: c.cov, weight: c.weight, confirmed });
@@ -524,19 +580,20 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         }
         // Returning tracks are no longer lost.
         let now: BTreeSet<Label> = out.iter().map(|e| e.label).collect();
-        self.lost.retain(|l| !now.contains(&l.label));
+        self.state.lost.retain(|l| !now.contains(&l.label));
         // Forget the history of labels that no component or lost track carries any more.
         let alive: BTreeSet<Label> = self
+            .state
             .components
             .iter()
             .flat_map(|c| [Some(c.label), c.twin])
             .flatten()
-            .chain(self.lost.iter().map(|l| l.label))
+            .chain(self.state.lost.iter().map(|l| l.label))
             .collect();
-        self.hits.retain(|l, _| alive.contains(l));
-        self.split_from.retain(|l, _| alive.contains(l));
-        self.extracted = now;
-        self.last_estimates.clone_from(&out);
+        self.state.hits.retain(|l, _| alive.contains(l));
+        self.state.split_from.retain(|l, _| alive.contains(l));
+        self.state.extracted = now;
+        self.state.last_estimates.clone_from(&out);
         out
     }
 

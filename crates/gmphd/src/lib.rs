@@ -16,7 +16,7 @@
 //!
 //! | concept | items |
 //! | --- | --- |
-//! | filter | [`GmPhd`], [`GmPhdParams`], [`GmPhdConfig`], [`UpdateReport`] |
+//! | filter | [`GmPhd`], [`GmPhdParams`], [`GmPhdConfig`], [`UpdateReport`]; checkpoints: [`FilterState`], [`GmPhd::state`], [`GmPhd::restore`] |
 //! | birth | static terms in [`GmPhd::new`]; measurement-driven: [`MeasurementBirth`], [`GmPhd::add_births`] |
 //! | components and output | [`Component`], [`Estimate`], [`Label`] |
 //! | models | [`ConstantVelocity`], [`ProcessNoise`], [`LinearMotion`], [`Sensor`], [`DetectionProbability`], [`Clutter`] |
@@ -56,7 +56,7 @@ pub use crate::{
     circular::{CircularRun, CircularScenario, CircularTarget},
     component::{Component, Estimate, Label},
     error::{Error, Result},
-    filter::{GmPhd, UpdateReport},
+    filter::{FilterState, GmPhd, UpdateReport},
     metrics::assignment::assign,
     metrics::ospa::{Gospa, Ospa, gospa, ospa},
     metrics::tracks::{LabelStats, TrackPoint, label_statistics, ospa2},

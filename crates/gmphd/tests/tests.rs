@@ -430,3 +430,41 @@ fn per_measurement_noise_equals_the_model_noise_when_equal() {
     assert!(c.update_with_noise(&s, &zs, &[Matrix2::identity(); 2]).is_err(), "count mismatch");
     assert!(c.update_with_noise(&s, &zs[..1], &[Matrix2::zeros()]).is_err(), "singular");
 }
+
+#[test]
+fn a_filter_restored_from_a_saved_state_continues_exactly() {
+    let s = sensor(0.95, 0.5, 0.25);
+    let scan = |k: usize| {
+        let t = k as f64;
+        vec![Vector2::new(10.0 + t, -5.0), Vector2::new(-20.0, 3.0 * t.sin()), Vector2::new(40.0 - t, 40.0)]
+    };
+    let step = |f: &mut GmPhd<4, ConstantVelocity<4>>, k: usize| {
+        f.predict_to(k as f64).expect("clock");
+        f.update(&s, &scan(k)).expect("update");
+        f.reduce();
+        f.extract()
+    };
+    let mut whole = filter();
+    let mut first = filter();
+    for k in 0..15 {
+        step(&mut whole, k);
+        step(&mut first, k);
+    }
+    // Saved as JSON, as a checkpoint file holds it, and read back into a fresh filter.
+    let text = serde_json::to_string(&first.state()).expect("serialises");
+    let mut restored = filter();
+    restored.restore(serde_json::from_str(&text).expect("parses")).expect("restores");
+    assert_eq!(restored.state(), whole.state());
+    for k in 15..30 {
+        assert_eq!(step(&mut restored, k), step(&mut whole, k), "scan {k}");
+    }
+    // A state no filter could have been in.
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("parses");
+    v["next_label"] = serde_json::json!(0);
+    let bad: FilterState<4> = serde_json::from_value(v).expect("parses");
+    assert!(matches!(filter().restore(bad), Err(Error::State(_))));
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("parses");
+    v["components"][0]["weight"] = serde_json::json!(-1.0);
+    let bad: FilterState<4> = serde_json::from_value(v).expect("parses");
+    assert!(filter().restore(bad).is_err());
+}

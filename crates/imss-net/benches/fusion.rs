@@ -44,6 +44,29 @@ fn fusion(c: &mut Criterion) {
             out + core.poll(0.0, true).expect("fuses").len()
         })
     });
+    // A restart: replaying the 500 frames' inputs, against restoring a snapshot.
+    let mut core = FusionCore::new(&system, "bench", FusionConfig::default(), 0.0).expect("starts");
+    for m in &messages {
+        core.receive(m, 0.0).expect("valid");
+        core.poll(0.0, false).expect("fuses");
+    }
+    core.poll(0.0, true).expect("fuses");
+    let log = core.checkpoint().to_vec();
+    let snapshot = core.snapshot();
+    let bytes = serde_json::to_vec(&snapshot).expect("serialises").len();
+    g.throughput(Throughput::Elements(log.len() as u64));
+    g.bench_function("restart: replay every frame", |b| {
+        b.iter(|| {
+            FusionCore::resume(&system, "bench", FusionConfig::default(), 0.0, None, log.clone()).expect("resumes")
+        })
+    });
+    g.throughput(Throughput::Bytes(bytes as u64));
+    g.bench_function("restart: restore a snapshot (JSON)", |b| {
+        b.iter(|| {
+            let s = serde_json::from_slice(&serde_json::to_vec(&snapshot).expect("serialises")).expect("parses");
+            FusionCore::resume(&system, "bench", FusionConfig::default(), 0.0, Some(s), Vec::new()).expect("resumes")
+        })
+    });
     g.finish();
 }
 

@@ -26,15 +26,18 @@
 //! confirmed tracks (`imss_system::System::retarget`, the in-process loop's policy) and emits
 //! a [`Body::Rail`] command for every pair.
 //!
-//! **Checkpoint.** Every processed frame's inputs are kept ([`FusionCore::checkpoint`], and
-//! on disk by the node, [`crate::Checkpoint`]); a fusion node restarted from them
-//! ([`FusionCore::resume`]) replays them through a fresh tracker (and rail policy) and reaches
-//! the same state, so its labels continue without duplicates.
+//! **Checkpoint.** A [`Snapshot`] of the node's state (the tracker's components, label counter
+//! and identities; the rail) and the inputs of every frame processed since
+//! ([`FusionCore::checkpoint`]; on disk by the node, [`crate::Checkpoint`]). A fusion node
+//! restarted from them ([`FusionCore::resume`]) restores the state, replays the frames through
+//! the tracker (and the rail policy) and reaches the state of the node that stopped, so its
+//! labels continue without duplicates. [`FusionCore::compact`] takes a new snapshot and
+//! forgets the frames, bounding the replay.
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
 use imss_system::nalgebra::{Matrix2, Vector2};
-use imss_system::{Measurement, Mode, Rail, System, Tracker};
+use imss_system::{Measurement, Mode, Rail, System, Tracker, TrackerState};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -143,6 +146,20 @@ pub struct FrameInput {
     pub rfid: Option<Vec<FloorPoint>>,
 }
 
+/// The fusion node's state between frames (from [`FusionCore::snapshot`]): the tracker's
+/// state, the moving pairs' rail as commanded and the views the tracker has of them, the
+/// counters. With the frames processed after it, a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Snapshot {
+    /// The next frame to process.
+    pub next: u64,
+    tracker: TrackerState,
+    rail: Option<(Rail, Vec<Option<usize>>)>,
+    counters: Counters,
+    seq: u64,
+}
+
 /// A rejected message, as logged.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rejection {
@@ -247,26 +264,83 @@ impl<'s> FusionCore<'s> {
         })
     }
 
-    /// A fusion node restarted from a checkpoint: the frames are replayed through a fresh
-    /// tracker (their tracks are not published again).
+    /// A fusion node restarted from a checkpoint: the saved state, if any, then the frames
+    /// processed after it, replayed through the tracker (their tracks and rail commands are
+    /// not published again).
     ///
     /// # Errors
-    /// As [`FusionCore::new`]; a checkpoint whose frames are not consecutive from 0.
+    /// As [`FusionCore::new`]; [`Error::Checkpoint`] for a snapshot of another room layout or
+    /// a state no node could have been in, or frames that do not follow it one by one.
     pub fn resume(
         system: &'s System,
         room: &str,
         config: FusionConfig,
         now: f64,
+        snapshot: Option<Snapshot>,
         log: Vec<FrameInput>,
     ) -> Result<Self> {
         let mut core = Self::new(system, room, config, now)?;
-        for (k, input) in log.into_iter().enumerate() {
-            if input.frame != k as u64 || input.vision.len() != core.pairs as usize {
-                return Err(Error::Config(format!("checkpoint frame {k} is out of order or shape")));
+        if let Some(snap) = snapshot {
+            core.restore(snap)?;
+        }
+        for input in log {
+            if input.frame != core.next || input.vision.len() != core.pairs as usize {
+                return Err(Error::Checkpoint(format!(
+                    "frame {} does not follow frame {} with {} pairs",
+                    input.frame,
+                    core.next as i64 - 1,
+                    core.pairs
+                )));
             }
             core.step(input)?;
         }
         Ok(core)
+    }
+
+    fn restore(&mut self, snap: Snapshot) -> Result<()> {
+        let bad = |what: &str| Err(Error::Checkpoint(what.to_owned()));
+        match (&mut self.rail, snap.rail) {
+            (None, None) => {}
+            (Some(rail), Some((saved, views))) => {
+                let system = self.system;
+                if !saved.fits(system, self.pairs as usize)
+                    || views.len() != self.pairs as usize
+                    || views.iter().flatten().any(|&c| c >= system.candidates().len())
+                {
+                    return bad("a rail of another room");
+                }
+                for (j, v) in views.iter().enumerate() {
+                    let view = v.map(|c| system.candidate_view(c)).transpose()?;
+                    self.tracker.set_view(j, view.as_ref())?;
+                }
+                *rail = (saved, views);
+            }
+            _ => return bad("a snapshot of a room with fixed pairs for moving ones, or the reverse"),
+        }
+        self.tracker.restore(snap.tracker)?;
+        self.next = snap.next;
+        self.counters = snap.counters;
+        self.seq = snap.seq;
+        self.log.clear();
+        Ok(())
+    }
+
+    /// The node's state now: where a checkpoint can start from.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            next: self.next,
+            tracker: self.tracker.state(),
+            rail: self.rail.clone(),
+            counters: self.counters,
+            seq: self.seq,
+        }
+    }
+
+    /// The node's state now, forgetting the processed frames' inputs (which it makes
+    /// unnecessary for a restart): bounds both the memory and a restart's replay.
+    pub fn compact(&mut self) -> Snapshot {
+        self.log.clear();
+        self.snapshot()
     }
 
     /// The counters.
@@ -279,7 +353,8 @@ impl<'s> FusionCore<'s> {
         self.next
     }
 
-    /// The processed frames' inputs.
+    /// The inputs of the frames processed since the last [`FusionCore::compact`] (or the
+    /// start).
     pub fn checkpoint(&self) -> &[FrameInput] {
         &self.log
     }

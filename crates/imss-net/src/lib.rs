@@ -14,7 +14,7 @@
 //! | --- | --- |
 //! | messages | [`Envelope`], [`Body`], [`NodeId`], [`FloorPoint`], [`TrackPoint`], [`Pose`], [`encode`], [`decode`], [`Reject`], [`VERSION`], [`Keys`], [`wall_clock`] |
 //! | fusion | [`FusionCore`], [`FusionConfig`], [`Counters`], [`FrameInput`], [`PairInput`], [`Taken`], [`Rejection`], [`RECENT`] |
-//! | checkpoint | [`Checkpoint`] |
+//! | checkpoint | [`Snapshot`], [`Checkpoint`], [`Restored`] |
 //! | nodes | [`run_sensor`], [`run_moving_sensor`], [`sensor_body`], [`run_fusion`], [`await_fusion`], [`FusionOptions`], [`SensorOptions`], [`Faults`], [`SensorReport`], [`FusionReport`] |
 //! | transport | [`Bus`], [`ZenohBus`], [`Endpoints`], [`MemoryBus`] |
 //!
@@ -54,9 +54,11 @@
 
 pub use crate::{
     bus::{Bus, Endpoints, MemoryBus, ZenohBus},
-    checkpoint::Checkpoint,
+    checkpoint::{Checkpoint, Restored},
     error::{Error, Result},
-    fusion::{Counters, FrameInput, FusionConfig, FusionCore, PairInput, RECENT, Rejection, Taken, floor_point},
+    fusion::{
+        Counters, FrameInput, FusionConfig, FusionCore, PairInput, RECENT, Rejection, Snapshot, Taken, floor_point,
+    },
     msg::{Body, Envelope, FloorPoint, Keys, NodeId, Pose, Reject, TrackPoint, VERSION, decode, encode, wall_clock},
     node::{
         Faults, FusionOptions, FusionReport, SensorOptions, SensorReport, await_fusion, run_fusion, run_moving_sensor,

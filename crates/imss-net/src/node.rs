@@ -448,13 +448,23 @@ pub struct FusionOptions {
     pub idle: Duration,
     /// The checkpoint file: resumed from when it exists, appended to as frames are fused.
     pub checkpoint: Option<PathBuf>,
-    /// Stop, as if killed, once this frame is processed (for tests of a restart).
+    /// A new snapshot every this many frames (0: never), which bounds the checkpoint, the
+    /// memory and a restart's replay.
+    pub snapshot_every: u64,
+    /// Stop, as if killed, once this frame is processed (at the end of its batch; for tests
+    /// of a restart).
     pub stop_after: Option<u64>,
 }
 
 impl Default for FusionOptions {
     fn default() -> Self {
-        Self { config: FusionConfig::default(), idle: Duration::from_secs(5), checkpoint: None, stop_after: None }
+        Self {
+            config: FusionConfig::default(),
+            idle: Duration::from_secs(5),
+            checkpoint: None,
+            snapshot_every: 250,
+            stop_after: None,
+        }
     }
 }
 
@@ -471,8 +481,8 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionOp
     let now = || start.elapsed().as_secs_f64();
     let (mut checkpoint, mut core) = match &opts.checkpoint {
         Some(path) => {
-            let (file, log) = Checkpoint::open(path)?;
-            (Some(file), FusionCore::resume(system, &keys.room, opts.config, now(), log)?)
+            let (file, saved) = Checkpoint::open(path)?;
+            (Some(file), FusionCore::resume(system, &keys.room, opts.config, now(), saved.snapshot, saved.frames)?)
         }
         None => (None, FusionCore::new(system, &keys.room, opts.config, now())?),
     };
@@ -515,7 +525,14 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionOp
         let out = core.poll(now(), flush)?;
         if let Some(file) = &mut checkpoint {
             file.append(&core.checkpoint()[written..])?;
-            written = core.checkpoint().len();
+        }
+        written = core.checkpoint().len();
+        if opts.snapshot_every > 0 && written as u64 >= opts.snapshot_every {
+            let snapshot = core.compact();
+            if let Some(file) = &mut checkpoint {
+                file.rewrite(&snapshot)?;
+            }
+            written = 0;
         }
         for mut e in out {
             e.sent = wall_clock();

@@ -252,31 +252,51 @@ fn a_restarted_fusion_node_resumes_from_its_checkpoint_file() {
         let opts = SensorOptions { to: Some(half + 20), ..SensorOptions::default() };
         run_sensor(&out, &keys, node, &streams, &opts).expect("sends");
     }
-    let dies = FusionOptions { checkpoint: Some(path.clone()), stop_after: Some(half), ..quick() };
+    // A snapshot every 40 frames: the file holds the last one and the frames since.
+    let dies = FusionOptions { checkpoint: Some(path.clone()), snapshot_every: 40, stop_after: Some(half), ..quick() };
     let first = run_fusion(&fusion, &system, &keys, &dies).expect("fuses");
     let n = first.tracks.len();
     assert!(first.first == 0 && n as u64 > half, "{n}");
-    // It died while writing its last frame: that line is cut short.
     let text = std::fs::read_to_string(&path).expect("written");
-    assert_eq!(text.lines().count(), n);
+    assert!(text.starts_with("{\"snapshot\":"), "{}", &text[..40]);
+    assert_eq!(text.lines().count(), 1 + n % 40);
+    // It died while writing its last frame: that line is cut short, and dropped on opening.
     std::fs::write(&path, &text[..text.len() - 9]).expect("cut");
+    let resumed = {
+        let (_, saved) = Checkpoint::open(&path).expect("opens");
+        saved.snapshot.expect("a snapshot").next + saved.frames.len() as u64
+    };
+    assert_eq!(resumed, n as u64 - u64::from(n % 40 != 0));
     // Restarted: it resumes after the last whole frame; the sensors send from there.
     for node in sensors(&system) {
-        let opts = SensorOptions { from: n as u64 - 1, ..SensorOptions::default() };
+        let opts = SensorOptions { from: resumed, ..SensorOptions::default() };
         run_sensor(&out, &keys, node, &streams, &opts).expect("sends");
     }
-    let again = FusionOptions { checkpoint: Some(path.clone()), ..quick() };
+    let again = FusionOptions { checkpoint: Some(path.clone()), snapshot_every: 40, ..quick() };
     let rest = run_fusion(&fusion, &system, &keys, &again).expect("resumes");
-    assert_eq!(rest.first, n as u64 - 1);
-    let mut tracks = first.tracks[..n - 1].to_vec();
+    assert_eq!(rest.first, resumed);
+    let mut tracks = first.tracks[..resumed as usize].to_vec();
     tracks.extend(rest.tracks);
     assert_eq!(tracks, whole.tracks, "the same labels as a node that never stopped");
-    assert_eq!(std::fs::read_to_string(&path).expect("written").lines().count(), streams.frames.len());
+    let (_, saved) = Checkpoint::open(&path).expect("opens");
+    assert_eq!(saved.snapshot.expect("a snapshot").next + saved.frames.len() as u64, streams.frames.len() as u64);
     // A damaged line inside the file is an error, not skipped.
-    let mut lines: Vec<&str> = text.lines().collect();
-    lines[3] = "{\"frame\": 3, \"vision\": oops}";
-    std::fs::write(&path, lines.join("\n") + "\n").expect("written");
-    assert!(matches!(Checkpoint::open(&path), Err(Error::Checkpoint(m)) if m.contains("line 4")));
+    let text = std::fs::read_to_string(&path).expect("written");
+    let lines = text.lines().count();
+    std::fs::write(
+        &path,
+        text.clone() + "{\"frame\": {\"frame\": 3, \"vision\": oops}}\n" + text.lines().last().unwrap_or("") + "\n",
+    )
+    .expect("written");
+    let bad = format!("line {}", lines + 1);
+    assert!(matches!(Checkpoint::open(&path), Err(Error::Checkpoint(m)) if m.contains(&bad)));
+    // A snapshot of another room layout is refused.
+    let snapshot = FusionCore::new(&system, "r1", FusionConfig::default(), 0.0).expect("starts").snapshot();
+    let moving = FusionConfig { moving: true, ..FusionConfig::default() };
+    assert!(matches!(
+        FusionCore::resume(&system, "r1", moving, 0.0, Some(snapshot), Vec::new()),
+        Err(Error::Checkpoint(_))
+    ));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -287,7 +307,9 @@ fn moving_room(seconds: f64) -> System {
 }
 
 /// Runs a room of moving pairs on an in-process bus: every sensor in its own thread.
-fn run_moving_room(system: &System, faults: Faults) -> (FusionReport, Vec<SensorReport>) {
+/// With `restart`, the fusion node is killed after that frame and a new one resumes at once
+/// from its checkpoint.
+fn run_moving_room(system: &System, faults: Faults, restart: Option<u64>) -> (FusionReport, Vec<SensorReport>) {
     let keys = Keys::new("r1").expect("a plain name");
     let net = MemoryBus::network();
     let fusion = net.endpoint(&["imss/r1/camera", "imss/r1/rfid"]);
@@ -307,7 +329,24 @@ fn run_moving_room(system: &System, faults: Faults) -> (FusionReport, Vec<Sensor
                 })
             })
             .collect();
-        let report = run_fusion(&fusion, system, &keys, &opts).expect("fuses");
+        let report = match restart {
+            None => run_fusion(&fusion, system, &keys, &opts).expect("fuses"),
+            Some(at) => {
+                // Killed after frame `at`; a new node resumes from the checkpoint at once.
+                let file = std::env::temp_dir().join(format!("imss-net-moving-{}.jsonl", std::process::id()));
+                let _ = std::fs::remove_file(&file);
+                let opts = FusionOptions { checkpoint: Some(file.clone()), snapshot_every: 30, ..opts };
+                let first = run_fusion(&fusion, system, &keys, &FusionOptions { stop_after: Some(at), ..opts.clone() })
+                    .expect("fuses");
+                let mut second = run_fusion(&fusion, system, &keys, &opts).expect("resumes");
+                assert_eq!(second.first as usize, first.tracks.len());
+                let _ = std::fs::remove_file(&file);
+                // `first` now tells where the second node took over.
+                second.tracks = first.tracks.into_iter().chain(second.tracks).collect();
+                second.rail = first.rail.into_iter().chain(second.rail).collect();
+                second
+            }
+        };
         (report, handles.into_iter().map(|h| h.join().expect("a sensor")).collect())
     })
 }
@@ -317,7 +356,7 @@ fn moving_pairs_follow_the_fusion_nodes_rail_commands() {
     let system = moving_room(12.0);
     let local = system.run_moving(false).expect("the in-process loop");
     assert!(!local.moves.is_empty(), "the pair moves in this room");
-    let (report, sensors) = run_moving_room(&system, Faults::default());
+    let (report, sensors) = run_moving_room(&system, Faults::default(), None);
     assert_eq!(report.tracks.len(), local.score.tracks.len());
     for (k, (a, b)) in report.tracks.iter().zip(&local.score.tracks).enumerate() {
         assert_eq!(a, &as_points(b), "frame {k}");
@@ -339,10 +378,34 @@ fn moving_pairs_follow_the_fusion_nodes_rail_commands() {
 }
 
 #[test]
+fn a_fusion_node_of_moving_pairs_restarted_from_its_snapshot_steers_on() {
+    let system = moving_room(12.0);
+    let local = system.run_moving(false).expect("the in-process loop");
+    let (report, sensors) = run_moving_room(&system, Faults::default(), Some(130));
+    // Up to the crash, the in-process loop; the messages the dead node had taken but not yet
+    // fused are lost with it, so after that the runs may part.
+    assert_eq!(report.tracks.len(), local.score.tracks.len());
+    let died = report.first as usize;
+    for (k, (a, b)) in report.tracks.iter().zip(&local.score.tracks).enumerate().take(died) {
+        assert_eq!(a, &as_points(b), "frame {k}");
+    }
+    // The restarted node goes on steering the pair: commands at every replan after it.
+    let replans_after = (died..system.scenario.frames()).filter(|k| k % 25 == 24).count();
+    assert_eq!(report.rail.iter().filter(|(f, _, _)| *f as usize >= died).count(), replans_after);
+    assert!(sensors[0].commands as usize + 1 >= report.rail.len(), "{:?}", sensors[0]);
+    for (k, ts) in report.tracks.iter().enumerate() {
+        let mut ids: Vec<u64> = ts.iter().map(|t| t.id).collect();
+        ids.sort_unstable();
+        ids.dedup();
+        assert_eq!(ids.len(), ts.len(), "a label used twice in frame {k}");
+    }
+}
+
+#[test]
 fn moving_pairs_survive_lost_messages() {
     let system = moving_room(8.0);
     let faults = Faults { drop: 0.05, reorder: 0.05, duplicate: 0.05, seed: 4 };
-    let (report, _) = run_moving_room(&system, faults);
+    let (report, _) = run_moving_room(&system, faults, None);
     assert_eq!(report.tracks.len(), system.scenario.frames(), "every frame is fused");
     assert!(report.counters.missing > 0);
 }

@@ -15,7 +15,9 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
 
-use gmphd::{Clutter, ConstantVelocity, Estimate, GmPhd, GmPhdParams, MeasurementBirth, ProcessNoise, Sensor};
+use gmphd::{
+    Clutter, ConstantVelocity, Estimate, FilterState, GmPhd, GmPhdParams, MeasurementBirth, ProcessNoise, Sensor,
+};
 use imss_core::nalgebra::{Matrix2, Matrix2x4, Matrix4, Point3, SMatrix, SVector, Vector2, Vector4};
 use imss_core::{Gaussian, LinearMeasurement, SensorId};
 use serde::{Deserialize, Serialize};
@@ -59,6 +61,9 @@ impl Mode {
     }
 }
 
+/// How long a lost track's label is kept to be given back to a track reborn near it (s).
+pub const LABEL_MEMORY: f64 = 5.0;
+
 /// Identities at or above this are tags: `TAG_IDENTITY + tag`.
 pub const TAG_IDENTITY: u64 = 1 << 32;
 
@@ -80,6 +85,18 @@ pub struct Track {
     pub x: f64,
     /// Floor position (m).
     pub y: f64,
+}
+
+/// What a [`Tracker`] carries from one frame to the next, apart from its settings and the pairs'
+/// views (a checkpoint: [`Tracker::state`], [`Tracker::restore`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackerState {
+    filter: FilterState<4>,
+    held: Vec<(f64, Gaussian<4>)>,
+    votes: BTreeMap<u64, BTreeMap<u32, usize>>,
+    named: BTreeMap<u64, u32>,
+    last_seen: BTreeMap<u64, f64>,
 }
 
 /// The fusion tracker.
@@ -113,7 +130,7 @@ impl Tracker {
             .survival(t.survival)
             .measurement_driven_birth(true)
             .gate(Some(13.8))
-            .label_memory((5.0 * scenario.frame_rate) as usize)
+            .label_memory((LABEL_MEMORY * scenario.frame_rate) as usize)
             .confirm(3)
             .check()?;
         let filter = GmPhd::new(cfg, motion, Vec::new())?;
@@ -138,6 +155,36 @@ impl Tracker {
             named: BTreeMap::new(),
             last_seen: BTreeMap::new(),
         })
+    }
+
+    /// The tracker's state between frames (see [`TrackerState`]).
+    pub fn state(&self) -> TrackerState {
+        TrackerState {
+            filter: self.filter.state(),
+            held: self.held.clone(),
+            votes: self.votes.clone(),
+            named: self.named.clone(),
+            last_seen: self.last_seen.clone(),
+        }
+    }
+
+    /// Puts the tracker in a saved state: it continues as the tracker it was saved from would
+    /// (given the same settings and views).
+    ///
+    /// # Errors
+    /// A state no tracker could have been in (non-finite values, labels beyond the counter).
+    pub fn restore(&mut self, state: TrackerState) -> Result<()> {
+        if !state.held.iter().all(|(w, _)| w.is_finite() && *w >= 0.0)
+            || !state.last_seen.values().all(|t| t.is_finite())
+        {
+            return Err(crate::Error::invalid("tracker state", "non-finite held births or times"));
+        }
+        self.filter.restore(state.filter)?;
+        self.held = state.held;
+        self.votes = state.votes;
+        self.named = state.named;
+        self.last_seen = state.last_seen;
+        Ok(())
     }
 
     /// Tells the tracker where pair `i` now looks (`None` while it moves on the rail): its

@@ -16,7 +16,7 @@
 //! | sensors | [`View`], [`CameraPair`], [`Detection`], [`Measurement`] |
 //! | frame quality | [`FrameQuality`], [`Assessment`], [`Episode`], [`QualitySpec`] |
 //! | moving cameras | [`MovingSpec`], [`System::run_moving`], built from [`Rail`], [`System::rail_start`], [`System::retarget`], [`System::send`], [`System::candidates`], [`System::candidate_at`], [`System::candidate_view`], [`System::replan_every`], and the live simulator [`Sensors`] ([`System::sensors`]) |
-//! | fusion | [`Tracker`], [`Track`], [`Mode`], [`TAG_IDENTITY`] |
+//! | fusion | [`Tracker`], [`Track`], [`Mode`], [`TAG_IDENTITY`], [`LABEL_MEMORY`]; checkpoints: [`TrackerState`] |
 //! | scores | [`ModeScore`], [`PersonScore`], [`Hidden`] |
 //!
 //! # Example
@@ -43,7 +43,7 @@
 
 pub use crate::{
     error::{Error, Result},
-    fusion::{Mode, TAG_IDENTITY, Track, Tracker},
+    fusion::{LABEL_MEMORY, Mode, TAG_IDENTITY, Track, Tracker, TrackerState},
     quality::{Assessment, Episode, FrameQuality},
     rail::{Rail, Sensors},
     scenario::{CameraSpec, ObstacleSpec, PathSpec, PersonSpec, RfidSpec, RoomSpec, Scenario, TrackerSpec, ZoneSpec},

@@ -15,6 +15,7 @@
 
 use coverage_ilp::{Options, StereoCandidate, Target};
 use imss_core::nalgebra::Point3;
+use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::fusion::Track;
@@ -23,7 +24,8 @@ use crate::vision::{CameraPair, View};
 
 /// The moving pairs: per pair, the candidate ([`System::candidates`]) it stands at or travels
 /// to, and when it gets there.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Rail {
     held: Vec<usize>,
     arrive: Vec<f64>,
@@ -38,6 +40,15 @@ impl Rail {
     /// Per pair, the candidate it stands at or travels to.
     pub fn held(&self) -> &[usize] {
         &self.held
+    }
+
+    /// Whether a rail (perhaps read back from a checkpoint) fits `system`: `pairs` pairs at
+    /// candidates it has, with finite arrival times.
+    pub fn fits(&self, system: &System, pairs: usize) -> bool {
+        self.held.len() == pairs
+            && self.arrive.len() == pairs
+            && self.held.iter().all(|&c| c < system.candidates().len())
+            && self.arrive.iter().all(|a| a.is_finite())
     }
 
     /// Whether pair `j` stands at its candidate at `time` (s); `false` for a pair it does not

@@ -76,6 +76,7 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
         config,
         idle: Duration::from_secs(5),
         checkpoint: Some(checkpoint.clone()),
+        snapshot_every: 120,
         stop_after: plan.fusion_kill.map(|(at, _)| (at * fps) as u64),
     };
     let cameras = if plan.moving { system.scenario.moving.pairs } else { system.views().len() };
@@ -291,33 +292,53 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         Check::AtLeast(1.0),
         c.stale as f64,
     ));
-    claims.extend(fusion_restart(&system, &streams, clean, ospa_net)?);
+    claims.extend(fusion_restart(&system, &streams, clean, &lossless.fusion.tracks, ospa_net)?);
     claims.push(moving(&system, &streams, clean)?);
     Ok(claims)
 }
 
-/// Identities other than tags' seen after frame `resumed` that had been used before it but
-/// were not alive at the checkpoint's last frame (`resumed - 1`): a restarted node that
-/// reused a dead track's label.
-fn reused_labels(tracks: &[Vec<TrackPoint>], resumed: usize) -> usize {
-    use std::collections::BTreeSet;
-    let ids = |ts: &[Vec<TrackPoint>]| -> BTreeSet<u64> {
-        ts.iter().flatten().map(|t| t.id).filter(|&id| id < imss_system::TAG_IDENTITY).collect()
-    };
-    let (before, after) = tracks.split_at(resumed.min(tracks.len()));
-    let alive = ids(&before[before.len().saturating_sub(1)..]);
-    ids(after).iter().filter(|id| !alive.contains(id) && ids(before).contains(id)).count()
+/// Identities other than tags' seen after frame `resumed` whose track had ended more than the
+/// tracker's label memory before (`memory` frames; a lost track's label is given back within
+/// it): what a node restarted without its checkpoint does with most of its labels, and the
+/// filter itself does now and then (a twin label that surfaces late).
+fn reused_labels(tracks: &[Vec<TrackPoint>], resumed: usize, memory: usize) -> usize {
+    let mut last = std::collections::BTreeMap::new();
+    for (k, ts) in tracks.iter().enumerate().take(resumed) {
+        for t in ts.iter().filter(|t| t.id < imss_system::TAG_IDENTITY) {
+            last.insert(t.id, k);
+        }
+    }
+    let mut reused = std::collections::BTreeSet::new();
+    for (k, ts) in tracks.iter().enumerate().skip(resumed) {
+        for t in ts {
+            if last.get(&t.id).is_some_and(|&l| k - l > memory + 1) {
+                reused.insert(t.id);
+            }
+            last.remove(&t.id);
+        }
+    }
+    reused.len()
 }
 
 /// Claims `net.fusion_restart.*`: the fusion node killed at 20 s for 3 s and restarted from
 /// its checkpoint file.
-fn fusion_restart(system: &System, streams: &Streams, clean: NetPlan, ospa_net: f64) -> Result<Vec<Claim>> {
+fn fusion_restart(
+    system: &System,
+    streams: &Streams,
+    clean: NetPlan,
+    lossless: &[Vec<TrackPoint>],
+    ospa_net: f64,
+) -> Result<Vec<Claim>> {
     let plan = NetPlan { pace: 10.0, stale_after: 0.4, fusion_kill: Some((20.0, 3.0)), ..clean };
     let run = room_over_zenoh(system, streams, "fusion-restart", plan).context("the fusion restart run")?;
     let tracks = &run.fusion.tracks;
     let resumed = run.resumed.unwrap_or(0);
     let ospa = mean_ospa(system, streams, tracks)?;
     let c = run.fusion.counters;
+    let memory = (imss_system::LABEL_MEMORY * system.scenario.frame_rate) as usize;
+    let reused = reused_labels(tracks, resumed as usize, memory);
+    let reused_lossless = reused_labels(lossless, resumed as usize, memory);
+    let excess = reused.saturating_sub(reused_lossless);
     Ok(vec![
         Claim::new(
             "net.fusion_restart.frames",
@@ -333,13 +354,13 @@ fn fusion_restart(system: &System, streams: &Streams, clean: NetPlan, ospa_net: 
         Claim::new(
             "net.fusion_restart.labels",
             "the distributed IMSS",
-            "Frames with a label twice, plus labels of dead tracks reused after the restart",
+            "Frames with a label twice, plus labels reused after the restart (of tracks that ended longer ago than the label memory) beyond those the uninterrupted run reuses",
             "the issue: without duplicate labels (a node restarted without its checkpoint would reuse them)",
             Check::AtMost(0.0),
-            (duplicated(tracks) + reused_labels(tracks, resumed as usize)) as f64,
+            (duplicated(tracks) + excess) as f64,
         )
         .with("duplicated_label_frames", json!(duplicated(tracks)))
-        .with("reused_labels", json!(reused_labels(tracks, resumed as usize))),
+        .with("reused_labels", json!({"fusion_restart": reused, "lossless": reused_lossless})),
     ])
 }
 
@@ -372,4 +393,32 @@ fn moving(system: &System, streams: &Streams, clean: NetPlan) -> Result<Claim> {
     .with("moves", json!({"net": moves, "in_process": local.moves.len()}))
     .with("rail_commands", json!(run.fusion.rail.len()))
     .with("commands_taken", json!(run.sensors.iter().map(|(_, r)| r.commands).sum::<u64>())))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(ids: &[u64]) -> Vec<TrackPoint> {
+        ids.iter().map(|&id| TrackPoint { id, x: 1.0, y: 1.0 }).collect()
+    }
+
+    #[test]
+    fn reused_labels_tell_a_fresh_counter_from_a_restored_one() {
+        // Labels 1 and 2 early; label 3 alive up to the restart at frame 300.
+        let mut tracks: Vec<Vec<TrackPoint>> = (0..20).map(|_| frame(&[1, 2])).collect();
+        tracks.extend((20..300).map(|_| frame(&[3])));
+        // Restored: 3 goes on, a new person is 4.
+        let mut restored = tracks.clone();
+        restored.extend((300..400).map(|_| frame(&[3, 4])));
+        assert_eq!(reused_labels(&restored, 300, 125), 0);
+        // A fresh counter: the new person is 1 again, the old one 2.
+        tracks.extend((300..400).map(|_| frame(&[2, 1])));
+        assert_eq!(reused_labels(&tracks, 300, 125), 2);
+        // Within the label memory, a label given back is not a reuse.
+        let mut back: Vec<Vec<TrackPoint>> = (0..250).map(|_| frame(&[5])).collect();
+        back.extend((250..300).map(|_| frame(&[])));
+        back.extend((300..320).map(|_| frame(&[5])));
+        assert_eq!(reused_labels(&back, 300, 125), 0);
+    }
 }
