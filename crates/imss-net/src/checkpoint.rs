@@ -6,6 +6,10 @@
 //! replay. A fusion process killed at any moment is restarted from it
 //! ([`FusionCore::resume`]).
 //!
+//! The writing is done by a thread of its own, in order, so that the fusion loop never waits
+//! for the disk (a snapshot's sync takes tens of milliseconds here); a node killed with writes
+//! still queued leaves an older, whole checkpoint.
+//!
 //! A last line cut short (the process died while writing it) is dropped and the file cut back
 //! to its last whole line; any other line that does not parse is an error, not silently
 //! skipped. Appended lines are flushed to the operating system, not synced to the disk: they
@@ -40,14 +44,42 @@ pub struct Restored {
     pub frames: Vec<FrameInput>,
 }
 
-/// An open checkpoint file.
+/// An open checkpoint file, written by a thread of its own.
 pub struct Checkpoint {
     path: PathBuf,
-    file: BufWriter<File>,
+    jobs: Option<std::sync::mpsc::Sender<Entry>>,
+    writer: Option<std::thread::JoinHandle<Result<()>>>,
 }
 
 fn damaged(path: &Path, line: usize, e: impl std::fmt::Display) -> Error {
     Error::Checkpoint(format!("{} line {line}: {e}", path.display()))
+}
+
+/// The writing thread: appends frames, replaces the file by a snapshot; stops at the first
+/// error (returned by [`Checkpoint::finish`]).
+fn write(path: &Path, file: File, jobs: &std::sync::mpsc::Receiver<Entry>) -> Result<()> {
+    let mut out = BufWriter::new(file);
+    let mut name = path.file_name().unwrap_or_default().to_owned();
+    name.push(".new");
+    let fresh = path.with_file_name(name);
+    loop {
+        // Everything queued is written before a flush.
+        let Ok(first) = jobs.recv() else { return Ok(out.flush()?) };
+        for entry in std::iter::once(first).chain(jobs.try_iter()) {
+            if let Entry::Snapshot(_) = entry {
+                let mut w = BufWriter::new(File::create(&fresh)?);
+                serde_json::to_writer(&mut w, &entry).map_err(|e| damaged(&fresh, 1, e))?;
+                w.write_all(b"\n")?;
+                w.into_inner().map_err(std::io::IntoInnerError::into_error)?.sync_all()?;
+                std::fs::rename(&fresh, path)?;
+                out = BufWriter::new(OpenOptions::new().append(true).open(path)?);
+            } else {
+                serde_json::to_writer(&mut out, &entry).map_err(|e| damaged(path, 0, e))?;
+                out.write_all(b"\n")?;
+            }
+        }
+        out.flush()?;
+    }
 }
 
 impl Checkpoint {
@@ -82,45 +114,66 @@ impl Checkpoint {
         }
         let file = OpenOptions::new().create(true).append(true).open(path)?;
         file.set_len(whole)?;
-        Ok((Self { path: path.to_owned(), file: BufWriter::new(file) }, restored))
+        let (tx, rx) = std::sync::mpsc::channel();
+        let owned = path.to_owned();
+        let writer =
+            std::thread::Builder::new().name("imss-checkpoint".into()).spawn(move || write(&owned, file, &rx))?;
+        Ok((Self { path: path.to_owned(), jobs: Some(tx), writer: Some(writer) }, restored))
     }
 
-    /// Appends fused frames and flushes.
+    fn send(&mut self, entry: Entry) -> Result<()> {
+        if self.jobs.as_ref().is_some_and(|j| j.send(entry).is_ok()) {
+            return Ok(());
+        }
+        // The writer stopped: its error.
+        self.jobs = None;
+        self.join()?;
+        Err(Error::Checkpoint(format!("{}: the writer has stopped", self.path.display())))
+    }
+
+    fn join(&mut self) -> Result<()> {
+        match self.writer.take().map(std::thread::JoinHandle::join) {
+            None => Ok(()),
+            Some(Ok(result)) => result,
+            Some(Err(_)) => Err(Error::Checkpoint(format!("{}: the writer panicked", self.path.display()))),
+        }
+    }
+
+    /// Appends fused frames (queued for the writer).
     ///
     /// # Errors
-    /// File errors.
+    /// The writer's error, once it has stopped on one.
     pub fn append(&mut self, frames: &[FrameInput]) -> Result<()> {
-        for f in frames {
-            serde_json::to_writer(&mut self.file, &Entry::Frame(f.clone())).map_err(|e| damaged(&self.path, 0, e))?;
-            self.file.write_all(b"\n")?;
-        }
-        Ok(self.file.flush()?)
+        frames.iter().try_for_each(|f| self.send(Entry::Frame(f.clone())))
     }
 
-    /// Replaces the file by one holding `snapshot` alone (written beside it, synced, renamed
-    /// over it).
+    /// Replaces the file by one holding `snapshot` alone (queued for the writer, which writes
+    /// it beside the file, syncs it and renames it over the file).
     ///
     /// # Errors
-    /// File errors.
+    /// The writer's error, once it has stopped on one.
     pub fn rewrite(&mut self, snapshot: &Snapshot) -> Result<()> {
-        self.file.flush()?;
-        let mut name = self.path.file_name().unwrap_or_default().to_owned();
-        name.push(".new");
-        let fresh = self.path.with_file_name(name);
-        {
-            let mut w = BufWriter::new(File::create(&fresh)?);
-            serde_json::to_writer(&mut w, &Entry::Snapshot(Box::new(snapshot.clone())))
-                .map_err(|e| damaged(&fresh, 1, e))?;
-            w.write_all(b"\n")?;
-            w.into_inner().map_err(std::io::IntoInnerError::into_error)?.sync_all()?;
-        }
-        std::fs::rename(&fresh, &self.path)?;
-        self.file = BufWriter::new(OpenOptions::new().append(true).open(&self.path)?);
-        Ok(())
+        self.send(Entry::Snapshot(Box::new(snapshot.clone())))
+    }
+
+    /// Waits until everything queued is written.
+    ///
+    /// # Errors
+    /// The writer's first error.
+    pub fn finish(mut self) -> Result<()> {
+        self.jobs = None;
+        self.join()
     }
 
     /// Where it is.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+}
+
+impl Drop for Checkpoint {
+    fn drop(&mut self) {
+        self.jobs = None;
+        let _ = self.join();
     }
 }

@@ -555,5 +555,9 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionOp
             break;
         }
     }
-    Ok(FusionReport { first, tracks, rail, counters: core.counters(), seconds: now(), latency })
+    let seconds = now();
+    if let Some(file) = checkpoint {
+        file.finish()?;
+    }
+    Ok(FusionReport { first, tracks, rail, counters: core.counters(), seconds, latency })
 }

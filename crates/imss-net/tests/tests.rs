@@ -290,6 +290,9 @@ fn a_restarted_fusion_node_resumes_from_its_checkpoint_file() {
     .expect("written");
     let bad = format!("line {}", lines + 1);
     assert!(matches!(Checkpoint::open(&path), Err(Error::Checkpoint(m)) if m.contains(&bad)));
+    // A folder that does not exist, or a folder for a file.
+    assert!(matches!(Checkpoint::open(&dir.join("no/such/folder.jsonl")), Err(Error::Io(_))));
+    assert!(Checkpoint::open(&dir).is_err());
     // A snapshot of another room layout is refused.
     let snapshot = FusionCore::new(&system, "r1", FusionConfig::default(), 0.0).expect("starts").snapshot();
     let moving = FusionConfig { moving: true, ..FusionConfig::default() };
