@@ -248,7 +248,9 @@ fn pace_to(pace: f64, start: Instant, first: f64, time: f64) {
 }
 
 /// Runs a sensor node: camera pair `NodeId::Camera(n)` or `NodeId::Rfid`, publishing its part
-/// of `streams` (the fixed pairs' simulated run) on `bus`.
+/// of `streams` (the fixed pairs' simulated run) on `bus`. What the node hears (the fusion
+/// node's heartbeats) is taken and dropped every frame: a subscription left to fill would
+/// block Zenoh's receiving thread.
 ///
 /// # Errors
 /// A pair the plan does not have, invalid options, transport failures.
@@ -270,6 +272,7 @@ pub fn run_sensor<B: Bus>(
     let (start, first) = (Instant::now(), streams.frames.get(opts.from as usize).map_or(0.0, |f| f.time));
     for k in opts.from..to {
         let f = &streams.frames[k as usize];
+        while bus.recv(Duration::ZERO)?.is_some() {}
         pace_to(opts.pace, start, first, f.time);
         if let Some(body) = sensor_body(f, node, None) {
             tx.send(stamp.envelope(k, f.time, body))?;
@@ -336,31 +339,39 @@ pub fn run_moving_sensor<B: Bus>(
     let mut commands: BTreeMap<u64, BTreeMap<u32, usize>> = BTreeMap::new();
     let (start, first) = (Instant::now(), opts.from as f64 / fps);
     for k in 0..to {
-        if camera {
-            let replanned = k > 0 && (k - 1) % every == every - 1;
+        let replanned = k > 0 && (k - 1) % every == every - 1;
+        if camera && replanned && k > opts.from && opts.rail_wait > 0.0 {
+            // Lock step: the commands decided after frame k - 1 apply from frame k.
+            tx.flush()?;
             let deadline = Instant::now() + Duration::from_secs_f64(opts.rail_wait);
-            if replanned && k > opts.from && opts.rail_wait > 0.0 {
-                // Lock step: the commands decided after frame k - 1 apply from frame k.
-                tx.flush()?;
-                while commands.get(&(k - 1)).map_or(0, BTreeMap::len) < rail.pairs() && Instant::now() < deadline {
-                    take_commands(bus, keys, system, &mut commands, deadline - Instant::now(), &mut tx.report)?;
+            while commands.get(&(k - 1)).map_or(0, BTreeMap::len) < rail.pairs() && Instant::now() < deadline {
+                take_commands(
+                    bus,
+                    keys,
+                    system,
+                    rail.pairs(),
+                    &mut commands,
+                    deadline - Instant::now(),
+                    &mut tx.report,
+                )?;
+            }
+        }
+        // Every node drains what it hears (a full subscription would block the transport);
+        // the RFID node's draws do not depend on where the pairs are.
+        take_commands(bus, keys, system, rail.pairs(), &mut commands, Duration::ZERO, &mut tx.report)?;
+        let due: Vec<u64> = commands.range(..k).map(|(&f, _)| f).collect();
+        for f in due {
+            let time = f.max(k.saturating_sub(1)) as f64 / fps;
+            for (j, c) in commands.remove(&f).unwrap_or_default() {
+                if system.send(&mut rail, j as usize, c, time)?.is_some() {
+                    pairs[j as usize] = None;
                 }
             }
-            take_commands(bus, keys, system, &mut commands, Duration::ZERO, &mut tx.report)?;
-            let due: Vec<u64> = commands.range(..k).map(|(&f, _)| f).collect();
-            for f in due {
-                let time = f.max(k.saturating_sub(1)) as f64 / fps;
-                for (j, c) in commands.remove(&f).unwrap_or_default() {
-                    if system.send(&mut rail, j as usize, c, time)?.is_some() {
-                        pairs[j as usize] = None;
-                    }
-                }
-            }
-            let time = k as f64 / fps;
-            for (j, pair) in pairs.iter_mut().enumerate() {
-                if pair.is_none() && rail.standing(j, time) {
-                    *pair = Some(standing(rail.held()[j])?);
-                }
+        }
+        let time = k as f64 / fps;
+        for (j, pair) in pairs.iter_mut().enumerate() {
+            if pair.is_none() && rail.standing(j, time) {
+                *pair = Some(standing(rail.held()[j])?);
             }
         }
         let slots: Vec<Option<&CameraPair>> = pairs.iter().map(Option::as_ref).collect();
@@ -387,6 +398,7 @@ fn take_commands<B: Bus>(
     bus: &B,
     keys: &Keys,
     system: &System,
+    pairs: usize,
     commands: &mut BTreeMap<u64, BTreeMap<u32, usize>>,
     wait: Duration,
     report: &mut SensorReport,
@@ -400,6 +412,7 @@ fn take_commands<B: Bus>(
         }
         let command =
             decode(&bytes, system.scenario.frame_rate).map_err(|e| e.to_string()).and_then(|m| match m.body {
+                Body::Rail { pair, .. } if pair as usize >= pairs => Err(format!("no moving pair {pair}")),
                 Body::Rail { pair, to } if m.node == NodeId::Fusion && m.room == keys.room => system
                     .candidate_at(to.mounts, to.pan, to.tilt)
                     .map(|c| (m.frame, pair, c))

@@ -181,6 +181,44 @@ fn bad_messages_are_rejected_counted_and_the_node_keeps_serving() {
     assert_eq!(core.counters().late, 1);
 }
 
+/// A log writer into a shared buffer.
+#[derive(Clone, Default)]
+struct Captured(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
+
+impl std::io::Write for Captured {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.lock().map_err(|_| std::io::Error::other("poisoned"))?.extend_from_slice(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+#[test]
+fn rejections_are_logged_but_a_flood_does_not_flood_the_log() {
+    let (system, _) = room(2.0);
+    let log = Captured::default();
+    let writer = log.clone();
+    let subscriber = tracing_subscriber::fmt().with_writer(move || writer.clone()).with_ansi(false).finish();
+    tracing::subscriber::with_default(subscriber, || {
+        let mut core = FusionCore::new(&system, "r1", FusionConfig::default(), 0.0).expect("starts");
+        let good = encode(&message(NodeId::Camera(0), 0, detections()));
+        core.receive(&good, 0.0).expect("taken");
+        for _ in 0..2000 {
+            assert!(core.receive(&good, 0.0).is_err());
+        }
+        assert!(core.receive(b"not json", 0.0).is_err());
+    });
+    let text = String::from_utf8(log.0.lock().expect("log").clone()).expect("text");
+    let lines: Vec<&str> = text.lines().collect();
+    // The first ten duplicates, the 1000th and the 2000th, and the malformed message.
+    assert_eq!(lines.len(), 13, "{text}");
+    assert!(lines.iter().all(|l| l.contains("WARN") && l.contains("imss_net::fusion") && l.contains("rejected")));
+    assert!(lines[11].contains("count=2000") && lines[11].contains("a second frame 0"), "{}", lines[11]);
+    assert!(lines[12].contains("kind=\"malformed\""), "{}", lines[12]);
+}
+
 #[test]
 fn a_silent_sensor_goes_stale_and_rejoins() {
     let (system, streams) = room(4.0);
@@ -411,6 +449,30 @@ fn moving_pairs_survive_lost_messages() {
     let (report, _) = run_moving_room(&system, faults, None);
     assert_eq!(report.tracks.len(), system.scenario.frames(), "every frame is fused");
     assert!(report.counters.missing > 0);
+}
+
+#[test]
+fn a_moving_camera_rejects_bad_rail_commands_and_goes_on() {
+    let system = moving_room(2.0);
+    let keys = Keys::new("r1").expect("name");
+    let net = MemoryBus::network();
+    let camera = net.endpoint(&["imss/r1/rail"]);
+    let fusion = net.endpoint(&[]);
+    let here = Pose::of(&system, system.rail_start().expect("starts").held()[0]).expect("a pose");
+    let command = |node: NodeId, pair: u32, to: Pose| encode(&message(node, 0, Body::Rail { pair, to }));
+    for bytes in [
+        command(NodeId::Fusion, 7, here),
+        command(NodeId::Fusion, 0, Pose { mounts: [9999, 10000], ..here }),
+        command(NodeId::Camera(0), 0, here),
+        b"{".to_vec(),
+    ] {
+        fusion.publish("imss/r1/rail", bytes).expect("sent");
+    }
+    let opts = SensorOptions { rail_wait: 0.0, ..SensorOptions::default() };
+    let r = run_moving_sensor(&camera, &keys, NodeId::Camera(0), &system, &opts).expect("runs");
+    assert_eq!((r.rejected, r.commands), (4, 0));
+    assert_eq!(r.sent, system.scenario.frames() as u64 + 1, "every frame and the closing heartbeat");
+    assert!(run_moving_sensor(&camera, &keys, NodeId::Camera(1), &system, &opts).is_err(), "one moving pair");
 }
 
 #[test]
