@@ -53,6 +53,28 @@ fn free_port() -> Result<u16> {
     Ok(TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
 }
 
+/// The fusion node's session of `room`, listening on a free loopback port: another port when
+/// the one found free is taken before Zenoh binds it (an ephemeral port of another session's
+/// connection, with many rooms at once).
+fn listen(room: &str) -> Result<(String, ZenohBus)> {
+    let mut last = None;
+    for _ in 0..8 {
+        let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
+        match fusion_session(&endpoint, room) {
+            Ok(bus) => return Ok((endpoint, bus)),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.map_or_else(|| anyhow::anyhow!("no free port"), anyhow::Error::from))
+}
+
+fn fusion_session(endpoint: &str, room: &str) -> imss_net::Result<ZenohBus> {
+    ZenohBus::open(
+        &Endpoints { listen: vec![endpoint.to_owned()], connect: vec![] },
+        &[format!("imss/{room}/camera/*"), format!("imss/{room}/rfid/*")],
+    )
+}
+
 /// Runs the room of `system` as nodes over Zenoh on loopback, each in its own thread and
 /// session.
 ///
@@ -60,14 +82,7 @@ fn free_port() -> Result<u16> {
 /// Transport failures; a sensor that never hears the fusion node.
 pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: NetPlan) -> Result<NetRun> {
     let keys = Keys::new(room)?;
-    let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
-    let fusion_bus = || {
-        ZenohBus::open(
-            &Endpoints { listen: vec![endpoint.clone()], connect: vec![] },
-            &[format!("imss/{room}/camera/*"), format!("imss/{room}/rfid/*")],
-        )
-    };
-    let first_bus = fusion_bus()?;
+    let (endpoint, first_bus) = listen(room)?;
     let fps = system.scenario.frame_rate;
     let checkpoint = std::env::temp_dir().join(format!("imss-validate-{}-{room}.jsonl", std::process::id()));
     let _ = std::fs::remove_file(&checkpoint);
@@ -104,7 +119,16 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
             // and resumes from the checkpoint.
             first_bus.close()?;
             std::thread::sleep(Duration::from_secs_f64(gone / plan.pace));
-            let bus = fusion_bus()?;
+            // The same port again (the old listener may take a moment to let go of it).
+            let mut bus = fusion_session(&endpoint, room);
+            for _ in 0..20 {
+                if bus.is_ok() {
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(100));
+                bus = fusion_session(&endpoint, room);
+            }
+            let bus = bus?;
             let mut second = run_fusion(&bus, system, &keys, &FusionOptions { stop_after: None, ..opts.clone() })?;
             let resumed = second.first;
             let mut tracks = first.tracks;
