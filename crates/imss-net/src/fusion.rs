@@ -152,12 +152,25 @@ pub struct FrameInput {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Snapshot {
+    /// The room.
+    pub room: String,
+    /// A fingerprint of the scenario (64-bit FNV-1a of its JSON): a checkpoint is only
+    /// resumed by a node of the same scenario.
+    pub scenario: u64,
     /// The next frame to process.
     pub next: u64,
     tracker: TrackerState,
     rail: Option<(Rail, Vec<Option<usize>>)>,
     counters: Counters,
     seq: u64,
+}
+
+/// The scenario's fingerprint: 64-bit FNV-1a of its JSON.
+fn fingerprint(system: &System) -> u64 {
+    serde_json::to_vec(&system.scenario)
+        .unwrap_or_default()
+        .iter()
+        .fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
 }
 
 /// A rejected message, as logged.
@@ -299,6 +312,15 @@ impl<'s> FusionCore<'s> {
 
     fn restore(&mut self, snap: Snapshot) -> Result<()> {
         let bad = |what: &str| Err(Error::Checkpoint(what.to_owned()));
+        if snap.room != self.keys.room || snap.scenario != fingerprint(self.system) {
+            return Err(Error::Checkpoint(format!(
+                "a checkpoint of room `{}` and scenario {:016x}, not `{}` and {:016x}",
+                snap.room,
+                snap.scenario,
+                self.keys.room,
+                fingerprint(self.system)
+            )));
+        }
         match (&mut self.rail, snap.rail) {
             (None, None) => {}
             (Some(rail), Some((saved, views))) => {
@@ -328,6 +350,8 @@ impl<'s> FusionCore<'s> {
     /// The node's state now: where a checkpoint can start from.
     pub fn snapshot(&self) -> Snapshot {
         Snapshot {
+            room: self.keys.room.clone(),
+            scenario: fingerprint(self.system),
             next: self.next,
             tracker: self.tracker.state(),
             rail: self.rail.clone(),

@@ -494,8 +494,14 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionOp
     let now = || start.elapsed().as_secs_f64();
     let (mut checkpoint, mut core) = match &opts.checkpoint {
         Some(path) => {
-            let (file, saved) = Checkpoint::open(path)?;
-            (Some(file), FusionCore::resume(system, &keys.room, opts.config, now(), saved.snapshot, saved.frames)?)
+            let (mut file, saved) = Checkpoint::open(path)?;
+            let fresh = saved.snapshot.is_none() && saved.frames.is_empty();
+            let core = FusionCore::resume(system, &keys.room, opts.config, now(), saved.snapshot, saved.frames)?;
+            if fresh {
+                // A new file starts with a snapshot: the room and scenario it belongs to.
+                file.rewrite(&core.snapshot())?;
+            }
+            (Some(file), core)
         }
         None => (None, FusionCore::new(system, &keys.room, opts.config, now())?),
     };

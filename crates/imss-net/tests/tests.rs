@@ -331,8 +331,17 @@ fn a_restarted_fusion_node_resumes_from_its_checkpoint_file() {
     // A folder that does not exist, or a folder for a file.
     assert!(matches!(Checkpoint::open(&dir.join("no/such/folder.jsonl")), Err(Error::Io(_))));
     assert!(Checkpoint::open(&dir).is_err());
-    // A snapshot of another room layout is refused.
+    // A snapshot of another room, scenario or layout is refused.
     let snapshot = FusionCore::new(&system, "r1", FusionConfig::default(), 0.0).expect("starts").snapshot();
+    let resume = |room: &str, s: &System| {
+        FusionCore::resume(s, room, FusionConfig::default(), 0.0, Some(snapshot.clone()), Vec::new()).map(|_| ())
+    };
+    assert!(resume("r1", &system).is_ok());
+    assert!(matches!(resume("r2", &system), Err(Error::Checkpoint(_))));
+    let mut other = system.scenario.clone();
+    other.seed += 1;
+    let other = System::new(other).expect("plans");
+    assert!(matches!(resume("r1", &other), Err(Error::Checkpoint(m)) if m.contains("scenario")));
     let moving = FusionConfig { moving: true, ..FusionConfig::default() };
     assert!(matches!(
         FusionCore::resume(&system, "r1", moving, 0.0, Some(snapshot), Vec::new()),
