@@ -77,7 +77,8 @@ pub struct Args {
     /// …for this long (simulated s), then restart it.
     #[arg(long, global = true, default_value_t = 10.0)]
     pub kill_for: f64,
-    /// `all`: kill the fusion node at this simulated time (s)…
+    /// `all`: kill the fusion node at this simulated time (s; counted after camera 0 is back,
+    /// when both are killed)…
     #[arg(long, global = true)]
     pub kill_fusion_at: Option<f64>,
     /// …for this long (simulated s), then restart it from its checkpoint.
