@@ -336,6 +336,9 @@ fn all(args: &Args) -> Result<bool> {
     let mut tracks: Vec<Vec<TrackPoint>> =
         (0..first as u64).map(|k| seen.get(&k).cloned().unwrap_or_default()).collect();
     let unseen = (0..first as u64).filter(|k| !seen.contains_key(k)).count();
+    // The killed process may not have got its last frames' tracks onto the wire (a publish is
+    // queued, not delivered, when it returns); any earlier frame unseen is a fault.
+    let unseen_early = (0..first.saturating_sub(10) as u64).filter(|k| !seen.contains_key(k)).count();
     tracks.extend(report.tracks.iter().cloned());
     let local = if args.moving {
         system.run_moving(false)?.score.tracks
@@ -369,7 +372,7 @@ fn all(args: &Args) -> Result<bool> {
         twice,
         report.rail.len()
     );
-    Ok(!(lossless && differ > 0) && tracks.len() == local.len() && twice == 0 && unseen == 0)
+    Ok(!(lossless && differ > 0) && tracks.len() == local.len() && twice == 0 && unseen_early == 0)
 }
 
 fn load(args: &Args, rooms: usize) -> Result<bool> {

@@ -542,17 +542,6 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionOp
             }
         }
         let out = core.poll(now(), flush)?;
-        if let Some(file) = &mut checkpoint {
-            file.append(&core.checkpoint()[written..])?;
-        }
-        written = core.checkpoint().len();
-        if opts.snapshot_every > 0 && written as u64 >= opts.snapshot_every {
-            let snapshot = core.compact();
-            if let Some(file) = &mut checkpoint {
-                file.rewrite(&snapshot)?;
-            }
-            written = 0;
-        }
         for mut e in out {
             e.sent = wall_clock();
             match &e.body {
@@ -569,6 +558,19 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionOp
                 }
                 _ => {}
             }
+        }
+        // Checkpointed after publishing: a frame in the checkpoint has been sent (one sent but
+        // not checkpointed is fused and sent again after a restart).
+        if let Some(file) = &mut checkpoint {
+            file.append(&core.checkpoint()[written..])?;
+        }
+        written = core.checkpoint().len();
+        if opts.snapshot_every > 0 && written as u64 >= opts.snapshot_every {
+            let snapshot = core.compact();
+            if let Some(file) = &mut checkpoint {
+                file.rewrite(&snapshot)?;
+            }
+            written = 0;
         }
         if opts.stop_after.is_some_and(|s| core.next_frame() > s) {
             break;
