@@ -253,6 +253,25 @@ fn spawn(args: &Args, role: &[&str], extra: &[String]) -> Result<Child> {
     Ok(cmd.spawn()?)
 }
 
+/// Kills `child` at simulated time `at` (counted from now, plus a second for the room to
+/// start) and puts `respawn()` in its place `gone` simulated seconds later, at `pace`.
+fn kill_and_restart(
+    child: &mut Child,
+    name: &str,
+    at: f64,
+    gone: f64,
+    pace: f64,
+    respawn: impl FnOnce() -> Result<Child>,
+) -> Result<()> {
+    std::thread::sleep(Duration::from_secs_f64(1.0 + at / pace));
+    child.kill()?;
+    child.wait()?;
+    println!("{name} killed at about {at} s");
+    std::thread::sleep(Duration::from_secs_f64(gone / pace));
+    *child = respawn()?;
+    Ok(())
+}
+
 /// Records the tracks the fusion node publishes (the last version of each frame) until `stop`.
 fn observe(bus: &ZenohBus, fps: f64, stop: &AtomicBool) -> Result<BTreeMap<u64, Vec<TrackPoint>>> {
     let mut seen = BTreeMap::new();
@@ -295,24 +314,17 @@ fn all(args: &Args) -> Result<bool> {
             sensors.push(("rfid".into(), spawn(args, &["rfid"], &[])?));
             if let Some(at) = args.kill_at {
                 // Camera 0 dies at `at` (simulated) and comes back `kill_for` later.
-                std::thread::sleep(Duration::from_secs_f64(1.0 + at / args.pace));
-                let (_, child) = &mut sensors[0];
-                child.kill()?;
-                child.wait()?;
-                println!("camera 0 killed at about {at} s");
-                std::thread::sleep(Duration::from_secs_f64(args.kill_for / args.pace));
                 let back = ((at + args.kill_for) * s.frame_rate) as u64;
-                sensors[0].1 = spawn(args, &["camera", "--pair", "0"], &["--from".into(), back.to_string()])?;
+                kill_and_restart(&mut sensors[0].1, "camera 0", at, args.kill_for, args.pace, || {
+                    spawn(args, &["camera", "--pair", "0"], &["--from".into(), back.to_string()])
+                })?;
                 println!("camera 0 restarted from frame {back}");
             }
             if let Some(at) = args.kill_fusion_at {
                 // The fusion node dies at `at` and is restarted from its checkpoint.
-                std::thread::sleep(Duration::from_secs_f64(1.0 + at / args.pace));
-                fusion.kill()?;
-                fusion.wait()?;
-                println!("fusion node killed at about {at} s");
-                std::thread::sleep(Duration::from_secs_f64(args.kill_fusion_for / args.pace));
-                fusion = spawn(args, &["fusion"], &fusion_args)?;
+                kill_and_restart(&mut fusion, "fusion node", at, args.kill_fusion_for, args.pace, || {
+                    spawn(args, &["fusion"], &fusion_args)
+                })?;
                 println!("fusion node restarted from {}", checkpoint.display());
             }
             for (name, mut child) in sensors {
@@ -348,14 +360,7 @@ fn all(args: &Args) -> Result<bool> {
     let differ =
         tracks.iter().zip(&local).filter(|(a, b)| a.iter().map(|t| (t.id, t.x, t.y)).ne(b.iter().copied())).count()
             + tracks.len().abs_diff(local.len());
-    let twice = tracks
-        .iter()
-        .filter(|ts| {
-            let mut ids: Vec<u64> = ts.iter().map(|t| t.id).collect();
-            ids.sort_unstable();
-            ids.windows(2).any(|w| w[0] == w[1])
-        })
-        .count();
+    let twice = crate::validate::net::duplicated(&tracks);
     let lossless = args.drop == 0.0
         && args.reorder == 0.0
         && args.duplicate == 0.0

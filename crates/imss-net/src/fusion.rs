@@ -214,6 +214,8 @@ pub struct FusionCore<'s> {
     started: f64,
     /// When the first sensor was heard.
     first_heard: Option<f64>,
+    /// The scenario's fingerprint, for snapshots.
+    fingerprint: u64,
     log: Vec<FrameInput>,
     counters: Counters,
     recent: VecDeque<Rejection>,
@@ -270,6 +272,7 @@ impl<'s> FusionCore<'s> {
             stale: BTreeSet::new(),
             started: now,
             first_heard: None,
+            fingerprint: fingerprint(system),
             log: Vec::new(),
             counters: Counters::default(),
             recent: VecDeque::new(),
@@ -312,13 +315,10 @@ impl<'s> FusionCore<'s> {
 
     fn restore(&mut self, snap: Snapshot) -> Result<()> {
         let bad = |what: &str| Err(Error::Checkpoint(what.to_owned()));
-        if snap.room != self.keys.room || snap.scenario != fingerprint(self.system) {
+        if snap.room != self.keys.room || snap.scenario != self.fingerprint {
             return Err(Error::Checkpoint(format!(
                 "a checkpoint of room `{}` and scenario {:016x}, not `{}` and {:016x}",
-                snap.room,
-                snap.scenario,
-                self.keys.room,
-                fingerprint(self.system)
+                snap.room, snap.scenario, self.keys.room, self.fingerprint
             )));
         }
         match (&mut self.rail, snap.rail) {
@@ -351,7 +351,7 @@ impl<'s> FusionCore<'s> {
     pub fn snapshot(&self) -> Snapshot {
         Snapshot {
             room: self.keys.room.clone(),
-            scenario: fingerprint(self.system),
+            scenario: self.fingerprint,
             next: self.next,
             tracker: self.tracker.state(),
             rail: self.rail.clone(),
@@ -509,8 +509,9 @@ impl<'s> FusionCore<'s> {
     fn candidate(&self, at: Option<Pose>) -> std::result::Result<Option<usize>, Reject> {
         match (at, self.rail.is_some()) {
             (None, false) => Ok(None),
-            (Some(p), true) => self.system.candidate_at(p.mounts, p.pan, p.tilt).map(Some).ok_or_else(|| {
-                Reject::Invalid { field: "body.at", message: format!("{p:?} is not a candidate of this rail") }
+            (Some(p), true) => p.candidate(self.system).map(Some).ok_or_else(|| Reject::Invalid {
+                field: "body.at",
+                message: format!("{p:?} is not a candidate of this rail"),
             }),
             (None, true) => {
                 Err(Reject::Invalid { field: "body.at", message: "a moving pair must say where it stood".into() })

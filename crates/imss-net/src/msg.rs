@@ -149,6 +149,11 @@ impl Pose {
         Some(Self { mounts: [k.mounts.0, k.mounts.1], pan: k.poses.0.pan, tilt: k.poses.0.tilt })
     }
 
+    /// The candidate of `system`'s rail it stands at, if any (the inverse of [`Pose::of`]).
+    pub fn candidate(&self, system: &System) -> Option<usize> {
+        system.candidate_at(self.mounts, self.pan, self.tilt)
+    }
+
     fn finite(&self) -> bool {
         self.pan.is_finite() && self.tilt.is_finite()
     }

@@ -413,8 +413,8 @@ fn take_commands<B: Bus>(
         let command =
             decode(&bytes, system.scenario.frame_rate).map_err(|e| e.to_string()).and_then(|m| match m.body {
                 Body::Rail { pair, .. } if pair as usize >= pairs => Err(format!("no moving pair {pair}")),
-                Body::Rail { pair, to } if m.node == NodeId::Fusion && m.room == keys.room => system
-                    .candidate_at(to.mounts, to.pan, to.tilt)
+                Body::Rail { pair, to } if m.node == NodeId::Fusion && m.room == keys.room => to
+                    .candidate(system)
                     .map(|c| (m.frame, pair, c))
                     .ok_or_else(|| format!("{to:?} is not a candidate of this rail")),
                 _ => Err(format!("not a rail command of room `{}`", keys.room)),

@@ -185,7 +185,7 @@ fn mean_ospa(system: &System, streams: &Streams, tracks: &[Vec<TrackPoint>]) -> 
 }
 
 /// Frames in which two tracks carry the same identity.
-fn duplicated(tracks: &[Vec<TrackPoint>]) -> usize {
+pub fn duplicated(tracks: &[Vec<TrackPoint>]) -> usize {
     tracks
         .iter()
         .filter(|ts| {
@@ -401,7 +401,7 @@ fn moving(system: &System, streams: &Streams, clean: NetPlan) -> Result<Claim> {
     let mut at: Vec<usize> = system.rail_start()?.held().to_vec();
     let mut moves = 0;
     for (_, pair, to) in &run.fusion.rail {
-        let c = system.candidate_at(to.mounts, to.pan, to.tilt).context("a rail command to no candidate")?;
+        let c = to.candidate(system).context("a rail command to no candidate")?;
         moves += usize::from(at[*pair as usize] != c);
         at[*pair as usize] = c;
     }
