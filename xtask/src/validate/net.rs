@@ -322,9 +322,11 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
 }
 
 /// Identities other than tags' seen after frame `resumed` whose track had ended more than the
-/// tracker's label memory before (`memory` frames; a lost track's label is given back within
-/// it): what a node restarted without its checkpoint does with most of its labels, and the
-/// filter itself does now and then (a twin label that surfaces late).
+/// tracker's label memory (`memory` frames) before `resumed`: no restored filter can give
+/// such a label back to a lost track, but a node restarted without its checkpoint issues them
+/// again, and the filter itself does now and then (a twin label that surfaces late). (A
+/// label seen within the memory before the restart may come back after the frames lost while
+/// the node was down: the filter held it as lost or unconfirmed.)
 fn reused_labels(tracks: &[Vec<TrackPoint>], resumed: usize, memory: usize) -> usize {
     let mut last = std::collections::BTreeMap::new();
     for (k, ts) in tracks.iter().enumerate().take(resumed) {
@@ -333,9 +335,9 @@ fn reused_labels(tracks: &[Vec<TrackPoint>], resumed: usize, memory: usize) -> u
         }
     }
     let mut reused = std::collections::BTreeSet::new();
-    for (k, ts) in tracks.iter().enumerate().skip(resumed) {
+    for ts in tracks.iter().skip(resumed) {
         for t in ts {
-            if last.get(&t.id).is_some_and(|&l| k - l > memory + 1) {
+            if last.get(&t.id).is_some_and(|&l| resumed - l > memory + 1) {
                 reused.insert(t.id);
             }
             last.remove(&t.id);
