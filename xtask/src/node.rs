@@ -304,6 +304,8 @@ fn all(args: &Args) -> Result<bool> {
     await_fusion(&observer, &keys, Duration::from_secs(30))?;
     let stop = AtomicBool::new(false);
     let pairs = if args.moving { s.moving.pairs } else { system.views().len() };
+    // The snapshot the restarted fusion node resumes from.
+    let mut at_kill = None;
     let (seen, run) = std::thread::scope(|scope| {
         let watcher = scope.spawn(|| observe(&observer, s.frame_rate, &stop));
         let run = (|| -> Result<()> {
@@ -323,6 +325,7 @@ fn all(args: &Args) -> Result<bool> {
             if let Some(at) = args.kill_fusion_at {
                 // The fusion node dies at `at` and is restarted from its checkpoint.
                 kill_and_restart(&mut fusion, "fusion node", at, args.kill_fusion_for, args.pace, || {
+                    at_kill = imss_net::Checkpoint::read(&checkpoint)?.snapshot;
                     spawn(args, &["fusion"], &fusion_args)
                 })?;
                 println!("fusion node restarted from {}", checkpoint.display());
@@ -361,13 +364,15 @@ fn all(args: &Args) -> Result<bool> {
         tracks.iter().zip(&local).filter(|(a, b)| a.iter().map(|t| (t.id, t.x, t.y)).ne(b.iter().copied())).count()
             + tracks.len().abs_diff(local.len());
     let twice = crate::validate::net::duplicated(&tracks);
+    // After a fusion restart, labels the snapshot it resumed from neither held nor could issue.
+    let foreign = at_kill.as_ref().map_or(0, |snapshot| crate::validate::net::foreign_to(snapshot, &tracks, first));
     let lossless = args.drop == 0.0
         && args.reorder == 0.0
         && args.duplicate == 0.0
         && args.kill_at.is_none()
         && args.kill_fusion_at.is_none();
     println!(
-        "all: {} frames fused ({} by the last fusion process, {} before it of which {} not observed), {} differ from the in-process run{}, {} with a label twice, {} rail commands",
+        "all: {} frames fused ({} by the last fusion process, {} before it of which {} not observed), {} differ from the in-process run{}, {} with a label twice, {} labels the checkpoint could not give, {} rail commands",
         tracks.len(),
         report.tracks.len(),
         first,
@@ -375,9 +380,11 @@ fn all(args: &Args) -> Result<bool> {
         differ,
         if lossless { " (must be 0: nothing was lost)" } else { "" },
         twice,
+        foreign,
         report.rail.len()
     );
-    Ok(!(lossless && differ > 0) && tracks.len() == local.len() && twice == 0 && unseen_early == 0)
+    let killed_fusion_ok = args.kill_fusion_at.is_none() || (at_kill.is_some() && foreign == 0);
+    Ok(!(lossless && differ > 0) && tracks.len() == local.len() && twice == 0 && unseen_early == 0 && killed_fusion_ok)
 }
 
 fn load(args: &Args, rooms: usize) -> Result<bool> {
@@ -397,6 +404,7 @@ fn load(args: &Args, rooms: usize) -> Result<bool> {
         stale_after: args.stale.max(2.0),
         fusion_kill: None,
         moving: args.moving,
+        forget: false,
     };
     let start = std::time::Instant::now();
     let runs = std::thread::scope(|scope| {

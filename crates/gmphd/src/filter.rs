@@ -50,6 +50,26 @@ pub struct FilterState<const S: usize> {
     split_from: std::collections::BTreeMap<Label, Label>,
 }
 
+impl<const S: usize> FilterState<S> {
+    /// Every label the state holds: its components' (and their twins'), the lost tracks',
+    /// the labels extracted so far and the last estimates'. A filter restored from this state
+    /// reports no other label below [`FilterState::last_label`].
+    pub fn labels(&self) -> BTreeSet<Label> {
+        self.components
+            .iter()
+            .flat_map(|c| std::iter::once(c.label).chain(c.twin))
+            .chain(self.lost.iter().map(|l| l.label))
+            .chain(self.extracted.iter().copied())
+            .chain(self.last_estimates.iter().map(|e| e.label))
+            .collect()
+    }
+
+    /// The last label issued (0 before the first): every label issued later is above it.
+    pub fn last_label(&self) -> Label {
+        Label(self.next_label)
+    }
+}
+
 /// A labelled Gaussian-mixture PHD filter over `S`-dimensional states.
 ///
 /// The recursion per scan is [`GmPhd::predict`] (or [`GmPhd::predict_to`]), one
@@ -169,13 +189,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         {
             return bad("a birth term, lost track or estimate with non-finite values");
         }
-        let labels = state
-            .components
-            .iter()
-            .flat_map(|c| std::iter::once(c.label).chain(c.twin))
-            .chain(state.lost.iter().map(|l| l.label))
-            .chain(state.extracted.iter().copied());
-        if labels.into_iter().any(|l| l.0 > state.next_label) {
+        if state.labels().into_iter().any(|l| l > state.last_label()) {
             return bad("a label beyond the label counter");
         }
         self.state = state;

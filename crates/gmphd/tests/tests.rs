@@ -455,8 +455,13 @@ fn a_filter_restored_from_a_saved_state_continues_exactly() {
     let mut restored = filter();
     restored.restore(serde_json::from_str(&text).expect("parses")).expect("restores");
     assert_eq!(restored.state(), whole.state());
+    let saved = first.state();
+    assert!(saved.labels().iter().all(|&l| l <= saved.last_label()) && !saved.labels().is_empty());
     for k in 15..30 {
-        assert_eq!(step(&mut restored, k), step(&mut whole, k), "scan {k}");
+        let out = step(&mut restored, k);
+        assert_eq!(out, step(&mut whole, k), "scan {k}");
+        // A label after the restore is one the state held, or a new one above its counter.
+        assert!(out.iter().all(|e| saved.labels().contains(&e.label) || e.label > saved.last_label()));
     }
     // A state no filter could have been in.
     let mut v: serde_json::Value = serde_json::from_str(&text).expect("parses");

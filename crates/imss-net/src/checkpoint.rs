@@ -82,6 +82,35 @@ fn write(path: &Path, file: File, jobs: &std::sync::mpsc::Receiver<Entry>) -> Re
     }
 }
 
+/// The snapshot and frames the file at `path` holds, and the length of its whole lines.
+fn read(path: &Path) -> Result<(Restored, u64)> {
+    let mut restored = Restored::default();
+    let mut whole = 0u64;
+    if !path.exists() {
+        return Ok((restored, whole));
+    }
+    let mut reader = BufReader::new(File::open(path)?);
+    let mut line = String::new();
+    let mut number = 0;
+    loop {
+        line.clear();
+        if reader.read_line(&mut line)? == 0 {
+            break;
+        }
+        number += 1;
+        if !line.ends_with('\n') {
+            // Cut short by a crash: the frame is processed again.
+            break;
+        }
+        match serde_json::from_str(&line).map_err(|e| damaged(path, number, e))? {
+            Entry::Snapshot(s) => restored = Restored { snapshot: Some(*s), frames: Vec::new() },
+            Entry::Frame(f) => restored.frames.push(f),
+        }
+        whole += line.len() as u64;
+    }
+    Ok((restored, whole))
+}
+
 impl Checkpoint {
     /// Opens the checkpoint at `path`, creating it when absent, and returns what it holds.
     ///
@@ -89,29 +118,7 @@ impl Checkpoint {
     /// File errors; a line that is neither a snapshot nor a frame's inputs
     /// ([`Error::Checkpoint`]).
     pub fn open(path: &Path) -> Result<(Self, Restored)> {
-        let mut restored = Restored::default();
-        let mut whole = 0u64;
-        if path.exists() {
-            let mut reader = BufReader::new(File::open(path)?);
-            let mut line = String::new();
-            let mut number = 0;
-            loop {
-                line.clear();
-                if reader.read_line(&mut line)? == 0 {
-                    break;
-                }
-                number += 1;
-                if !line.ends_with('\n') {
-                    // Cut short by a crash: the frame is processed again.
-                    break;
-                }
-                match serde_json::from_str(&line).map_err(|e| damaged(path, number, e))? {
-                    Entry::Snapshot(s) => restored = Restored { snapshot: Some(*s), frames: Vec::new() },
-                    Entry::Frame(f) => restored.frames.push(f),
-                }
-                whole += line.len() as u64;
-            }
-        }
+        let (restored, whole) = read(path)?;
         let file = OpenOptions::new().create(true).append(true).open(path)?;
         file.set_len(whole)?;
         let (tx, rx) = std::sync::mpsc::channel();
@@ -119,6 +126,15 @@ impl Checkpoint {
         let writer =
             std::thread::Builder::new().name("imss-checkpoint".into()).spawn(move || write(&owned, file, &rx))?;
         Ok((Self { path: path.to_owned(), jobs: Some(tx), writer: Some(writer) }, restored))
+    }
+
+    /// What the checkpoint at `path` holds (nothing when absent), as [`Checkpoint::open`]
+    /// would restore it, without opening it for writing: to inspect a node's checkpoint.
+    ///
+    /// # Errors
+    /// As [`Checkpoint::open`].
+    pub fn read(path: &Path) -> Result<Restored> {
+        read(path).map(|(restored, _)| restored)
     }
 
     fn send(&mut self, entry: Entry) -> Result<()> {

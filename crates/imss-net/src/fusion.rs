@@ -165,6 +165,14 @@ pub struct Snapshot {
     seq: u64,
 }
 
+impl Snapshot {
+    /// The tracker's state: its filter's labels and label counter tell which identities a
+    /// node resumed from this snapshot may report.
+    pub fn tracker(&self) -> &TrackerState {
+        &self.tracker
+    }
+}
+
 /// The scenario's fingerprint: 64-bit FNV-1a of its JSON.
 fn fingerprint(system: &System) -> u64 {
     serde_json::to_vec(&system.scenario)

@@ -300,11 +300,16 @@ fn a_restarted_fusion_node_resumes_from_its_checkpoint_file() {
     assert_eq!(text.lines().count(), 1 + n % 40);
     // It died while writing its last frame: that line is cut short, and dropped on opening.
     std::fs::write(&path, &text[..text.len() - 9]).expect("cut");
+    let looked = Checkpoint::read(&path).expect("reads");
     let resumed = {
         let (_, saved) = Checkpoint::open(&path).expect("opens");
+        assert_eq!(saved.snapshot, looked.snapshot, "read sees what open restores");
+        assert_eq!(saved.frames, looked.frames);
         saved.snapshot.expect("a snapshot").next + saved.frames.len() as u64
     };
     assert_eq!(resumed, n as u64 - u64::from(n % 40 != 0));
+    let filter = looked.snapshot.as_ref().expect("a snapshot").tracker().filter();
+    assert!(!filter.labels().is_empty() && filter.labels().iter().all(|&l| l <= filter.last_label()));
     // Restarted: it resumes after the last whole frame; the sensors send from there.
     for node in sensors(&system) {
         let opts = SensorOptions { from: resumed, ..SensorOptions::default() };
@@ -329,7 +334,9 @@ fn a_restarted_fusion_node_resumes_from_its_checkpoint_file() {
     let bad = format!("line {}", lines + 1);
     assert!(matches!(Checkpoint::open(&path), Err(Error::Checkpoint(m)) if m.contains(&bad)));
     // A folder that does not exist, or a folder for a file.
+    assert!(matches!(Checkpoint::read(&path), Err(Error::Checkpoint(m)) if m.contains(&bad)));
     assert!(matches!(Checkpoint::open(&dir.join("no/such/folder.jsonl")), Err(Error::Io(_))));
+    assert!(Checkpoint::read(&dir.join("absent.jsonl")).is_ok_and(|r| r.snapshot.is_none() && r.frames.is_empty()));
     assert!(Checkpoint::open(&dir).is_err());
     // A snapshot of another room, scenario or layout is refused.
     let snapshot = FusionCore::new(&system, "r1", FusionConfig::default(), 0.0).expect("starts").snapshot();

@@ -99,6 +99,14 @@ pub struct TrackerState {
     last_seen: BTreeMap<u64, f64>,
 }
 
+impl TrackerState {
+    /// The GM-PHD filter's part: its components, lost tracks and label counter. (A track's
+    /// identity below [`TAG_IDENTITY`] is its GM-PHD label.)
+    pub fn filter(&self) -> &FilterState<4> {
+        &self.filter
+    }
+}
+
 /// The fusion tracker.
 pub struct Tracker {
     filter: Filter,

@@ -16,7 +16,7 @@
 //! | sensors | [`View`], [`CameraPair`], [`Detection`], [`Measurement`] |
 //! | frame quality | [`FrameQuality`], [`Assessment`], [`Episode`], [`QualitySpec`] |
 //! | moving cameras | [`MovingSpec`], [`System::run_moving`], built from [`Rail`], [`System::rail_start`], [`System::retarget`], [`System::send`], [`System::candidates`], [`System::candidate_at`], [`System::candidate_view`], [`System::replan_every`], and the live simulator [`Sensors`] ([`System::sensors`]) |
-//! | fusion | [`Tracker`], [`Track`], [`Mode`], [`TAG_IDENTITY`], [`LABEL_MEMORY`]; checkpoints: [`TrackerState`] |
+//! | fusion | [`Tracker`], [`Track`], [`Mode`], [`TAG_IDENTITY`], [`LABEL_MEMORY`]; checkpoints: [`TrackerState`] (its filter part a [`gmphd::FilterState`]) |
 //! | scores | [`ModeScore`], [`PersonScore`], [`Hidden`] |
 //!
 //! # Example
@@ -51,6 +51,7 @@ pub use crate::{
     system::{Frame, Hidden, ModeScore, Move, MovingRun, PersonScore, PlanSummary, Streams, System},
     vision::{CameraPair, Detection, Measurement, View},
 };
+pub use gmphd;
 pub use imss_core::{self, nalgebra};
 
 mod error;

@@ -4,14 +4,16 @@
 //! restarted, the fusion node killed and restarted from its checkpoint, and moving pairs
 //! steered by the fusion node's rail commands.
 
+use std::collections::BTreeSet;
 use std::net::TcpListener;
 use std::time::Duration;
 
 use anyhow::{Context as _, Result};
 use imss_net::{
-    Endpoints, Faults, FusionConfig, FusionOptions, FusionReport, Keys, NodeId, SensorOptions, SensorReport,
-    TrackPoint, ZenohBus, await_fusion, run_fusion, run_moving_sensor, run_sensor,
+    Checkpoint, Endpoints, Faults, FusionConfig, FusionOptions, FusionReport, Keys, NodeId, SensorOptions,
+    SensorReport, Snapshot, TrackPoint, ZenohBus, await_fusion, run_fusion, run_moving_sensor, run_sensor,
 };
+use imss_system::gmphd::Label;
 use imss_system::nalgebra::Vector2;
 use imss_system::{Mode, Scenario, Streams, System};
 use serde_json::json;
@@ -35,6 +37,9 @@ pub struct NetPlan {
     /// The scenario's moving pairs, steered by rail commands (the sensors simulate the room
     /// live; `streams` is not used).
     pub moving: bool,
+    /// The fusion node restarted without its checkpoint (the file deleted while it is down):
+    /// the control of the restart claims.
+    pub forget: bool,
 }
 
 /// What a distributed run gave.
@@ -44,6 +49,8 @@ pub struct NetRun {
     pub fusion: FusionReport,
     /// The frame the restarted fusion node resumed at.
     pub resumed: Option<u64>,
+    /// The snapshot in the checkpoint file when the fusion node was killed.
+    pub at_kill: Option<Snapshot>,
     /// Per sensor, what it sent.
     pub sensors: Vec<(NodeId, SensorReport)>,
 }
@@ -112,12 +119,16 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
         })
     };
     let run = std::thread::scope(|scope| {
-        let fusion = scope.spawn(|| -> Result<(FusionReport, Option<u64>)> {
+        let fusion = scope.spawn(|| -> Result<(FusionReport, Option<u64>, Option<Snapshot>)> {
             let first = run_fusion(&first_bus, system, &keys, &opts)?;
-            let Some((_, gone)) = plan.fusion_kill else { return Ok((first, None)) };
+            let Some((_, gone)) = plan.fusion_kill else { return Ok((first, None, None)) };
             // Killed: the session closes; a new process comes back on the same port later
             // and resumes from the checkpoint.
             first_bus.close()?;
+            let at_kill = Checkpoint::read(&checkpoint)?.snapshot;
+            if plan.forget {
+                std::fs::remove_file(&checkpoint)?;
+            }
             std::thread::sleep(Duration::from_secs_f64(gone / plan.pace));
             // The same port again (the old listener may take a moment to let go of it).
             let mut bus = fusion_session(&endpoint, room);
@@ -136,7 +147,7 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
             tracks.append(&mut second.tracks);
             second.tracks = tracks;
             second.first = 0;
-            Ok((second, Some(resumed)))
+            Ok((second, Some(resumed), at_kill))
         });
         let senders: Vec<_> = nodes
             .iter()
@@ -166,8 +177,8 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
             .into_iter()
             .map(|h| h.join().map_err(|_| anyhow::anyhow!("a sensor thread panicked"))?)
             .collect::<Result<Vec<_>>>()?;
-        let (fusion, resumed) = fusion.join().map_err(|_| anyhow::anyhow!("the fusion thread panicked"))??;
-        Ok(NetRun { fusion, resumed, sensors })
+        let (fusion, resumed, at_kill) = fusion.join().map_err(|_| anyhow::anyhow!("the fusion thread panicked"))??;
+        Ok(NetRun { fusion, resumed, at_kill, sensors })
     });
     let _ = std::fs::remove_file(&checkpoint);
     run
@@ -222,6 +233,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         stale_after: 5.0,
         fusion_kill: None,
         moving: false,
+        forget: false,
     };
     let lossless = room_over_zenoh(&system, &streams, "lossless", clean).context("the lossless run")?;
     let same_ids = lossless
@@ -316,55 +328,52 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         Check::AtLeast(1.0),
         c.stale as f64,
     ));
-    claims.extend(fusion_restart(&system, &streams, clean, &lossless.fusion.tracks, ospa_net)?);
+    claims.extend(fusion_restart(&system, &streams, clean, ospa_net)?);
     claims.push(moving(&system, &streams, clean)?);
     Ok(claims)
 }
 
-/// Identities other than tags' seen after frame `resumed` whose track had ended more than the
-/// tracker's label memory (`memory` frames) before `resumed`: no restored filter can give
-/// such a label back to a lost track, but a node restarted without its checkpoint issues them
-/// again, and the filter itself does now and then (a twin label that surfaces late). (A
-/// label seen within the memory before the restart may come back after the frames lost while
-/// the node was down: the filter held it as lost or unconfirmed.)
-fn reused_labels(tracks: &[Vec<TrackPoint>], resumed: usize, memory: usize) -> usize {
-    let mut last = std::collections::BTreeMap::new();
-    for (k, ts) in tracks.iter().enumerate().take(resumed) {
-        for t in ts.iter().filter(|t| t.id < imss_system::TAG_IDENTITY) {
-            last.insert(t.id, k);
-        }
-    }
-    let mut reused = std::collections::BTreeSet::new();
-    for ts in tracks.iter().skip(resumed) {
-        for t in ts {
-            if last.get(&t.id).is_some_and(|&l| resumed - l > memory + 1) {
-                reused.insert(t.id);
-            }
-            last.remove(&t.id);
-        }
-    }
-    reused.len()
+/// Identities other than tags' seen from frame `resumed` on that a node resumed from a
+/// filter state holding the labels `held`, the last issued `last`, cannot report: at or below
+/// `last` and not held. A restored filter reports only the labels it holds and new ones above
+/// its counter; a node restarted without its checkpoint issues labels from 1 again.
+fn foreign_labels(tracks: &[Vec<TrackPoint>], resumed: usize, held: &BTreeSet<Label>, last: Label) -> usize {
+    let foreign: BTreeSet<u64> = tracks
+        .iter()
+        .skip(resumed)
+        .flatten()
+        .map(|t| t.id)
+        .filter(|&id| id < imss_system::TAG_IDENTITY && id <= last.0 && !held.contains(&Label(id)))
+        .collect();
+    foreign.len()
+}
+
+/// Identities other than tags' in `tracks` from frame `resumed` on that a node resumed from
+/// `snapshot` cannot report: at or below its filter's last label and not held by it.
+pub fn foreign_to(snapshot: &Snapshot, tracks: &[Vec<TrackPoint>], resumed: usize) -> usize {
+    let filter = snapshot.tracker().filter();
+    foreign_labels(tracks, resumed, &filter.labels(), filter.last_label())
+}
+
+/// The fusion node killed at 20 s for 3 s and restarted (from its checkpoint file unless
+/// `forget`): the tracks, the frame it resumed at and the labels it could not have had.
+fn restart_run(system: &System, streams: &Streams, clean: NetPlan, forget: bool) -> Result<(NetRun, usize)> {
+    let plan = NetPlan { pace: 10.0, stale_after: 0.4, fusion_kill: Some((20.0, 3.0)), forget, ..clean };
+    let room = if forget { "fusion-forget" } else { "fusion-restart" };
+    let run = room_over_zenoh(system, streams, room, plan).with_context(|| format!("the {room} run"))?;
+    let at_kill = run.at_kill.as_ref().context("no snapshot in the checkpoint when the fusion node was killed")?;
+    let foreign = foreign_to(at_kill, &run.fusion.tracks, run.resumed.unwrap_or(0) as usize);
+    Ok((run, foreign))
 }
 
 /// Claims `net.fusion_restart.*`: the fusion node killed at 20 s for 3 s and restarted from
-/// its checkpoint file.
-fn fusion_restart(
-    system: &System,
-    streams: &Streams,
-    clean: NetPlan,
-    lossless: &[Vec<TrackPoint>],
-    ospa_net: f64,
-) -> Result<Vec<Claim>> {
-    let plan = NetPlan { pace: 10.0, stale_after: 0.4, fusion_kill: Some((20.0, 3.0)), ..clean };
-    let run = room_over_zenoh(system, streams, "fusion-restart", plan).context("the fusion restart run")?;
+/// its checkpoint file; and, as the control, restarted without it.
+fn fusion_restart(system: &System, streams: &Streams, clean: NetPlan, ospa_net: f64) -> Result<Vec<Claim>> {
+    let (run, foreign) = restart_run(system, streams, clean, false)?;
     let tracks = &run.fusion.tracks;
-    let resumed = run.resumed.unwrap_or(0);
     let ospa = mean_ospa(system, streams, tracks)?;
     let c = run.fusion.counters;
-    let memory = (imss_system::LABEL_MEMORY * system.scenario.frame_rate) as usize;
-    let reused = reused_labels(tracks, resumed as usize, memory);
-    let reused_lossless = reused_labels(lossless, resumed as usize, memory);
-    let excess = reused.saturating_sub(reused_lossless);
+    let (control, control_foreign) = restart_run(system, streams, clean, true)?;
     Ok(vec![
         Claim::new(
             "net.fusion_restart.frames",
@@ -374,19 +383,29 @@ fn fusion_restart(
             Check::Absolute { reference: 1.0, tolerance: 0.0 },
             tracks.len() as f64 / streams.frames.len() as f64,
         )
-        .with("resumed_at_frame", json!(resumed))
+        .with("resumed_at_frame", json!(run.resumed))
         .with("missing_sensor_frames_after_restart", json!(c.missing))
         .with("mean_ospa", json!({"fusion_restart": ospa, "lossless": ospa_net})),
         Claim::new(
             "net.fusion_restart.labels",
             "the distributed IMSS",
-            "Frames with a label twice, plus labels reused after the restart (of tracks that ended longer ago than the label memory) beyond those the uninterrupted run reuses",
-            "the issue: without duplicate labels (a node restarted without its checkpoint would reuse them)",
+            "Frames with a label twice, plus labels after the restart that the checkpoint neither held nor could issue (at or below its label counter)",
+            "the issue: tracks resume from a checkpoint without duplicate labels",
             Check::AtMost(0.0),
-            (duplicated(tracks) + excess) as f64,
+            (duplicated(tracks) + foreign) as f64,
         )
         .with("duplicated_label_frames", json!(duplicated(tracks)))
-        .with("reused_labels", json!({"fusion_restart": reused, "lossless": reused_lossless})),
+        .with("foreign_labels", json!(foreign)),
+        Claim::new(
+            "net.fusion_restart.control",
+            "the distributed IMSS",
+            "The same labels when the fusion node is restarted without its checkpoint (the file deleted while it is down)",
+            "the control: a node that starts afresh reuses labels, and the label claim sees it",
+            Check::AtLeast(1.0),
+            (duplicated(&control.fusion.tracks) + control_foreign) as f64,
+        )
+        .with("resumed_at_frame", json!(control.resumed))
+        .with("foreign_labels", json!(control_foreign)),
     ])
 }
 
@@ -430,21 +449,20 @@ mod tests {
     }
 
     #[test]
-    fn reused_labels_tell_a_fresh_counter_from_a_restored_one() {
-        // Labels 1 and 2 early; label 3 alive up to the restart at frame 300.
+    fn foreign_labels_tell_a_fresh_counter_from_a_restored_one() {
+        // Labels 1 and 2 early; 3 alive at the restart at frame 300, 4 born unconfirmed just
+        // before it; the counter stands at 4.
         let mut tracks: Vec<Vec<TrackPoint>> = (0..20).map(|_| frame(&[1, 2])).collect();
         tracks.extend((20..300).map(|_| frame(&[3])));
-        // Restored: 3 goes on, a new person is 4.
+        let held: BTreeSet<Label> = [Label(3), Label(4)].into();
+        // Restored: 3 goes on, 4 is confirmed, a new person is 5; a tag's identity is not a label.
         let mut restored = tracks.clone();
-        restored.extend((300..400).map(|_| frame(&[3, 4])));
-        assert_eq!(reused_labels(&restored, 300, 125), 0);
-        // A fresh counter: the new person is 1 again, the old one 2.
+        restored.extend((300..400).map(|_| frame(&[3, 4, 5, imss_system::TAG_IDENTITY + 1])));
+        assert_eq!(foreign_labels(&restored, 300, &held, Label(4)), 0);
+        // A fresh counter: the new people are 1 and 2 again.
         tracks.extend((300..400).map(|_| frame(&[2, 1])));
-        assert_eq!(reused_labels(&tracks, 300, 125), 2);
-        // Within the label memory, a label given back is not a reuse.
-        let mut back: Vec<Vec<TrackPoint>> = (0..250).map(|_| frame(&[5])).collect();
-        back.extend((250..300).map(|_| frame(&[])));
-        back.extend((300..320).map(|_| frame(&[5])));
-        assert_eq!(reused_labels(&back, 300, 125), 0);
+        assert_eq!(foreign_labels(&tracks, 300, &held, Label(4)), 2);
+        // Before the restart any label goes.
+        assert_eq!(foreign_labels(&tracks, 400, &held, Label(4)), 0);
     }
 }
