@@ -24,8 +24,8 @@ use std::time::Duration;
 
 use anyhow::{Context as _, Result, bail};
 use imss_net::{
-    Body, Bus, Endpoints, Faults, FusionConfig, FusionOptions, FusionReport, Keys, NodeId, SensorOptions, TrackPoint,
-    ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor, run_sensor,
+    Body, Bus, Durability, Endpoints, Faults, FusionConfig, FusionOptions, FusionReport, Keys, NodeId, SensorOptions,
+    TrackPoint, ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor, run_sensor,
 };
 use imss_system::{Mode, Scenario, System};
 
@@ -91,6 +91,10 @@ pub struct Args {
     /// never; the file then holds every frame since the start).
     #[arg(long, global = true, default_value_t = 250)]
     pub snapshot_every: u64,
+    /// The fusion node syncs every batch it appends to its checkpoint to the disk (survives a
+    /// power cut; without, a batch survives the process dying).
+    #[arg(long, global = true)]
+    pub sync: bool,
     /// Run the scenario's moving pairs, steered by the fusion node's rail commands.
     #[arg(long, global = true)]
     pub moving: bool,
@@ -166,6 +170,7 @@ pub fn run(args: &Args) -> Result<bool> {
                 config,
                 idle: Duration::from_secs(10),
                 checkpoint: args.checkpoint.clone(),
+                durability: if args.sync { Durability::Disk } else { Durability::Process },
                 snapshot_every: args.snapshot_every,
                 stop_after: None,
             };
@@ -247,6 +252,9 @@ fn spawn(args: &Args, role: &[&str], extra: &[String]) -> Result<Child> {
     cmd.args(["--duplicate", &args.duplicate.to_string(), "--stale", &args.stale.to_string()]);
     if args.moving {
         cmd.arg("--moving");
+    }
+    if args.sync {
+        cmd.arg("--sync");
     }
     cmd.args(["--snapshot-every", &args.snapshot_every.to_string()]);
     cmd.args(extra);

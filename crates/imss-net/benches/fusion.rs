@@ -1,10 +1,11 @@
 //! The fusion node's own cost, without a transport: the encoded messages of 20 s of the
 //! care-home room (three pairs and the RFID node, in frame order) decoded, validated, ordered
 //! and fused. Detections per second = the room's detections over the measured time. The
-//! loopback figures (latency, ten rooms) come from `cargo xtask node load`.
+//! loopback figures (latency, ten rooms) come from `cargo xtask node load`. Then a restart's
+//! two ways back (replay, snapshot), and the checkpoint's cost per batch, flushed or synced.
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use imss_net::{Envelope, FusionConfig, FusionCore, NodeId, VERSION, encode, sensor_body};
+use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
+use imss_net::{Checkpoint, Durability, Envelope, FusionConfig, FusionCore, NodeId, VERSION, encode, sensor_body};
 use imss_system::{Scenario, System};
 
 fn fusion(c: &mut Criterion) {
@@ -67,6 +68,30 @@ fn fusion(c: &mut Criterion) {
             FusionCore::resume(&system, "bench", FusionConfig::default(), 0.0, Some(s), Vec::new()).expect("resumes")
         })
     });
+    // The checkpoint's cost per batch of one frame (a node at the room's own pace fuses one
+    // frame a batch): open, append, wait for the writer; flushed only, or synced to the disk.
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
+    g.throughput(Throughput::Elements(1));
+    for (name, durability) in [("flushed", Durability::Process), ("synced", Durability::Disk)] {
+        let path = dir.join(format!("bench-checkpoint-{name}.jsonl"));
+        let _ = std::fs::remove_file(&path);
+        let mut k = 0;
+        g.bench_function(format!("checkpoint: a batch of one frame, {name}"), |b| {
+            b.iter_batched(
+                || {
+                    let _ = std::fs::remove_file(&path);
+                },
+                |()| {
+                    let (mut file, _) = Checkpoint::open_with(&path, durability).expect("opens");
+                    file.append(&log[k % log.len()..][..1]).expect("queued");
+                    k += 1;
+                    file.finish().expect("written")
+                },
+                BatchSize::PerIteration,
+            )
+        });
+        let _ = std::fs::remove_file(&path);
+    }
     g.finish();
 }
 

@@ -12,9 +12,12 @@
 //!
 //! A last line cut short (the process died while writing it) is dropped and the file cut back
 //! to its last whole line; any other line that does not parse is an error, not silently
-//! skipped. Appended lines are flushed to the operating system, not synced to the disk: they
-//! survive the process, not a power cut (after which the node resumes from an earlier frame);
-//! a rewritten snapshot is synced before it replaces the old file.
+//! skipped. How far an appended line is taken is the [`Durability`]: by default flushed to the
+//! operating system, which survives the process but not a power cut (after which the node
+//! resumes from an earlier snapshot, having lost at most the frames since it), or synced to the
+//! disk after every batch ([`Durability::Disk`]), which survives both at the cost of a sync per
+//! batch (`cargo bench -p imss-net`). A rewritten snapshot is always synced before it replaces
+//! the old file, and the folder after the rename.
 //!
 //! [`FusionCore::resume`]: crate::FusionCore::resume
 
@@ -44,6 +47,17 @@ pub struct Restored {
     pub frames: Vec<FrameInput>,
 }
 
+/// How far the checkpoint takes each appended batch of frames before the next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Durability {
+    /// Flushed to the operating system: survives the process dying, not a power cut.
+    #[default]
+    Process,
+    /// Synced to the disk (`fdatasync`): survives a power cut too.
+    Disk,
+}
+
 /// An open checkpoint file, written by a thread of its own.
 pub struct Checkpoint {
     path: PathBuf,
@@ -57,7 +71,7 @@ fn damaged(path: &Path, line: usize, e: impl std::fmt::Display) -> Error {
 
 /// The writing thread: appends frames, replaces the file by a snapshot; stops at the first
 /// error (returned by [`Checkpoint::finish`]).
-fn write(path: &Path, file: File, jobs: &std::sync::mpsc::Receiver<Entry>) -> Result<()> {
+fn write(path: &Path, file: File, durability: Durability, jobs: &std::sync::mpsc::Receiver<Entry>) -> Result<()> {
     let mut out = BufWriter::new(file);
     let mut name = path.file_name().unwrap_or_default().to_owned();
     name.push(".new");
@@ -72,6 +86,7 @@ fn write(path: &Path, file: File, jobs: &std::sync::mpsc::Receiver<Entry>) -> Re
                 w.write_all(b"\n")?;
                 w.into_inner().map_err(std::io::IntoInnerError::into_error)?.sync_all()?;
                 std::fs::rename(&fresh, path)?;
+                sync_folder(path)?;
                 out = BufWriter::new(OpenOptions::new().append(true).open(path)?);
             } else {
                 serde_json::to_writer(&mut out, &entry).map_err(|e| damaged(path, 0, e))?;
@@ -79,7 +94,23 @@ fn write(path: &Path, file: File, jobs: &std::sync::mpsc::Receiver<Entry>) -> Re
             }
         }
         out.flush()?;
+        if durability == Durability::Disk {
+            out.get_ref().sync_data()?;
+        }
     }
+}
+
+/// Syncs the folder holding `path`, so that a rename into it survives a power cut (on Unix; a
+/// no-op elsewhere, where folders cannot be opened as files).
+fn sync_folder(path: &Path) -> Result<()> {
+    #[cfg(unix)]
+    {
+        let folder = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        File::open(folder)?.sync_all()?;
+    }
+    #[cfg(not(unix))]
+    let _ = path;
+    Ok(())
 }
 
 /// The snapshot and frames the file at `path` holds, and the length of its whole lines.
@@ -118,13 +149,22 @@ impl Checkpoint {
     /// File errors; a line that is neither a snapshot nor a frame's inputs
     /// ([`Error::Checkpoint`]).
     pub fn open(path: &Path) -> Result<(Self, Restored)> {
+        Self::open_with(path, Durability::default())
+    }
+
+    /// [`Checkpoint::open`], taking each appended batch as far as `durability` says.
+    ///
+    /// # Errors
+    /// As [`Checkpoint::open`].
+    pub fn open_with(path: &Path, durability: Durability) -> Result<(Self, Restored)> {
         let (restored, whole) = read(path)?;
         let file = OpenOptions::new().create(true).append(true).open(path)?;
         file.set_len(whole)?;
         let (tx, rx) = std::sync::mpsc::channel();
         let owned = path.to_owned();
-        let writer =
-            std::thread::Builder::new().name("imss-checkpoint".into()).spawn(move || write(&owned, file, &rx))?;
+        let writer = std::thread::Builder::new()
+            .name("imss-checkpoint".into())
+            .spawn(move || write(&owned, file, durability, &rx))?;
         Ok((Self { path: path.to_owned(), jobs: Some(tx), writer: Some(writer) }, restored))
     }
 

@@ -14,7 +14,7 @@
 //! | --- | --- |
 //! | messages | [`Envelope`], [`Body`], [`NodeId`], [`FloorPoint`], [`TrackPoint`], [`Pose`], [`encode`], [`decode`], [`Reject`], [`VERSION`], [`Keys`], [`wall_clock`] |
 //! | fusion | [`FusionCore`], [`FusionConfig`], [`Counters`], [`FrameInput`], [`PairInput`], [`Taken`], [`Rejection`], [`RECENT`] |
-//! | checkpoint | [`Snapshot`], [`Checkpoint`], [`Restored`] |
+//! | checkpoint | [`Snapshot`], [`Checkpoint`], [`Durability`], [`Restored`] |
 //! | nodes | [`run_sensor`], [`run_moving_sensor`], [`sensor_body`], [`run_fusion`], [`await_fusion`], [`FusionOptions`], [`SensorOptions`], [`Faults`], [`SensorReport`], [`FusionReport`] |
 //! | transport | [`Bus`], [`ZenohBus`], [`Endpoints`], [`MemoryBus`] |
 //!
@@ -54,7 +54,7 @@
 
 pub use crate::{
     bus::{Bus, Endpoints, MemoryBus, ZenohBus},
-    checkpoint::{Checkpoint, Restored},
+    checkpoint::{Checkpoint, Durability, Restored},
     error::{Error, Result},
     fusion::{
         Counters, FrameInput, FusionConfig, FusionCore, PairInput, RECENT, Rejection, Snapshot, Taken, floor_point,

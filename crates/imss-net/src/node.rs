@@ -27,7 +27,7 @@ use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 use crate::bus::Bus;
-use crate::checkpoint::Checkpoint;
+use crate::checkpoint::{Checkpoint, Durability};
 use crate::error::{Error, Result};
 use crate::fusion::{Counters, FusionConfig, FusionCore, floor_point};
 use crate::msg::{Body, Envelope, Keys, NodeId, Pose, TrackPoint, VERSION, decode, encode, wall_clock};
@@ -461,6 +461,9 @@ pub struct FusionOptions {
     pub idle: Duration,
     /// The checkpoint file: resumed from when it exists, appended to as frames are fused.
     pub checkpoint: Option<PathBuf>,
+    /// How far each batch appended to the checkpoint is taken: to the operating system, or
+    /// synced to the disk.
+    pub durability: Durability,
     /// A new snapshot every this many frames (0: never), which bounds the checkpoint, the
     /// memory and a restart's replay.
     pub snapshot_every: u64,
@@ -475,6 +478,7 @@ impl Default for FusionOptions {
             config: FusionConfig::default(),
             idle: Duration::from_secs(5),
             checkpoint: None,
+            durability: Durability::Process,
             snapshot_every: 250,
             stop_after: None,
         }
@@ -494,7 +498,7 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionOp
     let now = || start.elapsed().as_secs_f64();
     let (mut checkpoint, mut core) = match &opts.checkpoint {
         Some(path) => {
-            let (mut file, saved) = Checkpoint::open(path)?;
+            let (mut file, saved) = Checkpoint::open_with(path, opts.durability)?;
             let fresh = saved.snapshot.is_none() && saved.frames.is_empty();
             let core = FusionCore::resume(system, &keys.room, opts.config, now(), saved.snapshot, saved.frames)?;
             if fresh {

@@ -315,7 +315,9 @@ fn a_restarted_fusion_node_resumes_from_its_checkpoint_file() {
         let opts = SensorOptions { from: resumed, ..SensorOptions::default() };
         run_sensor(&out, &keys, node, &streams, &opts).expect("sends");
     }
-    let again = FusionOptions { checkpoint: Some(path.clone()), snapshot_every: 40, ..quick() };
+    // This time every batch is synced to the disk: the same file, the same tracks.
+    let again =
+        FusionOptions { checkpoint: Some(path.clone()), snapshot_every: 40, durability: Durability::Disk, ..quick() };
     let rest = run_fusion(&fusion, &system, &keys, &again).expect("resumes");
     assert_eq!(rest.first, resumed);
     let mut tracks = first.tracks[..resumed as usize].to_vec();

@@ -100,6 +100,7 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
         checkpoint: Some(checkpoint.clone()),
         snapshot_every: 120,
         stop_after: plan.fusion_kill.map(|(at, _)| (at * fps) as u64),
+        ..FusionOptions::default()
     };
     let cameras = if plan.moving { system.scenario.moving.pairs } else { system.views().len() };
     let nodes: Vec<NodeId> = (0..cameras as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
