@@ -208,8 +208,8 @@ impl Checkpoint {
     ///
     /// # Errors
     /// The writer's error, once it has stopped on one.
-    pub fn rewrite(&mut self, snapshot: &Snapshot) -> Result<()> {
-        self.send(Entry::Snapshot(Box::new(snapshot.clone())))
+    pub fn rewrite(&mut self, snapshot: Snapshot) -> Result<()> {
+        self.send(Entry::Snapshot(Box::new(snapshot)))
     }
 
     /// Waits until everything queued is written.

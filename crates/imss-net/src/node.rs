@@ -503,7 +503,7 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionOp
             let core = FusionCore::resume(system, &keys.room, opts.config, now(), saved.snapshot, saved.frames)?;
             if fresh {
                 // A new file starts with a snapshot: the room and scenario it belongs to.
-                file.rewrite(&core.snapshot())?;
+                file.rewrite(core.snapshot())?;
             }
             (Some(file), core)
         }
@@ -572,7 +572,7 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionOp
         if opts.snapshot_every > 0 && written as u64 >= opts.snapshot_every {
             let snapshot = core.compact();
             if let Some(file) = &mut checkpoint {
-                file.rewrite(&snapshot)?;
+                file.rewrite(snapshot)?;
             }
             written = 0;
         }

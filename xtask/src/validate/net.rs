@@ -64,15 +64,24 @@ fn free_port() -> Result<u16> {
 /// the one found free is taken before Zenoh binds it (an ephemeral port of another session's
 /// connection, with many rooms at once).
 fn listen(room: &str) -> Result<(String, ZenohBus)> {
-    let mut last = None;
-    for _ in 0..8 {
+    retry(8, Duration::ZERO, || {
         let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
-        match fusion_session(&endpoint, room) {
-            Ok(bus) => return Ok((endpoint, bus)),
-            Err(e) => last = Some(e),
+        let bus = fusion_session(&endpoint, room)?;
+        Ok((endpoint, bus))
+    })
+}
+
+/// `f` until it succeeds, at most `tries` times with `pause` between: its last error.
+fn retry<T>(tries: usize, pause: Duration, mut f: impl FnMut() -> Result<T>) -> Result<T> {
+    let mut last = f();
+    for _ in 1..tries {
+        if last.is_ok() {
+            break;
         }
+        std::thread::sleep(pause);
+        last = f();
     }
-    Err(last.map_or_else(|| anyhow::anyhow!("no free port"), anyhow::Error::from))
+    last
 }
 
 fn fusion_session(endpoint: &str, room: &str) -> imss_net::Result<ZenohBus> {
@@ -132,15 +141,7 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
             }
             std::thread::sleep(Duration::from_secs_f64(gone / plan.pace));
             // The same port again (the old listener may take a moment to let go of it).
-            let mut bus = fusion_session(&endpoint, room);
-            for _ in 0..20 {
-                if bus.is_ok() {
-                    break;
-                }
-                std::thread::sleep(Duration::from_millis(100));
-                bus = fusion_session(&endpoint, room);
-            }
-            let bus = bus?;
+            let bus = retry(21, Duration::from_millis(100), || Ok(fusion_session(&endpoint, room)?))?;
             let mut second = run_fusion(&bus, system, &keys, &FusionOptions { stop_after: None, ..opts.clone() })?;
             let resumed = second.first;
             let mut tracks = first.tracks;
