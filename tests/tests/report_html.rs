@@ -42,8 +42,12 @@ fn the_report_renders_in_headless_chromium() {
     let dom = headless(&browser, &["--dump-dom", &url]);
     let dom = String::from_utf8_lossy(&dom.stdout);
     assert!(dom.contains(&report.summary()), "the verdict is rendered");
+    assert!(dom.contains("control: what was broken"), "the controls' column is rendered");
     for c in &report.claims {
         assert!(dom.contains(&c.id), "claim {} is rendered", c.id);
+        let broken = c.the_control().map(|k| k.broken.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;"));
+        let broken = broken.unwrap_or_else(|| panic!("claim {} has a control", c.id));
+        assert!(dom.contains(&broken), "the control of {} is shown beside it", c.id);
     }
     // Each plot appears at a glance and again among all plots.
     assert!(dom.matches("<svg").count() >= report.plots.len(), "the plots are inlined");

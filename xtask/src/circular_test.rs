@@ -38,10 +38,16 @@ pub struct Args {
     /// Detection probability.
     #[arg(long, default_value_t = 0.95)]
     pub p_d: f64,
+    /// The filter's white-acceleration process noise `q` (m²/s³ per axis).
+    #[arg(long, default_value_t = PROCESS_NOISE)]
+    pub process_noise: f64,
     /// Output folder (default: `target/imss-report/circular`).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
+
+/// The filter's default process noise (continuous white acceleration, m²/s³).
+pub const PROCESS_NOISE: f64 = 2.0;
 
 /// OSPA cut-off (m) and order for the room-scale test.
 pub const OSPA_C: f64 = 1.0;
@@ -93,7 +99,15 @@ pub struct RunResult {
 /// # Errors
 /// Invalid scenario values.
 pub fn track(scenario: &CircularScenario, run: &CircularRun) -> Result<RunResult> {
-    let motion = ConstantVelocity::<6>::new(ProcessNoise::ContinuousAcceleration(2.0))?;
+    track_with(scenario, run, PROCESS_NOISE)
+}
+
+/// [`track`] with the filter's process noise `q` (continuous white acceleration, m²/s³).
+///
+/// # Errors
+/// Invalid scenario values or a non-positive `q`.
+pub fn track_with(scenario: &CircularScenario, run: &CircularRun, q: f64) -> Result<RunResult> {
+    let motion = ConstantVelocity::<6>::new(ProcessNoise::ContinuousAcceleration(q))?;
     let mut h = SMatrix::<f64, 3, 6>::zeros();
     h[(0, 0)] = 1.0;
     h[(1, 2)] = 1.0;
@@ -139,7 +153,7 @@ pub fn cell(v: f64, omega: f64, args: &Args, seed: u64) -> Result<(Cell, RunResu
     let mut first = None;
     for r in 0..args.runs {
         let run = scenario.generate(seed.wrapping_add(r as u64))?;
-        let res = track(&scenario, &run)?;
+        let res = track_with(&scenario, &run, args.process_noise)?;
         all.extend(res.ospa.iter().copied());
         card += res.cardinality.iter().map(|c| c.unsigned_abs() as f64).sum::<f64>() / res.cardinality.len() as f64;
         switches += res.labels.switches;

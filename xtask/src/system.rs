@@ -49,7 +49,8 @@ pub fn run(args: &Args) -> Result<()> {
     let report = write_atomically(&out, |dir| {
         let system = System::new(scenario)?;
         let runs = Runs::new(&system)?;
-        let mut ctx = Context { seed, quick: false, dir: dir.to_owned(), plots: Vec::new(), tables: Vec::new() };
+        let mut ctx =
+            Context { seed, quick: false, dir: dir.to_owned(), plots: Vec::new(), tables: Vec::new(), inject: false };
         runs.draw(&mut ctx, &system)?;
         std::fs::write(dir.join("plan.json"), serde_json::to_string_pretty(&system.plan)? + "\n")?;
         Ok(Report { seed, quick: false, claims: Vec::new(), plots: ctx.plots, tables: ctx.tables })

@@ -18,7 +18,7 @@
 //! | person | [`Tetrahedron`], [`Target`], [`TargetKind`] |
 //! | cameras and rail | [`CameraModel`], [`CameraPose`], [`Rail`], [`Mount`], [`StereoCandidate`], [`candidates`] |
 //! | instance | [`Planner`], [`Built`], [`Instance`], [`Demand`] |
-//! | solving | [`greedy`], [`solve`], [`solve_with`], [`Options`], [`Backend`], [`presolve`], [`Presolved`], [`max_coverage`], [`max_coverage_with`], [`brute_force`], [`Solution`], [`Status`] |
+//! | solving | [`greedy`], [`solve`], [`solve_with`], [`Options`], [`Backend`], [`presolve`], [`Presolved`], [`max_coverage`], [`max_coverage_with`], [`Covered`], [`brute_force`], [`Solution`], [`Status`] |
 //! | moving cameras | [`MovingPlan`], [`MovingStep`], [`Planner::plan_moving`], [`Planner::retarget`], [`Retarget`] |
 //! | plan views | [`FloorMap`], [`Planner::floor_map`] |
 //! | checking | [`verify`], [`CheckReport`] |
@@ -78,7 +78,8 @@ pub use crate::{
     presolve::{Presolved, presolve},
     rail::{Mount, Rail, StereoCandidate, candidates},
     solve::{
-        Backend, Options, Solution, Status, brute_force, greedy, max_coverage, max_coverage_with, solve, solve_with,
+        Backend, Covered, Options, Solution, Status, brute_force, greedy, max_coverage, max_coverage_with, solve,
+        solve_with,
     },
     space::{Cuboid, Space},
 };

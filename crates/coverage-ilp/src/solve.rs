@@ -163,11 +163,20 @@ pub struct Options {
     pub backend: Backend,
     /// Apply [`presolve`] reductions first.
     pub presolve: bool,
+    /// Start the MIP from greedy's plan and bound it by greedy's cost (the default). Without
+    /// it the MIP starts cold, so that its plan is no better than greedy's by construction
+    /// (for comparing the two).
+    #[serde(default = "warm_by_default")]
+    pub warm_start: bool,
+}
+
+fn warm_by_default() -> bool {
+    true
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Self { time_limit: 60.0, backend: Backend::Microlp, presolve: true }
+        Self { time_limit: 60.0, backend: Backend::Microlp, presolve: true, warm_start: true }
     }
 }
 
@@ -334,7 +343,7 @@ pub fn solve_with(inst: &Instance, opts: &Options) -> Result<Solution> {
     let bound = relaxation(work, opts.backend, opts.time_limit)?;
     let (vars, xs) = model(work, true);
     let objective: Expression = xs.iter().enumerate().map(|(s, &x)| work.cost_of(s) * x).sum();
-    let warm = greedy(work);
+    let warm = if opts.warm_start { greedy(work) } else { None };
     let integral = (0..work.covers.len()).all(|s| work.cost_of(s).fract() == 0.0);
     let upper =
         warm.as_ref().map_or_else(|| (0..work.covers.len()).map(|s| work.cost_of(s)).sum(), |sel| cost(work, sel));
@@ -396,12 +405,23 @@ pub fn brute_force(inst: &Instance) -> Result<Option<(f64, Vec<usize>)>> {
     Ok(best)
 }
 
+/// What the budget variant covers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Covered {
+    /// The share of targets covered at least once.
+    pub share: f64,
+    /// The chosen candidates.
+    pub selected: Vec<usize>,
+    /// Whether the solver proved the share the largest possible (else the time limit stopped it).
+    pub optimal: bool,
+}
+
 /// The budget variant: the largest share of targets covered (at least once) by at most
 /// `budget` candidates, with the default backend.
 ///
 /// # Errors
 /// As [`solve`].
-pub fn max_coverage(inst: &Instance, budget: usize, time_limit: f64) -> Result<(f64, Vec<usize>)> {
+pub fn max_coverage(inst: &Instance, budget: usize, time_limit: f64) -> Result<Covered> {
     max_coverage_with(inst, budget, &Options { time_limit, presolve: false, ..Options::default() })
 }
 
@@ -415,7 +435,7 @@ pub fn max_coverage(inst: &Instance, budget: usize, time_limit: f64) -> Result<(
 ///
 /// # Errors
 /// As [`solve`].
-pub fn max_coverage_with(inst: &Instance, budget: usize, opts: &Options) -> Result<(f64, Vec<usize>)> {
+pub fn max_coverage_with(inst: &Instance, budget: usize, opts: &Options) -> Result<Covered> {
     inst.validate()?;
     check::positive("time_limit", opts.time_limit)?;
     let (mut vars, xs) = model(inst, true);
@@ -435,7 +455,7 @@ pub fn max_coverage_with(inst: &Instance, budget: usize, opts: &Options) -> Resu
         integral_upper: None,
         read: xs.clone(),
     };
-    let (values, _) = run(opts.backend, milp, opts.time_limit)?
+    let (values, optimal) = run(opts.backend, milp, opts.time_limit)?
         .ok_or_else(|| Error::Solver("the budget model is always feasible (x = 0)".into()))?;
     let selected: Vec<usize> = values.iter().enumerate().filter(|(_, v)| **v > 0.5).map(|(s, _)| s).collect();
     let mut hit = vec![false; inst.targets];
@@ -445,5 +465,5 @@ pub fn max_coverage_with(inst: &Instance, budget: usize, opts: &Options) -> Resu
         }
     }
     let covered = hit.iter().filter(|h| **h).count();
-    Ok((covered as f64 / inst.targets.max(1) as f64, selected))
+    Ok(Covered { share: covered as f64 / inst.targets.max(1) as f64, selected, optimal })
 }

@@ -110,8 +110,10 @@ fn the_budget_variant_covers_more_with_more_pairs() {
         cost: None,
         conflicts: vec![],
     };
-    let (one, _) = max_coverage(&inst, 1, 5.0).expect("solves");
-    let (two, sel) = max_coverage(&inst, 2, 5.0).expect("solves");
+    let one = max_coverage(&inst, 1, 5.0).expect("solves").share;
+    let covered = max_coverage(&inst, 2, 5.0).expect("solves");
+    assert!(covered.optimal);
+    let (two, sel) = (covered.share, covered.selected);
     assert_eq!((one, two), (0.75, 1.0));
     assert_eq!(sel.len(), 2);
 }
@@ -158,6 +160,12 @@ fn presolve_keeps_the_optimum_and_lifts_to_a_feasible_plan() {
         let same = (with.objective - without.objective).abs() < 1e-9
             || (with.objective.is_nan() && without.objective.is_nan());
         assert!(same, "round {round}: {} vs {}", with.objective, without.objective);
+        // A cold start (no greedy plan to start from or bound by) reaches the same optimum.
+        let cold =
+            solve_with(&inst, &Options { time_limit: 10.0, warm_start: false, ..Options::default() }).expect("solves");
+        let same =
+            (with.objective - cold.objective).abs() < 1e-9 || (with.objective.is_nan() && cold.objective.is_nan());
+        assert!(same, "round {round}: warm {} vs cold {}", with.objective, cold.objective);
     }
 }
 

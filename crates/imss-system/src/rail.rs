@@ -130,7 +130,7 @@ impl System {
     /// Planner failures.
     pub fn rail_start(&self) -> Result<Rail> {
         let n = self.scenario.moving.pairs;
-        let (_, mut held) = coverage_ilp::max_coverage(&self.built.instance, n, 20.0)?;
+        let mut held = coverage_ilp::max_coverage(&self.built.instance, n, 20.0)?.selected;
         for (c, candidate) in self.built.candidates.iter().enumerate() {
             if held.len() >= n {
                 break;

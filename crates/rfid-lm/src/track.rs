@@ -34,6 +34,17 @@ pub struct TrackerSettings {
     /// at least this much, so that a scan or two without a fix (missed reads) coasts on the
     /// prediction instead of dropping the person.
     pub coast_weight: f64,
+    /// With [`Labelling::Anonymous`], the share of a label's past tag votes kept from one scan
+    /// to the next (in `[0, 1]`): `1` counts every vote since the label was born, smaller
+    /// values let a label that passed to another person (labels swap where people pass within
+    /// the fix accuracy) take that person's tag after a few scans. The default `0.7` forgets
+    /// half of the votes in two scans.
+    #[serde(default = "default_vote_memory")]
+    pub vote_memory: f64,
+}
+
+fn default_vote_memory() -> f64 {
+    0.7
 }
 
 impl TrackerSettings {
@@ -49,6 +60,7 @@ impl TrackerSettings {
             velocity_std: 0.7,
             inflation: 1.5,
             coast_weight: 0.005,
+            vote_memory: default_vote_memory(),
         }
     }
 }
@@ -82,7 +94,8 @@ pub enum Labelling {
     /// cannot swap (beyond the thesis: RFID tells who each fix is).
     ByTag,
     /// One GM-PHD filter for all fixes, as Paper IV: the filter's labels, with the tag most
-    /// often associated with each label reported beside it.
+    /// often associated with each label of late (see [`TrackerSettings::vote_memory`])
+    /// reported beside it.
     Anonymous,
 }
 
@@ -97,7 +110,7 @@ pub struct RfidTracker {
     per_tag: BTreeMap<TagId, Filter>,
     sensor: Sensor<4, 2, LinearMeasurement<4, 2>>,
     birth: MeasurementBirth<4, 2>,
-    votes: BTreeMap<Label, BTreeMap<TagId, usize>>,
+    votes: BTreeMap<Label, BTreeMap<TagId, f64>>,
 }
 
 impl RfidTracker {
@@ -123,6 +136,7 @@ impl RfidTracker {
         check::positive("inflation", s.inflation)?;
         check::positive("velocity_std", s.velocity_std)?;
         check::probability("coast_weight", s.coast_weight)?;
+        check::probability("vote_memory", s.vote_memory)?;
         let anonymous = Self::filter(&s)?;
         let h = Matrix2x4::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0);
         let clutter = Clutter::uniform(s.clutter_rate, Vector2::from(s.room_lo), Vector2::from(s.room_hi))?;
@@ -209,7 +223,8 @@ impl RfidTracker {
                 let zs: Vec<Vector2<f64>> = fixes.iter().map(|f| f.position).collect();
                 let rs: Vec<SMatrix<f64, 2, 2>> = fixes.iter().map(|f| f.covariance * inflation).collect();
                 let est = Self::run_filter(&mut self.anonymous, &self.sensor, &self.birth, time, &zs, &rs)?;
-                // Vote: the fix nearest each estimate (Mahalanobis, gated) names its tag.
+                // Vote: the fix nearest each estimate (Mahalanobis, gated) names its tag; older
+                // votes fade by `vote_memory` a scan.
                 for e in &est {
                     let p = Vector2::new(e.mean[0], e.mean[2]);
                     let pc = Matrix2::new(e.cov[(0, 0)], e.cov[(0, 2)], e.cov[(2, 0)], e.cov[(2, 2)]);
@@ -223,10 +238,13 @@ impl RfidTracker {
                             (d2 < 9.0).then_some((f.tag, d2))
                         })
                         .min_by(|a, b| a.1.total_cmp(&b.1));
+                    let votes = self.votes.entry(e.label).or_default();
+                    let keep = self.settings.vote_memory;
+                    votes.values_mut().for_each(|v| *v *= keep);
                     if let Some((tag, _)) = nearest {
-                        *self.votes.entry(e.label).or_default().entry(tag).or_insert(0) += 1;
+                        *votes.entry(tag).or_insert(0.0) += 1.0;
                     }
-                    let tag = self.votes.get(&e.label).and_then(|v| v.iter().max_by_key(|(_, n)| **n).map(|(t, _)| *t));
+                    let tag = votes.iter().max_by(|a, b| a.1.total_cmp(b.1)).map(|(t, _)| *t);
                     estimates.push(TaggedEstimate { label: e.label, tag, state: e.mean, cov: e.cov });
                 }
             }

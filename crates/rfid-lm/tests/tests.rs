@@ -278,3 +278,40 @@ fn the_tracker_follows_two_tagged_people_by_tag() {
     assert!(err / (2.0 * 114.0) < 1.0, "mean error {}", err / 228.0);
     assert!(tracker.step(1.0, &[]).is_err(), "time went backwards");
 }
+
+#[test]
+fn the_anonymous_tracker_forgets_old_tag_votes_at_its_vote_memory() {
+    let layout = corners();
+    let loc = Localiser::<2>::new(layout.clone(), 1.0)
+        .expect("valid")
+        .with_bounds(Vector2::new(0.0, 0.0), Vector2::new(6.0, 5.0))
+        .expect("valid");
+    let room = TrackerSettings::room([0.0, 0.0], [6.0, 5.0]);
+    // One person standing still; the tag they carry changes hands after 60 scans (the new
+    // tag's readings come from the same place): the label should take the new tag.
+    let last_tag = |memory: f64| {
+        let settings = TrackerSettings { vote_memory: memory, ..room };
+        let mut tracker = RfidTracker::with_labelling(loc.clone(), settings, Labelling::Anonymous).expect("valid");
+        let mut rng = StdRng::seed_from_u64(3);
+        let mut tag = None;
+        for k in 0..80 {
+            let id = TagId(u64::from(k >= 60));
+            let rs = simulate_readings(
+                &layout,
+                id,
+                &Point3::new(3.0, 2.5, 1.0),
+                0.5 * f64::from(k),
+                &ReadSettings::default(),
+                &mut rng,
+            )
+            .expect("valid");
+            let scan = tracker.step(0.5 * f64::from(k), &rs).expect("step");
+            tag = scan.estimates.iter().find_map(|e| e.tag);
+        }
+        tag
+    };
+    assert_eq!(last_tag(room.vote_memory), Some(TagId(1)), "recent votes name the tag");
+    assert_eq!(last_tag(1.0), Some(TagId(0)), "with every vote kept, the old tag still leads");
+    let bad = TrackerSettings { vote_memory: 1.5, ..room };
+    assert!(RfidTracker::with_labelling(loc, bad, Labelling::Anonymous).is_err(), "vote_memory outside [0, 1]");
+}

@@ -13,7 +13,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use serde_json::json;
 
-use super::{Check, Claim, Context};
+use super::{Check, Claim, Context, least, worst};
 
 /// The independent check's allowance for the general-pair depth interval over the parallel model.
 const SLACK: f64 = 0.1;
@@ -49,29 +49,33 @@ fn paper_v_room() -> Result<(Planner, Vec<Position>)> {
     Ok((planner, positions))
 }
 
-fn paper_v(ctx: &mut Context) -> Result<Vec<Claim>> {
-    let (planner, positions) = paper_v_room()?;
+/// The fewest pairs that cover the tetrahedron's faces at each Paper V position (NaN unless
+/// proven optimal), and the best share one pair covers (NaN unless proven), for `planner`.
+fn paper_v_measure(
+    ctx: &mut Context,
+    planner: &Planner,
+    positions: &[Position],
+    plot: bool,
+) -> Result<(f64, f64, Vec<serde_json::Value>)> {
     let mut per_position = Vec::new();
     let (mut worst_min, mut best_single) = (0.0_f64, 0.0_f64);
-    let mut proven = true;
     for (k, &p) in positions.iter().enumerate() {
         let built = planner.build(planner.targets(&[p])?, 1)?;
         let sol = solve_with(&built.instance, &options())?;
-        let (single, _) = max_coverage(&built.instance, 1, 60.0)?;
-        let check = verify(&planner, &built, &sol.selected, SLACK)?;
-        proven &= sol.status == Status::Optimal;
-        worst_min = worst_min.max(sol.objective);
-        best_single = best_single.max(single);
+        let single = max_coverage(&built.instance, 1, 60.0)?;
+        let check = verify(planner, &built, &sol.selected, SLACK)?;
+        worst_min = worst(worst_min, if sol.status == Status::Optimal { sol.objective } else { f64::NAN });
+        best_single = worst(best_single, if single.optimal { single.share } else { f64::NAN });
         per_position.push(json!({
             "position": k, "x": p.0, "y": p.1, "heading_deg": p.2.to_degrees(),
             "pairs": sol.objective, "status": status_name(&sol.status), "lp_bound": sol.bound,
-            "best_single_pair_share": single, "check_share": check.share(),
+            "best_single_pair_share": single.share, "single_pair_proven": single.optimal, "check_share": check.share(),
             "selected": sol.selected.iter().map(|&s| built.candidates[s]).collect::<Vec<_>>(),
         }));
-        if k == 1 {
+        if plot && k == 1 {
             crate::plan_views::write(
                 &crate::plan_views::Scene {
-                    planner: &planner,
+                    planner,
                     built: &built,
                     selected: &sol.selected,
                     people: &[p],
@@ -82,23 +86,43 @@ fn paper_v(ctx: &mut Context) -> Result<Vec<Claim>> {
             )?;
         }
     }
+    Ok((worst_min, best_single, per_position))
+}
+
+fn paper_v(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let (planner, positions) = paper_v_room()?;
+    // The controls: a depth accuracy four times stricter than the room's (no two pairs meet
+    // it at every face), and the target's faces replaced by its vertices (points any pair
+    // sees from any side, so one pair covers them).
+    let mut strict = planner.clone();
+    strict.accuracy /= 4.0;
+    let mut points = planner.clone();
+    points.kind = TargetKind::Vertices;
+    let (real, _) = ctx.pick(&planner, &strict);
+    let (worst_min, best_single, per_position) = paper_v_measure(ctx, real, &positions, true)?;
+    let (strict_min, _, _) = paper_v_measure(ctx, if ctx.inject { &planner } else { &strict }, &positions, false)?;
+    let (real_single, broken_single) = ctx.pick(&planner, &points);
+    let best_single = if ctx.inject { paper_v_measure(ctx, real_single, &positions, false)?.1 } else { best_single };
+    let (_, vertex_single, _) = paper_v_measure(ctx, broken_single, &positions, false)?;
     let two = Claim::new(
         "coverage.paper_v.two_pairs",
         "V",
         "At each of three positions of the tetrahedron two stereo pairs cover its three upward faces (proven optimal)",
         "Paper V: two pairs (four cameras) suffice",
         Check::Absolute { reference: 2.0, tolerance: 0.0 },
-        if proven { worst_min } else { f64::NAN },
+        worst_min,
     )
-    .with("positions", json!(per_position));
+    .with("positions", json!(per_position))
+    .control("the depth accuracy four times stricter than the room's", strict_min);
     let one = Claim::new(
         "coverage.paper_v.one_pair_short",
         "V",
-        "No single pair covers all three faces at any position (best share by the budget ILP)",
+        "No single pair covers all three faces at any position (best share by the budget ILP, proven)",
         "the faces point 120° apart; ILP with budget 1",
         Check::AtMost(2.0 / 3.0 + 1e-9),
         best_single,
-    );
+    )
+    .control("the target's faces replaced by its vertices (points seen from any side)", vertex_single);
     Ok(vec![two, one])
 }
 
@@ -135,27 +159,65 @@ fn cases() -> Result<Vec<Case>> {
 }
 
 fn room_cases(ctx: &mut Context) -> Result<Vec<Claim>> {
-    let (mut worst, mut better, mut min_share, mut presolve_diff) = (f64::NEG_INFINITY, 0usize, 1.0_f64, 0.0_f64);
+    // ILP against greedy: the ILP starts cold (no greedy warm start or bound), so that "not
+    // worse" is not true by construction; an unproven optimum is NaN and fails.
+    let cold = Options { warm_start: false, ..options() };
+    let (mut not_worse, mut not_worse_control) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let (mut better, mut better_control, mut stuck) = (0usize, 0usize, 0usize);
+    let (mut min_share, mut min_share_control, mut presolve_diff, mut presolve_control) =
+        (1.0_f64, 1.0_f64, 0.0_f64, 0.0_f64);
     let mut rows = Vec::new();
     for Case { name, planner, positions } in cases()? {
         let built = planner.build(planner.targets(&positions)?, 1)?;
         let sol = solve_with(&built.instance, &options())?;
-        // Greedy can get stuck on the mount conflicts; then any ILP plan is better.
-        let greedy = sol.greedy.unwrap_or(f64::INFINITY);
-        if sol.status != Status::Optimal {
-            worst = f64::NAN; // an unproven optimum cannot support the claim
+        let ilp = solve_with(&built.instance, &cold)?;
+        // The control of "not worse": the same ILP stopped after a millisecond, before it can
+        // prove anything (or find a plan: the solver's error is an unproven plan too).
+        let stopped = solve_with(&built.instance, &Options { time_limit: 1e-3, ..cold }).ok();
+        let proven = |s: Option<&coverage_ilp::Solution>| {
+            s.filter(|s| s.status == Status::Optimal).map_or(f64::NAN, |s| s.objective)
+        };
+        let greedy_plan = coverage_ilp::greedy(&built.instance);
+        let greedy = greedy_plan.as_ref().map(|g| g.len() as f64);
+        let (real, broken) = ctx.pick(proven(Some(&ilp)), proven(stopped.as_ref()));
+        // Greedy stuck on the mount conflicts is no ILP win: only finite greedy plans count.
+        if let Some(g) = greedy {
+            not_worse = worst(not_worse, real - g);
+            not_worse_control = worst(not_worse_control, broken - g);
+            // The control of "better": the ILP replaced by greedy's own plan (a solver that
+            // returns its warm start), which is never fewer pairs than itself.
+            let (win, win_control) = ctx.pick(real < g, false);
+            better += usize::from(win);
+            better_control += usize::from(win_control);
+        } else {
+            stuck += 1;
         }
-        worst = worst.max(sol.objective - greedy);
-        better += usize::from(sol.objective < greedy);
         let check = verify(&planner, &built, &sol.selected, SLACK)?;
-        min_share = min_share.min(check.share());
+        // The control of the independent check: the plan with its last pair taken away.
+        let fewer: Vec<usize> = sol.selected[..sol.selected.len().saturating_sub(1)].to_vec();
+        let check_fewer = verify(&planner, &built, &fewer, SLACK)?;
+        let (a, b) = ctx.pick(check.share(), check_fewer.share());
+        min_share = least(min_share, a);
+        min_share_control = least(min_share_control, b);
         let reduced = presolve(&built.instance)?;
         let plain = solve_with(&built.instance, &Options { presolve: false, ..options() })?;
-        presolve_diff = presolve_diff.max((plain.objective - sol.objective).abs());
+        // The control of presolve: a reduction that wrongly drops every candidate covering
+        // target 0 (the instance becomes infeasible: NaN).
+        let mut dropped = built.instance.clone();
+        for c in &mut dropped.covers {
+            if c.contains(&0) {
+                c.clear();
+            }
+        }
+        let wrong = solve_with(&dropped, &Options { presolve: false, ..options() })?;
+        let (a, b) = ctx.pick(plain.objective, wrong.objective);
+        presolve_diff = worst(presolve_diff, (a - sol.objective).abs());
+        presolve_control = worst(presolve_control, (b - sol.objective).abs());
         rows.push(json!({
             "case": name, "candidates": built.instance.covers.len(), "targets": built.instance.targets,
             "presolved_candidates": reduced.instance.covers.len(), "presolved_targets": reduced.instance.targets,
-            "ilp": sol.objective, "greedy": sol.greedy, "lp_bound": sol.bound, "status": status_name(&sol.status),
+            "ilp": sol.objective, "ilp_cold": ilp.objective, "ilp_cold_status": status_name(&ilp.status),
+            "greedy": greedy, "lp_bound": sol.bound, "status": status_name(&sol.status),
             "without_presolve": plain.objective, "check_share": check.share(),
         }));
         if name == "faces, a bed in a corner" {
@@ -177,20 +239,23 @@ fn room_cases(ctx: &mut Context) -> Result<Vec<Claim>> {
         Claim::new(
             "coverage.room.ilp_not_worse",
             "V",
-            "5 × 5 × 3 m room, five variants: the proven ILP optimum never needs more pairs than greedy (max ILP − greedy)",
+            "5 × 5 × 3 m room, six variants: the proven ILP optimum, solved cold (no greedy warm start), never needs more pairs than greedy (max ILP − greedy over the variants where greedy finds a plan)",
             "ILP optimality",
             Check::AtMost(0.0),
-            worst,
+            not_worse,
         )
-        .with("cases", rows.clone()),
+        .with("cases", rows.clone())
+        .with("greedy_stuck", json!(stuck))
+        .control("the cold ILP stopped after 1 ms, before it proves its plan", not_worse_control),
         Claim::new(
             "coverage.room.ilp_better",
             "V",
-            "The ILP needs strictly fewer pairs than greedy on at least one variant (count)",
+            "The ILP needs strictly fewer pairs than a greedy plan on at least one variant (count; variants where greedy is stuck do not count)",
             "Paper V: greedy enumerates, the ILP minimises",
             Check::AtLeast(1.0),
             better as f64,
-        ),
+        )
+        .control("the ILP replaced by greedy's own plan (a solver that returns its warm start)", better_control as f64),
         Claim::new(
             "coverage.room.independent_check",
             "V",
@@ -199,7 +264,8 @@ fn room_cases(ctx: &mut Context) -> Result<Vec<Claim>> {
             Check::Absolute { reference: 1.0, tolerance: 0.0 },
             min_share,
         )
-        .with("slack", json!(SLACK)),
+        .with("slack", json!(SLACK))
+        .control("each plan with its last pair taken away", min_share_control),
         Claim::new(
             "coverage.room.presolve",
             "closed form",
@@ -207,7 +273,8 @@ fn room_cases(ctx: &mut Context) -> Result<Vec<Claim>> {
             "dominance arguments",
             Check::AtMost(0.0),
             presolve_diff,
-        ),
+        )
+        .control("a reduction that wrongly drops every candidate covering target 0", presolve_control),
     ])
 }
 
@@ -249,17 +316,23 @@ fn brute(ctx: &mut Context) -> Result<Claim> {
             conflicts,
         });
     }
-    let (mut disagree, mut feasible) = (0usize, 0usize);
+    let (mut disagree, mut disagree_control, mut feasible) = (0usize, 0usize, 0usize);
     for inst in &instances {
-        let ilp = solve_with(inst, &options())?;
         let exact = brute_force(inst)?;
-        let agree = match (&ilp.status, &exact) {
-            (Status::Optimal, Some((c, _))) => (ilp.objective - c).abs() < 1e-9,
-            (Status::Infeasible { .. }, None) => true,
-            _ => false,
+        // The control: the ILP solved with the mount conflicts dropped.
+        let unconstrained = Instance { conflicts: Vec::new(), ..inst.clone() };
+        let (real, broken) = ctx.pick(inst, &unconstrained);
+        let agrees = |i: &Instance| -> Result<bool> {
+            let ilp = solve_with(i, &options())?;
+            Ok(match (&ilp.status, &exact) {
+                (Status::Optimal, Some((c, _))) => (ilp.objective - c).abs() < 1e-9,
+                (Status::Infeasible { .. }, None) => true,
+                _ => false,
+            })
         };
         feasible += usize::from(exact.is_some());
-        disagree += usize::from(!agree);
+        disagree += usize::from(!agrees(real)?);
+        disagree_control += usize::from(!agrees(broken)?);
     }
     Ok(Claim::new(
         "coverage.brute_force",
@@ -269,8 +342,9 @@ fn brute(ctx: &mut Context) -> Result<Claim> {
         Check::AtMost(0.0),
         disagree as f64,
     )
-    .with("instances", json!(instances.len()))
-    .with("feasible", json!(feasible)))
+    .samples(instances.len())
+    .with("feasible", json!(feasible))
+    .control("the ILP solved with the mount conflicts dropped", disagree_control as f64))
 }
 
 /// A person walking a circle of radius 1.2 m about the centre of the default room, facing along
@@ -288,19 +362,34 @@ fn moving(ctx: &mut Context) -> Result<Vec<Claim>> {
     let (planner, _) = default_room()?;
     let path = circle(ctx.size(24, 12));
     let plan = planner.plan_moving(&path, 1, &options())?;
-    let mut min_share = 1.0_f64;
-    let mut replan = 0.0;
+    let (mut min_share, mut lagging) = (1.0_f64, 1.0_f64);
+    let (mut replan, mut naive) = (0.0, 0.0);
     for (before, step) in plan.steps.iter().zip(plan.steps.iter().skip(1)) {
         let check = verify(&planner, &step.built, &step.pairs, SLACK)?;
-        min_share = min_share.min(check.share());
+        min_share = least(min_share, check.share());
+        // The coverage control: each step's targets checked against the previous step's plan
+        // (pairs that lag one step behind the person).
+        lagging = least(lagging, verify(&planner, &step.built, &before.pairs, SLACK)?.share());
         // From the same arrangement: move to a fewest-pairs plan of this step, pairs assigned optimally.
         let optimum = solve_with(&step.built.instance, &options())?.selected;
         replan += planner.replan_movement(&step.built, &before.pairs, &optimum).unwrap_or(f64::NAN);
+        // The travel control: the same moves with the pairs assigned in index order.
+        naive += before
+            .pairs
+            .iter()
+            .zip(&optimum)
+            .map(|(&a, &b)| planner.replan_movement(&step.built, &[a], &[b]).unwrap_or(f64::NAN))
+            .sum::<f64>();
     }
-    min_share = min_share.min(verify(&planner, &plan.steps[0].built, &plan.steps[0].pairs, SLACK)?.share());
+    min_share = least(min_share, verify(&planner, &plan.steps[0].built, &plan.steps[0].pairs, SLACK)?.share());
+    let (min_share, lagging) = ctx.pick(min_share, lagging);
     let everyone: Vec<Position> = path.iter().flatten().copied().collect();
     let fixed_built = planner.build(planner.targets(&everyone)?, 1)?;
     let fixed = solve_with(&fixed_built.instance, &options())?;
+    // The fewer-pairs control: the fixed plan made for the first step's position only.
+    let first_only = solve_with(&plan.steps[0].built.instance, &options())?;
+    let (fixed_pairs, first_pairs) = ctx.pick(fixed.objective, first_only.objective);
+    let (moved, moved_naive) = ctx.pick(plan.movement, naive);
     let first = &plan.steps[0];
     crate::plan_views::write(
         &crate::plan_views::Scene {
@@ -327,22 +416,26 @@ fn moving(ctx: &mut Context) -> Result<Vec<Claim>> {
             Check::Absolute { reference: 1.0, tolerance: 0.0 },
             min_share,
         )
-        .with("plan", details),
+        .samples(plan.steps.len())
+        .with("plan", details)
+        .control("each step's targets checked against the previous step's plan (pairs one step behind)", lagging),
         Claim::new(
             "coverage.moving.fewer_pairs",
             "V",
             "The moving plan needs fewer pairs than a fixed plan covering the whole path (fixed − moving)",
             "a fixed plan must cover every step at once",
             Check::AtLeast(1.0),
-            fixed.objective - plan.pairs() as f64,
-        ),
+            fixed_pairs - plan.pairs() as f64,
+        )
+        .control("the fixed plan made for the first step's position only", first_pairs - plan.pairs() as f64),
         Claim::new(
             "coverage.moving.less_travel",
             "V",
             "Minimising movement travels no farther than moving, from the same arrangement, to each step's fewest-pairs plan (moving − re-plan, m)",
             "the fewest-pairs plan is one arrangement the movement ILP considers",
             Check::AtMost(1e-9),
-            plan.movement - replan,
-        ),
+            moved - replan,
+        )
+        .control("the moves with the pairs assigned to the new plan in index order", moved_naive - replan),
     ])
 }

@@ -10,7 +10,7 @@ use rand::{Rng, SeedableRng};
 use serde_json::json;
 use stereo_geom::{StereoPair, StereoPoint};
 
-use super::{Check, Claim, Context};
+use super::{Check, Claim, Context, least};
 use crate::plot::{colour_bar, err, palette, ramp};
 
 fn camera() -> Result<Intrinsics> {
@@ -44,11 +44,14 @@ fn point_errors(
 /// A polyline for a plot.
 type Curve = Vec<(f64, f64)>;
 
+/// The (RMS, maximum) gains at one depth: of the real dither and of its control's.
+type Gains = ((f64, f64), (f64, f64));
+
 fn rms(v: &[f64]) -> f64 {
     (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt()
 }
 fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m, e| m.max(e.abs()))
+    v.iter().fold(0.0, |m, e| super::worst(m, e.abs()))
 }
 
 /// Runs every `dither.*` claim and writes the dithering plots.
@@ -57,16 +60,23 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     let n = ctx.size(40_000, 5_000);
     let mut claims = Vec::new();
 
+    // The controls' dither: the actuator never moves (every offset zero), so the "dithered"
+    // image pairs repeat the plain one.
+    let stuck = |n: usize| DitherPlan::with_offsets(&vec![0.0; n], &vec![0.0; n]);
+
     // Four pairs, parallel pair, 1–5 m.
-    let (mut rows, mut worst_rms, mut worst_max) = (Vec::new(), f64::INFINITY, f64::INFINITY);
+    let mut rows = Vec::new();
     let mut curves = (Vec::new(), Vec::new());
     let mut hist = (Vec::new(), Vec::new());
+    let mut gains = Vec::new();
     for z0 in [1.0, 2.0, 3.0, 4.0, 5.0] {
-        let mut rng = StdRng::seed_from_u64(ctx.seed_for(&format!("dither.point.{z0}")));
-        let (plain, dith) = point_errors(&pair, DitherPlan::four_pairs(), Actuation::SensorShift, z0, n, &mut rng)?;
-        let (g_rms, g_max) = (rms(&plain) / rms(&dith), max_abs(&plain) / max_abs(&dith));
-        worst_rms = worst_rms.min(g_rms);
-        worst_max = worst_max.min(g_max);
+        let seed = ctx.seed_for(&format!("dither.point.{z0}"));
+        let ((plain, dith), (plain_c, dith_c)) = ctx.controlled(|broken| {
+            let plan = if broken { stuck(2)? } else { DitherPlan::four_pairs() };
+            point_errors(&pair, plan, Actuation::SensorShift, z0, n, &mut StdRng::seed_from_u64(seed))
+        })?;
+        let gain = |p: &[f64], d: &[f64]| (rms(p) / rms(d), max_abs(p) / max_abs(d));
+        gains.push((gain(&plain, &dith), gain(&plain_c, &dith_c)));
         rows.push(json!({"z_m": z0, "rms_plain_m": rms(&plain), "rms_dithered_m": rms(&dith), "max_plain_m": max_abs(&plain), "max_dithered_m": max_abs(&dith)}));
         curves.0.push((z0, 1e3 * rms(&plain)));
         curves.1.push((z0, 1e3 * rms(&dith)));
@@ -74,6 +84,8 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
             hist = (plain, dith);
         }
     }
+    let smallest = |f: &dyn Fn(&Gains) -> f64| gains.iter().map(f).fold(f64::INFINITY, least);
+    let stuck_words = "the actuator never moves: every dither offset zero";
     claims.push(
         Claim::new(
             "dither.point.rms_gain",
@@ -81,24 +93,34 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
             "point level, parallel pair, 1–5 m: four-pair dithering reduces the RMS depth quantisation error by at least 1.8 (smallest gain over the depths)",
             "thesis: by half",
             Check::AtLeast(1.8),
-            worst_rms,
+            smallest(&|g| g.0.0),
         )
+        .samples(5 * n)
         .with("depths", json!(rows))
-        .with("points_per_depth", json!(n)),
+        .with("points_per_depth", json!(n))
+        .control(stuck_words, smallest(&|g| g.1.0)),
     );
-    claims.push(Claim::new(
-        "dither.point.max_gain",
-        "II",
-        "point level, parallel pair, 1–5 m: four-pair dithering reduces the maximum depth quantisation error by at least 1.8 (smallest gain)",
-        "thesis: by half",
-        Check::AtLeast(1.8),
-        worst_max,
-    ));
+    claims.push(
+        Claim::new(
+            "dither.point.max_gain",
+            "II",
+            "point level, parallel pair, 1–5 m: four-pair dithering reduces the maximum depth quantisation error by at least 1.8 (smallest gain)",
+            "thesis: by half",
+            Check::AtLeast(1.8),
+            smallest(&|g| g.0.1),
+        )
+        .samples(5 * n)
+        .control(stuck_words, smallest(&|g| g.1.1)),
+    );
 
-    // One camera only.
-    let mut rng = StdRng::seed_from_u64(ctx.seed_for("dither.one_camera"));
-    let (plain, one) = point_errors(&pair, DitherPlan::one_camera(), Actuation::SensorShift, 2.0, n, &mut rng)?;
+    // One camera only; the control dithers both cameras (four pairs), whose gain is 2.
+    let seed = ctx.seed_for("dither.one_camera");
     let predicted = ((1.0f64 / 6.0) / (5.0 / 48.0)).sqrt();
+    let (one, both) = ctx.controlled(|broken| {
+        let plan = if broken { DitherPlan::four_pairs() } else { DitherPlan::one_camera() };
+        let (plain, d) = point_errors(&pair, plan, Actuation::SensorShift, 2.0, n, &mut StdRng::seed_from_u64(seed))?;
+        Ok(rms(&plain) / rms(&d))
+    })?;
     claims.push(
         Claim::new(
             "dither.point.one_camera",
@@ -106,23 +128,29 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
             "dithering one camera only (two image pairs) gives the intermediate RMS gain predicted by uniform(p) ⊕ uniform(p/2): √((1/6)/(5/48)) = 1.265",
             "closed form",
             Check::Relative { reference: predicted, tolerance: 0.05 },
-            rms(&plain) / rms(&one),
+            one,
         )
-        .with("four_pair_gain_at_2m", json!(rows[1]["rms_plain_m"].as_f64().unwrap_or(0.0) / rows[1]["rms_dithered_m"].as_f64().unwrap_or(1.0))),
+        .samples(n)
+        .control("the right camera dithered too (the plan's right offsets not left at zero)", both),
     );
 
-    // N stages.
-    let mut pts = Vec::new();
+    // N stages; the control's actuator stays at the first stage's offset.
     let m = ctx.size(20_000, 3_000);
-    for stages in 1..=8usize {
-        let mut rng = StdRng::seed_from_u64(ctx.seed_for(&format!("dither.stages.{stages}")));
-        let (_, d) = point_errors(&pair, DitherPlan::stages(stages)?, Actuation::SensorShift, 2.0, m, &mut rng)?;
-        pts.push(((stages as f64).ln(), rms(&d).ln()));
-    }
-    let k = pts.len() as f64;
-    let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / k, pts.iter().map(|p| p.1).sum::<f64>() / k);
-    let slope =
-        pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+    let stage_seeds: Vec<u64> = (1..=8usize).map(|k| ctx.seed_for(&format!("dither.stages.{k}"))).collect();
+    let ((slope, stage_rms), (slope_c, _)) = ctx.controlled(|broken| {
+        let mut pts = Vec::new();
+        for (k, &seed) in stage_seeds.iter().enumerate() {
+            let stages = k + 1;
+            let plan = if broken { stuck(stages)? } else { DitherPlan::stages(stages)? };
+            let (_, d) = point_errors(&pair, plan, Actuation::SensorShift, 2.0, m, &mut StdRng::seed_from_u64(seed))?;
+            pts.push(((stages as f64).ln(), rms(&d).ln()));
+        }
+        let k = pts.len() as f64;
+        let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / k, pts.iter().map(|p| p.1).sum::<f64>() / k);
+        let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
+            / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+        Ok((slope, pts.iter().map(|p| p.1.exp()).collect::<Vec<_>>()))
+    })?;
     claims.push(
         Claim::new(
             "dither.point.n_stage_exponent",
@@ -132,7 +160,9 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
             Check::Absolute { reference: -1.0, tolerance: 0.05 },
             slope,
         )
-        .with("rms_m", json!(pts.iter().map(|p| p.1.exp()).collect::<Vec<_>>())),
+        .samples(8 * m)
+        .with("rms_m", json!(stage_rms))
+        .control(stuck_words, slope_c),
     );
 
     // Camera translation and the sensor-shifted pair.
@@ -140,9 +170,12 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     let (plain_t, trans) =
         point_errors(&pair, DitherPlan::four_pairs(), Actuation::CameraTranslation, 2.0, n / 4, &mut rng)?;
     let shifted = StereoPair::sensor_shifted_at(camera()?, 0.1, 2.0)?;
-    let mut rng = StdRng::seed_from_u64(ctx.seed_for("dither.shifted"));
-    let (plain_s, shift_d) =
-        point_errors(&shifted, DitherPlan::four_pairs(), Actuation::SensorShift, 2.0, n, &mut rng)?;
+    let seed = ctx.seed_for("dither.shifted");
+    let ((gain_s, max_gain_s), (gain_c, _)) = ctx.controlled(|broken| {
+        let plan = if broken { stuck(2)? } else { DitherPlan::four_pairs() };
+        let (p, d) = point_errors(&shifted, plan, Actuation::SensorShift, 2.0, n, &mut StdRng::seed_from_u64(seed))?;
+        Ok((rms(&p) / rms(&d), max_abs(&p) / max_abs(&d)))
+    })?;
     claims.push(
         Claim::new(
             "dither.shifted.gain",
@@ -150,10 +183,12 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
             "sensor-shifted pair (Z0 = 2 m) dithered by micro-movement of its shifted sensors: the same ≥ 1.8 RMS gain as the parallel pair, with no rectification step",
             "thesis statement",
             Check::AtLeast(1.8),
-            rms(&plain_s) / rms(&shift_d),
+            gain_s,
         )
-        .with("max_gain", json!(max_abs(&plain_s) / max_abs(&shift_d)))
-        .with("camera_translation_gain_parallel_2m", json!(rms(&plain_t) / rms(&trans))),
+        .samples(n)
+        .with("max_gain", json!(max_gain_s))
+        .with("camera_translation_gain_parallel_2m", json!(rms(&plain_t) / rms(&trans)))
+        .control(stuck_words, gain_c),
     );
 
     claims.push(differential(ctx, &pair)?);
@@ -164,25 +199,46 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
 
 fn differential(ctx: &mut Context, pair: &StereoPair) -> Result<Claim> {
     let dither = Dither::new(*pair, DitherPlan::four_pairs(), Actuation::SensorShift)?;
-    let mut rng = StdRng::seed_from_u64(ctx.seed_for("dither.differential"));
+    // The control: the actuator is stuck at zero while the combiner assumes the half-pixel
+    // offsets it commanded.
+    let stuck = Dither::new(*pair, DitherPlan::with_offsets(&[0.0, 0.0], &[0.0, 0.0])?, Actuation::SensorShift)?;
+    let estimate = |q: &Point3<f64>, broken: bool| -> Result<dither_depth::DitheredDepth> {
+        if !broken {
+            return Ok(dither.estimate_point(q)?.estimate);
+        }
+        let assumed = dither.captures(q.z)?;
+        let actual = stuck.captures(q.z)?;
+        let obs = actual
+            .iter()
+            .map(|c| -> Result<StereoPoint> {
+                let px = c.pair.quantise(q)?.ok_or_else(|| anyhow::anyhow!("the target is in view"))?;
+                Ok(c.pair.pixel_centres(&px))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(dither.combine(&assumed, &obs)?)
+    };
+    let seed = ctx.seed_for("dither.differential");
     let s = 0.005; // 5 mm, below the 30 mm plane spacing at 2 m
     let trials = ctx.size(20_000, 3_000);
-    let (mut z2, mut resolved, mut resolved_plain) = (0.0, 0usize, 0usize);
-    for _ in 0..trials {
-        let z = 2.0 + rng.random_range(-0.1..0.1);
-        let a = Point3::new(rng.random_range(-0.3..-0.05), rng.random_range(-0.1..0.1), z);
-        let b = Point3::new(rng.random_range(0.05..0.3), rng.random_range(-0.1..0.1), z + s);
-        let (ea, eb) = (dither.estimate_point(&a)?.estimate, dither.estimate_point(&b)?.estimate);
-        let d = DepthDifference::between(&ea, &eb);
-        z2 += d.normalised_error(s).powi(2);
-        resolved += usize::from(d.difference > 0.0);
-        let plain = |q: &Point3<f64>| -> Result<f64> {
-            let px = pair.quantise(q)?.ok_or_else(|| anyhow::anyhow!("in view"))?;
-            Ok(pair.triangulate(&pair.pixel_centres(&px))?.map_or(f64::NAN, |p| p.z))
-        };
-        resolved_plain += usize::from(plain(&b)? - plain(&a)? > 0.0);
-    }
-    let rms_norm = (z2 / trials as f64).sqrt();
+    let ((rms_norm, resolved, resolved_plain), (control, ..)) = ctx.controlled(|broken| {
+        let mut rng = StdRng::seed_from_u64(seed);
+        let (mut z2, mut resolved, mut resolved_plain) = (0.0, 0usize, 0usize);
+        for _ in 0..trials {
+            let z = 2.0 + rng.random_range(-0.1..0.1);
+            let a = Point3::new(rng.random_range(-0.3..-0.05), rng.random_range(-0.1..0.1), z);
+            let b = Point3::new(rng.random_range(0.05..0.3), rng.random_range(-0.1..0.1), z + s);
+            let (ea, eb) = (estimate(&a, broken)?, estimate(&b, broken)?);
+            let d = DepthDifference::between(&ea, &eb);
+            z2 += d.normalised_error(s).powi(2);
+            resolved += usize::from(d.difference > 0.0);
+            let plain = |q: &Point3<f64>| -> Result<f64> {
+                let px = pair.quantise(q)?.ok_or_else(|| anyhow::anyhow!("in view"))?;
+                Ok(pair.triangulate(&pair.pixel_centres(&px))?.map_or(f64::NAN, |p| p.z))
+            };
+            resolved_plain += usize::from(plain(&b)? - plain(&a)? > 0.0);
+        }
+        Ok(((z2 / trials as f64).sqrt(), resolved, resolved_plain))
+    })?;
     Ok(Claim::new(
         "dither.differential.consistency",
         "II",
@@ -191,9 +247,10 @@ fn differential(ctx: &mut Context, pair: &StereoPair) -> Result<Claim> {
         Check::Absolute { reference: 1.0, tolerance: 0.15 },
         rms_norm,
     )
-    .with("trials", json!(trials))
+    .samples(trials)
     .with("sign_resolved_dithered", json!(resolved as f64 / trials as f64))
-    .with("sign_resolved_plain", json!(resolved_plain as f64 / trials as f64)))
+    .with("sign_resolved_plain", json!(resolved_plain as f64 / trials as f64))
+    .control("the actuator stuck at zero while the combiner assumes the commanded half-pixel offsets", control))
 }
 
 /// Markers on a plane at `z0`, jittered so that their sub-pixel phases vary.
@@ -260,12 +317,13 @@ struct ImageErrors {
 
 fn image_errors(
     pair: &StereoPair,
+    plan: DitherPlan,
     frames: usize,
     flux: f64,
     noise: &SensorNoise,
     rng: &mut StdRng,
 ) -> Result<ImageErrors> {
-    let dither = Dither::new(*pair, DitherPlan::four_pairs(), Actuation::SensorShift)?;
+    let dither = Dither::new(*pair, plan, Actuation::SensorShift)?;
     let repeat = Dither::new(*pair, DitherPlan::with_offsets(&[0.0, 0.0], &[0.0, 0.0])?, Actuation::SensorShift)?;
     let z0 = 2.0;
     let (captures, repeats) = (dither.captures(z0)?, repeat.captures(z0)?);
@@ -302,7 +360,11 @@ fn image_level(ctx: &mut Context, pair: &StereoPair) -> Result<Vec<Claim>> {
     let mut rng = StdRng::seed_from_u64(ctx.seed_for("dither.image"));
     // Moderate noise: a typical sensor, markers of 20 000 e⁻.
     let noise = SensorNoise::typical();
-    let e = image_errors(pair, frames, 20_000.0, &noise, &mut rng)?;
+    let seed = ctx.seed_for("dither.image.gain");
+    let (e, control) = ctx.controlled(|broken| {
+        let plan = if broken { DitherPlan::with_offsets(&[0.0, 0.0], &[0.0, 0.0])? } else { DitherPlan::four_pairs() };
+        image_errors(pair, plan, frames, 20_000.0, &noise, &mut StdRng::seed_from_u64(seed))
+    })?;
     // Raise the read noise (and dim the markers) until dithering gains nothing over as many
     // undithered frames.
     let mut sweep = Vec::new();
@@ -317,7 +379,7 @@ fn image_level(ctx: &mut Context, pair: &StereoPair) -> Result<Vec<Claim>> {
         (300.0, 4_000.0),
     ] {
         let nz = SensorNoise { read, ..noise };
-        let x = image_errors(pair, frames.div_ceil(2), flux, &nz, &mut rng)?;
+        let x = image_errors(pair, DitherPlan::four_pairs(), frames.div_ceil(2), flux, &nz, &mut rng)?;
         if x.markers == 0 {
             continue;
         }
@@ -334,11 +396,14 @@ fn image_level(ctx: &mut Context, pair: &StereoPair) -> Result<Vec<Claim>> {
         Claim::new(
             "dither.image.gain",
             "II",
-            "image level: rendered markers (σ 0.3 mm at 2 m, area-integrating pixels, shot noise, 5 e⁻ read noise, 20 e⁻ background), centroid detection: four dithered pairs keep an RMS depth gain of at least 1.5 over one pair",
+            "image level: rendered markers (σ 0.3 mm at 2 m, area-integrating pixels, shot noise, 5 e⁻ read noise, 20 e⁻ background), centroid detection: four dithered pairs keep an RMS depth gain of at least 1.5 over four undithered pairs (as many frames, averaged: the fair baseline)",
             "issue target",
             Check::AtLeast(1.5),
-            e.plain / e.dithered,
+            e.repeated / e.dithered,
         )
+        .samples(e.markers)
+        .control("the actuator never moves: the four \"dithered\" pairs repeat the plain one", control.repeated / control.dithered)
+        .with("gain_over_one_pair", json!(e.plain / e.dithered))
         .with("rms_one_pair_m", json!(e.plain))
         .with("rms_four_undithered_pairs_m", json!(e.repeated))
         .with("rms_four_dithered_pairs_m", json!(e.dithered))

@@ -10,7 +10,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use serde_json::{Value, json};
 
-use super::{Check, Claim, Context};
+use super::{Check, Claim, Context, worst};
 use crate::circular_test;
 use crate::plot::{err, palette};
 
@@ -27,15 +27,44 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     Ok(claims)
 }
 
+/// The true tracks of the Vo–Ma scenario that come within `distance` of one another at one
+/// scan (pairs): where a tracker's labels are ambiguous.
+fn encounters(scenario: &ScenarioFile, distance: f64) -> usize {
+    let mut pairs = std::collections::BTreeSet::new();
+    for s in &scenario.steps {
+        let truth = s.truth.as_deref().unwrap_or(&[]);
+        for (i, a) in truth.iter().enumerate() {
+            for b in &truth[i + 1..] {
+                if (a.x[0] - b.x[0]).hypot(a.x[2] - b.x[2]) < distance {
+                    pairs.insert((a.id.min(b.id), a.id.max(b.id)));
+                }
+            }
+        }
+    }
+    pairs.len()
+}
+
 fn vo_ma(ctx: &mut Context) -> Result<Vec<Claim>> {
     let scenario = ScenarioFile::from_json(SCENARIO)?;
+    // The controls keep the measurements Stone Soup saw and mistype one of the filter's
+    // settings: the measurement noise given as σ (10 m) where the variance (100 m²) belongs,
+    // and the detection probability 0.2 where the sensor has 0.98. (A p_D of 0.5 and a process
+    // noise a hundred times too small do not hurt this scenario: they are no controls.)
+    let mut sigma_for_variance = scenario.clone();
+    sigma_for_variance.model.R = vec![vec![10.0, 0.0], vec![0.0, 10.0]];
+    let mut low_pd = scenario.clone();
+    low_pd.model.p_d = 0.2;
     let ss: Value = serde_json::from_str(STONE_SOUP)?;
     let ss_summary = &ss["summary"];
     let ss_ospa = ss_summary["ospa_mean"].as_f64().context("Stone Soup's mean OSPA")?;
     let ss_labels = ss_summary["distinct_tags_extracted"].as_u64().context("Stone Soup's label count")?;
     let ss_card = ss_summary["mean_abs_card_err"].as_f64().context("Stone Soup's cardinality error")?;
-    let out = scenario.run(scenario.params()?)?;
+    let run = |s: &ScenarioFile| -> Result<gmphd::TrackOutput> { Ok(s.run(s.params()?)?) };
+    let (out, control) = ctx.controlled(|broken| run(if broken { &sigma_for_variance } else { &scenario }))?;
     let ospa = out.summary.ospa_mean.context("the scenario has truth")?;
+    let control_ospa = control.summary.ospa_mean.context("the scenario has truth")?;
+    let (labels, control_labels) =
+        ctx.controlled(|broken| Ok(run(if broken { &low_pd } else { &scenario })?.summary.labels))?;
     // Label continuity per true track.
     let truth: Vec<Vec<TrackPoint<2>>> = scenario
         .steps
@@ -56,6 +85,13 @@ fn vo_ma(ctx: &mut Context) -> Result<Vec<Claim>> {
         .sum::<f64>()
         / out.steps.len() as f64;
     let true_tracks = stats.per_target.len();
+    // The label bound from outside: the true tracks, plus one label for each encounter of two
+    // true tracks closer than 3σ of the measurement noise (σ = 10 m), where which track keeps
+    // which label is ambiguous (the scenario's spawns start at distance 0); never more than
+    // Stone Soup's count on the same measurements.
+    let sigma = scenario.model.R[0][0].sqrt();
+    let close = encounters(&scenario, 3.0 * sigma);
+    let label_bound = ((true_tracks + close) as f64).min(ss_labels as f64);
     plot_vo_ma(ctx, &out, &ss)?;
     Ok(vec![
         Claim::new(
@@ -66,24 +102,28 @@ fn vo_ma(ctx: &mut Context) -> Result<Vec<Claim>> {
             Check::AtMost(ss_ospa),
             ospa,
         )
+        .samples(out.steps.len())
         .with("gospa_mean", json!(out.summary.gospa_mean))
         .with("stone_soup_gospa_mean", ss_summary["gospa_mean"].clone())
         .with("mean_abs_cardinality_error", json!(card))
-        .with("stone_soup_mean_abs_cardinality_error", json!(ss_card)),
+        .with("stone_soup_mean_abs_cardinality_error", json!(ss_card))
+        .control("the filter's measurement noise given as σ = 10 m where the variance 100 m² belongs", control_ospa),
         Claim::new(
             "gmphd.vo_ma.labels",
             "VII",
-            "on the Vo–Ma scenario, at most 14 distinct labels are extracted for the 12 true tracks (Stone Soup: 27)",
-            "issue target; Stone Soup's count in details",
-            Check::AtMost(14.0),
-            out.summary.labels as f64,
+            "on the Vo–Ma scenario, the distinct labels extracted stay within the true tracks plus one per close encounter of two true tracks (< 3σ), and within Stone Soup's count",
+            "the scenario's truth (12 tracks, close encounters) and Stone Soup 1.9.1's label count",
+            Check::AtMost(label_bound),
+            labels as f64,
         )
         .with("true_tracks", json!(true_tracks))
+        .with("close_encounters", json!(close))
         .with("stone_soup_labels", json!(ss_labels))
         .with("labels_on_true_tracks", json!(stats.labels_on_truth))
         .with("label_switches", json!(stats.switches))
         .with("fragmentations", json!(stats.fragmentations))
-        .with("labels_per_true_track", json!(stats.per_target)),
+        .with("labels_per_true_track", json!(stats.per_target))
+        .control("the filter assumes p_D = 0.2 where the sensor has 0.98 (a mistyped detection probability)", control_labels as f64),
     ])
 }
 
@@ -132,6 +172,7 @@ fn circular(ctx: &mut Context) -> Result<Claim> {
         seed: ctx.seed,
         noise: 1.0,
         p_d: 0.95,
+        process_noise: circular_test::PROCESS_NOISE,
         out: None,
     };
     let mut cells = Vec::new();
@@ -148,17 +189,32 @@ fn circular(ctx: &mut Context) -> Result<Claim> {
         cells.push(cell);
     }
     let d = default_cell.context("the default cell v = ω = 1 is in the grid")?;
+    // The control: the filter's process noise mistyped 10⁴ times too small, so that its
+    // prediction cannot follow the turn where the targets pass.
+    let k = grid.iter().position(|&(v, w)| v == 1.0 && w == 1.0).context("the default cell")?;
+    let stiff = circular_test::Args { process_noise: circular_test::PROCESS_NOISE * 1e-4, ..args.clone() };
+    let (real, broken) = ctx.pick(&args, &stiff);
+    let seed = ctx.seed_for(&format!("gmphd.circular.{k}"));
+    let d = if ctx.inject { circular_test::cell(1.0, 1.0, real, seed)?.0 } else { d };
+    let (c, _) = circular_test::cell(1.0, 1.0, broken, seed)?;
+    let share = |c: &circular_test::Cell| c.runs_labels_preserved as f64 / c.runs as f64;
     Ok(Claim::new(
         "gmphd.circular.labels",
         "VII",
         "circular test signal, two targets passing each other twice a revolution, v = 1 m/s, ω = 1 rad/s: every Monte Carlo run keeps one label per target (share of runs)",
         "thesis statement (Paper VII: labels maintained)",
         Check::AtLeast(1.0),
-        d.runs_labels_preserved as f64 / d.runs as f64,
+        share(&d),
     )
+    .samples(d.runs)
     .with("ospa_c_m", json!(circular_test::OSPA_C))
-    .with("cells", json!(cells)))
+    .with("cells", json!(cells))
+    .control("the filter's process noise mistyped 10⁴ times too small (q = 2·10⁻⁴ m²/s³)", share(&c)))
 }
+
+/// The health claims' control.
+const CORRUPTED: &str =
+    "the same count on components whose first covariance is negated (an update that lost positive definiteness)";
 
 fn health(ctx: &mut Context) -> Result<Vec<Claim>> {
     let motion = ConstantVelocity::<4>::new(ProcessNoise::DiscreteAcceleration(1.0))?;
@@ -181,13 +237,22 @@ fn health(ctx: &mut Context) -> Result<Vec<Claim>> {
     let mut filter = GmPhd::new(params, motion, birth)?;
     let mut rng = StdRng::seed_from_u64(ctx.seed_for("gmphd.health"));
     let steps = ctx.size(100_000, 10_000);
-    let (mut bad, mut max_components) = (0usize, 0usize);
-    let check = |f: &GmPhd<4, ConstantVelocity<4>>| -> usize {
+    let (mut bad, mut bad_control, mut max_components) = (0usize, 0usize, 0usize);
+    // The invariant's count of bad components; its control counts on the same components with
+    // the first covariance negated (what a covariance update that lost positive definiteness
+    // would leave), which it must catch.
+    let count = |f: &GmPhd<4, ConstantVelocity<4>>, corrupt: bool| -> usize {
         f.components()
             .iter()
-            .filter(|c| !c.weight.is_finite() || c.mean.iter().any(|x| !x.is_finite()) || c.cov.cholesky().is_none())
+            .enumerate()
+            .filter(|(i, c)| {
+                let cov = if corrupt && *i == 0 { -c.cov } else { c.cov };
+                !c.weight.is_finite() || c.mean.iter().any(|x| !x.is_finite()) || cov.cholesky().is_none()
+            })
             .count()
     };
+    let inject = ctx.inject;
+    let check = |f: &GmPhd<4, ConstantVelocity<4>>| (count(f, inject), count(f, !inject));
     for k in 0..steps {
         let t = k as f64;
         // One target on a slow circle, forty clutter points a scan.
@@ -200,7 +265,9 @@ fn health(ctx: &mut Context) -> Result<Vec<Claim>> {
             zs.push(x + Vector2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)));
         }
         filter.step(t, &sensor, &zs)?;
-        bad += check(&filter);
+        let (b, c) = check(&filter);
+        bad += b;
+        bad_control += c;
         max_components = max_components.max(filter.components().len());
     }
     let clutter = Claim::new(
@@ -211,13 +278,16 @@ fn health(ctx: &mut Context) -> Result<Vec<Claim>> {
         Check::AtMost(0.0),
         bad as f64,
     )
-    .with("steps", json!(steps))
-    .with("max_components", json!(max_components));
+    .samples(steps)
+    .with("max_components", json!(max_components))
+    .control(CORRUPTED, bad_control as f64);
     // Then a long silence.
-    let (mut bad, mut last_card) = (0usize, 0.0);
+    let (mut bad, mut bad_control, mut last_card) = (0usize, 0usize, 0.0);
     for k in 0..1000 {
         filter.step((steps + k) as f64, &sensor, &[])?;
-        bad += check(&filter);
+        let (b, c) = check(&filter);
+        bad += b;
+        bad_control += c;
         last_card = filter.cardinality().max(0.0);
     }
     let silence = Claim::new(
@@ -228,15 +298,19 @@ fn health(ctx: &mut Context) -> Result<Vec<Claim>> {
         Check::AtMost(0.0),
         bad as f64,
     )
-    .with("final_expected_targets", json!(last_card));
+    .samples(1000)
+    .with("final_expected_targets", json!(last_card))
+    .control(CORRUPTED, bad_control as f64);
     Ok(vec![clutter, silence])
 }
 
 fn metrics(ctx: &mut Context) -> Result<Claim> {
     // OSPA by the optimal assignment against brute-force enumeration of all assignments.
     let mut rng = StdRng::seed_from_u64(ctx.seed_for("gmphd.metrics"));
-    let mut worst = 0.0f64;
+    let (mut diff, mut diff_control) = (0.0f64, 0.0f64);
     let trials = ctx.size(2000, 300);
+    // The control's reference uses a cut-off 10 % off.
+    let (c_ref, c_broken) = ctx.pick(1.0, 1.1);
     for _ in 0..trials {
         let (m, n) = (rng.random_range(0..6usize), rng.random_range(0..6usize));
         let x: Vec<SVector<f64, 2>> =
@@ -245,7 +319,8 @@ fn metrics(ctx: &mut Context) -> Result<Claim> {
             (0..n).map(|_| Vector2::new(rng.random_range(0.0..10.0), rng.random_range(0.0..10.0))).collect();
         let (c, p) = (4.0, if rng.random::<bool>() { 1.0 } else { 2.0 });
         let fast = gmphd::ospa(&x, &y, c, p)?.total;
-        worst = worst.max((fast - brute_ospa(&x, &y, c, p)).abs());
+        diff = worst(diff, (fast - brute_ospa(&x, &y, c * c_ref, p)).abs());
+        diff_control = worst(diff_control, (fast - brute_ospa(&x, &y, c * c_broken, p)).abs());
     }
     Ok(Claim::new(
         "gmphd.metrics.ospa_brute_force",
@@ -253,9 +328,10 @@ fn metrics(ctx: &mut Context) -> Result<Claim> {
         "OSPA from the optimal assignment equals brute-force enumeration on random small sets (max |difference|)",
         "brute force",
         Check::AtMost(1e-12),
-        worst,
+        diff,
     )
-    .with("trials", json!(trials)))
+    .samples(trials)
+    .control("brute force with the cut-off c 10 % larger than the assignment's", diff_control))
 }
 
 fn brute_ospa(x: &[SVector<f64, 2>], y: &[SVector<f64, 2>], c: f64, p: f64) -> f64 {

@@ -10,7 +10,7 @@ use std::path::Path;
 use anyhow::{Context as _, Result};
 
 use super::claim::fmt;
-use super::report::Report;
+use super::report::{Report, control_cell};
 
 /// The plots shown first, in order, when present.
 const GLANCE: [(&str, &str); 6] = [
@@ -73,7 +73,7 @@ pub fn render(report: &Report, dir: &Path) -> Result<String> {
         writeln!(s, "<p class=\"verdict {class}\" id=\"summary\">{}</p>", escape(&report.summary()))?;
         writeln!(
             s,
-            "<p>{}. Every claim below is reproduced by <code>cargo xtask validate</code>; <code>report.json</code> holds the same with all supporting figures.</p>",
+            "<p>{}. Every claim below is reproduced by <code>cargo xtask validate</code>, beside its negative control: the same measurement on a deliberately broken model or input, judged by the same criterion, which must fail it. <code>report.json</code> holds the same with all supporting figures.</p>",
             escape(&report.settings())
         )?;
     }
@@ -111,19 +111,28 @@ pub fn render(report: &Report, dir: &Path) -> Result<String> {
         let claims: Vec<_> = report.claims.iter().filter(|c| c.id.split('.').next() == Some(g)).collect();
         let ok = claims.iter().filter(|c| c.pass).count();
         writeln!(s, "<h3 id=\"group-{g}\">{g} <small>({ok} of {} pass)</small></h3>", claims.len())?;
-        s += "<table><thead><tr><th>claim</th><th>paper</th><th>statement</th><th>measured</th><th>criterion</th><th>verdict</th></tr></thead><tbody>\n";
+        s += "<table><thead><tr><th>claim</th><th>paper</th><th>statement</th><th>measured</th><th>criterion</th><th>control: what was broken</th><th>control measured</th><th>verdict</th></tr></thead><tbody>\n";
         for c in claims {
-            let verdict = if c.pass { "<span class=\"ok\">pass</span>" } else { "<span class=\"fail\">FAIL</span>" };
+            let verdict = if c.pass {
+                "<span class=\"ok\">pass</span>".to_owned()
+            } else {
+                format!("<span class=\"fail\">FAIL</span> <small>{}</small>", escape(c.failure().unwrap_or("")))
+            };
             let details = serde_json::to_string_pretty(&c.details)?;
+            let broken = c.the_control().map_or("none", |k| k.broken.as_str());
+            let control_class =
+                if c.the_control().is_some_and(|k| !k.pass) { "num control" } else { "num control fail" };
             writeln!(
                 s,
-                "<tr class=\"claim\"><td><code>{}</code></td><td>{}</td><td>{}<details><summary>details</summary><pre>{}</pre></details></td><td class=\"num\">{}</td><td>{}</td><td>{verdict}</td></tr>",
+                "<tr class=\"claim\"><td><code>{}</code></td><td>{}</td><td>{}<details><summary>details</summary><pre>{}</pre></details></td><td class=\"num\">{}</td><td>{}</td><td class=\"broken\">{}</td><td class=\"{control_class}\">{}</td><td>{verdict}</td></tr>",
                 escape(&c.id),
                 escape(&c.paper),
                 escape(&c.statement),
                 escape(&details),
                 escape(&fmt(c.measured)),
                 escape(c.criterion()),
+                escape(broken),
+                escape(&control_cell(c)),
             )?;
         }
         s += "</tbody></table>\n";

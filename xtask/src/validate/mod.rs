@@ -3,6 +3,13 @@
 //! A claim states what a paper (or a closed form, or a peer) asserts, measures it here, and
 //! compares the two with a stated tolerance. Groups of claims live next to the code they
 //! check (`stereo.rs`, …) and are registered in [`GROUPS`], which fixes the report order.
+//!
+//! Every claim carries a negative control ([`Claim::control`]): the same measurement code
+//! run on a deliberately broken model, input or implementation, judged by the same check,
+//! which must fail it. A claim's measurement is written as a function of `broken: bool` and
+//! run both ways by [`Context::controlled`]; `--inject-controls` ([`Context::inject`]) swaps
+//! the two, so that every claim's own measurement runs on its broken model and must fail
+//! (`tests/tests/controls.rs` checks that it does).
 
 mod claim;
 mod coverage;
@@ -13,6 +20,7 @@ mod html;
 pub mod net;
 mod report;
 mod rfid;
+mod stats;
 mod stereo;
 pub mod system;
 
@@ -21,7 +29,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context as _, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
-pub use claim::{Check, Claim};
+pub use claim::{Check, Claim, Control, least, worst};
 pub use report::{Report, Table};
 
 /// Command-line options of `cargo xtask validate`.
@@ -39,6 +47,23 @@ pub struct Args {
     /// Output folder (default: `target/imss-report` in the workspace).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Run every claim's measurement on its control's broken model (and the control on the
+    /// real one): every claim must then fail. A check of the controls themselves.
+    #[arg(long)]
+    pub inject_controls: bool,
+}
+
+/// What to compute.
+#[derive(Debug, Clone, Default)]
+pub struct Settings {
+    /// Seed of every random generator.
+    pub seed: u64,
+    /// Smaller Monte Carlo runs.
+    pub quick: bool,
+    /// Only the claims whose id starts with this prefix.
+    pub only: Option<String>,
+    /// Every claim measured on its control's broken model (see [`Context::inject`]).
+    pub inject: bool,
 }
 
 /// What a claim group gets to work with.
@@ -53,9 +78,28 @@ pub struct Context {
     pub plots: Vec<String>,
     /// The tables produced so far.
     pub tables: Vec<Table>,
+    /// Fault injection: every claim's measurement runs on its control's broken model and its
+    /// control on the real one, so that every claim must fail.
+    pub inject: bool,
 }
 
 impl Context {
+    /// Runs `measure` on the real model (`broken = false`) and on its control's broken model
+    /// (`broken = true`): `(measured, control)`. Under [`Context::inject`] the two swap.
+    ///
+    /// # Errors
+    /// What `measure` returns.
+    pub fn controlled<T>(&self, mut measure: impl FnMut(bool) -> Result<T>) -> Result<(T, T)> {
+        let real = measure(self.inject)?;
+        let broken = measure(!self.inject)?;
+        Ok((real, broken))
+    }
+
+    /// `(real, broken)`, swapped under [`Context::inject`]: for a model chosen up front.
+    pub fn pick<T>(&self, real: T, broken: T) -> (T, T) {
+        if self.inject { (broken, real) } else { (real, broken) }
+    }
+
     /// `full` normally, `quick` under `--quick`.
     pub fn size(&self, full: usize, quick: usize) -> usize {
         if self.quick { quick } else { full }
@@ -102,7 +146,17 @@ pub const GROUPS: &[Group] = &[
 /// # Errors
 /// When a group fails to run (a bug, or a plot that cannot be written), not when a claim fails.
 pub fn compute(seed: u64, quick: bool, only: Option<&str>, dir: &Path) -> Result<Report> {
-    let mut ctx = Context { seed, quick, dir: dir.to_owned(), plots: Vec::new(), tables: Vec::new() };
+    compute_with(&Settings { seed, quick, only: only.map(str::to_owned), inject: false }, dir)
+}
+
+/// Computes the claims of `settings` into `dir` (plots) and returns the report.
+///
+/// # Errors
+/// When a group fails to run (a bug, or a plot that cannot be written), not when a claim fails.
+pub fn compute_with(settings: &Settings, dir: &Path) -> Result<Report> {
+    let Settings { seed, quick, ref only, inject } = *settings;
+    let only = only.as_deref();
+    let mut ctx = Context { seed, quick, dir: dir.to_owned(), plots: Vec::new(), tables: Vec::new(), inject };
     let selected: Vec<&Group> =
         GROUPS.iter().filter(|g| only.is_none_or(|o| o.starts_with(g.prefix) || g.prefix.starts_with(o))).collect();
     let bar = ProgressBar::new(selected.len() as u64);
@@ -128,7 +182,9 @@ pub fn compute(seed: u64, quick: bool, only: Option<&str>, dir: &Path) -> Result
 /// When the claims cannot be computed or the report cannot be written.
 pub fn run(args: &Args) -> Result<bool> {
     let out = args.out.clone().unwrap_or_else(|| crate::project_root().join("target").join("imss-report"));
-    let report = write_atomically(&out, |dir| compute(args.seed, args.quick, args.only.as_deref(), dir))?;
+    let settings =
+        Settings { seed: args.seed, quick: args.quick, only: args.only.clone(), inject: args.inject_controls };
+    let report = write_atomically(&out, |dir| compute_with(&settings, dir))?;
     print!("{}", report.table());
     println!("report: {}", out.join("report.md").display());
     Ok(report.all_pass())

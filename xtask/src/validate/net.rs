@@ -19,6 +19,8 @@ use imss_system::{Mode, Scenario, Streams, System};
 use serde_json::json;
 
 use super::{Check, Claim, Context};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 
 /// How one distributed run goes.
 #[derive(Debug, Clone, Copy)]
@@ -197,6 +199,56 @@ fn mean_ospa(system: &System, streams: &Streams, tracks: &[Vec<TrackPoint>]) -> 
     Ok(sum / tracks.len().max(1) as f64)
 }
 
+/// Mean OSPA of `tracks` against the truth of `streams` over the frames `window`.
+fn window_ospa(
+    system: &System,
+    streams: &Streams,
+    tracks: &[Vec<TrackPoint>],
+    window: std::ops::Range<usize>,
+) -> Result<f64> {
+    let c = system.scenario.tracker.ospa_cutoff;
+    let mut sum = 0.0;
+    let n = window.len();
+    for k in window {
+        let ys: Vec<Vector2<f64>> = tracks.get(k).into_iter().flatten().map(|t| Vector2::new(t.x, t.y)).collect();
+        sum += gmphd::ospa(&streams.frames[k].truth, &ys, c, 2.0)?.total;
+    }
+    Ok(sum / n.max(1) as f64)
+}
+
+/// The in-process fused tracks of `streams` with `blank` frames' sensor data taken away
+/// (`camera`: that pair's frames only; `None`: every sensor), the frames the distributed run
+/// could not have had: what the best node can do through the outage.
+fn blanked(
+    system: &System,
+    streams: &Streams,
+    blank: std::ops::Range<usize>,
+    camera: Option<usize>,
+) -> Result<Vec<Vec<TrackPoint>>> {
+    let mut s = streams.clone();
+    for f in &mut s.frames[blank] {
+        match camera {
+            Some(j) => f.vision[j] = None,
+            None => {
+                f.vision.iter_mut().for_each(|v| *v = None);
+                f.rfid = None;
+            }
+        }
+    }
+    let score = system.track(&s, Mode::Fused)?;
+    Ok(score.tracks.iter().map(|ts| ts.iter().map(|&(id, x, y)| TrackPoint { id, x, y }).collect()).collect())
+}
+
+/// `tracks` one frame late: the control of an off-by-one frame join.
+fn one_frame_late(tracks: &[Vec<TrackPoint>]) -> Vec<Vec<TrackPoint>> {
+    std::iter::once(Vec::new()).chain(tracks[..tracks.len().saturating_sub(1)].iter().cloned()).collect()
+}
+
+/// `tracks` with the frames of `window` left empty: a node that publishes nothing there.
+fn emptied(tracks: &[Vec<TrackPoint>], window: std::ops::Range<usize>) -> Vec<Vec<TrackPoint>> {
+    tracks.iter().enumerate().map(|(k, t)| if window.contains(&k) { Vec::new() } else { t.clone() }).collect()
+}
+
 /// Frames in which two tracks carry the same identity.
 pub fn duplicated(tracks: &[Vec<TrackPoint>]) -> usize {
     tracks
@@ -238,16 +290,18 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         forget: false,
     };
     let lossless = room_over_zenoh(&system, &streams, "lossless", clean).context("the lossless run")?;
-    let same_ids = lossless
-        .fusion
-        .tracks
-        .iter()
-        .zip(&local_tracks)
-        .filter(|(a, b)| a.iter().map(|t| t.id).ne(b.iter().map(|t| t.id)))
-        .count()
-        + lossless.fusion.tracks.len().abs_diff(local_tracks.len());
+    let differ = |net: &[Vec<TrackPoint>]| {
+        net.iter().zip(&local_tracks).filter(|(a, b)| a.iter().map(|t| t.id).ne(b.iter().map(|t| t.id))).count()
+            + net.len().abs_diff(local_tracks.len())
+    };
+    // The lossless controls: the network's tracks joined to the in-process frames one frame late.
+    let late = one_frame_late(&lossless.fusion.tracks);
+    let (net_tracks, late_tracks) = ctx.pick(&lossless.fusion.tracks, &late);
+    let same_ids = differ(net_tracks);
     let ospa_local = mean_ospa(&system, &streams, &local_tracks)?;
     let ospa_net = mean_ospa(&system, &streams, &lossless.fusion.tracks)?;
+    let ospa_late = mean_ospa(&system, &streams, late_tracks)?;
+    let late_words = "the network's tracks joined to the in-process frames one frame late (an off-by-one join)";
     let lat = &lossless.fusion.latency;
     let bytes: Vec<_> = lossless
         .sensors
@@ -269,20 +323,43 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         .with(
             "latency_s",
             json!({"p50": percentile(lat, 0.5), "p99": percentile(lat, 0.99), "pace": clean.pace}),
-        ),
+        )
+        .control(late_words, differ(late_tracks) as f64),
         Claim::new(
             "net.lossless.ospa",
             "the distributed IMSS",
             "|mean OSPA over Zenoh − mean OSPA in process| (m)",
             "the issue: below 1e-9",
             Check::AtMost(1e-9),
-            (ospa_net - ospa_local).abs(),
+            (mean_ospa(&system, &streams, net_tracks)? - ospa_local).abs(),
         )
-        .with("mean_ospa", json!({"net": ospa_net, "in_process": ospa_local})),
+        .with("mean_ospa", json!({"net": ospa_net, "in_process": ospa_local}))
+        .control(late_words, (ospa_late - ospa_local).abs()),
     ];
     let faults = Faults { drop: 0.05, reorder: 0.05, duplicate: 0.0, seed: ctx.seed_for("net.faults") };
     let lossy = room_over_zenoh(&system, &streams, "lossy", NetPlan { faults, ..clean }).context("the lossy run")?;
     let ospa_lossy = mean_ospa(&system, &streams, &lossy.fusion.tracks)?;
+    // The lossy controls: a node that publishes nothing for a frame missing a message (each of
+    // the sensors' messages lost with the run's 5 %, seeded), and tracks merged with those of a
+    // second, stale node still publishing the previous frame.
+    let sensors = lossy.sensors.len() as i32;
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for("net.lossy.control"));
+    let dropping: Vec<Vec<TrackPoint>> = lossy
+        .fusion
+        .tracks
+        .iter()
+        .map(|t| if rng.random::<f64>() < 1.0 - 0.95f64.powi(sensors) { Vec::new() } else { t.clone() })
+        .collect();
+    let stale_twin: Vec<Vec<TrackPoint>> = lossy
+        .fusion
+        .tracks
+        .iter()
+        .zip(one_frame_late(&lossy.fusion.tracks))
+        .map(|(a, b)| a.iter().cloned().chain(b).collect())
+        .collect();
+    let (lossy_tracks, dropping) = ctx.pick(&lossy.fusion.tracks, &dropping);
+    let (dup_tracks, stale_twin) = ctx.pick(&lossy.fusion.tracks, &stale_twin);
+    let ospa_lossy_measured = mean_ospa(&system, &streams, lossy_tracks)?;
     claims.push(
         Claim::new(
             "net.lossy.ospa",
@@ -290,48 +367,95 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
             "Mean OSPA with 5 % of messages lost and 5 % reordered / without",
             "graceful degradation: a lost frame is a missed update, not a failure",
             Check::AtMost(1.25),
-            ospa_lossy / ospa_net,
+            ospa_lossy_measured / ospa_net,
         )
+        .samples(lossy.fusion.tracks.len())
         .with("mean_ospa", json!({"lossy": ospa_lossy, "lossless": ospa_net}))
         .with("counters", json!(lossy.fusion.counters))
-        .with("dropped", json!(lossy.sensors.iter().map(|(_, r)| r.dropped).sum::<u64>())),
+        .with("dropped", json!(lossy.sensors.iter().map(|(_, r)| r.dropped).sum::<u64>()))
+        .control(
+            "a node that publishes nothing for a frame missing a message (5 % per sensor, seeded)",
+            mean_ospa(&system, &streams, dropping)? / ospa_net,
+        ),
     );
-    claims.push(Claim::new(
-        "net.lossy.duplicates",
-        "the distributed IMSS",
-        "Frames of the lossy run in which one identity is reported twice",
-        "labels stay unique under loss and reordering",
-        Check::AtMost(0.0),
-        duplicated(&lossy.fusion.tracks) as f64,
-    ));
+    claims.push(
+        Claim::new(
+            "net.lossy.duplicates",
+            "the distributed IMSS",
+            "Frames of the lossy run in which one identity is reported twice",
+            "labels stay unique under loss and reordering",
+            Check::AtMost(0.0),
+            duplicated(dup_tracks) as f64,
+        )
+        .samples(lossy.fusion.tracks.len())
+        .control(
+            "the tracks merged with a stale second node's (the previous frame's tracks)",
+            duplicated(stale_twin) as f64,
+        ),
+    );
     let kill = NetPlan { pace: 10.0, kill: Some((15.0, 10.0)), stale_after: 0.4, ..clean };
     let restarted = room_over_zenoh(&system, &streams, "restart", kill).context("the restart run")?;
     let c = restarted.fusion.counters;
     let ospa_restart = mean_ospa(&system, &streams, &restarted.fusion.tracks)?;
+    // What a user loses: the extra OSPA over the outage and 5 s after it (frames without tracks
+    // count with the cut-off), against the uninterrupted run, beyond what the in-process
+    // tracker loses without camera 0's frames of the outage.
+    let fps = system.scenario.frame_rate;
+    // The outage lasts from the kill until camera 0 sends again: at least the 10 s it was
+    // down, longer when the room ran ahead meanwhile (the frames it never sent are `missing`).
+    let n = streams.frames.len();
+    let from = (15.0 * fps) as usize;
+    let outage = from..(from + (c.missing as usize).max((10.0 * fps) as usize)).min(n);
+    let to = (outage.end + (5.0 * fps) as usize).min(n);
+    let reference = blanked(&system, &streams, outage.clone(), Some(0))?;
+    let lost_ref = window_ospa(&system, &streams, &reference, from..to)?
+        - window_ospa(&system, &streams, &local_tracks, from..to)?;
+    let silent = emptied(&restarted.fusion.tracks, outage.clone());
+    let (restart_tracks, silent) = ctx.pick(&restarted.fusion.tracks, &silent);
+    let lost = |t: &[Vec<TrackPoint>]| -> Result<f64> {
+        Ok(window_ospa(&system, &streams, t, from..to)?
+            - window_ospa(&system, &streams, &lossless.fusion.tracks, from..to)?)
+    };
+    let empty_frames = restarted
+        .fusion
+        .tracks
+        .iter()
+        .zip(&streams.frames)
+        .filter(|(t, f)| t.is_empty() && !f.truth.is_empty())
+        .count();
     claims.push(
         Claim::new(
             "net.restart.frames",
             "the distributed IMSS",
-            "Share of frames fused when camera node 0 is killed at 15 s for 10 s and restarted (no process crashes)",
-            "the fusion node marks it stale, tracks on the other pairs and RFID, and takes it back",
-            Check::Absolute { reference: 1.0, tolerance: 0.0 },
-            restarted.fusion.tracks.len() as f64 / streams.frames.len() as f64,
+            "Camera node 0 killed at 15 s for 10 s and restarted: the extra mean OSPA over the outage (until it sends again) and 5 s after it, against the uninterrupted run, beyond the in-process tracker's without camera 0's frames of the outage (m)",
+            "the in-process loop on the same streams with camera 0 blanked over the outage; 5 cm allowed for the frames lost around the kill and the return",
+            Check::AtMost(0.05),
+            lost(restart_tracks)? - lost_ref,
         )
+        .samples(to - from)
+        .with("extra_ospa_m", json!({"net": lost(&restarted.fusion.tracks)?, "in_process_without_camera_0": lost_ref}))
+        .with("outage_frames", json!(outage.len()))
+        .with("frames_without_tracks_while_people_present", json!(empty_frames))
         .with("stale_events", json!(c.stale))
         .with("missing_sensor_frames", json!(c.missing))
         .with("mean_ospa", json!({"restart": ospa_restart, "lossless": ospa_net}))
-        .with("duplicated_label_frames", json!(duplicated(&restarted.fusion.tracks))),
+        .with("duplicated_label_frames", json!(duplicated(&restarted.fusion.tracks)))
+        .control("a node that publishes nothing while a sensor is stale (the outage's frames empty)", lost(silent)? - lost_ref),
     );
-    claims.push(Claim::new(
-        "net.restart.stale",
-        "the distributed IMSS",
-        "Times the fusion node marked a sensor stale in the restart run",
-        "the killed camera goes stale at least once",
-        Check::AtLeast(1.0),
-        c.stale as f64,
-    ));
-    claims.extend(fusion_restart(&system, &streams, clean, ospa_net)?);
-    claims.push(moving(&system, &streams, clean)?);
+    let (stale, no_kill) = ctx.pick(c.stale, lossless.fusion.counters.stale);
+    claims.push(
+        Claim::new(
+            "net.restart.stale",
+            "the distributed IMSS",
+            "Times the fusion node marked a sensor stale in the restart run",
+            "the killed camera goes stale at least once",
+            Check::AtLeast(1.0),
+            stale as f64,
+        )
+        .control("the same count where no camera was killed (the lossless run)", no_kill as f64),
+    );
+    claims.extend(fusion_restart(ctx, &system, &streams, clean, &lossless.fusion.tracks)?);
+    claims.push(moving(ctx, &system, &streams, clean)?);
     Ok(claims)
 }
 
@@ -370,76 +494,124 @@ fn restart_run(system: &System, streams: &Streams, clean: NetPlan, forget: bool)
 
 /// Claims `net.fusion_restart.*`: the fusion node killed at 20 s for 3 s and restarted from
 /// its checkpoint file; and, as the control, restarted without it.
-fn fusion_restart(system: &System, streams: &Streams, clean: NetPlan, ospa_net: f64) -> Result<Vec<Claim>> {
-    let (run, foreign) = restart_run(system, streams, clean, false)?;
-    let tracks = &run.fusion.tracks;
+fn fusion_restart(
+    ctx: &Context,
+    system: &System,
+    streams: &Streams,
+    clean: NetPlan,
+    uninterrupted: &[Vec<TrackPoint>],
+) -> Result<Vec<Claim>> {
+    let ((run, foreign), (control, control_foreign)) =
+        ctx.controlled(|forget| restart_run(system, streams, clean, forget))?;
+    // The label claim swaps the two runs under fault injection; the frames claim measures the
+    // run restarted from its checkpoint either way, and breaks its tracks instead.
+    let restored = if ctx.inject { &control } else { &run };
+    let tracks = &restored.fusion.tracks;
     let ospa = mean_ospa(system, streams, tracks)?;
-    let c = run.fusion.counters;
-    let (control, control_foreign) = restart_run(system, streams, clean, true)?;
+    let ospa_net = mean_ospa(system, streams, uninterrupted)?;
+    let c = restored.fusion.counters;
+    // What a user loses: the extra OSPA from the kill to 2 s after the restarted node hears the
+    // sensors again, against the uninterrupted run, beyond what the in-process tracker loses
+    // when it hears nothing for as long. How long that was depends on the machine's load: the
+    // restarted node counts the camera messages it never received (`missing`), whole frames
+    // of every camera while it was down.
+    let fps = system.scenario.frame_rate;
+    let n = streams.frames.len();
+    let cameras = system.views().len().max(1) as u64;
+    let kill = (20.0 * fps) as usize;
+    let deaf = (c.missing / cameras) as usize;
+    let back = (kill + deaf.max((3.0 * fps) as usize)).min(n);
+    let window = kill..(back + (2.0 * fps) as usize).min(n);
+    let reference = blanked(system, streams, kill..back, None)?;
+    let local = system.track(streams, Mode::Fused)?;
+    let local: Vec<Vec<TrackPoint>> =
+        local.tracks.iter().map(|ts| ts.iter().map(|&(id, x, y)| TrackPoint { id, x, y }).collect()).collect();
+    let lost_ref = window_ospa(system, streams, &reference, window.clone())?
+        - window_ospa(system, streams, &local, window.clone())?;
+    let lost = |t: &[Vec<TrackPoint>]| -> Result<f64> {
+        Ok(window_ospa(system, streams, t, window.clone())?
+            - window_ospa(system, streams, uninterrupted, window.clone())?)
+    };
+    let silent = emptied(tracks, kill..back);
+    let (measured_tracks, silent) = ctx.pick(tracks, &silent);
     Ok(vec![
         Claim::new(
             "net.fusion_restart.frames",
             "the distributed IMSS",
-            "Share of frames with tracks when the fusion node is killed at 20 s and restarted 3 s later from its checkpoint file",
-            "the issue: tracks resume from a checkpoint",
-            Check::Absolute { reference: 1.0, tolerance: 0.0 },
-            tracks.len() as f64 / streams.frames.len() as f64,
+            "The fusion node killed at 20 s and restarted 3 s later from its checkpoint file: the extra mean OSPA from the kill to 2 s after it hears the sensors again, against the uninterrupted run, beyond the in-process tracker's when it hears nothing for as long (m)",
+            "the in-process loop with every sensor blanked while the node is down; 5 cm allowed for the messages queued around the kill",
+            Check::AtMost(0.05),
+            lost(measured_tracks)? - lost_ref,
         )
-        .with("resumed_at_frame", json!(run.resumed))
+        .samples(window.len())
+        .with("extra_ospa_m", json!({"net": lost(tracks)?, "in_process_deaf_while_down": lost_ref}))
+        .with("deaf_frames", json!(back - kill))
+        .with("frames_with_tracks", json!(tracks.len()))
+        .with("resumed_at_frame", json!(restored.resumed))
         .with("missing_sensor_frames_after_restart", json!(c.missing))
-        .with("mean_ospa", json!({"fusion_restart": ospa, "lossless": ospa_net})),
+        .with("mean_ospa", json!({"fusion_restart": ospa, "lossless": ospa_net}))
+        .control("the tracks of the frames the node missed left empty (a restart that does not fill them from the checkpoint)", lost(silent)? - lost_ref),
         Claim::new(
             "net.fusion_restart.labels",
             "the distributed IMSS",
             "Frames with a label twice, plus labels after the restart that the checkpoint neither held nor could issue (at or below its label counter)",
             "the issue: tracks resume from a checkpoint without duplicate labels",
             Check::AtMost(0.0),
-            (duplicated(tracks) + foreign) as f64,
+            (duplicated(&run.fusion.tracks) + foreign) as f64,
         )
-        .with("duplicated_label_frames", json!(duplicated(tracks)))
-        .with("foreign_labels", json!(foreign)),
-        Claim::new(
-            "net.fusion_restart.control",
-            "the distributed IMSS",
-            "The same labels when the fusion node is restarted without its checkpoint (the file deleted while it is down)",
-            "the control: a node that starts afresh reuses labels, and the label claim sees it",
-            Check::AtLeast(1.0),
+        .with("duplicated_label_frames", json!(duplicated(&run.fusion.tracks)))
+        .with("foreign_labels", json!(foreign))
+        .with("control_resumed_at_frame", json!(control.resumed))
+        .control(
+            "the node restarted without its checkpoint (the file deleted while it is down)",
             (duplicated(&control.fusion.tracks) + control_foreign) as f64,
-        )
-        .with("resumed_at_frame", json!(control.resumed))
-        .with("foreign_labels", json!(control_foreign)),
+        ),
     ])
 }
 
 /// Claim `net.moving.same`: moving pairs steered over Zenoh by the fusion node's rail
 /// commands give the in-process closed loop's tracks and moves.
-fn moving(system: &System, streams: &Streams, clean: NetPlan) -> Result<Claim> {
+fn moving(ctx: &Context, system: &System, streams: &Streams, clean: NetPlan) -> Result<Claim> {
     let local = system.run_moving(false)?;
     let run =
         room_over_zenoh(system, streams, "moving", NetPlan { moving: true, ..clean }).context("the moving run")?;
     let local_tracks: Vec<Vec<TrackPoint>> =
         local.score.tracks.iter().map(|ts| ts.iter().map(|&(id, x, y)| TrackPoint { id, x, y }).collect()).collect();
-    let differ = run.fusion.tracks.iter().zip(&local_tracks).filter(|(a, b)| a != b).count()
-        + run.fusion.tracks.len().abs_diff(local_tracks.len());
-    let mut at: Vec<usize> = system.rail_start()?.held().to_vec();
-    let mut moves = 0;
-    for (_, pair, to) in &run.fusion.rail {
-        let c = to.candidate(system).context("a rail command to no candidate")?;
-        moves += usize::from(at[*pair as usize] != c);
-        at[*pair as usize] = c;
-    }
+    let differ = |net: &[Vec<TrackPoint>]| {
+        net.iter().zip(&local_tracks).filter(|(a, b)| a != b).count() + net.len().abs_diff(local_tracks.len())
+    };
+    let count_moves = |commands: &[(u64, u32, imss_net::Pose)]| -> Result<usize> {
+        let mut at: Vec<usize> = system.rail_start()?.held().to_vec();
+        let mut moves = 0;
+        for (_, pair, to) in commands {
+            let c = to.candidate(system).context("a rail command to no candidate")?;
+            moves += usize::from(at[*pair as usize] != c);
+            at[*pair as usize] = c;
+        }
+        Ok(moves)
+    };
+    // The control: the rail commands after the first dropped (a camera that ignores its
+    // commands after the first move), and the tracks one frame late.
+    let first_only: Vec<(u64, u32, imss_net::Pose)> = run.fusion.rail.iter().take(1).cloned().collect();
+    let late = one_frame_late(&run.fusion.tracks);
+    let (tracks, late) = ctx.pick(&run.fusion.tracks, &late);
+    let (commands, first_only) = ctx.pick(&run.fusion.rail[..], &first_only[..]);
+    let moves = count_moves(commands)?;
+    let control = differ(late) + count_moves(first_only)?.abs_diff(local.moves.len());
     Ok(Claim::new(
         "net.moving.same",
         "the distributed IMSS",
         "Frames whose fused tracks differ from the in-process closed loop's, plus moves that differ in number, when the fusion node steers the moving pair over Zenoh",
         "the issue: the fusion node sends rail commands from the moving-camera plan; lossless, the loop is the in-process one",
         Check::AtMost(0.0),
-        (differ + moves.abs_diff(local.moves.len())) as f64,
+        (differ(tracks) + moves.abs_diff(local.moves.len())) as f64,
     )
+    .samples(local_tracks.len())
     .with("frames", json!(local_tracks.len()))
     .with("moves", json!({"net": moves, "in_process": local.moves.len()}))
     .with("rail_commands", json!(run.fusion.rail.len()))
-    .with("commands_taken", json!(run.sensors.iter().map(|(_, r)| r.commands).sum::<u64>())))
+    .with("commands_taken", json!(run.sensors.iter().map(|(_, r)| r.commands).sum::<u64>()))
+    .control("the fusion node's rail commands after the first dropped, and its tracks one frame late", control as f64))
 }
 
 #[cfg(test)]

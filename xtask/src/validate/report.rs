@@ -47,6 +47,14 @@ impl Table {
     }
 }
 
+/// The control's measured value and whether it failed, for a table cell.
+pub(crate) fn control_cell(c: &Claim) -> String {
+    match c.the_control() {
+        None => "none".to_owned(),
+        Some(k) => format!("{} {}", fmt(k.measured), if k.pass { "PASSES" } else { "fails" }),
+    }
+}
+
 impl Report {
     /// Whether every claim passed (and there was at least one).
     pub fn all_pass(&self) -> bool {
@@ -83,19 +91,26 @@ impl Report {
         format!("seed {}, {} Monte Carlo sizes", self.seed, if self.quick { "quick" } else { "full" })
     }
 
-    /// The console table.
+    /// The console table: each claim with its measured value and its control's.
     pub fn table(&self) -> String {
         let w = self.claims.iter().map(|c| c.id.len()).max().unwrap_or(5).max(5);
-        let mut s = format!("{:<w$}  {:<5}  {:>12}  {:<28}  {}\n", "claim", "pass", "measured", "criterion", "paper");
+        let mut s = format!(
+            "{:<w$}  {:<5}  {:>12}  {:<28}  {:>12}  {}\n",
+            "claim", "pass", "measured", "criterion", "control", "paper"
+        );
         for c in &self.claims {
             s += &format!(
-                "{:<w$}  {:<5}  {:>12}  {:<28}  {}\n",
+                "{:<w$}  {:<5}  {:>12}  {:<28}  {:>12}  {}\n",
                 c.id,
                 if c.pass { "ok" } else { "FAIL" },
                 fmt(c.measured),
                 c.criterion(),
+                control_cell(c),
                 c.paper
             );
+        }
+        for c in self.claims.iter().filter(|c| !c.pass) {
+            s += &format!("{}: {}\n", c.id, c.failure().unwrap_or("fails"));
         }
         s + &self.settings() + "\n" + &self.summary() + "\n"
     }
@@ -106,16 +121,22 @@ impl Report {
         s += &format!("{}; {}.\n\n", self.summary(), self.settings());
         s += "Each claim states what a paper or closed form asserts, the value measured here, and the \
               criterion it is judged by; `report.json` holds the same with supporting figures.\n\n";
-        s += "| claim | paper | statement | measured | criterion | verdict |\n| --- | --- | --- | --- | --- | --- |\n";
+        s += "Beside each claim is its negative control: the same measurement on a deliberately \
+              broken model or input, judged by the same criterion, which must fail it.\n\n";
+        s += "| claim | paper | statement | measured | criterion | control: what was broken | control measured | verdict |\n\
+              | --- | --- | --- | --- | --- | --- | --- | --- |\n";
         for c in &self.claims {
+            let broken = c.the_control().map_or("none".to_owned(), |k| k.broken.replace('|', "\\|"));
             s += &format!(
-                "| `{}` | {} | {} | {} | {} | {} |\n",
+                "| `{}` | {} | {} | {} | {} | {} | {} | {} |\n",
                 c.id,
                 c.paper,
                 c.statement.replace('|', "\\|"),
                 fmt(c.measured),
                 c.criterion(),
-                if c.pass { "pass" } else { "**FAIL**" }
+                broken,
+                control_cell(c),
+                if c.pass { "pass".to_owned() } else { format!("**FAIL** ({})", c.failure().unwrap_or("fails")) }
             );
         }
         if !self.tables.is_empty() {

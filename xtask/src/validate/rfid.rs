@@ -14,7 +14,7 @@ use rfid_lm::{
 };
 use serde_json::json;
 
-use super::{Check, Claim, Context};
+use super::{Check, Claim, Context, least, stats};
 use crate::plot::{colour_bar, err, palette, ramp};
 
 const ROOM: (f64, f64) = (6.0, 5.0);
@@ -26,18 +26,26 @@ fn model() -> Result<PathLoss> {
 
 /// The 4-corner and the 8-reader layouts at 2.5 m.
 fn layouts() -> Result<[(&'static str, Layout); 2]> {
+    layouts_for(model()?)
+}
+
+/// The same layouts with the localiser's path-loss model `m`.
+fn layouts_for(m: PathLoss) -> Result<[(&'static str, Layout); 2]> {
     let corners = [(0.0, 0.0), (6.0, 0.0), (6.0, 5.0), (0.0, 5.0)];
     let mids = [(3.0, 0.0), (6.0, 2.5), (3.0, 5.0), (0.0, 2.5)];
     let at = |v: &[(f64, f64)]| v.iter().map(|&(x, y)| Point3::new(x, y, 2.5)).collect::<Vec<_>>();
     let eight: Vec<(f64, f64)> = corners.iter().chain(&mids).copied().collect();
-    Ok([("4", Layout::with_model(&at(&corners), model()?)?), ("8", Layout::with_model(&at(&eight), model()?)?)])
+    Ok([("4", Layout::with_model(&at(&corners), m)?), ("8", Layout::with_model(&at(&eight), m)?)])
 }
 
 /// Runs every `rfid.*` claim and writes the RFID plots.
 pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     let mut claims = Vec::new();
-    for (name, layout) in layouts()? {
-        claims.extend(localisation(ctx, name, &layout)?);
+    // The efficiency control's localiser assumes the free-space exponent n = 2 where the room
+    // has 2.2.
+    let miscalibrated = layouts_for(PathLoss::new(-40.0, 1.0, 2.0, 2.0)?)?;
+    for ((name, layout), (_, off)) in layouts()?.into_iter().zip(miscalibrated) {
+        claims.extend(localisation(ctx, name, &layout, &off)?);
     }
     claims.push(calibration(ctx)?);
     claims.extend(tracking(ctx)?);
@@ -45,15 +53,24 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     Ok(claims)
 }
 
-fn localisation(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec<Claim>> {
+fn localisation(ctx: &mut Context, name: &str, layout: &Layout, miscalibrated: &Layout) -> Result<Vec<Claim>> {
     let robust = Localiser::<2>::new(layout.clone(), TAG_HEIGHT)?;
     let centre = robust.clone().with_start(Start::Point(Vector2::new(ROOM.0 / 2.0, ROOM.1 / 2.0)));
     let centroid = robust.clone().with_start(Start::WeightedCentroid);
+    // The controls: a localiser that assumes the free-space path-loss exponent (efficiency; a
+    // solver stopped after one iteration is no control: from the best of the robust start's
+    // eleven starts it is already within a few per cent of the bound), and the robust start
+    // with its extra starts removed, the weighted centroid alone (global minimum: any single
+    // start reaches it in more than 99 % of these solves, so the claim is that the robust
+    // start misses it less often).
+    let off = Localiser::<2>::new(miscalibrated.clone(), TAG_HEIGHT)?;
+    let (efficient, stopped) = ctx.pick(&robust, &off);
+    let (started, single) = ctx.pick(&robust, &centroid);
     let mut rng = StdRng::seed_from_u64(ctx.seed_for(&format!("rfid.localisation.{name}")));
     let settings = ReadSettings { sensitivity_dbm: -90.0, miss_probability: 0.0 };
     let reps = ctx.size(160, 30);
-    let (mut se, mut crlb_sum, mut n) = (0.0, 0.0, 0usize);
-    let (mut global, mut global_centre, mut global_centroid) = (0usize, 0usize, 0usize);
+    let (mut se, mut se_control, mut crlb_sum, mut n) = (0.0, 0.0, 0.0, 0usize);
+    let (mut global, mut global_control, mut global_centre, mut global_centroid) = (0usize, 0usize, 0usize, 0usize);
     let mut cells = Vec::with_capacity(120);
     for ix in 0..12 {
         for iy in 0..10 {
@@ -62,20 +79,21 @@ fn localisation(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec<Cl
             let bound = crlb::<2>(layout, &tag).map_or(f64::NAN, |c| c.trace());
             for _ in 0..reps {
                 let rs = simulate_readings(layout, TagId(1), &tag, 0.0, &settings, &mut rng)?;
-                let fix = robust.locate(&rs)?;
                 // The global minimum: the best of the robust solve and a 5 × 5 grid of starts.
-                let mut best = fix.cost;
+                let mut best = robust.locate(&rs)?.cost;
                 for i in 0..5 {
                     for j in 0..5 {
                         let x0 = Vector2::new(ROOM.0 * (i as f64 + 0.5) / 5.0, ROOM.1 * (j as f64 + 0.5) / 5.0);
-                        best = best.min(robust.clone().with_start(Start::Point(x0)).locate(&rs)?.cost);
+                        best = least(best, robust.clone().with_start(Start::Point(x0)).locate(&rs)?.cost);
                     }
                 }
                 let reached = |c: f64| c <= best * (1.0 + 1e-6) + 1e-9;
-                global += usize::from(reached(fix.cost));
+                global += usize::from(reached(started.locate(&rs)?.cost));
+                global_control += usize::from(reached(single.locate(&rs)?.cost));
                 global_centre += usize::from(reached(centre.locate(&rs)?.cost));
                 global_centroid += usize::from(reached(centroid.locate(&rs)?.cost));
-                se += (fix.position - tag.xy().coords).norm_squared();
+                se += (efficient.locate(&rs)?.position - tag.xy().coords).norm_squared();
+                se_control += (stopped.locate(&rs)?.position - tag.xy().coords).norm_squared();
                 crlb_sum += bound;
                 n += 1;
             }
@@ -85,6 +103,11 @@ fn localisation(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec<Cl
     plot_efficiency(ctx, name, layout, &cells)?;
     let (rmse, bound) = ((se / n as f64).sqrt(), (crlb_sum / n as f64).sqrt());
     let share = |k: usize| k as f64 / n as f64;
+    // Misses of the robust start minus misses of the weighted centroid alone, where at least
+    // 99 % of the robust solves reach the global minimum (NaN otherwise).
+    let fewer_misses = |reached: usize| {
+        if share(reached) >= 0.99 { (n - reached) as f64 - (n - global_centroid) as f64 } else { f64::NAN }
+    };
     Ok(vec![
         Claim::new(
             &format!("rfid.localisation.efficiency_{name}"),
@@ -94,21 +117,25 @@ fn localisation(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec<Cl
             Check::Absolute { reference: 1.0, tolerance: 0.10 },
             rmse / bound,
         )
+        .samples(n)
         .with("rmse_m", json!(rmse))
         .with("crlb_rmse_m", json!(bound))
-        .with("fixes", json!(n))
-        .with("grid", json!("12 × 10 positions, 0.5 m apart")),
+        .with("grid", json!("12 × 10 positions, 0.5 m apart"))
+        .control("the localiser assumes the free-space exponent n = 2 where the room has 2.2", (se_control / n as f64).sqrt() / bound),
         Claim::new(
             &format!("rfid.localisation.global_{name}"),
             "IV",
-            &format!("{name} readers: share of robust solves that reach the global minimum (best of 36 starts)"),
-            "issue target",
-            Check::AtLeast(0.99),
-            share(global),
+            &format!("{name} readers: at least 99 % of the robust solves reach the global minimum (best of 26 starts), and they miss it strictly less often than solves from the weighted centroid alone (robust misses − centroid misses)"),
+            "issue target (99 %); the plain start's misses on the same readings",
+            Check::Below(0.0),
+            fewer_misses(global),
         )
+        .with("share_reached", json!(share(global)))
+        .samples(n)
         .with("share_from_room_centre", json!(share(global_centre)))
         .with("share_from_weighted_centroid", json!(share(global_centroid)))
-        .with("starts_in_robust_solve", json!(11)),
+        .with("starts_in_robust_solve", json!(11))
+        .control("the robust start's extra starts removed: the weighted centroid alone", fewer_misses(global_control)),
     ])
 }
 
@@ -118,8 +145,11 @@ fn calibration(ctx: &mut Context) -> Result<Claim> {
     let mut rng = StdRng::seed_from_u64(ctx.seed_for("rfid.calibration"));
     let trials = 10_000;
     let settings = ReadSettings { sensitivity_dbm: -120.0, miss_probability: 0.0 };
-    let (mut in_p0, mut in_n) = (0usize, 0usize);
+    let (mut in_p0, mut in_n, mut in_p0_control, mut in_n_control) = (0usize, 0usize, 0usize, 0usize);
     let k = 2.0;
+    // The control calibrates with the reference distance d0 given as 2 m where the model's P0
+    // is quoted at 1 m.
+    let (d0, d0_control) = ctx.pick(1.0, 2.0);
     for _ in 0..trials {
         let mut refs = Vec::new();
         for _ in 0..20 {
@@ -128,9 +158,12 @@ fn calibration(ctx: &mut Context) -> Result<Claim> {
                 refs.push(Reference { position: p, reading: r });
             }
         }
-        let c = calibrate_global(&layout, &refs, 1.0)?;
+        let c = calibrate_global(&layout, &refs, d0)?;
         in_p0 += usize::from((c.p0 - truth.p0()).abs() <= k * c.u_p0);
         in_n += usize::from((c.exponent - truth.exponent()).abs() <= k * c.u_exponent);
+        let c = calibrate_global(&layout, &refs, d0_control)?;
+        in_p0_control += usize::from((c.p0 - truth.p0()).abs() <= k * c.u_p0);
+        in_n_control += usize::from((c.exponent - truth.exponent()).abs() <= k * c.u_exponent);
     }
     let (c0, c1) = (in_p0 as f64 / trials as f64, in_n as f64 / trials as f64);
     Ok(Claim::new(
@@ -139,11 +172,16 @@ fn calibration(ctx: &mut Context) -> Result<Claim> {
         "calibration from 20 reference tags × 8 readers recovers P0 and n within their expanded uncertainty (k = 2) in at least 95 % of trials (the smaller of the two shares)",
         "GUM coverage, k = 2 (≈ 95.4 %)",
         Check::AtLeast(0.95),
-        c0.min(c1),
+        least(c0, c1),
     )
-    .with("trials", json!(trials))
+    .samples(trials)
+    .control("calibrated with the reference distance d0 = 2 m where the model quotes P0 at 1 m", least(in_p0_control as f64, in_n_control as f64) / trials as f64)
     .with("coverage_p0", json!(c0))
     .with("coverage_exponent", json!(c1)))
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
 }
 
 /// Piecewise-straight walks between random waypoints at walking speed.
@@ -168,33 +206,41 @@ fn walk(rng: &mut StdRng, steps: usize, dt: f64) -> Vec<Vector2<f64>> {
 /// What a tracker made of the walk.
 struct TrackRun {
     ospa: f64,
+    /// OSPA per scan.
+    ospa_scans: Vec<f64>,
     stats: gmphd::LabelStats,
     est: Vec<Vec<TrackPoint<2>>>,
+    /// Share of track-frames whose tag names the person nearest the track.
     tag_agreement: f64,
+    /// Share of matched track-frames whose label's most frequent person is theirs.
+    purity: f64,
+    /// Track-frames reported.
+    track_frames: usize,
 }
 
 fn run_tracker(
     layout: &Layout,
+    settings: TrackerSettings,
     labelling: Labelling,
     scans: &[Vec<RssReading>],
     paths: &[Vec<Vector2<f64>>],
     dt: f64,
     c: f64,
-) -> Result<(TrackRun, f64)> {
+) -> Result<(TrackRun, Vec<f64>)> {
     let localiser =
         Localiser::<2>::new(layout.clone(), TAG_HEIGHT)?.with_bounds(Vector2::zeros(), Vector2::new(ROOM.0, ROOM.1))?;
-    let mut tracker =
-        RfidTracker::with_labelling(localiser, TrackerSettings::room([0.0, 0.0], [ROOM.0, ROOM.1]), labelling)?;
+    let mut tracker = RfidTracker::with_labelling(localiser, settings, labelling)?;
+    let mut by_label: std::collections::BTreeMap<u64, std::collections::BTreeMap<usize, usize>> = Default::default();
     let (mut truth, mut est) = (Vec::new(), Vec::new());
-    let (mut ospa_raw, mut ospa_track) = (0.0, 0.0);
+    let (mut ospa_raw, mut ospa_track) = (Vec::new(), Vec::new());
     let mut agree = (0usize, 0usize);
     for (k, readings) in scans.iter().enumerate() {
         let scan = tracker.step(k as f64 * dt, readings)?;
         let xs: Vec<Vector2<f64>> = paths.iter().map(|p| p[k]).collect();
         let fixes: Vec<Vector2<f64>> = scan.fixes.iter().map(|f| f.position).collect();
         let tracks: Vec<Vector2<f64>> = scan.estimates.iter().map(|e| Vector2::new(e.state[0], e.state[2])).collect();
-        ospa_raw += gmphd::ospa(&xs, &fixes, c, 1.0)?.total;
-        ospa_track += gmphd::ospa(&xs, &tracks, c, 1.0)?.total;
+        ospa_raw.push(gmphd::ospa(&xs, &fixes, c, 1.0)?.total);
+        ospa_track.push(gmphd::ospa(&xs, &tracks, c, 1.0)?.total);
         truth.push(xs.iter().enumerate().map(|(i, x)| TrackPoint { id: i as u64, x: *x }).collect::<Vec<_>>());
         est.push(
             scan.estimates
@@ -209,16 +255,33 @@ fn run_tracker(
                 .iter()
                 .enumerate()
                 .min_by(|a, b| (a.1 - pos).norm().total_cmp(&(b.1 - pos).norm()))
-                .map(|(i, _)| i as u64);
+                .map(|(i, x)| (i, (x - pos).norm()));
             agree.1 += 1;
-            agree.0 += usize::from(e.tag.map(|t| t.0) == nearest);
+            agree.0 += usize::from(e.tag.map(|t| t.0) == nearest.map(|(i, _)| i as u64));
+            if let Some((i, d)) = nearest.filter(|(_, d)| *d < 1.5) {
+                let _ = d;
+                *by_label.entry(e.label.0).or_default().entry(i).or_insert(0) += 1;
+            }
         }
     }
-    let n = scans.len() as f64;
     let stats = gmphd::label_statistics(&truth, &est, 1.5)?;
+    // Label purity: the share of matched track-frames whose label's most frequent person is
+    // the one they are matched to.
+    let (major, all) = by_label
+        .values()
+        .map(|m| (m.values().copied().max().unwrap_or(0), m.values().sum::<usize>()))
+        .fold((0, 0), |(a, b), (x, y)| (a + x, b + y));
     Ok((
-        TrackRun { ospa: ospa_track / n, stats, est, tag_agreement: agree.0 as f64 / agree.1.max(1) as f64 },
-        ospa_raw / n,
+        TrackRun {
+            ospa: mean(&ospa_track),
+            ospa_scans: ospa_track,
+            stats,
+            est,
+            tag_agreement: agree.0 as f64 / agree.1.max(1) as f64,
+            purity: major as f64 / all.max(1) as f64,
+            track_frames: agree.1,
+        },
+        ospa_raw,
     ))
 }
 
@@ -238,8 +301,39 @@ fn tracking(ctx: &mut Context) -> Result<Vec<Claim>> {
         scans.push(readings);
     }
     let c = 2.0;
-    let (by_tag, ospa_raw) = run_tracker(&layout, Labelling::ByTag, &scans, &paths, dt, c)?;
-    let (anon, _) = run_tracker(&layout, Labelling::Anonymous, &scans, &paths, dt, c)?;
+    let room = TrackerSettings::room([0.0, 0.0], [ROOM.0, ROOM.1]);
+    // The OSPA control: the fixes' covariance taken a hundred times too small, so that the
+    // tracker trusts every fix and smooths nothing.
+    let trusting = TrackerSettings { inflation: room.inflation / 100.0, ..room };
+    let (real, broken) = ctx.pick(room, trusting);
+    let (by_tag, raw) = run_tracker(&layout, real, Labelling::ByTag, &scans, &paths, dt, c)?;
+    let (control_run, _) = run_tracker(&layout, broken, Labelling::ByTag, &scans, &paths, dt, c)?;
+    // Tracks beat the raw fixes when the 95 % block-bootstrap interval (blocks of 10 s) of the
+    // mean per-scan OSPA difference, tracks − fixes, lies below zero: its upper end.
+    let seed = ctx.seed_for("rfid.tracking.bootstrap");
+    let upper = |run: &TrackRun| {
+        let diffs: Vec<f64> = run.ospa_scans.iter().zip(&raw).map(|(t, r)| t - r).collect();
+        stats::bootstrap_interval(&stats::blocks(&diffs, 20), 2000, 0.95, seed, |b| {
+            let (sum, n) = b.iter().fold((0.0, 0usize), |(s, n), blk| (s + blk.iter().sum::<f64>(), n + blk.len()));
+            sum / n as f64
+        })
+        .1
+    };
+    let ospa_raw = mean(&raw);
+    // Paper IV's own method: one anonymous GM-PHD filter over all fixes, tags attached
+    // afterwards by vote. Its control: the tags' readings shuffled among the people (tag i
+    // read where person i + 1 is), as a mix-up of who wears which tag would.
+    let shuffled: Vec<Vec<RssReading>> = scans
+        .iter()
+        .map(|rs| {
+            rs.iter()
+                .map(|r| RssReading::new(r.time(), r.reader(), TagId((r.tag().0 + 1) % 3), r.rss_dbm()))
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .collect::<Result<_, _>>()?;
+    let (real_scans, broken_scans) = ctx.pick(&scans, &shuffled);
+    let (anon, _) = run_tracker(&layout, room, Labelling::Anonymous, real_scans, &paths, dt, c)?;
+    let (anon_control, _) = run_tracker(&layout, room, Labelling::Anonymous, broken_scans, &paths, dt, c)?;
     let extra =
         |s: &gmphd::LabelStats| s.per_target.values().map(|l| l.len().saturating_sub(1)).sum::<usize>() + s.switches;
     // By identity: the track labelled with a person's tag, scan by scan.
@@ -261,37 +355,36 @@ fn tracking(ctx: &mut Context) -> Result<Vec<Claim>> {
         }
     }
     plot_paths(ctx, &layout, &paths, &by_tag.est)?;
-    let anonymous = json!({
-        "ospa_m": anon.ospa,
-        "extra_labels_and_switches": extra(&anon.stats),
-        "labels_per_person": anon.stats.per_target,
-        "tag_names_nearest_person": anon.tag_agreement,
-    });
     Ok(vec![
         Claim::new(
             "rfid.tracking.ospa",
             "IV",
-            "three tagged people walking for 2 minutes (2 Hz scans, 4 corner readers): GM-PHD on the LM fixes (one filter per tag) has a lower mean OSPA (c = 2 m, p = 1) than the raw fixes",
-            "the raw fixes' OSPA",
-            Check::AtMost(ospa_raw),
-            by_tag.ospa,
+            "three tagged people walking for 2 minutes (2 Hz scans, 4 corner readers): GM-PHD on the LM fixes (one filter per tag) has a lower OSPA (c = 2 m, p = 1) than the raw fixes (upper end of the 95 % block-bootstrap interval of the mean per-scan difference, tracks − fixes, m)",
+            "the raw fixes' OSPA on the same scans",
+            Check::Below(0.0),
+            upper(&by_tag),
         )
+        .samples(steps)
+        .with("ospa_tracks_m", json!(by_tag.ospa))
         .with("ospa_raw_fixes_m", json!(ospa_raw))
-        .with("anonymous_single_filter", anonymous.clone()),
+        .with("by_tag", json!({"breaks": breaks, "duplicates": duplicates, "rmse_track_to_its_person_m": (se / n_se.max(1) as f64).sqrt(), "tag_names_nearest_person": by_tag.tag_agreement}))
+        .control("the fixes' covariance taken a hundred times too small (the tracker trusts every fix)", upper(&control_run)),
         Claim::new(
             "rfid.tracking.labels",
             "IV",
-            "each person keeps one label over the 2 minutes: the track labelled with the person's tag is present in every scan after its first, never twice (breaks plus duplicates)",
-            "Paper IV; tag identity as the track label (beyond the thesis)",
-            Check::AtMost(0.0),
-            (breaks + duplicates) as f64,
+            "Paper IV's method, one anonymous GM-PHD filter over all fixes with tags attached afterwards by vote: the share of track-frames whose tag names the person nearest the track is at least 3/4 of what one filter per tag (every fix carrying its tag) reaches",
+            "the per-tag filters on the same scans; a quarter of their identity may be lost where people pass within the fix accuracy (about 1 m), where the anonymous labels swap",
+            Check::AtLeast(0.75 * by_tag.tag_agreement),
+            anon.tag_agreement,
         )
-        .with("rmse_track_to_its_person_m", json!((se / n_se.max(1) as f64).sqrt()))
-        .with("position_matched_labels_per_person", json!(by_tag.stats.per_target))
-        .with("position_matched_switches", json!(by_tag.stats.switches))
+        .samples(anon.track_frames)
+        .with("label_purity", json!(anon.purity))
+        .with("label_switches", json!(anon.stats.switches))
+        .with("extra_labels_and_switches", json!(extra(&anon.stats)))
+        .with("labels_per_person", json!(anon.stats.per_target))
+        .with("ospa_m", json!(anon.ospa))
         .with("note", json!("position-matched statistics swap people that pass within the fix accuracy (about 1 m with four readers); the tag decides identity"))
-        .with("track_tag_names_nearest_person", json!(by_tag.tag_agreement))
-        .with("anonymous_single_filter", anonymous),
+        .control("the tags' readings shuffled among the people (tag i read where person i + 1 walks)", anon_control.tag_agreement),
     ])
 }
 

@@ -1,0 +1,74 @@
+//! Sampling statistics for the claims: bootstrap intervals over groups (blocks of scans,
+//! image sources, scenario seeds), where items within a group are correlated, and the
+//! binomial interval of a share.
+
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+/// The central `level` interval (e.g. `0.95`) of `statistic` over `reps` bootstrap resamples
+/// of `groups`, each resample drawing as many groups as there are, with replacement (Efron's
+/// percentile interval; groups keep their internal correlation). NaN bounds when there are no
+/// groups or a resample's statistic is NaN.
+pub fn bootstrap_interval<T>(
+    groups: &[T],
+    reps: usize,
+    level: f64,
+    seed: u64,
+    mut statistic: impl FnMut(&[&T]) -> f64,
+) -> (f64, f64) {
+    if groups.is_empty() || reps == 0 {
+        return (f64::NAN, f64::NAN);
+    }
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut values = Vec::with_capacity(reps);
+    let mut sample: Vec<&T> = Vec::with_capacity(groups.len());
+    for _ in 0..reps {
+        sample.clear();
+        sample.extend((0..groups.len()).map(|_| &groups[rng.random_range(0..groups.len())]));
+        values.push(statistic(&sample));
+    }
+    if values.iter().any(|v| v.is_nan()) {
+        return (f64::NAN, f64::NAN);
+    }
+    values.sort_by(f64::total_cmp);
+    let at = |q: f64| values[((values.len() - 1) as f64 * q).round() as usize];
+    let tail = (1.0 - level) / 2.0;
+    (at(tail), at(1.0 - tail))
+}
+
+/// The half-width `$z \sqrt{p (1 - p) / n}$` of the normal-approximation binomial interval of
+/// a share `p` over `n` items (NaN for `n = 0`).
+pub fn binomial_half_width(p: f64, n: usize, z: f64) -> f64 {
+    if n == 0 { f64::NAN } else { z * (p * (1.0 - p) / n as f64).sqrt() }
+}
+
+/// `v` cut into consecutive blocks of `len` (the last may be shorter): groups for a block
+/// bootstrap of a time series.
+pub fn blocks<T: Clone>(v: &[T], len: usize) -> Vec<Vec<T>> {
+    v.chunks(len.max(1)).map(<[T]>::to_vec).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_interval_covers_the_mean_and_narrows_with_more_groups() {
+        let mean = |s: &[&f64]| s.iter().copied().sum::<f64>() / s.len() as f64;
+        let few: Vec<f64> = (0..20).map(|i| f64::from(i % 5)).collect();
+        let many: Vec<f64> = (0..2000).map(|i| f64::from(i % 5)).collect();
+        let (a, b) = bootstrap_interval(&few, 2000, 0.95, 1, mean);
+        let (c, d) = bootstrap_interval(&many, 2000, 0.95, 1, mean);
+        assert!(a < 2.0 && 2.0 < b && c < 2.0 && 2.0 < d);
+        assert!(d - c < (b - a) / 5.0);
+        assert!(bootstrap_interval::<f64>(&[], 10, 0.95, 1, mean).0.is_nan());
+        assert!(bootstrap_interval(&few, 10, 0.95, 1, |_| f64::NAN).1.is_nan());
+    }
+
+    #[test]
+    fn binomial_and_blocks() {
+        assert!((binomial_half_width(0.5, 100, 2.0) - 0.1).abs() < 1e-12);
+        assert!(binomial_half_width(0.5, 0, 2.0).is_nan());
+        assert_eq!(blocks(&[1, 2, 3, 4, 5], 2), vec![vec![1, 2], vec![3, 4], vec![5]]);
+    }
+}
