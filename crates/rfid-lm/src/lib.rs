@@ -12,7 +12,7 @@
 //! | concept | items |
 //! | --- | --- |
 //! | radio | [`PathLoss`], [`Reader`], [`Layout`], [`ReadSettings`], [`simulate_readings`] |
-//! | solver | [`LevenbergMarquardt`], [`LeastSquaresProblem`], [`Minimization`], [`Termination`], [`numeric_jacobian`] |
+//! | solver | [`LevenbergMarquardt`], [`Damping`], [`SCALE_FLOOR`], [`LeastSquaresProblem`], [`Minimization`], [`Termination`], [`numeric_jacobian`] |
 //! | localisation | [`Localiser`], [`Start`], [`Fix`] |
 //! | calibration | [`calibrate_global`], [`calibrate_per_reader`], [`Reference`], [`Calibration`] |
 //! | the physical limit | [`crlb`], [`crlb_rmse`] |
@@ -54,7 +54,10 @@ pub use crate::{
     calibrate::{Calibration, Reference, calibrate_global, calibrate_per_reader},
     crlb::{crlb, crlb_rmse},
     error::{Error, Result},
-    lm::{Bounds, LeastSquaresProblem, LevenbergMarquardt, Minimization, Termination, numeric_jacobian},
+    lm::{
+        Bounds, Damping, LeastSquaresProblem, LevenbergMarquardt, Minimization, SCALE_FLOOR, Termination,
+        numeric_jacobian,
+    },
     locate::{Fix, Localiser, Start},
     radio::{Layout, PathLoss, ReadSettings, Reader, simulate_readings},
     track::{Labelling, RfidTracker, Scan, TaggedEstimate, TrackerSettings},

@@ -53,9 +53,22 @@ pub struct Fix<const N: usize> {
     pub starts: usize,
     /// Readings used.
     pub readings: usize,
+    /// Solving for `z` (`N = 3`) with every reader at one height, no reading tells the two
+    /// sides of the readers' plane apart (the mirror image has the same cost): the fix was then
+    /// kept on the room's side of it (see [`Localiser`]), an assumption, not a measurement.
+    #[serde(default)]
+    pub side_assumed: bool,
 }
 
 /// Solves for tag positions with a fixed layout.
+///
+/// A *flat* layout, every reader at one height `h`, cannot tell a tag below its plane from its
+/// mirror image above it. Solving for `z` (`N = 3`) without [`Localiser::with_bounds`], the
+/// localiser then keeps the tag on the room's side: the readers hang above the room, whose
+/// floor is `z = 0`, so `$z \in [0, h]$` (or `$[h, h + 2.5\,\mathrm m]$` for readers at or
+/// below the floor). The starts lie there too (the centroid at mid-height, a lateration in
+/// `x, y` with `z` from the ranges, the grid over that range), and the fix says so
+/// ([`Fix::side_assumed`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Localiser<const N: usize> {
     layout: Layout,
@@ -208,15 +221,32 @@ impl<const N: usize> Localiser<N> {
     pub fn locate(&self, readings: &[RssReading]) -> Result<Fix<N>> {
         let (tag, time, obs) = self.observations(readings)?;
         let problem = RssProblem::<N> { obs: &obs, fixed: self.fixed };
-        let bounds = self.bounds.as_ref().map(|(lo, hi)| (lo, hi));
+        // A flat layout solved for z: the room's side of the readers' plane.
+        let side = if self.bounds.is_none() { self.room_side() } else { None };
+        let side_box = side.map(|(lo, hi)| {
+            let at = |z: f64, inf: f64| SVector::<f64, N>::from_fn(|k, _| if k == 2 { z } else { inf });
+            (at(lo, f64::NEG_INFINITY), at(hi, f64::INFINITY))
+        });
+        let bounds = self.bounds.as_ref().or(side_box.as_ref()).map(|(lo, hi)| (lo, hi));
         let solve = |x0: SVector<f64, N>| self.solver.minimize_in(&problem, x0, bounds);
+        let centroid = || {
+            let mut c = Self::centroid(&obs);
+            if let Some((lo, hi)) = side {
+                c[2] = 0.5 * (lo + hi);
+            }
+            c
+        };
         let (best, starts) = match self.start {
             Start::Point(p) => (solve(p), 1),
-            Start::WeightedCentroid => (solve(Self::centroid(&obs)), 1),
+            Start::WeightedCentroid => (solve(centroid()), 1),
             Start::Robust { grid } => {
-                let mut first = solve(Self::centroid(&obs));
+                let mut first = solve(centroid());
                 let mut tried = 1;
-                if let Some(x0) = self.lateration(&obs) {
+                let lateration = match side {
+                    Some(range) => self.lateration_flat(&obs, range),
+                    None => self.lateration(&obs),
+                };
+                if let Some(x0) = lateration {
                     let second = solve(x0);
                     tried += 1;
                     if second.cost < first.cost {
@@ -256,7 +286,60 @@ impl<const N: usize> Localiser<N> {
             termination: best.termination,
             starts,
             readings: obs.len(),
+            side_assumed: side.is_some(),
         })
+    }
+
+    /// The readers' common height, when every reader sits within 1 mm of one.
+    fn flat_height(&self) -> Option<f64> {
+        let rs = self.layout.readers();
+        let (lo, hi) =
+            rs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r.position.z), b.max(r.position.z)));
+        (hi - lo <= 1e-3).then_some(0.5 * (lo + hi))
+    }
+
+    /// Solving for `z` with a flat layout: the `z` range on the room's side of the readers'
+    /// plane (see [`Localiser`]).
+    fn room_side(&self) -> Option<(f64, f64)> {
+        if N != 3 {
+            return None;
+        }
+        let h = self.flat_height()?;
+        Some(if h > 0.0 { (0.0, h) } else { (h, h + 2.5) })
+    }
+
+    /// The lateration start of a flat layout solved for `z`: the squared-range differences do
+    /// not involve `z` (every reader at one height), so they give `x, y`; then `z` from the
+    /// mean of the ranges' remaining vertical parts, on the room's side `range`. `None` when
+    /// the readers are collinear.
+    fn lateration_flat(&self, obs: &[Observation], range: (f64, f64)) -> Option<SVector<f64, N>> {
+        if obs.len() < 3 {
+            return None;
+        }
+        let range2 = |(_, m, rss): &Observation| (m.d0() * 10f64.powf((m.p0() - rss) / (10.0 * m.exponent()))).powi(2);
+        let (a0, d0) = (obs[0].0, range2(&obs[0]));
+        let (mut ata, mut atb) = (imss_core::nalgebra::Matrix2::zeros(), imss_core::nalgebra::Vector2::zeros());
+        for o in &obs[1..] {
+            let a = o.0;
+            let row = imss_core::nalgebra::Vector2::new(2.0 * (a.x - a0.x), 2.0 * (a.y - a0.y));
+            let rhs = (a.x * a.x + a.y * a.y) - (a0.x * a0.x + a0.y * a0.y) - (range2(o) - d0);
+            ata += row * row.transpose();
+            atb += row * rhs;
+        }
+        let xy = ata.try_inverse()? * atb;
+        let h = obs[0].0.z;
+        let vertical2 = obs.iter().map(|o| range2(o) - (xy.x - o.0.x).powi(2) - (xy.y - o.0.y).powi(2)).sum::<f64>()
+            / obs.len() as f64;
+        let dz = vertical2.max(0.0).sqrt();
+        // Towards the room: down from readers above it, up from readers at or below the floor.
+        let z = if range.1 == h { h - dz } else { h + dz };
+        let z = z.clamp(range.0, range.1);
+        let x = SVector::<f64, N>::from_fn(|k, _| match k {
+            0 => xy.x,
+            1 => xy.y,
+            _ => z,
+        });
+        x.iter().all(|v| v.is_finite()).then_some(x)
     }
 
     /// The lateration start: ranges from the inverted path loss, then the linear least-squares
@@ -292,7 +375,13 @@ impl<const N: usize> Localiser<N> {
         let rs = self.layout.readers();
         let lo = SVector::<f64, N>::from_fn(|k, _| rs.iter().map(|r| r.position[k]).fold(f64::INFINITY, f64::min));
         let hi = SVector::<f64, N>::from_fn(|k, _| rs.iter().map(|r| r.position[k]).fold(f64::NEG_INFINITY, f64::max));
-        // A flat layout (all readers at one height) still needs an extent in z.
+        // A flat layout (all readers at one height) solved for z: the room's side of them.
+        if let Some((a, b)) = self.room_side() {
+            let lo = SVector::from_fn(|k, _| if k == 2 { a } else { lo[k] });
+            let hi = SVector::from_fn(|k, _| if k == 2 { b } else { hi[k] });
+            return (lo, hi);
+        }
+        // Readers on one line in a coordinate still need an extent in it.
         let hi = SVector::from_fn(|k, _| if hi[k] - lo[k] < 1e-6 { lo[k] + 1.0 } else { hi[k] });
         (lo, hi)
     }

@@ -315,3 +315,151 @@ fn the_anonymous_tracker_forgets_old_tag_votes_at_its_vote_memory() {
     let bad = TrackerSettings { vote_memory: 1.5, ..room };
     assert!(RfidTracker::with_labelling(loc, bad, Labelling::Anonymous).is_err(), "vote_memory outside [0, 1]");
 }
+
+/// The localisation cost `$\tfrac12 \sum r_i^2$` (residuals in units of σ) and its gradient,
+/// straight from the log-distance model: the reference apart from the solver.
+fn cost_and_gradient(layout: &Layout, readings: &[RssReading], x: &SVector<f64, 3>) -> (f64, SVector<f64, 3>) {
+    let (mut c, mut g) = (0.0, SVector::<f64, 3>::zeros());
+    for r in readings {
+        let reader = layout.reader(r.reader()).expect("known reader");
+        let (a, m) = (reader.position.coords, reader.model);
+        let d = x - a;
+        let res = (m.mean_rss(d.norm()) - r.rss_dbm()) / m.sigma();
+        c += 0.5 * res * res;
+        g += d * (-10.0 * m.exponent() / (std::f64::consts::LN_10 * m.sigma() * d.norm_squared())) * res;
+    }
+    (c, g)
+}
+
+/// Nelder–Mead from `x0` to a tight tolerance: a derivative-free reference fit.
+fn nelder_mead(f: impl Fn(&SVector<f64, 3>) -> f64, x0: SVector<f64, 3>) -> SVector<f64, 3> {
+    let mut simplex: Vec<SVector<f64, 3>> = vec![x0];
+    for k in 0..3 {
+        let mut v = x0;
+        v[k] += 0.3;
+        simplex.push(v);
+    }
+    for _ in 0..20_000 {
+        simplex.sort_by(|a, b| f(a).total_cmp(&f(b)));
+        let (best, worst) = (f(&simplex[0]), f(&simplex[3]));
+        if (worst - best).abs() <= 1e-15 * (1.0 + best.abs()) && (simplex[3] - simplex[0]).norm() < 1e-10 {
+            break;
+        }
+        let centroid = (simplex[0] + simplex[1] + simplex[2]) / 3.0;
+        let reflect = centroid + (centroid - simplex[3]);
+        let fr = f(&reflect);
+        if fr < best {
+            let expand = centroid + 2.0 * (centroid - simplex[3]);
+            simplex[3] = if f(&expand) < fr { expand } else { reflect };
+        } else if fr < f(&simplex[2]) {
+            simplex[3] = reflect;
+        } else {
+            let contract = centroid + 0.5 * (simplex[3] - centroid);
+            if f(&contract) < worst {
+                simplex[3] = contract;
+            } else {
+                let b = simplex[0];
+                for v in simplex.iter_mut().skip(1) {
+                    *v = b + 0.5 * (*v - b);
+                }
+            }
+        }
+    }
+    simplex.sort_by(|a, b| f(a).total_cmp(&f(b)));
+    simplex[0]
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+    /// For random flat and non-flat layouts and tags, the 3-D fit from a given start ends at a
+    /// stationary point, and at a cost no higher than a Nelder–Mead reference from the same
+    /// start where the two end at the same minimum.
+    #[test]
+    fn the_3d_fit_reaches_a_stationary_point_no_worse_than_a_reference(
+        seed in 0u64..10_000,
+        readers in 4usize..=8,
+        flat in proptest::bool::ANY,
+    ) {
+        let mut rng = StdRng::seed_from_u64(seed);
+        let at: Vec<Point3<f64>> = (0..readers)
+            .map(|_| {
+                let z = if flat { 2.5 } else { rng.random_range(0.3..2.7) };
+                Point3::new(rng.random_range(0.0..6.0), rng.random_range(0.0..5.0), z)
+            })
+            .collect();
+        let layout = Layout::with_model(&at, model()).expect("valid");
+        let tag = Point3::new(rng.random_range(0.5..5.5), rng.random_range(0.5..4.5), rng.random_range(0.3..2.0));
+        let rs = simulate_readings(&layout, TagId(1), &tag, 0.0, &ReadSettings::default(), &mut rng).expect("valid");
+        proptest::prop_assume!(rs.len() >= 4);
+        let x0 = SVector::<f64, 3>::new(rng.random_range(0.5..5.5), rng.random_range(0.5..4.5), rng.random_range(0.3..2.2));
+        let far = SVector::<f64, 3>::repeat(100.0);
+        let fit = Localiser::<3>::new(layout.clone(), 1.0)
+            .expect("valid")
+            .with_start(Start::Point(x0))
+            .with_bounds(-far, far)
+            .expect("valid")
+            .locate(&rs)
+            .expect("locates");
+        let (cost, g) = cost_and_gradient(&layout, &rs, &fit.position);
+        proptest::prop_assert!((cost - fit.cost).abs() <= 1e-9 * (1.0 + cost), "the fix reports its cost");
+        proptest::prop_assert!(g.amax() <= 1e-3 * (1.0 + cost), "gradient {} at {:?} ({:?})", g.amax(), fit.position, fit.termination);
+        let reference = nelder_mead(|x| cost_and_gradient(&layout, &rs, x).0, x0);
+        let ref_cost = cost_and_gradient(&layout, &rs, &reference).0;
+        if (reference - fit.position).norm() < 0.05 {
+            proptest::prop_assert!(cost <= ref_cost + 1e-8 * (1.0 + ref_cost), "cost {cost} above the reference's {ref_cost}");
+        }
+    }
+}
+
+#[test]
+fn a_flat_layout_keeps_the_3d_fix_below_its_readers_and_says_so() {
+    let layout = corners();
+    assert!(layout.readers().iter().all(|r| r.position.z == layout.readers()[0].position.z), "a flat layout");
+    let plane = layout.readers()[0].position.z;
+    let loc = Localiser::<3>::new(layout.clone(), 1.0).expect("valid");
+    let mut rng = StdRng::seed_from_u64(21);
+    for _ in 0..40 {
+        let tag = Point3::new(rng.random_range(0.5..5.5), rng.random_range(0.5..4.5), 1.0);
+        let rs = simulate_readings(&layout, TagId(1), &tag, 0.0, &ReadSettings::default(), &mut rng).expect("valid");
+        let fix = loc.locate(&rs).expect("locates");
+        assert!(fix.side_assumed, "the fix says the side was assumed");
+        assert!((0.0..=plane).contains(&fix.position.z), "z {} on the room's side", fix.position.z);
+    }
+    // Readers at two heights tell the sides apart: nothing is assumed.
+    let mixed: Vec<Point3<f64>> = layout
+        .readers()
+        .iter()
+        .enumerate()
+        .map(|(i, r)| Point3::new(r.position.x, r.position.y, if i % 2 == 0 { 2.5 } else { 0.5 }))
+        .collect();
+    let mixed = Layout::with_model(&mixed, model()).expect("valid");
+    let rs = exact(&mixed, &Point3::new(2.0, 2.0, 1.0));
+    let fix = Localiser::<3>::new(mixed, 1.0).expect("valid").locate(&rs).expect("locates");
+    assert!(!fix.side_assumed);
+    assert!((fix.position - SVector::<f64, 3>::new(2.0, 2.0, 1.0)).norm() < 1e-6, "{:?}", fix.position);
+}
+
+#[test]
+fn running_max_damping_leaves_the_readers_plane() {
+    let layout = corners();
+    let tag = Point3::new(2.0, 3.0, 1.0);
+    let rs = exact(&layout, &tag);
+    let far = SVector::<f64, 3>::repeat(100.0);
+    let from_plane = |damping: Damping| {
+        Localiser::<3>::new(layout.clone(), 1.0)
+            .expect("valid")
+            .with_start(Start::Point(SVector::<f64, 3>::new(3.0, 2.5, 2.49)))
+            .with_bounds(-far, far)
+            .expect("valid")
+            .with_solver(LevenbergMarquardt::default().with_damping(damping))
+            .locate(&rs)
+            .expect("locates")
+    };
+    // (With noise, Marquardt's rule stalls on the plane in about a quarter of such solves:
+    // claims `rfid.localisation3d.stationary_*`.)
+    for damping in [Damping::RunningMax, Damping::Marquardt] {
+        let fix = from_plane(damping);
+        assert!((fix.position - tag.coords).norm() < 1e-4, "{damping:?}: {:?} ({:?})", fix.position, fix.termination);
+    }
+}

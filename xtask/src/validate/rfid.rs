@@ -9,12 +9,12 @@ use plotters::prelude::*;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rfid_lm::{
-    Labelling, Layout, Localiser, PathLoss, ReadSettings, Reference, RfidTracker, Start, TrackerSettings,
-    calibrate_global, crlb, crlb_rmse, simulate_readings,
+    Damping, Labelling, Layout, LevenbergMarquardt, Localiser, PathLoss, ReadSettings, Reference, RfidTracker, Start,
+    TrackerSettings, calibrate_global, crlb, crlb_rmse, simulate_readings,
 };
 use serde_json::json;
 
-use super::{Check, Claim, Context, least, stats};
+use super::{Check, Claim, Context, least, stats, worst};
 use crate::plot::{colour_bar, err, palette, ramp};
 
 const ROOM: (f64, f64) = (6.0, 5.0);
@@ -46,6 +46,9 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     let miscalibrated = layouts_for(PathLoss::new(-40.0, 1.0, 2.0, 2.0)?)?;
     for ((name, layout), (_, off)) in layouts()?.into_iter().zip(miscalibrated) {
         claims.extend(localisation(ctx, name, &layout, &off)?);
+    }
+    for (name, layout) in layouts()? {
+        claims.extend(localisation_3d(ctx, name, &layout)?);
     }
     claims.push(calibration(ctx)?);
     claims.extend(tracking(ctx)?);
@@ -136,6 +139,126 @@ fn localisation(ctx: &mut Context, name: &str, layout: &Layout, miscalibrated: &
         .with("share_from_weighted_centroid", json!(share(global_centroid)))
         .with("starts_in_robust_solve", json!(11))
         .control("the robust start's extra starts removed: the weighted centroid alone", fewer_misses(global_control)),
+    ])
+}
+
+/// The projected gradient `$\lVert J^\top r \rVert_\infty$` of the localisation cost
+/// (residuals in units of σ) at `x`, from the log-distance model directly (an oracle apart from
+/// the solver); a `z` component that points out of `z_range` where `x` lies on its bound does
+/// not count (the constrained optimum's).
+fn gradient(
+    layout: &Layout,
+    readings: &[RssReading],
+    x: &imss_core::nalgebra::Vector3<f64>,
+    z_range: (f64, f64),
+) -> f64 {
+    let mut g = imss_core::nalgebra::Vector3::zeros();
+    for r in readings {
+        let Some(reader) = layout.readers().iter().find(|a| a.id == r.reader()) else { continue };
+        let (a, m) = (reader.position.coords, reader.model);
+        let d = x - a;
+        let res = (m.mean_rss(d.norm()) - r.rss_dbm()) / m.sigma();
+        let jac = d * (-10.0 * m.exponent() / (std::f64::consts::LN_10 * m.sigma() * d.norm_squared()));
+        g += jac * res;
+    }
+    if (x.z <= z_range.0 && g.z > 0.0) || (x.z >= z_range.1 && g.z < 0.0) {
+        g.z = 0.0;
+    }
+    g.amax()
+}
+
+/// 3-D localisation (`x, y, z`) on a flat layout: every reader at 2.5 m, tags at 1 m, where `z`
+/// is observable (1.5 m below the readers' plane) but its sign is not.
+fn localisation_3d(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec<Claim>> {
+    let plane = 2.5;
+    let robust = Localiser::<3>::new(layout.clone(), TAG_HEIGHT)?;
+    // The efficiency and side controls: the search box above the readers (the old default
+    // extent of a flat layout, [2.5, 3.5] m), whose grid starts and fit find the mirror image.
+    let above = robust.clone().with_bounds(
+        imss_core::nalgebra::Vector3::new(-1.0, -1.0, plane),
+        imss_core::nalgebra::Vector3::new(ROOM.0 + 1.0, ROOM.1 + 1.0, plane + 1.0),
+    )?;
+    // Stationarity: one plain solve, without the room's bounds (a box of ±100 m), from the
+    // room's centre 1 cm below the readers' plane, where the z column of J nearly vanishes (as
+    // at a plain solver's centroid start); its control damps by Marquardt's diag(JᵀJ) at the
+    // current point, the old rule, which stalls there.
+    let on_plane = Start::Point(imss_core::nalgebra::Vector3::new(ROOM.0 / 2.0, ROOM.1 / 2.0, plane - 0.01));
+    let far = 100.0;
+    let plain = robust.clone().with_start(on_plane).with_bounds(
+        imss_core::nalgebra::Vector3::new(-far, -far, -far),
+        imss_core::nalgebra::Vector3::new(far, far, far),
+    )?;
+    let marquardt = plain.clone().with_solver(LevenbergMarquardt::default().with_damping(Damping::Marquardt));
+    let (kept, mirrored) = ctx.pick(&robust, &above);
+    let (moving, stalling) = ctx.pick(&plain, &marquardt);
+    let mut rng = StdRng::seed_from_u64(ctx.seed_for(&format!("rfid.localisation3d.{name}")));
+    let settings = ReadSettings { sensitivity_dbm: -90.0, miss_probability: 0.0 };
+    let reps = ctx.size(60, 12);
+    let (mut se, mut se_control, mut crlb_sum, mut n) = (0.0, 0.0, 0.0, 0usize);
+    let (mut wrong, mut wrong_control, mut assumed) = (0usize, 0usize, 0usize);
+    let (mut stationary, mut stationary_control, mut worst_gradient) = (0usize, 0usize, 0.0f64);
+    let tol = 1e-4;
+    for ix in 0..12 {
+        for iy in 0..10 {
+            let tag = Point3::new(0.25 + 0.5 * ix as f64, 0.25 + 0.5 * iy as f64, TAG_HEIGHT);
+            let bound = crlb::<3>(layout, &tag).map_or(f64::NAN, |c| c.trace());
+            for _ in 0..reps {
+                let rs = simulate_readings(layout, TagId(1), &tag, 0.0, &settings, &mut rng)?;
+                let fix = kept.locate(&rs)?;
+                let mirror = mirrored.locate(&rs)?;
+                se += (fix.position - tag.coords).norm_squared();
+                se_control += (mirror.position - tag.coords).norm_squared();
+                wrong += usize::from(fix.position.z > plane);
+                wrong_control += usize::from(mirror.position.z > plane);
+                assumed += usize::from(fix.side_assumed);
+                let g = gradient(layout, &rs, &moving.locate(&rs)?.position, (-far, far));
+                worst_gradient = worst(worst_gradient, g);
+                stationary += usize::from(g <= tol);
+                stationary_control +=
+                    usize::from(gradient(layout, &rs, &stalling.locate(&rs)?.position, (-far, far)) <= tol);
+                crlb_sum += bound;
+                n += 1;
+            }
+        }
+    }
+    let bound = (crlb_sum / n as f64).sqrt();
+    let share = |k: usize| k as f64 / n as f64;
+    let above_words = "the search box above the readers' plane ([2.5, 3.5] m, the old default extent of a flat layout)";
+    Ok(vec![
+        Claim::new(
+            &format!("rfid.localisation3d.efficiency_{name}"),
+            "IV",
+            &format!("{name} readers, all at 2.5 m (a flat layout), solving for x, y and z of tags at 1 m: localisation RMSE over the room / √mean 3-D CRLB"),
+            "Cramér–Rao bound (Patwari et al. 2003), 3-D",
+            Check::Absolute { reference: 1.0, tolerance: 0.10 },
+            (se / n as f64).sqrt() / bound,
+        )
+        .samples(n)
+        .with("rmse_m", json!((se / n as f64).sqrt()))
+        .with("crlb_rmse_m", json!(bound))
+        .control(above_words, (se_control / n as f64).sqrt() / bound),
+        Claim::new(
+            &format!("rfid.localisation3d.side_{name}"),
+            "IV",
+            &format!("{name} readers, all at 2.5 m, solving for z: share of fixes on the wrong side of the readers' plane (above the ceiling: the mirror image of equal cost)"),
+            "the room's side of a flat layout (the localiser's documented default)",
+            Check::AtMost(0.0),
+            share(wrong),
+        )
+        .samples(n)
+        .with("side_assumed", json!(share(assumed)))
+        .control(above_words, share(wrong_control)),
+        Claim::new(
+            &format!("rfid.localisation3d.stationary_{name}"),
+            "IV",
+            &format!("{name} readers, all at 2.5 m: one unbounded solve from the room's centre 1 cm below the readers' plane ends at a stationary point (share with ‖Jᵀr‖∞ ≤ 1e-4 in σ units)"),
+            "MINPACK reaches a stationary point from there (the issue's side-by-side run); the column-norm damping of Moré (1978)",
+            Check::AtLeast(0.99),
+            share(stationary),
+        )
+        .samples(n)
+        .with("largest_gradient", json!(worst_gradient))
+        .control("Marquardt's damping by diag(JᵀJ) at the current point (the old rule)", share(stationary_control)),
     ])
 }
 
