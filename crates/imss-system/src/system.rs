@@ -201,18 +201,21 @@ impl ModeScore {
     /// equals the one most often matched in the `window` frames after it (`None` when either
     /// side has no match or the stretch runs to the end).
     pub fn kept_through(&self, h: &Hidden, window: usize) -> Option<bool> {
-        let dominant = |range: std::ops::Range<usize>| {
-            let mut count: BTreeMap<u64, usize> = BTreeMap::new();
-            for k in range {
-                if let Some(id) = self.assigned[k][h.person] {
-                    *count.entry(id).or_insert(0) += 1;
-                }
-            }
-            count.into_iter().max_by_key(|(id, n)| (*n, std::cmp::Reverse(*id))).map(|(id, _)| id)
-        };
-        let before = dominant(h.start.saturating_sub(window)..h.start)?;
-        let after = dominant(h.end..(h.end + window).min(self.assigned.len()))?;
+        let before = self.dominant(h.person, h.start.saturating_sub(window)..h.start)?;
+        let after = self.dominant(h.person, h.end..(h.end + window).min(self.assigned.len()))?;
         Some(before == after)
+    }
+
+    /// The identity matched to person `person` most often over `frames` (ties to the lower
+    /// identity); `None` when they were matched to none.
+    pub fn dominant(&self, person: usize, frames: std::ops::Range<usize>) -> Option<u64> {
+        let mut count: BTreeMap<u64, usize> = BTreeMap::new();
+        for k in frames {
+            if let Some(id) = self.assigned[k][person] {
+                *count.entry(id).or_insert(0) += 1;
+            }
+        }
+        count.into_iter().max_by_key(|(id, n)| (*n, std::cmp::Reverse(*id))).map(|(id, _)| id)
     }
 }
 

@@ -13,8 +13,8 @@
 //! stays damped. Marquardt's own `$D = \mathrm{diag}(J^\top J)$` at the current point
 //! ([`Damping::Marquardt`]) leaves such a coordinate undamped: its steps blow up, `$\lambda$`
 //! climbs to reject them, and the other coordinates freeze short of the minimum. The step is
-//! accepted when the cost falls, and the damping is updated by the
-//! damping by the gain ratio `ρ` of actual to predicted reduction, `$\lambda \leftarrow \lambda
+//! accepted when the cost falls, and `$\lambda$` is updated by the gain ratio `ρ` of actual to
+//! predicted reduction, `$\lambda \leftarrow \lambda
 //! \max(\tfrac13, 1 - (2\rho - 1)^3)$`, or `$\lambda \leftarrow \nu\lambda,\ \nu \leftarrow 2\nu$` on
 //! failure (Madsen, Nielsen & Tingleff 2004; Nocedal & Wright §10.3).
 #![allow(non_snake_case)]
@@ -197,19 +197,22 @@ impl LevenbergMarquardt {
         let mut jtj = J.tr_mul(&J);
         let mut g = J.tr_mul(&r);
         // The damping scale D (see `Damping`).
-        let mut scale = OVector::<f64, D>::from_fn_generic(n, imss_core::nalgebra::Const::<1>, |i, _| jtj[(i, i)]);
-        floor(&mut scale, self.damping);
+        let mut scale = OVector::<f64, D>::zeros_generic(n, imss_core::nalgebra::Const::<1>);
+        rescale(&mut scale, &jtj, self.damping);
         let mut lambda = self.lambda0;
         let mut nu = 2.0;
         let mut iterations = 0;
         // With bounds, a coordinate at a bound whose gradient points out of the box is held
         // there for the step (an active-set projected LM): the step solves the other
         // coordinates' system, and convergence is judged on the projected gradient.
-        let held = |x: &OVector<f64, D>, g: &OVector<f64, D>, i: usize| {
-            bounds.is_some_and(|(lo, hi)| (x[i] <= lo[i] && g[i] > 0.0) || (x[i] >= hi[i] && g[i] < 0.0))
+        let held = |x: &OVector<f64, D>, g: &OVector<f64, D>| -> Vec<bool> {
+            (0..g.len())
+                .map(|i| bounds.is_some_and(|(lo, hi)| (x[i] <= lo[i] && g[i] > 0.0) || (x[i] >= hi[i] && g[i] < 0.0)))
+                .collect()
         };
         let termination = loop {
-            let projected = (0..g.len()).filter(|&i| !held(&x, &g, i)).map(|i| g[i].abs()).fold(0.0, f64::max);
+            let held = held(&x, &g);
+            let projected = (0..g.len()).filter(|&i| !held[i]).map(|i| g[i].abs()).fold(0.0, f64::max);
             if projected <= self.gtol {
                 break Termination::Gradient;
             }
@@ -224,7 +227,7 @@ impl LevenbergMarquardt {
                 let mut rhs = -&g;
                 for i in 0..A.nrows() {
                     A[(i, i)] += lambda * scale[i].max(1e-12);
-                    if held(&x, &g, i) {
+                    if held[i] {
                         A.row_mut(i).fill(0.0);
                         A.column_mut(i).fill(0.0);
                         A[(i, i)] = 1.0;
@@ -269,13 +272,7 @@ impl LevenbergMarquardt {
             problem.jacobian(&x, &mut J);
             jtj = J.tr_mul(&J);
             g = J.tr_mul(&r);
-            for i in 0..scale.len() {
-                scale[i] = match self.damping {
-                    Damping::RunningMax => scale[i].max(jtj[(i, i)]),
-                    Damping::Marquardt => jtj[(i, i)],
-                };
-            }
-            floor(&mut scale, self.damping);
+            rescale(&mut scale, &jtj, self.damping);
             if small_step {
                 break Termination::Step;
             }
@@ -295,10 +292,17 @@ impl LevenbergMarquardt {
 /// of the solves, with this floor in 99.6 % (Marquardt's rule: 73 %).
 pub const SCALE_FLOOR: f64 = 1e-3;
 
-fn floor<D: Dim>(scale: &mut OVector<f64, D>, damping: Damping)
+/// The damping scale after a new `$J^\top J$` (see [`Damping`]); from zeros, the first one.
+fn rescale<D: Dim>(scale: &mut OVector<f64, D>, jtj: &OMatrix<f64, D, D>, damping: Damping)
 where
-    DefaultAllocator: Allocator<D>,
+    DefaultAllocator: Allocator<D> + Allocator<D, D>,
 {
+    for i in 0..scale.len() {
+        scale[i] = match damping {
+            Damping::RunningMax => scale[i].max(jtj[(i, i)]),
+            Damping::Marquardt => jtj[(i, i)],
+        };
+    }
     if damping == Damping::RunningMax {
         let top = scale.amax();
         scale.iter_mut().for_each(|v| *v = v.max(SCALE_FLOOR * top));

@@ -256,7 +256,7 @@ impl<const N: usize> Localiser<N> {
                 if grid == 0 {
                     (first, tried)
                 } else {
-                    let (lo, hi) = self.extent();
+                    let (lo, hi) = self.extent(side);
                     let mut best = first;
                     let mut starts = tried;
                     let levels = grid.max(1);
@@ -309,24 +309,11 @@ impl<const N: usize> Localiser<N> {
     }
 
     /// The lateration start of a flat layout solved for `z`: the squared-range differences do
-    /// not involve `z` (every reader at one height), so they give `x, y`; then `z` from the
-    /// mean of the ranges' remaining vertical parts, on the room's side `range`. `None` when
-    /// the readers are collinear.
+    /// not involve `z` (every reader at one height), so they give `x, y` ([`laterate`] in two
+    /// unknowns); then `z` from the mean of the ranges' remaining vertical parts, on the room's
+    /// side `range`. `None` when the readers are collinear.
     fn lateration_flat(&self, obs: &[Observation], range: (f64, f64)) -> Option<SVector<f64, N>> {
-        if obs.len() < 3 {
-            return None;
-        }
-        let range2 = |(_, m, rss): &Observation| (m.d0() * 10f64.powf((m.p0() - rss) / (10.0 * m.exponent()))).powi(2);
-        let (a0, d0) = (obs[0].0, range2(&obs[0]));
-        let (mut ata, mut atb) = (imss_core::nalgebra::Matrix2::zeros(), imss_core::nalgebra::Vector2::zeros());
-        for o in &obs[1..] {
-            let a = o.0;
-            let row = imss_core::nalgebra::Vector2::new(2.0 * (a.x - a0.x), 2.0 * (a.y - a0.y));
-            let rhs = (a.x * a.x + a.y * a.y) - (a0.x * a0.x + a0.y * a0.y) - (range2(o) - d0);
-            ata += row * row.transpose();
-            atb += row * rhs;
-        }
-        let xy = ata.try_inverse()? * atb;
+        let xy = laterate::<2>(obs, &self.fixed)?;
         let h = obs[0].0.z;
         let vertical2 = obs.iter().map(|o| range2(o) - (xy.x - o.0.x).powi(2) - (xy.y - o.0.y).powi(2)).sum::<f64>()
             / obs.len() as f64;
@@ -342,33 +329,14 @@ impl<const N: usize> Localiser<N> {
         x.iter().all(|v| v.is_finite()).then_some(x)
     }
 
-    /// The lateration start: ranges from the inverted path loss, then the linear least-squares
-    /// position from the differences of the squared-range equations (known coordinates beyond
-    /// `N` moved to the right-hand side). `None` when the readers are collinear in the unknowns.
+    /// The lateration start ([`laterate`] in the `N` unknowns).
     fn lateration(&self, obs: &[Observation]) -> Option<SVector<f64, N>> {
-        if obs.len() <= N {
-            return None;
-        }
-        let range2 = |(_, m, rss): &Observation| (m.d0() * 10f64.powf((m.p0() - rss) / (10.0 * m.exponent()))).powi(2);
-        let (a0, d0) = (obs[0].0, range2(&obs[0]));
-        let (mut ata, mut atb) = (SMatrix::<f64, N, N>::zeros(), SVector::<f64, N>::zeros());
-        for o in &obs[1..] {
-            let a = o.0;
-            let row = SVector::<f64, N>::from_fn(|k, _| 2.0 * (a[k] - a0[k]));
-            // ‖a‖² − ‖a0‖² − (d² − d0²), minus the known coordinates' share.
-            let mut rhs = a.coords.norm_squared() - a0.coords.norm_squared() - (range2(o) - d0);
-            for k in N..3 {
-                rhs -= 2.0 * (a[k] - a0[k]) * self.fixed[k];
-            }
-            ata += row * row.transpose();
-            atb += row * rhs;
-        }
-        let x = ata.try_inverse()? * atb;
-        x.iter().all(|v| v.is_finite()).then_some(x)
+        laterate::<N>(obs, &self.fixed)
     }
 
-    /// The search box: the bounds if set, else the readers' bounding box.
-    fn extent(&self) -> (SVector<f64, N>, SVector<f64, N>) {
+    /// The search box: the bounds if set, else the readers' bounding box, its `z` range the
+    /// room's `side` of a flat layout when there is one ([`Localiser::room_side`]).
+    fn extent(&self, side: Option<(f64, f64)>) -> (SVector<f64, N>, SVector<f64, N>) {
         if let Some(b) = self.bounds {
             return b;
         }
@@ -376,7 +344,7 @@ impl<const N: usize> Localiser<N> {
         let lo = SVector::<f64, N>::from_fn(|k, _| rs.iter().map(|r| r.position[k]).fold(f64::INFINITY, f64::min));
         let hi = SVector::<f64, N>::from_fn(|k, _| rs.iter().map(|r| r.position[k]).fold(f64::NEG_INFINITY, f64::max));
         // A flat layout (all readers at one height) solved for z: the room's side of them.
-        if let Some((a, b)) = self.room_side() {
+        if let Some((a, b)) = side {
             let lo = SVector::from_fn(|k, _| if k == 2 { a } else { lo[k] });
             let hi = SVector::from_fn(|k, _| if k == 2 { b } else { hi[k] });
             return (lo, hi);
@@ -385,4 +353,35 @@ impl<const N: usize> Localiser<N> {
         let hi = SVector::from_fn(|k, _| if hi[k] - lo[k] < 1e-6 { lo[k] + 1.0 } else { hi[k] });
         (lo, hi)
     }
+}
+
+/// The squared range of an observation, from the inverted path loss:
+/// `$\hat d^2 = \big(d_0 10^{(P_0 - \mathrm{RSS})/(10 n)}\big)^2$`.
+fn range2((_, m, rss): &Observation) -> f64 {
+    (m.d0() * 10f64.powf((m.p0() - rss) / (10.0 * m.exponent()))).powi(2)
+}
+
+/// Lateration in the first `M` coordinates: the linear least-squares position from the
+/// differences of the squared-range equations, the coordinates beyond `M` known (`fixed`) and
+/// moved to the right-hand side. `None` when there are too few readers or they are collinear
+/// in the unknowns.
+fn laterate<const M: usize>(obs: &[Observation], fixed: &Point3<f64>) -> Option<SVector<f64, M>> {
+    if obs.len() <= M {
+        return None;
+    }
+    let (a0, d0) = (obs[0].0, range2(&obs[0]));
+    let (mut ata, mut atb) = (SMatrix::<f64, M, M>::zeros(), SVector::<f64, M>::zeros());
+    for o in &obs[1..] {
+        let a = o.0;
+        let row = SVector::<f64, M>::from_fn(|k, _| 2.0 * (a[k] - a0[k]));
+        // ‖a‖² − ‖a0‖² − (d² − d0²), minus the known coordinates' share.
+        let mut rhs = a.coords.norm_squared() - a0.coords.norm_squared() - (range2(o) - d0);
+        for k in M..3 {
+            rhs -= 2.0 * (a[k] - a0[k]) * fixed[k];
+        }
+        ata += row * row.transpose();
+        atb += row * rhs;
+    }
+    let x = ata.try_inverse()? * atb;
+    x.iter().all(|v| v.is_finite()).then_some(x)
 }

@@ -175,9 +175,10 @@ impl Claim {
     #[must_use]
     pub fn control(mut self, broken: &str, measured: f64) -> Self {
         let control = Control { broken: broken.to_owned(), measured, pass: self.check.passes(measured) };
-        self.control = Some(control.clone());
+        let details = json!(control);
+        self.control = Some(control);
         self.judge();
-        self.with("control", json!({"broken": control.broken, "measured": control.measured, "pass": control.pass}))
+        self.with("control", details)
     }
 
     /// Records a Monte Carlo or sampling claim's sample count; a claim of zero samples fails.

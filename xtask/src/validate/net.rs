@@ -236,7 +236,12 @@ fn blanked(
         }
     }
     let score = system.track(&s, Mode::Fused)?;
-    Ok(score.tracks.iter().map(|ts| ts.iter().map(|&(id, x, y)| TrackPoint { id, x, y }).collect()).collect())
+    Ok(track_points(&score.tracks))
+}
+
+/// The tracks of an in-process score as the nodes publish them.
+fn track_points(tracks: &[Vec<(u64, f64, f64)>]) -> Vec<Vec<TrackPoint>> {
+    tracks.iter().map(|ts| ts.iter().map(|&(id, x, y)| TrackPoint { id, x, y }).collect()).collect()
 }
 
 /// `tracks` one frame late: the control of an off-by-one frame join.
@@ -278,8 +283,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     let system = System::new(scenario.clone())?;
     let streams = system.simulate(false)?;
     let local = system.track(&streams, Mode::Fused)?;
-    let local_tracks: Vec<Vec<TrackPoint>> =
-        local.tracks.iter().map(|ts| ts.iter().map(|&(id, x, y)| TrackPoint { id, x, y }).collect()).collect();
+    let local_tracks = track_points(&local.tracks);
     let clean = NetPlan {
         faults: Faults::default(),
         pace: 40.0,
@@ -454,7 +458,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         )
         .control("the same count where no camera was killed (the lossless run)", no_kill as f64),
     );
-    claims.extend(fusion_restart(ctx, &system, &streams, clean, &lossless.fusion.tracks)?);
+    claims.extend(fusion_restart(ctx, &system, &streams, clean, &lossless.fusion.tracks, &local_tracks)?);
     claims.push(moving(ctx, &system, &streams, clean)?);
     Ok(claims)
 }
@@ -500,6 +504,7 @@ fn fusion_restart(
     streams: &Streams,
     clean: NetPlan,
     uninterrupted: &[Vec<TrackPoint>],
+    local: &[Vec<TrackPoint>],
 ) -> Result<Vec<Claim>> {
     let ((run, foreign), (control, control_foreign)) =
         ctx.controlled(|forget| restart_run(system, streams, clean, forget))?;
@@ -523,11 +528,8 @@ fn fusion_restart(
     let back = (kill + deaf.max((3.0 * fps) as usize)).min(n);
     let window = kill..(back + (2.0 * fps) as usize).min(n);
     let reference = blanked(system, streams, kill..back, None)?;
-    let local = system.track(streams, Mode::Fused)?;
-    let local: Vec<Vec<TrackPoint>> =
-        local.tracks.iter().map(|ts| ts.iter().map(|&(id, x, y)| TrackPoint { id, x, y }).collect()).collect();
     let lost_ref = window_ospa(system, streams, &reference, window.clone())?
-        - window_ospa(system, streams, &local, window.clone())?;
+        - window_ospa(system, streams, local, window.clone())?;
     let lost = |t: &[Vec<TrackPoint>]| -> Result<f64> {
         Ok(window_ospa(system, streams, t, window.clone())?
             - window_ospa(system, streams, uninterrupted, window.clone())?)
@@ -575,8 +577,7 @@ fn moving(ctx: &Context, system: &System, streams: &Streams, clean: NetPlan) -> 
     let local = system.run_moving(false)?;
     let run =
         room_over_zenoh(system, streams, "moving", NetPlan { moving: true, ..clean }).context("the moving run")?;
-    let local_tracks: Vec<Vec<TrackPoint>> =
-        local.score.tracks.iter().map(|ts| ts.iter().map(|&(id, x, y)| TrackPoint { id, x, y }).collect()).collect();
+    let local_tracks = track_points(&local.score.tracks);
     let differ = |net: &[Vec<TrackPoint>]| {
         net.iter().zip(&local_tracks).filter(|(a, b)| a != b).count() + net.len().abs_diff(local_tracks.len())
     };

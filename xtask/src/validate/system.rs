@@ -408,21 +408,10 @@ fn evaluation(
     })
 }
 
-/// The identity most often matched to person `i` over `frames` of `score` (None when never).
-fn dominant(score: &ModeScore, i: usize, frames: std::ops::Range<usize>) -> Option<u64> {
-    let mut count: std::collections::BTreeMap<u64, usize> = Default::default();
-    for k in frames {
-        if let Some(id) = score.assigned[k][i] {
-            *count.entry(id).or_insert(0) += 1;
-        }
-    }
-    count.into_iter().max_by_key(|(id, n)| (*n, std::cmp::Reverse(*id))).map(|(id, _)| id)
-}
-
 /// Frames of the hidden stretch `h` in which `score` places the person within the OSPA
 /// cut-off under the identity they carried most in the `window` frames before it.
 fn placed(score: &ModeScore, h: &imss_system::Hidden, window: usize) -> usize {
-    let Some(before) = dominant(score, h.person, h.start.saturating_sub(window)..h.start) else {
+    let Some(before) = score.dominant(h.person, h.start.saturating_sub(window)..h.start) else {
         return 0;
     };
     (h.start..h.end).filter(|&k| score.assigned[k][h.person] == Some(before)).count()
