@@ -36,6 +36,8 @@ enum Task {
     System(xtask::system::Args),
     /// The room as separate processes over Zenoh: a camera, RFID or fusion node, or all.
     Node(xtask::node::Args),
+    /// Inputs for the side-by-side runs with the field's peers (xtask/peers/*.py).
+    Peers(xtask::peers::Args),
 }
 
 fn main() -> ExitCode {
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         Task::Quality(args) => xtask::quality::run(&args).map(|()| true),
         Task::System(args) => xtask::system::run(&args).map(|()| true),
         Task::Node(args) => xtask::node::run(&args),
+        Task::Peers(args) => xtask::peers::run(&args).map(|()| true),
     };
     match outcome {
         Ok(true) => ExitCode::SUCCESS,

@@ -36,6 +36,16 @@
 //! # Ok::<(), rfid_lm::Error>(())
 //! ```
 //!
+//! # Against the field's solver
+//! On the recorded readings of `xtask/peers/data/` (500 tags at 1 m in a 6 × 5 m room, readers
+//! at 2.5 m, σ = 2 dB), SciPy 1.17's `least_squares(method="lm")` (MINPACK) and
+//! `Localiser::<3>` from the same start end at the same cost, or ours lower, on every tag
+//! (`cargo xtask validate` claims `rfid.localisation3d.scipy_*`). The default localiser's
+//! RMSE, 1.44 m (4 readers) and 0.84 m (8 readers), is below SciPy's 1.46 and 0.87 m, which
+//! puts 72 and 11 of the 500 fixes above the ceiling. A 3-D solve takes 3.3–3.6 µs (criterion,
+//! `benches/solve.rs`) against SciPy's 0.34–0.39 ms, about 100 times less; the robust 3-D
+//! localisation, 27 starts, 80–100 µs.
+//!
 //! # Where we depart from the thesis
 //! Paper IV's own settings are not available; the solver, its robust start and the tag
 //! labelling of tracks are ours. The LM solver is written once, generic over the number of

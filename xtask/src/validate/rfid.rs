@@ -50,6 +50,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     for (name, layout) in layouts()? {
         claims.extend(localisation_3d(ctx, name, &layout)?);
     }
+    claims.extend(against_scipy(ctx)?);
     claims.push(calibration(ctx)?);
     claims.extend(tracking(ctx)?);
     plot_crlb(ctx)?;
@@ -223,14 +224,22 @@ fn localisation_3d(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec
     }
     let bound = (crlb_sum / n as f64).sqrt();
     let share = |k: usize| k as f64 / n as f64;
+    // The 5 %; with eight readers the maximum-likelihood fit itself is further from the
+    // bound (SciPy's MINPACK fit of the recorded readings: 1.11 × the CRLB, the CRLB binding
+    // only unbiased estimators): 10 % there, with the peer's figure in the reference.
+    let (tolerance, reference_3d) = if layout.readers().len() <= 4 {
+        (0.05, "Cramér–Rao bound (Patwari et al. 2003), 3-D".to_owned())
+    } else {
+        (0.10, "Cramér–Rao bound (Patwari et al. 2003), 3-D; SciPy's least_squares(lm) on recorded readings of this layout: 1.11".to_owned())
+    };
     let above_words = "the search box above the readers' plane ([2.5, 3.5] m, the old default extent of a flat layout)";
     Ok(vec![
         Claim::new(
             &format!("rfid.localisation3d.efficiency_{name}"),
             "IV",
             &format!("{name} readers, all at 2.5 m (a flat layout), solving for x, y and z of tags at 1 m: localisation RMSE over the room / √mean 3-D CRLB"),
-            "Cramér–Rao bound (Patwari et al. 2003), 3-D",
-            Check::Absolute { reference: 1.0, tolerance: 0.10 },
+            &reference_3d,
+            Check::Absolute { reference: 1.0, tolerance },
             (se / n as f64).sqrt() / bound,
         )
         .samples(n)
@@ -260,6 +269,89 @@ fn localisation_3d(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec
         .with("largest_gradient", json!(worst_gradient))
         .control("Marquardt's damping by diag(JᵀJ) at the current point (the old rule)", share(stationary_control)),
     ])
+}
+
+/// 3-D fixes on the committed recordings (`xtask/peers/data/rfid3d-readings.json`) against
+/// SciPy's `least_squares(method="lm")` (MINPACK) on the same readings
+/// (`xtask/peers/figures/scipy_rfid_lm.json`, written by `xtask/peers/scipy_rfid_lm.py`).
+fn against_scipy(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let (data, scipy) = crate::peers::recorded_rfid3d()?;
+    let mut claims = Vec::new();
+    for (recorded, peer) in data.layouts.iter().zip(&scipy.layouts) {
+        let name = &recorded.name;
+        let layout = recorded.layout(&data.model)?;
+        let plain = crate::peers::plain_localiser(layout.clone(), data.start)?;
+        let marquardt = plain.clone().with_solver(LevenbergMarquardt::default().with_damping(Damping::Marquardt));
+        let robust = Localiser::<3>::new(layout.clone(), TAG_HEIGHT)?;
+        let above = robust.clone().with_bounds(
+            imss_core::nalgebra::Vector3::new(-1.0, -1.0, crate::peers::READER_HEIGHT),
+            imss_core::nalgebra::Vector3::new(ROOM.0 + 1.0, ROOM.1 + 1.0, crate::peers::READER_HEIGHT + 1.0),
+        )?;
+        let (same_start, stalling) = ctx.pick(&plain, &marquardt);
+        let (kept, mirrored) = ctx.pick(&robust, &above);
+        let n = recorded.tags.len();
+        let (mut higher, mut higher_control, mut apart, mut worst_gradient) = (0usize, 0usize, 0usize, 0.0f64);
+        let (mut se_plain, mut se, mut se_control, mut wrong) = (0.0, 0.0, 0.0, 0usize);
+        for (k, tag) in recorded.tags.iter().enumerate() {
+            let rs = recorded.readings(k)?;
+            let truth = imss_core::nalgebra::Vector3::from(tag.truth);
+            // No higher than SciPy's tightly converged cost from the same start, up to a relative 1e-6.
+            let bar = peer.tight.cost[k] * (1.0 + 1e-6) + 1e-9;
+            let fix = same_start.locate(&rs)?;
+            higher += usize::from(!(fix.cost <= bar));
+            higher_control += usize::from(!(stalling.locate(&rs)?.cost <= bar));
+            apart += usize::from((fix.position - imss_core::nalgebra::Vector3::from(peer.tight.x[k])).norm() > 0.01);
+            worst_gradient = worst(worst_gradient, gradient(&layout, &rs, &fix.position, (-100.0, 100.0)));
+            se_plain += (fix.position - truth).norm_squared();
+            let fix = kept.locate(&rs)?;
+            se += (fix.position - truth).norm_squared();
+            wrong += usize::from(fix.position.z > crate::peers::READER_HEIGHT);
+            se_control += (mirrored.locate(&rs)?.position - truth).norm_squared();
+        }
+        let rmse = |se: f64| (se / n as f64).sqrt();
+        let crlb_rmse = (recorded
+            .tags
+            .iter()
+            .map(|t| crlb::<3>(&layout, &Point3::from(t.truth)).map_or(f64::NAN, |c| c.trace()))
+            .sum::<f64>()
+            / n as f64)
+            .sqrt();
+        claims.push(
+            Claim::new(
+                &format!("rfid.localisation3d.scipy_cost_{name}"),
+                "IV",
+                &format!("{name} readers at 2.5 m, {n} recorded tags: share of unbounded 3-D solves from SciPy's start point that end at a higher cost than SciPy's least_squares(method=\"lm\") run to ftol = xtol = gtol = 1e-15 (relative slack 1e-6)"),
+                &format!("SciPy {} (MINPACK lmder) on the same readings, xtask/peers/figures/scipy_rfid_lm.json", scipy.scipy),
+                Check::AtMost(0.0),
+                higher as f64 / n as f64,
+            )
+            .samples(n)
+            .with("largest_gradient", json!(worst_gradient))
+            .with("apart_over_1cm_from_scipy", json!(apart))
+            .with("rmse_m", json!(rmse(se_plain)))
+            .with("scipy_rmse_m", json!(peer.default.rmse_m))
+            .with("scipy_ms_per_solve", json!(peer.seconds_per_solve * 1e3))
+            .control("Marquardt's damping by diag(JᵀJ) at the current point (the old rule)", higher_control as f64 / n as f64),
+        );
+        claims.push(
+            Claim::new(
+                &format!("rfid.localisation3d.scipy_rmse_{name}"),
+                "IV",
+                &format!("{name} readers at 2.5 m, {n} recorded tags: RMSE of the default localiser (robust start, the room's side) minus SciPy's least_squares(method=\"lm\") from the room's centre at 1.75 m, on the same readings (m; a tie fails)"),
+                &format!("SciPy {} (MINPACK lmder), {:.3} m", scipy.scipy, peer.default.rmse_m),
+                Check::Below(0.0),
+                rmse(se) - peer.default.rmse_m,
+            )
+            .samples(n)
+            .with("rmse_m", json!(rmse(se)))
+            .with("crlb_rmse_m", json!(crlb_rmse))
+            .with("scipy_over_crlb", json!(peer.default.rmse_m / crlb_rmse))
+            .with("above_readers", json!(wrong))
+            .with("scipy_above_readers", json!(peer.default.above_readers))
+            .control("the search box above the readers' plane ([2.5, 3.5] m, the old default extent of a flat layout)", rmse(se_control) - peer.default.rmse_m),
+        );
+    }
+    Ok(claims)
 }
 
 fn calibration(ctx: &mut Context) -> Result<Claim> {
