@@ -192,7 +192,8 @@ pub fn run(args: &Args) -> Result<()> {
     anyhow::ensure!(args.runs > 0, "--runs must be at least 1");
     anyhow::ensure!(!args.speeds.is_empty() && !args.omegas.is_empty(), "the grid must not be empty");
     let out = args.out.clone().unwrap_or_else(|| crate::project_root().join("target/imss-report/circular"));
-    std::fs::create_dir_all(&out)?;
+    let folder = crate::output::OutputFolder::claim(&out)?;
+    crate::output::interrupt_cleanly();
     let bar = indicatif::ProgressBar::new((args.speeds.len() * args.omegas.len()) as u64);
     let mut cells = Vec::new();
     let mut example = None;
@@ -229,12 +230,14 @@ pub fn run(args: &Args) -> Result<()> {
         "seed": args.seed, "runs": args.runs, "duration_s": args.duration, "noise_scale": args.noise,
         "p_d": args.p_d, "ospa": {"c": OSPA_C, "p": OSPA_P}, "cells": cells,
     });
-    std::fs::write(out.join("circular.json"), serde_json::to_string_pretty(&json)? + "\n")?;
-    if let Some((v, w, ex)) = example {
-        plot_ospa_over_time(&out.join("circular-ospa-time.svg"), &ex, v, w)?;
-        plot_tracks(&out.join("circular-tracks.svg"), &ex, v, w)?;
-    }
-    plot_heat_map(&out.join("circular-ospa-heatmap.svg"), &cells, &args.speeds, &args.omegas)?;
+    folder.write("cargo xtask circular-test", |dir| {
+        std::fs::write(dir.join("circular.json"), serde_json::to_string_pretty(&json)? + "\n")?;
+        if let Some((v, w, ex)) = &example {
+            plot_ospa_over_time(&dir.join("circular-ospa-time.svg"), ex, *v, *w)?;
+            plot_tracks(&dir.join("circular-tracks.svg"), ex, *v, *w)?;
+        }
+        plot_heat_map(&dir.join("circular-ospa-heatmap.svg"), &cells, &args.speeds, &args.omegas)
+    })?;
     println!("written: {}", out.display());
     Ok(())
 }

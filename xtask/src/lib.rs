@@ -3,6 +3,7 @@
 
 pub mod circular_test;
 pub mod node;
+pub mod output;
 pub mod peers;
 pub mod plan;
 pub mod plan_views;

@@ -1,7 +1,7 @@
 //! `cargo xtask plan`: plan the default room (the plan as JSON and SVG views), export its
 //! covering instance, or solve any instance file (the way other solvers are compared).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context as _, Result};
@@ -29,15 +29,14 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
-/// Plans the default room into `dir`.
-fn plan_default(dir: &Path, time_limit: f64) -> Result<()> {
+/// Plans the default room into `out`.
+fn plan_default(out: &crate::output::OutputFolder, time_limit: f64) -> Result<()> {
     let (planner, positions) = default_room()?;
     let built = planner.build(planner.targets(&positions)?, 1)?;
     let start = Instant::now();
     let sol = solve(&built.instance, time_limit)?;
     let seconds = start.elapsed().as_secs_f64();
     let check = verify(&planner, &built, &sol.selected, 0.1)?;
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let pairs: Vec<_> = sol.selected.iter().map(|&s| built.candidates[s]).collect();
     let plan = serde_json::json!({
         "planner": planner,
@@ -48,19 +47,21 @@ fn plan_default(dir: &Path, time_limit: f64) -> Result<()> {
         "targets": built.targets.len(),
         "seconds": seconds,
     });
-    std::fs::write(dir.join("plan.json"), serde_json::to_string_pretty(&plan)? + "\n")?;
     let centre = [(2.5, 2.5, 0.0)];
-    crate::plan_views::write(
-        &crate::plan_views::Scene {
-            planner: &planner,
-            built: &built,
-            selected: &sol.selected,
-            people: &centre,
-            caption: "default 5 × 5 × 3 m room",
-        },
-        &dir.join("plan-top.svg"),
-        &dir.join("plan-side.svg"),
-    )?;
+    out.write("cargo xtask plan", |dir| {
+        std::fs::write(dir.join("plan.json"), serde_json::to_string_pretty(&plan)? + "\n")?;
+        crate::plan_views::write(
+            &crate::plan_views::Scene {
+                planner: &planner,
+                built: &built,
+                selected: &sol.selected,
+                people: &centre,
+                caption: "default 5 × 5 × 3 m room",
+            },
+            &dir.join("plan-top.svg"),
+            &dir.join("plan-side.svg"),
+        )
+    })?;
     println!(
         "{} pairs (greedy {}), {:?}, {} of {} targets pass the independent check, {seconds:.2} s; written to {}",
         sol.selected.len(),
@@ -68,7 +69,7 @@ fn plan_default(dir: &Path, time_limit: f64) -> Result<()> {
         sol.status,
         check.covered,
         check.targets,
-        dir.display()
+        out.path().display()
     );
     Ok(())
 }
@@ -93,7 +94,9 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let Some(path) = args.instance.as_ref() else {
         let dir = args.out.clone().unwrap_or_else(|| crate::project_root().join("target").join("imss-plan"));
-        return plan_default(&dir, args.time_limit);
+        let folder = crate::output::OutputFolder::claim(&dir)?;
+        crate::output::interrupt_cleanly();
+        return plan_default(&folder, args.time_limit);
     };
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let inst = Instance::from_json(&text)?;

@@ -10,6 +10,7 @@ use std::path::PathBuf;
 use anyhow::{Context as _, Result};
 use imss_system::{Scenario, System};
 
+use crate::output::OutputFolder;
 use crate::validate::system::Runs;
 use crate::validate::{Context, Report, write_atomically};
 
@@ -37,6 +38,9 @@ pub fn run(args: &Args) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&Scenario::care_home())?);
         return Ok(());
     }
+    let out = args.out.clone().unwrap_or_else(|| crate::project_root().join("target").join("imss-system"));
+    let folder = OutputFolder::claim(&out)?;
+    crate::output::interrupt_cleanly();
     let scenario = match &args.scenario {
         Some(path) => {
             let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
@@ -44,9 +48,8 @@ pub fn run(args: &Args) -> Result<()> {
         }
         None => Scenario::care_home(),
     };
-    let out = args.out.clone().unwrap_or_else(|| crate::project_root().join("target").join("imss-system"));
     let seed = scenario.seed;
-    let report = write_atomically(&out, |dir| {
+    let report = write_atomically(&folder, "cargo xtask system", |dir| {
         let system = System::new(scenario)?;
         let runs = Runs::new(&system)?;
         let mut ctx =

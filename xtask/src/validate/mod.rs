@@ -26,6 +26,7 @@ pub mod system;
 
 use std::path::{Path, PathBuf};
 
+use crate::output::OutputFolder;
 use anyhow::{Context as _, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -184,40 +185,27 @@ pub fn run(args: &Args) -> Result<bool> {
     let out = args.out.clone().unwrap_or_else(|| crate::project_root().join("target").join("imss-report"));
     let settings =
         Settings { seed: args.seed, quick: args.quick, only: args.only.clone(), inject: args.inject_controls };
-    let report = write_atomically(&out, |dir| compute_with(&settings, dir))?;
+    let folder = OutputFolder::claim(&out)?;
+    crate::output::interrupt_cleanly();
+    let report = write_atomically(&folder, "cargo xtask validate", |dir| compute_with(&settings, dir))?;
     print!("{}", report.table());
     println!("report: {}", out.join("report.md").display());
     Ok(report.all_pass())
 }
 
-/// Builds a report into a fresh sibling folder of `out` and swaps it in only when complete, so
-/// a failed run never leaves a half-written report (and the old one stays until the new one
-/// is whole).
+/// Builds a report with `build` and writes it into `out` (see [`OutputFolder::write`]: staged
+/// beside it, swapped in only when complete, so a failed run leaves the old report as it was).
 ///
 /// # Errors
-/// What `build` returns; folders that cannot be created, removed or renamed.
-pub fn write_atomically(out: &Path, build: impl FnOnce(&Path) -> Result<Report>) -> Result<Report> {
-    let parent = out.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
-    std::fs::create_dir_all(&parent).with_context(|| format!("creating {}", parent.display()))?;
-    let staging = parent.join(format!(".imss-report-staging-{}", std::process::id()));
-    if staging.exists() {
-        std::fs::remove_dir_all(&staging)?;
-    }
-    std::fs::create_dir_all(&staging)?;
-    let result = build(&staging).and_then(|r| {
-        r.write(&staging)?;
+/// What `build` returns; folders that cannot be made, removed or renamed.
+pub fn write_atomically(
+    out: &OutputFolder,
+    command: &str,
+    build: impl FnOnce(&Path) -> Result<Report>,
+) -> Result<Report> {
+    out.write(command, |dir| {
+        let r = build(dir)?;
+        r.write(dir)?;
         Ok(r)
-    });
-    let report = match result {
-        Ok(r) => r,
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&staging);
-            return Err(e);
-        }
-    };
-    if out.exists() {
-        std::fs::remove_dir_all(out).with_context(|| format!("removing the old {}", out.display()))?;
-    }
-    std::fs::rename(&staging, out).with_context(|| format!("moving the report to {}", out.display()))?;
-    Ok(report)
+    })
 }
