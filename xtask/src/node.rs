@@ -27,6 +27,7 @@ use imss_net::{
     Body, Bus, Durability, Endpoints, Faults, FusionConfig, FusionOptions, FusionReport, Keys, NodeId, SensorOptions,
     TrackPoint, ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor, run_sensor,
 };
+use imss_system::limits::MAX_DURATION;
 use imss_system::{Mode, Scenario, System};
 
 /// Command-line options of `cargo xtask node`.
@@ -125,6 +126,64 @@ pub enum Role {
     },
 }
 
+/// The largest pace (simulated seconds per wall second) and room count of one run.
+pub const MAX_PACE: f64 = 1e4;
+/// The most rooms `node load` runs at once.
+pub const MAX_ROOMS: usize = 64;
+
+impl Args {
+    /// Checks every option before any process or session starts; the error names the flag.
+    ///
+    /// # Errors
+    /// A non-finite, negative or out-of-range number; `--from` not before `--to`; `--port 0`.
+    pub fn check(&self) -> Result<()> {
+        let finite = |flag: &str, v: f64, lo: f64, hi: f64, open_lo: bool| -> Result<()> {
+            let ok = v.is_finite() && v <= hi && if open_lo { v > lo } else { v >= lo };
+            if !ok {
+                let low = if open_lo { format!("above {lo}") } else { format!("at least {lo}") };
+                bail!("--{flag} must be a finite number {low} and at most {hi} (got {})", imss_core::Shown(v));
+            }
+            Ok(())
+        };
+        finite("pace", self.pace, 0.0, MAX_PACE, true)?;
+        for (flag, p) in [("drop", self.drop), ("reorder", self.reorder), ("duplicate", self.duplicate)] {
+            finite(flag, p, 0.0, 1.0, false)?;
+        }
+        finite("stale", self.stale, 0.0, 3600.0, true)?;
+        if let Some(d) = self.duration {
+            finite("duration", d, 0.0, MAX_DURATION, true)?;
+        }
+        let horizon = MAX_DURATION;
+        if let Some(at) = self.kill_at {
+            finite("kill-at", at, 0.0, horizon, false)?;
+        }
+        finite("kill-for", self.kill_for, 0.0, horizon, true)?;
+        if let Some(at) = self.kill_fusion_at {
+            finite("kill-fusion-at", at, 0.0, horizon, false)?;
+        }
+        finite("kill-fusion-for", self.kill_fusion_for, 0.0, horizon, true)?;
+        if let Some(to) = self.to {
+            if to <= self.from {
+                bail!("--to ({to}) must be above --from ({}): the frames [from, to) would be empty", self.from);
+            }
+        }
+        if matches!(self.role, Role::All) && (self.from != 0 || self.to.is_some()) {
+            bail!(
+                "--from and --to choose the frames of one sensor node; `node all` runs the whole scenario (shorten it with --duration)"
+            );
+        }
+        if self.port == 0 {
+            bail!("--port 0 would listen on a port the other nodes cannot know: give a port (1-65535)");
+        }
+        if let Role::Load { rooms } = self.role {
+            if rooms == 0 || rooms > MAX_ROOMS {
+                bail!("--rooms must be between 1 and {MAX_ROOMS} (got {rooms})");
+            }
+        }
+        Ok(())
+    }
+}
+
 fn scenario(args: &Args) -> Result<Scenario> {
     let mut s = match &args.scenario {
         Some(p) => {
@@ -150,6 +209,7 @@ fn out_path(args: &Args) -> PathBuf {
 /// # Errors
 /// Invalid scenarios or options; transport failures; a child process that fails.
 pub fn run(args: &Args) -> Result<bool> {
+    args.check()?;
     let endpoint = format!("tcp/127.0.0.1:{}", args.port);
     let keys = Keys::new(&args.room)?;
     log_to_stderr();
@@ -241,24 +301,54 @@ fn spawn(args: &Args, role: &[&str], extra: &[String]) -> Result<Child> {
     let exe = std::env::current_exe()?;
     let mut cmd = Command::new(exe);
     cmd.arg("node").args(role);
+    let mut flag = |name: &str, value: String| {
+        cmd.arg(format!("--{name}={value}"));
+    };
     if let Some(s) = &args.scenario {
-        cmd.arg("--scenario").arg(s);
+        flag("scenario", s.display().to_string());
     }
     if let Some(d) = args.duration {
-        cmd.arg("--duration").arg(d.to_string());
+        flag("duration", d.to_string());
     }
-    cmd.args(["--room", &args.room, "--port", &args.port.to_string(), "--pace", &args.pace.to_string()]);
-    cmd.args(["--drop", &args.drop.to_string(), "--reorder", &args.reorder.to_string()]);
-    cmd.args(["--duplicate", &args.duplicate.to_string(), "--stale", &args.stale.to_string()]);
+    flag("room", args.room.clone());
+    flag("port", args.port.to_string());
+    for (name, v) in [
+        ("pace", args.pace),
+        ("drop", args.drop),
+        ("reorder", args.reorder),
+        ("duplicate", args.duplicate),
+        ("stale", args.stale),
+    ] {
+        flag(name, v.to_string());
+    }
+    flag("snapshot-every", args.snapshot_every.to_string());
     if args.moving {
         cmd.arg("--moving");
     }
     if args.sync {
         cmd.arg("--sync");
     }
-    cmd.args(["--snapshot-every", &args.snapshot_every.to_string()]);
     cmd.args(extra);
     Ok(cmd.spawn()?)
+}
+
+/// A child process that is killed (and reaped) when dropped: none outlives a failed room.
+struct Reaped(Child);
+
+impl Drop for Reaped {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Sets its flag when dropped.
+struct Stop<'a>(&'a AtomicBool);
+
+impl Drop for Stop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
 }
 
 /// Kills `child` at simulated time `at` (counted from now, plus a second for the room to
@@ -302,53 +392,65 @@ fn all(args: &Args) -> Result<bool> {
     for f in [&out, &checkpoint] {
         let _ = std::fs::remove_file(f);
     }
-    let fusion_args =
-        ["--out".into(), out.display().to_string(), "--checkpoint".into(), checkpoint.display().to_string()];
-    let mut fusion = spawn(args, &["fusion"], &fusion_args)?;
+    let fusion_args = [format!("--out={}", out.display()), format!("--checkpoint={}", checkpoint.display())];
+    let mut fusion = Reaped(spawn(args, &["fusion"], &fusion_args)?);
     let observer = ZenohBus::open(
         &Endpoints { listen: vec![], connect: vec![format!("tcp/127.0.0.1:{}", args.port)] },
         &[keys.tracks(), keys.sensor(NodeId::Fusion)],
     )?;
-    await_fusion(&observer, &keys, Duration::from_secs(30))?;
+    // Up to 30 s for the fusion node's heartbeat, unless it exits first.
+    let mut heard = Err(anyhow::anyhow!("no fusion node heard within 30 s"));
+    for _ in 0..30 {
+        if let Some(status) = fusion.0.try_wait()? {
+            bail!("the fusion node exited before the room started ({status})");
+        }
+        if let Ok(frame) = await_fusion(&observer, &keys, Duration::from_secs(1)) {
+            heard = Ok(frame);
+            break;
+        }
+    }
+    heard?;
     let stop = AtomicBool::new(false);
     let pairs = if args.moving { s.moving.pairs } else { system.views().len() };
     // The snapshot the restarted fusion node resumes from.
     let mut at_kill = None;
     let (seen, run) = std::thread::scope(|scope| {
         let watcher = scope.spawn(|| observe(&observer, s.frame_rate, &stop));
+        // The observer stops however this thread leaves the scope, a panic included.
+        let _stop = Stop(&stop);
         let run = (|| -> Result<()> {
-            let mut sensors: Vec<(String, Child)> = Vec::new();
+            let mut sensors: Vec<(String, Reaped)> = Vec::new();
             for n in 0..pairs {
-                sensors.push((format!("camera {n}"), spawn(args, &["camera", "--pair", &n.to_string()], &[])?));
+                sensors.push((format!("camera {n}"), Reaped(spawn(args, &["camera", &format!("--pair={n}")], &[])?)));
             }
-            sensors.push(("rfid".into(), spawn(args, &["rfid"], &[])?));
+            sensors.push(("rfid".into(), Reaped(spawn(args, &["rfid"], &[])?)));
             if let Some(at) = args.kill_at {
                 // Camera 0 dies at `at` (simulated) and comes back `kill_for` later.
                 let back = ((at + args.kill_for) * s.frame_rate) as u64;
-                kill_and_restart(&mut sensors[0].1, "camera 0", at, args.kill_for, args.pace, || {
-                    spawn(args, &["camera", "--pair", "0"], &["--from".into(), back.to_string()])
+                kill_and_restart(&mut sensors[0].1.0, "camera 0", at, args.kill_for, args.pace, || {
+                    spawn(args, &["camera", "--pair=0"], &[format!("--from={back}")])
                 })?;
                 println!("camera 0 restarted from frame {back}");
             }
             if let Some(at) = args.kill_fusion_at {
                 // The fusion node dies at `at` and is restarted from its checkpoint.
-                kill_and_restart(&mut fusion, "fusion node", at, args.kill_fusion_for, args.pace, || {
+                kill_and_restart(&mut fusion.0, "fusion node", at, args.kill_fusion_for, args.pace, || {
                     at_kill = imss_net::Checkpoint::read(&checkpoint)?.snapshot;
                     spawn(args, &["fusion"], &fusion_args)
                 })?;
                 println!("fusion node restarted from {}", checkpoint.display());
             }
             for (name, mut child) in sensors {
-                if !child.wait()?.success() {
+                if !child.0.wait()?.success() {
                     bail!("the {name} node failed");
                 }
             }
-            if !fusion.wait()?.success() {
+            if !fusion.0.wait()?.success() {
                 bail!("the fusion node failed");
             }
             Ok(())
         })();
-        stop.store(true, Ordering::Relaxed);
+        drop(_stop);
         (watcher.join().map_err(|_| anyhow::anyhow!("the observer panicked")), run)
     });
     run?;

@@ -1,5 +1,21 @@
 //! The error vocabulary shared by every imss crate.
 
+use std::fmt;
+
+/// A number as an error message shows it: as written (`0.25`, `6000`) between `1e-4` and
+/// `1e7` in magnitude, in scientific notation outside (`1e308`, not its 309 digits), and
+/// `NaN`, `inf`, `-inf` as such.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shown(pub f64);
+
+impl fmt::Display for Shown {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        let a = v.abs();
+        if !v.is_finite() || a == 0.0 || (1e-4..1e7).contains(&a) { write!(f, "{v}") } else { write!(f, "{v:e}") }
+    }
+}
+
 /// Why a value given to an imss type or function was rejected.
 ///
 /// Each variant names the offending field, so that a caller (or a scenario file loader) can say
@@ -8,7 +24,7 @@
 #[non_exhaustive]
 pub enum Error {
     /// A value was NaN or infinite. Supply a finite number.
-    #[error("`{field}` must be finite, got {value}")]
+    #[error("`{field}` must be finite, got {}", Shown(*.value))]
     NonFinite {
         /// The name of the field or argument.
         field: &'static str,
@@ -16,7 +32,7 @@ pub enum Error {
         value: f64,
     },
     /// A length, rate or count that must be strictly positive was zero or negative.
-    #[error("`{field}` must be positive, got {value}")]
+    #[error("`{field}` must be positive, got {}", Shown(*.value))]
     NonPositive {
         /// The name of the field or argument.
         field: &'static str,
@@ -24,7 +40,7 @@ pub enum Error {
         value: f64,
     },
     /// A value lies outside its admissible closed interval, e.g. a probability outside `[0, 1]`.
-    #[error("`{field}` must lie in [{min}, {max}], got {value}")]
+    #[error("`{field}` must lie in [{}, {}], got {}", Shown(*.min), Shown(*.max), Shown(*.value))]
     OutOfRange {
         /// The name of the field or argument.
         field: &'static str,
@@ -131,5 +147,25 @@ pub mod check {
     /// The slice if it is not empty.
     pub fn non_empty<'a, T>(field: &'static str, values: &'a [T]) -> Result<&'a [T]> {
         if values.is_empty() { Err(Error::Empty { field }) } else { Ok(values) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_shown_short() {
+        let shown = |v: f64| Shown(v).to_string();
+        assert_eq!(shown(f64::MAX), "1.7976931348623157e308");
+        assert_eq!(shown(1e308), "1e308");
+        assert_eq!(shown(6000.0), "6000");
+        assert_eq!(shown(0.25), "0.25");
+        assert_eq!(shown(-3e-9), "-3e-9");
+        assert_eq!(shown(f64::NAN), "NaN");
+        assert_eq!(shown(f64::NEG_INFINITY), "-inf");
+        assert_eq!(shown(0.0), "0");
+        let e = Error::OutOfRange { field: "p", value: 1e300, min: 0.0, max: 1.0 };
+        assert_eq!(e.to_string(), "`p` must lie in [0, 1], got 1e300");
     }
 }

@@ -50,7 +50,7 @@
 
 pub use crate::{
     camera::{ImagePoint, Intrinsics, PixelIndex, PixelPoint},
-    error::{Error, Result, check},
+    error::{Error, Result, Shown, check},
     frame::{Camera, Frame, Left, Pose, Rectified, Rig, Right, World},
     gaussian::{Gaussian, validate_covariance},
     measurement::{PositionMeasurement, ReaderId, RssReading, SensorId, TagId},

@@ -56,6 +56,7 @@ pub use imss_core::{self, nalgebra};
 
 mod error;
 mod fusion;
+pub mod limits;
 mod paths;
 mod quality;
 mod rail;

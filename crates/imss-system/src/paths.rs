@@ -1,12 +1,14 @@
 //! People's motion: the circular test motion, waypoint legs with pauses (back and forth), and
 //! a random walk that turns away from walls and furniture. Positions are on the floor plane.
 
+use imss_core::Shown;
 use imss_core::nalgebra::Vector2;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 
 use crate::error::{Error, Result};
+use crate::limits::MAX_SPEED;
 use crate::scenario::{PathSpec, Scenario};
 
 /// Sampling step of the random walk (s).
@@ -29,7 +31,20 @@ pub(crate) enum Path {
 }
 
 fn positive(field: &str, v: f64) -> Result<f64> {
-    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(Error::invalid(field, format!("{v} must be positive"))) }
+    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(Error::invalid(field, format!("{} must be positive", Shown(v)))) }
+}
+
+/// A walking speed: positive and at most [`MAX_SPEED`].
+fn walking_speed(v: f64) -> Result<f64> {
+    let v = positive("speed", v)?;
+    if v <= MAX_SPEED {
+        Ok(v)
+    } else {
+        Err(Error::invalid(
+            "speed",
+            format!("{} m/s is above the bound of {MAX_SPEED} m/s (imss_system::limits)", Shown(v)),
+        ))
+    }
 }
 
 impl Path {
@@ -38,14 +53,14 @@ impl Path {
         match spec {
             PathSpec::Circle { centre, radius, speed, phase } => {
                 let r = positive("radius", *radius)?;
-                let v = positive("speed", *speed)?;
+                let v = walking_speed(*speed)?;
                 if !phase.is_finite() || !centre.iter().all(|c| c.is_finite()) {
                     return Err(Error::invalid("circle", "non-finite centre or phase"));
                 }
                 Ok(Self::Circle { centre: Vector2::from(*centre), radius: r, omega: v / r, phase: *phase })
             }
             PathSpec::Waypoints { points, speed, pause } => {
-                let v = positive("speed", *speed)?;
+                let v = walking_speed(*speed)?;
                 if points.len() < 2 {
                     return Err(Error::invalid("points", "at least two waypoints"));
                 }
@@ -68,7 +83,7 @@ impl Path {
                 Ok(Self::Knots { knots, period: t })
             }
             PathSpec::RandomWalk { start, speed, turn_std } => {
-                let v = positive("speed", *speed)?;
+                let v = walking_speed(*speed)?;
                 if !turn_std.is_finite() || *turn_std < 0.0 || !start.iter().all(|c| c.is_finite()) {
                     return Err(Error::invalid("turn_std", "a non-finite start or negative diffusion"));
                 }

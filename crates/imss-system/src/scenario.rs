@@ -13,6 +13,7 @@
 //! }
 //! ```
 
+use imss_core::Shown;
 use imss_core::nalgebra::{Point3, Vector2};
 use serde::{Deserialize, Serialize};
 
@@ -291,17 +292,40 @@ pub struct Scenario {
 }
 
 fn finite(field: &str, v: f64) -> Result<()> {
-    if v.is_finite() { Ok(()) } else { Err(Error::invalid(field, format!("{v} is not finite"))) }
+    if v.is_finite() { Ok(()) } else { Err(Error::invalid(field, format!("{} is not finite", Shown(v)))) }
 }
 
 fn positive(field: &str, v: f64) -> Result<()> {
     finite(field, v)?;
-    if v > 0.0 { Ok(()) } else { Err(Error::invalid(field, format!("{v} must be positive"))) }
+    if v > 0.0 { Ok(()) } else { Err(Error::invalid(field, format!("{} must be positive", Shown(v)))) }
+}
+
+fn at_most(field: &str, v: f64, bound: f64, unit: &str) -> Result<()> {
+    if v <= bound {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            field,
+            format!("{} {unit} is above the bound of {bound} {unit} (imss_system::limits)", Shown(v)),
+        ))
+    }
+}
+
+fn count_at_most(field: &str, n: usize, bound: usize) -> Result<()> {
+    if n <= bound {
+        Ok(())
+    } else {
+        Err(Error::invalid(field, format!("{n} is above the bound of {bound} (imss_system::limits)")))
+    }
 }
 
 fn probability(field: &str, v: f64) -> Result<()> {
     finite(field, v)?;
-    if (0.0..=1.0).contains(&v) { Ok(()) } else { Err(Error::invalid(field, format!("{v} is not a probability"))) }
+    if (0.0..=1.0).contains(&v) {
+        Ok(())
+    } else {
+        Err(Error::invalid(field, format!("{} is not a probability", Shown(v))))
+    }
 }
 
 impl Scenario {
@@ -326,10 +350,58 @@ impl Scenario {
     /// 10 cm to each other, a rail mount inside an obstacle, a person whose path leaves the room
     /// or enters an obstacle, repeated tags.
     pub fn validate(&self) -> Result<()> {
+        use crate::limits::*;
         for (i, v) in self.room.size.iter().enumerate() {
             positive(&format!("room.size[{i}]"), *v)?;
+            at_most(&format!("room.size[{i}]"), *v, if i < 2 { MAX_ROOM_SIDE } else { MAX_ROOM_HEIGHT }, "m")?;
         }
         let [w, d, h] = self.room.size;
+        let c = &self.cameras;
+        positive("cameras.rail_spacing", c.rail_spacing)?;
+        let least = 2.0 * (w + d) / MAX_MOUNTS as f64;
+        if c.rail_spacing < least {
+            return Err(Error::invalid(
+                "cameras.rail_spacing",
+                format!(
+                    "{} m would put more than {MAX_MOUNTS} mounts on the rail around a {w} × {d} m room (the bound of one run): at least {least:.3} m",
+                    c.rail_spacing
+                ),
+            ));
+        }
+        for (field, angles) in [("cameras.pans_deg", &c.pans_deg), ("cameras.tilts_deg", &c.tilts_deg)] {
+            if angles.is_empty() {
+                return Err(Error::invalid(field, "no angles: a mount needs at least one"));
+            }
+            for v in angles.iter() {
+                finite(field, *v)?;
+            }
+        }
+        count_at_most("cameras.pans_deg", c.pans_deg.len(), MAX_ANGLES)?;
+        count_at_most("cameras.tilts_deg", c.tilts_deg.len(), MAX_ANGLES)?;
+        count_at_most("cameras.width", c.width as usize, MAX_PIXELS)?;
+        count_at_most("cameras.height", c.height as usize, MAX_PIXELS)?;
+        finite("cameras.clutter_per_frame", c.clutter_per_frame)?;
+        at_most("cameras.clutter_per_frame", c.clutter_per_frame, MAX_CLUTTER_PER_FRAME, "false alarms a frame")?;
+        positive("duration", self.duration)?;
+        at_most("duration", self.duration, MAX_DURATION, "s")?;
+        positive("frame_rate", self.frame_rate)?;
+        at_most("frame_rate", self.frame_rate, MAX_FRAME_RATE, "frames/s")?;
+        if self.duration * self.frame_rate > MAX_FRAMES {
+            return Err(Error::invalid(
+                "duration",
+                format!(
+                    "{} s at {} frames/s is {:.0} frames, above the bound of {MAX_FRAMES:.0} per run",
+                    self.duration,
+                    self.frame_rate,
+                    self.duration * self.frame_rate
+                ),
+            ));
+        }
+        count_at_most("people", self.people.len(), MAX_PEOPLE)?;
+        count_at_most("rfid.readers", self.rfid.readers.len(), MAX_READERS)?;
+        positive("rfid.rate", self.rfid.rate)?;
+        at_most("rfid.rate", self.rfid.rate, MAX_RFID_RATE, "scans/s")?;
+        count_at_most("quality.thumbnail", self.quality.thumbnail, MAX_THUMBNAIL)?;
         for (i, o) in self.room.obstacles.iter().enumerate() {
             for k in 0..3 {
                 finite(&format!("room.obstacles[{i}].lo"), o.lo[k])?;
@@ -350,7 +422,6 @@ impl Scenario {
                 return Err(Error::invalid(format!("privacy_zones[{i}]"), format!("`{}` is not a rectangle", z.name)));
             }
         }
-        let c = &self.cameras;
         positive("cameras.focal_length", c.focal_length)?;
         positive("cameras.pixel_pitch", c.pixel_pitch)?;
         if c.width == 0 || c.height == 0 {
@@ -358,14 +429,21 @@ impl Scenario {
         }
         positive("cameras.range[1]", c.range[1])?;
         finite("cameras.range[0]", c.range[0])?;
-        positive("cameras.rail_spacing", c.rail_spacing)?;
         positive("cameras.accuracy", c.accuracy)?;
         positive("cameras.feature_height", c.feature_height)?;
         probability("cameras.detection_probability", c.detection_probability)?;
-        finite("cameras.clutter_per_frame", c.clutter_per_frame)?;
         finite("cameras.feature_noise", c.feature_noise)?;
-        if c.clutter_per_frame < 0.0 || c.feature_noise < 0.0 {
-            return Err(Error::invalid("cameras.clutter_per_frame", "negative clutter or noise"));
+        if c.clutter_per_frame < 0.0 {
+            return Err(Error::invalid(
+                "cameras.clutter_per_frame",
+                format!("{} is a negative rate", c.clutter_per_frame),
+            ));
+        }
+        if c.feature_noise < 0.0 {
+            return Err(Error::invalid(
+                "cameras.feature_noise",
+                format!("{} is a negative deviation", c.feature_noise),
+            ));
         }
         if !(0.0..h).contains(&c.rail_height) {
             return Err(Error::invalid(
@@ -381,7 +459,14 @@ impl Scenario {
         }
         // A mount inside an obstacle (a camera inside a wardrobe).
         let space = self.space()?;
-        for m in self.rail()?.mounts(&space)? {
+        let mounts = self.rail()?.mounts(&space)?;
+        if self.moving.pairs > mounts.len() {
+            return Err(Error::invalid(
+                "moving.pairs",
+                format!("{} pairs do not fit on a rail of {} mounts", self.moving.pairs, mounts.len()),
+            ));
+        }
+        for m in mounts {
             if let Some(i) = space.obstacles.iter().position(|o| o.contains(&m.position)) {
                 return Err(Error::invalid(
                     format!("room.obstacles[{i}]"),
@@ -411,10 +496,7 @@ impl Scenario {
         positive("rfid.shadowing_db", r.shadowing_db)?;
         finite("rfid.sensitivity_dbm", r.sensitivity_dbm)?;
         probability("rfid.miss_probability", r.miss_probability)?;
-        positive("rfid.rate", r.rate)?;
         positive("rfid.tag_height", r.tag_height)?;
-        positive("duration", self.duration)?;
-        positive("frame_rate", self.frame_rate)?;
         if self.people.is_empty() {
             return Err(Error::invalid("people", "no people"));
         }
