@@ -20,7 +20,7 @@
 //! | birth | static terms in [`GmPhd::new`]; measurement-driven: [`MeasurementBirth`], [`GmPhd::add_births`] |
 //! | components and output | [`Component`], [`Estimate`], [`Label`] |
 //! | models | [`ConstantVelocity`], [`ProcessNoise`], [`LinearMotion`], [`Sensor`], [`DetectionProbability`], [`Clutter`] |
-//! | metrics | [`ospa`], [`gospa`], [`ospa2`], [`label_statistics`], [`assign`] |
+//! | metrics | [`ospa`], [`gospa`], [`MAX_CUTOFF_POWER`], [`ospa2`], [`label_statistics`], [`assign`] |
 //! | test signal | [`CircularScenario`], [`CircularTarget`] (Paper VII) |
 //! | files | [`ScenarioFile`] (the Vo–Ma JSON layout) |
 //!
@@ -58,7 +58,7 @@ pub use crate::{
     error::{Error, Result},
     filter::{FilterState, GmPhd, UpdateReport},
     metrics::assignment::assign,
-    metrics::ospa::{Gospa, Ospa, gospa, ospa},
+    metrics::ospa::{Gospa, MAX_CUTOFF_POWER, Ospa, gospa, ospa},
     metrics::tracks::{LabelStats, TrackPoint, label_statistics, ospa2},
     motion::{ConstantVelocity, LinearMotion, ProcessNoise},
     params::{GmPhdConfig, GmPhdParams},

@@ -2,13 +2,17 @@
 //! in the JSON layout of the Vo–Ma benchmark, and running the filter on them.
 //!
 //! ```text
-//! {"model": {"dim_x", "dim_z", "dt", "F", "Q", "H", "R", "p_d", "p_s", "clutter_rate",
+//! {"model": {"name"?, "K"?, "state_order"?, "seed"?,
+//!            "dim_x", "dim_z", "dt", "F", "Q", "H", "R", "p_d", "p_s", "clutter_rate",
 //!            "clutter_region": [[lo, hi], ...], "birth": [{"w", "m", "P"}],
 //!            "filter": {"prune", "merge", "max_components", "gate_sq_mahalanobis", "extract_w"},
 //!            "ospa": {"c", "p", "position_idx"}},
 //!  "steps": [{"k", "t", "truth": [{"id", "x"}], "measurements": [{"z"}]}]}
 //! ```
-//! Supported dimensions (`dim_x`, `dim_z`): (2, 1), (4, 2), (6, 3), (2, 2), (3, 3).
+//! Supported dimensions (`dim_x`, `dim_z`): (2, 1), (4, 2), (6, 3), (2, 2), (3, 3). Fields
+//! marked `?` are optional (`gate_sq_mahalanobis` too: no gate when absent; `ospa`: no
+//! scoring); a field the layout does not have is an error, so a misspelt one is never
+//! silently a default. Errors name the field by its path in the file (`model.birth[2].P`).
 
 use std::time::Instant;
 
@@ -23,8 +27,28 @@ use crate::motion::LinearMotion;
 use crate::params::GmPhdParams;
 use crate::sensor::{Clutter, Sensor};
 
-/// A scenario file.
+/// The `(dim_x, dim_z)` pairs a scenario file may have.
+pub const SUPPORTED: [(usize, usize); 5] = [(2, 1), (4, 2), (6, 3), (2, 2), (3, 3)];
+
+/// A covariance given as rows: symmetric and positive definite.
+fn covariance(rows: &[Vec<f64>]) -> imss_core::Result<()> {
+    let n = rows.len();
+    let m = imss_core::nalgebra::DMatrix::from_fn(n, n, |i, j| rows[i][j]);
+    let scale = m.amax();
+    let asymmetry = (&m - m.transpose()).amax();
+    if scale > 0.0 && asymmetry > 1e-9 * scale {
+        return Err(imss_core::Error::NotSymmetric { field: "", asymmetry: asymmetry / scale });
+    }
+    if ((&m + m.transpose()) * 0.5).cholesky().is_none() {
+        return Err(imss_core::Error::NotPositiveDefinite { field: "" });
+    }
+    Ok(())
+}
+
+/// A scenario file. Every struct of the layout rejects fields it does not know, so a misspelt
+/// setting (`gate_sq_mahalanobs`) is an error, not a default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
     /// The model block.
     pub model: ModelSpec,
@@ -35,9 +59,19 @@ pub struct ScenarioFile {
 /// The model block of a scenario file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[allow(non_snake_case, missing_docs)]
+#[serde(deny_unknown_fields)]
 pub struct ModelSpec {
     #[serde(default)]
     pub name: Option<String>,
+    /// The number of scans the file was made with (informative).
+    #[serde(default, rename = "K")]
+    pub scans: Option<u64>,
+    /// The names of the state entries, comma-separated (informative).
+    #[serde(default)]
+    pub state_order: Option<String>,
+    /// The seed the file was made with (informative).
+    #[serde(default)]
+    pub seed: Option<u64>,
     pub dim_x: usize,
     pub dim_z: usize,
     pub dt: f64,
@@ -58,6 +92,7 @@ pub struct ModelSpec {
 /// One static birth term.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[allow(non_snake_case, missing_docs)]
+#[serde(deny_unknown_fields)]
 pub struct BirthSpec {
     pub w: f64,
     pub m: Vec<f64>,
@@ -67,6 +102,7 @@ pub struct BirthSpec {
 /// Filter settings of a scenario file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[allow(missing_docs)]
+#[serde(deny_unknown_fields)]
 pub struct FilterSpec {
     pub prune: f64,
     pub merge: f64,
@@ -79,6 +115,7 @@ pub struct FilterSpec {
 /// Metric settings: cut-off, order, and which state entries are the position.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[allow(missing_docs)]
+#[serde(deny_unknown_fields)]
 pub struct OspaSpec {
     pub c: f64,
     pub p: f64,
@@ -88,6 +125,7 @@ pub struct OspaSpec {
 /// One scan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[allow(missing_docs)]
+#[serde(deny_unknown_fields)]
 pub struct StepSpec {
     #[serde(default)]
     pub k: Option<u64>,
@@ -100,6 +138,7 @@ pub struct StepSpec {
 /// A true state.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[allow(missing_docs)]
+#[serde(deny_unknown_fields)]
 pub struct TruthSpec {
     pub id: u64,
     pub x: Vec<f64>,
@@ -108,6 +147,7 @@ pub struct TruthSpec {
 /// A measurement (`src`, when present, is for analysis and never read by the filter).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[allow(missing_docs)]
+#[serde(deny_unknown_fields)]
 pub struct MeasurementSpec {
     pub z: Vec<f64>,
     #[serde(default)]
@@ -171,99 +211,130 @@ impl ScenarioFile {
         Ok(s)
     }
 
-    /// Checks every field: probabilities, rates, dimensions, time order.
+    /// Checks every field: probabilities, rates, dimensions, covariances, metric settings,
+    /// time order. An error names the field as the file writes it (`model.birth[2].P`,
+    /// `steps[14].measurements[3].z`).
     ///
     /// # Errors
-    /// The first bad field, by name.
+    /// The first bad field, by its path in the file.
     pub fn validate(&self) -> Result<()> {
         let m = &self.model;
+        let at = |path: String| move |e: imss_core::Error| Error::from(e.at(path));
         check::probability("model.p_d", m.p_d)?;
         check::probability("model.p_s", m.p_s)?;
         check::non_negative("model.clutter_rate", m.clutter_rate)?;
         check::positive("model.dt", m.dt)?;
-        let dims = |field: &'static str, rows: &Vec<Vec<f64>>, r: usize, c: usize| -> Result<()> {
+        let dims = |field: &str, rows: &Vec<Vec<f64>>, r: usize, c: usize| -> Result<()> {
             if rows.len() != r {
-                return Err(imss_core::Error::DimensionMismatch { field, expected: r, found: rows.len() }.into());
+                let e = imss_core::Error::DimensionMismatch { field: "", expected: r, found: rows.len() };
+                return Err(at(field.to_owned())(e));
             }
-            for row in rows {
+            for (i, row) in rows.iter().enumerate() {
                 if row.len() != c {
-                    return Err(imss_core::Error::DimensionMismatch { field, expected: c, found: row.len() }.into());
+                    let e = imss_core::Error::DimensionMismatch { field: "", expected: c, found: row.len() };
+                    return Err(at(format!("{field}[{i}]"))(e));
                 }
-                check::all_finite(field, row.iter())?;
+                check::all_finite("", row.iter()).map_err(at(format!("{field}[{i}]")))?;
             }
             Ok(())
         };
+        if !SUPPORTED.contains(&(m.dim_x, m.dim_z)) {
+            return Err(Error::Scenario(format!(
+                "model.dim_x = {}, model.dim_z = {}: supported (dim_x, dim_z) are {SUPPORTED:?}",
+                m.dim_x, m.dim_z
+            )));
+        }
         dims("model.F", &m.F, m.dim_x, m.dim_x)?;
         dims("model.Q", &m.Q, m.dim_x, m.dim_x)?;
         dims("model.H", &m.H, m.dim_z, m.dim_x)?;
         dims("model.R", &m.R, m.dim_z, m.dim_z)?;
         if m.clutter_region.len() != m.dim_z {
-            return Err(imss_core::Error::DimensionMismatch {
-                field: "model.clutter_region",
-                expected: m.dim_z,
-                found: m.clutter_region.len(),
+            let e = imss_core::Error::DimensionMismatch { field: "", expected: m.dim_z, found: m.clutter_region.len() };
+            return Err(at("model.clutter_region".into())(e));
+        }
+        for (i, [lo, hi]) in m.clutter_region.iter().enumerate() {
+            if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+                return Err(Error::Scenario(format!(
+                    "model.clutter_region[{i}]: [{}, {}] is not an interval",
+                    imss_core::Shown(*lo),
+                    imss_core::Shown(*hi)
+                )));
             }
-            .into());
         }
         if m.birth.is_empty() {
             return Err(Error::EmptyBirth);
         }
-        for b in &m.birth {
-            check::non_negative("model.birth.w", b.w)?;
+        for (i, b) in m.birth.iter().enumerate() {
+            check::non_negative("", b.w).map_err(at(format!("model.birth[{i}].w")))?;
             if b.m.len() != m.dim_x {
-                return Err(imss_core::Error::DimensionMismatch {
-                    field: "model.birth.m",
-                    expected: m.dim_x,
-                    found: b.m.len(),
-                }
-                .into());
+                let e = imss_core::Error::DimensionMismatch { field: "", expected: m.dim_x, found: b.m.len() };
+                return Err(at(format!("model.birth[{i}].m"))(e));
             }
-            dims("model.birth.P", &b.P, m.dim_x, m.dim_x)?;
+            check::all_finite("", b.m.iter()).map_err(at(format!("model.birth[{i}].m")))?;
+            dims(&format!("model.birth[{i}].P"), &b.P, m.dim_x, m.dim_x)?;
+            covariance(&b.P).map_err(at(format!("model.birth[{i}].P")))?;
         }
+        covariance(&m.R).map_err(at("model.R".into()))?;
         if let Some(o) = &m.ospa {
-            check::positive("model.ospa.c", o.c)?;
-            check::in_range("model.ospa.p", o.p, 1.0, f64::MAX)?;
-            if let Some(&bad) = o.position_idx.iter().find(|&&i| i >= m.dim_x) {
-                return Err(imss_core::Error::OutOfRange {
-                    field: "model.ospa.position_idx",
-                    value: bad as f64,
-                    min: 0.0,
-                    max: (m.dim_x - 1) as f64,
+            crate::metrics::ospa::check_params(o.c, o.p).map_err(|e| {
+                let name = if e.field() == "c" { "model.ospa.c" } else { "model.ospa.p" };
+                Error::from(e.at(name))
+            })?;
+            if o.position_idx.is_empty() || o.position_idx.len() > 3 {
+                return Err(Error::Scenario(format!(
+                    "model.ospa.position_idx: {} entries; the metric is scored on 1 to 3 position entries of the state",
+                    o.position_idx.len()
+                )));
+            }
+            for (k, &i) in o.position_idx.iter().enumerate() {
+                if i >= m.dim_x {
+                    let e = imss_core::Error::OutOfRange {
+                        field: "",
+                        value: i as f64,
+                        min: 0.0,
+                        max: (m.dim_x - 1) as f64,
+                    };
+                    return Err(at(format!("model.ospa.position_idx[{k}]"))(e));
                 }
-                .into());
+                if o.position_idx[..k].contains(&i) {
+                    return Err(Error::Scenario(format!("model.ospa.position_idx[{k}]: state entry {i} given twice")));
+                }
             }
         }
+        let f = &m.filter;
+        check::in_range("", f.prune, 0.0, 1.0).map_err(at("model.filter.prune".into()))?;
+        check::non_negative("", f.merge).map_err(at("model.filter.merge".into()))?;
+        if f.max_components == 0 {
+            return Err(Error::Scenario("model.filter.max_components: must be at least 1".into()));
+        }
+        if let Some(g) = f.gate_sq_mahalanobis {
+            check::positive("", g).map_err(at("model.filter.gate_sq_mahalanobis".into()))?;
+        }
+        check::non_negative("", f.extract_w).map_err(at("model.filter.extract_w".into()))?;
         for (k, s) in self.steps.iter().enumerate() {
-            check::finite("steps.t", s.t)?;
+            check::finite("", s.t).map_err(at(format!("steps[{k}].t")))?;
             if k > 0 && s.t <= self.steps[k - 1].t {
-                return Err(imss_core::Error::NonMonotonicTime {
-                    field: "steps.t",
+                let e = imss_core::Error::NonMonotonicTime {
+                    field: "",
                     index: k,
                     earlier: self.steps[k - 1].t,
                     later: s.t,
-                }
-                .into());
+                };
+                return Err(at(format!("steps[{k}].t"))(e));
             }
-            for z in &s.measurements {
+            for (j, z) in s.measurements.iter().enumerate() {
                 if z.z.len() != m.dim_z {
-                    return Err(imss_core::Error::DimensionMismatch {
-                        field: "steps.measurements.z",
-                        expected: m.dim_z,
-                        found: z.z.len(),
-                    }
-                    .into());
+                    let e = imss_core::Error::DimensionMismatch { field: "", expected: m.dim_z, found: z.z.len() };
+                    return Err(at(format!("steps[{k}].measurements[{j}].z"))(e));
                 }
-                check::all_finite("steps.measurements.z", z.z.iter())?;
+                check::all_finite("", z.z.iter()).map_err(at(format!("steps[{k}].measurements[{j}].z")))?;
             }
-            for t in s.truth.iter().flatten() {
+            for (j, t) in s.truth.iter().flatten().enumerate() {
                 if t.x.len() != m.dim_x {
-                    return Err(imss_core::Error::DimensionMismatch {
-                        field: "steps.truth.x",
-                        expected: m.dim_x,
-                        found: t.x.len(),
-                    }
-                    .into());
+                    let e = imss_core::Error::DimensionMismatch { field: "", expected: m.dim_x, found: t.x.len() };
+                    return Err(at(format!("steps[{k}].truth[{j}].x"))(e));
                 }
+                check::all_finite("", t.x.iter()).map_err(at(format!("steps[{k}].truth[{j}].x")))?;
             }
         }
         Ok(())
@@ -282,7 +353,23 @@ impl ScenarioFile {
             .cap(f.max_components)
             .gate(f.gate_sq_mahalanobis)
             .extract(f.extract_w);
-        p.check()?;
+        // Named as the file names them.
+        p.check().map_err(|e| match e {
+            Error::Core(e) => {
+                let name = match e.field() {
+                    "survival" => "model.p_s",
+                    "prune" => "model.filter.prune",
+                    "merge" => "model.filter.merge",
+                    "cap" => "model.filter.max_components",
+                    "gate" => "model.filter.gate_sq_mahalanobis",
+                    "extract" => "model.filter.extract_w",
+                    other => other,
+                }
+                .to_owned();
+                Error::from(e.at(name))
+            }
+            other => other,
+        })?;
         Ok(p)
     }
 
@@ -304,17 +391,29 @@ impl ScenarioFile {
     fn run_dims<const S: usize, const M: usize>(&self, params: GmPhdParams) -> Result<TrackOutput> {
         let m = &self.model;
         let mat = |rows: &Vec<Vec<f64>>| SMatrix::<f64, S, S>::from_fn(|i, j| rows[i][j]);
-        let motion = LinearMotion::new(mat(&m.F), mat(&m.Q))?;
+        let named = |path: &'static str| {
+            move |e: Error| match e {
+                Error::Core(e) => Error::from(e.at(path)),
+                other => other,
+            }
+        };
+        let motion = LinearMotion::new(mat(&m.F), mat(&m.Q)).map_err(named("model.Q"))?;
         let h = SMatrix::<f64, M, S>::from_fn(|i, j| m.H[i][j]);
         let r = SMatrix::<f64, M, M>::from_fn(|i, j| m.R[i][j]);
         let lo = SVector::<f64, M>::from_fn(|i, _| m.clutter_region[i][0]);
         let hi = SVector::<f64, M>::from_fn(|i, _| m.clutter_region[i][1]);
-        let sensor =
-            Sensor::new(SensorId(0), LinearMeasurement::new(h, r)?, m.p_d, Clutter::uniform(m.clutter_rate, lo, hi)?)?;
+        let measurement = LinearMeasurement::new(h, r).map_err(|e| Error::from(e.at("model.R")))?;
+        let clutter = Clutter::uniform(m.clutter_rate, lo, hi).map_err(named("model.clutter_region"))?;
+        let sensor = Sensor::new(SensorId(0), measurement, m.p_d, clutter)?;
         let birth = m
             .birth
             .iter()
-            .map(|b| Ok((b.w, Gaussian::new(SVector::<f64, S>::from_fn(|i, _| b.m[i]), mat(&b.P))?)))
+            .enumerate()
+            .map(|(i, b)| {
+                let g = Gaussian::new(SVector::<f64, S>::from_fn(|i, _| b.m[i]), mat(&b.P))
+                    .map_err(|e| Error::from(e.at(format!("model.birth[{i}].P"))))?;
+                Ok((b.w, g))
+            })
             .collect::<Result<Vec<_>>>()?;
         let mut filter = GmPhd::new(params.check()?, motion, birth)?;
         let zs: Vec<Vec<SVector<f64, M>>> = self

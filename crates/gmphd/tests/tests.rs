@@ -103,8 +103,10 @@ mod bad_input {
         let cases = [
             (good.replace("\"p_d\": 0.9", "\"p_d\": 1.9"), "model.p_d"),
             (good.replace("\"clutter_rate\": 1.0", "\"clutter_rate\": -1.0"), "model.clutter_rate"),
-            (good.replace("\"t\": 2.0", "\"t\": 0.5"), "steps.t"),
-            (good.replace("\"z\": [1.0, 1.0]", "\"z\": [1.0]"), "steps.measurements.z"),
+            (good.replace("\"t\": 2.0", "\"t\": 0.5"), "steps[1].t"),
+            (good.replace("\"z\": [1.0, 1.0]", "\"z\": [1.0]"), "steps[1].measurements[0].z"),
+            (good.replace("\"merge\"", "\"merj\""), "unknown field `merj`"),
+            (good.replace("\"P\": [[100, 0", "\"P\": [[-100, 0"), "model.birth[0].P"),
             (good.replace("\"R\": [[1.0, 0.0], [0.0, 1.0]]", "\"R\": [[1.0, 0.0]]"), "model.R"),
             (good.replace("\"p_s\": 0.99,", ""), "p_s"),
             (good.replace("\"dim_x\": 4", "\"dim_x\": \"four\""), "dim_x"),
@@ -119,7 +121,9 @@ mod bad_input {
         );
         assert!(matches!(ScenarioFile::from_json(&empty_birth), Err(Error::EmptyBirth)));
         let bad_cov = good.replace("[0, 10, 0, 0], [0, 0, 100, 0]", "[0, -10, 0, 0], [0, 0, 100, 0]");
-        assert!(ScenarioFile::from_json(&bad_cov).expect("parses").run(s.params().expect("valid")).is_err());
+        // Caught when the file is read, not when the filter runs.
+        let err = ScenarioFile::from_json(&bad_cov).expect_err("an indefinite birth covariance").to_string();
+        assert!(err.contains("model.birth[0].P"), "{err}");
     }
 }
 

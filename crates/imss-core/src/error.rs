@@ -102,6 +102,42 @@ pub enum Error {
         /// What is wrong with it.
         reason: String,
     },
+    /// An error of a value inside a file or nested structure, named by its full path as the
+    /// user wrote it (`model.birth[2].P`), from [`Error::at`].
+    #[error("`{path}`: {reason}")]
+    At {
+        /// The value's path.
+        path: String,
+        /// What is wrong with it (the inner error without its field name).
+        reason: String,
+    },
+}
+
+impl Error {
+    /// The field or argument the error names.
+    pub fn field(&self) -> &str {
+        match self {
+            Self::NonFinite { field, .. }
+            | Self::NonPositive { field, .. }
+            | Self::OutOfRange { field, .. }
+            | Self::NotSymmetric { field, .. }
+            | Self::NotPositiveDefinite { field }
+            | Self::DimensionMismatch { field, .. }
+            | Self::Empty { field }
+            | Self::NonMonotonicTime { field, .. }
+            | Self::Invalid { field, .. } => field,
+            Self::At { path, .. } => path,
+        }
+    }
+
+    /// The same error named by `path`, the value's place in a file as the user wrote it,
+    /// instead of the internal argument name (`model.birth[2].P`, not `gaussian.cov`).
+    pub fn at(self, path: impl Into<String>) -> Self {
+        let text = self.to_string();
+        let prefix = format!("`{}`", self.field());
+        let reason = text.strip_prefix(&prefix).map_or(text.as_str(), |r| r.trim_start_matches(':').trim_start());
+        Self::At { path: path.into(), reason: reason.to_owned() }
+    }
 }
 
 /// `Result` with [`Error`] as the default error type.
@@ -167,5 +203,14 @@ mod tests {
         assert_eq!(shown(0.0), "0");
         let e = Error::OutOfRange { field: "p", value: 1e300, min: 0.0, max: 1.0 };
         assert_eq!(e.to_string(), "`p` must lie in [0, 1], got 1e300");
+    }
+
+    #[test]
+    fn an_error_is_renamed_to_the_path_in_the_file() {
+        let e = Error::NotPositiveDefinite { field: "gaussian.cov" }.at("model.birth[2].P");
+        assert_eq!(e.to_string(), "`model.birth[2].P`: must be positive definite");
+        assert_eq!(e.field(), "model.birth[2].P");
+        let e = Error::Invalid { field: "x", reason: "two targets share id 3".into() }.at("steps[4].truth");
+        assert_eq!(e.to_string(), "`steps[4].truth`: two targets share id 3");
     }
 }

@@ -35,11 +35,25 @@ pub struct Gospa {
     pub n_false: usize,
 }
 
-fn check_params(c: f64, p: f64) -> Result<()> {
+/// The largest `$c^p$` the metrics accept: `f64::MAX / 10^{12}`, room to sum `$10^{12}$`
+/// terms of `$c^p$` without overflow (an overflowed cost would stall the assignment).
+pub const MAX_CUTOFF_POWER: f64 = f64::MAX / 1e12;
+
+/// `c > 0`, `p ≥ 1`, and `$c^p$` neither above [`MAX_CUTOFF_POWER`] nor below
+/// `$10^{12}$` times the smallest normal number.
+pub(crate) fn check_params(c: f64, p: f64) -> imss_core::Result<()> {
     imss_core::check::positive("c", c)?;
-    if !(p >= 1.0 && p.is_finite()) {
-        return Err(imss_core::Error::OutOfRange { field: "p", value: p, min: 1.0, max: f64::INFINITY }.into());
-    }
+    imss_core::check::in_range("c", c, 0.0, MAX_CUTOFF_POWER)?;
+    // The largest order whose c^p neither overflows nor underflows.
+    let floor = f64::MIN_POSITIVE * 1e12;
+    let p_max = if c > 1.0 {
+        MAX_CUTOFF_POWER.ln() / c.ln()
+    } else if c < 1.0 {
+        floor.ln() / c.ln()
+    } else {
+        f64::MAX
+    };
+    imss_core::check::in_range("p", p, 1.0, p_max.max(1.0))?;
     Ok(())
 }
 
@@ -67,7 +81,7 @@ fn assignment<const D: usize>(x: &[SVector<f64, D>], y: &[SVector<f64, D>], c: f
 /// ```
 ///
 /// # Errors
-/// `c ≤ 0` or `p < 1`.
+/// `c ≤ 0` or `p < 1`, or `$c^p$` out of range (see [`MAX_CUTOFF_POWER`]).
 pub fn ospa<const D: usize>(x: &[SVector<f64, D>], y: &[SVector<f64, D>], c: f64, p: f64) -> Result<Ospa> {
     check_params(c, p)?;
     let (m, n) = (x.len().min(y.len()), x.len().max(y.len()));
@@ -90,7 +104,7 @@ pub fn ospa<const D: usize>(x: &[SVector<f64, D>], y: &[SVector<f64, D>], c: f64
 /// where `γ` pairs targets and estimates closer than `c`.
 ///
 /// # Errors
-/// `c ≤ 0` or `p < 1`.
+/// `c ≤ 0` or `p < 1`, or `$c^p$` out of range (see [`MAX_CUTOFF_POWER`]).
 pub fn gospa<const D: usize>(truth: &[SVector<f64, D>], est: &[SVector<f64, D>], c: f64, p: f64) -> Result<Gospa> {
     check_params(c, p)?;
     let cp = c.powf(p);

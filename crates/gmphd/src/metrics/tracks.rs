@@ -35,8 +35,7 @@ pub fn ospa2<const D: usize>(
     p: f64,
     window: usize,
 ) -> Result<Vec<f64>> {
-    imss_core::check::positive("c", c)?;
-    imss_core::check::in_range("p", p, 1.0, f64::MAX)?;
+    super::ospa::check_params(c, p)?;
     imss_core::check::positive("window", window as f64)?;
     if truth.len() != est.len() {
         return Err(
