@@ -47,6 +47,9 @@ pub enum Error {
     /// The solver failed for a reason other than infeasibility.
     #[error("solver: {0}")]
     Solver(String),
+    /// The time limit ran out before the solver had a plan (and no greedy plan exists).
+    #[error("the time limit ran out before any plan was found")]
+    TimeLimit,
 }
 
 /// `Result` with [`Error`] as the default error type.

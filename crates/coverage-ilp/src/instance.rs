@@ -33,8 +33,21 @@ impl Demand {
     }
 }
 
-/// A covering instance: `covers[s]` lists the targets candidate `s` covers.
+/// The most targets of one instance.
+pub const MAX_TARGETS: usize = 5_000_000;
+/// The most candidates of one instance.
+pub const MAX_CANDIDATES: usize = 1_000_000;
+/// The most (candidate, target) pairs of one instance.
+pub const MAX_ENTRIES: usize = 100_000_000;
+/// The largest cost of one candidate.
+pub const MAX_COST: f64 = 1e6;
+
+/// A covering instance: `covers[s]` lists the targets candidate `s` covers (each once).
+///
+/// Its size is bounded ([`MAX_TARGETS`], [`MAX_CANDIDATES`], [`MAX_ENTRIES`]) and so are its
+/// costs ([`MAX_COST`]): a slip in a file is an error, not a run out of memory.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Instance {
     /// Number of targets.
     pub targets: usize,
@@ -56,9 +69,37 @@ impl Instance {
     /// # Errors
     /// [`Error::BadInstance`] naming the problem.
     pub fn validate(&self) -> Result<()> {
+        if self.targets > MAX_TARGETS {
+            return Err(Error::BadInstance(format!(
+                "targets: {} is above the bound of {MAX_TARGETS} per instance",
+                self.targets
+            )));
+        }
+        if self.covers.len() > MAX_CANDIDATES {
+            return Err(Error::BadInstance(format!(
+                "covers: {} candidates is above the bound of {MAX_CANDIDATES} per instance",
+                self.covers.len()
+            )));
+        }
+        let entries: usize = self.covers.iter().map(Vec::len).sum();
+        if entries > MAX_ENTRIES {
+            return Err(Error::BadInstance(format!(
+                "covers: {entries} (candidate, target) pairs is above the bound of {MAX_ENTRIES} per instance"
+            )));
+        }
+        let mut seen = vec![usize::MAX; self.targets];
         for (s, c) in self.covers.iter().enumerate() {
-            if let Some(&t) = c.iter().find(|&&t| t as usize >= self.targets) {
-                return Err(Error::BadInstance(format!("candidate {s} covers target {t} of {}", self.targets)));
+            for &t in c {
+                let Some(last) = seen.get_mut(t as usize) else {
+                    return Err(Error::BadInstance(format!(
+                        "covers[{s}]: target {t} does not exist ({} targets)",
+                        self.targets
+                    )));
+                };
+                if *last == s {
+                    return Err(Error::BadInstance(format!("covers[{s}]: target {t} is listed twice")));
+                }
+                *last = s;
             }
         }
         if let Demand::PerTarget(v) = &self.demand {
@@ -70,14 +111,21 @@ impl Instance {
             if cost.len() != self.covers.len() {
                 return Err(Error::BadInstance(format!("{} costs for {} candidates", cost.len(), self.covers.len())));
             }
-            check::all_finite("cost", cost.iter())?;
-            if let Some(c) = cost.iter().find(|c| **c < 0.0) {
-                return Err(Error::BadInstance(format!("negative cost {c}")));
+            for (s, &c) in cost.iter().enumerate() {
+                if !(c.is_finite() && (0.0..=MAX_COST).contains(&c)) {
+                    return Err(Error::BadInstance(format!(
+                        "cost[{s}]: {} is not a cost in [0, {MAX_COST:e}] (costs are relative: scale them)",
+                        imss_core::Shown(c)
+                    )));
+                }
             }
         }
-        for g in &self.conflicts {
+        for (i, g) in self.conflicts.iter().enumerate() {
             if let Some(&s) = g.iter().find(|&&s| s as usize >= self.covers.len()) {
-                return Err(Error::BadInstance(format!("conflict names candidate {s} of {}", self.covers.len())));
+                return Err(Error::BadInstance(format!(
+                    "conflicts[{i}]: candidate {s} does not exist ({} candidates)",
+                    self.covers.len()
+                )));
             }
         }
         Ok(())
@@ -93,7 +141,9 @@ impl Instance {
     /// # Errors
     /// [`Error::BadInstance`] for malformed JSON or inconsistent contents.
     pub fn from_json(text: &str) -> Result<Self> {
-        let inst: Self = serde_json::from_str(text).map_err(|e| Error::BadInstance(e.to_string()))?;
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let inst: Self = serde_path_to_error::deserialize(de)
+            .map_err(|e| Error::BadInstance(format!("{}: {}", e.path(), e.inner())))?;
         inst.validate()?;
         Ok(inst)
     }

@@ -17,8 +17,8 @@
 //! | space | [`Space`], [`Cuboid`] |
 //! | person | [`Tetrahedron`], [`Target`], [`TargetKind`] |
 //! | cameras and rail | [`CameraModel`], [`CameraPose`], [`Rail`], [`Mount`], [`StereoCandidate`], [`candidates`] |
-//! | instance | [`Planner`], [`Built`], [`Instance`], [`Demand`] |
-//! | solving | [`greedy`], [`solve`], [`solve_with`], [`Options`], [`Backend`], [`presolve`], [`Presolved`], [`max_coverage`], [`max_coverage_with`], [`Covered`], [`brute_force`], [`Solution`], [`Status`] |
+//! | instance | [`Planner`], [`Built`], [`Instance`], [`Demand`]; its bounds [`MAX_TARGETS`], [`MAX_CANDIDATES`], [`MAX_ENTRIES`], [`MAX_COST`] |
+//! | solving | [`greedy`], [`solve`], [`solve_with`], [`Options`], [`Backend`], [`presolve`], [`Presolved`], [`max_coverage`], [`max_coverage_with`], [`Covered`], [`brute_force`], [`Solution`], [`Status`], [`MAX_TIME_LIMIT`], [`GRACE`] |
 //! | moving cameras | [`MovingPlan`], [`MovingStep`], [`Planner::plan_moving`], [`Planner::retarget`], [`Retarget`] |
 //! | plan views | [`FloorMap`], [`Planner::floor_map`] |
 //! | checking | [`verify`], [`CheckReport`] |
@@ -71,15 +71,15 @@ pub use crate::{
     camera::{CameraModel, CameraPose},
     check::{CheckReport, verify},
     error::{Error, Result},
-    instance::{Built, Demand, Instance, Planner},
+    instance::{Built, Demand, Instance, MAX_CANDIDATES, MAX_COST, MAX_ENTRIES, MAX_TARGETS, Planner},
     map::FloorMap,
     moving::{CHANGE, MovingPlan, MovingStep, Retarget},
     person::{Target, TargetKind, Tetrahedron},
     presolve::{Presolved, presolve},
     rail::{Mount, Rail, StereoCandidate, candidates},
     solve::{
-        Backend, Covered, Options, Solution, Status, brute_force, greedy, max_coverage, max_coverage_with, solve,
-        solve_with,
+        Backend, Covered, GRACE, MAX_TIME_LIMIT, Options, Solution, Status, brute_force, greedy, max_coverage,
+        max_coverage_with, solve, solve_with,
     },
     space::{Cuboid, Space},
 };

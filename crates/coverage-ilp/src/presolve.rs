@@ -12,6 +12,8 @@
 //! Ties (identical rows or columns) keep the lowest index. With demands above 1 candidate
 //! dominance is not applied: a plan may need both `$s$` and `$r$`.
 
+use std::time::Instant;
+
 use crate::error::Result;
 use crate::instance::{Demand, Instance};
 
@@ -46,9 +48,6 @@ impl Bits {
     fn set(&mut self, i: usize) {
         self.0[i / 64] |= 1 << (i % 64);
     }
-    fn is_empty(&self) -> bool {
-        self.0.iter().all(|&w| w == 0)
-    }
     fn subset_of(&self, other: &Self) -> bool {
         self.0.iter().zip(&other.0).all(|(a, b)| a & !b == 0)
     }
@@ -63,7 +62,14 @@ fn is_sorted_subset(a: &[usize], b: &[usize]) -> bool {
 /// # Errors
 /// An invalid instance ([`crate::Error::BadInstance`]).
 pub fn presolve(inst: &Instance) -> Result<Presolved> {
+    presolve_until(inst, None)
+}
+
+/// [`presolve`], stopping the reductions (with those made so far, each valid on its own) once
+/// `deadline` has passed.
+pub(crate) fn presolve_until(inst: &Instance, deadline: Option<Instant>) -> Result<Presolved> {
     inst.validate()?;
+    let late = || deadline.is_some_and(|d| Instant::now() >= d);
     let (n, m) = (inst.covers.len(), inst.targets);
     let mut alive_t: Vec<bool> = (0..m).map(|t| inst.demand.of(t) > 0).collect();
     let mut alive_c = vec![true; n];
@@ -77,7 +83,7 @@ pub fn presolve(inst: &Instance) -> Result<Presolved> {
         g.sort_unstable();
         g.dedup();
     }
-    loop {
+    while !late() {
         let mut changed = false;
         // Rows: targets covered by each live candidate, over live targets.
         let rows: Vec<Bits> = inst
@@ -89,42 +95,60 @@ pub fn presolve(inst: &Instance) -> Result<Presolved> {
                 b
             })
             .collect();
+        let row_len: Vec<usize> =
+            inst.covers.iter().map(|c| c.iter().filter(|&&t| alive_t[t as usize]).count()).collect();
         for s in 0..n {
-            if alive_c[s] && rows[s].is_empty() {
+            if alive_c[s] && row_len[s] == 0 {
                 alive_c[s] = false;
                 changed = true;
             }
         }
-        // Columns: live candidates covering each target.
+        // Columns: live candidates covering each target, as bits and as lists.
         let mut cols: Vec<Bits> = (0..m).map(|_| Bits::new(n)).collect();
+        let mut col_list: Vec<Vec<usize>> = vec![Vec::new(); m];
         for (s, c) in inst.covers.iter().enumerate().filter(|(s, _)| alive_c[*s]) {
             for &t in c {
                 cols[t as usize].set(s);
+                col_list[t as usize].push(s);
             }
         }
-        for t1 in 0..m {
-            if !alive_t[t1] {
+        // Target dominance: t2 dominates t1 when cols[t2] ⊆ cols[t1]. Every candidate of t2
+        // then covers t1, so the t1 worth testing are the targets of t2's candidate with the
+        // fewest live targets.
+        for t2 in 0..m {
+            if late() {
+                break;
+            }
+            if !alive_t[t2] {
                 continue;
             }
-            let dominated = (0..m).any(|t2| {
-                t2 != t1
-                    && alive_t[t2]
-                    && inst.demand.of(t1) <= inst.demand.of(t2)
-                    && cols[t2].subset_of(&cols[t1])
-                    && !(t1 < t2 && cols[t1] == cols[t2] && inst.demand.of(t1) == inst.demand.of(t2))
-            });
-            if dominated {
-                alive_t[t1] = false;
-                changed = true;
+            let Some(&pivot) = col_list[t2].iter().min_by_key(|&&s| row_len[s]) else { continue };
+            for &t1 in &inst.covers[pivot] {
+                let t1 = t1 as usize;
+                if t1 == t2 || !alive_t[t1] || inst.demand.of(t1) > inst.demand.of(t2) {
+                    continue;
+                }
+                let tie = t1 < t2 && cols[t1] == cols[t2] && inst.demand.of(t1) == inst.demand.of(t2);
+                if !tie && cols[t2].subset_of(&cols[t1]) {
+                    alive_t[t1] = false;
+                    changed = true;
+                }
             }
         }
         let simple = (0..m).filter(|&t| alive_t[t]).all(|t| inst.demand.of(t) <= 1);
         if simple {
+            // Candidate dominance: r dominates s when rows[s] ⊆ rows[r]; r then covers s's
+            // live target with the fewest live candidates.
+            let rows_now = |s: usize| inst.covers[s].iter().map(|&t| t as usize).filter(|&t| alive_t[t]);
             for s in 0..n {
+                if late() {
+                    break;
+                }
                 if !alive_c[s] {
                     continue;
                 }
-                let dominated = (0..n).any(|r| {
+                let Some(pivot) = rows_now(s).min_by_key(|&t| col_list[t].len()) else { continue };
+                let dominated = col_list[pivot].iter().any(|&r| {
                     r != s
                         && alive_c[r]
                         && inst.cost_of(r) <= inst.cost_of(s)

@@ -11,12 +11,14 @@ use good_lp::{
     Constraint, Expression, ProblemVariables, ResolutionError, Solution as _, SolverModel, Variable,
     WithInitialSolution, WithMipGap, WithTimeLimit, constraint, variable,
 };
+use std::time::{Duration, Instant};
+
 use imss_core::check;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::instance::Instance;
-use crate::presolve::presolve;
+use crate::presolve::presolve_until;
 
 /// How a solve ended.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -264,12 +266,35 @@ where
             Ok(Some((read.iter().map(|&v| sol.value(v)).collect(), optimal)))
         }
         Err(ResolutionError::Infeasible) => Ok(None),
+        Err(ResolutionError::Other(m)) if m.contains("Time limit") => Err(Error::TimeLimit),
         Err(e) => Err(Error::Solver(e.to_string())),
     }
 }
 
-/// Solves `milp` with `backend` within `time_limit` seconds.
+/// Solves `milp` with `backend` within `time_limit` seconds of wall-clock time.
+///
+/// The solver checks its limit only now and then (microlp not before its first pivots, which
+/// on a large instance take seconds), so it runs on its own thread: at the limit, plus
+/// [`GRACE`], the call returns [`Error::TimeLimit`] and the thread, told the same limit, ends
+/// at its next check.
 pub(crate) fn run(backend: Backend, milp: Milp, time_limit: f64) -> Result<Outcome> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(run_now(backend, milp, time_limit));
+    });
+    match rx.recv_timeout(Duration::from_secs_f64(time_limit) + GRACE) {
+        Ok(outcome) => outcome,
+        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => Err(Error::TimeLimit),
+        Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+            Err(Error::Solver("the solver's thread panicked".into()))
+        }
+    }
+}
+
+/// How long past its limit a solver may take to answer before its run is abandoned.
+pub const GRACE: Duration = Duration::from_millis(100);
+
+fn run_now(backend: Backend, milp: Milp, time_limit: f64) -> Result<Outcome> {
     match backend {
         Backend::Microlp => run_with(good_lp::microlp, milp, time_limit),
         #[cfg(feature = "highs")]
@@ -326,6 +351,11 @@ pub fn solve(inst: &Instance, time_limit: f64) -> Result<Solution> {
 pub fn solve_with(inst: &Instance, opts: &Options) -> Result<Solution> {
     inst.validate()?;
     check::positive("time_limit", opts.time_limit)?;
+    check::in_range("time_limit", opts.time_limit, 0.0, MAX_TIME_LIMIT)?;
+    // One limit for every phase together: presolve, the relaxation and the MIP.
+    let start = Instant::now();
+    let deadline = start + Duration::from_secs_f64(opts.time_limit);
+    let left = || deadline.saturating_duration_since(Instant::now()).as_secs_f64();
     let missing = uncoverable(inst);
     let greedy_cost = greedy(inst).map(|sel| cost(inst, &sel));
     let infeasible = |uncoverable, bound| Solution {
@@ -338,9 +368,38 @@ pub fn solve_with(inst: &Instance, opts: &Options) -> Result<Solution> {
     if !missing.is_empty() {
         return Ok(infeasible(missing, f64::INFINITY));
     }
-    let reduced = if opts.presolve { Some(presolve(inst)?) } else { None };
+    // Presolve may take a tenth of the limit, the relaxation a third of what is left.
+    let reduced = if opts.presolve {
+        Some(presolve_until(inst, Some(start + Duration::from_secs_f64(opts.time_limit / 10.0)))?)
+    } else {
+        None
+    };
     let work = reduced.as_ref().map_or(inst, |p| &p.instance);
-    let bound = relaxation(work, opts.backend, opts.time_limit)?;
+    // Out of time, the bound falls back to a dual-feasible one computed in one pass.
+    let grace = GRACE.as_secs_f64();
+    let bound = match relaxation(work, opts.backend, (left() / 3.0 - grace).max(1e-3)) {
+        Ok(b) => b.max(dual_bound(work)),
+        Err(Error::TimeLimit) => dual_bound(work),
+        Err(e) => return Err(e),
+    };
+    if bound == f64::INFINITY {
+        return Ok(infeasible(Vec::new(), bound));
+    }
+    // Greedy's plan of the original instance, when the MIP finds none in time.
+    let fallback = |bound: f64| -> Result<Solution> {
+        let Some(selected) = greedy(inst) else { return Err(Error::TimeLimit) };
+        let value = cost(inst, &selected);
+        Ok(Solution {
+            status: Status::Feasible { gap: gap(value, bound) },
+            selected,
+            objective: value,
+            greedy: greedy_cost,
+            bound,
+        })
+    };
+    if left() <= 0.0 {
+        return fallback(bound);
+    }
     let (vars, xs) = model(work, true);
     let objective: Expression = xs.iter().enumerate().map(|(s, &x)| work.cost_of(s) * x).sum();
     let warm = if opts.warm_start { greedy(work) } else { None };
@@ -358,18 +417,46 @@ pub fn solve_with(inst: &Instance, opts: &Options) -> Result<Solution> {
         integral_upper: integral.then_some(upper),
         read: xs.clone(),
     };
-    let Some((values, optimal)) = run(opts.backend, milp, opts.time_limit)? else {
-        return Ok(infeasible(Vec::new(), bound));
+    let (values, optimal) = match run(opts.backend, milp, (left() - grace).max(1e-3)) {
+        Ok(Some(v)) => v,
+        Ok(None) => return Ok(infeasible(Vec::new(), bound)),
+        Err(Error::TimeLimit) => return fallback(bound),
+        Err(e) => return Err(e),
     };
     let chosen: Vec<usize> = values.iter().enumerate().filter(|(_, v)| **v > 0.5).map(|(s, _)| s).collect();
     let selected = reduced.as_ref().map_or_else(|| chosen.clone(), |p| p.lift(&chosen));
     let value = cost(inst, &selected);
-    let status = if optimal {
-        Status::Optimal
-    } else {
-        Status::Feasible { gap: if value > 0.0 { (value - (bound - 1e-9).ceil()).max(0.0) / value } else { 0.0 } }
+    // The MIP's plan, or greedy's where it is cheaper (a time-limited MIP may stop above it).
+    let (selected, value) = match greedy(inst).map(|g| (cost(inst, &g), g)) {
+        Some((g, plan)) if !optimal && g < value => (plan, g),
+        _ => (selected, value),
     };
+    let status = if optimal { Status::Optimal } else { Status::Feasible { gap: gap(value, bound) } };
     Ok(Solution { status, selected, objective: value, greedy: greedy_cost, bound })
+}
+
+/// A lower bound on any plan's cost from a dual-feasible point of the LP relaxation:
+/// `$y_t = \min_{s \ni t} c_s / |S_s|$` gives `$\sum_{t \in S_s} y_t \le c_s$` for every
+/// candidate, so `$\sum_t k_t y_t$` bounds the optimum (weak duality; the bounds `$x_s \le 1$`
+/// and the mount groups only add multipliers that may be 0).
+fn dual_bound(inst: &Instance) -> f64 {
+    let mut y = vec![f64::INFINITY; inst.targets];
+    for (s, c) in inst.covers.iter().enumerate() {
+        let share = inst.cost_of(s) / c.len().max(1) as f64;
+        for &t in c {
+            y[t as usize] = y[t as usize].min(share);
+        }
+    }
+    y.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(t, v)| f64::from(inst.demand.of(t)) * v).sum()
+}
+
+/// The largest time limit accepted (s): a day.
+pub const MAX_TIME_LIMIT: f64 = 86_400.0;
+
+/// The proven relative gap of a plan of cost `value` over the lower bound `bound` (with
+/// integral costs the bound rounds up).
+fn gap(value: f64, bound: f64) -> f64 {
+    if value > 0.0 { (value - (bound - 1e-9).ceil()).max(0.0) / value } else { 0.0 }
 }
 
 /// The cheapest plan by enumeration of all subsets (for checking on tiny instances).

@@ -280,11 +280,48 @@ fn planner(s: &Scenario) -> Result<Planner> {
     })
 }
 
+/// Why no candidate pair covers any planning point: no camera sees the floor, or none meets
+/// the accuracy.
+fn nothing_covered(scenario: &Scenario, planner: &coverage_ilp::Planner, built: &coverage_ilp::Built) -> Error {
+    let c = &scenario.cameras;
+    let mut seeing = planner.clone();
+    seeing.accuracy = f64::MAX.sqrt();
+    let seen = seeing
+        .build(built.targets.clone(), 1)
+        .map(|b| b.instance.covers.iter().flatten().collect::<std::collections::BTreeSet<_>>().len())
+        .unwrap_or(0);
+    if seen == 0 {
+        Error::invalid(
+            "cameras",
+            format!(
+                "no camera pair sees any of the {} planning points at {} m height: with pans {:?}° and tilts {:?}° from the rail at {} m, range {:?} m, the floor is out of view (tilt the cameras down, e.g. tilts_deg [-35])",
+                built.targets.len(),
+                c.feature_height,
+                c.pans_deg,
+                c.tilts_deg,
+                c.rail_height,
+                c.range
+            ),
+        )
+    } else {
+        Error::invalid(
+            "cameras.accuracy",
+            format!(
+                "{} m cannot be met at any planning point by any pair (baselines {:?} m); the pairs see {seen} of the {} points at a coarser accuracy",
+                c.accuracy,
+                c.baseline,
+                built.targets.len()
+            ),
+        )
+    }
+}
+
 impl System {
     /// Plans the pairs of `scenario`.
     ///
     /// # Errors
-    /// An invalid scenario; a room the cameras cannot cover at all.
+    /// An invalid scenario; a room the cameras cannot cover at all (the error says why: no
+    /// camera sees the floor, or none meets `cameras.accuracy`).
     pub fn new(scenario: Scenario) -> Result<Self> {
         scenario.validate()?;
         let planner = planner(&scenario)?;
@@ -312,6 +349,9 @@ impl System {
         // Points no candidate covers are dropped from the demand (reported as uncovered).
         let mut count = vec![0u32; built.instance.targets];
         built.instance.covers.iter().flatten().for_each(|&t| count[t as usize] += 1);
+        if count.iter().all(|&c| c == 0) {
+            return Err(nothing_covered(&scenario, &planner, &built));
+        }
         let demand = Demand::PerTarget(count.iter().map(|&c| u32::from(c > 0)).collect());
         let instance = Instance { demand, ..built.instance.clone() };
         let sol = coverage_ilp::solve(&instance, 20.0)?;
