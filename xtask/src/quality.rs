@@ -24,15 +24,22 @@ pub struct Args {
     /// Write the generated data set (with its fold split) to this CSV.
     #[arg(long, conflicts_with = "metrics")]
     pub export: Option<PathBuf>,
-    /// Print the metrics of the second image against the first (PNG or PGM).
+    /// Print the metrics of the second image against the first (PNG or PGM), as JSON. The
+    /// PSNR of identical images is infinite and written as the string "inf".
     #[arg(long, num_args = 2, value_names = ["REFERENCE", "TEST"])]
     pub metrics: Option<Vec<PathBuf>>,
-    /// Folds of the grouped cross-validation.
-    #[arg(long, default_value_t = 5)]
+    /// Folds of the grouped cross-validation (2 to 100).
+    #[arg(long, default_value_t = 5, value_parser = folds)]
     pub folds: usize,
     /// Seed of the generated set, the folds and the network.
     #[arg(long, default_value_t = 2011)]
     pub seed: u64,
+}
+
+fn folds(text: &str) -> std::result::Result<usize, String> {
+    let k: usize = text.parse().map_err(|_| format!("`{text}` is not a count"))?;
+    let max = fdv_nn::data::MAX_FOLDS;
+    if (2..=max).contains(&k) { Ok(k) } else { Err(format!("{k} folds: give 2 to {max}")) }
 }
 
 /// Runs the task.
@@ -43,8 +50,11 @@ pub fn run(args: &Args) -> Result<()> {
     if let Some(paths) = &args.metrics {
         let x = Gray::open(&paths[0])?;
         let y = Gray::open(&paths[1])?;
+        let psnr = fdv_nn::psnr(&x, &y)?;
+        // Identical images: infinite PSNR, which JSON has no number for.
+        let psnr = if psnr.is_finite() { serde_json::json!(psnr) } else { serde_json::json!("inf") };
         let out = serde_json::json!({
-            "mse": fdv_nn::mse(&x, &y)?, "psnr": fdv_nn::psnr(&x, &y)?, "uqi": fdv_nn::uqi(&x, &y)?,
+            "mse": fdv_nn::mse(&x, &y)?, "psnr": psnr, "uqi": fdv_nn::uqi(&x, &y)?,
             "ssim_wang2004": fdv_nn::ssim(&x, &y)?, "ssim_skimage": fdv_nn::ssim_with(&x, &y, &SsimOptions::skimage())?,
         });
         println!("{out}");

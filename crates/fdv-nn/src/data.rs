@@ -207,19 +207,47 @@ pub fn generate(size: usize, variants: usize, seed: u64) -> Result<Dataset> {
     })
 }
 
+/// The most rows of one CSV file.
+pub const MAX_ROWS: usize = 1_000_000;
+/// The most columns of one CSV file.
+pub const MAX_COLUMNS: usize = 10_000;
+/// The most folds of a split given in a CSV file's `fold` column.
+pub const MAX_FOLDS: usize = 100;
+
 impl Dataset {
     /// Reads a CSV of factors and panel scores: a header row, then one row per item. Columns
     /// `group` (the item's source, an integer) and `qi` (the panel score) are required;
     /// `spread` (the panel's standard deviation), `raters` and `fold` (a given cross-validation
     /// split, 0-based) are optional; every other column is a factor.
     ///
+    /// A UTF-8 byte-order mark is skipped. At most [`MAX_ROWS`] rows and [`MAX_COLUMNS`]
+    /// columns.
+    ///
     /// # Errors
-    /// [`Error::Csv`] naming the line for a missing column, a ragged row or a value that is not
-    /// a finite number; an empty file.
+    /// [`Error::Csv`] naming the line for a missing, unnamed or repeated column, a ragged row,
+    /// a value that is not a finite number, a negative `spread`, `raters` not a positive
+    /// integer, fold ids that are not `0..k` (every id used, `2 ≤ k ≤` [`MAX_FOLDS`]); an empty
+    /// file.
     pub fn from_csv(text: &str) -> Result<Self> {
+        // A spreadsheet's UTF-8 byte-order mark is not part of the first column's name.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
         let (_, header) = lines.next().ok_or(imss_core::Error::Empty { field: "csv" })?;
         let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+        if cols.len() > MAX_COLUMNS {
+            return Err(Error::Csv {
+                line: 1,
+                message: format!("{} columns is above the bound of {MAX_COLUMNS}", cols.len()),
+            });
+        }
+        for (c, name) in cols.iter().enumerate() {
+            if name.is_empty() {
+                return Err(Error::Csv { line: 1, message: format!("column {} has no name", c + 1) });
+            }
+            if cols[..c].contains(name) {
+                return Err(Error::Csv { line: 1, message: format!("column `{name}` appears twice") });
+            }
+        }
         let find = |name: &str| cols.iter().position(|c| *c == name);
         let group = find("group").ok_or(Error::Csv { line: 1, message: "no `group` column".into() })?;
         let qi = find("qi").ok_or(Error::Csv { line: 1, message: "no `qi` column".into() })?;
@@ -233,6 +261,9 @@ impl Dataset {
         for (k, line) in lines {
             let cells: Vec<&str> = line.split(',').map(str::trim).collect();
             let line = k + 1;
+            if rows.len() == MAX_ROWS {
+                return Err(Error::Csv { line, message: format!("more than {MAX_ROWS} rows, the bound of one file") });
+            }
             if cells.len() != cols.len() {
                 return Err(Error::Csv { line, message: format!("{} cells for {} columns", cells.len(), cols.len()) });
             }
@@ -251,11 +282,37 @@ impl Dataset {
             let g = int(group)?;
             let k = fold.map(int).transpose()?;
             let f: Vec<f64> = factor_cols.iter().map(|&c| num(c)).collect::<Result<_>>()?;
-            let r = raters.map(&num).transpose()?.map_or(1, |v| v.max(1.0) as usize);
-            rows.push((f, num(qi)?, spread.map(&num).transpose()?.unwrap_or(0.0), r, g, k));
+            let r = match raters {
+                Some(c) => match int(c)? {
+                    0 => return Err(Error::Csv { line, message: "`raters` must be at least 1".into() }),
+                    r => r,
+                },
+                None => 1,
+            };
+            let sd = spread.map(&num).transpose()?.unwrap_or(0.0);
+            if sd < 0.0 {
+                return Err(Error::Csv { line, message: format!("`spread` {sd} is a negative standard deviation") });
+            }
+            rows.push((f, num(qi)?, sd, r, g, k));
         }
         if rows.is_empty() {
             return Err(imss_core::Error::Empty { field: "csv rows" }.into());
+        }
+        if fold.is_some() {
+            // A given split: fold ids 0, 1, …, k − 1, each used, k from 2 to MAX_FOLDS.
+            let used: std::collections::BTreeSet<usize> = rows.iter().filter_map(|r| r.5).collect();
+            let k = used.len();
+            if !(2..=MAX_FOLDS).contains(&k) || used.iter().copied().ne(0..k) {
+                let shown: Vec<String> = used.iter().take(8).map(usize::to_string).collect();
+                return Err(Error::Csv {
+                    line: 1,
+                    message: format!(
+                        "column `fold` holds the ids {{{}{}}}: a split is 0, 1, …, k − 1 with every id used and 2 ≤ k ≤ {MAX_FOLDS}",
+                        shown.join(", "),
+                        if used.len() > 8 { ", …" } else { "" }
+                    ),
+                });
+            }
         }
         let n = rows.len();
         Ok(Self {
