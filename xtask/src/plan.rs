@@ -110,7 +110,20 @@ pub fn run(args: &Args) -> Result<()> {
         _ => ("unknown", f64::NAN),
     };
     if args.json {
-        let out = serde_json::json!({"status": status, "objective": sol.objective, "greedy": sol.greedy, "gap": gap, "seconds": seconds, "selected": sol.selected});
+        // A number only where it is defined: an infeasible instance has no objective or gap,
+        // and lists the targets no candidate set can cover instead.
+        let mut out = serde_json::json!({"status": status, "seconds": seconds, "selected": sol.selected});
+        for (key, v) in [("objective", sol.objective), ("gap", gap), ("bound", sol.bound)] {
+            if v.is_finite() {
+                out[key] = serde_json::json!(v);
+            }
+        }
+        if let Some(g) = sol.greedy {
+            out["greedy"] = serde_json::json!(g);
+        }
+        if let Status::Infeasible { uncoverable } = &sol.status {
+            out["uncoverable"] = serde_json::json!(uncoverable);
+        }
         println!("{out}");
     } else {
         println!(

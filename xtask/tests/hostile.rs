@@ -1,0 +1,522 @@
+//! Hostile input, every command: each case runs the `xtask` binary on a malformed or extreme
+//! input and expects either an error (exit status 2) whose message names the field, or a
+//! documented result, within seconds; no case may panic (exit status 101), hang, or touch a
+//! file it was not asked to write.
+
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::{Value, json};
+
+/// What a case must give.
+enum Expect {
+    /// Exit status 2 and every one of these in the error message.
+    Error(&'static [&'static str]),
+    /// Success, and every one of these in what it printed.
+    Prints(&'static [&'static str]),
+}
+
+struct Case {
+    name: String,
+    args: Vec<String>,
+    expect: Expect,
+    /// The longest the case may take.
+    within: Duration,
+}
+
+fn case(name: &str, args: &[&str], expect: Expect) -> Case {
+    Case { name: name.to_owned(), args: args.iter().map(|s| (*s).to_owned()).collect(), expect, within: SECONDS }
+}
+
+const SECONDS: Duration = Duration::from_secs(30);
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("imss-hostile-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    dir
+}
+
+fn path(p: &Path) -> String {
+    p.display().to_string()
+}
+
+/// Runs every case, and fails listing each that did not behave.
+fn run(cases: Vec<Case>, dir: &Path) {
+    let exe = env!("CARGO_BIN_EXE_xtask");
+    let mut failures = Vec::new();
+    let count = cases.len();
+    for c in cases {
+        let start = Instant::now();
+        let mut child = Command::new(exe)
+            .args(&c.args)
+            .current_dir(dir)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawns");
+        let (mut out, mut err) = (child.stdout.take().expect("stdout"), child.stderr.take().expect("stderr"));
+        let reader = std::thread::spawn(move || {
+            let (mut o, mut e) = (String::new(), String::new());
+            let _ = out.read_to_string(&mut o);
+            let _ = err.read_to_string(&mut e);
+            (o, e)
+        });
+        let status = loop {
+            if let Some(s) = child.try_wait().expect("waits") {
+                break Some(s);
+            }
+            if start.elapsed() > c.within {
+                let _ = child.kill();
+                let _ = child.wait();
+                break None;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        let (stdout, stderr) = reader.join().expect("reads");
+        let Some(status) = status else {
+            failures.push(format!("{}: still running after {:?}", c.name, c.within));
+            continue;
+        };
+        let code = status.code();
+        let ok = match &c.expect {
+            Expect::Error(words) => code == Some(2) && words.iter().all(|w| stderr.contains(w)),
+            Expect::Prints(words) => code == Some(0) && words.iter().all(|w| stdout.contains(w)),
+        };
+        if !ok {
+            failures.push(format!(
+                "{}: exit {code:?} after {:.1} s\n  stdout: {}\n  stderr: {}",
+                c.name,
+                start.elapsed().as_secs_f64(),
+                stdout.trim().lines().last().unwrap_or(""),
+                stderr.trim()
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{} of {count} cases misbehaved:\n{}", failures.len(), failures.join("\n"));
+}
+
+/// Writes `value` with `edit` applied, as JSON, to `dir/name`.
+fn variant(dir: &Path, name: &str, base: &Value, edit: impl FnOnce(&mut Value)) -> String {
+    let mut v = base.clone();
+    edit(&mut v);
+    let name: String = name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' { c } else { '-' }).collect();
+    let file = dir.join(name);
+    std::fs::write(&file, serde_json::to_string(&v).expect("serialises")).expect("writes");
+    path(&file)
+}
+
+#[test]
+fn track_rejects_bad_scenarios_by_their_field() {
+    let dir = scratch("track");
+    let source = xtask::project_root().join("xtask/data/vo-ma-2d/scenario.json");
+    let base: Value = serde_json::from_str(&std::fs::read_to_string(&source).expect("reads")).expect("json");
+    let out = path(&dir.join("tracks.json"));
+    let mut cases = Vec::new();
+    let mut bad = |name: &str, edit: &dyn Fn(&mut Value), words: &'static [&'static str]| {
+        let file = variant(&dir, &format!("{name}.json"), &base, edit);
+        cases.push(case(name, &["track", "--scenario", &file, "--out", &out], Expect::Error(words)));
+    };
+    bad("ospa order 160", &|v| v["model"]["ospa"]["p"] = json!(160.0), &["model.ospa.p"]);
+    bad("ospa cut-off 1e308", &|v| v["model"]["ospa"]["c"] = json!(1e308), &["model.ospa.c", "1e308"]);
+    bad("no position entries", &|v| v["model"]["ospa"]["position_idx"] = json!([]), &["model.ospa.position_idx"]);
+    bad("position entry twice", &|v| v["model"]["ospa"]["position_idx"] = json!([0, 0]), &["position_idx[1]"]);
+    bad(
+        "misspelt gate",
+        &|v| {
+            let f = v["model"]["filter"].as_object_mut().expect("object");
+            let g = f.remove("gate_sq_mahalanobis").expect("gate");
+            f.insert("gate_sq_mahalanobs".into(), g);
+        },
+        &["unknown field `gate_sq_mahalanobs`"],
+    );
+    bad(
+        "misspelt ospa",
+        &|v| {
+            let m = v["model"].as_object_mut().expect("object");
+            let o = m.remove("ospa").expect("ospa");
+            m.insert("opsa".into(), o);
+        },
+        &["unknown field `opsa`"],
+    );
+    bad("indefinite birth covariance", &|v| v["model"]["birth"][2]["P"][0][0] = json!(-1.0), &["model.birth[2].P"]);
+    bad("no components", &|v| v["model"]["filter"]["max_components"] = json!(0), &["model.filter.max_components"]);
+    bad("prune above 1", &|v| v["model"]["filter"]["prune"] = json!(2.0), &["model.filter.prune"]);
+    bad(
+        "short measurement",
+        &|v| v["steps"][14]["measurements"][0]["z"] = json!([1.0]),
+        &["steps[14].measurements[0].z"],
+    );
+    bad("singular R", &|v| v["model"]["R"] = json!([[0.0, 0.0], [0.0, 0.0]]), &["model.R"]);
+    bad("unsupported dimensions", &|v| v["model"]["dim_x"] = json!(5), &["model.dim_x"]);
+    bad("detection probability 1.5", &|v| v["model"]["p_d"] = json!(1.5), &["model.p_d"]);
+    bad("time backwards", &|v| v["steps"][3]["t"] = json!(0.0), &["steps[3].t"]);
+    bad("a number as text", &|v| v["model"]["dt"] = json!("1"), &["model.dt"]);
+    bad("empty clutter region", &|v| v["model"]["clutter_region"][0] = json!([5.0, 5.0]), &["model.clutter_region[0]"]);
+    let truncated = dir.join("truncated.json");
+    std::fs::write(&truncated, "{\"model\": {\"dim_x\": 4,").expect("writes");
+    cases.push(case(
+        "truncated file",
+        &["track", "--scenario", &path(&truncated), "--out", &out],
+        Expect::Error(&["truncated.json", "EOF"]),
+    ));
+    cases.push(case(
+        "missing file",
+        &["track", "--scenario", &path(&dir.join("nowhere.json")), "--out", &out],
+        Expect::Error(&["reading", "nowhere.json"]),
+    ));
+    cases.push(case(
+        "output is a folder",
+        &["track", "--scenario", &path(&source), "--out", &path(&dir)],
+        Expect::Error(&["writing"]),
+    ));
+    cases.push(case(
+        "the Vo–Ma file",
+        &["track", "--scenario", &path(&source), "--out", &out],
+        Expect::Prints(&["100 scans"]),
+    ));
+    run(cases, &dir);
+}
+
+/// A covering instance of `targets` random targets and `candidates` candidates covering about
+/// 1 % each, every target covered (seeded).
+fn big_instance(targets: usize, candidates: usize) -> Value {
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let mut covers: Vec<Vec<u32>> = (0..candidates)
+        .map(|_| {
+            let mut c: Vec<u32> = (0..targets / 100).map(|_| (next() % targets as u64) as u32).collect();
+            c.sort_unstable();
+            c.dedup();
+            c
+        })
+        .collect();
+    for t in 0..targets as u32 {
+        if !covers.iter().any(|c| c.binary_search(&t).is_ok()) {
+            let s = t as usize % candidates;
+            let at = covers[s].binary_search(&t).unwrap_err();
+            covers[s].insert(at, t);
+        }
+    }
+    json!({"targets": targets, "covers": covers, "demand": 1})
+}
+
+#[test]
+fn plan_rejects_bad_instances_and_keeps_its_time_limit() {
+    let dir = scratch("plan");
+    let base = json!({"targets": 3, "covers": [[0, 1], [1, 2], [2]], "demand": 1});
+    let mut cases = Vec::new();
+    let mut bad = |name: &str, edit: &dyn Fn(&mut Value), words: &'static [&'static str]| {
+        let file = variant(&dir, &format!("{name}.json"), &base, edit);
+        cases.push(case(name, &["plan", "--instance", &file], Expect::Error(words)));
+    };
+    bad(
+        "a billion targets",
+        &|v| *v = json!({"targets": 1_000_000_000u64, "covers": [], "demand": 0}),
+        &["targets", "bound"],
+    );
+    bad(
+        "a target listed twice",
+        &|v| *v = json!({"targets": 1, "covers": [[0, 0]], "demand": 2}),
+        &["covers[0]", "twice"],
+    );
+    bad("cost 1e308", &|v| v["cost"] = json!([1e308, 1.0, 1.0]), &["cost[0]", "1e308"]);
+    bad("negative cost", &|v| v["cost"] = json!([-1.0, 1.0, 1.0]), &["cost[0]"]);
+    bad("too few costs", &|v| v["cost"] = json!([1.0]), &["costs for 3 candidates"]);
+    bad("unknown field", &|v| v["costs"] = json!([1, 1, 1]), &["unknown field `costs`"]);
+    bad("a target that does not exist", &|v| v["covers"][1] = json!([7]), &["covers[1]", "target 7"]);
+    bad("a conflict naming no candidate", &|v| v["conflicts"] = json!([[0, 9]]), &["conflicts[0]", "candidate 9"]);
+    bad("demands of the wrong length", &|v| v["demand"] = json!([1, 1]), &["2 demands for 3 targets"]);
+    bad("a negative demand", &|v| v["demand"] = json!(-1), &["demand"]);
+    let good = variant(&dir, "good.json", &base, |_| {});
+    for limit in ["NaN", "0", "-1", "1e9"] {
+        cases.push(case(
+            &format!("time limit {limit}"),
+            &["plan", "--instance", &good, &format!("--time-limit={limit}")],
+            Expect::Error(&["time_limit"]),
+        ));
+    }
+    cases.push(case("a small instance", &["plan", "--instance", &good, "--json"], Expect::Prints(&["\"optimal\""])));
+    let infeasible = variant(&dir, "infeasible.json", &base, |v| v["demand"] = json!(3));
+    cases.push(case(
+        "an infeasible instance",
+        &["plan", "--instance", &infeasible, "--json"],
+        Expect::Prints(&["\"infeasible\"", "\"uncoverable\""]),
+    ));
+    // The time limit holds for every phase together, and a plan comes back (greedy's at least).
+    let big = variant(&dir, "big.json", &big_instance(20_000, 2_000), |_| {});
+    let mut limited =
+        case("20 000 targets, 1 s", &["plan", "--instance", &big, "--time-limit", "1"], Expect::Prints(&["feasible"]));
+    limited.within = Duration::from_secs(10);
+    cases.push(limited);
+    // Output folders: never one holding other files, never `.`, never a file.
+    let mine = dir.join("mine");
+    std::fs::create_dir_all(&mine).expect("folder");
+    std::fs::write(mine.join("thesis.tex"), "mine").expect("writes");
+    let file = dir.join("plan.json");
+    std::fs::write(&file, "mine").expect("writes");
+    cases.push(case(
+        "out: a folder of other files",
+        &["plan", "--out", &path(&mine)],
+        Expect::Error(&["no imss command wrote"]),
+    ));
+    cases.push(case("out: the current folder", &["plan", "--out", "."], Expect::Error(&["name a folder"])));
+    cases.push(case("out: a file", &["plan", "--out", &path(&file)], Expect::Error(&["is a file"])));
+    run(cases, &dir);
+    assert_eq!(std::fs::read_to_string(mine.join("thesis.tex")).expect("kept"), "mine");
+    assert_eq!(std::fs::read_to_string(&file).expect("kept"), "mine");
+    let staged = std::fs::read_dir(&dir)
+        .expect("lists")
+        .filter_map(Result::ok)
+        .any(|e| e.file_name().to_string_lossy().contains("staging"));
+    assert!(!staged, "no staging folder left");
+}
+
+/// `lines` with column `k` of every data row replaced by `v(row)`.
+fn column(lines: &[&str], k: usize, v: impl Fn(usize) -> String) -> String {
+    let mut out = vec![lines[0].to_owned()];
+    for (i, l) in lines[1..].iter().enumerate() {
+        let mut cells: Vec<String> = l.split(',').map(str::to_owned).collect();
+        cells[k] = v(i);
+        out.push(cells.join(","));
+    }
+    out.join("\n")
+}
+
+#[test]
+fn quality_rejects_bad_csv_files_by_line_and_column() {
+    let dir = scratch("quality");
+    let exe = env!("CARGO_BIN_EXE_xtask");
+    let set = dir.join("set.csv");
+    let status =
+        Command::new(exe).args(["quality", "--export", &path(&set)]).stdout(Stdio::null()).status().expect("runs");
+    assert!(status.success());
+    let good = std::fs::read_to_string(&set).expect("reads");
+    let lines: Vec<&str> = good.lines().collect();
+    let edit = |name: &str, f: &dyn Fn(&[&str]) -> String| {
+        let file = dir.join(format!("{name}.csv"));
+        std::fs::write(&file, f(&lines)).expect("writes");
+        path(&file)
+    };
+    let mut cases = Vec::new();
+    let csv = |name: &str, file: String, expect: Expect| case(name, &["quality", "--csv", &file], expect);
+    cases.push(csv(
+        "a byte-order mark",
+        edit("bom", &|l| format!("\u{feff}{}", l.join("\n"))),
+        Expect::Prints(&["5-fold"]),
+    ));
+    cases.push(csv(
+        "group twice",
+        edit("group-twice", &|l| l.join("\n").replacen("spread", "group", 1)),
+        Expect::Error(&["`group` appears twice"]),
+    ));
+    cases.push(csv(
+        "an unnamed column",
+        edit("unnamed", &|l| l.join("\n").replacen(",spread", ",", 1)),
+        Expect::Error(&["no name"]),
+    ));
+    cases.push(csv(
+        "no qi column",
+        edit("no-qi", &|l| l.join("\n").replacen(",qi,", ",q,", 1)),
+        Expect::Error(&["`qi`"]),
+    ));
+    cases.push(csv(
+        "fold ids 0 and 7",
+        edit("fold-7", &|l| column(l, 0, |i| if i % 2 == 0 { "0".into() } else { "7".into() })),
+        Expect::Error(&["`fold`", "{0, 7}"]),
+    ));
+    cases.push(csv(
+        "fold ids 0 and 100000",
+        edit("fold-big", &|l| column(l, 0, |i| if i % 2 == 0 { "0".into() } else { "100000".into() })),
+        Expect::Error(&["`fold`"]),
+    ));
+    cases.push(csv("one fold", edit("fold-one", &|l| column(l, 0, |_| "0".into())), Expect::Error(&["`fold`"])));
+    cases.push(csv(
+        "negative spread",
+        edit("spread", &|l| column(l, 3, |_| "-1".into())),
+        Expect::Error(&["line 2", "`spread`"]),
+    ));
+    let with_raters = |r: &'static str| {
+        move |l: &[&str]| -> String {
+            let mut out = vec![format!("{},raters", l[0])];
+            out.extend(l[1..].iter().map(|row| format!("{row},{r}")));
+            out.join("\n")
+        }
+    };
+    cases.push(csv("zero raters", edit("raters-0", &with_raters("0")), Expect::Error(&["line 2", "`raters`"])));
+    cases.push(csv("2.5 raters", edit("raters-frac", &with_raters("2.5")), Expect::Error(&["line 2", "`raters`"])));
+    cases.push(csv("12 raters", edit("raters-12", &with_raters("12")), Expect::Prints(&["5-fold"])));
+    cases.push(csv(
+        "a NaN factor",
+        edit("nan", &|l| column(l, 5, |_| "NaN".into())),
+        Expect::Error(&["line 2", "not a finite number"]),
+    ));
+    cases.push(csv(
+        "a ragged row",
+        edit("ragged", &|l| format!("{}\n{},1", l[0], l[1])),
+        Expect::Error(&["line 2", "cells for"]),
+    ));
+    cases.push(csv("an empty file", edit("empty", &|_| String::new()), Expect::Error(&["empty"])));
+    cases.push(csv("a header only", edit("header", &|l| l[0].to_owned()), Expect::Error(&["empty"])));
+    cases.push(case(
+        "100 000 folds",
+        &["quality", "--csv", &path(&set), "--folds", "100000"],
+        Expect::Error(&["folds"]),
+    ));
+    cases.push(case("one fold", &["quality", "--csv", &path(&set), "--folds", "1"], Expect::Error(&["folds"])));
+    // Identical images: PSNR is infinite, written as "inf".
+    let img = dir.join("a.pgm");
+    let mut pgm = b"P5\n16 16\n255\n".to_vec();
+    pgm.extend((0..256u32).map(|i| (i * 7 % 251) as u8));
+    std::fs::write(&img, pgm).expect("writes");
+    cases.push(case(
+        "identical images",
+        &["quality", "--metrics", &path(&img), &path(&img)],
+        Expect::Prints(&["\"psnr\":\"inf\""]),
+    ));
+    run(cases, &dir);
+}
+
+#[test]
+fn system_rejects_bad_scenarios_and_never_takes_a_users_folder() {
+    let dir = scratch("system");
+    let base = serde_json::to_value(imss_system::Scenario::care_home()).expect("serialises");
+    let out = path(&dir.join("report"));
+    let mut cases = Vec::new();
+    let mut bad = |name: &str, edit: &dyn Fn(&mut Value), words: &'static [&'static str]| {
+        let file = variant(&dir, &format!("{name}.json"), &base, edit);
+        cases.push(case(name, &["system", "--scenario", &file, "--out", &out], Expect::Error(words)));
+    };
+    bad("a room in millimetres", &|v| v["room"]["size"] = json!([6000.0, 5000.0, 3.0]), &["room.size[0]", "bound"]);
+    bad(
+        "a rail spacing of 1 mm",
+        &|v| v["cameras"]["rail_spacing"] = json!(0.001),
+        &["cameras.rail_spacing", "2000 mounts"],
+    );
+    bad(
+        "a million false alarms",
+        &|v| v["cameras"]["clutter_per_frame"] = json!(1e6),
+        &["cameras.clutter_per_frame", "bound"],
+    );
+    bad("a gigahertz frame rate", &|v| v["frame_rate"] = json!(1e9), &["frame_rate", "bound"]);
+    bad("a duration of 1e9 s", &|v| v["duration"] = json!(1e9), &["duration", "bound"]);
+    bad(
+        "a day at 240 frames/s",
+        &|v| {
+            v["duration"] = json!(86_400.0);
+            v["frame_rate"] = json!(240.0);
+        },
+        &["duration", "frames"],
+    );
+    bad(
+        "200 people",
+        &|v| {
+            let p = v["people"][2].clone();
+            v["people"] = Value::Array(
+                (0..200)
+                    .map(|i| {
+                        let mut q = p.clone();
+                        q["name"] = json!(format!("p{i}"));
+                        q
+                    })
+                    .collect(),
+            );
+        },
+        &["people", "bound"],
+    );
+    bad("1000 moving pairs", &|v| v["moving"]["pairs"] = json!(1000), &["moving.pairs", "mounts"]);
+    bad("cameras looking up", &|v| v["cameras"]["tilts_deg"] = json!([30.0]), &["no camera pair sees"]);
+    bad("an accuracy of 0.1 mm", &|v| v["cameras"]["accuracy"] = json!(1e-4), &["cameras.accuracy"]);
+    bad("no pans", &|v| v["cameras"]["pans_deg"] = json!([]), &["cameras.pans_deg"]);
+    bad(
+        "a walker at 1e308 m/s",
+        &|v| v["people"][0]["path"]["circle"]["speed"] = json!(1e308),
+        &["people[0].path.speed", "1e308"],
+    );
+    bad(
+        "a negative walking speed",
+        &|v| v["people"][0]["path"]["circle"]["speed"] = json!(-1.0),
+        &["people[0].path.speed"],
+    );
+    bad("a person outside", &|v| v["people"][0]["path"]["circle"]["centre"] = json!([9.0, 9.0]), &["people[0].path"]);
+    bad("an unknown field", &|v| v["cameras"]["tilt"] = json!(1.0), &["tilt"]);
+    bad("negative clutter", &|v| v["cameras"]["clutter_per_frame"] = json!(-1.0), &["cameras.clutter_per_frame"]);
+    bad("a negative noise", &|v| v["cameras"]["feature_noise"] = json!(-1.0), &["cameras.feature_noise"]);
+    bad("a huge room", &|v| v["room"]["size"] = json!([6.0, 5.0, 300.0]), &["room.size[2]"]);
+    bad("two readers", &|v| v["rfid"]["readers"] = json!([[0.0, 0.0, 2.5], [1.0, 0.0, 2.5]]), &["rfid.readers"]);
+    bad("a read rate of 1e6", &|v| v["rfid"]["rate"] = json!(1e6), &["rfid.rate"]);
+    // Output folders.
+    let mine = dir.join("mine");
+    std::fs::create_dir_all(&mine).expect("folder");
+    std::fs::write(mine.join("thesis.tex"), "mine").expect("writes");
+    let file = dir.join("notes.txt");
+    std::fs::write(&file, "mine").expect("writes");
+    cases.push(case("out: the current folder", &["system", "--out", "."], Expect::Error(&["name a folder"])));
+    cases.push(case(
+        "out: the current folder by name",
+        &["system", "--out", &path(&dir)],
+        Expect::Error(&["current folder"]),
+    ));
+    cases.push(case(
+        "out: a folder of other files",
+        &["system", "--out", &path(&mine)],
+        Expect::Error(&["no imss command wrote"]),
+    ));
+    cases.push(case("out: a file", &["system", "--out", &path(&file)], Expect::Error(&["is a file"])));
+    run(cases, &dir);
+    assert_eq!(std::fs::read_to_string(mine.join("thesis.tex")).expect("kept"), "mine");
+    assert_eq!(std::fs::read_to_string(&file).expect("kept"), "mine");
+    let staged = std::fs::read_dir(&dir)
+        .expect("lists")
+        .filter_map(Result::ok)
+        .any(|e| e.file_name().to_string_lossy().contains("staging"));
+    assert!(!staged, "no staging folder left");
+}
+
+#[test]
+fn node_checks_its_flags_before_any_process_starts() {
+    let dir = scratch("node");
+    let mut cases = Vec::new();
+    for (name, args, word) in [
+        ("kill at -100", &["node", "all", "--kill-at=-100"][..], "--kill-at"),
+        ("kill at NaN", &["node", "all", "--kill-at=NaN"][..], "--kill-at"),
+        ("kill for -100", &["node", "all", "--kill-at=1", "--kill-for=-100"][..], "--kill-for"),
+        ("kill the fusion node at NaN", &["node", "all", "--kill-fusion-at", "NaN"][..], "--kill-fusion-at"),
+        (
+            "kill the fusion node for inf",
+            &["node", "all", "--kill-fusion-at=1", "--kill-fusion-for=inf"][..],
+            "--kill-fusion-for",
+        ),
+        ("pace 0", &["node", "all", "--pace", "0", "--kill-at", "1"][..], "--pace"),
+        ("pace -1", &["node", "fusion", "--pace=-1"][..], "--pace"),
+        ("frames 100 to 10", &["node", "camera", "--pair", "0", "--from", "100", "--to", "10"][..], "--to"),
+        ("from and to for all", &["node", "all", "--from", "5"][..], "--from"),
+        ("port 0", &["node", "fusion", "--port", "0"][..], "--port 0"),
+        ("drop 2", &["node", "all", "--drop", "2"][..], "--drop"),
+        ("reorder NaN", &["node", "rfid", "--reorder=NaN"][..], "--reorder"),
+        ("stale 0", &["node", "fusion", "--stale", "0"][..], "--stale"),
+        ("duration -1", &["node", "all", "--duration=-1"][..], "--duration"),
+        ("no rooms", &["node", "load", "--rooms", "0"][..], "--rooms"),
+        ("a thousand rooms", &["node", "load", "--rooms", "1000"][..], "--rooms"),
+    ] {
+        let words: &'static [&'static str] = Box::leak(Box::new([word]));
+        let mut c = case(name, args, Expect::Error(words));
+        c.within = Duration::from_secs(5);
+        cases.push(c);
+    }
+    let missing = dir.join("nowhere.json");
+    cases.push(case(
+        "a missing scenario",
+        &["node", "all", "--scenario", &path(&missing)],
+        Expect::Error(&["nowhere.json"]),
+    ));
+    run(cases, &dir);
+}
