@@ -48,7 +48,7 @@ pub struct Args {
     /// The fusion node's loopback port.
     #[arg(long, global = true, default_value_t = 17447)]
     pub port: u16,
-    /// Simulated seconds per wall second of the sensors.
+    /// Simulated seconds per wall second of the sensors (0: as fast as possible).
     #[arg(long, global = true, default_value_t = 10.0)]
     pub pace: f64,
     /// Probability that a sensor message is lost.
@@ -145,7 +145,12 @@ impl Args {
             }
             Ok(())
         };
-        finite("pace", self.pace, 0.0, MAX_PACE, true)?;
+        finite("pace", self.pace, 0.0, MAX_PACE, false)?;
+        if self.pace == 0.0 && (self.kill_at.is_some() || self.kill_fusion_at.is_some()) {
+            bail!(
+                "--pace 0 runs as fast as possible, so a kill at a simulated time cannot be timed: give a pace above 0"
+            );
+        }
         for (flag, p) in [("drop", self.drop), ("reorder", self.reorder), ("duplicate", self.duplicate)] {
             finite(flag, p, 0.0, 1.0, false)?;
         }

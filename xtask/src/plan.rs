@@ -29,12 +29,21 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
+/// Runs `solve` under a spinner (on a terminal only).
+fn solving<T>(solve: impl FnOnce() -> T) -> T {
+    let bar = indicatif::ProgressBar::new_spinner().with_message("solving the covering ILP");
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    let out = solve();
+    bar.finish_and_clear();
+    out
+}
+
 /// Plans the default room into `out`.
 fn plan_default(out: &crate::output::OutputFolder, time_limit: f64) -> Result<()> {
     let (planner, positions) = default_room()?;
     let built = planner.build(planner.targets(&positions)?, 1)?;
     let start = Instant::now();
-    let sol = solve(&built.instance, time_limit)?;
+    let sol = solving(|| solve(&built.instance, time_limit))?;
     let seconds = start.elapsed().as_secs_f64();
     let check = verify(&planner, &built, &sol.selected, 0.1)?;
     let pairs: Vec<_> = sol.selected.iter().map(|&s| built.candidates[s]).collect();
@@ -101,7 +110,7 @@ pub fn run(args: &Args) -> Result<()> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let inst = Instance::from_json(&text)?;
     let start = Instant::now();
-    let sol = solve(&inst, args.time_limit)?;
+    let sol = solving(|| solve(&inst, args.time_limit))?;
     let seconds = start.elapsed().as_secs_f64();
     let (status, gap) = match &sol.status {
         Status::Optimal => ("optimal", 0.0),

@@ -50,11 +50,23 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let seed = scenario.seed;
     let report = write_atomically(&folder, "cargo xtask system", |dir| {
+        let bar = indicatif::ProgressBar::new(Runs::STEPS + 2);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} ({elapsed})")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar.set_message("planning the pairs");
         let system = System::new(scenario)?;
-        let runs = Runs::new(&system)?;
+        let runs = Runs::with_progress(&system, |name| {
+            bar.inc(1);
+            bar.set_message(name.to_owned());
+        })?;
+        bar.set_message("drawing the report");
+        bar.inc(1);
         let mut ctx =
             Context { seed, quick: false, dir: dir.to_owned(), plots: Vec::new(), tables: Vec::new(), inject: false };
         runs.draw(&mut ctx, &system)?;
+        bar.finish_and_clear();
         std::fs::write(dir.join("plan.json"), serde_json::to_string_pretty(&system.plan)? + "\n")?;
         Ok(Report { seed, quick: false, claims: Vec::new(), plots: ctx.plots, tables: ctx.tables })
     })?;

@@ -495,7 +495,7 @@ fn node_checks_its_flags_before_any_process_starts() {
             &["node", "all", "--kill-fusion-at=1", "--kill-fusion-for=inf"][..],
             "--kill-fusion-for",
         ),
-        ("pace 0", &["node", "all", "--pace", "0", "--kill-at", "1"][..], "--pace"),
+        ("pace 0 with a kill", &["node", "all", "--pace", "0", "--kill-at", "1"][..], "--pace 0"),
         ("pace -1", &["node", "fusion", "--pace=-1"][..], "--pace"),
         ("frames 100 to 10", &["node", "camera", "--pair", "0", "--from", "100", "--to", "10"][..], "--to"),
         ("from and to for all", &["node", "all", "--from", "5"][..], "--from"),

@@ -163,7 +163,7 @@ pub struct Options {
     pub time_limit: f64,
     /// The solver.
     pub backend: Backend,
-    /// Apply [`presolve`] reductions first.
+    /// Apply [`presolve`](crate::presolve()) reductions first.
     pub presolve: bool,
     /// Start the MIP from greedy's plan and bound it by greedy's cost (the default). Without
     /// it the MIP starts cold, so that its plan is no better than greedy's by construction

@@ -27,6 +27,11 @@ use crate::motion::LinearMotion;
 use crate::params::GmPhdParams;
 use crate::sensor::{Clutter, Sensor};
 
+/// The largest `model.filter.max_components` (and birth terms) of a scenario file.
+pub const MAX_COMPONENTS: usize = 100_000;
+/// The most measurements in one scan of a scenario file.
+pub const MAX_MEASUREMENTS: usize = 100_000;
+
 /// The `(dim_x, dim_z)` pairs a scenario file may have.
 pub const SUPPORTED: [(usize, usize); 5] = [(2, 1), (4, 2), (6, 3), (2, 2), (3, 3)];
 
@@ -304,8 +309,17 @@ impl ScenarioFile {
         let f = &m.filter;
         check::in_range("", f.prune, 0.0, 1.0).map_err(at("model.filter.prune".into()))?;
         check::non_negative("", f.merge).map_err(at("model.filter.merge".into()))?;
-        if f.max_components == 0 {
-            return Err(Error::Scenario("model.filter.max_components: must be at least 1".into()));
+        if f.max_components == 0 || f.max_components > MAX_COMPONENTS {
+            return Err(Error::Scenario(format!(
+                "model.filter.max_components: {} must lie in 1..={MAX_COMPONENTS}",
+                f.max_components
+            )));
+        }
+        if m.birth.len() > MAX_COMPONENTS {
+            return Err(Error::Scenario(format!(
+                "model.birth: {} terms, above the bound of {MAX_COMPONENTS}",
+                m.birth.len()
+            )));
         }
         if let Some(g) = f.gate_sq_mahalanobis {
             check::positive("", g).map_err(at("model.filter.gate_sq_mahalanobis".into()))?;
@@ -321,6 +335,12 @@ impl ScenarioFile {
                     later: s.t,
                 };
                 return Err(at(format!("steps[{k}].t"))(e));
+            }
+            if s.measurements.len() > MAX_MEASUREMENTS {
+                return Err(Error::Scenario(format!(
+                    "steps[{k}].measurements: {} in one scan, above the bound of {MAX_MEASUREMENTS}",
+                    s.measurements.len()
+                )));
             }
             for (j, z) in s.measurements.iter().enumerate() {
                 if z.z.len() != m.dim_z {

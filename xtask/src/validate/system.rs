@@ -44,14 +44,35 @@ impl Runs {
     /// # Errors
     /// Invalid scenarios; planner or tracker failures.
     pub fn new(system: &System) -> Result<Self> {
+        Self::with_progress(system, |_| {})
+    }
+
+    /// [`Runs::new`], calling `step` with the name of each of its [`Runs::STEPS`] steps as it
+    /// starts (for a progress bar).
+    ///
+    /// # Errors
+    /// As [`Runs::new`].
+    pub fn with_progress(system: &System, mut step: impl FnMut(&str)) -> Result<Self> {
+        step("simulating the sensors");
         let plain = system.simulate(false)?;
+        step("simulating the dithered sensors");
         let dithered = system.simulate(true)?;
-        let scores = Mode::ALL.iter().map(|&m| Ok((m, system.track(&plain, m)?))).collect::<Result<_>>()?;
+        let mut scores = Vec::new();
+        for &m in &Mode::ALL {
+            step(&format!("tracking ({m:?})"));
+            scores.push((m, system.track(&plain, m)?));
+        }
+        step("tracking without the quality gate");
         let ungated = [system.track_with(&plain, Mode::Vision, None)?, system.track_with(&plain, Mode::Fused, None)?];
+        step("the moving pairs");
         let moving = system.run_moving(false)?;
+        step("the moving pairs standing still");
         let still = standing(&system.scenario)?;
         Ok(Self { plain, dithered, scores, ungated, moving, still })
     }
+
+    /// The steps of [`Runs::with_progress`].
+    pub const STEPS: u64 = 8;
 
     /// The score of one mode on the plain streams.
     pub fn score(&self, m: Mode) -> &ModeScore {
@@ -383,9 +404,11 @@ fn evaluation(
             s.switches.to_string(),
         ];
         r.extend(people.iter().map(|p| {
-            s.per_person
-                .get(p)
-                .map_or("–".to_owned(), |q| format!("{:.0} % / {:.3}", 100.0 * q.tracked, q.mean_error))
+            s.per_person.get(p).map_or("–".to_owned(), |q| {
+                // Never tracked: no error to show.
+                let error = if q.mean_error.is_finite() { format!("{:.3}", q.mean_error) } else { "–".to_owned() };
+                format!("{:.0} % / {error}", 100.0 * q.tracked)
+            })
         }));
         r
     };
