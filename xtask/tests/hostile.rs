@@ -432,6 +432,11 @@ fn system_rejects_bad_scenarios_and_never_takes_a_users_folder() {
         },
         &["people", "bound"],
     );
+    bad(
+        "a rail spacing of 100 m",
+        &|v| v["cameras"]["rail_spacing"] = json!(100.0),
+        &["cameras.rail_spacing", "no mount"],
+    );
     bad("1000 moving pairs", &|v| v["moving"]["pairs"] = json!(1000), &["moving.pairs", "mounts"]);
     bad("cameras looking up", &|v| v["cameras"]["tilts_deg"] = json!([30.0]), &["no camera pair sees"]);
     bad("an accuracy of 0.1 mm", &|v| v["cameras"]["accuracy"] = json!(1e-4), &["cameras.accuracy"]);

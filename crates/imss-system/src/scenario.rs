@@ -460,6 +460,12 @@ impl Scenario {
         // A mount inside an obstacle (a camera inside a wardrobe).
         let space = self.space()?;
         let mounts = self.rail()?.mounts(&space)?;
+        if mounts.is_empty() {
+            return Err(Error::invalid(
+                "cameras.rail_spacing",
+                format!("{} m leaves no mount on the rail around a {w} × {d} m room", c.rail_spacing),
+            ));
+        }
         if self.moving.pairs > mounts.len() {
             return Err(Error::invalid(
                 "moving.pairs",
