@@ -95,6 +95,10 @@ fn report(set: &Dataset, args: &Args) -> Result<()> {
         None => group_kfold(&set.groups, args.folds, args.seed)?,
     };
     let training = Training { seed: args.seed, ..Training::default() };
+    // A spinner while the folds train (on a terminal only).
+    let bar =
+        indicatif::ProgressBar::new_spinner().with_message(format!("cross-validating over {} folds", folds.len()));
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
     let start = Instant::now();
     let nn = cross_validate(&set.features, &set.target, &folds, |x, y, t| training.fit(x, y)?.predict(t))?;
     let seconds = start.elapsed().as_secs_f64();
@@ -102,6 +106,7 @@ fn report(set: &Dataset, args: &Args) -> Result<()> {
     let lin = cross_validate(&set.features, &set.target, &folds, |x, y, t| ridge.fit(x, y)?.predict(t))?;
     let model = training.fit(&set.features, &set.target)?;
     let importance = permutation_importance(|x| model.predict(x), &set.features, &set.target, 5, args.seed)?;
+    bar.finish_and_clear();
     let split = if set.fold.is_some() { "the file's" } else { "grouped" };
     println!(
         "{} items, {} factors, {split} {}-fold CV ({seconds:.3} s for the network's folds)",

@@ -96,6 +96,7 @@ fn run(cases: Vec<Case>, dir: &Path) {
             ));
         }
     }
+    eprintln!("{count} cases");
     assert!(failures.is_empty(), "{} of {count} cases misbehaved:\n{}", failures.len(), failures.join("\n"));
 }
 
