@@ -134,7 +134,7 @@ fn presolve_keeps_the_optimum_and_lifts_to_a_feasible_plan() {
         let (n, m) = (6 + rand() as usize % 10, 4 + rand() as usize % 8);
         let inst = Instance {
             targets: m,
-            covers: (0..n).map(|_| (0..m as u32).filter(|_| rand() % 3 == 0).collect()).collect(),
+            covers: (0..n).map(|_| (0..m as u32).filter(|_| rand().is_multiple_of(3)).collect()).collect(),
             demand: if round % 4 == 0 { Demand::Uniform(2) } else { Demand::Uniform(1) },
             cost: (round % 2 == 0).then(|| (0..n).map(|_| f64::from(1 + rand() % 3)).collect()),
             conflicts: (0..n as u32 / 3).map(|g| vec![3 * g, 3 * g + 1]).collect(),

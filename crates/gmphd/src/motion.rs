@@ -42,7 +42,7 @@ impl<const S: usize> ConstantVelocity<S> {
     /// [`imss_core::Error::DimensionMismatch`] for an odd state size; a negative or
     /// non-finite noise level.
     pub fn new(noise: ProcessNoise) -> Result<Self> {
-        if S == 0 || S % 2 != 0 {
+        if S == 0 || !S.is_multiple_of(2) {
             return Err(imss_core::Error::DimensionMismatch { field: "state", expected: S + 1, found: S }.into());
         }
         match noise {

@@ -408,7 +408,7 @@ impl<'s> FusionCore<'s> {
 
     fn expected(&self, k: u64) -> Vec<NodeId> {
         let mut s: Vec<NodeId> = (0..self.pairs).map(NodeId::Camera).collect();
-        if k % self.system.scenario.scan_every() as u64 == 0 {
+        if k.is_multiple_of(self.system.scenario.scan_every() as u64) {
             s.push(NodeId::Rfid);
         }
         s

@@ -723,7 +723,7 @@ impl<'a> Simulator<'a> {
         let (mut vision, mut impairment) = (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
         for (j, slot) in slots.iter().enumerate() {
             let now = active(&self.episodes[j], time);
-            if k % s.quality.assess_every == 0 {
+            if k.is_multiple_of(s.quality.assess_every) {
                 let cond = now.map(|e| self.episodes[j][e].distortion);
                 self.assessed[j] = sys.quality.assess(j, cond, &mut self.quality_rng)?;
             }
@@ -753,7 +753,7 @@ impl<'a> Simulator<'a> {
             }
             vision.push(slot.map(|_| ms));
         }
-        let rfid = if k % self.scan_every == 0 {
+        let rfid = if k.is_multiple_of(self.scan_every) {
             Some(sys.rfid_scan(time, &truth, &self.settings, &self.rfid_clutter, &mut self.rng)?)
         } else {
             None
