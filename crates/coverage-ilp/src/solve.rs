@@ -324,7 +324,9 @@ fn relaxation(inst: &Instance, backend: Backend, time_limit: f64) -> Result<f64>
         read: xs.clone(),
     };
     Ok(match run(backend, milp, time_limit)? {
-        Some((x, _)) => x.iter().enumerate().map(|(s, v)| inst.cost_of(s) * v).sum(),
+        Some((x, true)) => x.iter().enumerate().map(|(s, v)| inst.cost_of(s) * v).sum(),
+        // A relaxation stopped before its optimum bounds nothing.
+        Some((_, false)) => return Err(Error::TimeLimit),
         None => f64::INFINITY,
     })
 }
@@ -375,6 +377,7 @@ pub fn solve_with(inst: &Instance, opts: &Options) -> Result<Solution> {
         None
     };
     let work = reduced.as_ref().map_or(inst, |p| &p.instance);
+    let integral = (0..work.covers.len()).all(|s| work.cost_of(s).fract() == 0.0);
     // Out of time, the bound falls back to a dual-feasible one computed in one pass.
     let grace = GRACE.as_secs_f64();
     let bound = match relaxation(work, opts.backend, (left() / 3.0 - grace).max(1e-3)) {
@@ -390,7 +393,7 @@ pub fn solve_with(inst: &Instance, opts: &Options) -> Result<Solution> {
         let Some(selected) = greedy(inst) else { return Err(Error::TimeLimit) };
         let value = cost(inst, &selected);
         Ok(Solution {
-            status: Status::Feasible { gap: gap(value, bound) },
+            status: Status::Feasible { gap: gap(value, bound, integral) },
             selected,
             objective: value,
             greedy: greedy_cost,
@@ -403,7 +406,6 @@ pub fn solve_with(inst: &Instance, opts: &Options) -> Result<Solution> {
     let (vars, xs) = model(work, true);
     let objective: Expression = xs.iter().enumerate().map(|(s, &x)| work.cost_of(s) * x).sum();
     let warm = if opts.warm_start { greedy(work) } else { None };
-    let integral = (0..work.covers.len()).all(|s| work.cost_of(s).fract() == 0.0);
     let upper =
         warm.as_ref().map_or_else(|| (0..work.covers.len()).map(|s| work.cost_of(s)).sum(), |sel| cost(work, sel));
     let start =
@@ -431,7 +433,7 @@ pub fn solve_with(inst: &Instance, opts: &Options) -> Result<Solution> {
         Some((g, plan)) if !optimal && g < value => (plan, g),
         _ => (selected, value),
     };
-    let status = if optimal { Status::Optimal } else { Status::Feasible { gap: gap(value, bound) } };
+    let status = if optimal { Status::Optimal } else { Status::Feasible { gap: gap(value, bound, integral) } };
     Ok(Solution { status, selected, objective: value, greedy: greedy_cost, bound })
 }
 
@@ -453,10 +455,11 @@ fn dual_bound(inst: &Instance) -> f64 {
 /// The largest time limit accepted (s): a day.
 pub const MAX_TIME_LIMIT: f64 = 86_400.0;
 
-/// The proven relative gap of a plan of cost `value` over the lower bound `bound` (with
-/// integral costs the bound rounds up).
-fn gap(value: f64, bound: f64) -> f64 {
-    if value > 0.0 { (value - (bound - 1e-9).ceil()).max(0.0) / value } else { 0.0 }
+/// The proven relative gap of a plan of cost `value` over the lower bound `bound` (rounded up
+/// when every cost is `integral`: any plan's cost is then an integer).
+fn gap(value: f64, bound: f64, integral: bool) -> f64 {
+    let bound = if integral { (bound - 1e-9).ceil() } else { bound };
+    if value > 0.0 { (value - bound).max(0.0) / value } else { 0.0 }
 }
 
 /// The cheapest plan by enumeration of all subsets (for checking on tiny instances).
