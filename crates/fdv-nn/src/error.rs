@@ -7,9 +7,6 @@ pub enum Error {
     /// A value is invalid (non-finite, non-positive, empty, …); names the field.
     #[error(transparent)]
     Core(#[from] imss_core::Error),
-    /// The Levenberg–Marquardt solver rejected its settings.
-    #[error(transparent)]
-    Solver(#[from] rfid_lm::Error),
     /// Two images that must match differ in size.
     #[error("image sizes differ: {a:?} vs {b:?}")]
     SizeMismatch {

@@ -1,6 +1,6 @@
 //! Training the network: inputs and target standardised, weights Glorot-initialised from a
 //! seed, then either Levenberg–Marquardt on the residuals (the classic choice for small
-//! networks; the solver of `rfid-lm`) or Adam on mini-batches, with weight decay `$\alpha$` on
+//! networks; the solver of `imss-lm`) or Adam on mini-batches, with weight decay `$\alpha$` on
 //! the weights and optional early stopping on a held-out share of the training set.
 //!
 //! Levenberg–Marquardt minimises `$\tfrac12 \sum_i (f(x_i) - y_i)^2 + \tfrac{\alpha}{2} \lVert w \rVert^2$`
@@ -9,10 +9,10 @@
 
 use imss_core::check;
 use imss_core::nalgebra::{DMatrix, DVector, Dyn, OMatrix};
+use imss_lm::{Control, LeastSquaresProblem, LevenbergMarquardt};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
-use rfid_lm::{LeastSquaresProblem, LevenbergMarquardt};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -280,23 +280,28 @@ impl Training {
             let lm = LevenbergMarquardt::default().with_max_iterations(max_iterations)?;
             return Ok(lm.minimize(&problem, theta0).x);
         };
-        let lm = LevenbergMarquardt::default().with_max_iterations(stop.every)?;
-        let (mut theta, mut best) = (theta0.clone(), theta0);
+        // One run, watched: every `stop.every` iterations the validation error is checked, the
+        // best parameters kept, and the run stopped after `patience` checks without a gain
+        // (the damping carries on between checks).
+        let lm = LevenbergMarquardt::default().with_max_iterations(max_iterations)?;
+        let mut best = theta0.clone();
         let mut best_err = rms(&arch.forward(&best, xv), yv);
-        let (mut done, mut stale) = (0, 0);
-        while done < max_iterations && stale <= stop.patience {
-            let run = lm.minimize(&problem, theta);
-            theta = run.x;
-            done += stop.every;
-            let err = rms(&arch.forward(&theta, xv), yv);
+        let mut stale = 0;
+        let run = lm.minimize_observed(&problem, theta0, None, |it| {
+            if !it.iteration.is_multiple_of(stop.every) {
+                return Control::Continue;
+            }
+            let err = rms(&arch.forward(it.x, xv), yv);
             if err < best_err {
-                (best, best_err, stale) = (theta.clone(), err, 0);
+                (best, best_err, stale) = (it.x.clone(), err, 0);
             } else {
                 stale += 1;
             }
-            if run.termination.converged() || run.iterations == 0 {
-                break;
-            }
+            if stale > stop.patience { Control::Stop } else { Control::Continue }
+        });
+        // The last point, when the run ended between checks and improves on the best.
+        if rms(&arch.forward(&run.x, xv), yv) < best_err {
+            best = run.x;
         }
         Ok(best)
     }

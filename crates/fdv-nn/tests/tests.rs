@@ -126,6 +126,31 @@ fn both_optimisers_fit_a_smooth_function_better_than_a_line() {
 }
 
 #[test]
+fn early_stopping_with_levenberg_marquardt_fits_without_restarting_the_solver() {
+    // Noisy targets and a wide network: the held-out error stops the run; the solver is
+    // watched, not restarted, so the fit is as good as a fixed number of steps and stays seeded.
+    let (x, mut y) = smooth_set(200);
+    for i in 0..y.len() {
+        y[i] += 0.3 * ((i * 7919) as f64).sin();
+    }
+    let (xt, yt) = (x.rows(0, 150).into_owned(), y.rows(0, 150).into_owned());
+    let (xh, yh) = (x.rows(150, 50).into_owned(), y.rows(150, 50).into_owned());
+    let lin = Ridge { alpha: 0.0 }.fit(&xt, &yt).expect("fits").predict(&xh).expect("predicts");
+    let lin_err = rmse(lin.as_slice(), yh.as_slice()).expect("same length");
+    let t = Training {
+        hidden: vec![16],
+        method: Method::LevenbergMarquardt { max_iterations: 400 },
+        weight_decay: 1e-6,
+        early_stopping: Some(EarlyStopping { validation: 0.2, patience: 2, every: 5 }),
+        ..Training::default()
+    };
+    let net = t.fit(&xt, &yt).expect("fits");
+    let err = rmse(net.predict(&xh).expect("predicts").as_slice(), yh.as_slice()).expect("same length");
+    assert!(err.is_finite() && err < lin_err, "early-stopped network {err} vs linear {lin_err}");
+    assert_eq!(t.fit(&xt, &yt).expect("fits"), net, "seeded: the same network twice");
+}
+
+#[test]
 fn the_ensemble_is_deterministic_and_gives_uncertainties() {
     let (x, y) = smooth_set(120);
     let e = Ensemble { training: Training::default(), members: 4 };

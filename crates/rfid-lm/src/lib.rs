@@ -48,8 +48,9 @@
 //!
 //! # Where we depart from the thesis
 //! Paper IV's own settings are not available; the solver, its robust start and the tag
-//! labelling of tracks are ours. The LM solver is written once, generic over the number of
-//! unknowns (`Const<N>` or `Dyn`), so other crates can train with it.
+//! labelling of tracks are ours. The LM solver lives in its own crate, `imss-lm` (re-exported
+//! here), generic over the number of unknowns (`Const<N>` or `Dyn`), so that `fdv-nn` trains
+//! its network with it without depending on this crate.
 //!
 //! # References
 //! - J. Chen et al., "RFID multi-target tracking using the probability hypothesis density
@@ -64,20 +65,21 @@ pub use crate::{
     calibrate::{Calibration, Reference, calibrate_global, calibrate_per_reader},
     crlb::{crlb, crlb_rmse},
     error::{Error, Result},
-    lm::{
-        Bounds, Damping, LeastSquaresProblem, LevenbergMarquardt, Minimization, SCALE_FLOOR, Termination,
-        numeric_jacobian,
-    },
     locate::{Fix, Localiser, Start},
     radio::{Layout, PathLoss, ReadSettings, Reader, simulate_readings},
     track::{Labelling, RfidTracker, Scan, TaggedEstimate, TrackerSettings},
 };
 pub use imss_core::{self, nalgebra};
+/// The solver, from `imss-lm` (re-exported so that a localiser's solver can be configured
+/// without a second dependency).
+pub use imss_lm::{
+    self, Bounds, Control, Damping, Iterate, LeastSquaresProblem, LevenbergMarquardt, Minimization, SCALE_FLOOR,
+    Termination, numeric_jacobian,
+};
 
 mod calibrate;
 mod crlb;
 mod error;
-mod lm;
 mod locate;
 mod radio;
 mod track;

@@ -15,8 +15,8 @@ use imss_core::{ReaderId, RssReading, TagId, check};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::lm::{LeastSquaresProblem, LevenbergMarquardt, Termination};
 use crate::radio::{Layout, PathLoss};
+use imss_lm::{LeastSquaresProblem, LevenbergMarquardt, Termination};
 
 /// Where the solver starts.
 #[derive(Debug, Clone, Copy, PartialEq)]

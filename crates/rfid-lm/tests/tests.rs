@@ -1,10 +1,10 @@
-//! Integration tests of `rfid-lm`: the solver, the localiser, calibration, the CRLB and bad
+//! Integration tests of `rfid-lm`: the localiser, calibration, the CRLB and bad
 //! input.
 
 use approx::assert_relative_eq;
 use rand::{Rng, SeedableRng, rngs::StdRng};
 use rfid_lm::imss_core::{ReaderId, RssReading, TagId};
-use rfid_lm::nalgebra::{Const, DVector, Dyn, OMatrix, Point3, SVector, Vector2};
+use rfid_lm::nalgebra::{Point3, SVector, Vector2};
 use rfid_lm::*;
 
 fn model() -> PathLoss {
@@ -22,59 +22,6 @@ fn exact(layout: &Layout, tag: &Point3<f64>) -> Vec<RssReading> {
         .iter()
         .map(|r| RssReading::new(0.0, r.id, TagId(1), r.model.mean_rss((tag - r.position).norm())).expect("finite"))
         .collect()
-}
-
-/// Rosenbrock as least squares: r = (10 (y - x²), 1 - x).
-struct Rosenbrock;
-impl LeastSquaresProblem<Dyn> for Rosenbrock {
-    fn residual_count(&self) -> usize {
-        2
-    }
-    fn residuals(&self, x: &DVector<f64>, r: &mut DVector<f64>) {
-        r[0] = 10.0 * (x[1] - x[0] * x[0]);
-        r[1] = 1.0 - x[0];
-    }
-    fn jacobian(&self, x: &DVector<f64>, j: &mut OMatrix<f64, Dyn, Dyn>) {
-        j[(0, 0)] = -20.0 * x[0];
-        j[(0, 1)] = 10.0;
-        j[(1, 0)] = -1.0;
-        j[(1, 1)] = 0.0;
-    }
-}
-
-#[test]
-fn lm_solves_rosenbrock_with_dynamic_size() {
-    let m = LevenbergMarquardt::default().minimize(&Rosenbrock, DVector::from_vec(vec![-1.2, 1.0]));
-    assert!(m.termination.converged(), "{:?}", m.termination);
-    assert_relative_eq!(m.x[0], 1.0, epsilon = 1e-6);
-    assert_relative_eq!(m.x[1], 1.0, epsilon = 1e-6);
-    let nj = numeric_jacobian(&Rosenbrock, &DVector::from_vec(vec![0.3, -0.7]), 1e-6);
-    assert_relative_eq!(nj[(0, 0)], -6.0, epsilon = 1e-6);
-    let capped = LevenbergMarquardt::default()
-        .with_max_iterations(2)
-        .expect("valid")
-        .minimize(&Rosenbrock, DVector::from_vec(vec![-1.2, 1.0]));
-    assert_eq!(capped.termination, Termination::IterationLimit);
-}
-
-#[test]
-fn lm_reports_non_finite_starts() {
-    struct Nan;
-    impl LeastSquaresProblem<Const<1>> for Nan {
-        fn residual_count(&self) -> usize {
-            1
-        }
-        fn residuals(&self, _x: &SVector<f64, 1>, r: &mut DVector<f64>) {
-            r[0] = f64::NAN;
-        }
-        fn jacobian(&self, _x: &SVector<f64, 1>, j: &mut OMatrix<f64, Dyn, Const<1>>) {
-            j[(0, 0)] = 1.0;
-        }
-    }
-    let m = LevenbergMarquardt::default().minimize(&Nan, SVector::<f64, 1>::new(0.0));
-    assert_eq!(m.termination, Termination::NonFinite);
-    assert!(LevenbergMarquardt::default().with_tolerances(-1.0, 0.0, 0.0).is_err());
-    assert!(LevenbergMarquardt::default().with_max_iterations(0).is_err());
 }
 
 #[test]

@@ -1,29 +1,11 @@
-//! A Levenberg–Marquardt solver for nonlinear least squares, generic over the number of
-//! unknowns (a fixed `Const<N>` for small problems, `Dyn` for large ones such as network
-//! training).
-//!
-//! Minimises `$C(x) = \tfrac12 \lVert r(x) \rVert^2$` by the damped Gauss–Newton step
-//! ```math
-//! \big(J^\top J + \lambda\,D\big)\,\delta = -J^\top r,
-//! \qquad D_{ii} = \max_{k \le \text{now}} (J_k^\top J_k)_{ii},
-//! ```
-//! with MINPACK's scaling ([`Damping::RunningMax`], Moré 1978): `$D$` holds the largest squared
-//! norm each column of `$J$` has had so far, so that a column that vanishes at the current point
-//! (a tag on the plane of readers that all hang at one height, where `$\partial r/\partial z = 0$`)
-//! stays damped. Marquardt's own `$D = \mathrm{diag}(J^\top J)$` at the current point
-//! ([`Damping::Marquardt`]) leaves such a coordinate undamped: its steps blow up, `$\lambda$`
-//! climbs to reject them, and the other coordinates freeze short of the minimum. The step is
-//! accepted when the cost falls, and `$\lambda$` is updated by the gain ratio `ρ` of actual to
-//! predicted reduction, `$\lambda \leftarrow \lambda
-//! \max(\tfrac13, 1 - (2\rho - 1)^3)$`, or `$\lambda \leftarrow \nu\lambda,\ \nu \leftarrow 2\nu$` on
-//! failure (Madsen, Nielsen & Tingleff 2004; Nocedal & Wright §10.3).
+//! The solver: its settings, the damping scale, the iteration and why it stops.
 #![allow(non_snake_case)]
 
 use imss_core::check;
 use imss_core::nalgebra::allocator::Allocator;
 use imss_core::nalgebra::{DVector, DefaultAllocator, Dim, Dyn, OMatrix, OVector};
 
-use crate::error::Result;
+use imss_core::Result;
 
 /// A least-squares problem: residuals `r(x)` and their Jacobian `$J = \partial r/\partial x$`.
 pub trait LeastSquaresProblem<D: Dim>
@@ -58,6 +40,8 @@ pub enum Termination {
     Stalled,
     /// The residuals at the start were not finite.
     NonFinite,
+    /// The observer of [`LevenbergMarquardt::minimize_observed`] asked to stop.
+    Stopped,
 }
 
 impl Termination {
@@ -85,6 +69,32 @@ where
     pub termination: Termination,
     /// `$J^\top J$` at the solution (for the covariance `$\sigma^2 (J^\top J)^{-1}$`).
     pub jtj: OMatrix<f64, D, D>,
+}
+
+/// What [`LevenbergMarquardt::minimize_observed`] shows its observer after an accepted
+/// iteration.
+#[derive(Debug, Clone, Copy)]
+pub struct Iterate<'a, D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    /// Accepted iterations so far (1 after the first).
+    pub iteration: usize,
+    /// The new point.
+    pub x: &'a OVector<f64, D>,
+    /// `$C(x)$` there.
+    pub cost: f64,
+    /// The damping `$\lambda$` for the next step.
+    pub lambda: f64,
+}
+
+/// An observer's answer: go on, or stop with the current point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Control {
+    /// Take the next step.
+    Continue,
+    /// Stop here ([`Termination::Stopped`]).
+    Stop,
 }
 
 /// Solver settings (MINPACK-like defaults).
@@ -167,6 +177,24 @@ impl LevenbergMarquardt {
         problem: &P,
         x0: OVector<f64, D>,
         bounds: Option<Bounds<'_, D>>,
+    ) -> Minimization<D>
+    where
+        DefaultAllocator: Allocator<D> + Allocator<Dyn> + Allocator<Dyn, D> + Allocator<D, D> + Allocator<D, Dyn>,
+    {
+        self.minimize_observed(problem, x0, bounds, |_| Control::Continue)
+    }
+
+    /// [`LevenbergMarquardt::minimize_in`], calling `observe` after every accepted iteration
+    /// with the new point; [`Control::Stop`] ends the run there ([`Termination::Stopped`])
+    /// with that point. The damping carries on from one iteration to the next, so stopping
+    /// to look (at a validation error, say) costs nothing, where restarting the solver every
+    /// few iterations would reset `$\lambda$` and the scale `$D$` each time.
+    pub fn minimize_observed<D: Dim, P: LeastSquaresProblem<D>>(
+        &self,
+        problem: &P,
+        x0: OVector<f64, D>,
+        bounds: Option<Bounds<'_, D>>,
+        mut observe: impl FnMut(&Iterate<'_, D>) -> Control,
     ) -> Minimization<D>
     where
         DefaultAllocator: Allocator<D> + Allocator<Dyn> + Allocator<Dyn, D> + Allocator<D, D> + Allocator<D, Dyn>,
@@ -273,6 +301,9 @@ impl LevenbergMarquardt {
             jtj = J.tr_mul(&J);
             g = J.tr_mul(&r);
             rescale(&mut scale, &jtj, self.damping);
+            if observe(&Iterate { iteration: iterations, x: &x, cost, lambda }) == Control::Stop {
+                break Termination::Stopped;
+            }
             if small_step {
                 break Termination::Step;
             }
