@@ -77,3 +77,8 @@ mod motion;
 mod params;
 pub mod scenario;
 mod sensor;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -81,3 +81,8 @@ mod projection;
 mod rectification;
 mod triangulation;
 mod uncertainty;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
