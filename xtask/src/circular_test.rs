@@ -193,7 +193,6 @@ pub fn run(args: &Args) -> Result<()> {
     anyhow::ensure!(!args.speeds.is_empty() && !args.omegas.is_empty(), "the grid must not be empty");
     let out = args.out.clone().unwrap_or_else(|| crate::project_root().join("target/imss-report/circular"));
     let folder = crate::output::OutputFolder::claim(&out)?;
-    crate::output::interrupt_cleanly();
     let bar = indicatif::ProgressBar::new((args.speeds.len() * args.omegas.len()) as u64);
     let mut cells = Vec::new();
     let mut example = None;

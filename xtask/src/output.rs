@@ -50,7 +50,8 @@ pub struct OutputFolder {
 
 impl OutputFolder {
     /// Checks that `path` may be written (new, empty, marked, or under the project's
-    /// `target/`) and removes staging folders that killed runs left beside it.
+    /// `target/`), removes staging folders that killed runs left beside it, and installs the
+    /// Ctrl-C handler ([`interrupt_cleanly`]).
     ///
     /// # Errors
     /// `path` is a file, the current folder or one that holds it, or a folder holding files
@@ -88,6 +89,7 @@ impl OutputFolder {
         std::fs::create_dir_all(&parent).with_context(|| format!("creating {}", parent.display()))?;
         let folder = Self { path: path.to_path_buf(), parent, name };
         folder.remove_abandoned();
+        interrupt_cleanly();
         Ok(folder)
     }
 

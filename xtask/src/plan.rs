@@ -104,7 +104,6 @@ pub fn run(args: &Args) -> Result<()> {
     let Some(path) = args.instance.as_ref() else {
         let dir = args.out.clone().unwrap_or_else(|| crate::project_root().join("target").join("imss-plan"));
         let folder = crate::output::OutputFolder::claim(&dir)?;
-        crate::output::interrupt_cleanly();
         return plan_default(&folder, args.time_limit);
     };
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;

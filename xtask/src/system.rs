@@ -40,7 +40,6 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let out = args.out.clone().unwrap_or_else(|| crate::project_root().join("target").join("imss-system"));
     let folder = OutputFolder::claim(&out)?;
-    crate::output::interrupt_cleanly();
     let scenario = match &args.scenario {
         Some(path) => {
             let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;

@@ -182,6 +182,27 @@ fn track_rejects_bad_scenarios_by_their_field() {
     run(cases, &dir);
 }
 
+/// A user's files in `dir`: a folder holding `thesis.tex`, and the file `name`.
+fn user_files(dir: &Path, name: &str) -> (PathBuf, PathBuf) {
+    let mine = dir.join("mine");
+    std::fs::create_dir_all(&mine).expect("folder");
+    std::fs::write(mine.join("thesis.tex"), "mine").expect("writes");
+    let file = dir.join(name);
+    std::fs::write(&file, "mine").expect("writes");
+    (mine, file)
+}
+
+/// The files of [`user_files`] as they were, and no staging folder left in `dir`.
+fn assert_kept(dir: &Path, mine: &Path, file: &Path) {
+    assert_eq!(std::fs::read_to_string(mine.join("thesis.tex")).expect("kept"), "mine");
+    assert_eq!(std::fs::read_to_string(file).expect("kept"), "mine");
+    let staged = std::fs::read_dir(dir)
+        .expect("lists")
+        .filter_map(Result::ok)
+        .any(|e| e.file_name().to_string_lossy().contains("staging"));
+    assert!(!staged, "no staging folder left");
+}
+
 /// A covering instance of `targets` random targets and `candidates` candidates covering about
 /// 1 % each, every target covered (seeded).
 fn big_instance(targets: usize, candidates: usize) -> Value {
@@ -259,11 +280,7 @@ fn plan_rejects_bad_instances_and_keeps_its_time_limit() {
     limited.within = Duration::from_secs(10);
     cases.push(limited);
     // Output folders: never one holding other files, never `.`, never a file.
-    let mine = dir.join("mine");
-    std::fs::create_dir_all(&mine).expect("folder");
-    std::fs::write(mine.join("thesis.tex"), "mine").expect("writes");
-    let file = dir.join("plan.json");
-    std::fs::write(&file, "mine").expect("writes");
+    let (mine, file) = user_files(&dir, "plan.json");
     cases.push(case(
         "out: a folder of other files",
         &["plan", "--out", &path(&mine)],
@@ -272,13 +289,7 @@ fn plan_rejects_bad_instances_and_keeps_its_time_limit() {
     cases.push(case("out: the current folder", &["plan", "--out", "."], Expect::Error(&["name a folder"])));
     cases.push(case("out: a file", &["plan", "--out", &path(&file)], Expect::Error(&["is a file"])));
     run(cases, &dir);
-    assert_eq!(std::fs::read_to_string(mine.join("thesis.tex")).expect("kept"), "mine");
-    assert_eq!(std::fs::read_to_string(&file).expect("kept"), "mine");
-    let staged = std::fs::read_dir(&dir)
-        .expect("lists")
-        .filter_map(Result::ok)
-        .any(|e| e.file_name().to_string_lossy().contains("staging"));
-    assert!(!staged, "no staging folder left");
+    assert_kept(&dir, &mine, &file);
 }
 
 /// `lines` with column `k` of every data row replaced by `v(row)`.
@@ -460,11 +471,7 @@ fn system_rejects_bad_scenarios_and_never_takes_a_users_folder() {
     bad("two readers", &|v| v["rfid"]["readers"] = json!([[0.0, 0.0, 2.5], [1.0, 0.0, 2.5]]), &["rfid.readers"]);
     bad("a read rate of 1e6", &|v| v["rfid"]["rate"] = json!(1e6), &["rfid.rate"]);
     // Output folders.
-    let mine = dir.join("mine");
-    std::fs::create_dir_all(&mine).expect("folder");
-    std::fs::write(mine.join("thesis.tex"), "mine").expect("writes");
-    let file = dir.join("notes.txt");
-    std::fs::write(&file, "mine").expect("writes");
+    let (mine, file) = user_files(&dir, "notes.txt");
     cases.push(case("out: the current folder", &["system", "--out", "."], Expect::Error(&["name a folder"])));
     cases.push(case(
         "out: the current folder by name",
@@ -478,13 +485,7 @@ fn system_rejects_bad_scenarios_and_never_takes_a_users_folder() {
     ));
     cases.push(case("out: a file", &["system", "--out", &path(&file)], Expect::Error(&["is a file"])));
     run(cases, &dir);
-    assert_eq!(std::fs::read_to_string(mine.join("thesis.tex")).expect("kept"), "mine");
-    assert_eq!(std::fs::read_to_string(&file).expect("kept"), "mine");
-    let staged = std::fs::read_dir(&dir)
-        .expect("lists")
-        .filter_map(Result::ok)
-        .any(|e| e.file_name().to_string_lossy().contains("staging"));
-    assert!(!staged, "no staging folder left");
+    assert_kept(&dir, &mine, &file);
 }
 
 #[test]

@@ -359,7 +359,10 @@ pub fn solve_with(inst: &Instance, opts: &Options) -> Result<Solution> {
     let deadline = start + Duration::from_secs_f64(opts.time_limit);
     let left = || deadline.saturating_duration_since(Instant::now()).as_secs_f64();
     let missing = uncoverable(inst);
-    let greedy_cost = greedy(inst).map(|sel| cost(inst, &sel));
+    // Greedy's plan of the original instance: reported, the fallback when the MIP finds no plan
+    // in time, and the answer where a time-limited MIP stops above it.
+    let greedy_plan = greedy(inst);
+    let greedy_cost = greedy_plan.as_ref().map(|sel| cost(inst, sel));
     let infeasible = |uncoverable, bound| Solution {
         status: Status::Infeasible { uncoverable },
         selected: Vec::new(),
@@ -388,9 +391,8 @@ pub fn solve_with(inst: &Instance, opts: &Options) -> Result<Solution> {
     if bound == f64::INFINITY {
         return Ok(infeasible(Vec::new(), bound));
     }
-    // Greedy's plan of the original instance, when the MIP finds none in time.
     let fallback = |bound: f64| -> Result<Solution> {
-        let Some(selected) = greedy(inst) else { return Err(Error::TimeLimit) };
+        let Some(selected) = greedy_plan.clone() else { return Err(Error::TimeLimit) };
         let value = cost(inst, &selected);
         Ok(Solution {
             status: Status::Feasible { gap: gap(value, bound, integral) },
@@ -429,8 +431,8 @@ pub fn solve_with(inst: &Instance, opts: &Options) -> Result<Solution> {
     let selected = reduced.as_ref().map_or_else(|| chosen.clone(), |p| p.lift(&chosen));
     let value = cost(inst, &selected);
     // The MIP's plan, or greedy's where it is cheaper (a time-limited MIP may stop above it).
-    let (selected, value) = match greedy(inst).map(|g| (cost(inst, &g), g)) {
-        Some((g, plan)) if !optimal && g < value => (plan, g),
+    let (selected, value) = match (greedy_plan, greedy_cost) {
+        (Some(plan), Some(g)) if !optimal && g < value => (plan, g),
         _ => (selected, value),
     };
     let status = if optimal { Status::Optimal } else { Status::Feasible { gap: gap(value, bound, integral) } };

@@ -186,7 +186,6 @@ pub fn run(args: &Args) -> Result<bool> {
     let settings =
         Settings { seed: args.seed, quick: args.quick, only: args.only.clone(), inject: args.inject_controls };
     let folder = OutputFolder::claim(&out)?;
-    crate::output::interrupt_cleanly();
     let report = write_atomically(&folder, "cargo xtask validate", |dir| compute_with(&settings, dir))?;
     print!("{}", report.table());
     println!("report: {}", out.join("report.md").display());

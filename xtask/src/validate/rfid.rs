@@ -168,6 +168,20 @@ fn gradient(
     g.amax()
 }
 
+/// What [`above_ceiling`]'s controls break.
+const ABOVE_CEILING: &str =
+    "the search box above the readers' plane ([2.5, 3.5] m, the old default extent of a flat layout)";
+
+/// The controls' localiser: `robust` searching the box above the readers' plane at `plane`
+/// (`[plane, plane + 1]` m, the old default extent of a flat layout), whose grid starts and fit
+/// find the mirror image.
+fn above_ceiling(robust: &Localiser<3>, plane: f64) -> Result<Localiser<3>> {
+    Ok(robust.clone().with_bounds(
+        imss_core::nalgebra::Vector3::new(-1.0, -1.0, plane),
+        imss_core::nalgebra::Vector3::new(ROOM.0 + 1.0, ROOM.1 + 1.0, plane + 1.0),
+    )?)
+}
+
 /// 3-D localisation (`x, y, z`) on a flat layout: every reader at 2.5 m, tags at 1 m, where `z`
 /// is observable (1.5 m below the readers' plane) but its sign is not.
 fn localisation_3d(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec<Claim>> {
@@ -175,10 +189,7 @@ fn localisation_3d(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec
     let robust = Localiser::<3>::new(layout.clone(), TAG_HEIGHT)?;
     // The efficiency and side controls: the search box above the readers (the old default
     // extent of a flat layout, [2.5, 3.5] m), whose grid starts and fit find the mirror image.
-    let above = robust.clone().with_bounds(
-        imss_core::nalgebra::Vector3::new(-1.0, -1.0, plane),
-        imss_core::nalgebra::Vector3::new(ROOM.0 + 1.0, ROOM.1 + 1.0, plane + 1.0),
-    )?;
+    let above = above_ceiling(&robust, plane)?;
     // Stationarity: one plain solve, without the room's bounds (a box of ±100 m), from the
     // room's centre 1 cm below the readers' plane, where the z column of J nearly vanishes (as
     // at a plain solver's centroid start); its control damps by Marquardt's diag(JᵀJ) at the
@@ -232,7 +243,6 @@ fn localisation_3d(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec
     } else {
         (0.10, "Cramér–Rao bound (Patwari et al. 2003), 3-D; SciPy's least_squares(lm) on recorded readings of this layout: 1.11".to_owned())
     };
-    let above_words = "the search box above the readers' plane ([2.5, 3.5] m, the old default extent of a flat layout)";
     Ok(vec![
         Claim::new(
             &format!("rfid.localisation3d.efficiency_{name}"),
@@ -245,7 +255,7 @@ fn localisation_3d(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec
         .samples(n)
         .with("rmse_m", json!((se / n as f64).sqrt()))
         .with("crlb_rmse_m", json!(bound))
-        .control(above_words, (se_control / n as f64).sqrt() / bound),
+        .control(ABOVE_CEILING, (se_control / n as f64).sqrt() / bound),
         Claim::new(
             &format!("rfid.localisation3d.side_{name}"),
             "IV",
@@ -256,7 +266,7 @@ fn localisation_3d(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec
         )
         .samples(n)
         .with("side_assumed", json!(share(assumed)))
-        .control(above_words, share(wrong_control)),
+        .control(ABOVE_CEILING, share(wrong_control)),
         Claim::new(
             &format!("rfid.localisation3d.stationary_{name}"),
             "IV",
@@ -283,10 +293,7 @@ fn against_scipy(ctx: &mut Context) -> Result<Vec<Claim>> {
         let plain = crate::peers::plain_localiser(layout.clone(), data.start)?;
         let marquardt = plain.clone().with_solver(LevenbergMarquardt::default().with_damping(Damping::Marquardt));
         let robust = Localiser::<3>::new(layout.clone(), TAG_HEIGHT)?;
-        let above = robust.clone().with_bounds(
-            imss_core::nalgebra::Vector3::new(-1.0, -1.0, crate::peers::READER_HEIGHT),
-            imss_core::nalgebra::Vector3::new(ROOM.0 + 1.0, ROOM.1 + 1.0, crate::peers::READER_HEIGHT + 1.0),
-        )?;
+        let above = above_ceiling(&robust, crate::peers::READER_HEIGHT)?;
         let (same_start, stalling) = ctx.pick(&plain, &marquardt);
         let (kept, mirrored) = ctx.pick(&robust, &above);
         let n = recorded.tags.len();
@@ -348,7 +355,7 @@ fn against_scipy(ctx: &mut Context) -> Result<Vec<Claim>> {
             .with("scipy_over_crlb", json!(peer.default.rmse_m / crlb_rmse))
             .with("above_readers", json!(wrong))
             .with("scipy_above_readers", json!(peer.default.above_readers))
-            .control("the search box above the readers' plane ([2.5, 3.5] m, the old default extent of a flat layout)", rmse(se_control) - peer.default.rmse_m),
+            .control(ABOVE_CEILING, rmse(se_control) - peer.default.rmse_m),
         );
     }
     Ok(claims)
