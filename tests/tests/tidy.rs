@@ -115,3 +115,55 @@ fn rust_version_is_the_highest_the_locked_dependencies_declare() {
         );
     }
 }
+
+/// Every Rust source of the workspace (crates, xtask, tests), with its path.
+fn sources() -> Vec<(std::path::PathBuf, String)> {
+    fn walk(dir: &std::path::Path, out: &mut Vec<(std::path::PathBuf, String)>) {
+        let Ok(entries) = std::fs::read_dir(dir) else { return };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() && p.file_name().is_some_and(|n| n != "target") {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs" || x == "md") {
+                out.push((p.clone(), std::fs::read_to_string(&p).unwrap_or_default()));
+            }
+        }
+    }
+    let root = xtask::project_root();
+    let mut out = Vec::new();
+    for d in ["crates", "xtask", "tests"] {
+        walk(&root.join(d), &mut out);
+    }
+    walk_top(&root, &mut out);
+    out
+}
+
+fn walk_top(root: &std::path::Path, out: &mut Vec<(std::path::PathBuf, String)>) {
+    let readme = root.join("README.md");
+    out.push((readme.clone(), std::fs::read_to_string(&readme).unwrap_or_default()));
+}
+
+#[test]
+fn seeded_generators_are_chacha12_whose_stream_is_fixed() {
+    // "The same seed gives the same report" needs a generator whose stream no release of
+    // rand may change: rand's standard and thread-local generators promise no such thing;
+    // ChaCha12 is fixed by its algorithm.
+    let banned = ["Std".to_owned() + "Rng", "thread".to_owned() + "_rng", "rand::".to_owned() + "rng()"];
+    let offenders: Vec<String> = sources()
+        .iter()
+        .flat_map(|(p, text)| {
+            banned.iter().filter(|b| text.contains(b.as_str())).map(move |b| format!("{} uses {b}", p.display()))
+        })
+        .collect();
+    assert!(offenders.is_empty(), "{}", offenders.join("\n"));
+    // The stream itself: the first draws of seed 2011, as rand_chacha 0.9 gives them.
+    use rand::{RngCore, SeedableRng};
+    let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(2011);
+    let first = [rng.next_u64(), rng.next_u64()];
+    assert_eq!(first, STREAM_2011, "ChaCha12's stream changed: every report's figures would change with it");
+}
+
+/// `ChaCha12Rng::seed_from_u64(2011)`'s first two `u64`s, recorded with rand_chacha 0.9.0 when
+/// the workspace moved to it (a pin of the stream, so that a dependency update that changes it
+/// fails here rather than silently changing every report).
+const STREAM_2011: [u64; 2] = [5_367_465_173_747_491_462, 10_666_339_817_830_262_488];

@@ -66,7 +66,7 @@ fn only_selects_by_prefix() {
 #[test]
 fn vo_ma_fixture_beats_stone_soup() {
     let root = xtask::project_root();
-    let text = std::fs::read_to_string(root.join("xtask/data/vo-ma-2d/scenario.json")).expect("fixture");
+    let text = std::fs::read_to_string(root.join("crates/gmphd/data/vo-ma-2d.json")).expect("fixture");
     let ss: Value = serde_json::from_str(
         &std::fs::read_to_string(root.join("xtask/data/vo-ma-2d/stonesoup-results.json")).expect("fixture"),
     )
@@ -133,42 +133,6 @@ fn net_claims_pass_in_quick_mode() {
     let report = xtask::validate::compute(2011, true, Some("net"), &dir).expect("claims run");
     assert!(report.all_pass(), "{}", report.table());
     assert_eq!(report.claims.len(), 9);
-}
-
-#[test]
-fn a_users_scenario_runs_and_a_bad_one_names_its_field_and_writes_nothing() {
-    let dir = scratch("scenario");
-    let mut scenario = imss_system::Scenario::care_home();
-    scenario.duration = 6.0;
-    let good = dir.join("room.json");
-    std::fs::write(&good, serde_json::to_string(&scenario).expect("serialises")).expect("writes");
-    let out = dir.join("report");
-    let args =
-        |s: &PathBuf| xtask::system::Args { scenario: Some(s.clone()), out: Some(out.clone()), print_default: false };
-    xtask::system::run(&args(&good)).expect("runs");
-    for f in ["index.html", "report.json", "plan.json", "system-ospa.svg", "system-paths-small.svg"] {
-        assert!(out.join(f).exists(), "{f} written");
-    }
-    let report: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).expect("reads")).expect("json");
-    assert_eq!(report["tables"][0]["rows"].as_array().map(Vec::len), Some(9), "the evaluation grid");
-    // A person outside the room: the error names the field, and the old report stays whole.
-    scenario.people[0].path = imss_system::PathSpec::Circle { centre: [9.0, 9.0], radius: 1.0, speed: 0.5, phase: 0.0 };
-    let bad = dir.join("bad.json");
-    std::fs::write(&bad, serde_json::to_string(&scenario).expect("serialises")).expect("writes");
-    let before = std::fs::read(out.join("report.json")).expect("reads");
-    let e = xtask::system::run(&args(&bad)).expect_err("rejected");
-    assert!(format!("{e:#}").contains("people[0].path"), "{e:#}");
-    assert_eq!(std::fs::read(out.join("report.json")).expect("reads"), before, "nothing half-written");
-    let staging: Vec<_> = std::fs::read_dir(&dir)
-        .expect("lists")
-        .filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().contains("staging"))
-        .collect();
-    assert!(staging.is_empty(), "no staging folder left behind");
-    // A malformed file.
-    std::fs::write(&bad, "{\"room\": 3}").expect("writes");
-    assert!(xtask::system::run(&args(&bad)).is_err());
 }
 
 #[test]

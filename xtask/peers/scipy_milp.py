@@ -1,5 +1,5 @@
-"""Solve a `cargo xtask plan --export` instance with SciPy's `milp` (HiGHS), for the
-side-by-side comparison with `cargo xtask plan --instance`. Optional: the project never
+"""Solve a `imss plan --export` instance with SciPy's `milp` (HiGHS), for the
+side-by-side comparison with `imss plan --instance`. Optional: the project never
 depends on Python; run it from a venv with numpy and scipy.
 
     python xtask/peers/scipy_milp.py room.json

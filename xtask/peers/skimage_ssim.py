@@ -1,4 +1,4 @@
-"""scikit-image's SSIM and PSNR against `cargo xtask quality --metrics` on random smooth images,
+"""scikit-image's SSIM and PSNR against `imss quality --metrics` on random smooth images,
 and scikit-image's SSIM time on a 512 x 512 image. Optional: the project never depends on
 Python; run it from a venv with numpy, scipy and scikit-image after `cargo build --release -p xtask`.
 

@@ -1,5 +1,5 @@
-"""scikit-learn on the data set of `cargo xtask quality --export set.csv`, on the same folds,
-for the side-by-side comparison with `cargo xtask quality --csv set.csv`. Optional: the project
+"""scikit-learn on the data set of `imss quality --export set.csv`, on the same folds,
+for the side-by-side comparison with `imss quality --csv set.csv`. Optional: the project
 never depends on Python; run it from a venv with numpy and scikit-learn.
 
     python xtask/peers/sklearn_mlp.py set.csv

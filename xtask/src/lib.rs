@@ -1,16 +1,9 @@
-//! The library half of `xtask`: the validation registry, report writers and plots, so that the
-//! workspace tests (`tests/`) can run claims directly.
+//! The library half of `xtask`: the validation registry, its claims and report, and the
+//! inputs of the side-by-side runs with the field's peers, so that the workspace tests
+//! (`tests/`) can run claims directly. The user's commands live in `imss-cli` (the `imss`
+//! binary), whose report folders, plots and output-folder rules the claims report shares.
 
-pub mod circular_test;
-pub mod node;
-pub mod output;
 pub mod peers;
-pub mod plan;
-pub mod plan_views;
-pub mod plot;
-pub mod quality;
-pub mod system;
-pub mod track;
 pub mod validate;
 
 use std::path::PathBuf;

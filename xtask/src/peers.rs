@@ -13,7 +13,8 @@ use anyhow::{Context as _, Result, bail};
 use clap::{Args as ClapArgs, Subcommand};
 use imss_core::nalgebra::{Point3, Vector3};
 use imss_core::{ReaderId, RssReading, TagId};
-use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rfid_lm::{Layout, Localiser, PathLoss, ReadSettings, Start, simulate_readings};
 use serde::{Deserialize, Serialize};
 
@@ -126,7 +127,7 @@ impl Rfid3d {
         let model = Model { p0_dbm: -40.0, d0_m: 1.0, exponent: 2.2, sigma_db: 2.0 };
         let corners = [(0.0, 0.0), (6.0, 0.0), (6.0, 5.0), (0.0, 5.0)];
         let mids = [(3.0, 0.0), (6.0, 2.5), (3.0, 5.0), (0.0, 2.5)];
-        let mut rng = StdRng::seed_from_u64(seed);
+        let mut rng = ChaCha12Rng::seed_from_u64(seed);
         let settings = ReadSettings { sensitivity_dbm: -120.0, miss_probability: 0.0 };
         let mut layouts = Vec::new();
         for (name, xy) in [("4", corners.to_vec()), ("8", corners.iter().chain(&mids).copied().collect())] {

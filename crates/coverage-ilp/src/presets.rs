@@ -1,4 +1,4 @@
-//! Ready-made rooms: the defaults of `cargo xtask plan` and `validate`, and the benchmarks.
+//! Ready-made rooms: the defaults of `imss plan` and `validate`, and the benchmarks.
 
 use imss_core::Intrinsics;
 use imss_core::nalgebra::Vector3;
@@ -53,7 +53,7 @@ pub fn room(width: f64, depth: f64, height: f64, grid: f64) -> Result<(Planner, 
     Ok((planner, positions))
 }
 
-/// The default room of `cargo xtask plan`: [`room`]`(5, 5, 3, 0.5)`, 7 × 7 positions, 294
+/// The default room of `imss plan`: [`room`]`(5, 5, 3, 0.5)`, 7 × 7 positions, 294
 /// targets.
 ///
 /// # Errors

@@ -8,7 +8,8 @@ use dither_depth::imss_core::Intrinsics;
 use dither_depth::nalgebra::Point3;
 use dither_depth::stereo_geom::{StereoPair, StereoPoint};
 use dither_depth::{Actuation, Dither, DitherPlan, Marker, SensorNoise, detect, render};
-use rand::{SeedableRng, rngs::StdRng};
+use rand::SeedableRng;
+use rand_chacha::ChaCha12Rng;
 
 fn point(c: &mut Criterion) {
     let pair = StereoPair::parallel(Intrinsics::new(8e-3, 6e-6, 640, 480).expect("valid"), 0.1).expect("valid");
@@ -41,7 +42,7 @@ fn frame(c: &mut Criterion) {
             flux: 20_000.0,
         })
         .collect();
-    let mut rng = StdRng::seed_from_u64(3);
+    let mut rng = ChaCha12Rng::seed_from_u64(3);
     let noise = SensorNoise::typical();
     c.bench_function("render_and_detect_640x480_100_markers", |b| {
         b.iter(|| {

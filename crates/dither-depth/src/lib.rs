@@ -16,7 +16,7 @@
 //! | design | [`DitherPlan`], [`Actuation`], [`Dither`], [`Capture`] |
 //! | combination | [`Dither::combine`], [`DitheredDepth`] (average and set-membership) |
 //! | the four steps | [`Dither::four_step`], [`Dither::estimate_point`], [`FourStep`] |
-//! | images | [`render`], [`Marker`], [`SensorNoise`], [`Image`], [`detect`], [`Detection`] |
+//! | images | [`render`], [`Marker`], [`SensorNoise`], [`Image`], [`detect`], [`Detection`]; both views of a capture rendered, detected and matched: [`observe_markers`] |
 //! | validation | [`DepthDifference`] |
 //!
 //! # Example
@@ -52,6 +52,7 @@ pub use crate::{
     detect::{Detection, detect},
     differential::DepthDifference,
     error::{Error, Result},
+    observe::{MATCH_RADIUS_PX, observe_markers},
     plan::{Actuation, Capture, Dither, DitherPlan},
     procedure::FourStep,
     render::{Image, Marker, SensorNoise, render},
@@ -62,6 +63,7 @@ mod combine;
 mod detect;
 mod differential;
 mod error;
+mod observe;
 mod plan;
 mod procedure;
 mod render;

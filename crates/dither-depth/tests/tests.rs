@@ -6,7 +6,8 @@ use dither_depth::imss_core::{ImagePoint, Intrinsics};
 use dither_depth::nalgebra::Point3;
 use dither_depth::stereo_geom::{StereoPair, StereoPoint};
 use dither_depth::*;
-use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 
 fn pair() -> StereoPair {
     StereoPair::parallel(Intrinsics::new(8e-3, 6e-6, 640, 480).expect("valid"), 0.1).expect("valid")
@@ -16,7 +17,7 @@ fn pair() -> StereoPair {
 fn four_pairs_halve_the_error_at_point_level() {
     let p = pair();
     let d = Dither::new(p, DitherPlan::four_pairs(), Actuation::SensorShift).expect("valid");
-    let mut rng = StdRng::seed_from_u64(1);
+    let mut rng = ChaCha12Rng::seed_from_u64(1);
     let (mut sp, mut sd) = (0.0, 0.0);
     for _ in 0..4000 {
         let q = Point3::new(rng.random_range(-0.2..0.2), 0.0, rng.random_range(1.8..2.2));
@@ -40,7 +41,7 @@ fn camera_translation_matches_sensor_shift() {
     let p = pair();
     let t = Dither::new(p, DitherPlan::four_pairs(), Actuation::CameraTranslation).expect("valid");
     let s = Dither::new(p, DitherPlan::four_pairs(), Actuation::SensorShift).expect("valid");
-    let mut rng = StdRng::seed_from_u64(2);
+    let mut rng = ChaCha12Rng::seed_from_u64(2);
     let (mut st, mut ss) = (0.0, 0.0);
     for _ in 0..2000 {
         let q = Point3::new(rng.random_range(-0.2..0.2), 0.0, rng.random_range(1.8..2.2));
@@ -74,7 +75,7 @@ fn rendering_integrates_the_flux_and_detection_finds_the_centroid() {
     let p = pair();
     let cam = p.left();
     let m = Marker { position: Point3::new(0.0123, -0.004, 2.0), radius: 2e-3, flux: 50_000.0 };
-    let img = render(cam, &p.rig_to_left().retag(), &[m], &SensorNoise::none(), &mut StdRng::seed_from_u64(0))
+    let img = render(cam, &p.rig_to_left().retag(), &[m], &SensorNoise::none(), &mut ChaCha12Rng::seed_from_u64(0))
         .expect("valid");
     let total: f64 = img.pixels.iter().map(|&v| f64::from(v)).sum();
     assert_relative_eq!(total, 50_000.0, max_relative = 1e-4);
@@ -132,7 +133,7 @@ mod bad_input {
         let p = pair();
         let m = Marker { position: Point3::new(0.0, 0.0, 2.0), radius: -1.0, flux: 1.0 };
         assert!(
-            render(p.left(), &p.rig_to_left().retag(), &[m], &SensorNoise::none(), &mut StdRng::seed_from_u64(0))
+            render(p.left(), &p.rig_to_left().retag(), &[m], &SensorNoise::none(), &mut ChaCha12Rng::seed_from_u64(0))
                 .is_err()
         );
     }

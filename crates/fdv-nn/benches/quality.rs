@@ -6,7 +6,7 @@ use rand::SeedableRng;
 
 fn quality(c: &mut Criterion) {
     let x = procedural::render(procedural::Pattern::Scene, 512, 1).expect("renders");
-    let mut rng = rand::rngs::StdRng::seed_from_u64(2);
+    let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(2);
     let y: Gray = Distortion::Noise(10.0).apply(&x, &mut rng).expect("distorts");
     let mut g = c.benchmark_group("512x512");
     g.bench_function("uqi (8x8)", |b| b.iter(|| uqi(&x, &y).expect("same size")));

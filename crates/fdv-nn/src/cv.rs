@@ -3,8 +3,8 @@
 
 use imss_core::nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
-use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
+use rand_chacha::ChaCha12Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -22,7 +22,7 @@ pub fn kfold(n: usize, k: usize, seed: u64) -> Result<Vec<Vec<usize>>> {
         return Err(Error::TooFewSamples { samples: n, folds: k });
     }
     let mut order: Vec<usize> = (0..n).collect();
-    order.shuffle(&mut StdRng::seed_from_u64(seed));
+    order.shuffle(&mut ChaCha12Rng::seed_from_u64(seed));
     let mut folds = vec![Vec::new(); k];
     for (i, s) in order.into_iter().enumerate() {
         folds[i % k].push(s);
@@ -46,7 +46,7 @@ pub fn group_kfold(groups: &[usize], k: usize, seed: u64) -> Result<Vec<Vec<usiz
     if ids.len() < k {
         return Err(Error::TooFewSamples { samples: ids.len(), folds: k });
     }
-    ids.shuffle(&mut StdRng::seed_from_u64(seed));
+    ids.shuffle(&mut ChaCha12Rng::seed_from_u64(seed));
     let mut folds: Vec<Vec<usize>> = vec![Vec::new(); k];
     for g in ids {
         let members = (0..groups.len()).filter(|&i| groups[i] == g);

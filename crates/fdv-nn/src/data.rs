@@ -19,8 +19,8 @@
 //! `$N(0, 0.12^2)$`; the terms' centroids, averaged, are the qualitative inputs.
 
 use imss_core::nalgebra::{DMatrix, DVector};
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Normal};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -142,7 +142,7 @@ pub fn generate(size: usize, variants: usize, seed: u64) -> Result<Dataset> {
     let sharpness = LinguisticVariable::three("sharpness", ["blurred", "soft", "sharp"], 0.0, 1.0)?;
     let noisiness = LinguisticVariable::three("noisiness", ["clean", "grainy", "noisy"], 0.0, 1.0)?;
     let scale = Scale { min: 1.0, max: 5.0 };
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed);
     let bias = Normal::new(0.0, 0.25).map_err(|e| Error::Undefined(e.to_string()))?;
     let rater_bias: Vec<f64> = (0..12).map(|_| bias.sample(&mut rng)).collect();
     let references: Vec<(usize, Gray)> = Pattern::ALL
@@ -164,7 +164,7 @@ pub fn generate(size: usize, variants: usize, seed: u64) -> Result<Dataset> {
     let rows: Vec<(Vec<f64>, f64, f64, usize, ItemInfo)> = jobs
         .par_iter()
         .map(|&(i, g, d, grade)| {
-            let mut rng = StdRng::seed_from_u64(seed ^ (0x9e37_79b9_7f4a_7c15u64.wrapping_mul(i as u64 + 1)));
+            let mut rng = ChaCha12Rng::seed_from_u64(seed ^ (0x9e37_79b9_7f4a_7c15u64.wrapping_mul(i as u64 + 1)));
             let x = &references[g].1;
             let y = d.apply(x, &mut rng)?;
             let imp = impairment(&d, x)?;
@@ -180,7 +180,7 @@ pub fn generate(size: usize, variants: usize, seed: u64) -> Result<Dataset> {
                 Distortion::Jpeg(_) => 0.5 * imp,
                 _ => 0.05,
             };
-            let words = |v: &LinguisticVariable, truth: f64, rng: &mut StdRng| -> Result<f64> {
+            let words = |v: &LinguisticVariable, truth: f64, rng: &mut ChaCha12Rng| -> Result<f64> {
                 let mut s = 0.0;
                 for _ in 0..3 {
                     let seen = (truth + 0.12 * rng.sample::<f64, _>(rand_distr::StandardNormal)).clamp(0.0, 1.0);

@@ -25,8 +25,10 @@
 //! # Example
 //! ```
 //! use fdv_nn::{Distortion, Gray, ssim, uqi};
+//! use rand::SeedableRng;
 //! let x = Gray::from_fn(32, 32, |i, j| ((i * 7 + j * 3) % 17) as f64 * 12.0)?;
-//! let y = Distortion::Blur(1.0).apply(&x, &mut rand::rng())?;
+//! let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(1);
+//! let y = Distortion::Blur(1.0).apply(&x, &mut rng)?;
 //! assert_eq!(uqi(&x, &x)?, 1.0);
 //! assert!(ssim(&x, &y)? < 1.0);
 //! # Ok::<(), fdv_nn::Error>(())

@@ -167,7 +167,7 @@ mod tests {
     fn the_jacobian_matches_central_differences() {
         for activation in [Activation::Tanh, Activation::Logistic, Activation::Identity] {
             let arch = Architecture { sizes: vec![3, 4, 2, 1], activation };
-            let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+            let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(3);
             let theta = arch.initialise(&mut rng).map(|v| v + 0.1);
             let x = DMatrix::from_fn(5, 3, |i, j| ((i * 3 + j) as f64 * 0.37).sin());
             let (_, jac) = arch.jacobian(&theta, &x);

@@ -2,8 +2,8 @@
 //! (sinusoid sums and fractal value noise) and rendered scenes (a shaded room corner with
 //! furniture and a lit sphere). Every image is deterministic in its seed.
 
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
@@ -45,7 +45,7 @@ impl Pattern {
 /// # Errors
 /// A zero size.
 pub fn render(pattern: Pattern, size: usize, seed: u64) -> Result<Gray> {
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed);
     let s = size.max(1) as f64;
     let img = match pattern {
         Pattern::Gradient => {

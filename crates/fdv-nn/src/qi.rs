@@ -14,9 +14,9 @@
 //! shuffled (Breiman 2001).
 
 use imss_core::nalgebra::{DMatrix, DVector};
-use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -95,7 +95,7 @@ impl Ensemble {
             .into_par_iter()
             .map(|m| {
                 let seed = self.training.seed.wrapping_add(m as u64);
-                let mut rng = StdRng::seed_from_u64(seed ^ 0x5eed_b007);
+                let mut rng = ChaCha12Rng::seed_from_u64(seed ^ 0x5eed_b007);
                 let idx: Vec<usize> =
                     (0..ids.len()).flat_map(|_| members[rng.random_range(0..ids.len())].iter().copied()).collect();
                 let mut in_bag = vec![false; n];
@@ -169,7 +169,7 @@ where
     check_set(x, y)?;
     imss_core::check::positive("repeats", repeats as f64)?;
     let base = rmse(predict(x)?.as_slice(), y.as_slice())?;
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed);
     let mut out = Vec::with_capacity(x.ncols());
     for j in 0..x.ncols() {
         let mut rise = 0.0;

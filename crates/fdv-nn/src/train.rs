@@ -11,8 +11,8 @@ use imss_core::check;
 use imss_core::nalgebra::{DMatrix, DVector, Dyn, OMatrix};
 use imss_lm::{Control, LeastSquaresProblem, LevenbergMarquardt};
 use rand::SeedableRng;
-use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
+use rand_chacha::ChaCha12Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -242,7 +242,7 @@ impl Training {
         sizes.extend(&self.hidden);
         sizes.push(1);
         let arch = Architecture { sizes, activation: self.activation };
-        let mut rng = StdRng::seed_from_u64(self.seed);
+        let mut rng = ChaCha12Rng::seed_from_u64(self.seed);
         let theta0 = arch.initialise(&mut rng);
         // The validation split.
         let mut order: Vec<usize> = (0..x.nrows()).collect();
@@ -313,7 +313,7 @@ impl Training {
         (xv, yv): (&DMatrix<f64>, &DVector<f64>),
         mut theta: DVector<f64>,
         (lr, epochs, batch): (f64, usize, usize),
-        rng: &mut StdRng,
+        rng: &mut ChaCha12Rng,
     ) -> DVector<f64> {
         let p = theta.len();
         let mask = arch.weight_mask();

@@ -4,7 +4,7 @@
 use fdv_nn::nalgebra::{DMatrix, DVector};
 use fdv_nn::*;
 use rand::SeedableRng;
-use rand::rngs::StdRng;
+use rand_chacha::ChaCha12Rng;
 
 fn scene(size: usize) -> Gray {
     procedural::render(Pattern::Scene, size, 3).expect("renders")
@@ -13,7 +13,7 @@ fn scene(size: usize) -> Gray {
 #[test]
 fn stronger_distortions_lower_the_full_reference_metrics() {
     let x = procedural::render(Pattern::ValueNoise, 64, 5).expect("renders");
-    let mut rng = StdRng::seed_from_u64(1);
+    let mut rng = ChaCha12Rng::seed_from_u64(1);
     for kind in data::levels() {
         let scores: Vec<(f64, f64)> = kind
             .iter()
@@ -31,7 +31,7 @@ fn stronger_distortions_lower_the_full_reference_metrics() {
 #[test]
 fn no_reference_features_respond_to_their_distortion() {
     let x = scene(96);
-    let mut rng = StdRng::seed_from_u64(2);
+    let mut rng = ChaCha12Rng::seed_from_u64(2);
     let blurred = distort::blur(&x, 2.0).expect("valid");
     assert!(sharpness(&blurred).expect("big enough") < 0.5 * sharpness(&x).expect("big enough"));
     assert!(gradient_energy(&blurred).expect("big enough") < gradient_energy(&x).expect("big enough"));
@@ -48,7 +48,7 @@ fn no_reference_features_respond_to_their_distortion() {
 #[test]
 fn uqi_components_multiply_to_the_index() {
     let x = scene(40);
-    let y = distort::noise(&x, 6.0, &mut StdRng::seed_from_u64(3)).expect("valid");
+    let y = distort::noise(&x, 6.0, &mut ChaCha12Rng::seed_from_u64(3)).expect("valid");
     let c = uqi_components(&x, &y, 8).expect("no constant window");
     assert!(c.correlation <= 1.0 && c.luminance <= 1.0 && c.contrast <= 1.0);
     assert!((c.q - uqi(&x, &y).expect("same size")).abs() < 1e-9);

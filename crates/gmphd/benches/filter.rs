@@ -8,7 +8,7 @@ use gmphd::nalgebra::SVector;
 use gmphd::{ScenarioFile, ospa};
 
 fn vo_ma(c: &mut Criterion) {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../xtask/data/vo-ma-2d/scenario.json");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/vo-ma-2d.json");
     let text = std::fs::read_to_string(path).expect("the Vo–Ma fixture of the repository");
     let scenario = ScenarioFile::from_json(&text).expect("valid scenario");
     let params = scenario.params().expect("valid parameters");

@@ -8,15 +8,31 @@
 //! `ω` turns clockwise. Measurements are its position plus Gaussian noise of per-axis standard
 //! deviations `σ` (stereo-like: larger along the depth axis), missed with probability
 //! `$1 - p_D$`, plus Poisson clutter uniform over a box.
+//!
+//! The reference tracker of the test ([`track`]) and its sweep over speed and angular
+//! velocity ([`Sweep`], one [`Cell`] per `$(v, \omega)$`) are here too, so that a user scores
+//! their own settings the way `imss circular-test` and the validation claims do.
+//!
+//! ```
+//! use gmphd::circular::Sweep;
+//! let sweep = Sweep { runs: 2, duration: 4.0, ..Sweep::default() };
+//! let (cell, first) = sweep.cell(1.0, 1.0, 7)?;
+//! assert!(cell.ospa_mean < 0.5 && cell.ospa_p95 >= cell.ospa_mean);
+//! assert_eq!(first.ospa.len(), 100);
+//! # Ok::<(), gmphd::Error>(())
+//! ```
 
-use imss_core::nalgebra::{SVector, Vector3, Vector6};
-use imss_core::{GroundTruth, TargetId, TruthStep, TruthTarget, check};
-use rand::rngs::StdRng;
+use imss_core::nalgebra::{SMatrix, SVector, Vector3, Vector6};
+use imss_core::{Gaussian, GroundTruth, LinearMeasurement, SensorId, TargetId, TruthStep, TruthTarget, check, stats};
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Normal, Poisson};
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
+use crate::{
+    Clutter, ConstantVelocity, GmPhd, GmPhdParams, LabelStats, ProcessNoise, Sensor, TrackPoint, label_statistics, ospa,
+};
 
 /// One target of the test signal.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -158,7 +174,7 @@ impl CircularScenario {
     /// As [`CircularScenario::validate`].
     pub fn generate(&self, seed: u64) -> Result<CircularRun> {
         self.validate()?;
-        let mut rng = StdRng::seed_from_u64(seed);
+        let mut rng = ChaCha12Rng::seed_from_u64(seed);
         let normal =
             Normal::new(0.0, 1.0).map_err(|_| imss_core::Error::NonFinite { field: "noise", value: f64::NAN })?;
         let poisson = (self.clutter_rate > 0.0).then(|| Poisson::new(self.clutter_rate).ok()).flatten();
@@ -184,5 +200,162 @@ impl CircularScenario {
             meas.push(zs);
         }
         Ok(CircularRun { times, truth: GroundTruth::new(steps)?, measurements: meas })
+    }
+}
+
+/// The reference tracker's process noise: continuous white acceleration (m²/s³ per axis).
+pub const PROCESS_NOISE: f64 = 2.0;
+
+/// OSPA cut-off (m) of the room-scale test.
+pub const OSPA_C: f64 = 1.0;
+
+/// OSPA order of the room-scale test.
+pub const OSPA_P: f64 = 1.0;
+
+/// How the reference tracker did on one run.
+#[derive(Debug, Clone)]
+pub struct RunScore {
+    /// Per-scan OSPA (`$c$` = [`OSPA_C`], `$p$` = [`OSPA_P`]).
+    pub ospa: Vec<f64>,
+    /// Per-scan estimated minus true cardinality.
+    pub cardinality: Vec<i64>,
+    /// The estimates, labelled.
+    pub estimates: Vec<Vec<TrackPoint<3>>>,
+    /// The truth, by identity.
+    pub truth: Vec<Vec<TrackPoint<3>>>,
+    /// Label statistics (association within 0.5 m).
+    pub labels: LabelStats,
+}
+
+/// The reference tracker of the test on one run: constant velocity with continuous white
+/// acceleration `q` (m²/s³; [`PROCESS_NOISE`] by default), the scenario's stereo-like
+/// measurement model, one broad birth term at the room centre (weight 0.02), no gating (two
+/// targets and little clutter: gating would only save time, and a 99.9 % gate still drops
+/// about one true detection per thousand target-scans), and [`GmPhdParams::default`].
+///
+/// # Errors
+/// Invalid scenario values or a non-positive `q`.
+pub fn track(scenario: &CircularScenario, run: &CircularRun, q: f64) -> Result<RunScore> {
+    let motion = ConstantVelocity::<6>::new(ProcessNoise::ContinuousAcceleration(q))?;
+    let mut h = SMatrix::<f64, 3, 6>::zeros();
+    h[(0, 0)] = 1.0;
+    h[(1, 2)] = 1.0;
+    h[(2, 4)] = 1.0;
+    let n = scenario.noise;
+    let r =
+        SMatrix::<f64, 3, 3>::from_diagonal(&Vector3::new(n[0] * n[0], n[1] * n[1], n[2] * n[2]).map(|x| x.max(1e-8)));
+    let clutter =
+        Clutter::uniform(scenario.clutter_rate, Vector3::from(scenario.region_lo), Vector3::from(scenario.region_hi))?;
+    let sensor = Sensor::new(SensorId(0), LinearMeasurement::new(h, r)?, scenario.p_d, clutter)?;
+    let birth = Gaussian::new(
+        Vector6::new(2.5, 0.0, 2.5, 0.0, 1.5, 0.0),
+        SMatrix::<f64, 6, 6>::from_diagonal(&Vector6::new(2.5, 2.0, 2.5, 2.0, 1.0, 0.5).map(|s| s * s)),
+    )?;
+    let params = GmPhdParams::default().check()?;
+    let mut filter = GmPhd::new(params, motion, vec![(0.02, birth)])?;
+    let (mut ospas, mut cardinality, mut estimates, mut truth) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for ((t, zs), step) in run.times.iter().zip(&run.measurements).zip(run.truth.steps()) {
+        let est = filter.step(*t, &sensor, zs)?;
+        let pos = |x: &SVector<f64, 6>| Vector3::new(x[0], x[2], x[4]);
+        let e: Vec<TrackPoint<3>> = est.iter().map(|e| TrackPoint { id: e.label.0, x: pos(&e.mean) }).collect();
+        let x: Vec<TrackPoint<3>> = step.targets.iter().map(|t| TrackPoint { id: t.id.0, x: pos(&t.state) }).collect();
+        let xs: Vec<_> = x.iter().map(|p| p.x).collect();
+        let ys: Vec<_> = e.iter().map(|p| p.x).collect();
+        ospas.push(ospa(&xs, &ys, OSPA_C, OSPA_P)?.total);
+        cardinality.push(e.len() as i64 - x.len() as i64);
+        estimates.push(e);
+        truth.push(x);
+    }
+    let labels = label_statistics(&truth, &estimates, 0.5)?;
+    Ok(RunScore { ospa: ospas, cardinality, estimates, truth, labels })
+}
+
+/// The sweep of Paper VII: [`CircularScenario::two_targets`] at each speed and angular
+/// velocity, Monte Carlo runs per cell, tracked by [`track`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Sweep {
+    /// Monte Carlo runs per cell (at least 1).
+    pub runs: usize,
+    /// Duration of each run (s), at 25 frames per second.
+    pub duration: f64,
+    /// Scale of the stereo-like measurement noise σ = (2, 5, 2) cm.
+    pub noise_scale: f64,
+    /// Detection probability.
+    pub p_d: f64,
+    /// The tracker's process noise `q` (m²/s³).
+    pub process_noise: f64,
+}
+
+impl Default for Sweep {
+    /// Ten runs of 20 s, the thesis's noise, `$p_D$` = 0.95, [`PROCESS_NOISE`].
+    fn default() -> Self {
+        Self { runs: 10, duration: 20.0, noise_scale: 1.0, p_d: 0.95, process_noise: PROCESS_NOISE }
+    }
+}
+
+/// One cell of the sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    /// Speed `v` (m/s).
+    pub v: f64,
+    /// Angular velocity `ω` (rad/s).
+    pub omega: f64,
+    /// Radius `v / ω` (m).
+    pub radius: f64,
+    /// Mean OSPA over runs and scans (m).
+    pub ospa_mean: f64,
+    /// 95th percentile of the per-scan OSPA over runs and scans (m; [`stats::quantile`]).
+    pub ospa_p95: f64,
+    /// Mean absolute cardinality error per scan.
+    pub cardinality_error: f64,
+    /// Label switches, summed over runs.
+    pub label_switches: usize,
+    /// Runs in which each target kept exactly one label throughout.
+    pub runs_labels_preserved: usize,
+    /// Runs.
+    pub runs: usize,
+}
+
+impl Sweep {
+    /// One cell: [`Sweep::runs`] runs at `(v, ω)` from the seeds `seed`, `seed + 1`, …; with
+    /// the first run's score (for plots).
+    ///
+    /// # Errors
+    /// No runs; non-positive `v`, `ω`, duration, noise scale or process noise; a detection
+    /// probability outside `[0, 1]`.
+    pub fn cell(&self, v: f64, omega: f64, seed: u64) -> Result<(Cell, RunScore)> {
+        check::positive("runs", self.runs as f64)?;
+        check::positive("noise_scale", self.noise_scale)?;
+        let mut scenario = CircularScenario::two_targets(v, omega, self.duration)?;
+        scenario.noise = scenario.noise.map(|s| s * self.noise_scale);
+        scenario.p_d = self.p_d;
+        let (mut all, mut card, mut switches, mut preserved) = (Vec::new(), 0.0, 0, 0);
+        let mut first = None;
+        for r in 0..self.runs {
+            let run = scenario.generate(seed.wrapping_add(r as u64))?;
+            let res = track(&scenario, &run, self.process_noise)?;
+            all.extend(res.ospa.iter().copied());
+            card += res.cardinality.iter().map(|c| c.unsigned_abs() as f64).sum::<f64>() / res.cardinality.len() as f64;
+            switches += res.labels.switches;
+            if res.labels.switches == 0
+                && res.labels.per_target.values().all(|l| l.len() == 1)
+                && res.labels.per_target.len() == 2
+            {
+                preserved += 1;
+            }
+            first.get_or_insert(res);
+        }
+        let cell = Cell {
+            v,
+            omega,
+            radius: v / omega,
+            ospa_mean: stats::mean(&all)?,
+            ospa_p95: stats::quantile(&all, 0.95)?,
+            cardinality_error: card / self.runs as f64,
+            label_switches: switches,
+            runs_labels_preserved: preserved,
+            runs: self.runs,
+        };
+        Ok((cell, first.ok_or(imss_core::Error::Empty { field: "runs" })?))
     }
 }

@@ -21,7 +21,7 @@
 //! | components and output | [`Component`], [`Estimate`], [`Label`] |
 //! | models | [`ConstantVelocity`], [`ProcessNoise`], [`LinearMotion`], [`Sensor`], [`DetectionProbability`], [`Clutter`] |
 //! | metrics | [`ospa`], [`gospa`], [`MAX_CUTOFF_POWER`], [`ospa2`], [`label_statistics`], [`assign`] |
-//! | test signal | [`CircularScenario`], [`CircularTarget`] (Paper VII) |
+//! | test signal | [`CircularScenario`], [`CircularTarget`] (Paper VII); its reference tracker and sweep: [`circular::track`], [`circular::Sweep`], [`circular::Cell`], [`circular::RunScore`] |
 //! | files | [`ScenarioFile`] (the Vo–Ma JSON layout) |
 //!
 //! Notation: `S` is the state size, `M` the measurement size; `F`, `Q`, `H`, `R` as in the
@@ -68,7 +68,7 @@ pub use crate::{
 pub use imss_core::{self, nalgebra};
 
 mod birth;
-mod circular;
+pub mod circular;
 mod component;
 mod error;
 mod filter;

@@ -11,6 +11,7 @@
 //! | ground truth | [`GroundTruth`], [`TruthStep`], [`TruthTarget`], [`TargetId`] |
 //! | models | [`MotionModel`], [`MeasurementModel`], [`LinearMeasurement`] |
 //! | errors | [`Error`], [`Result`], [`check`] |
+//! | sample summaries | [`stats::mean`], [`stats::rms`], [`stats::quantile`] |
 //!
 //! Units are SI throughout: metres, seconds, radians; power in dBm. Every constructor that
 //! takes user input validates it and returns [`Result`]; deserialisation runs the same
@@ -65,4 +66,5 @@ mod frame;
 mod gaussian;
 mod measurement;
 mod model;
+pub mod stats;
 mod truth;

@@ -1,7 +1,7 @@
 //! The fusion node's own cost, without a transport: the encoded messages of 20 s of the
 //! care-home room (three pairs and the RFID node, in frame order) decoded, validated, ordered
 //! and fused. Detections per second = the room's detections over the measured time. The
-//! loopback figures (latency, ten rooms) come from `cargo xtask node load`. Then a restart's
+//! loopback figures (latency, ten rooms) come from `imss node load`. Then a restart's
 //! two ways back (replay, snapshot), and the checkpoint's cost per batch, flushed or synced.
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};

@@ -17,6 +17,7 @@
 //! | checkpoint | [`Snapshot`], [`Checkpoint`], [`Durability`], [`Restored`] |
 //! | nodes | [`run_sensor`], [`run_moving_sensor`], [`sensor_body`], [`run_fusion`], [`await_fusion`], [`FusionOptions`], [`SensorOptions`], [`Faults`], [`SensorReport`], [`FusionReport`] |
 //! | transport | [`Bus`], [`ZenohBus`], [`Endpoints`], [`MemoryBus`] |
+//! | a room over Zenoh in one process | [`loopback::room_over_zenoh`], [`loopback::NetPlan`], [`loopback::NetRun`], [`loopback::duplicated`], [`loopback::foreign_to`] |
 //!
 //! Only this crate knows the transport; the nodes are generic over [`Bus`].
 //!
@@ -70,5 +71,6 @@ mod bus;
 mod checkpoint;
 mod error;
 mod fusion;
+pub mod loopback;
 mod msg;
 mod node;

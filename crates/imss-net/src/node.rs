@@ -22,8 +22,8 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use imss_system::{CameraPair, Frame, Streams, System};
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::bus::Bus;
@@ -133,7 +133,7 @@ pub fn await_fusion<B: Bus>(bus: &B, keys: &Keys, timeout: Duration) -> Result<u
 struct Sender<'a, B: Bus> {
     bus: &'a B,
     key: String,
-    rng: StdRng,
+    rng: ChaCha12Rng,
     faults: Faults,
     held: Option<Vec<u8>>,
     report: SensorReport,
@@ -148,7 +148,7 @@ impl<'a, B: Bus> Sender<'a, B> {
         Self {
             bus,
             key: keys.sensor(node),
-            rng: StdRng::seed_from_u64(faults.seed ^ salt.wrapping_mul(0x9e37_79b9_7f4a_7c15)),
+            rng: ChaCha12Rng::seed_from_u64(faults.seed ^ salt.wrapping_mul(0x9e37_79b9_7f4a_7c15)),
             faults,
             held: None,
             report: SensorReport::default(),

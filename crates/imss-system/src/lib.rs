@@ -17,7 +17,7 @@
 //! | frame quality | [`FrameQuality`], [`Assessment`], [`Episode`], [`QualitySpec`] |
 //! | moving cameras | [`MovingSpec`], [`System::run_moving`], built from [`Rail`], [`System::rail_start`], [`System::retarget`], [`System::send`], [`System::candidates`], [`System::candidate_at`], [`System::candidate_view`], [`System::replan_every`], and the live simulator [`Sensors`] ([`System::sensors`]) |
 //! | fusion | [`Tracker`], [`Track`], [`Mode`], [`TAG_IDENTITY`], [`LABEL_MEMORY`]; checkpoints: [`TrackerState`] (its filter part a [`gmphd::FilterState`]) |
-//! | scores | [`ModeScore`], [`PersonScore`], [`Hidden`] |
+//! | scores | [`ModeScore`], [`PersonScore`], [`Hidden`]; the whole grid of sensor choices: [`Evaluation`], its [`Choice`]s and their [`Cameras`] |
 //!
 //! # Example
 //! ```
@@ -43,6 +43,7 @@
 
 pub use crate::{
     error::{Error, Result},
+    evaluation::{Cameras, Choice, Evaluation},
     fusion::{LABEL_MEMORY, Mode, TAG_IDENTITY, Track, Tracker, TrackerState},
     quality::{Assessment, Episode, FrameQuality},
     rail::{Rail, Sensors},
@@ -55,6 +56,7 @@ pub use gmphd;
 pub use imss_core::{self, nalgebra};
 
 mod error;
+mod evaluation;
 mod fusion;
 pub mod limits;
 mod paths;

@@ -3,8 +3,8 @@
 
 use imss_core::Shown;
 use imss_core::nalgebra::Vector2;
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rand_distr::StandardNormal;
 
 use crate::error::{Error, Result};
@@ -87,7 +87,7 @@ impl Path {
                 if !turn_std.is_finite() || *turn_std < 0.0 || !start.iter().all(|c| c.is_finite()) {
                     return Err(Error::invalid("turn_std", "a non-finite start or negative diffusion"));
                 }
-                let mut rng = StdRng::seed_from_u64(scenario.seed ^ (0xa11ce + index as u64 * 7919));
+                let mut rng = ChaCha12Rng::seed_from_u64(scenario.seed ^ (0xa11ce + index as u64 * 7919));
                 let [w, d, _] = scenario.room.size;
                 let margin = 0.5;
                 let blocked = |p: &Vector2<f64>| {

@@ -24,8 +24,8 @@
 use fdv_nn::data::{self, impairment, quantitative};
 use fdv_nn::nalgebra::DMatrix;
 use fdv_nn::{Distortion, Gray, Network, Pattern, Training};
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Exp};
 
 use crate::error::{Error, Result};
@@ -60,7 +60,7 @@ pub fn episodes(spec: &QualitySpec, pairs: usize, duration: f64, seed: u64) -> R
             if spec.episodes_per_minute <= 0.0 {
                 return Ok(out);
             }
-            let mut rng = StdRng::seed_from_u64(seed ^ 0xa076_1d64_78bd_642f_u64.wrapping_mul(p as u64 + 1));
+            let mut rng = ChaCha12Rng::seed_from_u64(seed ^ 0xa076_1d64_78bd_642f_u64.wrapping_mul(p as u64 + 1));
             let gap =
                 Exp::new(spec.episodes_per_minute / 60.0).map_err(|e| Error::invalid("quality", e.to_string()))?;
             let mut t = gap.sample(&mut rng);

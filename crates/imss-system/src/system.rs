@@ -30,8 +30,8 @@ use coverage_ilp::{
 use gmphd::{TrackPoint, gospa, label_statistics, ospa};
 use imss_core::nalgebra::{Matrix2, Point3, Vector2};
 use imss_core::{Intrinsics, TagId};
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Poisson};
 use rfid_lm::{Layout, Localiser, PathLoss, ReadSettings, simulate_readings};
 use serde::{Deserialize, Serialize};
@@ -530,7 +530,7 @@ impl System {
         truth: &[Vector2<f64>],
         settings: &ReadSettings,
         clutter: &Poisson<f64>,
-        rng: &mut StdRng,
+        rng: &mut ChaCha12Rng,
     ) -> Result<Vec<Measurement>> {
         let s = &self.scenario;
         let mut fixes = Vec::new();
@@ -662,9 +662,9 @@ impl Scorer {
 /// one for the feature jitter, one for the frame-quality assessments.
 pub(crate) struct Simulator<'a> {
     system: &'a System,
-    rng: StdRng,
-    jitter: StdRng,
-    quality_rng: StdRng,
+    rng: ChaCha12Rng,
+    jitter: ChaCha12Rng,
+    quality_rng: ChaCha12Rng,
     rfid_clutter: Poisson<f64>,
     settings: ReadSettings,
     scan_every: usize,
@@ -685,9 +685,9 @@ impl<'a> Simulator<'a> {
         let episodes = episodes(&s.quality, pairs, s.duration, s.seed)?;
         Ok(Self {
             system,
-            rng: StdRng::seed_from_u64(s.seed),
-            jitter: StdRng::seed_from_u64(s.seed ^ 0x6a09_e667_f3bc_c908),
-            quality_rng: StdRng::seed_from_u64(s.seed ^ 0xbb67_ae85_84ca_a73b),
+            rng: ChaCha12Rng::seed_from_u64(s.seed),
+            jitter: ChaCha12Rng::seed_from_u64(s.seed ^ 0x6a09_e667_f3bc_c908),
+            quality_rng: ChaCha12Rng::seed_from_u64(s.seed ^ 0xbb67_ae85_84ca_a73b),
             rfid_clutter: poisson(s.tracker.rfid_clutter)?,
             settings: ReadSettings {
                 sensitivity_dbm: s.rfid.sensitivity_dbm,

@@ -22,13 +22,14 @@
 //! ```
 //! use rfid_lm::{Layout, Localiser, PathLoss, ReadSettings, simulate_readings};
 //! use rfid_lm::imss_core::{TagId, nalgebra::Point3};
-//! use rand::{SeedableRng, rngs::StdRng};
+//! use rand::SeedableRng;
+//! use rand_chacha::ChaCha12Rng;
 //!
 //! let model = PathLoss::new(-40.0, 1.0, 2.2, 2.0)?;
 //! let corners = [(0.0, 0.0), (6.0, 0.0), (6.0, 5.0), (0.0, 5.0)].map(|(x, y)| Point3::new(x, y, 2.5));
 //! let layout = Layout::with_model(&corners, model)?;
 //! let tag = Point3::new(2.0, 3.0, 1.0);
-//! let mut rng = StdRng::seed_from_u64(1);
+//! let mut rng = ChaCha12Rng::seed_from_u64(1);
 //! let readings = simulate_readings(&layout, TagId(7), &tag, 0.0, &ReadSettings::default(), &mut rng)?;
 //! let fix = Localiser::<2>::new(layout, 1.0)?.locate(&readings)?;
 //! assert!(fix.termination.converged());

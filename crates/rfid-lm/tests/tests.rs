@@ -2,7 +2,8 @@
 //! input.
 
 use approx::assert_relative_eq;
-use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rfid_lm::imss_core::{ReaderId, RssReading, TagId};
 use rfid_lm::nalgebra::{Point3, SVector, Vector2};
 use rfid_lm::*;
@@ -54,7 +55,7 @@ fn robust_start_beats_the_room_centre() {
     let layout = corners();
     let robust = Localiser::<2>::new(layout.clone(), 1.0).expect("valid");
     let centre = robust.clone().with_start(Start::Point(Vector2::new(3.0, 2.5)));
-    let mut rng = StdRng::seed_from_u64(9);
+    let mut rng = ChaCha12Rng::seed_from_u64(9);
     let (mut worse, mut better) = (0, 0);
     for _ in 0..400 {
         let tag = Point3::new(rng.random_range(0.2..5.8), rng.random_range(0.2..4.8), 1.0);
@@ -78,7 +79,7 @@ fn bounds_keep_the_fix_in_the_room() {
         .expect("valid")
         .with_bounds(Vector2::new(0.0, 0.0), Vector2::new(6.0, 5.0))
         .expect("valid");
-    let mut rng = StdRng::seed_from_u64(4);
+    let mut rng = ChaCha12Rng::seed_from_u64(4);
     for _ in 0..200 {
         let tag = Point3::new(rng.random_range(0.0..0.5), rng.random_range(0.0..5.0), 1.0);
         let rs = simulate_readings(&layout, TagId(3), &tag, 0.0, &ReadSettings::default(), &mut rng).expect("valid");
@@ -96,7 +97,7 @@ fn bounds_keep_the_fix_in_the_room() {
 #[test]
 fn calibration_recovers_the_model() {
     let layout = corners();
-    let mut rng = StdRng::seed_from_u64(2);
+    let mut rng = ChaCha12Rng::seed_from_u64(2);
     let mut refs = Vec::new();
     for _ in 0..60 {
         let p = Point3::new(rng.random_range(0.5..5.5), rng.random_range(0.5..4.5), 1.0);
@@ -200,7 +201,7 @@ fn the_tracker_follows_two_tagged_people_by_tag() {
     let mut anonymous =
         RfidTracker::with_labelling(loc, TrackerSettings::room([0.0, 0.0], [6.0, 5.0]), Labelling::Anonymous)
             .expect("valid");
-    let mut rng = StdRng::seed_from_u64(8);
+    let mut rng = ChaCha12Rng::seed_from_u64(8);
     let mut err = 0.0;
     for k in 0..120 {
         let t = 0.5 * k as f64;
@@ -239,7 +240,7 @@ fn the_anonymous_tracker_forgets_old_tag_votes_at_its_vote_memory() {
     let last_tag = |memory: f64| {
         let settings = TrackerSettings { vote_memory: memory, ..room };
         let mut tracker = RfidTracker::with_labelling(loc.clone(), settings, Labelling::Anonymous).expect("valid");
-        let mut rng = StdRng::seed_from_u64(3);
+        let mut rng = ChaCha12Rng::seed_from_u64(3);
         let mut tag = None;
         for k in 0..80 {
             let id = TagId(u64::from(k >= 60));
@@ -328,7 +329,7 @@ proptest::proptest! {
         readers in 4usize..=8,
         flat in proptest::bool::ANY,
     ) {
-        let mut rng = StdRng::seed_from_u64(seed);
+        let mut rng = ChaCha12Rng::seed_from_u64(seed);
         let at: Vec<Point3<f64>> = (0..readers)
             .map(|_| {
                 let z = if flat { 2.5 } else { rng.random_range(0.3..2.7) };
@@ -365,7 +366,7 @@ fn a_flat_layout_keeps_the_3d_fix_below_its_readers_and_says_so() {
     assert!(layout.readers().iter().all(|r| r.position.z == layout.readers()[0].position.z), "a flat layout");
     let plane = layout.readers()[0].position.z;
     let loc = Localiser::<3>::new(layout.clone(), 1.0).expect("valid");
-    let mut rng = StdRng::seed_from_u64(21);
+    let mut rng = ChaCha12Rng::seed_from_u64(21);
     for _ in 0..40 {
         let tag = Point3::new(rng.random_range(0.5..5.5), rng.random_range(0.5..4.5), 1.0);
         let rs = simulate_readings(&layout, TagId(1), &tag, 0.0, &ReadSettings::default(), &mut rng).expect("valid");

@@ -4,13 +4,14 @@
 use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use stereo_geom::imss_core::Intrinsics;
 use stereo_geom::nalgebra::{Point3, Vector2};
 use stereo_geom::{StereoPair, StereoPoint, triangulate_dlt, triangulate_dlt_svd, triangulate_parallel};
 
 fn points(n: usize, seed: u64) -> Vec<Point3<f64>> {
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed);
     (0..n)
         .map(|_| Point3::new(rng.random_range(-0.3..0.3), rng.random_range(-0.2..0.2), rng.random_range(1.0..5.0)))
         .collect()
@@ -46,11 +47,11 @@ fn general(c: &mut Criterion) {
     let pair = StereoPair::convergent_fixation(camera(), 0.3, 2.0).expect("valid pair");
     let (p1, p2) = pair.projection_matrices();
     let n = 10_000;
-    let mut rng = StdRng::seed_from_u64(2);
+    let mut rng = ChaCha12Rng::seed_from_u64(2);
     let (x1, x2): (Vec<Vector2<f64>>, Vec<Vector2<f64>>) = points(n, 3)
         .iter()
         .map(|p| {
-            let project = |m: &stereo_geom::nalgebra::Matrix3x4<f64>, rng: &mut StdRng| {
+            let project = |m: &stereo_geom::nalgebra::Matrix3x4<f64>, rng: &mut ChaCha12Rng| {
                 let h = m * p.to_homogeneous();
                 Vector2::new(h.x / h.z + rng.random_range(-0.5..0.5), h.y / h.z + rng.random_range(-0.5..0.5))
             };

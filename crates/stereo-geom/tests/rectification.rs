@@ -1,7 +1,8 @@
 //! Rectification: rows agree, Q reprojects, and the uncertainty comparison is sane.
 
 use approx::assert_relative_eq;
-use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use stereo_geom::imss_core::nalgebra::{Point3, Vector3};
 
 use crate::fixtures::*;
@@ -14,7 +15,7 @@ fn rectified_images_share_rows_and_reproject_through_q() {
     let (hl, hr) = rect.homographies();
     let (pl, pr) = rect.projection_matrices();
     let q = rect.q_matrix();
-    let mut rng = StdRng::seed_from_u64(2);
+    let mut rng = ChaCha12Rng::seed_from_u64(2);
     for _ in 0..500 {
         let p = Point3::new(rng.random_range(-0.4..0.4), rng.random_range(-0.3..0.3), rng.random_range(1.0..4.0));
         let s = pair.project(&p).expect("finite").expect("in front");

@@ -1,7 +1,8 @@
 //! Projection and triangulation round trips, and the methods agreeing with each other.
 
 use proptest::prelude::*;
-use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use stereo_geom::imss_core::Pose;
 use stereo_geom::imss_core::nalgebra::{Point3, Rotation3, Vector2};
 use stereo_geom::{StereoPair, triangulate_dlt, triangulate_dlt_svd};
@@ -52,7 +53,7 @@ fn sensor_shifted_depth_formula_is_exact() {
     // Z = f b / (d' + 2h) with d' the sensor-centred disparity.
     let pair = shifted();
     let (f, b, h) = (8e-3, 0.1, pair.sensor_shift());
-    let mut rng = StdRng::seed_from_u64(3);
+    let mut rng = ChaCha12Rng::seed_from_u64(3);
     for _ in 0..1000 {
         let p = Point3::new(rng.random_range(-0.2..0.2), rng.random_range(-0.1..0.1), rng.random_range(0.5..4.0));
         let s = pair.project(&p).expect("finite").expect("in front");
@@ -66,7 +67,7 @@ fn sensor_shifted_depth_formula_is_exact() {
 fn dlt_forms_agree_with_each_other_and_with_pixels() {
     let pair = general();
     let (pl, pr) = pair.projection_matrices();
-    let mut rng = StdRng::seed_from_u64(11);
+    let mut rng = ChaCha12Rng::seed_from_u64(11);
     for _ in 0..500 {
         let p = Point3::new(rng.random_range(-0.3..0.3), rng.random_range(-0.2..0.2), rng.random_range(1.0..5.0));
         let to_px = |m: &stereo_geom::nalgebra::Matrix3x4<f64>| {
@@ -90,11 +91,11 @@ fn noisy_dlt_forms_are_equally_accurate() {
     // their estimates differ, but neither is systematically worse.
     let pair = general();
     let (pl, pr) = pair.projection_matrices();
-    let mut rng = StdRng::seed_from_u64(5);
+    let mut rng = ChaCha12Rng::seed_from_u64(5);
     let (mut se_a, mut se_b) = (0.0, 0.0);
     for _ in 0..2000 {
         let p = Point3::new(rng.random_range(-0.3..0.3), rng.random_range(-0.2..0.2), rng.random_range(1.0..5.0));
-        let noisy = |m: &stereo_geom::nalgebra::Matrix3x4<f64>, rng: &mut StdRng| {
+        let noisy = |m: &stereo_geom::nalgebra::Matrix3x4<f64>, rng: &mut ChaCha12Rng| {
             let h = m * p.to_homogeneous();
             Vector2::new(h.x / h.z + rng.random_range(-0.5..0.5), h.y / h.z + rng.random_range(-0.5..0.5))
         };
@@ -109,7 +110,7 @@ fn noisy_dlt_forms_are_equally_accurate() {
 #[test]
 fn batch_equals_single() {
     let pair = parallel();
-    let mut rng = StdRng::seed_from_u64(1);
+    let mut rng = ChaCha12Rng::seed_from_u64(1);
     let obs: Vec<_> = (0..100)
         .map(|_| {
             let p = Point3::new(rng.random_range(-0.2..0.2), 0.0, rng.random_range(1.0..3.0));

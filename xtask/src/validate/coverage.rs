@@ -9,8 +9,8 @@ use coverage_ilp::{
     Cuboid, Demand, Instance, Options, Planner, Space, Status, TargetKind, brute_force, max_coverage, presolve,
     solve_with, verify,
 };
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use serde_json::json;
 
 use super::{Check, Claim, Context, least, worst};
@@ -73,8 +73,8 @@ fn paper_v_measure(
             "selected": sol.selected.iter().map(|&s| built.candidates[s]).collect::<Vec<_>>(),
         }));
         if plot && k == 1 {
-            crate::plan_views::write(
-                &crate::plan_views::Scene {
+            imss_cli::plan_views::write(
+                &imss_cli::plan_views::Scene {
                     planner,
                     built: &built,
                     selected: &sol.selected,
@@ -221,8 +221,8 @@ fn room_cases(ctx: &mut Context) -> Result<Vec<Claim>> {
             "without_presolve": plain.objective, "check_share": check.share(),
         }));
         if name == "faces, a bed in a corner" {
-            crate::plan_views::write(
-                &crate::plan_views::Scene {
+            imss_cli::plan_views::write(
+                &imss_cli::plan_views::Scene {
                     planner: &planner,
                     built: &built,
                     selected: &sol.selected,
@@ -281,7 +281,7 @@ fn room_cases(ctx: &mut Context) -> Result<Vec<Claim>> {
 /// Brute force against the ILP: random tiny instances with mount conflicts, and single-position
 /// sub-instances of the Paper V room cut to their 18 best candidates.
 fn brute(ctx: &mut Context) -> Result<Claim> {
-    let mut rng = StdRng::seed_from_u64(ctx.seed_for("coverage.brute_force"));
+    let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for("coverage.brute_force"));
     let mut instances = Vec::new();
     for _ in 0..ctx.size(60, 20) {
         let (n, m) = (rng.random_range(6..=16), rng.random_range(4..=12));
@@ -391,8 +391,8 @@ fn moving(ctx: &mut Context) -> Result<Vec<Claim>> {
     let (fixed_pairs, first_pairs) = ctx.pick(fixed.objective, first_only.objective);
     let (moved, moved_naive) = ctx.pick(plan.movement, naive);
     let first = &plan.steps[0];
-    crate::plan_views::write(
-        &crate::plan_views::Scene {
+    imss_cli::plan_views::write(
+        &imss_cli::plan_views::Scene {
             planner: &planner,
             built: &first.built,
             selected: &first.pairs,

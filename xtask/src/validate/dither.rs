@@ -1,17 +1,17 @@
 //! Claims `dither.*`: the dithering algorithm of Papers II and III at point and image level.
 
 use anyhow::Result;
-use dither_depth::{Actuation, Capture, DepthDifference, Dither, DitherPlan, Marker, SensorNoise, detect, render};
+use dither_depth::{Actuation, DepthDifference, Dither, DitherPlan, Marker, SensorNoise, observe_markers, render};
 use imss_core::nalgebra::Point3;
 use imss_core::{ImagePoint, Intrinsics};
 use plotters::prelude::*;
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use serde_json::json;
 use stereo_geom::{StereoPair, StereoPoint};
 
 use super::{Check, Claim, Context, least};
-use crate::plot::{colour_bar, err, palette, ramp};
+use imss_cli::plot::{colour_bar, err, palette, ramp};
 
 fn camera() -> Result<Intrinsics> {
     Ok(Intrinsics::new(8e-3, 6e-6, 640, 480)?)
@@ -24,7 +24,7 @@ fn point_errors(
     actuation: Actuation,
     z0: f64,
     n: usize,
-    rng: &mut StdRng,
+    rng: &mut ChaCha12Rng,
 ) -> Result<(Vec<f64>, Vec<f64>)> {
     let dither = Dither::new(*pair, plan, actuation)?;
     let (mut plain, mut dith) = (Vec::with_capacity(n), Vec::with_capacity(n));
@@ -47,8 +47,9 @@ type Curve = Vec<(f64, f64)>;
 /// The (RMS, maximum) gains at one depth: of the real dither and of its control's.
 type Gains = ((f64, f64), (f64, f64));
 
+/// The RMS of `v` (NaN for an empty or non-finite sample, which fails every check).
 fn rms(v: &[f64]) -> f64 {
-    (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt()
+    imss_core::stats::rms(v).unwrap_or(f64::NAN)
 }
 fn max_abs(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, e| super::worst(m, e.abs()))
@@ -73,7 +74,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         let seed = ctx.seed_for(&format!("dither.point.{z0}"));
         let ((plain, dith), (plain_c, dith_c)) = ctx.controlled(|broken| {
             let plan = if broken { stuck(2)? } else { DitherPlan::four_pairs() };
-            point_errors(&pair, plan, Actuation::SensorShift, z0, n, &mut StdRng::seed_from_u64(seed))
+            point_errors(&pair, plan, Actuation::SensorShift, z0, n, &mut ChaCha12Rng::seed_from_u64(seed))
         })?;
         let gain = |p: &[f64], d: &[f64]| (rms(p) / rms(d), max_abs(p) / max_abs(d));
         gains.push((gain(&plain, &dith), gain(&plain_c, &dith_c)));
@@ -118,7 +119,8 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     let predicted = ((1.0f64 / 6.0) / (5.0 / 48.0)).sqrt();
     let (one, both) = ctx.controlled(|broken| {
         let plan = if broken { DitherPlan::four_pairs() } else { DitherPlan::one_camera() };
-        let (plain, d) = point_errors(&pair, plan, Actuation::SensorShift, 2.0, n, &mut StdRng::seed_from_u64(seed))?;
+        let (plain, d) =
+            point_errors(&pair, plan, Actuation::SensorShift, 2.0, n, &mut ChaCha12Rng::seed_from_u64(seed))?;
         Ok(rms(&plain) / rms(&d))
     })?;
     claims.push(
@@ -142,7 +144,8 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         for (k, &seed) in stage_seeds.iter().enumerate() {
             let stages = k + 1;
             let plan = if broken { stuck(stages)? } else { DitherPlan::stages(stages)? };
-            let (_, d) = point_errors(&pair, plan, Actuation::SensorShift, 2.0, m, &mut StdRng::seed_from_u64(seed))?;
+            let (_, d) =
+                point_errors(&pair, plan, Actuation::SensorShift, 2.0, m, &mut ChaCha12Rng::seed_from_u64(seed))?;
             pts.push(((stages as f64).ln(), rms(&d).ln()));
         }
         let k = pts.len() as f64;
@@ -166,14 +169,15 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     );
 
     // Camera translation and the sensor-shifted pair.
-    let mut rng = StdRng::seed_from_u64(ctx.seed_for("dither.translation"));
+    let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for("dither.translation"));
     let (plain_t, trans) =
         point_errors(&pair, DitherPlan::four_pairs(), Actuation::CameraTranslation, 2.0, n / 4, &mut rng)?;
     let shifted = StereoPair::sensor_shifted_at(camera()?, 0.1, 2.0)?;
     let seed = ctx.seed_for("dither.shifted");
     let ((gain_s, max_gain_s), (gain_c, _)) = ctx.controlled(|broken| {
         let plan = if broken { stuck(2)? } else { DitherPlan::four_pairs() };
-        let (p, d) = point_errors(&shifted, plan, Actuation::SensorShift, 2.0, n, &mut StdRng::seed_from_u64(seed))?;
+        let (p, d) =
+            point_errors(&shifted, plan, Actuation::SensorShift, 2.0, n, &mut ChaCha12Rng::seed_from_u64(seed))?;
         Ok((rms(&p) / rms(&d), max_abs(&p) / max_abs(&d)))
     })?;
     claims.push(
@@ -221,7 +225,7 @@ fn differential(ctx: &mut Context, pair: &StereoPair) -> Result<Claim> {
     let s = 0.005; // 5 mm, below the 30 mm plane spacing at 2 m
     let trials = ctx.size(20_000, 3_000);
     let ((rms_norm, resolved, resolved_plain), (control, ..)) = ctx.controlled(|broken| {
-        let mut rng = StdRng::seed_from_u64(seed);
+        let mut rng = ChaCha12Rng::seed_from_u64(seed);
         let (mut z2, mut resolved, mut resolved_plain) = (0.0, 0usize, 0usize);
         for _ in 0..trials {
             let z = 2.0 + rng.random_range(-0.1..0.1);
@@ -254,7 +258,7 @@ fn differential(ctx: &mut Context, pair: &StereoPair) -> Result<Claim> {
 }
 
 /// Markers on a plane at `z0`, jittered so that their sub-pixel phases vary.
-fn markers(rng: &mut StdRng, z0: f64, flux: f64) -> Vec<Marker> {
+fn markers(rng: &mut ChaCha12Rng, z0: f64, flux: f64) -> Vec<Marker> {
     let mut out = Vec::new();
     for i in 0..10 {
         for j in 0..10 {
@@ -264,45 +268,6 @@ fn markers(rng: &mut StdRng, z0: f64, flux: f64) -> Vec<Marker> {
         }
     }
     out
-}
-
-/// The detected image-plane positions of every marker in one capture, matched to the marker's
-/// predicted pixel within 1.5 px.
-fn observe_markers(
-    c: &Capture,
-    ms: &[Marker],
-    noise: &SensorNoise,
-    rng: &mut StdRng,
-) -> Result<Vec<Option<StereoPoint>>> {
-    let side = |left: bool, rng: &mut StdRng| -> Result<Vec<Option<ImagePoint>>> {
-        let (cam, pose) = if left {
-            (c.pair.left(), c.pair.rig_to_left().retag())
-        } else {
-            (c.pair.right(), c.pair.rig_to_right().retag())
-        };
-        let img = render(cam, &pose, ms, noise, rng)?;
-        let dets = detect(
-            &img,
-            noise.background,
-            6.0 * noise.read.max(1.0) + 3.0 * noise.background.sqrt(),
-            2,
-            noise.full_well,
-        )?;
-        Ok(ms
-            .iter()
-            .map(|m| {
-                let pc = pose.transform(&m.position);
-                let f = cam.focal_length();
-                let want = cam.to_pixel(ImagePoint::new(f * pc.x / pc.z, f * pc.y / pc.z));
-                dets.iter()
-                    .filter(|d| (d.position.col - want.col).hypot(d.position.row - want.row) < 1.5)
-                    .min_by(|a, b| (a.position.col - want.col).abs().total_cmp(&(b.position.col - want.col).abs()))
-                    .map(|d| cam.to_image(d.position))
-            })
-            .collect())
-    };
-    let (l, r) = (side(true, rng)?, side(false, rng)?);
-    Ok(l.into_iter().zip(r).map(|(a, b)| Some(StereoPoint { left: a?, right: b? })).collect())
 }
 
 /// RMS depth errors of rendered markers at noise `noise` and flux `flux`: one image pair,
@@ -321,7 +286,7 @@ fn image_errors(
     frames: usize,
     flux: f64,
     noise: &SensorNoise,
-    rng: &mut StdRng,
+    rng: &mut ChaCha12Rng,
 ) -> Result<ImageErrors> {
     let dither = Dither::new(*pair, plan, Actuation::SensorShift)?;
     let repeat = Dither::new(*pair, DitherPlan::with_offsets(&[0.0, 0.0], &[0.0, 0.0])?, Actuation::SensorShift)?;
@@ -331,9 +296,9 @@ fn image_errors(
     for _ in 0..frames {
         let ms = markers(rng, z0, flux);
         let per: Vec<Vec<Option<StereoPoint>>> =
-            captures.iter().map(|c| observe_markers(c, &ms, noise, rng)).collect::<Result<_>>()?;
+            captures.iter().map(|c| observe_markers(c, &ms, noise, rng)).collect::<dither_depth::Result<_>>()?;
         let rep: Vec<Vec<Option<StereoPoint>>> =
-            repeats.iter().map(|c| observe_markers(c, &ms, noise, rng)).collect::<Result<_>>()?;
+            repeats.iter().map(|c| observe_markers(c, &ms, noise, rng)).collect::<dither_depth::Result<_>>()?;
         for (k, m) in ms.iter().enumerate() {
             let (Some(obs), Some(robs)) = (
                 per.iter().map(|o| o[k]).collect::<Option<Vec<_>>>(),
@@ -357,13 +322,13 @@ fn image_errors(
 
 fn image_level(ctx: &mut Context, pair: &StereoPair) -> Result<Vec<Claim>> {
     let frames = ctx.size(12, 3);
-    let mut rng = StdRng::seed_from_u64(ctx.seed_for("dither.image"));
+    let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for("dither.image"));
     // Moderate noise: a typical sensor, markers of 20 000 e⁻.
     let noise = SensorNoise::typical();
     let seed = ctx.seed_for("dither.image.gain");
     let (e, control) = ctx.controlled(|broken| {
         let plan = if broken { DitherPlan::with_offsets(&[0.0, 0.0], &[0.0, 0.0])? } else { DitherPlan::four_pairs() };
-        image_errors(pair, plan, frames, 20_000.0, &noise, &mut StdRng::seed_from_u64(seed))
+        image_errors(pair, plan, frames, 20_000.0, &noise, &mut ChaCha12Rng::seed_from_u64(seed))
     })?;
     // Raise the read noise (and dim the markers) until dithering gains nothing over as many
     // undithered frames.
@@ -496,7 +461,7 @@ fn plot_frames(ctx: &mut Context, pair: &StereoPair) -> Result<()> {
     let (a, rest) = root.split_horizontally(400);
     let (b, bar) = rest.split_horizontally(400);
     let m = [Marker { position: Point3::new(0.0123, 0.0071, 2.0), radius: 0.6e-3, flux: 20_000.0 }];
-    let mut rng = StdRng::seed_from_u64(ctx.seed_for("dither.frames"));
+    let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for("dither.frames"));
     let cam = pair.left();
     let mut crops = Vec::new();
     for shift in [0.0, 0.5] {

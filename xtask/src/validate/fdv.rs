@@ -9,12 +9,12 @@ use fdv_nn::{
     permutation_importance, procedural, psnr, rmse, ssim_with, uqi, uqi_with,
 };
 use plotters::prelude::*;
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use serde_json::json;
 
 use super::{Check, Claim, Context, stats, worst};
-use crate::plot::{err, palette};
+use imss_cli::plot::{err, palette};
 
 const FOLDS: usize = 5;
 
@@ -60,7 +60,7 @@ fn ssim_direct(x: &Gray, y: &Gray, sample: bool) -> f64 {
 }
 
 fn metric_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
-    let mut rng = StdRng::seed_from_u64(ctx.seed_for("fdv.metrics"));
+    let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for("fdv.metrics"));
     let images: Vec<Gray> = Pattern::ALL
         .iter()
         .enumerate()
@@ -240,7 +240,7 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
     let misaligned = |y: &DVector<f64>| {
         use rand::seq::SliceRandom;
         let mut order: Vec<usize> = (0..y.len()).collect();
-        order.shuffle(&mut StdRng::seed_from_u64(shuffle_seed));
+        order.shuffle(&mut ChaCha12Rng::seed_from_u64(shuffle_seed));
         DVector::from_fn(y.len(), |i, _| y[order[i]])
     };
     let (nn, nn_broken) = ctx.controlled(|broken| {

@@ -6,16 +6,17 @@ use gmphd::imss_core::{Gaussian, LinearMeasurement, SensorId};
 use gmphd::nalgebra::{Matrix2, Matrix2x4, Matrix4, SVector, Vector2, Vector4};
 use gmphd::{Clutter, ConstantVelocity, GmPhd, GmPhdParams, ProcessNoise, ScenarioFile, Sensor, TrackPoint};
 use plotters::prelude::*;
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use serde_json::{Value, json};
 
 use super::{Check, Claim, Context, worst};
-use crate::circular_test;
-use crate::plot::{err, palette};
+use gmphd::circular::{Cell, OSPA_C, PROCESS_NOISE, Sweep};
+use imss_cli::circular_test;
+use imss_cli::plot::{err, palette};
 
 /// The Vo–Ma scenario and Stone Soup's results on it, committed with the repository.
-const SCENARIO: &str = include_str!("../../data/vo-ma-2d/scenario.json");
+const SCENARIO: &str = include_str!("../../../crates/gmphd/data/vo-ma-2d.json");
 const STONE_SOUP: &str = include_str!("../../data/vo-ma-2d/stonesoup-results.json");
 
 /// Runs every `gmphd.*` claim and writes the tracker plots.
@@ -164,21 +165,11 @@ fn circular(ctx: &mut Context) -> Result<Claim> {
     } else {
         &[(0.5, 0.5), (0.5, 2.0), (1.0, 1.0), (1.5, 0.5), (2.0, 2.0), (2.0, 0.5)]
     };
-    let args = circular_test::Args {
-        speeds: vec![],
-        omegas: vec![],
-        runs,
-        duration: 20.0,
-        seed: ctx.seed,
-        noise: 1.0,
-        p_d: 0.95,
-        process_noise: circular_test::PROCESS_NOISE,
-        out: None,
-    };
+    let sweep = Sweep { runs, ..Sweep::default() };
     let mut cells = Vec::new();
     let mut default_cell = None;
     for (k, &(v, w)) in grid.iter().enumerate() {
-        let (cell, first) = circular_test::cell(v, w, &args, ctx.seed_for(&format!("gmphd.circular.{k}")))?;
+        let (cell, first) = sweep.cell(v, w, ctx.seed_for(&format!("gmphd.circular.{k}")))?;
         if v == 1.0 && w == 1.0 {
             let p = ctx.plot_path("gmphd-circular-tracks.svg");
             circular_test::plot_tracks(&p, &first, v, w)?;
@@ -192,12 +183,12 @@ fn circular(ctx: &mut Context) -> Result<Claim> {
     // The control: the filter's process noise mistyped 10⁴ times too small, so that its
     // prediction cannot follow the turn where the targets pass.
     let k = grid.iter().position(|&(v, w)| v == 1.0 && w == 1.0).context("the default cell")?;
-    let stiff = circular_test::Args { process_noise: circular_test::PROCESS_NOISE * 1e-4, ..args.clone() };
-    let (real, broken) = ctx.pick(&args, &stiff);
+    let stiff = Sweep { process_noise: PROCESS_NOISE * 1e-4, ..sweep };
+    let (real, broken) = ctx.pick(&sweep, &stiff);
     let seed = ctx.seed_for(&format!("gmphd.circular.{k}"));
-    let d = if ctx.inject { circular_test::cell(1.0, 1.0, real, seed)?.0 } else { d };
-    let (c, _) = circular_test::cell(1.0, 1.0, broken, seed)?;
-    let share = |c: &circular_test::Cell| c.runs_labels_preserved as f64 / c.runs as f64;
+    let d = if ctx.inject { real.cell(1.0, 1.0, seed)?.0 } else { d };
+    let (c, _) = broken.cell(1.0, 1.0, seed)?;
+    let share = |c: &Cell| c.runs_labels_preserved as f64 / c.runs as f64;
     Ok(Claim::new(
         "gmphd.circular.labels",
         "VII",
@@ -207,7 +198,7 @@ fn circular(ctx: &mut Context) -> Result<Claim> {
         share(&d),
     )
     .samples(d.runs)
-    .with("ospa_c_m", json!(circular_test::OSPA_C))
+    .with("ospa_c_m", json!(OSPA_C))
     .with("cells", json!(cells))
     .control("the filter's process noise mistyped 10⁴ times too small (q = 2·10⁻⁴ m²/s³)", share(&c)))
 }
@@ -235,7 +226,7 @@ fn health(ctx: &mut Context) -> Result<Vec<Claim>> {
     )?;
     let params = GmPhdParams::default().gate(Some(13.8)).check()?;
     let mut filter = GmPhd::new(params, motion, birth)?;
-    let mut rng = StdRng::seed_from_u64(ctx.seed_for("gmphd.health"));
+    let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for("gmphd.health"));
     let steps = ctx.size(100_000, 10_000);
     let (mut bad, mut bad_control, mut max_components) = (0usize, 0usize, 0usize);
     // The invariant's count of bad components; its control counts on the same components with
@@ -306,7 +297,7 @@ fn health(ctx: &mut Context) -> Result<Vec<Claim>> {
 
 fn metrics(ctx: &mut Context) -> Result<Claim> {
     // OSPA by the optimal assignment against brute-force enumeration of all assignments.
-    let mut rng = StdRng::seed_from_u64(ctx.seed_for("gmphd.metrics"));
+    let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for("gmphd.metrics"));
     let (mut diff, mut diff_control) = (0.0f64, 0.0f64);
     let trials = ctx.size(2000, 300);
     // The control's reference uses a cut-off 10 % off.

@@ -26,8 +26,9 @@ pub mod system;
 
 use std::path::{Path, PathBuf};
 
-use crate::output::OutputFolder;
 use anyhow::{Context as _, Result};
+use imss_cli::output::OutputFolder;
+use imss_cli::report::Figures;
 use indicatif::{ProgressBar, ProgressStyle};
 
 pub use claim::{Check, Claim, Control, least, worst};
@@ -73,12 +74,8 @@ pub struct Context {
     pub seed: u64,
     /// Whether to run the small Monte Carlo sizes.
     pub quick: bool,
-    /// Where plots go.
-    pub dir: PathBuf,
-    /// The plots written so far, relative to `dir`.
-    pub plots: Vec<String>,
-    /// The tables produced so far.
-    pub tables: Vec<Table>,
+    /// The plots and tables written so far, and where plots go.
+    pub figures: Figures,
     /// Fault injection: every claim's measurement runs on its control's broken model and its
     /// control on the real one, so that every claim must fail.
     pub inject: bool,
@@ -115,8 +112,7 @@ impl Context {
 
     /// The path of a new plot file; records it for the report.
     pub fn plot_path(&mut self, name: &str) -> PathBuf {
-        self.plots.push(name.to_owned());
-        self.dir.join(name)
+        self.figures.plot_path(name)
     }
 }
 
@@ -157,7 +153,7 @@ pub fn compute(seed: u64, quick: bool, only: Option<&str>, dir: &Path) -> Result
 pub fn compute_with(settings: &Settings, dir: &Path) -> Result<Report> {
     let Settings { seed, quick, ref only, inject } = *settings;
     let only = only.as_deref();
-    let mut ctx = Context { seed, quick, dir: dir.to_owned(), plots: Vec::new(), tables: Vec::new(), inject };
+    let mut ctx = Context { seed, quick, figures: Figures::new(dir), inject };
     let selected: Vec<&Group> =
         GROUPS.iter().filter(|g| only.is_none_or(|o| o.starts_with(g.prefix) || g.prefix.starts_with(o))).collect();
     let bar = ProgressBar::new(selected.len() as u64);
@@ -173,7 +169,7 @@ pub fn compute_with(settings: &Settings, dir: &Path) -> Result<Report> {
         bar.inc(1);
     }
     bar.finish_and_clear();
-    Ok(Report { seed, quick, claims, plots: ctx.plots, tables: ctx.tables })
+    Ok(Report { seed, quick, claims, plots: ctx.figures.plots, tables: ctx.figures.tables })
 }
 
 /// Runs `cargo xtask validate`: computes, prints the table, writes the report atomically.

@@ -5,6 +5,8 @@ use std::path::Path;
 use anyhow::{Context as _, Result};
 use serde::Serialize;
 
+pub use imss_cli::report::Table;
+
 use super::claim::{Claim, fmt};
 
 /// The outcome of a validation run.
@@ -20,31 +22,6 @@ pub struct Report {
     pub plots: Vec<String>,
     /// Tables of results that are not claims (e.g. the system's evaluation grid).
     pub tables: Vec<Table>,
-}
-
-/// A table of results.
-#[derive(Debug, Clone, Serialize)]
-pub struct Table {
-    /// A short id (HTML anchor).
-    pub id: String,
-    /// The caption.
-    pub title: String,
-    /// Column names.
-    pub header: Vec<String>,
-    /// Rows of cells.
-    pub rows: Vec<Vec<String>>,
-}
-
-impl Table {
-    /// The table as Markdown.
-    pub fn markdown(&self) -> String {
-        let mut s =
-            format!("### {}\n\n| {} |\n|{}\n", self.title, self.header.join(" | "), " --- |".repeat(self.header.len()));
-        for r in &self.rows {
-            s += &format!("| {} |\n", r.join(" | "));
-        }
-        s
-    }
 }
 
 /// The control's measured value and whether it failed, for a table cell.
@@ -139,19 +116,6 @@ impl Report {
                 if c.pass { "pass".to_owned() } else { format!("**FAIL** ({})", c.failure().unwrap_or("fails")) }
             );
         }
-        if !self.tables.is_empty() {
-            s += "\n## Tables\n\n";
-            for t in &self.tables {
-                s += &t.markdown();
-                s += "\n";
-            }
-        }
-        if !self.plots.is_empty() {
-            s += "\n## Plots\n\n";
-            for p in &self.plots {
-                s += &format!("![{p}]({p})\n\n");
-            }
-        }
-        s
+        s + &imss_cli::report::html::markdown_tail(&self.tables, &self.plots)
     }
 }

@@ -6,8 +6,8 @@ use gmphd::TrackPoint;
 use imss_core::nalgebra::{Point3, Vector2};
 use imss_core::{RssReading, TagId};
 use plotters::prelude::*;
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rfid_lm::{
     Damping, Labelling, Layout, LevenbergMarquardt, Localiser, PathLoss, ReadSettings, Reference, RfidTracker, Start,
     TrackerSettings, calibrate_global, crlb, crlb_rmse, simulate_readings,
@@ -15,7 +15,7 @@ use rfid_lm::{
 use serde_json::json;
 
 use super::{Check, Claim, Context, least, stats, worst};
-use crate::plot::{colour_bar, err, palette, ramp};
+use imss_cli::plot::{colour_bar, err, palette, ramp};
 
 const ROOM: (f64, f64) = (6.0, 5.0);
 const TAG_HEIGHT: f64 = 1.0;
@@ -70,7 +70,7 @@ fn localisation(ctx: &mut Context, name: &str, layout: &Layout, miscalibrated: &
     let off = Localiser::<2>::new(miscalibrated.clone(), TAG_HEIGHT)?;
     let (efficient, stopped) = ctx.pick(&robust, &off);
     let (started, single) = ctx.pick(&robust, &centroid);
-    let mut rng = StdRng::seed_from_u64(ctx.seed_for(&format!("rfid.localisation.{name}")));
+    let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for(&format!("rfid.localisation.{name}")));
     let settings = ReadSettings { sensitivity_dbm: -90.0, miss_probability: 0.0 };
     let reps = ctx.size(160, 30);
     let (mut se, mut se_control, mut crlb_sum, mut n) = (0.0, 0.0, 0.0, 0usize);
@@ -203,7 +203,7 @@ fn localisation_3d(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec
     let marquardt = plain.clone().with_solver(LevenbergMarquardt::default().with_damping(Damping::Marquardt));
     let (kept, mirrored) = ctx.pick(&robust, &above);
     let (moving, stalling) = ctx.pick(&plain, &marquardt);
-    let mut rng = StdRng::seed_from_u64(ctx.seed_for(&format!("rfid.localisation3d.{name}")));
+    let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for(&format!("rfid.localisation3d.{name}")));
     let settings = ReadSettings { sensitivity_dbm: -90.0, miss_probability: 0.0 };
     let reps = ctx.size(60, 12);
     let (mut se, mut se_control, mut crlb_sum, mut n) = (0.0, 0.0, 0.0, 0usize);
@@ -364,7 +364,7 @@ fn against_scipy(ctx: &mut Context) -> Result<Vec<Claim>> {
 fn calibration(ctx: &mut Context) -> Result<Claim> {
     let [_, (_, layout)] = layouts()?;
     let truth = model()?;
-    let mut rng = StdRng::seed_from_u64(ctx.seed_for("rfid.calibration"));
+    let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for("rfid.calibration"));
     let trials = 10_000;
     let settings = ReadSettings { sensitivity_dbm: -120.0, miss_probability: 0.0 };
     let (mut in_p0, mut in_n, mut in_p0_control, mut in_n_control) = (0usize, 0usize, 0usize, 0usize);
@@ -402,14 +402,15 @@ fn calibration(ctx: &mut Context) -> Result<Claim> {
     .with("coverage_exponent", json!(c1)))
 }
 
+/// The mean of `v` (NaN for an empty or non-finite sample, which fails every check).
 fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len() as f64
+    imss_core::stats::mean(v).unwrap_or(f64::NAN)
 }
 
 /// Piecewise-straight walks between random waypoints at walking speed.
-fn walk(rng: &mut StdRng, steps: usize, dt: f64) -> Vec<Vector2<f64>> {
+fn walk(rng: &mut ChaCha12Rng, steps: usize, dt: f64) -> Vec<Vector2<f64>> {
     let pick =
-        |rng: &mut StdRng| Vector2::new(rng.random_range(0.6..ROOM.0 - 0.6), rng.random_range(0.6..ROOM.1 - 0.6));
+        |rng: &mut ChaCha12Rng| Vector2::new(rng.random_range(0.6..ROOM.0 - 0.6), rng.random_range(0.6..ROOM.1 - 0.6));
     let speed = rng.random_range(0.5..0.9);
     let (mut p, mut goal) = (pick(rng), pick(rng));
     let mut out = Vec::with_capacity(steps);
@@ -510,7 +511,7 @@ fn run_tracker(
 fn tracking(ctx: &mut Context) -> Result<Vec<Claim>> {
     let [(_, layout), _] = layouts()?;
     let (dt, steps) = (0.5, 240); // two minutes at 2 Hz
-    let mut rng = StdRng::seed_from_u64(ctx.seed_for("rfid.tracking"));
+    let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for("rfid.tracking"));
     let paths: Vec<Vec<Vector2<f64>>> = (0..3).map(|_| walk(&mut rng, steps, dt)).collect();
     let settings = ReadSettings::default();
     let mut scans = Vec::with_capacity(steps);

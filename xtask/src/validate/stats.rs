@@ -2,8 +2,8 @@
 //! image sources, scenario seeds), where items within a group are correlated, and the
 //! binomial interval of a share.
 
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 
 /// The central `level` interval (e.g. `0.95`) of `statistic` over `reps` bootstrap resamples
 /// of `groups`, each resample drawing as many groups as there are, with replacement (Efron's
@@ -19,7 +19,7 @@ pub fn bootstrap_interval<T>(
     if groups.is_empty() || reps == 0 {
         return (f64::NAN, f64::NAN);
     }
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed);
     let mut values = Vec::with_capacity(reps);
     let mut sample: Vec<&T> = Vec::with_capacity(groups.len());
     for _ in 0..reps {

@@ -5,13 +5,13 @@ use anyhow::{Context as _, Result};
 use imss_core::Intrinsics;
 use imss_core::nalgebra::{Point3, Vector3};
 use plotters::prelude::*;
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use serde_json::json;
 use stereo_geom::{Axis, IsoDisparitySurface, MapQuantity, StereoPair};
 
 use super::{Check, Claim, Context, least, worst};
-use crate::plot::{colour_bar, err, palette, ramp};
+use imss_cli::plot::{colour_bar, err, palette, ramp};
 
 /// The reference camera of the methods notes: f = 8 mm, 6 µm pixels, VGA.
 fn camera() -> Result<Intrinsics> {
@@ -20,7 +20,7 @@ fn camera() -> Result<Intrinsics> {
 
 /// A random point seen by a parallel pair near depth `z0`: depth uniform over a window of at
 /// least two plane spacings (so the disparity phases mix), lateral position inside the overlap.
-pub(super) fn sample_near_depth(pair: &StereoPair, z0: f64, rng: &mut StdRng) -> Result<Point3<f64>> {
+pub(super) fn sample_near_depth(pair: &StereoPair, z0: f64, rng: &mut ChaCha12Rng) -> Result<Point3<f64>> {
     let (f, b, p) = (pair.left().focal_length(), pair.baseline(), pair.left().pixel_pitch());
     let w = (0.05 * z0).max(2.0 * p * z0 * z0 / (f * b));
     let z = z0 + rng.random_range(-w..w);
@@ -134,7 +134,7 @@ fn parallel(ctx: &mut Context) -> Result<Vec<Claim>> {
         // normalised to z0 by (z0/Z)², the first-order growth of σ_Z.
         let ((rms, max), (control, _)) = ctx.controlled(|broken| {
             let estimator = if broken { &miscalibrated } else { &pair };
-            let mut rng = StdRng::seed_from_u64(seed);
+            let mut rng = ChaCha12Rng::seed_from_u64(seed);
             let (mut se, mut max, mut used) = (0.0, 0.0f64, 0usize);
             while used < n {
                 let q = sample_near_depth(&pair, z0, &mut rng)?;
@@ -358,7 +358,7 @@ fn shifted(ctx: &mut Context) -> Result<Vec<Claim>> {
     // It must equal the triangulation of the same pixels; the control uses h of the wrong sign.
     let (depth, control) = ctx.controlled(|broken| {
         let sign = if broken { -1.0 } else { 1.0 };
-        let mut rng = StdRng::seed_from_u64(seed);
+        let mut rng = ChaCha12Rng::seed_from_u64(seed);
         let (mut w, mut used) = (0.0f64, 0usize);
         while used < n {
             let q = Point3::new(rng.random_range(-0.5..0.5), rng.random_range(-0.3..0.3), rng.random_range(0.3..6.0));
@@ -390,7 +390,7 @@ fn shifted(ctx: &mut Context) -> Result<Vec<Claim>> {
     let toed_in = StereoPair::convergent_fixation(cam, b, z0)?;
     let ((rows, rect_angle, at_z0), (control, ..)) = ctx.controlled(|broken| {
         let model = if broken { &toed_in } else { &pair };
-        let mut rng = StdRng::seed_from_u64(seed);
+        let mut rng = ChaCha12Rng::seed_from_u64(seed);
         let mut rows = 0.0f64;
         for _ in 0..n / 10 {
             let q = Point3::new(rng.random_range(-0.5..0.5), rng.random_range(-0.3..0.3), rng.random_range(0.3..6.0));
@@ -515,7 +515,7 @@ fn rectification(ctx: &mut Context) -> Result<Claim> {
     let mut mc = Vec::new();
     let mut used_total = 0usize;
     for (i, &(x0, y0, z0)) in points.iter().enumerate() {
-        let mut rng = StdRng::seed_from_u64(ctx.seed_for(&format!("stereo.rect.{i}")));
+        let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for(&format!("stereo.rect.{i}")));
         let centre = Point3::new(x0, y0, z0);
         let cmp = rect.depth_std_comparison(&centre)?.ok_or_else(|| anyhow::anyhow!("centre not in front"))?;
         // Monte Carlo in both grids; each error normalised by the independently propagated σ
@@ -605,7 +605,7 @@ fn consistency(ctx: &mut Context) -> Result<Vec<Claim>> {
     let seed = ctx.seed_for("stereo.consistency");
     let ((worst_tri, worst_interval, n), (control_tri, control_interval, _)) = ctx.controlled(|broken| {
         let models = if broken { &off } else { &pairs };
-        let mut rng = StdRng::seed_from_u64(seed);
+        let mut rng = ChaCha12Rng::seed_from_u64(seed);
         let (mut worst_tri, mut worst_interval, mut n) = (0.0f64, 0.0f64, 0usize);
         for _ in 0..trials {
             let q = Point3::new(rng.random_range(-0.2..0.2), rng.random_range(-0.1..0.1), rng.random_range(0.8..5.0));

@@ -3,8 +3,7 @@
 //! A command writes its folder (`--out`) only when the folder is new, empty, or one an imss
 //! command made before: such a folder holds the marker file [`MARKER`]. Anything else (a
 //! folder holding other files, the current folder or one that holds it, a file) is refused
-//! before any work starts, with the reason. Folders under the project's own `target/` (the
-//! commands' defaults) count as made before.
+//! before any work starts, with the reason.
 //!
 //! The new contents are built in a staging folder beside the output,
 //! `.<name>.imss-staging-<pid>`, and swapped in only when complete: a failed run leaves the
@@ -49,8 +48,7 @@ pub struct OutputFolder {
 }
 
 impl OutputFolder {
-    /// Checks that `path` may be written (new, empty, marked, or under the project's
-    /// `target/`), removes staging folders that killed runs left beside it, and installs the
+    /// Checks that `path` may be written (new, empty, or marked), removes staging folders that killed runs left beside it, and installs the
     /// Ctrl-C handler ([`interrupt_cleanly`]).
     ///
     /// # Errors
@@ -75,8 +73,7 @@ impl OutputFolder {
             if here.as_ref().is_some_and(|h| h.starts_with(&full)) {
                 bail!("--out {shown} is the current folder or holds it: refusing to replace it; name a new folder");
             }
-            let ours = full.starts_with(crate::project_root().join("target")) || full.join(MARKER).is_file();
-            if !ours {
+            if !full.join(MARKER).is_file() {
                 let mut entries = std::fs::read_dir(&full).with_context(|| format!("reading --out {shown}"))?;
                 if entries.next().is_some() {
                     bail!(

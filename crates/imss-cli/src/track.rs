@@ -1,11 +1,11 @@
-//! `cargo xtask track`: run the GM-PHD filter on a scenario file and write its tracks.
+//! `imss track`: run the GM-PHD filter on a scenario file and write its tracks.
 
 use std::path::PathBuf;
 
 use anyhow::{Context as _, Result};
 use gmphd::ScenarioFile;
 
-/// Command-line options of `cargo xtask track`.
+/// Command-line options of `imss track`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
     /// A scenario in the Vo–Ma JSON layout (see the `gmphd::scenario` docs).

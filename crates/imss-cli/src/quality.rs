@@ -1,4 +1,4 @@
-//! `cargo xtask quality`: the quality index on a user's data, and the exports that the
+//! `imss quality`: the quality index on a user's data, and the exports that the
 //! side-by-side comparisons with scikit-image and scikit-learn read.
 //!
 //! - `--csv FILE`: grouped cross-validation of the default network against ridge regression on
@@ -15,7 +15,7 @@ use std::time::Instant;
 use anyhow::{Context as _, Result, bail};
 use fdv_nn::{Dataset, Gray, Ridge, SsimOptions, Training, cross_validate, data, group_kfold, permutation_importance};
 
-/// Command-line options of `cargo xtask quality`.
+/// Command-line options of `imss quality`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
     /// Cross-validate the default network on this CSV of factors and panel scores.
@@ -96,9 +96,7 @@ fn report(set: &Dataset, args: &Args) -> Result<()> {
     };
     let training = Training { seed: args.seed, ..Training::default() };
     // A spinner while the folds train (on a terminal only).
-    let bar =
-        indicatif::ProgressBar::new_spinner().with_message(format!("cross-validating over {} folds", folds.len()));
-    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    let bar = crate::progress::spinner(format!("cross-validating over {} folds", folds.len()));
     let start = Instant::now();
     let nn = cross_validate(&set.features, &set.target, &folds, |x, y, t| training.fit(x, y)?.predict(t))?;
     let seconds = start.elapsed().as_secs_f64();

@@ -1,4 +1,4 @@
-//! `cargo xtask node`: the room as separate processes over Zenoh on loopback.
+//! `imss node`: the room as separate processes over Zenoh on loopback.
 //!
 //! - `node fusion` listens on `tcp/127.0.0.1:PORT`, fuses, and writes its report (`--out`).
 //! - `node camera --pair N` and `node rfid` connect to it, wait for its heartbeat, and publish
@@ -30,7 +30,7 @@ use imss_net::{
 use imss_system::limits::MAX_DURATION;
 use imss_system::{Mode, Scenario, System};
 
-/// Command-line options of `cargo xtask node`.
+/// Command-line options of `imss node`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
     /// Which node.
@@ -205,7 +205,7 @@ fn scenario(args: &Args) -> Result<Scenario> {
 }
 
 fn out_path(args: &Args) -> PathBuf {
-    args.out.clone().unwrap_or_else(|| crate::project_root().join("target").join("imss-net").join("fusion.json"))
+    args.out.clone().unwrap_or_else(|| PathBuf::from("imss-net").join("fusion.json"))
 }
 
 /// Runs the task; `Ok(false)` when `all` finds tracks that differ from the in-process run
@@ -301,7 +301,7 @@ fn log_to_stderr() {
         .try_init();
 }
 
-/// Spawns `xtask node <role…>` with the shared options.
+/// Spawns `imss node <role…>` (this executable) with the shared options.
 fn spawn(args: &Args, role: &[&str], extra: &[String]) -> Result<Child> {
     let exe = std::env::current_exe()?;
     let mut cmd = Command::new(exe);
@@ -478,9 +478,9 @@ fn all(args: &Args) -> Result<bool> {
     let differ =
         tracks.iter().zip(&local).filter(|(a, b)| a.iter().map(|t| (t.id, t.x, t.y)).ne(b.iter().copied())).count()
             + tracks.len().abs_diff(local.len());
-    let twice = crate::validate::net::duplicated(&tracks);
+    let twice = imss_net::loopback::duplicated(&tracks);
     // After a fusion restart, labels the snapshot it resumed from neither held nor could issue.
-    let foreign = at_kill.as_ref().map_or(0, |snapshot| crate::validate::net::foreign_to(snapshot, &tracks, first));
+    let foreign = at_kill.as_ref().map_or(0, |snapshot| imss_net::loopback::foreign_to(snapshot, &tracks, first));
     let lossless = args.drop == 0.0
         && args.reorder == 0.0
         && args.duplicate == 0.0
@@ -503,7 +503,8 @@ fn all(args: &Args) -> Result<bool> {
 }
 
 fn load(args: &Args, rooms: usize) -> Result<bool> {
-    use crate::validate::net::{NetPlan, percentile, room_over_zenoh};
+    use imss_core::stats::quantile;
+    use imss_net::loopback::{NetPlan, room_over_zenoh};
     if rooms == 0 {
         bail!("--rooms must be at least 1");
     }
@@ -531,12 +532,12 @@ fn load(args: &Args, rooms: usize) -> Result<bool> {
             .collect();
         handles
             .into_iter()
-            .map(|h| h.join().map_err(|_| anyhow::anyhow!("a room panicked"))?)
-            .collect::<Result<Vec<_>>>()
+            .map(|h| h.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
+            .collect::<imss_net::Result<Vec<_>>>()
     })?;
     let wall = start.elapsed().as_secs_f64();
     let latency: Vec<f64> = runs.iter().flat_map(|r| r.fusion.latency.iter().copied()).collect();
-    let q = |p: f64| percentile(&latency, p);
+    let q = |p: f64| quantile(&latency, p).unwrap_or(f64::NAN);
     let fused: f64 = runs.iter().map(|r| r.fusion.seconds).fold(0.0, f64::max);
     println!(
         "{rooms} room(s), pace {}: {} detections per room; {:.0} detections/s sustained over {:.2} s (wall {:.2} s); latency p50 {:.2} ms, p99 {:.2} ms",

@@ -45,7 +45,7 @@ fn path(p: &Path) -> String {
 
 /// Runs every case, and fails listing each that did not behave.
 fn run(cases: Vec<Case>, dir: &Path) {
-    let exe = env!("CARGO_BIN_EXE_xtask");
+    let exe = env!("CARGO_BIN_EXE_imss");
     let mut failures = Vec::new();
     let count = cases.len();
     for c in cases {
@@ -113,7 +113,7 @@ fn variant(dir: &Path, name: &str, base: &Value, edit: impl FnOnce(&mut Value)) 
 #[test]
 fn track_rejects_bad_scenarios_by_their_field() {
     let dir = scratch("track");
-    let source = xtask::project_root().join("xtask/data/vo-ma-2d/scenario.json");
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/vo-ma-2d-short.json");
     let base: Value = serde_json::from_str(&std::fs::read_to_string(&source).expect("reads")).expect("json");
     let out = path(&dir.join("tracks.json"));
     let mut cases = Vec::new();
@@ -148,8 +148,8 @@ fn track_rejects_bad_scenarios_by_their_field() {
     bad("prune above 1", &|v| v["model"]["filter"]["prune"] = json!(2.0), &["model.filter.prune"]);
     bad(
         "short measurement",
-        &|v| v["steps"][14]["measurements"][0]["z"] = json!([1.0]),
-        &["steps[14].measurements[0].z"],
+        &|v| v["steps"][10]["measurements"][0]["z"] = json!([1.0]),
+        &["steps[10].measurements[0].z"],
     );
     bad("singular R", &|v| v["model"]["R"] = json!([[0.0, 0.0], [0.0, 0.0]]), &["model.R"]);
     bad("unsupported dimensions", &|v| v["model"]["dim_x"] = json!(5), &["model.dim_x"]);
@@ -175,9 +175,9 @@ fn track_rejects_bad_scenarios_by_their_field() {
         Expect::Error(&["writing"]),
     ));
     cases.push(case(
-        "the Vo–Ma file",
+        "the Vo–Ma file (its first 12 scans)",
         &["track", "--scenario", &path(&source), "--out", &out],
-        Expect::Prints(&["100 scans"]),
+        Expect::Prints(&["12 scans"]),
     ));
     run(cases, &dir);
 }
@@ -306,7 +306,7 @@ fn column(lines: &[&str], k: usize, v: impl Fn(usize) -> String) -> String {
 #[test]
 fn quality_rejects_bad_csv_files_by_line_and_column() {
     let dir = scratch("quality");
-    let exe = env!("CARGO_BIN_EXE_xtask");
+    let exe = env!("CARGO_BIN_EXE_imss");
     let set = dir.join("set.csv");
     let status =
         Command::new(exe).args(["quality", "--export", &path(&set)]).stdout(Stdio::null()).status().expect("runs");

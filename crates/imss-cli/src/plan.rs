@@ -1,4 +1,4 @@
-//! `cargo xtask plan`: plan the default room (the plan as JSON and SVG views), export its
+//! `imss plan`: plan the default room (the plan as JSON and SVG views), export its
 //! covering instance, or solve any instance file (the way other solvers are compared).
 
 use std::path::PathBuf;
@@ -8,7 +8,7 @@ use anyhow::{Context as _, Result};
 use coverage_ilp::presets::default_room;
 use coverage_ilp::{Instance, Status, solve, verify};
 
-/// Command-line options of `cargo xtask plan`.
+/// Command-line options of `imss plan`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
     /// Write the set-cover instance of the default 5 × 5 × 3 m room to this file.
@@ -24,15 +24,14 @@ pub struct Args {
     #[arg(long, default_value_t = 60.0)]
     pub time_limit: f64,
     /// Where the default room's plan goes (`plan.json`, `plan-top.svg`, `plan-side.svg`);
-    /// default `target/imss-plan`.
+    /// default `imss-plan` in the current folder.
     #[arg(long, conflicts_with_all = ["export", "instance"])]
     pub out: Option<PathBuf>,
 }
 
 /// Runs `solve` under a spinner (on a terminal only).
 fn solving<T>(solve: impl FnOnce() -> T) -> T {
-    let bar = indicatif::ProgressBar::new_spinner().with_message("solving the covering ILP");
-    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    let bar = crate::progress::spinner("solving the covering ILP".to_owned());
     let out = solve();
     bar.finish_and_clear();
     out
@@ -57,7 +56,7 @@ fn plan_default(out: &crate::output::OutputFolder, time_limit: f64) -> Result<()
         "seconds": seconds,
     });
     let centre = [(2.5, 2.5, 0.0)];
-    out.write("cargo xtask plan", |dir| {
+    out.write("imss plan", |dir| {
         std::fs::write(dir.join("plan.json"), serde_json::to_string_pretty(&plan)? + "\n")?;
         crate::plan_views::write(
             &crate::plan_views::Scene {
@@ -102,7 +101,7 @@ pub fn run(args: &Args) -> Result<()> {
         return Ok(());
     }
     let Some(path) = args.instance.as_ref() else {
-        let dir = args.out.clone().unwrap_or_else(|| crate::project_root().join("target").join("imss-plan"));
+        let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("imss-plan"));
         let folder = crate::output::OutputFolder::claim(&dir)?;
         return plan_default(&folder, args.time_limit);
     };

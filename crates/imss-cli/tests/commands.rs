@@ -1,0 +1,51 @@
+//! The commands as library calls: a user's scenario through `imss system`.
+
+use std::path::PathBuf;
+
+use serde_json::Value;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("imss-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    dir
+}
+
+#[test]
+fn a_users_scenario_runs_and_a_bad_one_names_its_field_and_writes_nothing() {
+    let dir = scratch("scenario");
+    let mut scenario = imss_system::Scenario::care_home();
+    scenario.duration = 6.0;
+    let good = dir.join("room.json");
+    std::fs::write(&good, serde_json::to_string(&scenario).expect("serialises")).expect("writes");
+    let out = dir.join("report");
+    let args = |s: &PathBuf| imss_cli::system::Args {
+        scenario: Some(s.clone()),
+        out: Some(out.clone()),
+        print_default: false,
+    };
+    imss_cli::system::run(&args(&good)).expect("runs");
+    for f in ["index.html", "report.json", "plan.json", "system-ospa.svg", "system-paths-small.svg"] {
+        assert!(out.join(f).exists(), "{f} written");
+    }
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).expect("reads")).expect("json");
+    assert_eq!(report["tables"][0]["rows"].as_array().map(Vec::len), Some(9), "the evaluation grid");
+    // A person outside the room: the error names the field, and the old report stays whole.
+    scenario.people[0].path = imss_system::PathSpec::Circle { centre: [9.0, 9.0], radius: 1.0, speed: 0.5, phase: 0.0 };
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, serde_json::to_string(&scenario).expect("serialises")).expect("writes");
+    let before = std::fs::read(out.join("report.json")).expect("reads");
+    let e = imss_cli::system::run(&args(&bad)).expect_err("rejected");
+    assert!(format!("{e:#}").contains("people[0].path"), "{e:#}");
+    assert_eq!(std::fs::read(out.join("report.json")).expect("reads"), before, "nothing half-written");
+    let staging: Vec<_> = std::fs::read_dir(&dir)
+        .expect("lists")
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("staging"))
+        .collect();
+    assert!(staging.is_empty(), "no staging folder left behind");
+    // A malformed file.
+    std::fs::write(&bad, "{\"room\": 3}").expect("writes");
+    assert!(imss_cli::system::run(&args(&bad)).is_err());
+}

@@ -1,0 +1,278 @@
+//! A whole room as nodes over Zenoh on loopback, in one process: the fusion node and every
+//! sensor node in threads of their own, each with its own Zenoh session (peers on loopback
+//! TCP, scouting off), exactly as the separate processes of `imss node all` talk. With faults
+//! (lost and reordered messages), a camera node killed and restarted, and the fusion node
+//! killed and restarted from its checkpoint file.
+//!
+//! This is how the distributed pipeline is checked against the in-process loop: run
+//! [`room_over_zenoh`] and compare its [`FusionReport::tracks`] with
+//! [`imss_system::System::track`]'s; [`duplicated`] and [`foreign_to`] check a restarted
+//! fusion node's labels.
+//!
+//! ```no_run
+//! use imss_net::loopback::{NetPlan, room_over_zenoh};
+//! use imss_system::{Mode, Scenario, System};
+//! let mut scenario = Scenario::care_home();
+//! scenario.duration = 10.0;
+//! let system = System::new(scenario)?;
+//! let streams = system.simulate(false)?;
+//! let run = room_over_zenoh(&system, &streams, "room-1", NetPlan::default())?;
+//! let local = system.track(&streams, Mode::Fused)?;
+//! assert_eq!(run.fusion.tracks.len(), local.tracks.len());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use std::collections::BTreeSet;
+use std::net::TcpListener;
+use std::time::Duration;
+
+use imss_system::gmphd::Label;
+use imss_system::{Streams, System};
+
+use crate::error::Result;
+use crate::{
+    Checkpoint, Endpoints, Faults, FusionConfig, FusionOptions, FusionReport, Keys, NodeId, SensorOptions,
+    SensorReport, Snapshot, TrackPoint, ZenohBus, await_fusion, run_fusion, run_moving_sensor, run_sensor,
+};
+
+/// How one distributed run goes; the default is a lossless run at 40 times real time.
+#[derive(Debug, Clone, Copy)]
+pub struct NetPlan {
+    /// Faults on every sensor.
+    pub faults: Faults,
+    /// Simulated seconds per wall second.
+    pub pace: f64,
+    /// Camera 0 killed at this time for this long (s of the run).
+    pub kill: Option<(f64, f64)>,
+    /// The fusion node's stale timeout (wall s).
+    pub stale_after: f64,
+    /// The fusion node killed after this time for this long (s of the run), then restarted
+    /// from its checkpoint.
+    pub fusion_kill: Option<(f64, f64)>,
+    /// The scenario's moving pairs, steered by rail commands (the sensors simulate the room
+    /// live; `streams` is not used).
+    pub moving: bool,
+    /// The fusion node restarted without its checkpoint (the file deleted while it is down):
+    /// the control of the restart claims.
+    pub forget: bool,
+}
+
+impl Default for NetPlan {
+    fn default() -> Self {
+        Self {
+            faults: Faults::default(),
+            pace: 40.0,
+            kill: None,
+            stale_after: 5.0,
+            fusion_kill: None,
+            moving: false,
+            forget: false,
+        }
+    }
+}
+
+/// What a distributed run gave.
+pub struct NetRun {
+    /// The fusion node's report (of both fusion processes, when it was restarted: the tracks
+    /// of every frame, the counters and latencies of the second).
+    pub fusion: FusionReport,
+    /// The frame the restarted fusion node resumed at.
+    pub resumed: Option<u64>,
+    /// The snapshot in the checkpoint file when the fusion node was killed.
+    pub at_kill: Option<Snapshot>,
+    /// Per sensor, what it sent.
+    pub sensors: Vec<(NodeId, SensorReport)>,
+}
+
+/// A free loopback port.
+fn free_port() -> Result<u16> {
+    Ok(TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
+}
+
+/// The fusion node's session of `room`, listening on a free loopback port: another port when
+/// the one found free is taken before Zenoh binds it (an ephemeral port of another session's
+/// connection, with many rooms at once).
+fn listen(room: &str) -> Result<(String, ZenohBus)> {
+    retry(8, Duration::ZERO, || {
+        let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
+        let bus = fusion_session(&endpoint, room)?;
+        Ok((endpoint, bus))
+    })
+}
+
+/// `f` until it succeeds, at most `tries` times with `pause` between: its last error.
+fn retry<T>(tries: usize, pause: Duration, mut f: impl FnMut() -> Result<T>) -> Result<T> {
+    let mut last = f();
+    for _ in 1..tries {
+        if last.is_ok() {
+            break;
+        }
+        std::thread::sleep(pause);
+        last = f();
+    }
+    last
+}
+
+fn fusion_session(endpoint: &str, room: &str) -> Result<ZenohBus> {
+    ZenohBus::open(
+        &Endpoints { listen: vec![endpoint.to_owned()], connect: vec![] },
+        &[format!("imss/{room}/camera/*"), format!("imss/{room}/rfid/*")],
+    )
+}
+
+/// Runs the room of `system` as nodes over Zenoh on loopback, each in its own thread and
+/// session.
+///
+/// # Errors
+/// Transport failures; a sensor that never hears the fusion node.
+pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: NetPlan) -> Result<NetRun> {
+    let keys = Keys::new(room)?;
+    let (endpoint, first_bus) = listen(room)?;
+    let fps = system.scenario.frame_rate;
+    let checkpoint = std::env::temp_dir().join(format!("imss-validate-{}-{room}.jsonl", std::process::id()));
+    let _ = std::fs::remove_file(&checkpoint);
+    let config = FusionConfig { stale_after: plan.stale_after, moving: plan.moving, ..FusionConfig::default() };
+    let opts = FusionOptions {
+        config,
+        idle: Duration::from_secs(5),
+        checkpoint: Some(checkpoint.clone()),
+        snapshot_every: 120,
+        stop_after: plan.fusion_kill.map(|(at, _)| (at * fps) as u64),
+        ..FusionOptions::default()
+    };
+    let cameras = if plan.moving { system.scenario.moving.pairs } else { system.views().len() };
+    let nodes: Vec<NodeId> = (0..cameras as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
+    let connect = || -> Result<(ZenohBus, u64)> {
+        let bus = ZenohBus::open(
+            &Endpoints { listen: vec![], connect: vec![endpoint.clone()] },
+            &[keys.sensor(NodeId::Fusion), keys.rail()],
+        )?;
+        let live = await_fusion(&bus, &keys, Duration::from_secs(20))?;
+        Ok((bus, live))
+    };
+    let sense = |bus: &ZenohBus, node: NodeId, opts: &SensorOptions| -> Result<SensorReport> {
+        Ok(if plan.moving {
+            run_moving_sensor(bus, &keys, node, system, opts)?
+        } else {
+            run_sensor(bus, &keys, node, streams, opts)?
+        })
+    };
+    let run = std::thread::scope(|scope| {
+        let fusion = scope.spawn(|| -> Result<(FusionReport, Option<u64>, Option<Snapshot>)> {
+            let first = run_fusion(&first_bus, system, &keys, &opts)?;
+            let Some((_, gone)) = plan.fusion_kill else { return Ok((first, None, None)) };
+            // Killed: the session closes; a new process comes back on the same port later
+            // and resumes from the checkpoint.
+            first_bus.close()?;
+            let at_kill = Checkpoint::read(&checkpoint)?.snapshot;
+            if plan.forget {
+                std::fs::remove_file(&checkpoint)?;
+            }
+            std::thread::sleep(Duration::from_secs_f64(gone / plan.pace));
+            // The same port again (the old listener may take a moment to let go of it).
+            let bus = retry(21, Duration::from_millis(100), || fusion_session(&endpoint, room))?;
+            let mut second = run_fusion(&bus, system, &keys, &FusionOptions { stop_after: None, ..opts.clone() })?;
+            let resumed = second.first;
+            let mut tracks = first.tracks;
+            tracks.truncate(resumed as usize);
+            tracks.append(&mut second.tracks);
+            second.tracks = tracks;
+            second.first = 0;
+            Ok((second, Some(resumed), at_kill))
+        });
+        let senders: Vec<_> = nodes
+            .iter()
+            .map(|&node| {
+                let (connect, sense) = (&connect, &sense);
+                scope.spawn(move || -> Result<(NodeId, SensorReport)> {
+                    let opts = SensorOptions { pace: plan.pace, faults: plan.faults, ..SensorOptions::default() };
+                    let (bus, _) = connect()?;
+                    let Some((at, gone)) = plan.kill.filter(|_| node == NodeId::Camera(0)) else {
+                        return Ok((node, sense(&bus, node, &opts)?));
+                    };
+                    // Killed: the session closes mid-run; a new one comes back later.
+                    let (stop, back) = ((at * fps) as u64, ((at + gone) * fps) as u64);
+                    let mut first = sense(&bus, node, &SensorOptions { to: Some(stop), ..opts })?;
+                    bus.close()?;
+                    std::thread::sleep(Duration::from_secs_f64(gone / plan.pace));
+                    let (bus, live) = connect()?;
+                    let second = sense(&bus, node, &SensorOptions { from: back.max(live), ..opts })?;
+                    first.sent += second.sent;
+                    first.bytes += second.bytes;
+                    first.dropped += second.dropped;
+                    Ok((node, first))
+                })
+            })
+            .collect();
+        let sensors = senders
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
+            .collect::<Result<Vec<_>>>()?;
+        // A panic in a node's thread is a bug: it goes on in the caller's.
+        let (fusion, resumed, at_kill) = fusion.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
+        Ok(NetRun { fusion, resumed, at_kill, sensors })
+    });
+    let _ = std::fs::remove_file(&checkpoint);
+    run
+}
+
+/// Frames in which two tracks carry the same identity.
+pub fn duplicated(tracks: &[Vec<TrackPoint>]) -> usize {
+    tracks
+        .iter()
+        .filter(|ts| {
+            let mut ids: Vec<u64> = ts.iter().map(|t| t.id).collect();
+            ids.sort_unstable();
+            ids.windows(2).any(|w| w[0] == w[1])
+        })
+        .count()
+}
+
+/// Identities other than tags' seen from frame `resumed` on that a node resumed from a
+/// filter state holding the labels `held`, the last issued `last`, cannot report: at or below
+/// `last` and not held. A restored filter reports only the labels it holds and new ones above
+/// its counter; a node restarted without its checkpoint issues labels from 1 again.
+fn foreign_labels(tracks: &[Vec<TrackPoint>], resumed: usize, held: &BTreeSet<Label>, last: Label) -> usize {
+    let foreign: BTreeSet<u64> = tracks
+        .iter()
+        .skip(resumed)
+        .flatten()
+        .map(|t| t.id)
+        .filter(|&id| id < imss_system::TAG_IDENTITY && id <= last.0 && !held.contains(&Label(id)))
+        .collect();
+    foreign.len()
+}
+
+/// Identities other than tags' in `tracks` from frame `resumed` on that a node resumed from
+/// `snapshot` cannot report: at or below its filter's last label and not held by it.
+pub fn foreign_to(snapshot: &Snapshot, tracks: &[Vec<TrackPoint>], resumed: usize) -> usize {
+    let filter = snapshot.tracker().filter();
+    foreign_labels(tracks, resumed, &filter.labels(), filter.last_label())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(ids: &[u64]) -> Vec<TrackPoint> {
+        ids.iter().map(|&id| TrackPoint { id, x: 1.0, y: 1.0 }).collect()
+    }
+
+    #[test]
+    fn foreign_labels_tell_a_fresh_counter_from_a_restored_one() {
+        // Labels 1 and 2 early; 3 alive at the restart at frame 300, 4 born unconfirmed just
+        // before it; the counter stands at 4.
+        let mut tracks: Vec<Vec<TrackPoint>> = (0..20).map(|_| frame(&[1, 2])).collect();
+        tracks.extend((20..300).map(|_| frame(&[3])));
+        let held: BTreeSet<Label> = [Label(3), Label(4)].into();
+        // Restored: 3 goes on, 4 is confirmed, a new person is 5; a tag's identity is not a label.
+        let mut restored = tracks.clone();
+        restored.extend((300..400).map(|_| frame(&[3, 4, 5, imss_system::TAG_IDENTITY + 1])));
+        assert_eq!(foreign_labels(&restored, 300, &held, Label(4)), 0);
+        // A fresh counter: the new people are 1 and 2 again.
+        tracks.extend((300..400).map(|_| frame(&[2, 1])));
+        assert_eq!(foreign_labels(&tracks, 300, &held, Label(4)), 2);
+        // Before the restart any label goes.
+        assert_eq!(foreign_labels(&tracks, 400, &held, Label(4)), 0);
+    }
+}
