@@ -27,6 +27,7 @@ use imss_net::{
     Body, Bus, Durability, Endpoints, Faults, FusionConfig, FusionOptions, FusionReport, Keys, NodeId, SensorOptions,
     TrackPoint, ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor, run_sensor,
 };
+use imss_system::Dithering;
 use imss_system::limits::MAX_DURATION;
 use imss_system::{Mode, Scenario, System};
 
@@ -277,7 +278,7 @@ pub fn run(args: &Args) -> Result<bool> {
             let r = if args.moving {
                 run_moving_sensor(&bus, &keys, node, &system, &opts)?
             } else {
-                run_sensor(&bus, &keys, node, &system.simulate(false)?, &opts)?
+                run_sensor(&bus, &keys, node, &system.simulate(Dithering::Off)?, &opts)?
             };
             println!(
                 "{node:?}: {} messages, {} bytes, {} dropped, {} rail commands taken",
@@ -471,9 +472,9 @@ fn all(args: &Args) -> Result<bool> {
     let unseen_early = (0..first.saturating_sub(10) as u64).filter(|k| !seen.contains_key(k)).count();
     tracks.extend(report.tracks.iter().cloned());
     let local = if args.moving {
-        system.run_moving(false)?.score.tracks
+        system.run_moving(Dithering::Off)?.score.tracks
     } else {
-        system.track(&system.simulate(false)?, Mode::Fused)?.tracks
+        system.track(&system.simulate(Dithering::Off)?, Mode::Fused)?.tracks
     };
     let differ =
         tracks.iter().zip(&local).filter(|(a, b)| a.iter().map(|t| (t.id, t.x, t.y)).ne(b.iter().copied())).count()
@@ -509,7 +510,7 @@ fn load(args: &Args, rooms: usize) -> Result<bool> {
         bail!("--rooms must be at least 1");
     }
     let system = System::new(scenario(args)?)?;
-    let streams = system.simulate(false)?;
+    let streams = system.simulate(Dithering::Off)?;
     let detections: usize = streams.frames.iter().flat_map(|f| f.vision.iter().flatten()).map(Vec::len).sum::<usize>()
         + streams.frames.iter().filter_map(|f| f.rfid.as_ref()).map(Vec::len).sum::<usize>();
     let faults = Faults { drop: args.drop, reorder: args.reorder, duplicate: args.duplicate, seed: 2011 };

@@ -62,7 +62,7 @@ pub fn run(args: &Args) -> Result<()> {
         let mut figures = Figures::new(dir);
         draw(&mut figures, &system, &evaluation)?;
         bar.finish_and_clear();
-        std::fs::write(dir.join("plan.json"), serde_json::to_string_pretty(&system.plan)? + "\n")?;
+        std::fs::write(dir.join("plan.json"), serde_json::to_string_pretty(&system.plan())? + "\n")?;
         let report = SystemReport::new(seed, figures);
         report.write(dir)?;
         Ok(report)
@@ -78,7 +78,7 @@ pub fn run(args: &Args) -> Result<()> {
 /// quality gate, with the fixed plan and with the moving pairs, and per person the share of
 /// frames tracked and the mean error.
 pub fn evaluation_table(system: &System, evaluation: &Evaluation) -> Table {
-    let people: Vec<String> = system.scenario.people.iter().map(|p| p.name.clone()).collect();
+    let people: Vec<String> = system.scenario().people.iter().map(|p| p.name.clone()).collect();
     let mut header: Vec<String> =
         ["cameras", "dither", "gate", "sensors", "mean OSPA (m)", "mean GOSPA (m)", "label switches"]
             .map(str::to_owned)
@@ -128,7 +128,7 @@ pub fn evaluation_table(system: &System, evaluation: &Evaluation) -> Table {
 /// A plot that cannot be written.
 pub fn draw(figures: &mut Figures, system: &System, evaluation: &Evaluation) -> Result<()> {
     let fused = evaluation.score(Mode::Fused);
-    let fps = system.scenario.frame_rate;
+    let fps = system.scenario().frame_rate;
     plot_ospa(figures, &evaluation.scores, fps)?;
     plot_tracks(figures, system, &evaluation.plain, fused)?;
     plot_small_multiples(figures, system, &evaluation.plain, fused)?;
@@ -181,7 +181,7 @@ fn plot_ospa(figures: &mut Figures, scores: &[(Mode, ModeScore)], fps: f64) -> R
 
 fn plot_tracks(figures: &mut Figures, system: &System, streams: &Streams, fused: &ModeScore) -> Result<()> {
     let path = figures.plot_path("system-tracks.svg");
-    let [w, d, _] = system.scenario.room.size;
+    let [w, d, _] = system.scenario().room.size;
     let root = SVGBackend::new(&path, (720, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let mut chart = ChartBuilder::on(&root)
@@ -196,7 +196,7 @@ fn plot_tracks(figures: &mut Figures, system: &System, streams: &Streams, fused:
         .map_err(err)?;
     chart.configure_mesh().disable_mesh().x_desc("x (m)").y_desc("y (m)").draw().map_err(err)?;
     draw_room(&mut chart, system)?;
-    for (i, person) in system.scenario.people.iter().enumerate() {
+    for (i, person) in system.scenario().people.iter().enumerate() {
         let c = palette(i);
         let pts: Vec<(f64, f64)> = streams.frames.iter().map(|f| (f.truth[i].x, f.truth[i].y)).collect();
         chart
@@ -240,12 +240,12 @@ fn draw_room<DB: DrawingBackend>(
     >,
     system: &System,
 ) -> Result<()> {
-    for z in &system.scenario.privacy_zones {
+    for z in &system.scenario().privacy_zones {
         chart
             .draw_series([Rectangle::new([(z.lo[0], z.lo[1]), (z.hi[0], z.hi[1])], RGBColor(255, 235, 200).filled())])
             .map_err(err)?;
     }
-    for o in &system.scenario.room.obstacles {
+    for o in &system.scenario().room.obstacles {
         chart
             .draw_series([Rectangle::new([(o.lo[0], o.lo[1]), (o.hi[0], o.hi[1])], RGBColor(150, 150, 150).filled())])
             .map_err(err)?;
@@ -262,7 +262,7 @@ fn identity_colour(id: u64) -> RGBColor {
 /// fused tracks by identity (dots) of that stretch only.
 fn plot_small_multiples(figures: &mut Figures, system: &System, streams: &Streams, fused: &ModeScore) -> Result<()> {
     let path = figures.plot_path("system-paths-small.svg");
-    let [w, d, _] = system.scenario.room.size;
+    let [w, d, _] = system.scenario().room.size;
     let root = SVGBackend::new(&path, (960, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let (title, body) = root.split_vertically(28);
@@ -298,7 +298,7 @@ fn plot_small_multiples(figures: &mut Figures, system: &System, streams: &Stream
             .draw()
             .map_err(err)?;
         draw_room(&mut chart, system)?;
-        for i in 0..system.scenario.people.len() {
+        for i in 0..system.scenario().people.len() {
             let pts: Vec<(f64, f64)> =
                 streams.frames[range.clone()].iter().map(|f| (f.truth[i].x, f.truth[i].y)).collect();
             chart.draw_series(LineSeries::new(pts, palette(i).stroke_width(2))).map_err(err)?;
@@ -331,7 +331,7 @@ fn plot_quality(figures: &mut Figures, system: &System, streams: &Streams) -> Re
             ("sans-serif", 13),
         ))
         .map_err(err)?;
-    let gate = system.scenario.quality.gate;
+    let gate = system.scenario().quality.gate;
     let end = streams.frames.last().map_or(1.0, |f| f.time);
     for (j, area) in body.split_evenly((pairs.max(1), 1)).iter().enumerate().take(pairs) {
         let mut chart = ChartBuilder::on(area)
@@ -342,7 +342,7 @@ fn plot_quality(figures: &mut Figures, system: &System, streams: &Streams) -> Re
             .build_cartesian_2d(0.0..end, 1.0..5.2)
             .map_err(err)?;
         chart.configure_mesh().disable_mesh().y_desc("QI").x_desc("time (s)").draw().map_err(err)?;
-        let dt = 1.0 / system.scenario.frame_rate;
+        let dt = 1.0 / system.scenario().frame_rate;
         chart
             .draw_series(
                 streams

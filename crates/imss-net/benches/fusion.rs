@@ -6,13 +6,14 @@
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use imss_net::{Checkpoint, Durability, Envelope, FusionConfig, FusionCore, NodeId, VERSION, encode, sensor_body};
+use imss_system::Dithering;
 use imss_system::{Scenario, System};
 
 fn fusion(c: &mut Criterion) {
     let mut s = Scenario::care_home();
     s.duration = 20.0;
     let system = System::new(s).expect("plans");
-    let streams = system.simulate(false).expect("simulates");
+    let streams = system.simulate(Dithering::Off).expect("simulates");
     let mut messages = Vec::new();
     let mut detections = 0u64;
     for (k, f) in streams.frames.iter().enumerate() {

@@ -8,13 +8,14 @@
 use std::time::Duration;
 
 use imss_net::{FusionOptions, Keys, MemoryBus, NodeId, SensorOptions, run_fusion, run_sensor};
+use imss_system::Dithering;
 use imss_system::{Mode, Scenario, System};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut scenario = Scenario::care_home();
     scenario.duration = 10.0;
     let system = System::new(scenario)?;
-    let streams = system.simulate(false)?;
+    let streams = system.simulate(Dithering::Off)?;
     let keys = Keys::new("room-1")?;
     let net = MemoryBus::network();
     let fusion_bus = net.endpoint(&["imss/room-1/camera", "imss/room-1/rfid"]);

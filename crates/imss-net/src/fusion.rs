@@ -36,8 +36,9 @@
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
+use imss_system::live::Rail;
 use imss_system::nalgebra::{Matrix2, Vector2};
-use imss_system::{Measurement, Mode, Rail, System, Tracker, TrackerState};
+use imss_system::{Measurement, Mode, System, Tracker, TrackerState};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -175,7 +176,7 @@ impl Snapshot {
 
 /// The scenario's fingerprint: 64-bit FNV-1a of its JSON.
 fn fingerprint(system: &System) -> u64 {
-    serde_json::to_vec(&system.scenario)
+    serde_json::to_vec(&system.scenario())
         .unwrap_or_default()
         .iter()
         .fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
@@ -255,7 +256,7 @@ impl<'s> FusionCore<'s> {
                 "{config:?}: need 0 < window < horizon, stale_after > 0 and join_grace ≥ 0, finite"
             )));
         }
-        let scenario = &system.scenario;
+        let scenario = &system.scenario();
         let (tracker, rail) = if config.moving {
             let rail = system.rail_start()?;
             let views =
@@ -398,7 +399,7 @@ impl<'s> FusionCore<'s> {
 
     /// Whether every frame of the run has been processed.
     pub fn done(&self) -> bool {
-        self.next >= self.system.scenario.frames() as u64
+        self.next >= self.system.scenario().frames() as u64
     }
 
     /// The sensors currently stale.
@@ -408,7 +409,7 @@ impl<'s> FusionCore<'s> {
 
     fn expected(&self, k: u64) -> Vec<NodeId> {
         let mut s: Vec<NodeId> = (0..self.pairs).map(NodeId::Camera).collect();
-        if k.is_multiple_of(self.system.scenario.scan_every() as u64) {
+        if k.is_multiple_of(self.system.scenario().scan_every() as u64) {
             s.push(NodeId::Rfid);
         }
         s
@@ -453,7 +454,7 @@ impl<'s> FusionCore<'s> {
     /// [`FusionCore::receive`] without the bookkeeping of rejections: the counter a rejection
     /// goes to, and its sender when known.
     fn take(&mut self, bytes: &[u8], now: f64) -> std::result::Result<Taken, (&'static str, Option<NodeId>, Reject)> {
-        let m = decode(bytes, self.system.scenario.frame_rate).map_err(|e| {
+        let m = decode(bytes, self.system.scenario().frame_rate).map_err(|e| {
             let kind = match e {
                 Reject::Malformed { .. } => "malformed",
                 Reject::Version(_) => "version",
@@ -590,7 +591,7 @@ impl<'s> FusionCore<'s> {
             .collect();
         let vision: Vec<Option<&[Measurement]>> = owned.iter().map(|v| v.as_deref()).collect();
         let rfid: Option<Vec<Measurement>> = input.rfid.as_ref().map(|ps| ps.iter().map(measurement).collect());
-        let time = input.frame as f64 / system.scenario.frame_rate;
+        let time = input.frame as f64 / system.scenario().frame_rate;
         let est = self.tracker.step(time, &vision, rfid.as_deref())?;
         let every = system.replan_every() as u64;
         let mut commands = Vec::new();
@@ -643,7 +644,7 @@ impl<'s> FusionCore<'s> {
             node: NodeId::Fusion,
             seq: self.seq - 1,
             frame,
-            time: frame as f64 / self.system.scenario.frame_rate,
+            time: frame as f64 / self.system.scenario().frame_rate,
             sent: 0.0,
             body,
         }

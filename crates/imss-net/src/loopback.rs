@@ -11,11 +11,11 @@
 //!
 //! ```no_run
 //! use imss_net::loopback::{NetPlan, room_over_zenoh};
-//! use imss_system::{Mode, Scenario, System};
+//! use imss_system::{Dithering, Mode, Scenario, System};
 //! let mut scenario = Scenario::care_home();
 //! scenario.duration = 10.0;
 //! let system = System::new(scenario)?;
-//! let streams = system.simulate(false)?;
+//! let streams = system.simulate(Dithering::Off)?;
 //! let run = room_over_zenoh(&system, &streams, "room-1", NetPlan::default())?;
 //! let local = system.track(&streams, Mode::Fused)?;
 //! assert_eq!(run.fusion.tracks.len(), local.tracks.len());
@@ -128,7 +128,7 @@ fn fusion_session(endpoint: &str, room: &str) -> Result<ZenohBus> {
 pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: NetPlan) -> Result<NetRun> {
     let keys = Keys::new(room)?;
     let (endpoint, first_bus) = listen(room)?;
-    let fps = system.scenario.frame_rate;
+    let fps = system.scenario().frame_rate;
     let checkpoint = std::env::temp_dir().join(format!("imss-validate-{}-{room}.jsonl", std::process::id()));
     let _ = std::fs::remove_file(&checkpoint);
     let config = FusionConfig { stale_after: plan.stale_after, moving: plan.moving, ..FusionConfig::default() };
@@ -140,7 +140,7 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
         stop_after: plan.fusion_kill.map(|(at, _)| (at * fps) as u64),
         ..FusionOptions::default()
     };
-    let cameras = if plan.moving { system.scenario.moving.pairs } else { system.views().len() };
+    let cameras = if plan.moving { system.scenario().moving.pairs } else { system.views().len() };
     let nodes: Vec<NodeId> = (0..cameras as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
     let connect = || -> Result<(ZenohBus, u64)> {
         let bus = ZenohBus::open(

@@ -31,6 +31,7 @@ use crate::checkpoint::{Checkpoint, Durability};
 use crate::error::{Error, Result};
 use crate::fusion::{Counters, FusionConfig, FusionCore, floor_point};
 use crate::msg::{Body, Envelope, Keys, NodeId, Pose, TrackPoint, VERSION, decode, encode, wall_clock};
+use imss_system::Dithering;
 
 /// Faults a sensor node injects into what it sends.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -324,13 +325,13 @@ pub fn run_moving_sensor<B: Bus>(
     opts.validate()?;
     let mut rail = system.rail_start()?;
     check_sensor(node, rail.pairs() as u32)?;
-    let standing = |c: usize| -> Result<CameraPair> { Ok(CameraPair::new(system.candidate_view(c)?, false)?) };
+    let standing = |c: usize| -> Result<CameraPair> { Ok(CameraPair::new(system.candidate_view(c)?, Dithering::Off)?) };
     let mut pairs: Vec<Option<CameraPair>> =
         rail.held().iter().map(|&c| standing(c).map(Some)).collect::<Result<_>>()?;
     let mut sensors = system.sensors(rail.pairs())?;
     let mut tx = Sender::new(bus, keys, node, opts.faults);
-    let fps = system.scenario.frame_rate;
-    let frames = system.scenario.frames() as u64;
+    let fps = system.scenario().frame_rate;
+    let frames = system.scenario().frames() as u64;
     let to = opts.to.unwrap_or(frames).min(frames);
     let mut stamp = Stamp { keys, node, seq: 0 };
     let every = system.replan_every() as u64;
@@ -411,7 +412,7 @@ fn take_commands<B: Bus>(
             continue;
         }
         let command =
-            decode(&bytes, system.scenario.frame_rate).map_err(|e| e.to_string()).and_then(|m| match m.body {
+            decode(&bytes, system.scenario().frame_rate).map_err(|e| e.to_string()).and_then(|m| match m.body {
                 Body::Rail { pair, .. } if pair as usize >= pairs => Err(format!("no moving pair {pair}")),
                 Body::Rail { pair, to } if m.node == NodeId::Fusion && m.room == keys.room => to
                     .candidate(system)
@@ -514,7 +515,7 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionOp
     let (mut tracks, mut rail, mut latency) = (Vec::new(), Vec::new(), Vec::new());
     let mut last_sent: BTreeMap<u64, f64> = BTreeMap::new();
     let mut idle = Instant::now();
-    let fps = system.scenario.frame_rate;
+    let fps = system.scenario().frame_rate;
     let mut beat: Option<Instant> = None;
     let mut beats = 0;
     while !core.done() {

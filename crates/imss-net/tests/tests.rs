@@ -5,13 +5,14 @@
 use std::time::Duration;
 
 use imss_net::*;
+use imss_system::Dithering;
 use imss_system::{Mode, Scenario, Streams, System};
 
 fn room(seconds: f64) -> (System, Streams) {
     let mut s = Scenario::care_home();
     s.duration = seconds;
     let system = System::new(s).expect("plans");
-    let streams = system.simulate(false).expect("simulates");
+    let streams = system.simulate(Dithering::Off).expect("simulates");
     (system, streams)
 }
 
@@ -347,7 +348,7 @@ fn a_restarted_fusion_node_resumes_from_its_checkpoint_file() {
     };
     assert!(resume("r1", &system).is_ok());
     assert!(matches!(resume("r2", &system), Err(Error::Checkpoint(_))));
-    let mut other = system.scenario.clone();
+    let mut other = system.scenario().clone();
     other.seed += 1;
     let other = System::new(other).expect("plans");
     assert!(matches!(resume("r1", &other), Err(Error::Checkpoint(m)) if m.contains("scenario")));
@@ -373,7 +374,7 @@ fn run_moving_room(system: &System, faults: Faults, restart: Option<u64>) -> (Fu
     let net = MemoryBus::network();
     let fusion = net.endpoint(&["imss/r1/camera", "imss/r1/rfid"]);
     let nodes: Vec<NodeId> =
-        (0..system.scenario.moving.pairs as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
+        (0..system.scenario().moving.pairs as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
     let buses: Vec<MemoryBus> = nodes.iter().map(|_| net.endpoint(&["imss/r1/rail"])).collect();
     let opts = FusionOptions { config: FusionConfig { moving: true, ..FusionConfig::default() }, ..quick() };
     std::thread::scope(|scope| {
@@ -413,7 +414,7 @@ fn run_moving_room(system: &System, faults: Faults, restart: Option<u64>) -> (Fu
 #[test]
 fn moving_pairs_follow_the_fusion_nodes_rail_commands() {
     let system = moving_room(12.0);
-    let local = system.run_moving(false).expect("the in-process loop");
+    let local = system.run_moving(Dithering::Off).expect("the in-process loop");
     assert!(!local.moves.is_empty(), "the pair moves in this room");
     let (report, sensors) = run_moving_room(&system, Faults::default(), None);
     assert_eq!(report.tracks.len(), local.score.tracks.len());
@@ -421,8 +422,8 @@ fn moving_pairs_follow_the_fusion_nodes_rail_commands() {
         assert_eq!(a, &as_points(b), "frame {k}");
     }
     // A command for every pair at every replan; those that change the pose are the moves.
-    let replans = system.scenario.frames() / system.replan_every();
-    assert_eq!(report.rail.len(), replans * system.scenario.moving.pairs);
+    let replans = system.scenario().frames() / system.replan_every();
+    assert_eq!(report.rail.len(), replans * system.scenario().moving.pairs);
     let mut at: Vec<usize> = system.rail_start().expect("starts").held().to_vec();
     let mut moved = 0;
     for (_, pair, to) in &report.rail {
@@ -433,13 +434,17 @@ fn moving_pairs_follow_the_fusion_nodes_rail_commands() {
     assert_eq!(moved, local.moves.len());
     // The camera took every command but those after its last frame.
     let taken = sensors[0].commands as usize;
-    assert!(taken + system.scenario.moving.pairs >= report.rail.len() && sensors[0].rejected == 0, "{:?}", sensors[0]);
+    assert!(
+        taken + system.scenario().moving.pairs >= report.rail.len() && sensors[0].rejected == 0,
+        "{:?}",
+        sensors[0]
+    );
 }
 
 #[test]
 fn a_fusion_node_of_moving_pairs_restarted_from_its_snapshot_steers_on() {
     let system = moving_room(12.0);
-    let local = system.run_moving(false).expect("the in-process loop");
+    let local = system.run_moving(Dithering::Off).expect("the in-process loop");
     let (report, sensors) = run_moving_room(&system, Faults::default(), Some(130));
     // Up to the crash, the in-process loop; the messages the dead node had taken but not yet
     // fused are lost with it, so after that the runs may part.
@@ -449,7 +454,7 @@ fn a_fusion_node_of_moving_pairs_restarted_from_its_snapshot_steers_on() {
         assert_eq!(a, &as_points(b), "frame {k}");
     }
     // The restarted node goes on steering the pair: commands at every replan after it.
-    let replans_after = (died..system.scenario.frames()).filter(|k| k % 25 == 24).count();
+    let replans_after = (died..system.scenario().frames()).filter(|k| k % 25 == 24).count();
     assert_eq!(report.rail.iter().filter(|(f, _, _)| *f as usize >= died).count(), replans_after);
     assert!(sensors[0].commands as usize + 1 >= report.rail.len(), "{:?}", sensors[0]);
     for (k, ts) in report.tracks.iter().enumerate() {
@@ -465,7 +470,7 @@ fn moving_pairs_survive_lost_messages() {
     let system = moving_room(8.0);
     let faults = Faults { drop: 0.05, reorder: 0.05, duplicate: 0.05, seed: 4 };
     let (report, _) = run_moving_room(&system, faults, None);
-    assert_eq!(report.tracks.len(), system.scenario.frames(), "every frame is fused");
+    assert_eq!(report.tracks.len(), system.scenario().frames(), "every frame is fused");
     assert!(report.counters.missing > 0);
 }
 
@@ -489,7 +494,7 @@ fn a_moving_camera_rejects_bad_rail_commands_and_goes_on() {
     let opts = SensorOptions { rail_wait: 0.0, ..SensorOptions::default() };
     let r = run_moving_sensor(&camera, &keys, NodeId::Camera(0), &system, &opts).expect("runs");
     assert_eq!((r.rejected, r.commands), (4, 0));
-    assert_eq!(r.sent, system.scenario.frames() as u64 + 1, "every frame and the closing heartbeat");
+    assert_eq!(r.sent, system.scenario().frames() as u64 + 1, "every frame and the closing heartbeat");
     assert!(run_moving_sensor(&camera, &keys, NodeId::Camera(1), &system, &opts).is_err(), "one moving pair");
 }
 

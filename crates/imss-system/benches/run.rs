@@ -3,6 +3,7 @@
 //! real-time factor is 120 s over the measured time).
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use imss_system::Dithering;
 use imss_system::{Mode, Scenario, System};
 
 fn run(c: &mut Criterion) {
@@ -10,14 +11,14 @@ fn run(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("plan", |b| b.iter(|| System::new(Scenario::care_home()).expect("plans")));
     let system = System::new(Scenario::care_home()).expect("plans");
-    g.bench_function("simulate", |b| b.iter(|| system.simulate(false).expect("simulates")));
-    let streams = system.simulate(false).expect("simulates");
+    g.bench_function("simulate", |b| b.iter(|| system.simulate(Dithering::Off).expect("simulates")));
+    let streams = system.simulate(Dithering::Off).expect("simulates");
     g.bench_function("track fused", |b| b.iter(|| system.track(&streams, Mode::Fused).expect("tracks")));
-    g.bench_function("moving pair, closed loop", |b| b.iter(|| system.run_moving(false).expect("runs")));
+    g.bench_function("moving pair, closed loop", |b| b.iter(|| system.run_moving(Dithering::Off).expect("runs")));
     g.bench_function("end to end (plan, simulate, fused)", |b| {
         b.iter(|| {
             let s = System::new(Scenario::care_home()).expect("plans");
-            let streams = s.simulate(false).expect("simulates");
+            let streams = s.simulate(Dithering::Off).expect("simulates");
             s.track(&streams, Mode::Fused).expect("tracks")
         })
     });

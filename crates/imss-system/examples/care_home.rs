@@ -4,6 +4,7 @@
 //!
 //! `cargo run -p imss-system --release --example care_home`
 
+use imss_system::Dithering;
 use imss_system::{Mode, Scenario, System};
 
 fn main() -> Result<(), imss_system::Error> {
@@ -12,11 +13,11 @@ fn main() -> Result<(), imss_system::Error> {
     let system = System::new(scenario)?;
     println!(
         "{} pairs planned, covering {} of {} floor points",
-        system.plan.pairs.len(),
-        system.plan.covered,
-        system.plan.points
+        system.plan().pairs.len(),
+        system.plan().covered,
+        system.plan().points
     );
-    let streams = system.simulate(false)?;
+    let streams = system.simulate(Dithering::Off)?;
     for mode in Mode::ALL {
         let score = system.track(&streams, mode)?;
         let people: Vec<String> =

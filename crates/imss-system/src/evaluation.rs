@@ -8,7 +8,11 @@
 
 use crate::error::Result;
 use crate::fusion::Mode;
-use crate::system::{ModeScore, MovingRun, Streams, System};
+use crate::moving::MovingRun;
+use crate::score::ModeScore;
+use crate::simulate::Streams;
+use crate::system::System;
+use crate::vision::Dithering;
 
 /// The cameras a row of the evaluation ran with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -94,9 +98,9 @@ impl Evaluation {
     /// As [`Evaluation::new`].
     pub fn with_progress(system: &System, mut step: impl FnMut(&str)) -> Result<Self> {
         step("simulating the sensors");
-        let plain = system.simulate(false)?;
+        let plain = system.simulate(Dithering::Off)?;
         step("simulating the dithered sensors");
-        let dithered = system.simulate(true)?;
+        let dithered = system.simulate(Dithering::On)?;
         let mut scores = Vec::new();
         for &m in &Mode::ALL {
             step(&format!("tracking ({})", m.name()));
@@ -107,7 +111,7 @@ impl Evaluation {
         step("tracking the dithered streams");
         let dithered_scores = [system.track(&dithered, Mode::Vision)?, system.track(&dithered, Mode::Fused)?];
         step("the moving pairs");
-        let moving = system.run_moving(false)?;
+        let moving = system.run_moving(Dithering::Off)?;
         step("the moving pairs standing still");
         let still = system.run_standing()?;
         let scenario = &system.scenario;
@@ -155,7 +159,7 @@ impl System {
     pub fn run_standing(&self) -> Result<MovingRun> {
         let mut still = self.scenario.clone();
         still.moving.replan_seconds = 2.0 * self.scenario.duration;
-        System::new(still)?.run_moving(false)
+        System::new(still)?.run_moving(Dithering::Off)
     }
 }
 

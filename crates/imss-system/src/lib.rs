@@ -13,19 +13,19 @@
 //! | --- | --- |
 //! | scenario | [`Scenario`], [`RoomSpec`], [`ObstacleSpec`], [`ZoneSpec`], [`CameraSpec`], [`RfidSpec`], [`PersonSpec`], [`PathSpec`], [`TrackerSpec`] |
 //! | the loop | [`System`], [`PlanSummary`], [`Streams`], [`Frame`], [`MovingRun`], [`Move`] |
-//! | sensors | [`View`], [`CameraPair`], [`Detection`], [`Measurement`] |
+//! | sensors | [`View`], [`CameraPair`], [`Dithering`], [`Detection`], [`Measurement`] |
 //! | frame quality | [`FrameQuality`], [`Assessment`], [`Episode`], [`QualitySpec`] |
-//! | moving cameras | [`MovingSpec`], [`System::run_moving`], built from [`Rail`], [`System::rail_start`], [`System::retarget`], [`System::send`], [`System::candidates`], [`System::candidate_at`], [`System::candidate_view`], [`System::replan_every`], and the live simulator [`Sensors`] ([`System::sensors`]) |
+//! | moving cameras | [`MovingSpec`], [`System::run_moving`], [`System::run_standing`], [`TRACKED_WORTH`], [`FLOOR_WORTH`], built from [`live::Rail`], [`System::rail_start`], [`System::retarget`], [`System::send`], [`System::candidates`], [`System::candidate_at`], [`System::candidate_view`], [`System::replan_every`], and the live simulator [`live::Sensors`] ([`System::sensors`]) |
 //! | fusion | [`Tracker`], [`Track`], [`Mode`], [`TAG_IDENTITY`], [`LABEL_MEMORY`]; checkpoints: [`TrackerState`] (its filter part a [`gmphd::FilterState`]) |
 //! | scores | [`ModeScore`], [`PersonScore`], [`Hidden`]; the whole grid of sensor choices: [`Evaluation`], its [`Choice`]s and their [`Cameras`] |
 //!
 //! # Example
 //! ```
-//! use imss_system::{Mode, Scenario, System};
+//! use imss_system::{Dithering, Mode, Scenario, System};
 //! let mut scenario = Scenario::care_home();
 //! scenario.duration = 4.0; // a short run
 //! let system = System::new(scenario)?;
-//! let streams = system.simulate(false)?;
+//! let streams = system.simulate(Dithering::Off)?;
 //! let fused = system.track(&streams, Mode::Fused)?;
 //! assert_eq!(fused.ospa.len(), 100);
 //! # Ok::<(), imss_system::Error>(())
@@ -45,12 +45,14 @@ pub use crate::{
     error::{Error, Result},
     evaluation::{Cameras, Choice, Evaluation},
     fusion::{LABEL_MEMORY, Mode, TAG_IDENTITY, Track, Tracker, TrackerState},
+    moving::{FLOOR_WORTH, Move, MovingRun, TRACKED_WORTH},
     quality::{Assessment, Episode, FrameQuality},
-    rail::{Rail, Sensors},
     scenario::{CameraSpec, ObstacleSpec, PathSpec, PersonSpec, RfidSpec, RoomSpec, Scenario, TrackerSpec, ZoneSpec},
     scenario::{MovingSpec, QualitySpec},
-    system::{Frame, Hidden, ModeScore, Move, MovingRun, PersonScore, PlanSummary, Streams, System},
-    vision::{CameraPair, Detection, Measurement, View},
+    score::{ModeScore, PersonScore},
+    simulate::{Frame, Hidden, Streams},
+    system::{PlanSummary, System},
+    vision::{CameraPair, Detection, Dithering, Measurement, View},
 };
 pub use gmphd;
 pub use imss_core::{self, nalgebra};
@@ -59,10 +61,13 @@ mod error;
 mod evaluation;
 mod fusion;
 pub mod limits;
+pub mod live;
+mod moving;
 mod paths;
 mod quality;
-mod rail;
 mod scenario;
+mod score;
+mod simulate;
 mod system;
 mod vision;
 

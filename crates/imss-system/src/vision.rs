@@ -12,6 +12,7 @@ use imss_core::Intrinsics;
 use imss_core::nalgebra::{Matrix2, Matrix3, Point3, Vector2, Vector3};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
 use stereo_geom::StereoPair;
 
 use crate::error::Result;
@@ -90,6 +91,17 @@ impl View {
     }
 }
 
+/// Whether the pairs dither (Papers II, III): four image pairs with sub-pixel sensor shifts
+/// per detection, halving the depth quantisation step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Dithering {
+    /// One image pair per detection.
+    #[default]
+    Off,
+    /// The four-step dither of `dither-depth`, by sensor shift.
+    On,
+}
+
 /// A pair of the loop: its view and, when dithering, the dither procedure.
 #[derive(Debug, Clone)]
 pub struct CameraPair {
@@ -114,9 +126,11 @@ impl CameraPair {
     ///
     /// # Errors
     /// The dither plan rejected for this pair.
-    pub fn new(view: View, dither: bool) -> Result<Self> {
-        let dither =
-            if dither { Some(Dither::new(view.pair, DitherPlan::four_pairs(), Actuation::SensorShift)?) } else { None };
+    pub fn new(view: View, dithering: Dithering) -> Result<Self> {
+        let dither = match dithering {
+            Dithering::On => Some(Dither::new(view.pair, DitherPlan::four_pairs(), Actuation::SensorShift)?),
+            Dithering::Off => None,
+        };
         Ok(Self { view, dither })
     }
 

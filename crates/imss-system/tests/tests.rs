@@ -1,6 +1,7 @@
 //! Integration tests of `imss-system`: the default room end to end, scenario files, and bad
 //! input naming its field.
 
+use imss_system::Dithering;
 use imss_system::*;
 
 fn short() -> Scenario {
@@ -12,9 +13,9 @@ fn short() -> Scenario {
 #[test]
 fn the_default_room_runs_end_to_end_and_fusion_helps() {
     let system = System::new(short()).expect("plans");
-    assert!((2..=4).contains(&system.plan.pairs.len()), "{} pairs", system.plan.pairs.len());
-    assert_eq!(system.plan.covered, system.plan.points);
-    let streams = system.simulate(false).expect("simulates");
+    assert!((2..=4).contains(&system.plan().pairs.len()), "{} pairs", system.plan().pairs.len());
+    assert_eq!(system.plan().covered, system.plan().points);
+    let streams = system.simulate(Dithering::Off).expect("simulates");
     assert_eq!(streams.frames.len(), 300);
     assert!(streams.frames.iter().filter(|f| f.rfid.is_some()).count() == 60, "5 Hz scans");
     let fused = system.track(&streams, Mode::Fused).expect("tracks");
@@ -29,9 +30,10 @@ fn the_default_room_runs_end_to_end_and_fusion_helps() {
 fn dithering_lowers_the_depth_error_and_runs_repeat() {
     let system = System::new(short()).expect("plans");
     let rms = |s: &Streams| (s.depth_errors.iter().map(|e| e * e).sum::<f64>() / s.depth_errors.len() as f64).sqrt();
-    let (plain, dithered) = (system.simulate(false).expect("runs"), system.simulate(true).expect("runs"));
+    let (plain, dithered) =
+        (system.simulate(Dithering::Off).expect("runs"), system.simulate(Dithering::On).expect("runs"));
     assert!(rms(&dithered) < rms(&plain));
-    assert_eq!(plain, system.simulate(false).expect("runs"), "deterministic");
+    assert_eq!(plain, system.simulate(Dithering::Off).expect("runs"), "deterministic");
 }
 
 #[test]
@@ -40,7 +42,7 @@ fn the_quality_gate_drops_the_degraded_frames_and_only_those() {
     s.duration = 30.0;
     s.quality.episodes_per_minute = 20.0;
     let system = System::new(s).expect("plans");
-    let streams = system.simulate(false).expect("simulates");
+    let streams = system.simulate(Dithering::Off).expect("simulates");
     let (mut degraded, mut caught, mut clean, mut false_drops) = (0, 0, 0, 0);
     for f in &streams.frames {
         assert_eq!(f.quality.len(), f.vision.len());
@@ -70,7 +72,7 @@ fn a_moving_pair_follows_the_tracks() {
     let mut s = short();
     s.duration = 20.0;
     let system = System::new(s.clone()).expect("plans");
-    let run = system.run_moving(false).expect("runs");
+    let run = system.run_moving(Dithering::Off).expect("runs");
     assert_eq!(run.streams.frames.len(), 500);
     assert_eq!(run.poses.len(), 500);
     assert!(run.poses.iter().all(|p| p.len() == 1), "one physical pair");
@@ -90,7 +92,7 @@ fn a_moving_pair_follows_the_tracks() {
             assert_eq!(p[0], m.to);
         }
     }
-    assert_eq!(run, system.run_moving(false).expect("runs"), "deterministic");
+    assert_eq!(run, system.run_moving(Dithering::Off).expect("runs"), "deterministic");
 }
 
 #[test]

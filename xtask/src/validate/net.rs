@@ -13,12 +13,13 @@ use imss_system::{Mode, Scenario, Streams, System};
 use serde_json::json;
 
 use super::{Check, Claim, Context};
+use imss_system::Dithering;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 
 /// Mean OSPA (c from the scenario, p = 2) of `tracks` against the truth of `streams`.
 fn mean_ospa(system: &System, streams: &Streams, tracks: &[Vec<TrackPoint>]) -> Result<f64> {
-    let c = system.scenario.tracker.ospa_cutoff;
+    let c = system.scenario().tracker.ospa_cutoff;
     let mut sum = 0.0;
     for (f, ts) in streams.frames.iter().zip(tracks) {
         let ys: Vec<Vector2<f64>> = ts.iter().map(|t| Vector2::new(t.x, t.y)).collect();
@@ -34,7 +35,7 @@ fn window_ospa(
     tracks: &[Vec<TrackPoint>],
     window: std::ops::Range<usize>,
 ) -> Result<f64> {
-    let c = system.scenario.tracker.ospa_cutoff;
+    let c = system.scenario().tracker.ospa_cutoff;
     let mut sum = 0.0;
     let n = window.len();
     for k in window {
@@ -90,7 +91,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         scenario.duration = 40.0;
     }
     let system = System::new(scenario.clone())?;
-    let streams = system.simulate(false)?;
+    let streams = system.simulate(Dithering::Off)?;
     let local = system.track(&streams, Mode::Fused)?;
     let local_tracks = track_points(&local.tracks);
     let clean = NetPlan::default();
@@ -205,7 +206,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     // What a user loses: the extra OSPA over the outage and 5 s after it (frames without tracks
     // count with the cut-off), against the uninterrupted run, beyond what the in-process
     // tracker loses without camera 0's frames of the outage.
-    let fps = system.scenario.frame_rate;
+    let fps = system.scenario().frame_rate;
     // The outage lasts from the kill until camera 0 sends again: at least the 10 s it was
     // down, longer when the room ran ahead meanwhile (the frames it never sent are `missing`).
     let n = streams.frames.len();
@@ -299,7 +300,7 @@ fn fusion_restart(
     // when it hears nothing for as long. How long that was depends on the machine's load: the
     // restarted node counts the camera messages it never received (`missing`), whole frames
     // of every camera while it was down.
-    let fps = system.scenario.frame_rate;
+    let fps = system.scenario().frame_rate;
     let n = streams.frames.len();
     let cameras = system.views().len().max(1) as u64;
     let kill = (20.0 * fps) as usize;
@@ -353,7 +354,7 @@ fn fusion_restart(
 /// Claim `net.moving.same`: moving pairs steered over Zenoh by the fusion node's rail
 /// commands give the in-process closed loop's tracks and moves.
 fn moving(ctx: &Context, system: &System, streams: &Streams, clean: NetPlan) -> Result<Claim> {
-    let local = system.run_moving(false)?;
+    let local = system.run_moving(Dithering::Off)?;
     let run =
         room_over_zenoh(system, streams, "moving", NetPlan { moving: true, ..clean }).context("the moving run")?;
     let local_tracks = track_points(&local.score.tracks);

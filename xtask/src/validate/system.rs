@@ -7,6 +7,7 @@ use imss_system::{Evaluation, Frame, Mode, ModeScore, Scenario, Streams, System}
 use serde_json::json;
 
 use super::{Check, Claim, Context, stats};
+use imss_system::Dithering;
 
 /// Scenario seeds of the occlusion sweep.
 const SWEEP: usize = 12;
@@ -35,7 +36,7 @@ fn altered(streams: &Streams, mut f: impl FnMut(usize, &mut Frame)) -> Streams {
 /// `$\sqrt{\overline{j^2 + \sigma_q^2}}$` and `$\sqrt{\overline{j^2 + \sigma_q^2/4}}$`.
 /// Returns those two and the RMS quantisation part.
 fn depth_budget(system: &System, streams: &Streams) -> (f64, f64, f64) {
-    let cams = &system.scenario.cameras;
+    let cams = &system.scenario().cameras;
     let (mut plain, mut dithered, mut q2, mut weight) = (0.0, 0.0, 0.0, 0.0);
     for f in streams.frames.iter().step_by(5) {
         for (v, i) in system.views().iter().zip(&f.impairment) {
@@ -78,8 +79,8 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     };
     let mut short = scenario.clone();
     short.cameras.range[1] /= 3.0;
-    let short_plan = System::new(short).map_or(f64::NAN, |s| coverage_of(&s.plan));
-    let (plan_share, plan_control) = ctx.pick(coverage_of(&system.plan), short_plan);
+    let short_plan = System::new(short).map_or(f64::NAN, |s| coverage_of(s.plan()));
+    let (plan_share, plan_control) = ctx.pick(coverage_of(system.plan()), short_plan);
     // Fusion: its control fuses RFID fixes whose covariance is understated a hundred times
     // (the tracker trusts the metre-accurate fixes as if they were centimetre-accurate).
     let overconfident = altered(plain, |_, f| {
@@ -99,9 +100,9 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
             Check::Absolute { reference: 1.0, tolerance: 0.0 },
             plan_share,
         )
-        .with("pairs", json!(system.plan.pairs.len()))
+        .with("pairs", json!(system.plan().pairs.len()))
         .with("design_brief_range", json!([2, 4]))
-        .with("plan", json!(system.plan))
+        .with("plan", json!(system.plan()))
         .control("the cameras' useful range mistyped as a third of theirs (3 m for 9 m)", plan_control),
         Claim::new(
             "system.fusion.ospa",
@@ -143,7 +144,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         )
         .with(
             "budget_m",
-            json!({"plain": plain_budget, "dithered": dithered_budget, "jitter": system.scenario.cameras.feature_noise, "quantisation_rms": quantisation}),
+            json!({"plain": plain_budget, "dithered": dithered_budget, "jitter": system.scenario().cameras.feature_noise, "quantisation_rms": quantisation}),
         )
         .control("the loop's dithering switched off", dither_control),
     );
@@ -195,12 +196,12 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         } else {
             {
                 let system = System::new(s.clone())?;
-                (system.run_moving(false)?, system.run_standing()?)
+                (system.run_moving(Dithering::Off)?, system.run_standing()?)
             }
         };
         let mut slow = s.clone();
         slow.moving.rail_speed = s.moving.rail_speed / 20.0;
-        let r = System::new(slow)?.run_moving(false)?;
+        let r = System::new(slow)?.run_moving(Dithering::Off)?;
         let (a, b, c) = (seen(&m.streams), seen(&st.streams), seen(&r.streams));
         let travel: f64 = m.moves.iter().map(|v| v.distance).sum();
         per_seed.push(
@@ -244,7 +245,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     let (again, again_control) = ctx.pick(scenario, other);
     let differs = |s: Scenario| -> Result<usize> {
         let sys = System::new(s)?;
-        let second = sys.track(&sys.simulate(false)?, Mode::Fused)?;
+        let second = sys.track(&sys.simulate(Dithering::Off)?, Mode::Fused)?;
         Ok(usize::from(serde_json::to_string(&second)? != serde_json::to_string(fused)?))
     };
     claims.push(
@@ -318,9 +319,9 @@ fn occlusion(
     vision0: [&ModeScore; 2],
     fused0: [&ModeScore; 2],
 ) -> Result<Vec<Claim>> {
-    let carer = system.scenario.people.iter().position(|p| p.name == "carer").unwrap_or(1);
-    let tag = system.scenario.people[carer].tag;
-    let fps = system.scenario.frame_rate;
+    let carer = system.scenario().people.iter().position(|p| p.name == "carer").unwrap_or(1);
+    let tag = system.scenario().people[carer].tag;
+    let fps = system.scenario().frame_rate;
     let window = (2.0 * fps) as usize;
     let longest = plain.hidden(carer, 1).iter().map(|h| h.end - h.start).max().unwrap_or(0) as f64 / fps;
     let (mut kept, mut kept_vision, mut stretches) = (0usize, 0usize, 0usize);
@@ -336,7 +337,7 @@ fn occlusion(
         let mut s = Scenario::care_home();
         s.seed = ctx.seed_for(&format!("system.occlusion.{k}"));
         let sys = System::new(s)?;
-        let streams = sys.simulate(false)?;
+        let streams = sys.simulate(Dithering::Off)?;
         let hidden = streams.hidden(carer, window);
         let fused = sys.track(&streams, Mode::Fused)?;
         let vision = sys.track(&streams, Mode::Vision)?;

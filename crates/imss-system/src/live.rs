@@ -1,7 +1,8 @@
-//! The moving pairs' rail: where each pair stands or travels to, the policy that retargets
-//! them to the fused tracks, and a live simulator that takes the pairs where they are frame by
-//! frame. [`System::run_moving`] is built from these; so is a distributed loop whose fusion
-//! node sends rail commands to camera nodes (`imss-net`).
+//! The loop's pieces for running it live, apart (`imss-net`): the moving pairs' rail (where
+//! each pair stands or travels to), the policy that retargets them to the fused tracks, and a
+//! live simulator that takes the pairs where they are frame by frame. [`System::run_moving`]
+//! is built from these; so is a distributed loop whose fusion node sends rail commands to
+//! camera nodes.
 //!
 //! **Policy** ([`System::retarget`]): every `moving.replan_seconds`, the confirmed tracks'
 //! floor positions (those that can be planned for) become targets, joined with the free floor;
@@ -19,7 +20,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::fusion::Track;
-use crate::system::{Frame, Move, Simulator, System};
+use crate::moving::Move;
+use crate::simulate::{Frame, Simulator};
+use crate::system::System;
 use crate::vision::{CameraPair, View};
 
 /// The moving pairs: per pair, the candidate ([`System::candidates`]) it stands at or travels

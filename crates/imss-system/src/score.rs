@@ -1,0 +1,220 @@
+//! Scoring: the tracks of a run against the truth — OSPA and GOSPA per frame (`$c$` from the
+//! scenario, `$p = 2$`), label switches, the labels each person was given, and per person the
+//! share of frames tracked and the mean error of the matched estimates (optimal assignment
+//! within the cut-off).
+
+use std::collections::BTreeMap;
+
+use gmphd::{TrackPoint, gospa, label_statistics, ospa};
+use imss_core::nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::fusion::{Mode, Track, Tracker};
+use crate::scenario::Scenario;
+use crate::simulate::{Frame, Hidden, Streams};
+use crate::system::System;
+use crate::vision::{Measurement, View};
+
+/// The score of one tracker.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModeScore {
+    /// Mean OSPA over the frames (m).
+    pub mean_ospa: f64,
+    /// Mean GOSPA over the frames (m).
+    pub mean_gospa: f64,
+    /// OSPA per frame.
+    pub ospa: Vec<f64>,
+    /// GOSPA per frame (`$\alpha = 2$`).
+    pub gospa: Vec<f64>,
+    /// Label switches over all people.
+    pub switches: usize,
+    /// Per person (by name), the labels assigned, in order of first use.
+    pub labels: BTreeMap<String, Vec<u64>>,
+    /// Per frame, the estimates `(label, x, y)`.
+    pub tracks: Vec<Vec<(u64, f64, f64)>>,
+    /// Per frame and person, the label of the estimate matched to them (optimal assignment,
+    /// within the OSPA cut-off).
+    pub assigned: Vec<Vec<Option<u64>>>,
+    /// Per person (by name): the share of frames with an estimate matched to them, and the
+    /// mean distance of the matched estimates (m).
+    pub per_person: BTreeMap<String, PersonScore>,
+    /// Pair frames the quality gate dropped.
+    pub gated: usize,
+}
+
+/// How well one person was tracked.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PersonScore {
+    /// Share of frames with an estimate matched within the OSPA cut-off.
+    pub tracked: f64,
+    /// Mean distance of the matched estimates (m).
+    pub mean_error: f64,
+}
+
+impl ModeScore {
+    /// Whether person `h.person` carries the same identity before and after the hidden
+    /// stretch: the identity they were matched to most often in the `window` frames before it
+    /// equals the one most often matched in the `window` frames after it (`None` when either
+    /// side has no match or the stretch runs to the end).
+    pub fn kept_through(&self, h: &Hidden, window: usize) -> Option<bool> {
+        let before = self.dominant(h.person, h.start.saturating_sub(window)..h.start)?;
+        let after = self.dominant(h.person, h.end..(h.end + window).min(self.assigned.len()))?;
+        Some(before == after)
+    }
+
+    /// The identity matched to person `person` most often over `frames` (ties to the lower
+    /// identity); `None` when they were matched to none.
+    pub fn dominant(&self, person: usize, frames: std::ops::Range<usize>) -> Option<u64> {
+        let mut count: BTreeMap<u64, usize> = BTreeMap::new();
+        for k in frames {
+            if let Some(id) = self.assigned[k][person] {
+                *count.entry(id).or_insert(0) += 1;
+            }
+        }
+        count.into_iter().max_by_key(|(id, n)| (*n, std::cmp::Reverse(*id))).map(|(id, _)| id)
+    }
+}
+
+/// Per truth point, the label of the estimate assigned to it within `gate` and its distance.
+fn assigned_labels(
+    truth: &[Vector2<f64>],
+    est: &[(u64, Vector2<f64>)],
+    gate: f64,
+) -> (Vec<Option<u64>>, Vec<Option<f64>>) {
+    let (mut ids, mut dists) = (vec![None; truth.len()], vec![None; truth.len()]);
+    if truth.is_empty() || est.is_empty() {
+        return (ids, dists);
+    }
+    let big = 10.0 * gate;
+    let d = |i: usize, j: usize| (truth[i] - est[j].1).norm().min(big);
+    let pairs: Vec<(usize, usize)> = if truth.len() <= est.len() {
+        let cost: Vec<f64> =
+            (0..truth.len()).flat_map(|i| (0..est.len()).map(move |j| (i, j))).map(|(i, j)| d(i, j)).collect();
+        gmphd::assign(&cost, truth.len(), est.len()).into_iter().enumerate().collect()
+    } else {
+        let cost: Vec<f64> =
+            (0..est.len()).flat_map(|j| (0..truth.len()).map(move |i| (i, j))).map(|(i, j)| d(i, j)).collect();
+        gmphd::assign(&cost, est.len(), truth.len()).into_iter().enumerate().map(|(j, i)| (i, j)).collect()
+    };
+    for (i, j) in pairs {
+        if d(i, j) <= gate {
+            ids[i] = Some(est[j].0);
+            dists[i] = Some(d(i, j));
+        }
+    }
+    (ids, dists)
+}
+
+impl System {
+    /// Tracks `streams` with the sensors of `mode`, gated at the scenario's `quality.gate`,
+    /// and scores the result.
+    ///
+    /// # Errors
+    /// A tracker failure.
+    pub fn track(&self, streams: &Streams, mode: Mode) -> Result<ModeScore> {
+        self.track_with(streams, mode, self.scenario.quality.gate)
+    }
+
+    /// Tracks `streams` with the sensors of `mode`, dropping pair frames whose quality index
+    /// is below `gate` (`None` keeps every frame), and scores the result.
+    ///
+    /// # Errors
+    /// A gate outside the 1–5 scale; a tracker failure.
+    pub fn track_with(&self, streams: &Streams, mode: Mode, gate: Option<f64>) -> Result<ModeScore> {
+        if let Some(g) = gate.filter(|g| !(1.0..=5.0).contains(g)) {
+            return Err(Error::invalid("quality.gate", format!("{g} is outside the 1–5 scale")));
+        }
+        let s = &self.scenario;
+        let n = streams.frames.first().map_or(0, |f| f.vision.len());
+        let views: Vec<View> = self.views.iter().take(n).cloned().collect();
+        if views.len() != n {
+            return Err(Error::invalid("streams", format!("{n} pairs for a plan of {}", self.views.len())));
+        }
+        let mut tracker = Tracker::new(s, &views, mode)?;
+        let mut scorer = Scorer::default();
+        for f in &streams.frames {
+            let vision = if mode == Mode::Rfid { vec![None; n] } else { self.gated(f, gate) };
+            let est = tracker.step(f.time, &vision, f.rfid.as_deref())?;
+            let drops = if mode == Mode::Rfid { 0 } else { self.gate_drops(f, gate) };
+            scorer.push(f, &est, s.tracker.ospa_cutoff, drops)?;
+        }
+        scorer.finish(s)
+    }
+
+    /// The frame's pair detections as the tracker gets them: `None` for a pair without a frame
+    /// or whose quality index is below `gate`.
+    pub(crate) fn gated<'f>(&self, frame: &'f Frame, gate: Option<f64>) -> Vec<Option<&'f [Measurement]>> {
+        frame
+            .vision
+            .iter()
+            .zip(&frame.quality)
+            .map(|(ms, q)| ms.as_deref().filter(|_| gate.is_none_or(|g| *q >= g)))
+            .collect()
+    }
+
+    /// Pair frames of `frame` the gate drops.
+    pub(crate) fn gate_drops(&self, frame: &Frame, gate: Option<f64>) -> usize {
+        frame.vision.iter().zip(&frame.quality).filter(|(ms, q)| ms.is_some() && gate.is_some_and(|g| **q < g)).count()
+    }
+}
+
+/// The per-frame scores of a tracker, accumulated.
+#[derive(Default)]
+pub(crate) struct Scorer {
+    ospa: Vec<f64>,
+    gospa: Vec<f64>,
+    tracks: Vec<Vec<(u64, f64, f64)>>,
+    assigned: Vec<Vec<Option<u64>>>,
+    errors: Vec<Vec<Option<f64>>>,
+    truth: Vec<Vec<TrackPoint<2>>>,
+    est: Vec<Vec<TrackPoint<2>>>,
+    gated: usize,
+}
+
+impl Scorer {
+    pub(crate) fn push(&mut self, f: &Frame, est: &[Track], c: f64, gated: usize) -> Result<()> {
+        let xs: Vec<Vector2<f64>> = f.truth.clone();
+        let ys: Vec<Vector2<f64>> = est.iter().map(|e| Vector2::new(e.x, e.y)).collect();
+        self.ospa.push(ospa(&xs, &ys, c, 2.0)?.total);
+        self.gospa.push(gospa(&xs, &ys, c, 2.0)?.total);
+        self.truth.push(xs.iter().enumerate().map(|(i, x)| TrackPoint { id: i as u64, x: *x }).collect());
+        self.est.push(est.iter().zip(&ys).map(|(e, y)| TrackPoint { id: e.id, x: *y }).collect());
+        self.tracks.push(est.iter().map(|e| (e.id, e.x, e.y)).collect());
+        let labelled: Vec<(u64, Vector2<f64>)> = est.iter().zip(&ys).map(|(e, y)| (e.id, *y)).collect();
+        let (ids, dists) = assigned_labels(&xs, &labelled, c);
+        self.assigned.push(ids);
+        self.errors.push(dists);
+        self.gated += gated;
+        Ok(())
+    }
+
+    pub(crate) fn finish(self, s: &Scenario) -> Result<ModeScore> {
+        let c = s.tracker.ospa_cutoff;
+        let stats = label_statistics(&self.truth, &self.est, c)?;
+        let labels = stats.per_target.iter().map(|(i, l)| (s.people[*i as usize].name.clone(), l.clone())).collect();
+        let n = self.ospa.len().max(1) as f64;
+        let per_person = s
+            .people
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let hits: Vec<f64> = self.errors.iter().filter_map(|e| e[i]).collect();
+                let mean_error = if hits.is_empty() { f64::NAN } else { hits.iter().sum::<f64>() / hits.len() as f64 };
+                (p.name.clone(), PersonScore { tracked: hits.len() as f64 / n, mean_error })
+            })
+            .collect();
+        Ok(ModeScore {
+            mean_ospa: self.ospa.iter().sum::<f64>() / n,
+            mean_gospa: self.gospa.iter().sum::<f64>() / n,
+            ospa: self.ospa,
+            gospa: self.gospa,
+            switches: stats.switches,
+            labels,
+            tracks: self.tracks,
+            assigned: self.assigned,
+            per_person,
+            gated: self.gated,
+        })
+    }
+}

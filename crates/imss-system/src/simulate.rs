@@ -1,0 +1,242 @@
+//! Simulation: what every sensor reports, frame by frame — per pair, each visible person
+//! detected with probability `$p_D$` (lowered while the pair's frame is degraded) at the
+//! stereo pair's quantised (or dithered) position, plus Poisson clutter; per RFID scan, each
+//! tag's signal strengths at the readers located by Levenberg–Marquardt, plus false fixes;
+//! every few frames each pair's frame quality assessed.
+
+use imss_core::TagId;
+use imss_core::nalgebra::{Matrix2, Point3, Vector2};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
+use rand_distr::{Distribution, Poisson};
+use rfid_lm::{ReadSettings, simulate_readings};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::quality::{Assessment, Episode, active, episodes};
+use crate::system::System;
+use crate::vision::{CameraPair, Dithering, Measurement};
+
+/// One frame of the simulated sensors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Time (s).
+    pub time: f64,
+    /// True floor positions, by person index.
+    pub truth: Vec<Vector2<f64>>,
+    /// Per pair, its detections (clutter included); `None` when the pair delivered no frame
+    /// (moving on the rail).
+    pub vision: Vec<Option<Vec<Measurement>>>,
+    /// Per pair, the quality index of its latest assessed frame (1–5).
+    pub quality: Vec<f64>,
+    /// Per pair, the panel's latent impairment of this frame's condition (0 when clean).
+    pub impairment: Vec<f64>,
+    /// The RFID fixes, when a scan completed in this frame.
+    pub rfid: Option<Vec<Measurement>>,
+    /// Per person, whether any pair could see them.
+    pub seen: Vec<bool>,
+}
+
+/// The simulated sensor streams of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Streams {
+    /// The frames.
+    pub frames: Vec<Frame>,
+    /// Depth errors (along each pair's axis) of the true detections (m).
+    pub depth_errors: Vec<f64>,
+    /// Whether the pairs dithered.
+    pub dithering: Dithering,
+}
+
+/// A stretch of frames `[start, end)` in which a person is out of every camera's view.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Hidden {
+    /// The person's index.
+    pub person: usize,
+    /// First unseen frame.
+    pub start: usize,
+    /// First frame seen again (or the number of frames).
+    pub end: usize,
+}
+
+impl Streams {
+    /// The stretches of at least `min_frames` frames in which person `i` is seen by no pair.
+    pub fn hidden(&self, i: usize, min_frames: usize) -> Vec<Hidden> {
+        let mut out = Vec::new();
+        let mut start = None;
+        for (k, f) in self.frames.iter().enumerate() {
+            match (f.seen[i], start) {
+                (false, None) => start = Some(k),
+                (true, Some(s)) => {
+                    if k - s >= min_frames {
+                        out.push(Hidden { person: i, start: s, end: k });
+                    }
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(s) = start.filter(|s| self.frames.len() - s >= min_frames) {
+            out.push(Hidden { person: i, start: s, end: self.frames.len() });
+        }
+        out
+    }
+}
+
+impl System {
+    /// Simulates every sensor over the run with the planned pairs, dithered or not;
+    /// deterministic in the scenario's seed (the detection draws do not depend on the dithering).
+    ///
+    /// # Errors
+    /// Invalid sensor settings.
+    pub fn simulate(&self, dithering: Dithering) -> Result<Streams> {
+        let pairs = self.views.iter().map(|v| CameraPair::new(v.clone(), dithering)).collect::<Result<Vec<_>>>()?;
+        let slots: Vec<Option<&CameraPair>> = pairs.iter().map(Some).collect();
+        let mut sim = Simulator::new(self, pairs.len())?;
+        let frames = (0..self.scenario.frames()).map(|k| sim.frame(k, &slots)).collect::<Result<Vec<_>>>()?;
+        Ok(Streams { frames, depth_errors: sim.depth_errors, dithering })
+    }
+
+    fn rfid_scan(
+        &self,
+        time: f64,
+        truth: &[Vector2<f64>],
+        settings: &ReadSettings,
+        clutter: &Poisson<f64>,
+        rng: &mut ChaCha12Rng,
+    ) -> Result<Vec<Measurement>> {
+        let s = &self.scenario;
+        let mut fixes = Vec::new();
+        for (person, q) in s.people.iter().zip(truth) {
+            let Some(tag) = person.tag else { continue };
+            let readings = simulate_readings(
+                &self.layout,
+                TagId(u64::from(tag)),
+                &Point3::new(q.x, q.y, s.rfid.tag_height),
+                time,
+                settings,
+                rng,
+            )?;
+            match self.localiser.locate(&readings) {
+                // A fix pinned to the room's edge can have a degenerate covariance: drop it.
+                Ok(f) if f.covariance.iter().all(|v| v.is_finite()) && f.covariance.cholesky().is_some() => {
+                    let r = (f.covariance + f.covariance.transpose()) * (0.5 * s.tracker.rfid_inflation);
+                    fixes.push(Measurement { z: f.position, r, tag: Some(tag) });
+                }
+                Ok(_) | Err(rfid_lm::Error::TooFewReadings { .. }) => {}
+                Err(e) => return Err(e.into()),
+            }
+        }
+        let [w, d, _] = s.room.size;
+        for _ in 0..clutter.sample(rng) as usize {
+            let z = Vector2::new(rng.random_range(0.0..w), rng.random_range(0.0..d));
+            fixes.push(Measurement { z, r: Matrix2::identity() * 0.3, tag: None });
+        }
+        Ok(fixes)
+    }
+}
+
+/// The simulated sensors, frame by frame: one generator for the detection draws and clutter,
+/// one for the feature jitter, one for the frame-quality assessments.
+pub(crate) struct Simulator<'a> {
+    system: &'a System,
+    rng: ChaCha12Rng,
+    jitter: ChaCha12Rng,
+    quality_rng: ChaCha12Rng,
+    rfid_clutter: Poisson<f64>,
+    settings: ReadSettings,
+    scan_every: usize,
+    episodes: Vec<Vec<Episode>>,
+    /// Per pair and episode, the panel's latent impairment (computed once per episode).
+    impairments: Vec<Vec<f64>>,
+    assessed: Vec<Assessment>,
+    pub(crate) depth_errors: Vec<f64>,
+}
+
+fn poisson(rate: f64) -> Result<Poisson<f64>> {
+    Poisson::new(rate.max(1e-12)).map_err(|e| Error::invalid("clutter", e.to_string()))
+}
+
+impl<'a> Simulator<'a> {
+    pub(crate) fn new(system: &'a System, pairs: usize) -> Result<Self> {
+        let s = &system.scenario;
+        let episodes = episodes(&s.quality, pairs, s.duration, s.seed)?;
+        Ok(Self {
+            system,
+            rng: ChaCha12Rng::seed_from_u64(s.seed),
+            jitter: ChaCha12Rng::seed_from_u64(s.seed ^ 0x6a09_e667_f3bc_c908),
+            quality_rng: ChaCha12Rng::seed_from_u64(s.seed ^ 0xbb67_ae85_84ca_a73b),
+            rfid_clutter: poisson(s.tracker.rfid_clutter)?,
+            settings: ReadSettings {
+                sensitivity_dbm: s.rfid.sensitivity_dbm,
+                miss_probability: s.rfid.miss_probability,
+            },
+            scan_every: s.scan_every(),
+            impairments: episodes
+                .iter()
+                .enumerate()
+                .map(|(j, es)| es.iter().map(|e| system.quality.impairment(j, Some(e.distortion))).collect())
+                .collect::<Result<_>>()?,
+            episodes,
+            assessed: vec![Assessment { qi: 5.0, impairment: 0.0 }; pairs],
+            depth_errors: Vec::new(),
+        })
+    }
+
+    /// The number of pair slots.
+    pub(crate) fn pairs(&self) -> usize {
+        self.assessed.len()
+    }
+
+    /// Frame `k` as seen by the pairs in `slots` (`None`: a pair that delivers no frame).
+    pub(crate) fn frame(&mut self, k: usize, slots: &[Option<&CameraPair>]) -> Result<Frame> {
+        let sys = self.system;
+        let s = &sys.scenario;
+        let time = k as f64 / s.frame_rate;
+        let truth: Vec<Vector2<f64>> = (0..sys.paths.len()).map(|i| sys.position(i, time)).collect();
+        let h = s.cameras.feature_height;
+        let [w, d, _] = s.room.size;
+        let clutter_r = Matrix2::identity() * 0.05f64.powi(2);
+        let mut seen = vec![false; truth.len()];
+        let (mut vision, mut impairment) = (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
+        for (j, slot) in slots.iter().enumerate() {
+            let now = active(&self.episodes[j], time);
+            if k.is_multiple_of(s.quality.assess_every) {
+                let cond = now.map(|e| self.episodes[j][e].distortion);
+                self.assessed[j] = sys.quality.assess(j, cond, &mut self.quality_rng)?;
+            }
+            let i_now = now.map_or(0.0, |e| self.impairments[j][e]);
+            impairment.push(i_now);
+            let p_d = s.cameras.detection_probability * (1.0 - 0.6 * i_now);
+            let jitter = s.cameras.feature_noise * (1.0 + 6.0 * i_now);
+            let clutter = poisson(s.cameras.clutter_per_frame * (1.0 + 15.0 * i_now))?;
+            let mut ms = Vec::new();
+            for (i, q) in truth.iter().enumerate() {
+                let p = Point3::new(q.x, q.y, h);
+                let visible = slot.is_some_and(|pair| pair.view.sees(&p));
+                seen[i] |= visible;
+                // Draw the detection whether or not it is visible, so the stream of draws
+                // is the same for every plan and dither setting.
+                let hit = self.rng.random_bool(p_d);
+                if let (true, true, Some(pair)) = (visible, hit, slot) {
+                    if let Some(det) = pair.detect(&p, jitter, &mut self.jitter)? {
+                        self.depth_errors.push(det.depth_error);
+                        ms.push(det.measurement);
+                    }
+                }
+            }
+            for _ in 0..clutter.sample(&mut self.rng) as usize {
+                let z = Vector2::new(self.rng.random_range(0.0..w), self.rng.random_range(0.0..d));
+                ms.push(Measurement { z, r: clutter_r, tag: None });
+            }
+            vision.push(slot.map(|_| ms));
+        }
+        let rfid = if k.is_multiple_of(self.scan_every) {
+            Some(sys.rfid_scan(time, &truth, &self.settings, &self.rfid_clutter, &mut self.rng)?)
+        } else {
+            None
+        };
+        let quality = self.assessed.iter().map(|a| a.qi).collect();
+        Ok(Frame { time, truth, vision, rfid, seen, quality, impairment })
+    }
+}
