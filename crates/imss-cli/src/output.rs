@@ -48,8 +48,9 @@ pub struct OutputFolder {
 }
 
 impl OutputFolder {
-    /// Checks that `path` may be written (new, empty, or marked), removes staging folders that killed runs left beside it, and installs the
-    /// Ctrl-C handler ([`interrupt_cleanly`]).
+    /// Checks that `path` may be written (new, empty, or marked), removes staging folders
+    /// that killed runs left beside it, and installs the Ctrl-C handler
+    /// ([`interrupt_cleanly`]).
     ///
     /// # Errors
     /// `path` is a file, the current folder or one that holds it, or a folder holding files
