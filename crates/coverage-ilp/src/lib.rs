@@ -14,7 +14,7 @@
 //!
 //! | concept | items |
 //! | --- | --- |
-//! | space | [`Space`], [`Cuboid`] |
+//! | space | [`Space`], [`Aabb`] (from `imss-core`) |
 //! | person | [`Tetrahedron`], [`Target`], [`TargetKind`] |
 //! | cameras and rail | [`CameraModel`], [`CameraPose`], [`Rail`], [`Mount`], [`StereoCandidate`], [`candidates`] |
 //! | instance | [`Planner`], [`Built`], [`Instance`], [`Demand`]; its bounds [`MAX_TARGETS`], [`MAX_CANDIDATES`], [`MAX_ENTRIES`], [`MAX_COST`] |
@@ -81,8 +81,9 @@ pub use crate::{
         Backend, Covered, GRACE, MAX_TIME_LIMIT, Options, Solution, Status, brute_force, greedy, max_coverage,
         max_coverage_with, solve, solve_with,
     },
-    space::{Cuboid, Space},
+    space::Space,
 };
+pub use imss_core::Aabb;
 pub use stereo_geom::{self, imss_core, nalgebra};
 
 mod camera;

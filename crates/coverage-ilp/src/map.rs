@@ -41,15 +41,15 @@ impl Planner {
     /// A non-positive cell; a height outside the room.
     pub fn floor_map(&self, built: &Built, selected: &[usize], cell: f64, height: f64) -> Result<FloorMap> {
         check::positive("cell", cell)?;
-        check::in_range("height", height, 0.0, self.space.room.hi.z)?;
-        let nx = (self.space.room.hi.x / cell).ceil() as usize;
-        let ny = (self.space.room.hi.y / cell).ceil() as usize;
+        check::in_range("height", height, 0.0, self.space.room.hi().z)?;
+        let nx = (self.space.room.hi().x / cell).ceil() as usize;
+        let ny = (self.space.room.hi().y / cell).ceil() as usize;
         let mut counts = vec![0u32; nx * ny];
         for iy in 0..ny {
             for ix in 0..nx {
                 let p = Point3::new(
-                    ((ix as f64 + 0.5) * cell).min(self.space.room.hi.x),
-                    ((iy as f64 + 0.5) * cell).min(self.space.room.hi.y),
+                    ((ix as f64 + 0.5) * cell).min(self.space.room.hi().x),
+                    ((iy as f64 + 0.5) * cell).min(self.space.room.hi().y),
                     height,
                 );
                 let t = Target { point: p, normal: None, position: 0 };

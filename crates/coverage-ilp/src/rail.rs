@@ -50,7 +50,7 @@ impl Rail {
         check::non_negative("rail.inset", self.inset)?;
         check::non_empty("rail.pans", &self.pans)?;
         check::non_empty("rail.tilts", &self.tilts)?;
-        let (w, d, h) = (space.room.hi.x, space.room.hi.y, space.room.hi.z);
+        let (w, d, h) = (space.room.hi().x, space.room.hi().y, space.room.hi().z);
         check::in_range("rail.height", self.height, 0.0, h)?;
         let (i, z) = (self.inset, self.height);
         let along = |len: f64| -> Vec<f64> {
@@ -82,7 +82,7 @@ impl Rail {
 
     /// The length of the rail loop in `space` (m).
     pub fn loop_length(&self, space: &Space) -> f64 {
-        2.0 * (space.room.hi.x + space.room.hi.y) - 8.0 * self.inset
+        2.0 * (space.room.hi().x + space.room.hi().y) - 8.0 * self.inset
     }
 
     /// The distance along the rail between two mounts (the shorter way round the loop).

@@ -5,7 +5,7 @@ use coverage_ilp::imss_core::Intrinsics;
 use coverage_ilp::nalgebra::{Point3, Vector3};
 use coverage_ilp::*;
 
-fn planner(size: Vector3<f64>, obstacles: Vec<Cuboid>) -> Planner {
+fn planner(size: Vector3<f64>, obstacles: Vec<Aabb>) -> Planner {
     let deg = std::f64::consts::PI / 180.0;
     Planner {
         space: Space::new(size, obstacles).expect("valid room"),
@@ -88,7 +88,7 @@ fn ilp_agrees_with_brute_force_on_tiny_instances() {
 fn occlusion_hides_targets_behind_an_obstacle() {
     let space = Space::new(
         Vector3::new(5.0, 5.0, 3.0),
-        vec![Cuboid::new(Point3::new(2.0, 0.5, 0.0), Point3::new(3.0, 1.5, 2.0)).expect("valid")],
+        vec![Aabb::new(Point3::new(2.0, 0.5, 0.0), Point3::new(3.0, 1.5, 2.0)).expect("valid")],
     )
     .expect("valid");
     let cam = CameraPose { position: Point3::new(2.5, 0.05, 2.8), pan: std::f64::consts::FRAC_PI_2, tilt: -0.8 };

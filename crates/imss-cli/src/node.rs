@@ -25,11 +25,11 @@ use std::time::Duration;
 use anyhow::{Context as _, Result, bail};
 use imss_net::{
     Body, Bus, Durability, Endpoints, Faults, FusionConfig, FusionOptions, FusionReport, Keys, NodeId, SensorOptions,
-    TrackPoint, ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor, run_sensor,
+    ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor, run_sensor,
 };
 use imss_system::Dithering;
 use imss_system::limits::MAX_DURATION;
-use imss_system::{Mode, Scenario, System};
+use imss_system::{Mode, Scenario, System, Track};
 
 /// Command-line options of `imss node`.
 #[derive(Debug, Clone, clap::Args)]
@@ -377,7 +377,7 @@ fn kill_and_restart(
 }
 
 /// Records the tracks the fusion node publishes (the last version of each frame) until `stop`.
-fn observe(bus: &ZenohBus, fps: f64, stop: &AtomicBool) -> Result<BTreeMap<u64, Vec<TrackPoint>>> {
+fn observe(bus: &ZenohBus, fps: f64, stop: &AtomicBool) -> Result<BTreeMap<u64, Vec<Track>>> {
     let mut seen = BTreeMap::new();
     while !stop.load(Ordering::Relaxed) {
         if let Some((_, bytes)) = bus.recv(Duration::from_millis(20))? {
@@ -464,8 +464,7 @@ fn all(args: &Args) -> Result<bool> {
     let report: FusionReport = serde_json::from_str(&std::fs::read_to_string(&out)?)?;
     // The last fusion process's report from its first frame; before it, what was published.
     let first = report.first as usize;
-    let mut tracks: Vec<Vec<TrackPoint>> =
-        (0..first as u64).map(|k| seen.get(&k).cloned().unwrap_or_default()).collect();
+    let mut tracks: Vec<Vec<Track>> = (0..first as u64).map(|k| seen.get(&k).cloned().unwrap_or_default()).collect();
     let unseen = (0..first as u64).filter(|k| !seen.contains_key(k)).count();
     // The killed process may not have got its last frames' tracks onto the wire (a publish is
     // queued, not delivered, when it returns); any earlier frame unseen is a fault.
@@ -476,9 +475,7 @@ fn all(args: &Args) -> Result<bool> {
     } else {
         system.track(&system.simulate(Dithering::Off)?, Mode::Fused)?.tracks
     };
-    let differ =
-        tracks.iter().zip(&local).filter(|(a, b)| a.iter().map(|t| (t.id, t.x, t.y)).ne(b.iter().copied())).count()
-            + tracks.len().abs_diff(local.len());
+    let differ = tracks.iter().zip(&local).filter(|(a, b)| a != b).count() + tracks.len().abs_diff(local.len());
     let twice = imss_net::loopback::duplicated(&tracks);
     // After a fusion restart, labels the snapshot it resumed from neither held nor could issue.
     let foreign = at_kill.as_ref().map_or(0, |snapshot| imss_net::loopback::foreign_to(snapshot, &tracks, first));

@@ -38,7 +38,7 @@ pub fn write(scene: &Scene<'_>, top: &Path, side: &Path) -> Result<()> {
 
 fn write_top(scene: &Scene<'_>, path: &Path) -> Result<()> {
     let Scene { planner, built, selected, people, caption } = *scene;
-    let room = planner.space.room.hi;
+    let room = planner.space.room.hi();
     let map = planner.floor_map(built, selected, 0.1, FACE_HEIGHT)?;
     let hi = f64::from(map.counts.iter().copied().max().unwrap_or(0).max(1));
     let width = 620.0_f64.min(620.0 * room.x / room.y);
@@ -63,7 +63,10 @@ fn write_top(scene: &Scene<'_>, path: &Path) -> Result<()> {
         .map_err(err)?;
     for o in &planner.space.obstacles {
         chart
-            .draw_series([Rectangle::new([(o.lo.x, o.lo.y), (o.hi.x, o.hi.y)], RGBColor(120, 120, 120).filled())])
+            .draw_series([Rectangle::new(
+                [(o.lo().x, o.lo().y), (o.hi().x, o.hi().y)],
+                RGBColor(120, 120, 120).filled(),
+            )])
             .map_err(err)?;
     }
     for (i, &s) in selected.iter().enumerate() {
@@ -113,7 +116,7 @@ fn write_top(scene: &Scene<'_>, path: &Path) -> Result<()> {
 
 fn write_side(scene: &Scene<'_>, path: &Path) -> Result<()> {
     let Scene { planner, built, selected, people, caption } = *scene;
-    let room = planner.space.room.hi;
+    let room = planner.space.room.hi();
     let root = SVGBackend::new(path, (700, (520.0 * room.z / room.x).max(260.0) as u32 + 60)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let mut chart = ChartBuilder::on(&root)
@@ -126,7 +129,10 @@ fn write_side(scene: &Scene<'_>, path: &Path) -> Result<()> {
     chart.configure_mesh().disable_mesh().x_desc("x (m)").y_desc("z (m)").draw().map_err(err)?;
     for o in &planner.space.obstacles {
         chart
-            .draw_series([Rectangle::new([(o.lo.x, o.lo.z), (o.hi.x, o.hi.z)], RGBColor(160, 160, 160).filled())])
+            .draw_series([Rectangle::new(
+                [(o.lo().x, o.lo().z), (o.hi().x, o.hi().z)],
+                RGBColor(160, 160, 160).filled(),
+            )])
             .map_err(err)?;
     }
     chart

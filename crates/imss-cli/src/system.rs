@@ -8,7 +8,8 @@
 use std::path::PathBuf;
 
 use anyhow::{Context as _, Result};
-use imss_system::{Cameras, Evaluation, Mode, ModeScore, MovingRun, Scenario, Streams, System, TAG_IDENTITY};
+use imss_core::Identity;
+use imss_system::{Cameras, Evaluation, Mode, ModeScore, MovingRun, Scenario, Streams, System};
 use plotters::prelude::*;
 
 use crate::output::OutputFolder;
@@ -205,7 +206,7 @@ fn plot_tracks(figures: &mut Figures, system: &System, streams: &Streams, fused:
             .label(person.name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], c.stroke_width(2)));
     }
-    let mut ids: Vec<u64> = fused.tracks.iter().flatten().map(|t| t.0).collect();
+    let mut ids: Vec<Identity> = fused.tracks.iter().flatten().map(|t| t.id).collect();
     ids.sort_unstable();
     ids.dedup();
     for id in &ids {
@@ -217,8 +218,8 @@ fn plot_tracks(figures: &mut Figures, system: &System, streams: &Streams, fused:
                     .iter()
                     .step_by(5)
                     .flatten()
-                    .filter(|t| t.0 == *id)
-                    .map(|t| Circle::new((t.1, t.2), 1, c.filled())),
+                    .filter(|t| t.id == *id)
+                    .map(|t| Circle::new((t.x, t.y), 1, c.filled())),
             )
             .map_err(err)?;
     }
@@ -254,8 +255,11 @@ fn draw_room<DB: DrawingBackend>(
 }
 
 /// The colour of a track identity: a tag's own colour, grey for an unnamed label.
-fn identity_colour(id: u64) -> RGBColor {
-    if id >= TAG_IDENTITY { palette((id - TAG_IDENTITY) as usize + 3) } else { RGBColor(90, 90, 90) }
+fn identity_colour(id: Identity) -> RGBColor {
+    match id {
+        Identity::Tag(t) => palette(t.0 as usize + 3),
+        Identity::Label(_) => RGBColor(90, 90, 90),
+    }
 }
 
 /// Small multiples: the run cut into six stretches, each with the true paths (lines) and the
@@ -309,7 +313,7 @@ fn plot_small_multiples(figures: &mut Figures, system: &System, streams: &Stream
                     .iter()
                     .step_by(5)
                     .flatten()
-                    .map(|t| Circle::new((t.1, t.2), 1, identity_colour(t.0).filled())),
+                    .map(|t| Circle::new((t.x, t.y), 1, identity_colour(t.id).filled())),
             )
             .map_err(err)?;
     }

@@ -7,7 +7,9 @@
 //! | frames and poses | [`Frame`], [`Pose`], [`World`], [`Rig`], [`Camera`], [`Left`], [`Right`], [`Rectified`] |
 //! | pinhole camera | [`Intrinsics`], [`ImagePoint`], [`PixelPoint`], [`PixelIndex`] |
 //! | uncertainty | [`Gaussian`] |
+//! | space | [`Aabb`] (a room, an obstacle, a volume of interest) |
 //! | measurements | [`PositionMeasurement`], [`RssReading`], [`SensorId`], [`ReaderId`], [`TagId`] |
+//! | identities | [`Identity`] (a tracker's label, or the tag RFID names) |
 //! | ground truth | [`GroundTruth`], [`TruthStep`], [`TruthTarget`], [`TargetId`] |
 //! | models | [`MotionModel`], [`MeasurementModel`], [`LinearMeasurement`] |
 //! | errors | [`Error`], [`Result`], [`check`] |
@@ -50,16 +52,18 @@
 #![forbid(unsafe_code)]
 
 pub use crate::{
+    aabb::Aabb,
     camera::{ImagePoint, Intrinsics, PixelIndex, PixelPoint},
     error::{Error, Result, Shown, check},
     frame::{Camera, Frame, Left, Pose, Rectified, Rig, Right, World},
     gaussian::{Gaussian, validate_covariance},
-    measurement::{PositionMeasurement, ReaderId, RssReading, SensorId, TagId},
+    measurement::{Identity, PositionMeasurement, ReaderId, RssReading, SensorId, TagId},
     model::{LinearMeasurement, MeasurementModel, MotionModel},
     truth::{GroundTruth, TargetId, TruthStep, TruthTarget},
 };
 pub use nalgebra;
 
+mod aabb;
 mod camera;
 mod error;
 mod frame;

@@ -3,9 +3,9 @@
 use approx::assert_relative_eq;
 use imss_core::nalgebra::{Matrix2, Matrix3, Point3, Rotation3, SMatrix, Vector2, Vector3};
 use imss_core::{
-    Camera, Error, Gaussian, GroundTruth, ImagePoint, Intrinsics, LinearMeasurement, MeasurementModel, MotionModel,
-    PixelIndex, Pose, PositionMeasurement, ReaderId, Rig, RssReading, SensorId, TagId, TargetId, TruthStep,
-    TruthTarget, World,
+    Aabb, Camera, Error, Gaussian, GroundTruth, Identity, ImagePoint, Intrinsics, LinearMeasurement, MeasurementModel,
+    MotionModel, PixelIndex, Pose, PositionMeasurement, ReaderId, Rig, RssReading, SensorId, TagId, TargetId,
+    TruthStep, TruthTarget, World,
 };
 use proptest::prelude::*;
 
@@ -97,11 +97,51 @@ fn measurements_validate() {
     let m = PositionMeasurement::from_parts(1.5, SensorId(2), Vector3::new(1.0, 2.0, 3.0), Matrix3::identity() * 0.01)
         .expect("valid");
     assert_eq!(m.sensor(), SensorId(2));
+    assert_eq!(m.tag(), None);
+    let fix = PositionMeasurement::from_parts(0.5, SensorId(9), Vector2::new(1.0, 2.0), Matrix2::identity() * 0.04)
+        .expect("valid")
+        .with_tag(TagId(4));
+    let json = serde_json::to_string(&fix).expect("ser");
+    assert_eq!(serde_json::from_str::<PositionMeasurement<2>>(&json).expect("de"), fix);
+    let untagged = json.replace(r#","tag":4"#, "");
+    assert_eq!(serde_json::from_str::<PositionMeasurement<2>>(&untagged).expect("de").tag(), None);
+    let singular = json.replace("0.04", "0.0");
+    assert!(serde_json::from_str::<PositionMeasurement<2>>(&singular).is_err(), "singular covariance in a file");
     assert!(RssReading::new(0.0, ReaderId(1), TagId(9), f64::NEG_INFINITY).is_err());
     let r = RssReading::new(0.0, ReaderId(1), TagId(9), -61.5).expect("valid");
     let back: RssReading = serde_json::from_str(&serde_json::to_string(&r).expect("ser")).expect("de");
     assert_eq!(back, r);
     assert!(serde_json::from_str::<RssReading>(r#"{"time": 0, "reader": 1, "tag": 2}"#).is_err(), "missing field");
+}
+
+#[test]
+fn boxes_validate_and_occlude() {
+    let p = Point3::new;
+    assert!(Aabb::new(p(0.0, 0.0, 0.0), p(1.0, 0.0, 1.0)).is_err(), "a flat box");
+    assert!(Aabb::new(p(0.0, f64::NAN, 0.0), p(1.0, 1.0, 1.0)).is_err());
+    assert!(Aabb::new(p(2.0, 0.0, 0.0), p(1.0, 1.0, 1.0)).is_err(), "inverted corners");
+    let b = Aabb::new(p(1.0, 1.0, 0.0), p(2.0, 2.0, 1.0)).expect("valid");
+    assert_eq!(b.extent(), Vector3::new(1.0, 1.0, 1.0));
+    assert!(b.contains(&p(1.5, 1.5, 0.5)) && !b.contains(&p(2.5, 1.5, 0.5)));
+    assert!(b.blocks(&p(0.0, 1.5, 0.5), &p(3.0, 1.5, 0.5)), "through the box");
+    assert!(!b.blocks(&p(0.0, 1.5, 1.5), &p(3.0, 1.5, 1.5)), "over it");
+    assert!(!b.blocks(&p(0.0, 1.5, 0.5), &p(1.0, 1.5, 0.5)), "ending on its face");
+    let json = serde_json::to_string(&b).expect("ser");
+    assert_eq!(serde_json::from_str::<Aabb>(&json).expect("de"), b);
+    let flat = r#"{"lo": [0, 0, 0], "hi": [1, 0, 1]}"#;
+    let e = serde_json::from_str::<Aabb>(flat).expect_err("a flat box in a file");
+    assert!(e.to_string().contains("box.extent"), "{e}");
+}
+
+#[test]
+fn identities_are_labels_or_tags() {
+    let (l, t) = (Identity::Label(7), Identity::Tag(TagId(7)));
+    assert_ne!(l, t, "a label and a tag of the same number are different people");
+    assert_eq!((l.tag(), t.tag()), (None, Some(TagId(7))));
+    assert_eq!(serde_json::to_string(&[l, t]).expect("ser"), r#"[{"label":7},{"tag":7}]"#);
+    assert_eq!(serde_json::from_str::<Identity>(r#"{"tag":2}"#).expect("de"), Identity::Tag(TagId(2)));
+    assert!(serde_json::from_str::<Identity>(r#"{"name":2}"#).is_err());
+    assert_eq!(format!("{l}, {t}"), "label 7, tag 7");
 }
 
 #[test]

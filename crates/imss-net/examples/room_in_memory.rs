@@ -33,7 +33,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .tracks
         .iter()
         .zip(&local.tracks)
-        .filter(|(a, b)| a.iter().map(|t| t.id).eq(b.iter().map(|t| t.0)))
+        .filter(|(a, b)| a.iter().map(|t| t.id).eq(b.iter().map(|t| t.id)))
         .count();
     println!(
         "fusion node: {} frames of tracks; {same} with the same identities as the in-process run",

@@ -36,13 +36,13 @@
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
-use imss_system::live::Rail;
-use imss_system::nalgebra::{Matrix2, Vector2};
-use imss_system::{Measurement, Mode, System, Tracker, TrackerState};
+use imss_core::PositionMeasurement;
+use imss_system::live::RailState;
+use imss_system::{Mode, System, Track, Tracker, TrackerState};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::msg::{Body, Envelope, FloorPoint, Keys, NodeId, Pose, Reject, TrackPoint, VERSION, decode};
+use crate::msg::{Body, Envelope, Keys, NodeId, RailPose, Reject, VERSION, decode};
 
 /// How many recent rejections [`FusionCore::rejections`] keeps.
 pub const RECENT: usize = 64;
@@ -124,7 +124,7 @@ pub enum PairInput {
     /// A frame.
     Frame {
         /// Its detections.
-        points: Vec<FloorPoint>,
+        points: Vec<PositionMeasurement<2>>,
         /// Its quality index.
         quality: f64,
         /// Where the pair stood (moving pairs): the candidate's index.
@@ -144,7 +144,7 @@ pub struct FrameInput {
     /// Per pair, what it delivered.
     pub vision: Vec<Option<PairInput>>,
     /// The RFID fixes, on scan frames when they arrived.
-    pub rfid: Option<Vec<FloorPoint>>,
+    pub rfid: Option<Vec<PositionMeasurement<2>>>,
 }
 
 /// The fusion node's state between frames (from [`FusionCore::snapshot`]): the tracker's
@@ -161,7 +161,7 @@ pub struct Snapshot {
     /// The next frame to process.
     pub next: u64,
     tracker: TrackerState,
-    rail: Option<(Rail, Vec<Option<usize>>)>,
+    rail: Option<(RailState, Vec<Option<usize>>)>,
     counters: Counters,
     seq: u64,
 }
@@ -202,7 +202,7 @@ type Command = (u32, usize);
 #[derive(Debug, Clone, Default)]
 struct Slot {
     vision: BTreeMap<u32, PairInput>,
-    rfid: Option<Vec<FloorPoint>>,
+    rfid: Option<Vec<PositionMeasurement<2>>>,
 }
 
 /// The fusion node's state.
@@ -214,7 +214,7 @@ pub struct FusionCore<'s> {
     pairs: u32,
     gate: Option<f64>,
     /// Moving pairs: the rail as commanded, and the candidate each pair's view is at.
-    rail: Option<(Rail, Vec<Option<usize>>)>,
+    rail: Option<(RailState, Vec<Option<usize>>)>,
     next: u64,
     pending: BTreeMap<u64, Slot>,
     latest: BTreeMap<NodeId, u64>,
@@ -229,16 +229,6 @@ pub struct FusionCore<'s> {
     counters: Counters,
     recent: VecDeque<Rejection>,
     seq: u64,
-}
-
-fn measurement(p: &FloorPoint) -> Measurement {
-    let [xx, xy, yy] = p.r;
-    Measurement { z: Vector2::new(p.z[0], p.z[1]), r: Matrix2::new(xx, xy, xy, yy), tag: p.tag }
-}
-
-/// A measurement on the wire.
-pub fn floor_point(m: &Measurement) -> FloorPoint {
-    FloorPoint { z: [m.z.x, m.z.y], r: [m.r[(0, 0)], 0.5 * (m.r[(0, 1)] + m.r[(1, 0)]), m.r[(1, 1)]], tag: m.tag }
 }
 
 impl<'s> FusionCore<'s> {
@@ -515,7 +505,7 @@ impl<'s> FusionCore<'s> {
     }
 
     /// The candidate a moving pair reports it stands at; `None` for a fixed pair.
-    fn candidate(&self, at: Option<Pose>) -> std::result::Result<Option<usize>, Reject> {
+    fn candidate(&self, at: Option<RailPose>) -> std::result::Result<Option<usize>, Reject> {
         match (at, self.rail.is_some()) {
             (None, false) => Ok(None),
             (Some(p), true) => p.candidate(self.system).map(Some).ok_or_else(|| Reject::Invalid {
@@ -562,7 +552,7 @@ impl<'s> FusionCore<'s> {
 
     /// Fuses one frame; returns its tracks and, after a replan frame of moving pairs, where
     /// each pair should go.
-    fn step(&mut self, input: FrameInput) -> Result<(Vec<TrackPoint>, Vec<Command>)> {
+    fn step(&mut self, input: FrameInput) -> Result<(Vec<Track>, Vec<Command>)> {
         let system = self.system;
         if let Some((_, views)) = &mut self.rail {
             // The tracker's view of a moving pair follows what the pair reports.
@@ -579,20 +569,18 @@ impl<'s> FusionCore<'s> {
                 }
             }
         }
-        let owned: Vec<Option<Vec<Measurement>>> = input
+        let vision: Vec<Option<&[PositionMeasurement<2>]>> = input
             .vision
             .iter()
             .map(|v| match v {
                 Some(PairInput::Frame { points, quality, .. }) if self.gate.is_none_or(|g| *quality >= g) => {
-                    Some(points.iter().map(measurement).collect())
+                    Some(points.as_slice())
                 }
                 _ => None,
             })
             .collect();
-        let vision: Vec<Option<&[Measurement]>> = owned.iter().map(|v| v.as_deref()).collect();
-        let rfid: Option<Vec<Measurement>> = input.rfid.as_ref().map(|ps| ps.iter().map(measurement).collect());
         let time = input.frame as f64 / system.scenario().frame_rate;
-        let est = self.tracker.step(time, &vision, rfid.as_deref())?;
+        let est = self.tracker.step(time, &vision, input.rfid.as_deref())?;
         let every = system.replan_every() as u64;
         let mut commands = Vec::new();
         if let Some((rail, _)) = &mut self.rail {
@@ -606,7 +594,7 @@ impl<'s> FusionCore<'s> {
         self.next = input.frame + 1;
         self.counters.frames += 1;
         self.log.push(input);
-        Ok((est.iter().map(|t| TrackPoint { id: t.id, x: t.x, y: t.y }).collect(), commands))
+        Ok((est, commands))
     }
 
     /// Processes every frame that is complete at wall time `now` (or, with `flush`, every
@@ -628,7 +616,7 @@ impl<'s> FusionCore<'s> {
             let (tracks, commands) = self.step(FrameInput { frame: k, vision, rfid })?;
             out.push(self.envelope(k, Body::Tracks { tracks }));
             for (pair, c) in commands {
-                if let Some(to) = Pose::of(self.system, c) {
+                if let Some(to) = RailPose::of(self.system, c) {
                     out.push(self.envelope(k, Body::Rail { pair, to }));
                 }
             }

@@ -12,7 +12,7 @@
 //!
 //! | concept | items |
 //! | --- | --- |
-//! | messages | [`Envelope`], [`Body`], [`NodeId`], [`FloorPoint`], [`TrackPoint`], [`Pose`], [`encode`], [`decode`], [`Reject`], [`VERSION`], [`Keys`], [`wall_clock`] |
+//! | messages | [`Envelope`], [`Body`], [`NodeId`], [`RailPose`] (measurements are [`imss_core::PositionMeasurement`]s, tracks [`imss_system::Track`]s), [`encode`], [`decode`], [`Reject`], [`VERSION`], [`Keys`], [`wall_clock`] |
 //! | fusion | [`FusionCore`], [`FusionConfig`], [`Counters`], [`FrameInput`], [`PairInput`], [`Taken`], [`Rejection`], [`RECENT`] |
 //! | checkpoint | [`Snapshot`], [`Checkpoint`], [`Durability`], [`Restored`] |
 //! | nodes | [`run_sensor`], [`run_moving_sensor`], [`sensor_body`], [`run_fusion`], [`await_fusion`], [`FusionOptions`], [`SensorOptions`], [`Faults`], [`SensorReport`], [`FusionReport`] |
@@ -57,10 +57,8 @@ pub use crate::{
     bus::{Bus, Endpoints, MemoryBus, ZenohBus},
     checkpoint::{Checkpoint, Durability, Restored},
     error::{Error, Result},
-    fusion::{
-        Counters, FrameInput, FusionConfig, FusionCore, PairInput, RECENT, Rejection, Snapshot, Taken, floor_point,
-    },
-    msg::{Body, Envelope, FloorPoint, Keys, NodeId, Pose, Reject, TrackPoint, VERSION, decode, encode, wall_clock},
+    fusion::{Counters, FrameInput, FusionConfig, FusionCore, PairInput, RECENT, Rejection, Snapshot, Taken},
+    msg::{Body, Envelope, Keys, NodeId, RailPose, Reject, VERSION, decode, encode, wall_clock},
     node::{
         Faults, FusionOptions, FusionReport, SensorOptions, SensorReport, await_fusion, run_fusion, run_moving_sensor,
         run_sensor, sensor_body,

@@ -26,13 +26,14 @@ use std::collections::BTreeSet;
 use std::net::TcpListener;
 use std::time::Duration;
 
+use imss_core::Identity;
 use imss_system::gmphd::Label;
-use imss_system::{Streams, System};
+use imss_system::{Streams, System, Track};
 
 use crate::error::Result;
 use crate::{
     Checkpoint, Endpoints, Faults, FusionConfig, FusionOptions, FusionReport, Keys, NodeId, SensorOptions,
-    SensorReport, Snapshot, TrackPoint, ZenohBus, await_fusion, run_fusion, run_moving_sensor, run_sensor,
+    SensorReport, Snapshot, ZenohBus, await_fusion, run_fusion, run_moving_sensor, run_sensor,
 };
 
 /// How one distributed run goes; the default is a lossless run at 40 times real time.
@@ -217,11 +218,11 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
 }
 
 /// Frames in which two tracks carry the same identity.
-pub fn duplicated(tracks: &[Vec<TrackPoint>]) -> usize {
+pub fn duplicated(tracks: &[Vec<Track>]) -> usize {
     tracks
         .iter()
         .filter(|ts| {
-            let mut ids: Vec<u64> = ts.iter().map(|t| t.id).collect();
+            let mut ids: Vec<Identity> = ts.iter().map(|t| t.id).collect();
             ids.sort_unstable();
             ids.windows(2).any(|w| w[0] == w[1])
         })
@@ -232,20 +233,23 @@ pub fn duplicated(tracks: &[Vec<TrackPoint>]) -> usize {
 /// filter state holding the labels `held`, the last issued `last`, cannot report: at or below
 /// `last` and not held. A restored filter reports only the labels it holds and new ones above
 /// its counter; a node restarted without its checkpoint issues labels from 1 again.
-fn foreign_labels(tracks: &[Vec<TrackPoint>], resumed: usize, held: &BTreeSet<Label>, last: Label) -> usize {
+fn foreign_labels(tracks: &[Vec<Track>], resumed: usize, held: &BTreeSet<Label>, last: Label) -> usize {
     let foreign: BTreeSet<u64> = tracks
         .iter()
         .skip(resumed)
         .flatten()
-        .map(|t| t.id)
-        .filter(|&id| id < imss_system::TAG_IDENTITY && id <= last.0 && !held.contains(&Label(id)))
+        .filter_map(|t| match t.id {
+            Identity::Label(id) => Some(id),
+            Identity::Tag(_) => None,
+        })
+        .filter(|&id| id <= last.0 && !held.contains(&Label(id)))
         .collect();
     foreign.len()
 }
 
 /// Identities other than tags' in `tracks` from frame `resumed` on that a node resumed from
 /// `snapshot` cannot report: at or below its filter's last label and not held by it.
-pub fn foreign_to(snapshot: &Snapshot, tracks: &[Vec<TrackPoint>], resumed: usize) -> usize {
+pub fn foreign_to(snapshot: &Snapshot, tracks: &[Vec<Track>], resumed: usize) -> usize {
     let filter = snapshot.tracker().filter();
     foreign_labels(tracks, resumed, &filter.labels(), filter.last_label())
 }
@@ -253,21 +257,24 @@ pub fn foreign_to(snapshot: &Snapshot, tracks: &[Vec<TrackPoint>], resumed: usiz
 #[cfg(test)]
 mod tests {
     use super::*;
+    use imss_core::TagId;
 
-    fn frame(ids: &[u64]) -> Vec<TrackPoint> {
-        ids.iter().map(|&id| TrackPoint { id, x: 1.0, y: 1.0 }).collect()
+    /// Tracks of the given labels; `0` stands for a track named by tag 1.
+    fn frame(ids: &[u64]) -> Vec<Track> {
+        let id = |l: u64| if l == 0 { Identity::Tag(TagId(1)) } else { Identity::Label(l) };
+        ids.iter().map(|&l| Track { id: id(l), label: l, x: 1.0, y: 1.0 }).collect()
     }
 
     #[test]
     fn foreign_labels_tell_a_fresh_counter_from_a_restored_one() {
         // Labels 1 and 2 early; 3 alive at the restart at frame 300, 4 born unconfirmed just
         // before it; the counter stands at 4.
-        let mut tracks: Vec<Vec<TrackPoint>> = (0..20).map(|_| frame(&[1, 2])).collect();
+        let mut tracks: Vec<Vec<Track>> = (0..20).map(|_| frame(&[1, 2])).collect();
         tracks.extend((20..300).map(|_| frame(&[3])));
         let held: BTreeSet<Label> = [Label(3), Label(4)].into();
         // Restored: 3 goes on, 4 is confirmed, a new person is 5; a tag's identity is not a label.
         let mut restored = tracks.clone();
-        restored.extend((300..400).map(|_| frame(&[3, 4, 5, imss_system::TAG_IDENTITY + 1])));
+        restored.extend((300..400).map(|_| frame(&[3, 4, 5, 0])));
         assert_eq!(foreign_labels(&restored, 300, &held, Label(4)), 0);
         // A fresh counter: the new people are 1 and 2 again.
         tracks.extend((300..400).map(|_| frame(&[2, 1])));

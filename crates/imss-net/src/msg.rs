@@ -6,23 +6,29 @@
 //!
 //! | body | from | carries |
 //! | --- | --- | --- |
-//! | [`Body::Detections`] | a camera node | one pair's detections of one frame, each with its covariance, the frame's quality index, and where a moving pair stood |
+//! | [`Body::Detections`] | a camera node | one pair's detections of one frame, each an [`imss_core::PositionMeasurement`] with its covariance, the frame's quality index, and where a moving pair stood |
 //! | [`Body::Travelling`] | a moving camera node | no frame: the pair is on its way along the rail |
-//! | [`Body::Fixes`] | the RFID node | one scan's tag fixes (located on the RFID node by Levenberg–Marquardt) with their covariances |
-//! | [`Body::Tracks`] | the fusion node | the confirmed tracks of one frame |
+//! | [`Body::Fixes`] | the RFID node | one scan's tag fixes (located on the RFID node by Levenberg–Marquardt) with their covariances and tags |
+//! | [`Body::Tracks`] | the fusion node | the confirmed tracks of one frame ([`imss_system::Track`], each with its [`imss_core::Identity`]) |
 //! | [`Body::Rail`] | the fusion node | a rail command: where a moving pair should stand from the next frame on (sent for every pair at every replan, so that a lost command is mended by the next) |
 //! | [`Body::Heartbeat`] | every node | that it is alive, and the last frame it has sent |
 //!
 //! [`decode`] rejects, with a [`Reject`] saying why: bytes that are not JSON or miss a field
 //! (naming it), another version, non-finite numbers (JSON has no NaN: a NaN sent by a
 //! careless encoder arrives as `null` and is rejected as malformed), covariances that are not
-//! symmetric positive definite, a time that disagrees with the frame index, unknown fields.
+//! symmetric positive definite, a time that disagrees with the frame index, a measurement of
+//! another sensor or another time than its message's, unknown fields.
+//!
+//! Version 2 carries measurements as `imss_core::PositionMeasurement` (time, sensor, mean and
+//! covariance, tag) and tracks as `imss_system::Track` (identity `{"label": n}` or
+//! `{"tag": n}`); version 1's packed track identities (a tag as `2³² + tag`) are gone.
 
-use imss_system::System;
+use imss_core::{PositionMeasurement, SensorId};
+use imss_system::{RFID_SENSOR, System, Track};
 use serde::{Deserialize, Serialize};
 
 /// The format version this crate writes and accepts.
-pub const VERSION: u16 = 1;
+pub const VERSION: u16 = 2;
 
 /// Which node sent a message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -36,42 +42,17 @@ pub enum NodeId {
     Fusion,
 }
 
-/// A floor measurement: position and covariance `[σxx, σxy, σyy]`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FloorPoint {
-    /// `(x, y)` (m).
-    pub z: [f64; 2],
-    /// Covariance `[xx, xy, yy]` (m²).
-    pub r: [f64; 3],
-    /// The tag a fix names, if any.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tag: Option<u32>,
-}
-
 /// Where a moving pair stands: its cameras' rail mounts and the left camera's pan and tilt
 /// (a candidate of the room's rail, `imss_system::System::candidate_at`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Pose {
+pub struct RailPose {
     /// The rail mounts of the left and right cameras.
     pub mounts: [usize; 2],
     /// Pan (rad).
     pub pan: f64,
     /// Tilt (rad).
     pub tilt: f64,
-}
-
-/// A reported track.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TrackPoint {
-    /// The identity (a tag's or the tracker's label).
-    pub id: u64,
-    /// Floor position (m).
-    pub x: f64,
-    /// Floor position (m).
-    pub y: f64,
 }
 
 /// What a message carries.
@@ -81,34 +62,34 @@ pub enum Body {
     /// One pair's detections of one frame.
     Detections {
         /// The detections, clutter included.
-        points: Vec<FloorPoint>,
+        points: Vec<PositionMeasurement<2>>,
         /// The frame's quality index (1–5).
         quality: f64,
         /// Where a moving pair stood (absent for a fixed pair).
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        at: Option<Pose>,
+        at: Option<RailPose>,
     },
     /// A moving pair has no frame: it travels along the rail.
     Travelling {
         /// Where it goes.
-        to: Pose,
+        to: RailPose,
     },
     /// One RFID scan's fixes.
     Fixes {
         /// The fixes.
-        points: Vec<FloorPoint>,
+        points: Vec<PositionMeasurement<2>>,
     },
     /// The fusion node's confirmed tracks of one frame.
     Tracks {
         /// The tracks.
-        tracks: Vec<TrackPoint>,
+        tracks: Vec<Track>,
     },
     /// Where moving pair `pair` should stand from the frame after the envelope's on.
     Rail {
         /// The pair.
         pair: u32,
         /// Where.
-        to: Pose,
+        to: RailPose,
     },
     /// The node is alive.
     Heartbeat,
@@ -142,14 +123,14 @@ pub fn wall_clock() -> f64 {
     std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
 }
 
-impl Pose {
+impl RailPose {
     /// Where candidate `c` of `system`'s rail ([`System::candidates`]) stands.
     pub fn of(system: &System, c: usize) -> Option<Self> {
         let k = system.candidates().get(c)?;
         Some(Self { mounts: [k.mounts.0, k.mounts.1], pan: k.poses.0.pan, tilt: k.poses.0.tilt })
     }
 
-    /// The candidate of `system`'s rail it stands at, if any (the inverse of [`Pose::of`]).
+    /// The candidate of `system`'s rail it stands at, if any (the inverse of [`RailPose::of`]).
     pub fn candidate(&self, system: &System) -> Option<usize> {
         system.candidate_at(self.mounts, self.pan, self.tilt)
     }
@@ -200,13 +181,20 @@ fn invalid(field: &'static str, message: impl Into<String>) -> Reject {
     Reject::Invalid { field, message: message.into() }
 }
 
-fn check_point(p: &FloorPoint, field: &'static str) -> Result<(), Reject> {
-    if !p.z.iter().chain(&p.r).all(|v| v.is_finite()) {
-        return Err(invalid(field, "a non-finite number"));
-    }
-    let [xx, xy, yy] = p.r;
-    if !(xx > 0.0 && yy > 0.0 && xx * yy - xy * xy > 0.0) {
-        return Err(invalid(field, format!("covariance {:?} is not positive definite", p.r)));
+/// Every point of a sensor's message was measured at the message's frame by that sensor.
+fn check_points(m: &Envelope, points: &[PositionMeasurement<2>], field: &'static str) -> Result<(), Reject> {
+    let sensor = match m.node {
+        NodeId::Camera(n) => SensorId(n),
+        NodeId::Rfid => RFID_SENSOR,
+        NodeId::Fusion => return Err(invalid(field, "the fusion node sends no measurements")),
+    };
+    for p in points {
+        if p.sensor() != sensor {
+            return Err(invalid(field, format!("a point of sensor {} in a message of {:?}", p.sensor().0, m.node)));
+        }
+        if (p.time() - m.time).abs() > 1e-9 * (1.0 + m.time.abs()) {
+            return Err(invalid(field, format!("a point of {} s in a message of {} s", p.time(), m.time)));
+        }
     }
     Ok(())
 }
@@ -241,9 +229,9 @@ pub fn decode(bytes: &[u8], frame_rate: f64) -> Result<Envelope, Reject> {
             if at.is_some_and(|p| !p.finite()) {
                 return Err(invalid("body.detections.at", "a non-finite angle"));
             }
-            points.iter().try_for_each(|p| check_point(p, "body.detections.points"))?;
+            check_points(&m, points, "body.detections.points")?;
         }
-        Body::Fixes { points } => points.iter().try_for_each(|p| check_point(p, "body.fixes.points"))?,
+        Body::Fixes { points } => check_points(&m, points, "body.fixes.points")?,
         Body::Tracks { tracks } => {
             if !tracks.iter().all(|t| t.x.is_finite() && t.y.is_finite()) {
                 return Err(invalid("body.tracks.tracks", "a non-finite position"));

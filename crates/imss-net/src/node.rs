@@ -21,7 +21,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use imss_system::{CameraPair, Frame, Streams, System};
+use imss_system::{CameraPair, SensorFrame, Streams, System, Track};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use serde::{Deserialize, Serialize};
@@ -29,8 +29,8 @@ use serde::{Deserialize, Serialize};
 use crate::bus::Bus;
 use crate::checkpoint::{Checkpoint, Durability};
 use crate::error::{Error, Result};
-use crate::fusion::{Counters, FusionConfig, FusionCore, floor_point};
-use crate::msg::{Body, Envelope, Keys, NodeId, Pose, TrackPoint, VERSION, decode, encode, wall_clock};
+use crate::fusion::{Counters, FusionConfig, FusionCore};
+use crate::msg::{Body, Envelope, Keys, NodeId, RailPose, VERSION, decode, encode, wall_clock};
 use imss_system::Dithering;
 
 /// Faults a sensor node injects into what it sends.
@@ -194,21 +194,17 @@ impl<'a, B: Bus> Sender<'a, B> {
 /// What sensor `node` reports of `frame`: a camera pair's detections and quality index (with
 /// where it stood, `at`, for a moving pair) or, travelling, where it goes; the RFID node's
 /// fixes on scan frames. `None` when there is nothing to send.
-pub fn sensor_body(frame: &Frame, node: NodeId, at: Option<Pose>) -> Option<Body> {
+pub fn sensor_body(frame: &SensorFrame, node: NodeId, at: Option<RailPose>) -> Option<Body> {
     match node {
         NodeId::Camera(n) => {
             let n = n as usize;
             match (frame.vision.get(n)?, at) {
-                (Some(ms), at) => Some(Body::Detections {
-                    points: ms.iter().map(floor_point).collect(),
-                    quality: frame.quality[n],
-                    at,
-                }),
+                (Some(ms), at) => Some(Body::Detections { points: ms.clone(), quality: frame.quality[n], at }),
                 (None, Some(to)) => Some(Body::Travelling { to }),
                 (None, None) => None,
             }
         }
-        NodeId::Rfid => frame.rfid.as_ref().map(|ms| Body::Fixes { points: ms.iter().map(floor_point).collect() }),
+        NodeId::Rfid => frame.rfid.as_ref().map(|ms| Body::Fixes { points: ms.clone() }),
         NodeId::Fusion => None,
     }
 }
@@ -382,7 +378,7 @@ pub fn run_moving_sensor<B: Bus>(
         }
         pace_to(opts.pace, start, first, f.time);
         let at = match node {
-            NodeId::Camera(n) => Pose::of(system, rail.held()[n as usize]),
+            NodeId::Camera(n) => RailPose::of(system, rail.held()[n as usize]),
             _ => None,
         };
         if let Some(body) = sensor_body(&f, node, at) {
@@ -440,9 +436,9 @@ pub struct FusionReport {
     /// The first frame this node processed (after the frames it resumed from its checkpoint).
     pub first: u64,
     /// Per frame from `first`, the tracks published.
-    pub tracks: Vec<Vec<TrackPoint>>,
+    pub tracks: Vec<Vec<Track>>,
     /// The rail commands sent: frame, pair, where to.
-    pub rail: Vec<(u64, u32, Pose)>,
+    pub rail: Vec<(u64, u32, RailPose)>,
     /// The counters.
     pub counters: Counters,
     /// Wall seconds from start to the last frame.

@@ -4,9 +4,11 @@
 
 use std::time::Duration;
 
+use imss_core::{Identity, PositionMeasurement, SensorId};
 use imss_net::*;
 use imss_system::Dithering;
-use imss_system::{Mode, Scenario, Streams, System};
+use imss_system::nalgebra::{Matrix2, Vector2};
+use imss_system::{Mode, Scenario, Streams, System, Track};
 
 fn room(seconds: f64) -> (System, Streams) {
     let mut s = Scenario::care_home();
@@ -38,8 +40,10 @@ fn quick() -> FusionOptions {
     FusionOptions { idle: Duration::from_millis(200), ..FusionOptions::default() }
 }
 
-fn as_points(tracks: &[(u64, f64, f64)]) -> Vec<TrackPoint> {
-    tracks.iter().map(|&(id, x, y)| TrackPoint { id, x, y }).collect()
+/// One detection of `camera` at `frame`.
+fn point(camera: u32, frame: u64, z: [f64; 2]) -> PositionMeasurement<2> {
+    PositionMeasurement::from_parts(frame as f64 / 25.0, SensorId(camera), Vector2::from(z), Matrix2::identity() * 0.01)
+        .expect("valid")
 }
 
 #[test]
@@ -49,7 +53,7 @@ fn a_lossless_network_gives_the_in_process_tracks() {
     let local = system.track(&streams, Mode::Fused).expect("tracks");
     assert_eq!(report.tracks.len(), local.tracks.len());
     for (k, (a, b)) in report.tracks.iter().zip(&local.tracks).enumerate() {
-        assert_eq!(a, &as_points(b), "frame {k}");
+        assert_eq!(a, b, "frame {k}");
     }
     let c = report.counters;
     assert_eq!((c.missing, c.duplicate, c.late, c.malformed), (0, 0, 0, 0));
@@ -64,12 +68,12 @@ fn lost_reordered_and_duplicated_messages_degrade_gracefully() {
     let c = report.counters;
     assert!(c.missing > 0 && c.duplicate > 0, "{c:?}");
     for (k, ts) in report.tracks.iter().enumerate() {
-        let mut ids: Vec<u64> = ts.iter().map(|t| t.id).collect();
+        let mut ids: Vec<Identity> = ts.iter().map(|t| t.id).collect();
         ids.sort_unstable();
         ids.dedup();
         assert_eq!(ids.len(), ts.len(), "a label used twice in frame {k}");
     }
-    let ospa = |tracks: &[Vec<TrackPoint>]| {
+    let ospa = |tracks: &[Vec<Track>]| {
         let mut sum = 0.0;
         for (f, ts) in streams.frames.iter().zip(tracks) {
             let ys: Vec<_> = ts.iter().map(|t| imss_system::nalgebra::Vector2::new(t.x, t.y)).collect();
@@ -115,19 +119,16 @@ fn message(node: NodeId, frame: u64, body: Body) -> Envelope {
     Envelope { v: VERSION, room: "r1".into(), node, seq: frame, frame, time: frame as f64 / 25.0, sent: 0.0, body }
 }
 
-fn detections() -> Body {
-    Body::Detections {
-        points: vec![FloorPoint { z: [3.0, 2.0], r: [0.01, 0.0, 0.01], tag: None }],
-        quality: 4.5,
-        at: None,
-    }
+/// Camera `camera`'s detections of `frame`.
+fn detections(camera: u32, frame: u64) -> Body {
+    Body::Detections { points: vec![point(camera, frame, [3.0, 2.0])], quality: 4.5, at: None }
 }
 
 #[test]
 fn bad_messages_are_rejected_counted_and_the_node_keeps_serving() {
     let (system, _) = room(4.0);
     let mut core = FusionCore::new(&system, "r1", FusionConfig::default(), 0.0).expect("starts");
-    let good = encode(&message(NodeId::Camera(0), 0, detections()));
+    let good = encode(&message(NodeId::Camera(0), 0, detections(0, 0)));
     // Missing field, named.
     let mut v: serde_json::Value = serde_json::from_slice(&good).expect("json");
     v.as_object_mut().expect("object").remove("frame");
@@ -139,23 +140,41 @@ fn bad_messages_are_rejected_counted_and_the_node_keeps_serving() {
     let nan = encode(&message(NodeId::Camera(0), 0, Body::Detections { points: vec![], quality: f64::NAN, at: None }));
     assert!(matches!(core.receive(&nan, 0.0), Err(Reject::Malformed { .. })));
     // An unknown version.
-    let mut v2 = message(NodeId::Camera(0), 0, detections());
-    v2.v = 2;
-    assert_eq!(core.receive(&encode(&v2), 0.0), Err(Reject::Version(2)));
+    let mut v2 = message(NodeId::Camera(0), 0, detections(0, 0));
+    v2.v = VERSION + 1;
+    assert_eq!(core.receive(&encode(&v2), 0.0), Err(Reject::Version(VERSION + 1)));
     // Far in the future, and a time that is not the frame's.
-    let far = encode(&message(NodeId::Camera(0), 1_000_000, detections()));
+    let far = encode(&message(NodeId::Camera(0), 1_000_000, detections(0, 1_000_000)));
     assert!(core.receive(&far, 0.0).is_err());
-    let mut wrong_time = message(NodeId::Camera(0), 3, detections());
+    let mut wrong_time = message(NodeId::Camera(0), 3, detections(0, 3));
     wrong_time.time = 99.0;
     assert!(matches!(core.receive(&encode(&wrong_time), 0.0), Err(Reject::Invalid { field: "time", .. })));
     // A covariance that is not positive definite; another room; garbage.
-    let bad_cov = Body::Detections {
-        points: vec![FloorPoint { z: [1.0, 1.0], r: [0.01, 0.2, 0.01], tag: None }],
-        quality: 4.0,
-        at: None,
+    let bad_cov = String::from_utf8(good.clone()).expect("text").replace("[0.01,0.0,0.0,0.01]", "[0.01,0.2,0.2,0.01]");
+    match core.receive(bad_cov.as_bytes(), 0.0) {
+        Err(Reject::Malformed { path, message }) => {
+            assert!(path.starts_with("body.detections.points"), "{path}: {message}")
+        }
+        other => panic!("{other:?}"),
+    }
+    // A point of another sensor, or of another time, than its message.
+    let of = |sensor: u32, frame: u64| {
+        let p = PositionMeasurement::from_parts(
+            frame as f64 / 25.0,
+            SensorId(sensor),
+            Vector2::new(1.0, 1.0),
+            Matrix2::identity(),
+        )
+        .expect("valid");
+        encode(&message(NodeId::Camera(0), 0, Body::Detections { points: vec![p], quality: 4.0, at: None }))
     };
-    assert!(matches!(core.receive(&encode(&message(NodeId::Camera(0), 0, bad_cov)), 0.0), Err(Reject::Invalid { .. })));
-    let mut other = message(NodeId::Camera(0), 0, detections());
+    for bytes in [of(1, 0), of(0, 1)] {
+        match core.receive(&bytes, 0.0) {
+            Err(Reject::Invalid { field, .. }) => assert_eq!(field, "body.detections.points"),
+            other => panic!("{other:?}"),
+        }
+    }
+    let mut other = message(NodeId::Camera(0), 0, detections(0, 0));
     other.room = "r2".into();
     assert!(core.receive(&encode(&other), 0.0).is_err());
     assert!(matches!(core.receive(b"\xff\x00garbage", 0.0), Err(Reject::Malformed { .. })));
@@ -166,7 +185,7 @@ fn bad_messages_are_rejected_counted_and_the_node_keeps_serving() {
     }
     let c = core.counters();
     assert_eq!((c.duplicate, c.version, c.future, c.foreign), (1000, 1, 1, 1));
-    assert!(c.malformed >= 3 && c.invalid >= 2, "{c:?}");
+    assert!(c.malformed >= 4 && c.invalid >= 3, "{c:?}");
     // Logged: the last RECENT rejections are kept, each with its kind, sender and reason.
     let recent: Vec<&Rejection> = core.rejections().collect();
     assert_eq!(recent.len(), RECENT);
@@ -174,7 +193,7 @@ fn bad_messages_are_rejected_counted_and_the_node_keeps_serving() {
     assert!(recent[0].reason.to_string().contains("a second frame 0"), "{}", recent[0].reason);
     // Still serving: the other sensors' frame 0 completes it.
     for n in 1..system.views().len() as u32 {
-        core.receive(&encode(&message(NodeId::Camera(n), 0, detections())), 0.0).expect("taken");
+        core.receive(&encode(&message(NodeId::Camera(n), 0, detections(n, 0))), 0.0).expect("taken");
     }
     core.receive(&encode(&message(NodeId::Rfid, 0, Body::Fixes { points: vec![] })), 0.0).expect("taken");
     assert_eq!(core.poll(0.0, false).expect("fuses").len(), 1);
@@ -204,7 +223,7 @@ fn rejections_are_logged_but_a_flood_does_not_flood_the_log() {
     let subscriber = tracing_subscriber::fmt().with_writer(move || writer.clone()).with_ansi(false).finish();
     tracing::subscriber::with_default(subscriber, || {
         let mut core = FusionCore::new(&system, "r1", FusionConfig::default(), 0.0).expect("starts");
-        let good = encode(&message(NodeId::Camera(0), 0, detections()));
+        let good = encode(&message(NodeId::Camera(0), 0, detections(0, 0)));
         core.receive(&good, 0.0).expect("taken");
         for _ in 0..2000 {
             assert!(core.receive(&good, 0.0).is_err());
@@ -419,7 +438,7 @@ fn moving_pairs_follow_the_fusion_nodes_rail_commands() {
     let (report, sensors) = run_moving_room(&system, Faults::default(), None);
     assert_eq!(report.tracks.len(), local.score.tracks.len());
     for (k, (a, b)) in report.tracks.iter().zip(&local.score.tracks).enumerate() {
-        assert_eq!(a, &as_points(b), "frame {k}");
+        assert_eq!(a, b, "frame {k}");
     }
     // A command for every pair at every replan; those that change the pose are the moves.
     let replans = system.scenario().frames() / system.replan_every();
@@ -451,14 +470,14 @@ fn a_fusion_node_of_moving_pairs_restarted_from_its_snapshot_steers_on() {
     assert_eq!(report.tracks.len(), local.score.tracks.len());
     let died = report.first as usize;
     for (k, (a, b)) in report.tracks.iter().zip(&local.score.tracks).enumerate().take(died) {
-        assert_eq!(a, &as_points(b), "frame {k}");
+        assert_eq!(a, b, "frame {k}");
     }
     // The restarted node goes on steering the pair: commands at every replan after it.
     let replans_after = (died..system.scenario().frames()).filter(|k| k % 25 == 24).count();
     assert_eq!(report.rail.iter().filter(|(f, _, _)| *f as usize >= died).count(), replans_after);
     assert!(sensors[0].commands as usize + 1 >= report.rail.len(), "{:?}", sensors[0]);
     for (k, ts) in report.tracks.iter().enumerate() {
-        let mut ids: Vec<u64> = ts.iter().map(|t| t.id).collect();
+        let mut ids: Vec<Identity> = ts.iter().map(|t| t.id).collect();
         ids.sort_unstable();
         ids.dedup();
         assert_eq!(ids.len(), ts.len(), "a label used twice in frame {k}");
@@ -481,11 +500,11 @@ fn a_moving_camera_rejects_bad_rail_commands_and_goes_on() {
     let net = MemoryBus::network();
     let camera = net.endpoint(&["imss/r1/rail"]);
     let fusion = net.endpoint(&[]);
-    let here = Pose::of(&system, system.rail_start().expect("starts").held()[0]).expect("a pose");
-    let command = |node: NodeId, pair: u32, to: Pose| encode(&message(node, 0, Body::Rail { pair, to }));
+    let here = RailPose::of(&system, system.rail_start().expect("starts").held()[0]).expect("a pose");
+    let command = |node: NodeId, pair: u32, to: RailPose| encode(&message(node, 0, Body::Rail { pair, to }));
     for bytes in [
         command(NodeId::Fusion, 7, here),
-        command(NodeId::Fusion, 0, Pose { mounts: [9999, 10000], ..here }),
+        command(NodeId::Fusion, 0, RailPose { mounts: [9999, 10000], ..here }),
         command(NodeId::Camera(0), 0, here),
         b"{".to_vec(),
     ] {
@@ -504,13 +523,13 @@ fn a_moving_pair_must_say_where_it_stood() {
     let config = FusionConfig { moving: true, ..FusionConfig::default() };
     let mut core = FusionCore::new(&system, "r1", config, 0.0).expect("starts");
     let start = system.rail_start().expect("starts").held()[0];
-    let here = Pose::of(&system, start).expect("a pose");
-    let with = |at: Option<Pose>| {
-        let ps = vec![FloorPoint { z: [3.0, 2.0], r: [0.01, 0.0, 0.01], tag: None }];
+    let here = RailPose::of(&system, start).expect("a pose");
+    let with = |at: Option<RailPose>| {
+        let ps = vec![point(0, 0, [3.0, 2.0])];
         encode(&message(NodeId::Camera(0), 0, Body::Detections { points: ps, quality: 4.5, at }))
     };
     assert!(matches!(core.receive(&with(None), 0.0), Err(Reject::Invalid { field: "body.at", .. })));
-    let nowhere = Pose { mounts: [9999, 10000], ..here };
+    let nowhere = RailPose { mounts: [9999, 10000], ..here };
     assert!(matches!(core.receive(&with(Some(nowhere)), 0.0), Err(Reject::Invalid { field: "body.at", .. })));
     assert!(core.receive(&with(Some(here)), 0.0).is_ok());
     let travelling = encode(&message(NodeId::Camera(0), 1, Body::Travelling { to: here }));

@@ -12,19 +12,19 @@
 //! has uncertainty, and a sharp visibility edge would drop a track the moment its person steps
 //! behind a screen, before the next RFID scan can hold it.
 
-use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
 
 use gmphd::{
     Clutter, ConstantVelocity, Estimate, FilterState, GmPhd, GmPhdParams, MeasurementBirth, ProcessNoise, Sensor,
 };
-use imss_core::nalgebra::{Matrix2, Matrix2x4, Matrix4, Point3, SMatrix, SVector, Vector2, Vector4};
-use imss_core::{Gaussian, LinearMeasurement, SensorId};
+use imss_core::nalgebra::{Point3, SMatrix, SVector, Vector2};
+use imss_core::{Gaussian, Identity, LinearMeasurement, PositionMeasurement, SensorId};
+use rfid_lm::naming::{NamingParams, TagVotes, floor_birth, floor_model};
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::scenario::Scenario;
-use crate::vision::{Measurement, View};
+use crate::vision::View;
 
 type Filter = GmPhd<4, ConstantVelocity<4>>;
 
@@ -64,21 +64,15 @@ impl Mode {
 /// How long a lost track's label is kept to be given back to a track reborn near it (s).
 pub const LABEL_MEMORY: f64 = 5.0;
 
-/// Identities at or above this are tags: `TAG_IDENTITY + tag`.
-pub const TAG_IDENTITY: u64 = 1 << 32;
-
-/// Votes a track needs before it is reported under its tag.
-const VOTES: usize = 3;
-
-/// How long a named track keeps its tag after it was last reported (s).
-const HOLD: f64 = 1.5;
+/// The sensor the RFID fixes come from (the stereo pairs are sensors `0, 1, …`).
+pub const RFID_SENSOR: SensorId = SensorId(1000);
 
 /// A reported track: the tracker's label, or the tag the RFID fixes near it name.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Track {
-    /// The identity: [`TAG_IDENTITY`]` + tag` once RFID names the person, else the GM-PHD
-    /// label.
-    pub id: u64,
+    /// The identity: the tag once RFID names the person, else the GM-PHD label.
+    pub id: Identity,
     /// The GM-PHD label.
     pub label: u64,
     /// Floor position (m).
@@ -94,14 +88,12 @@ pub struct Track {
 pub struct TrackerState {
     filter: FilterState<4>,
     held: Vec<(f64, Gaussian<4>)>,
-    votes: BTreeMap<u64, BTreeMap<u32, usize>>,
-    named: BTreeMap<u64, u32>,
-    last_seen: BTreeMap<u64, f64>,
+    naming: TagVotes,
 }
 
 impl TrackerState {
-    /// The GM-PHD filter's part: its components, lost tracks and label counter. (A track's
-    /// identity below [`TAG_IDENTITY`] is its GM-PHD label.)
+    /// The GM-PHD filter's part: its components, lost tracks and label counter. (An
+    /// [`Identity::Label`] is a GM-PHD label.)
     pub fn filter(&self) -> &FilterState<4> {
         &self.filter
     }
@@ -118,12 +110,8 @@ pub struct Tracker {
     mode: Mode,
     /// Births proposed by the last RFID scan, held for the next one.
     held: Vec<(f64, Gaussian<4>)>,
-    /// Per GM-PHD label, how often each tag's fix was the nearest to it.
-    votes: BTreeMap<u64, BTreeMap<u32, usize>>,
-    /// The tag each named label carries.
-    named: BTreeMap<u64, u32>,
-    /// When each label was last reported.
-    last_seen: BTreeMap<u64, f64>,
+    /// The tag votes and names of the GM-PHD labels.
+    naming: TagVotes,
 }
 
 impl Tracker {
@@ -146,11 +134,8 @@ impl Tracker {
         let vision =
             views.iter().enumerate().map(|(i, v)| vision_sensor(scenario, i, v).map(Some)).collect::<Result<_>>()?;
         let clutter = Clutter::uniform(t.rfid_clutter, lo, hi)?;
-        let rfid = Sensor::new(SensorId(1000), floor_model()?, t.rfid_detection_probability, clutter)?;
-        let birth = MeasurementBirth::new(t.birth_weight, 0.5, |z: &Vector2<f64>| {
-            Gaussian::new(Vector4::new(z.x, 0.0, z.y, 0.0), Matrix4::from_diagonal(&Vector4::new(0.1, 0.5, 0.1, 0.5)))
-                .unwrap_or_else(|_| Gaussian::new_unchecked(Vector4::new(z.x, 0.0, z.y, 0.0), Matrix4::identity()))
-        })?;
+        let rfid = Sensor::new(RFID_SENSOR, floor_model()?, t.rfid_detection_probability, clutter)?;
+        let birth = floor_birth(t.birth_weight, 0.1, 0.5)?;
         Ok(Self {
             filter,
             scenario: scenario.clone(),
@@ -159,21 +144,13 @@ impl Tracker {
             birth,
             mode,
             held: Vec::new(),
-            votes: BTreeMap::new(),
-            named: BTreeMap::new(),
-            last_seen: BTreeMap::new(),
+            naming: TagVotes::new(NamingParams::sticky().check()?),
         })
     }
 
     /// The tracker's state between frames (see [`TrackerState`]).
     pub fn state(&self) -> TrackerState {
-        TrackerState {
-            filter: self.filter.state(),
-            held: self.held.clone(),
-            votes: self.votes.clone(),
-            named: self.named.clone(),
-            last_seen: self.last_seen.clone(),
-        }
+        TrackerState { filter: self.filter.state(), held: self.held.clone(), naming: self.naming.clone() }
     }
 
     /// Puts the tracker in a saved state: it continues as the tracker it was saved from would
@@ -182,16 +159,12 @@ impl Tracker {
     /// # Errors
     /// A state no tracker could have been in (non-finite values, labels beyond the counter).
     pub fn restore(&mut self, state: TrackerState) -> Result<()> {
-        if !state.held.iter().all(|(w, _)| w.is_finite() && *w >= 0.0)
-            || !state.last_seen.values().all(|t| t.is_finite())
-        {
+        if !state.held.iter().all(|(w, _)| w.is_finite() && *w >= 0.0) || !state.naming.is_valid() {
             return Err(crate::Error::invalid("tracker state", "non-finite held births or times"));
         }
         self.filter.restore(state.filter)?;
         self.held = state.held;
-        self.votes = state.votes;
-        self.named = state.named;
-        self.last_seen = state.last_seen;
+        self.naming = state.naming;
         Ok(())
     }
 
@@ -207,62 +180,27 @@ impl Tracker {
         Ok(())
     }
 
-    /// Each tagged fix votes for the estimate it is nearest to (Mahalanobis, gated at χ² 9).
-    fn vote(&mut self, est: &[Estimate<4>], fixes: &[Measurement]) {
-        for f in fixes {
-            let Some(tag) = f.tag else { continue };
-            let nearest = est
-                .iter()
-                .filter_map(|e| {
-                    let d = f.z - Vector2::new(e.mean[0], e.mean[2]);
-                    let s = Matrix2::new(e.cov[(0, 0)], e.cov[(0, 2)], e.cov[(2, 0)], e.cov[(2, 2)]) + f.r;
-                    let d2 = d.dot(&(s.try_inverse()? * d));
-                    (d2 < 9.0).then_some((e.label.0, d2))
-                })
-                .min_by(|a, b| a.1.total_cmp(&b.1));
-            if let Some((label, _)) = nearest {
-                *self.votes.entry(label).or_default().entry(tag).or_insert(0) += 1;
-            }
-        }
-    }
-
-    /// The reported tracks. A label is named after a tag once at least [`VOTES`] fixes, and
-    /// more than half of its votes, name it, unless a track reported within the last [`HOLD`]
-    /// seconds holds that tag; a name, once given, stays with its label (a new label can take a
-    /// tag over only from a track that has been gone that long).
+    /// The reported tracks, each under its tag once the fixes have named it
+    /// ([`rfid_lm::naming`] with [`NamingParams::sticky`]: three fixes, a majority of the
+    /// label's votes, a tag held 1.5 s after its track was last reported, names that stick).
     fn identify(&mut self, time: f64, est: &[Estimate<4>]) -> Vec<Track> {
-        let current: BTreeSet<u64> = est.iter().map(|e| e.label.0).collect();
-        for &l in &current {
-            self.last_seen.insert(l, time);
-        }
-        // A holder keeps its tag while it was reported within the hold time.
-        let alive = |l: &u64| self.last_seen.get(l).is_some_and(|t| time - t <= HOLD);
-        let mut held: BTreeMap<u32, u64> = self.named.iter().filter(|(l, _)| alive(l)).map(|(l, t)| (*t, *l)).collect();
-        for &label in &current {
-            if self.named.contains_key(&label) {
-                continue;
-            }
-            let Some(v) = self.votes.get(&label) else { continue };
-            let total: usize = v.values().sum();
-            let Some((&tag, &n)) = v.iter().max_by_key(|(t, n)| (**n, std::cmp::Reverse(**t))) else { continue };
-            if n >= VOTES && 2 * n > total && !held.contains_key(&tag) {
-                self.named.retain(|_, t| *t != tag);
-                self.named.insert(label, tag);
-                held.insert(tag, label);
-            }
-        }
+        let labels: Vec<u64> = est.iter().map(|e| e.label.0).collect();
+        let tags = self.naming.name(time, &labels);
         est.iter()
-            .map(|e| {
-                let id = self.named.get(&e.label.0).map_or(e.label.0, |t| TAG_IDENTITY + u64::from(*t));
-                Track { id, label: e.label.0, x: e.mean[0], y: e.mean[2] }
+            .zip(tags)
+            .map(|(e, tag)| Track {
+                id: tag.map_or(Identity::Label(e.label.0), Identity::Tag),
+                label: e.label.0,
+                x: e.mean[0],
+                y: e.mean[2],
             })
             .collect()
     }
 
     /// Updates with one sensor's measurements; returns the births they propose.
-    fn update(&mut self, sensor: usize, ms: &[Measurement]) -> Result<Vec<(f64, Gaussian<4>)>> {
-        let zs: Vec<Vector2<f64>> = ms.iter().map(|m| m.z).collect();
-        let rs: Vec<SMatrix<f64, 2, 2>> = ms.iter().map(|m| m.r).collect();
+    fn update(&mut self, sensor: usize, ms: &[PositionMeasurement<2>]) -> Result<Vec<(f64, Gaussian<4>)>> {
+        let zs: Vec<Vector2<f64>> = ms.iter().map(|m| *m.z()).collect();
+        let rs: Vec<SMatrix<f64, 2, 2>> = ms.iter().map(|m| *m.r()).collect();
         let s = if sensor == usize::MAX {
             &self.rfid
         } else {
@@ -286,8 +224,8 @@ impl Tracker {
     pub fn step(
         &mut self,
         time: f64,
-        vision: &[Option<&[Measurement]>],
-        rfid: Option<&[Measurement]>,
+        vision: &[Option<&[PositionMeasurement<2>]>],
+        rfid: Option<&[PositionMeasurement<2>]>,
     ) -> Result<Vec<Track>> {
         // A birth term lives only until the next update: the births of an RFID scan are held
         // for the next scan and that scan updates first, so that a person only RFID sees (out of
@@ -311,17 +249,10 @@ impl Tracker {
         self.filter.reduce();
         let est: Vec<Estimate<4>> = self.filter.extract().into_iter().filter(|e| e.confirmed).collect();
         if let (true, Some(fixes)) = (scan, rfid) {
-            self.vote(&est, fixes);
+            self.naming.vote(&est, fixes);
         }
         Ok(self.identify(time, &est))
     }
-}
-
-/// Every measurement is a floor position and brings its own covariance; the model's is a
-/// placeholder.
-fn floor_model() -> Result<LinearMeasurement<4, 2>> {
-    let h = Matrix2x4::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0);
-    Ok(LinearMeasurement::new(h, Matrix2::identity())?)
 }
 
 /// Pair `i` as a sensor: its detection probability at an estimate is `$p_D$` times the share

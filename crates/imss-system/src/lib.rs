@@ -12,11 +12,11 @@
 //! | concept | items |
 //! | --- | --- |
 //! | scenario | [`Scenario`], [`RoomSpec`], [`ObstacleSpec`], [`ZoneSpec`], [`CameraSpec`], [`RfidSpec`], [`PersonSpec`], [`PathSpec`], [`TrackerSpec`] |
-//! | the loop | [`System`], [`PlanSummary`], [`Streams`], [`Frame`], [`MovingRun`], [`Move`] |
-//! | sensors | [`View`], [`CameraPair`], [`Dithering`], [`Detection`], [`Measurement`] |
+//! | the loop | [`System`], [`PlanSummary`], [`Streams`], [`SensorFrame`], [`MovingRun`], [`Move`] |
+//! | sensors | [`View`], [`CameraPair`], [`Dithering`], [`StereoDetection`], [`RFID_SENSOR`]; every measurement an [`imss_core::PositionMeasurement`]`<2>` on the floor |
 //! | frame quality | [`FrameQuality`], [`Assessment`], [`Episode`], [`QualitySpec`] |
-//! | moving cameras | [`MovingSpec`], [`System::run_moving`], [`System::run_standing`], [`TRACKED_WORTH`], [`FLOOR_WORTH`], built from [`live::Rail`], [`System::rail_start`], [`System::retarget`], [`System::send`], [`System::candidates`], [`System::candidate_at`], [`System::candidate_view`], [`System::replan_every`], and the live simulator [`live::Sensors`] ([`System::sensors`]) |
-//! | fusion | [`Tracker`], [`Track`], [`Mode`], [`TAG_IDENTITY`], [`LABEL_MEMORY`]; checkpoints: [`TrackerState`] (its filter part a [`gmphd::FilterState`]) |
+//! | moving cameras | [`MovingSpec`], [`System::run_moving`], [`System::run_standing`], [`TRACKED_WORTH`], [`FLOOR_WORTH`], built from [`live::RailState`], [`System::rail_start`], [`System::retarget`], [`System::send`], [`System::candidates`], [`System::candidate_at`], [`System::candidate_view`], [`System::replan_every`], and the live simulator [`live::Sensors`] ([`System::sensors`]) |
+//! | fusion | [`Tracker`], [`Track`] (its identity an [`imss_core::Identity`]), [`Mode`], [`LABEL_MEMORY`]; checkpoints: [`TrackerState`] (its filter part a [`gmphd::FilterState`]) |
 //! | scores | [`ModeScore`], [`PersonScore`], [`Hidden`]; the whole grid of sensor choices: [`Evaluation`], its [`Choice`]s and their [`Cameras`] |
 //!
 //! # Example
@@ -44,15 +44,15 @@
 pub use crate::{
     error::{Error, Result},
     evaluation::{Cameras, Choice, Evaluation},
-    fusion::{LABEL_MEMORY, Mode, TAG_IDENTITY, Track, Tracker, TrackerState},
+    fusion::{LABEL_MEMORY, Mode, RFID_SENSOR, Track, Tracker, TrackerState},
     moving::{FLOOR_WORTH, Move, MovingRun, TRACKED_WORTH},
     quality::{Assessment, Episode, FrameQuality},
     scenario::{CameraSpec, ObstacleSpec, PathSpec, PersonSpec, RfidSpec, RoomSpec, Scenario, TrackerSpec, ZoneSpec},
     scenario::{MovingSpec, QualitySpec},
     score::{ModeScore, PersonScore},
-    simulate::{Frame, Hidden, Streams},
+    simulate::{Hidden, SensorFrame, Streams},
     system::{PlanSummary, System},
-    vision::{CameraPair, Detection, Dithering, Measurement, View},
+    vision::{CameraPair, Dithering, StereoDetection, View},
 };
 pub use gmphd;
 pub use imss_core::{self, nalgebra};

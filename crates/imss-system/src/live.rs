@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::fusion::Track;
 use crate::moving::Move;
-use crate::simulate::{Frame, Simulator};
+use crate::simulate::{SensorFrame, Simulator};
 use crate::system::System;
 use crate::vision::{CameraPair, View};
 
@@ -29,12 +29,12 @@ use crate::vision::{CameraPair, View};
 /// to, and when it gets there.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Rail {
+pub struct RailState {
     held: Vec<usize>,
     arrive: Vec<f64>,
 }
 
-impl Rail {
+impl RailState {
     /// The number of moving pairs.
     pub fn pairs(&self) -> usize {
         self.held.len()
@@ -72,7 +72,7 @@ impl Sensors<'_> {
     ///
     /// # Errors
     /// Another number of slots than the simulator was made for; sensor failures.
-    pub fn frame(&mut self, k: usize, slots: &[Option<&CameraPair>]) -> Result<Frame> {
+    pub fn frame(&mut self, k: usize, slots: &[Option<&CameraPair>]) -> Result<SensorFrame> {
         if slots.len() != self.0.pairs() {
             return Err(Error::invalid("slots", format!("{} slots for {} pairs", slots.len(), self.0.pairs())));
         }
@@ -86,7 +86,7 @@ impl Sensors<'_> {
 }
 
 impl System {
-    /// Every candidate pair on the rail: the moving pairs' universe, indexed as in [`Rail`].
+    /// Every candidate pair on the rail: the moving pairs' universe, indexed as in [`RailState`].
     pub fn candidates(&self) -> &[StereoCandidate] {
         &self.built.candidates
     }
@@ -131,7 +131,7 @@ impl System {
     ///
     /// # Errors
     /// Planner failures.
-    pub fn rail_start(&self) -> Result<Rail> {
+    pub fn rail_start(&self) -> Result<RailState> {
         let n = self.scenario.moving.pairs;
         let mut held = coverage_ilp::max_coverage(&self.built.instance, n, 20.0)?.selected;
         for (c, candidate) in self.built.candidates.iter().enumerate() {
@@ -148,7 +148,7 @@ impl System {
             }
         }
         let arrive = vec![0.0; held.len()];
-        Ok(Rail { held, arrive })
+        Ok(RailState { held, arrive })
     }
 
     /// Where the pairs of `rail` should go, given the fused tracks `est` (see the module
@@ -156,7 +156,7 @@ impl System {
     ///
     /// # Errors
     /// Planner failures.
-    pub fn retarget(&self, rail: &Rail, est: &[Track]) -> Result<Vec<usize>> {
+    pub fn retarget(&self, rail: &RailState, est: &[Track]) -> Result<Vec<usize>> {
         let s = &self.scenario;
         let targets: Vec<Target> = est
             .iter()
@@ -177,7 +177,7 @@ impl System {
     ///
     /// # Errors
     /// A pair or candidate that does not exist; a non-finite time.
-    pub fn send(&self, rail: &mut Rail, j: usize, to: usize, time: f64) -> Result<Option<Move>> {
+    pub fn send(&self, rail: &mut RailState, j: usize, to: usize, time: f64) -> Result<Option<Move>> {
         if j >= rail.held.len() || to >= self.built.candidates.len() || !time.is_finite() {
             return Err(Error::invalid("rail", format!("pair {j} to candidate {to} at {time} s")));
         }

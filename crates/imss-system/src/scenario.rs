@@ -13,8 +13,8 @@
 //! }
 //! ```
 
-use imss_core::Shown;
 use imss_core::nalgebra::{Point3, Vector2};
+use imss_core::{Shown, TagId};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -171,7 +171,7 @@ pub struct PersonSpec {
     pub name: String,
     /// The RFID tag carried, if any.
     #[serde(default)]
-    pub tag: Option<u32>,
+    pub tag: Option<TagId>,
     /// The motion.
     pub path: PathSpec,
 }
@@ -546,7 +546,7 @@ impl Scenario {
         for (i, p) in self.people.iter().enumerate() {
             if let Some(tag) = p.tag {
                 if self.people[..i].iter().any(|q| q.tag == Some(tag)) {
-                    return Err(Error::invalid(format!("people[{i}].tag"), format!("tag {tag} is carried twice")));
+                    return Err(Error::invalid(format!("people[{i}].tag"), format!("tag {} is carried twice", tag.0)));
                 }
             }
             let path = crate::paths::Path::new(&p.path, self, i).map_err(|e| match e {
@@ -635,12 +635,12 @@ impl Scenario {
             people: vec![
                 PersonSpec {
                     name: "resident".into(),
-                    tag: Some(1),
+                    tag: Some(TagId(1)),
                     path: PathSpec::Circle { centre: [3.6, 2.6], radius: 0.9, speed: 0.5, phase: 0.0 },
                 },
                 PersonSpec {
                     name: "carer".into(),
-                    tag: Some(2),
+                    tag: Some(TagId(2)),
                     path: PathSpec::Waypoints {
                         points: vec![[5.5, 4.5], [2.8, 4.5], [1.3, 4.55], [2.8, 4.5], [4.8, 2.0]],
                         speed: 0.7,
@@ -668,8 +668,8 @@ impl Scenario {
             .room
             .obstacles
             .iter()
-            .map(|o| coverage_ilp::Cuboid::new(Point3::from(o.lo), Point3::from(o.hi)))
-            .collect::<coverage_ilp::Result<Vec<_>>>()?;
+            .map(|o| coverage_ilp::Aabb::new(Point3::from(o.lo), Point3::from(o.hi)))
+            .collect::<imss_core::Result<Vec<_>>>()?;
         Ok(coverage_ilp::Space::new(imss_core::nalgebra::Vector3::from(self.room.size), obstacles)?)
     }
 

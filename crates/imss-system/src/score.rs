@@ -7,14 +7,15 @@ use std::collections::BTreeMap;
 
 use gmphd::{TrackPoint, gospa, label_statistics, ospa};
 use imss_core::nalgebra::Vector2;
+use imss_core::{Identity, PositionMeasurement};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::fusion::{Mode, Track, Tracker};
 use crate::scenario::Scenario;
-use crate::simulate::{Frame, Hidden, Streams};
+use crate::simulate::{Hidden, SensorFrame, Streams};
 use crate::system::System;
-use crate::vision::{Measurement, View};
+use crate::vision::View;
 
 /// The score of one tracker.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -30,12 +31,12 @@ pub struct ModeScore {
     /// Label switches over all people.
     pub switches: usize,
     /// Per person (by name), the labels assigned, in order of first use.
-    pub labels: BTreeMap<String, Vec<u64>>,
-    /// Per frame, the estimates `(label, x, y)`.
-    pub tracks: Vec<Vec<(u64, f64, f64)>>,
-    /// Per frame and person, the label of the estimate matched to them (optimal assignment,
-    /// within the OSPA cut-off).
-    pub assigned: Vec<Vec<Option<u64>>>,
+    pub labels: BTreeMap<String, Vec<Identity>>,
+    /// Per frame, the reported tracks.
+    pub tracks: Vec<Vec<Track>>,
+    /// Per frame and person, the identity of the estimate matched to them (optimal
+    /// assignment, within the OSPA cut-off).
+    pub assigned: Vec<Vec<Option<Identity>>>,
     /// Per person (by name): the share of frames with an estimate matched to them, and the
     /// mean distance of the matched estimates (m).
     pub per_person: BTreeMap<String, PersonScore>,
@@ -65,8 +66,8 @@ impl ModeScore {
 
     /// The identity matched to person `person` most often over `frames` (ties to the lower
     /// identity); `None` when they were matched to none.
-    pub fn dominant(&self, person: usize, frames: std::ops::Range<usize>) -> Option<u64> {
-        let mut count: BTreeMap<u64, usize> = BTreeMap::new();
+    pub fn dominant(&self, person: usize, frames: std::ops::Range<usize>) -> Option<Identity> {
+        let mut count: BTreeMap<Identity, usize> = BTreeMap::new();
         for k in frames {
             if let Some(id) = self.assigned[k][person] {
                 *count.entry(id).or_insert(0) += 1;
@@ -79,9 +80,9 @@ impl ModeScore {
 /// Per truth point, the label of the estimate assigned to it within `gate` and its distance.
 fn assigned_labels(
     truth: &[Vector2<f64>],
-    est: &[(u64, Vector2<f64>)],
+    est: &[(Identity, Vector2<f64>)],
     gate: f64,
-) -> (Vec<Option<u64>>, Vec<Option<f64>>) {
+) -> (Vec<Option<Identity>>, Vec<Option<f64>>) {
     let (mut ids, mut dists) = (vec![None; truth.len()], vec![None; truth.len()]);
     if truth.is_empty() || est.is_empty() {
         return (ids, dists);
@@ -144,7 +145,11 @@ impl System {
 
     /// The frame's pair detections as the tracker gets them: `None` for a pair without a frame
     /// or whose quality index is below `gate`.
-    pub(crate) fn gated<'f>(&self, frame: &'f Frame, gate: Option<f64>) -> Vec<Option<&'f [Measurement]>> {
+    pub(crate) fn gated<'f>(
+        &self,
+        frame: &'f SensorFrame,
+        gate: Option<f64>,
+    ) -> Vec<Option<&'f [PositionMeasurement<2>]>> {
         frame
             .vision
             .iter()
@@ -154,7 +159,7 @@ impl System {
     }
 
     /// Pair frames of `frame` the gate drops.
-    pub(crate) fn gate_drops(&self, frame: &Frame, gate: Option<f64>) -> usize {
+    pub(crate) fn gate_drops(&self, frame: &SensorFrame, gate: Option<f64>) -> usize {
         frame.vision.iter().zip(&frame.quality).filter(|(ms, q)| ms.is_some() && gate.is_some_and(|g| **q < g)).count()
     }
 }
@@ -164,8 +169,10 @@ impl System {
 pub(crate) struct Scorer {
     ospa: Vec<f64>,
     gospa: Vec<f64>,
-    tracks: Vec<Vec<(u64, f64, f64)>>,
-    assigned: Vec<Vec<Option<u64>>>,
+    tracks: Vec<Vec<Track>>,
+    assigned: Vec<Vec<Option<Identity>>>,
+    /// The identities seen, numbered in order of first report (the metrics take numbers).
+    numbers: BTreeMap<Identity, u64>,
     errors: Vec<Vec<Option<f64>>>,
     truth: Vec<Vec<TrackPoint<2>>>,
     est: Vec<Vec<TrackPoint<2>>>,
@@ -173,15 +180,23 @@ pub(crate) struct Scorer {
 }
 
 impl Scorer {
-    pub(crate) fn push(&mut self, f: &Frame, est: &[Track], c: f64, gated: usize) -> Result<()> {
+    pub(crate) fn push(&mut self, f: &SensorFrame, est: &[Track], c: f64, gated: usize) -> Result<()> {
         let xs: Vec<Vector2<f64>> = f.truth.clone();
         let ys: Vec<Vector2<f64>> = est.iter().map(|e| Vector2::new(e.x, e.y)).collect();
         self.ospa.push(ospa(&xs, &ys, c, 2.0)?.total);
         self.gospa.push(gospa(&xs, &ys, c, 2.0)?.total);
         self.truth.push(xs.iter().enumerate().map(|(i, x)| TrackPoint { id: i as u64, x: *x }).collect());
-        self.est.push(est.iter().zip(&ys).map(|(e, y)| TrackPoint { id: e.id, x: *y }).collect());
-        self.tracks.push(est.iter().map(|e| (e.id, e.x, e.y)).collect());
-        let labelled: Vec<(u64, Vector2<f64>)> = est.iter().zip(&ys).map(|(e, y)| (e.id, *y)).collect();
+        let numbers = &mut self.numbers;
+        let ids: Vec<u64> = est
+            .iter()
+            .map(|e| {
+                let n = numbers.len() as u64;
+                *numbers.entry(e.id).or_insert(n)
+            })
+            .collect();
+        self.est.push(ids.iter().zip(&ys).map(|(id, y)| TrackPoint { id: *id, x: *y }).collect());
+        self.tracks.push(est.to_vec());
+        let labelled: Vec<(Identity, Vector2<f64>)> = est.iter().zip(&ys).map(|(e, y)| (e.id, *y)).collect();
         let (ids, dists) = assigned_labels(&xs, &labelled, c);
         self.assigned.push(ids);
         self.errors.push(dists);
@@ -192,7 +207,12 @@ impl Scorer {
     pub(crate) fn finish(self, s: &Scenario) -> Result<ModeScore> {
         let c = s.tracker.ospa_cutoff;
         let stats = label_statistics(&self.truth, &self.est, c)?;
-        let labels = stats.per_target.iter().map(|(i, l)| (s.people[*i as usize].name.clone(), l.clone())).collect();
+        let identity: BTreeMap<u64, Identity> = self.numbers.iter().map(|(id, n)| (*n, *id)).collect();
+        let labels = stats
+            .per_target
+            .iter()
+            .map(|(i, l)| (s.people[*i as usize].name.clone(), l.iter().map(|n| identity[n]).collect()))
+            .collect();
         let n = self.ospa.len().max(1) as f64;
         let per_person = s
             .people

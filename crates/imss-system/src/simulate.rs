@@ -4,8 +4,8 @@
 //! tag's signal strengths at the readers located by Levenberg–Marquardt, plus false fixes;
 //! every few frames each pair's frame quality assessed.
 
-use imss_core::TagId;
 use imss_core::nalgebra::{Matrix2, Point3, Vector2};
+use imss_core::{PositionMeasurement, SensorId};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Poisson};
@@ -13,26 +13,28 @@ use rfid_lm::{ReadSettings, simulate_readings};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::fusion::RFID_SENSOR;
 use crate::quality::{Assessment, Episode, active, episodes};
 use crate::system::System;
-use crate::vision::{CameraPair, Dithering, Measurement};
+use crate::vision::{CameraPair, Dithering};
 
-/// One frame of the simulated sensors.
+/// One frame of the simulated sensors: what every sensor reported at one camera frame.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Frame {
+pub struct SensorFrame {
     /// Time (s).
     pub time: f64,
     /// True floor positions, by person index.
     pub truth: Vec<Vector2<f64>>,
     /// Per pair, its detections (clutter included); `None` when the pair delivered no frame
     /// (moving on the rail).
-    pub vision: Vec<Option<Vec<Measurement>>>,
+    pub vision: Vec<Option<Vec<PositionMeasurement<2>>>>,
     /// Per pair, the quality index of its latest assessed frame (1–5).
     pub quality: Vec<f64>,
     /// Per pair, the panel's latent impairment of this frame's condition (0 when clean).
     pub impairment: Vec<f64>,
-    /// The RFID fixes, when a scan completed in this frame.
-    pub rfid: Option<Vec<Measurement>>,
+    /// The RFID fixes, when a scan completed in this frame (from [`RFID_SENSOR`], each of the
+    /// tag it located; false fixes of none).
+    pub rfid: Option<Vec<PositionMeasurement<2>>>,
     /// Per person, whether any pair could see them.
     pub seen: Vec<bool>,
 }
@@ -41,7 +43,7 @@ pub struct Frame {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Streams {
     /// The frames.
-    pub frames: Vec<Frame>,
+    pub frames: Vec<SensorFrame>,
     /// Depth errors (along each pair's axis) of the true detections (m).
     pub depth_errors: Vec<f64>,
     /// Whether the pairs dithered.
@@ -104,24 +106,18 @@ impl System {
         settings: &ReadSettings,
         clutter: &Poisson<f64>,
         rng: &mut ChaCha12Rng,
-    ) -> Result<Vec<Measurement>> {
+    ) -> Result<Vec<PositionMeasurement<2>>> {
         let s = &self.scenario;
         let mut fixes = Vec::new();
         for (person, q) in s.people.iter().zip(truth) {
             let Some(tag) = person.tag else { continue };
-            let readings = simulate_readings(
-                &self.layout,
-                TagId(u64::from(tag)),
-                &Point3::new(q.x, q.y, s.rfid.tag_height),
-                time,
-                settings,
-                rng,
-            )?;
+            let readings =
+                simulate_readings(&self.layout, tag, &Point3::new(q.x, q.y, s.rfid.tag_height), time, settings, rng)?;
             match self.localiser.locate(&readings) {
                 // A fix pinned to the room's edge can have a degenerate covariance: drop it.
                 Ok(f) if f.covariance.iter().all(|v| v.is_finite()) && f.covariance.cholesky().is_some() => {
                     let r = (f.covariance + f.covariance.transpose()) * (0.5 * s.tracker.rfid_inflation);
-                    fixes.push(Measurement { z: f.position, r, tag: Some(tag) });
+                    fixes.push(PositionMeasurement::from_parts(time, RFID_SENSOR, f.position, r)?.with_tag(tag));
                 }
                 Ok(_) | Err(rfid_lm::Error::TooFewReadings { .. }) => {}
                 Err(e) => return Err(e.into()),
@@ -130,7 +126,7 @@ impl System {
         let [w, d, _] = s.room.size;
         for _ in 0..clutter.sample(rng) as usize {
             let z = Vector2::new(rng.random_range(0.0..w), rng.random_range(0.0..d));
-            fixes.push(Measurement { z, r: Matrix2::identity() * 0.3, tag: None });
+            fixes.push(PositionMeasurement::from_parts(time, RFID_SENSOR, z, Matrix2::identity() * 0.3)?);
         }
         Ok(fixes)
     }
@@ -189,7 +185,7 @@ impl<'a> Simulator<'a> {
     }
 
     /// Frame `k` as seen by the pairs in `slots` (`None`: a pair that delivers no frame).
-    pub(crate) fn frame(&mut self, k: usize, slots: &[Option<&CameraPair>]) -> Result<Frame> {
+    pub(crate) fn frame(&mut self, k: usize, slots: &[Option<&CameraPair>]) -> Result<SensorFrame> {
         let sys = self.system;
         let s = &sys.scenario;
         let time = k as f64 / s.frame_rate;
@@ -219,7 +215,7 @@ impl<'a> Simulator<'a> {
                 // is the same for every plan and dither setting.
                 let hit = self.rng.random_bool(p_d);
                 if let (true, true, Some(pair)) = (visible, hit, slot) {
-                    if let Some(det) = pair.detect(&p, jitter, &mut self.jitter)? {
+                    if let Some(det) = pair.detect(time, SensorId(j as u32), &p, jitter, &mut self.jitter)? {
                         self.depth_errors.push(det.depth_error);
                         ms.push(det.measurement);
                     }
@@ -227,7 +223,7 @@ impl<'a> Simulator<'a> {
             }
             for _ in 0..clutter.sample(&mut self.rng) as usize {
                 let z = Vector2::new(self.rng.random_range(0.0..w), self.rng.random_range(0.0..d));
-                ms.push(Measurement { z, r: clutter_r, tag: None });
+                ms.push(PositionMeasurement::from_parts(time, SensorId(j as u32), z, clutter_r)?);
             }
             vision.push(slot.map(|_| ms));
         }
@@ -237,6 +233,6 @@ impl<'a> Simulator<'a> {
             None
         };
         let quality = self.assessed.iter().map(|a| a.qi).collect();
-        Ok(Frame { time, truth, vision, rfid, seen, quality, impairment })
+        Ok(SensorFrame { time, truth, vision, rfid, seen, quality, impairment })
     }
 }

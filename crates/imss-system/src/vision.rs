@@ -8,8 +8,8 @@
 
 use coverage_ilp::{CameraModel, Space, StereoCandidate, Target};
 use dither_depth::{Actuation, Dither, DitherPlan};
-use imss_core::Intrinsics;
 use imss_core::nalgebra::{Matrix2, Matrix3, Point3, Vector2, Vector3};
+use imss_core::{Intrinsics, PositionMeasurement, SensorId};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
@@ -17,17 +17,6 @@ use stereo_geom::StereoPair;
 
 use crate::error::Result;
 use crate::scenario::ZoneSpec;
-
-/// A detection on the floor plane with its covariance.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Measurement {
-    /// `(x, y)` (m).
-    pub z: Vector2<f64>,
-    /// Its covariance (m²).
-    pub r: Matrix2<f64>,
-    /// The tag a fix located (RFID only; `None` for detections and false fixes).
-    pub tag: Option<u32>,
-}
 
 /// What one pair can see: the geometry the tracker's detection model needs (no randomness).
 #[derive(Debug, Clone)]
@@ -110,11 +99,11 @@ pub struct CameraPair {
     dither: Option<Dither>,
 }
 
-/// A detection and what it tells about the detector's accuracy.
+/// A stereo pair's detection and what it tells about the detector's accuracy.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Detection {
+pub struct StereoDetection {
     /// The floor-plane measurement for the tracker.
-    pub measurement: Measurement,
+    pub measurement: PositionMeasurement<2>,
     /// The triangulated point (world).
     pub point: Point3<f64>,
     /// Its depth error along the pair's axis against the true feature point (m).
@@ -141,11 +130,19 @@ impl CameraPair {
 
     /// Detects the feature at world point `p` (the caller has checked visibility and drawn the
     /// detection): jitter, projection, quantisation, triangulation (or the four dithered
-    /// steps), and the covariance. `None` when the jittered point falls off a sensor.
+    /// steps), and the covariance; the measurement is stamped with `time` and `sensor`. `None`
+    /// when the jittered point falls off a sensor.
     ///
     /// # Errors
-    /// A non-finite point.
-    pub fn detect<R: Rng + ?Sized>(&self, p: &Point3<f64>, jitter: f64, rng: &mut R) -> Result<Option<Detection>> {
+    /// A non-finite point or time.
+    pub fn detect<R: Rng + ?Sized>(
+        &self,
+        time: f64,
+        sensor: SensorId,
+        p: &Point3<f64>,
+        jitter: f64,
+        rng: &mut R,
+    ) -> Result<Option<StereoDetection>> {
         let v = &self.view;
         let feature = if jitter > 0.0 {
             let n =
@@ -182,8 +179,8 @@ impl CameraPair {
         if r.cholesky().is_none() {
             return Ok(None);
         }
-        Ok(Some(Detection {
-            measurement: Measurement { z: Vector2::new(world.x, world.y), r, tag: None },
+        Ok(Some(StereoDetection {
+            measurement: PositionMeasurement::from_parts(time, sensor, Vector2::new(world.x, world.y), r)?,
             point: world,
             depth_error: rig.z - v.to_rig(p).z,
         }))

@@ -1,6 +1,7 @@
 //! Integration tests of `imss-system`: the default room end to end, scenario files, and bad
 //! input naming its field.
 
+use imss_core::{Identity, TagId};
 use imss_system::Dithering;
 use imss_system::*;
 
@@ -23,7 +24,7 @@ fn the_default_room_runs_end_to_end_and_fusion_helps() {
     assert!(fused.mean_ospa < rfid.mean_ospa, "{} vs {}", fused.mean_ospa, rfid.mean_ospa);
     assert!(fused.mean_ospa < 0.5, "fused OSPA {}", fused.mean_ospa);
     // The tagged resident is reported under their tag.
-    assert!(fused.labels["resident"].contains(&(TAG_IDENTITY + 1)), "{:?}", fused.labels);
+    assert!(fused.labels["resident"].contains(&Identity::Tag(TagId(1))), "{:?}", fused.labels);
 }
 
 #[test]
@@ -163,7 +164,7 @@ mod bad_input {
         s.cameras.detection_probability = 1.5;
         assert_eq!(field(s.validate().expect_err("probability")), "cameras.detection_probability");
         let mut s = Scenario::care_home();
-        s.people[1].tag = Some(1);
+        s.people[1].tag = Some(TagId(1));
         assert_eq!(field(s.validate().expect_err("repeated tag")), "people[1].tag");
         let mut s = Scenario::care_home();
         s.people[2].path = PathSpec::Waypoints { points: vec![[1.0, 1.0], [1.3, 3.5]], speed: 0.5, pause: 0.0 };

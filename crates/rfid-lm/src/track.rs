@@ -4,12 +4,13 @@
 use std::collections::BTreeMap;
 
 use gmphd::{Clutter, ConstantVelocity, GmPhd, GmPhdParams, Label, MeasurementBirth, ProcessNoise, Sensor};
-use imss_core::nalgebra::{Matrix2, Matrix2x4, Matrix4, SMatrix, Vector2, Vector4};
-use imss_core::{Gaussian, LinearMeasurement, RssReading, SensorId, TagId, check};
+use imss_core::nalgebra::{Matrix4, SMatrix, Vector2, Vector4};
+use imss_core::{LinearMeasurement, PositionMeasurement, RssReading, SensorId, TagId, check};
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::locate::{Fix, Localiser};
+use crate::naming::{NamingParams, TagVotes, floor_birth, floor_model};
 
 /// Tracker settings for a room.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -38,7 +39,8 @@ pub struct TrackerSettings {
     /// to the next (in `[0, 1]`): `1` counts every vote since the label was born, smaller
     /// values let a label that passed to another person (labels swap where people pass within
     /// the fix accuracy) take that person's tag after a few scans. The default `0.7` forgets
-    /// half of the votes in two scans.
+    /// half of the votes in two scans. The other naming rules are
+    /// [`NamingParams::fading`]'s (see [`crate::naming`]).
     #[serde(default = "default_vote_memory")]
     pub vote_memory: f64,
 }
@@ -93,13 +95,16 @@ pub enum Labelling {
     /// One GM-PHD filter per tag, fed by that tag's fixes: the tag is the label, so identities
     /// cannot swap (beyond the thesis: RFID tells who each fix is).
     ByTag,
-    /// One GM-PHD filter for all fixes, as Paper IV: the filter's labels, with the tag most
-    /// often associated with each label of late (see [`TrackerSettings::vote_memory`])
-    /// reported beside it.
+    /// One GM-PHD filter for all fixes, as Paper IV: the filter's labels, each named by the
+    /// tags of the fixes nearest to it of late ([`crate::naming`], with
+    /// [`TrackerSettings::vote_memory`]).
     Anonymous,
 }
 
 type Filter = GmPhd<4, ConstantVelocity<4>>;
+
+/// The sensor RFID fixes come from, in the tracker's filter.
+const RFID: SensorId = SensorId(1000);
 
 /// A GM-PHD tracker fed by LM fixes, with measurement-driven birth and tag labels.
 pub struct RfidTracker {
@@ -110,7 +115,7 @@ pub struct RfidTracker {
     per_tag: BTreeMap<TagId, Filter>,
     sensor: Sensor<4, 2, LinearMeasurement<4, 2>>,
     birth: MeasurementBirth<4, 2>,
-    votes: BTreeMap<Label, BTreeMap<TagId, f64>>,
+    votes: TagVotes,
 }
 
 impl RfidTracker {
@@ -137,26 +142,12 @@ impl RfidTracker {
         check::positive("velocity_std", s.velocity_std)?;
         check::probability("coast_weight", s.coast_weight)?;
         check::probability("vote_memory", s.vote_memory)?;
+        let votes = TagVotes::new(NamingParams { memory: s.vote_memory, ..NamingParams::fading() }.check()?);
         let anonymous = Self::filter(&s)?;
-        let h = Matrix2x4::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0);
         let clutter = Clutter::uniform(s.clutter_rate, Vector2::from(s.room_lo), Vector2::from(s.room_hi))?;
-        // The model noise is a placeholder: every fix brings its own covariance.
-        let sensor = Sensor::new(SensorId(1000), LinearMeasurement::new(h, Matrix2::identity())?, s.p_d, clutter)?;
-        let v2 = s.velocity_std * s.velocity_std;
-        let birth = MeasurementBirth::new(s.birth_weight, 0.5, move |z: &Vector2<f64>| {
-            Gaussian::new(Vector4::new(z.x, 0.0, z.y, 0.0), Matrix4::from_diagonal(&Vector4::new(0.5, v2, 0.5, v2)))
-                .unwrap_or_else(|_| Gaussian::new_unchecked(Vector4::new(z.x, 0.0, z.y, 0.0), Matrix4::identity()))
-        })?;
-        Ok(Self {
-            localiser,
-            settings: s,
-            labelling,
-            anonymous,
-            per_tag: BTreeMap::new(),
-            sensor,
-            birth,
-            votes: BTreeMap::new(),
-        })
+        let sensor = Sensor::new(RFID, floor_model()?, s.p_d, clutter)?;
+        let birth = floor_birth(s.birth_weight, 0.5, s.velocity_std * s.velocity_std)?;
+        Ok(Self { localiser, settings: s, labelling, anonymous, per_tag: BTreeMap::new(), sensor, birth, votes })
     }
 
     /// One filter's scan: predict, update with the fixes and their covariances, propose births
@@ -223,30 +214,23 @@ impl RfidTracker {
                 let zs: Vec<Vector2<f64>> = fixes.iter().map(|f| f.position).collect();
                 let rs: Vec<SMatrix<f64, 2, 2>> = fixes.iter().map(|f| f.covariance * inflation).collect();
                 let est = Self::run_filter(&mut self.anonymous, &self.sensor, &self.birth, time, &zs, &rs)?;
-                // Vote: the fix nearest each estimate (Mahalanobis, gated) names its tag; older
-                // votes fade by `vote_memory` a scan.
-                for e in &est {
-                    let p = Vector2::new(e.mean[0], e.mean[2]);
-                    let pc = Matrix2::new(e.cov[(0, 0)], e.cov[(0, 2)], e.cov[(2, 0)], e.cov[(2, 2)]);
-                    let nearest = fixes
-                        .iter()
-                        .zip(&rs)
-                        .filter_map(|(f, r)| {
-                            let d = f.position - p;
-                            let inv = (pc + r).try_inverse()?;
-                            let d2 = d.dot(&(inv * d));
-                            (d2 < 9.0).then_some((f.tag, d2))
-                        })
-                        .min_by(|a, b| a.1.total_cmp(&b.1));
-                    let votes = self.votes.entry(e.label).or_default();
-                    let keep = self.settings.vote_memory;
-                    votes.values_mut().for_each(|v| *v *= keep);
-                    if let Some((tag, _)) = nearest {
-                        *votes.entry(tag).or_insert(0.0) += 1.0;
-                    }
-                    let tag = votes.iter().max_by(|a, b| a.1.total_cmp(b.1)).map(|(t, _)| *t);
-                    estimates.push(TaggedEstimate { label: e.label, tag, state: e.mean, cov: e.cov });
-                }
+                // The tags of the fixes nearest each estimate name it (crate::naming).
+                let tagged: Vec<PositionMeasurement<2>> = fixes
+                    .iter()
+                    .zip(&rs)
+                    .filter_map(|(f, r)| {
+                        Some(PositionMeasurement::from_parts(time, RFID, f.position, *r).ok()?.with_tag(f.tag))
+                    })
+                    .collect();
+                self.votes.vote(&est, &tagged);
+                let labels: Vec<u64> = est.iter().map(|e| e.label.0).collect();
+                let tags = self.votes.name(time, &labels);
+                estimates.extend(est.iter().zip(tags).map(|(e, tag)| TaggedEstimate {
+                    label: e.label,
+                    tag,
+                    state: e.mean,
+                    cov: e.cov,
+                }));
             }
         }
         Ok(Scan { fixes, estimates })

@@ -12,9 +12,9 @@
 //! `$Z \le Z_0$` and stays wider up to `$2 Z_0$` (Paper III).
 
 use imss_core::nalgebra::{Point3, Rotation3, Vector3};
-use imss_core::{Intrinsics, check};
+use imss_core::{Aabb, Intrinsics, check};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::pair::StereoPair;
 
 /// A half-plane `$a X + b Z \le c$` in a plane `Y = const`.
@@ -82,36 +82,6 @@ fn area(poly: &[[f64; 2]]) -> f64 {
     (0..n).map(|i| poly[i][0] * poly[(i + 1) % n][1] - poly[(i + 1) % n][0] * poly[i][1]).sum::<f64>().abs() / 2.0
 }
 
-/// A box in the rig frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Aabb {
-    min: Point3<f64>,
-    max: Point3<f64>,
-}
-
-impl Aabb {
-    /// The box between two corners.
-    ///
-    /// # Errors
-    /// Non-finite corners; [`Error::BadGrid`] when `max` is not above `min` on every axis.
-    pub fn new(min: Point3<f64>, max: Point3<f64>) -> Result<Self> {
-        check::all_finite("aabb.min", min.coords.iter())?;
-        check::all_finite("aabb.max", max.coords.iter())?;
-        if (0..3).any(|i| max[i] <= min[i]) {
-            return Err(Error::BadGrid { field: "aabb", reason: "max must exceed min on every axis" });
-        }
-        Ok(Self { min, max })
-    }
-    /// The lower corner.
-    pub fn min(&self) -> Point3<f64> {
-        self.min
-    }
-    /// The upper corner.
-    pub fn max(&self) -> Point3<f64> {
-        self.max
-    }
-}
-
 impl StereoPair {
     fn section(&self, y: f64, rect: [[f64; 2]; 2]) -> Vec<[f64; 2]> {
         let [lo, hi] = rect;
@@ -177,7 +147,7 @@ impl StereoPair {
     /// # Errors
     /// None at present; the `Result` leaves room for validated options.
     pub fn common_fov_volume(&self, aabb: &Aabb) -> Result<f64> {
-        let mut poly = polyhedron::Polyhedron::from_box(aabb.min, aabb.max);
+        let mut poly = polyhedron::Polyhedron::from_box(aabb.lo(), aabb.hi());
         for (cam, rot, c) in [
             (&self.left, self.rig_to_left.rotation(), self.left_centre()),
             (&self.right, self.rig_to_right.rotation(), self.right_centre()),

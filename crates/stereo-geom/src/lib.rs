@@ -61,7 +61,6 @@
 
 pub use crate::{
     error::{Error, Result},
-    fov::Aabb,
     iso_disparity::{Conic, Ellipse, IsoDisparitySurface},
     map::{Axis, MapQuantity, UncertaintyMap},
     pair::{Configuration, StereoPair},
@@ -70,7 +69,7 @@ pub use crate::{
     triangulation::{triangulate_dlt, triangulate_dlt_batch, triangulate_dlt_svd, triangulate_parallel},
     uncertainty::{DepthInterval, QuantisationCell},
 };
-pub use imss_core::{self, nalgebra};
+pub use imss_core::{self, Aabb, nalgebra};
 
 mod error;
 mod fov;

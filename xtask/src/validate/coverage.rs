@@ -6,7 +6,7 @@ use anyhow::Result;
 use coverage_ilp::nalgebra::{Point3, Vector3};
 use coverage_ilp::presets::{Position, default_room, room};
 use coverage_ilp::{
-    Cuboid, Demand, Instance, Options, Planner, Space, Status, TargetKind, brute_force, max_coverage, presolve,
+    Aabb, Demand, Instance, Options, Planner, Space, Status, TargetKind, brute_force, max_coverage, presolve,
     solve_with, verify,
 };
 use rand::{Rng, SeedableRng};
@@ -149,7 +149,7 @@ fn cases() -> Result<Vec<Case>> {
         with("faces, 6 cm accuracy", &|p| p.accuracy = 0.06),
         with("vertices", &|p| p.kind = TargetKind::Vertices),
     ];
-    let bed = Cuboid::new(Point3::new(0.0, 3.9, 0.0), Point3::new(2.0, 5.0, 0.6))?;
+    let bed = Aabb::new(Point3::new(0.0, 3.9, 0.0), Point3::new(2.0, 5.0, 0.6))?;
     let space = Space::new(Vector3::new(5.0, 5.0, 3.0), vec![bed])?;
     let mut furnished = with("faces, a bed in a corner", &|_| {});
     furnished.planner.space = space;

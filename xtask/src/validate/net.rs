@@ -6,8 +6,9 @@
 
 use anyhow::{Context as _, Result};
 use imss_core::stats::quantile;
+use imss_net::Faults;
 use imss_net::loopback::{NetPlan, NetRun, duplicated, foreign_to, room_over_zenoh};
-use imss_net::{Faults, TrackPoint};
+use imss_system::Track;
 use imss_system::nalgebra::Vector2;
 use imss_system::{Mode, Scenario, Streams, System};
 use serde_json::json;
@@ -18,7 +19,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 
 /// Mean OSPA (c from the scenario, p = 2) of `tracks` against the truth of `streams`.
-fn mean_ospa(system: &System, streams: &Streams, tracks: &[Vec<TrackPoint>]) -> Result<f64> {
+fn mean_ospa(system: &System, streams: &Streams, tracks: &[Vec<Track>]) -> Result<f64> {
     let c = system.scenario().tracker.ospa_cutoff;
     let mut sum = 0.0;
     for (f, ts) in streams.frames.iter().zip(tracks) {
@@ -32,7 +33,7 @@ fn mean_ospa(system: &System, streams: &Streams, tracks: &[Vec<TrackPoint>]) -> 
 fn window_ospa(
     system: &System,
     streams: &Streams,
-    tracks: &[Vec<TrackPoint>],
+    tracks: &[Vec<Track>],
     window: std::ops::Range<usize>,
 ) -> Result<f64> {
     let c = system.scenario().tracker.ospa_cutoff;
@@ -53,7 +54,7 @@ fn blanked(
     streams: &Streams,
     blank: std::ops::Range<usize>,
     camera: Option<usize>,
-) -> Result<Vec<Vec<TrackPoint>>> {
+) -> Result<Vec<Vec<Track>>> {
     let mut s = streams.clone();
     for f in &mut s.frames[blank] {
         match camera {
@@ -65,21 +66,16 @@ fn blanked(
         }
     }
     let score = system.track(&s, Mode::Fused)?;
-    Ok(track_points(&score.tracks))
-}
-
-/// The tracks of an in-process score as the nodes publish them.
-fn track_points(tracks: &[Vec<(u64, f64, f64)>]) -> Vec<Vec<TrackPoint>> {
-    tracks.iter().map(|ts| ts.iter().map(|&(id, x, y)| TrackPoint { id, x, y }).collect()).collect()
+    Ok(score.tracks)
 }
 
 /// `tracks` one frame late: the control of an off-by-one frame join.
-fn one_frame_late(tracks: &[Vec<TrackPoint>]) -> Vec<Vec<TrackPoint>> {
+fn one_frame_late(tracks: &[Vec<Track>]) -> Vec<Vec<Track>> {
     std::iter::once(Vec::new()).chain(tracks[..tracks.len().saturating_sub(1)].iter().cloned()).collect()
 }
 
 /// `tracks` with the frames of `window` left empty: a node that publishes nothing there.
-fn emptied(tracks: &[Vec<TrackPoint>], window: std::ops::Range<usize>) -> Vec<Vec<TrackPoint>> {
+fn emptied(tracks: &[Vec<Track>], window: std::ops::Range<usize>) -> Vec<Vec<Track>> {
     tracks.iter().enumerate().map(|(k, t)| if window.contains(&k) { Vec::new() } else { t.clone() }).collect()
 }
 
@@ -93,10 +89,10 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     let system = System::new(scenario.clone())?;
     let streams = system.simulate(Dithering::Off)?;
     let local = system.track(&streams, Mode::Fused)?;
-    let local_tracks = track_points(&local.tracks);
+    let local_tracks = local.tracks.clone();
     let clean = NetPlan::default();
     let lossless = room_over_zenoh(&system, &streams, "lossless", clean).context("the lossless run")?;
-    let differ = |net: &[Vec<TrackPoint>]| {
+    let differ = |net: &[Vec<Track>]| {
         net.iter().zip(&local_tracks).filter(|(a, b)| a.iter().map(|t| t.id).ne(b.iter().map(|t| t.id))).count()
             + net.len().abs_diff(local_tracks.len())
     };
@@ -150,13 +146,13 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     // second, stale node still publishing the previous frame.
     let sensors = lossy.sensors.len() as i32;
     let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for("net.lossy.control"));
-    let dropping: Vec<Vec<TrackPoint>> = lossy
+    let dropping: Vec<Vec<Track>> = lossy
         .fusion
         .tracks
         .iter()
         .map(|t| if rng.random::<f64>() < 1.0 - 0.95f64.powi(sensors) { Vec::new() } else { t.clone() })
         .collect();
-    let stale_twin: Vec<Vec<TrackPoint>> = lossy
+    let stale_twin: Vec<Vec<Track>> = lossy
         .fusion
         .tracks
         .iter()
@@ -218,7 +214,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         - window_ospa(&system, &streams, &local_tracks, from..to)?;
     let silent = emptied(&restarted.fusion.tracks, outage.clone());
     let (restart_tracks, silent) = ctx.pick(&restarted.fusion.tracks, &silent);
-    let lost = |t: &[Vec<TrackPoint>]| -> Result<f64> {
+    let lost = |t: &[Vec<Track>]| -> Result<f64> {
         Ok(window_ospa(&system, &streams, t, from..to)?
             - window_ospa(&system, &streams, &lossless.fusion.tracks, from..to)?)
     };
@@ -283,8 +279,8 @@ fn fusion_restart(
     system: &System,
     streams: &Streams,
     clean: NetPlan,
-    uninterrupted: &[Vec<TrackPoint>],
-    local: &[Vec<TrackPoint>],
+    uninterrupted: &[Vec<Track>],
+    local: &[Vec<Track>],
 ) -> Result<Vec<Claim>> {
     let ((run, foreign), (control, control_foreign)) =
         ctx.controlled(|forget| restart_run(system, streams, clean, forget))?;
@@ -310,7 +306,7 @@ fn fusion_restart(
     let reference = blanked(system, streams, kill..back, None)?;
     let lost_ref = window_ospa(system, streams, &reference, window.clone())?
         - window_ospa(system, streams, local, window.clone())?;
-    let lost = |t: &[Vec<TrackPoint>]| -> Result<f64> {
+    let lost = |t: &[Vec<Track>]| -> Result<f64> {
         Ok(window_ospa(system, streams, t, window.clone())?
             - window_ospa(system, streams, uninterrupted, window.clone())?)
     };
@@ -357,11 +353,11 @@ fn moving(ctx: &Context, system: &System, streams: &Streams, clean: NetPlan) -> 
     let local = system.run_moving(Dithering::Off)?;
     let run =
         room_over_zenoh(system, streams, "moving", NetPlan { moving: true, ..clean }).context("the moving run")?;
-    let local_tracks = track_points(&local.score.tracks);
-    let differ = |net: &[Vec<TrackPoint>]| {
+    let local_tracks = local.score.tracks.clone();
+    let differ = |net: &[Vec<Track>]| {
         net.iter().zip(&local_tracks).filter(|(a, b)| a != b).count() + net.len().abs_diff(local_tracks.len())
     };
-    let count_moves = |commands: &[(u64, u32, imss_net::Pose)]| -> Result<usize> {
+    let count_moves = |commands: &[(u64, u32, imss_net::RailPose)]| -> Result<usize> {
         let mut at: Vec<usize> = system.rail_start()?.held().to_vec();
         let mut moves = 0;
         for (_, pair, to) in commands {
@@ -373,7 +369,7 @@ fn moving(ctx: &Context, system: &System, streams: &Streams, clean: NetPlan) -> 
     };
     // The control: the rail commands after the first dropped (a camera that ignores its
     // commands after the first move), and the tracks one frame late.
-    let first_only: Vec<(u64, u32, imss_net::Pose)> = run.fusion.rail.iter().take(1).cloned().collect();
+    let first_only: Vec<(u64, u32, imss_net::RailPose)> = run.fusion.rail.iter().take(1).cloned().collect();
     let late = one_frame_late(&run.fusion.tracks);
     let (tracks, late) = ctx.pick(&run.fusion.tracks, &late);
     let (commands, first_only) = ctx.pick(&run.fusion.rail[..], &first_only[..]);

@@ -3,7 +3,7 @@
 //! determinism.
 
 use anyhow::Result;
-use imss_system::{Evaluation, Frame, Mode, ModeScore, Scenario, Streams, System};
+use imss_system::{Evaluation, Mode, ModeScore, Scenario, SensorFrame, Streams, System};
 use serde_json::json;
 
 use super::{Check, Claim, Context, stats};
@@ -21,7 +21,7 @@ fn seen(s: &Streams) -> usize {
 }
 
 /// `streams` with `f` applied to every frame: a broken input for a control.
-fn altered(streams: &Streams, mut f: impl FnMut(usize, &mut Frame)) -> Streams {
+fn altered(streams: &Streams, mut f: impl FnMut(usize, &mut SensorFrame)) -> Streams {
     let mut out = streams.clone();
     out.frames.iter_mut().enumerate().for_each(|(k, frame)| f(k, frame));
     out
@@ -85,7 +85,12 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     // (the tracker trusts the metre-accurate fixes as if they were centimetre-accurate).
     let overconfident = altered(plain, |_, f| {
         if let Some(fixes) = &mut f.rfid {
-            fixes.iter_mut().for_each(|m| m.r /= 100.0);
+            for m in fixes.iter_mut() {
+                // A hundredth of a positive definite covariance is one.
+                if let Ok(deflated) = m.with_covariance(m.r() / 100.0) {
+                    *m = deflated;
+                }
+            }
         }
     });
     let ratio = |f: &imss_system::ModeScore| f.mean_ospa / super::least(vision.mean_ospa, rfid.mean_ospa);
@@ -347,7 +352,7 @@ fn occlusion(
             if hidden.iter().any(|h| (h.start..h.end).contains(&k))
                 && let Some(fixes) = &mut f.rfid
             {
-                fixes.retain(|m| m.tag != tag || tag.is_none());
+                fixes.retain(|m| m.tag() != tag || tag.is_none());
             }
         });
         let blind = sys.track(&blind_streams, Mode::Fused)?;

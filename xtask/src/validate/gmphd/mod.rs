@@ -5,7 +5,6 @@ use anyhow::{Context as _, Result};
 use gmphd::imss_core::{Gaussian, LinearMeasurement, SensorId};
 use gmphd::nalgebra::{Matrix2, Matrix2x4, Matrix4, SVector, Vector2, Vector4};
 use gmphd::{Clutter, ConstantVelocity, GmPhd, GmPhdParams, ProcessNoise, ScenarioFile, Sensor, TrackPoint};
-use plotters::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use serde_json::{Value, json};
@@ -13,11 +12,13 @@ use serde_json::{Value, json};
 use super::{Check, Claim, Context, worst};
 use gmphd::circular::{Cell, OSPA_C, PROCESS_NOISE, Sweep};
 use imss_cli::circular_test;
-use imss_cli::plot::{err, palette};
+
+mod figures;
+use figures::plot_vo_ma;
 
 /// The Vo–Ma scenario and Stone Soup's results on it, committed with the repository.
-const SCENARIO: &str = include_str!("../../../crates/gmphd/data/vo-ma-2d.json");
-const STONE_SOUP: &str = include_str!("../../data/vo-ma-2d/stonesoup-results.json");
+const SCENARIO: &str = include_str!("../../../../crates/gmphd/data/vo-ma-2d.json");
+const STONE_SOUP: &str = include_str!("../../../data/vo-ma-2d/stonesoup-results.json");
 
 /// Runs every `gmphd.*` claim and writes the tracker plots.
 pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
@@ -126,36 +127,6 @@ fn vo_ma(ctx: &mut Context) -> Result<Vec<Claim>> {
         .with("labels_per_true_track", json!(stats.per_target))
         .control("the filter assumes p_D = 0.2 where the sensor has 0.98 (a mistyped detection probability)", control_labels as f64),
     ])
-}
-
-fn plot_vo_ma(ctx: &mut Context, out: &gmphd::TrackOutput, ss: &Value) -> Result<()> {
-    let path = ctx.plot_path("gmphd-vo-ma-ospa.svg");
-    let root = SVGBackend::new(&path, (820, 380)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("Vo–Ma scenario: OSPA per scan (c = 100 m, p = 1), imss vs Stone Soup", ("sans-serif", 14))
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(45)
-        .build_cartesian_2d(1.0..100.0, 0.0..100.0)
-        .map_err(err)?;
-    chart.configure_mesh().x_desc("scan").y_desc("OSPA (m)").draw().map_err(err)?;
-    let ours: Vec<(f64, f64)> = out.steps.iter().map(|s| (s.k as f64, s.ospa.unwrap_or(f64::NAN))).collect();
-    let theirs: Vec<(f64, f64)> = ss["ospa"]
-        .as_array()
-        .map(|a| a.iter().enumerate().map(|(i, v)| ((i + 1) as f64, v.as_f64().unwrap_or(f64::NAN))).collect())
-        .unwrap_or_default();
-    for (i, (name, pts)) in [("Stone Soup 1.9.1", theirs), ("imss gmphd", ours)].into_iter().enumerate() {
-        let c = palette(i);
-        chart
-            .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-            .map_err(err)?
-            .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-    }
-    chart.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).draw().map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
 }
 
 fn circular(ctx: &mut Context) -> Result<Claim> {
