@@ -32,9 +32,15 @@ pub enum Error {
         /// Its maximum.
         max: f64,
     },
-    /// An instance refers to a target or candidate that does not exist.
-    #[error("instance: {0}")]
-    BadInstance(String),
+    /// An instance (or a call's indices into one) that cannot be solved as given: the field
+    /// (`covers[3]`, `cost[0]`, `held`) and what is wrong with it.
+    #[error("instance `{field}`: {reason}")]
+    BadInstance {
+        /// Where.
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A step of a moving-camera path that no plan covers.
     #[error("step {step}: no plan covers targets {targets:?}")]
     UncoverableStep {
@@ -44,9 +50,30 @@ pub enum Error {
         /// the number of pairs make it infeasible).
         targets: Vec<usize>,
     },
-    /// The solver failed for a reason other than infeasibility.
-    #[error("solver: {0}")]
-    Solver(String),
+    /// The MIP solver failed for a reason other than infeasibility or the time limit: what it
+    /// said.
+    #[error("solver ({backend}): {message}")]
+    Solver {
+        /// The backend (`microlp`, `highs`).
+        backend: &'static str,
+        /// The solver's own message.
+        message: String,
+    },
+    /// A model that is feasible by construction came back infeasible (a solver defect).
+    #[error("the solver found the {model} model infeasible, which it is not (x = 0 is a solution)")]
+    InfeasibleByConstruction {
+        /// The model.
+        model: &'static str,
+    },
+    /// The solver's thread ended without an answer.
+    #[error("the solver's thread panicked")]
+    SolverPanicked,
+    /// The moving pairs cannot stand apart: no arrangement respects one pose per mount.
+    #[error("no arrangement of the {pairs} pairs respects the one-pose-per-mount rule")]
+    NoArrangement {
+        /// The moving pairs.
+        pairs: usize,
+    },
     /// The time limit ran out before the solver had a plan (and no greedy plan exists).
     #[error("the time limit ran out before any plan was found")]
     TimeLimit,

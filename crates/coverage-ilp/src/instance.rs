@@ -63,6 +63,11 @@ pub struct Instance {
     pub conflicts: Vec<Vec<u32>>,
 }
 
+/// An [`Error::BadInstance`] at `field`.
+pub(crate) fn bad(field: impl Into<String>, reason: impl Into<String>) -> Error {
+    Error::BadInstance { field: field.into(), reason: reason.into() }
+}
+
 impl Instance {
     /// Checks indices, lengths and costs.
     ///
@@ -70,62 +75,63 @@ impl Instance {
     /// [`Error::BadInstance`] naming the problem.
     pub fn validate(&self) -> Result<()> {
         if self.targets > MAX_TARGETS {
-            return Err(Error::BadInstance(format!(
-                "targets: {} is above the bound of {MAX_TARGETS} per instance",
-                self.targets
-            )));
+            return Err(bad("targets", format!("{} is above the bound of {MAX_TARGETS} per instance", self.targets)));
         }
         if self.covers.len() > MAX_CANDIDATES {
-            return Err(Error::BadInstance(format!(
-                "covers: {} candidates is above the bound of {MAX_CANDIDATES} per instance",
-                self.covers.len()
-            )));
+            return Err(bad(
+                "covers",
+                format!("{} candidates is above the bound of {MAX_CANDIDATES} per instance", self.covers.len()),
+            ));
         }
         let entries: usize = self.covers.iter().map(Vec::len).sum();
         if entries > MAX_ENTRIES {
-            return Err(Error::BadInstance(format!(
-                "covers: {entries} (candidate, target) pairs is above the bound of {MAX_ENTRIES} per instance"
-            )));
+            return Err(bad(
+                "covers",
+                format!("{entries} (candidate, target) pairs is above the bound of {MAX_ENTRIES} per instance"),
+            ));
         }
         let mut seen = vec![usize::MAX; self.targets];
         for (s, c) in self.covers.iter().enumerate() {
             for &t in c {
                 let Some(last) = seen.get_mut(t as usize) else {
-                    return Err(Error::BadInstance(format!(
-                        "covers[{s}]: target {t} does not exist ({} targets)",
-                        self.targets
-                    )));
+                    return Err(bad(
+                        format!("covers[{s}]"),
+                        format!("target {t} does not exist ({} targets)", self.targets),
+                    ));
                 };
                 if *last == s {
-                    return Err(Error::BadInstance(format!("covers[{s}]: target {t} is listed twice")));
+                    return Err(bad(format!("covers[{s}]"), format!("target {t} is listed twice")));
                 }
                 *last = s;
             }
         }
         if let Demand::PerTarget(v) = &self.demand {
             if v.len() != self.targets {
-                return Err(Error::BadInstance(format!("{} demands for {} targets", v.len(), self.targets)));
+                return Err(bad("demand", format!("{} demands for {} targets", v.len(), self.targets)));
             }
         }
         if let Some(cost) = &self.cost {
             if cost.len() != self.covers.len() {
-                return Err(Error::BadInstance(format!("{} costs for {} candidates", cost.len(), self.covers.len())));
+                return Err(bad("cost", format!("{} costs for {} candidates", cost.len(), self.covers.len())));
             }
             for (s, &c) in cost.iter().enumerate() {
                 if !(c.is_finite() && (0.0..=MAX_COST).contains(&c)) {
-                    return Err(Error::BadInstance(format!(
-                        "cost[{s}]: {} is not a cost in [0, {MAX_COST:e}] (costs are relative: scale them)",
-                        imss_core::Shown(c)
-                    )));
+                    return Err(bad(
+                        format!("cost[{s}]"),
+                        format!(
+                            "{} is not a cost in [0, {MAX_COST:e}] (costs are relative: scale them)",
+                            imss_core::Shown(c)
+                        ),
+                    ));
                 }
             }
         }
         for (i, g) in self.conflicts.iter().enumerate() {
             if let Some(&s) = g.iter().find(|&&s| s as usize >= self.covers.len()) {
-                return Err(Error::BadInstance(format!(
-                    "conflicts[{i}]: candidate {s} does not exist ({} candidates)",
-                    self.covers.len()
-                )));
+                return Err(bad(
+                    format!("conflicts[{i}]"),
+                    format!("candidate {s} does not exist ({} candidates)", self.covers.len()),
+                ));
             }
         }
         Ok(())
@@ -142,8 +148,8 @@ impl Instance {
     /// [`Error::BadInstance`] for malformed JSON or inconsistent contents.
     pub fn from_json(text: &str) -> Result<Self> {
         let de = &mut serde_json::Deserializer::from_str(text);
-        let inst: Self = serde_path_to_error::deserialize(de)
-            .map_err(|e| Error::BadInstance(format!("{}: {}", e.path(), e.inner())))?;
+        let inst: Self =
+            serde_path_to_error::deserialize(de).map_err(|e| bad(e.path().to_string(), e.inner().to_string()))?;
         inst.validate()?;
         Ok(inst)
     }

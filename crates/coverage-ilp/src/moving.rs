@@ -191,7 +191,7 @@ impl Planner {
     ///
     /// # Errors
     /// No pairs held; a held index out of range ([`Error::BadInstance`]); more pairs than the
-    /// mounts can hold apart, or another solver failure ([`Error::Solver`]).
+    /// mounts can hold apart ([`Error::NoArrangement`]), or a solver failure.
     pub fn retarget(&self, built: &Built, held: &[usize], opts: &Options) -> Result<Retarget> {
         // W: more than both cameras of every pair could travel (half the rail loop each).
         let w = 1.0 + held.len() as f64 * self.rail.loop_length(&self.space);
@@ -218,11 +218,14 @@ impl Planner {
             return Err(imss_core::Error::Empty { field: "held" }.into());
         }
         if let Some(&s) = held.iter().find(|&&s| s >= built.candidates.len()) {
-            return Err(Error::BadInstance(format!("held candidate {s} of {}", built.candidates.len())));
+            return Err(crate::instance::bad("held", format!("candidate {s} of {}", built.candidates.len())));
         }
         let inst = &built.instance;
         if weights.len() != inst.targets {
-            return Err(Error::BadInstance(format!("{} weights for {} targets", weights.len(), inst.targets)));
+            return Err(crate::instance::bad(
+                "weights",
+                format!("{} weights for {} targets", weights.len(), inst.targets),
+            ));
         }
         for &w in weights {
             imss_core::check::positive("weights", w)?;
@@ -235,9 +238,7 @@ impl Planner {
             a.rows.push(constraint!(c <= e));
             reward += weights[t] * c;
         }
-        let (pairs, movement) = a
-            .solve(-reward, opts)?
-            .ok_or_else(|| Error::Solver("no arrangement of the pairs respects the one-pose-per-mount rule".into()))?;
+        let (pairs, movement) = a.solve(-reward, opts)?.ok_or(Error::NoArrangement { pairs: held.len() })?;
         let mut count = vec![0u32; inst.targets];
         pairs.iter().flat_map(|&s| &inst.covers[s]).for_each(|&t| count[t as usize] += 1);
         let covered = (0..inst.targets).filter(|&t| count[t] >= inst.demand.of(t)).count();

@@ -237,7 +237,7 @@ pub(crate) struct Milp {
 /// The values of `read` and whether optimality was proven; `None` when infeasible.
 pub(crate) type Outcome = Option<(Vec<f64>, bool)>;
 
-fn run_with<S>(mut solver: S, milp: Milp, time_limit: f64) -> Result<Outcome>
+fn run_with<S>(backend: &'static str, mut solver: S, milp: Milp, time_limit: f64) -> Result<Outcome>
 where
     S: good_lp::Solver,
     S::Model: SolverModel<Error = ResolutionError> + WithTimeLimit + WithInitialSolution + WithMipGap,
@@ -248,7 +248,7 @@ where
     // An integral objective is optimal once incumbent − bound < 1: stop at that relative gap.
     let integral = integral_upper.filter(|u| *u >= 1.0);
     if let Some(u) = integral {
-        p = p.with_mip_gap((0.99 / u) as f32).map_err(|e| Error::Solver(e.to_string()))?;
+        p = p.with_mip_gap((0.99 / u) as f32).map_err(|e| Error::Solver { backend, message: e.to_string() })?;
     }
     if let Some(start) = start {
         p = p.with_initial_solution(start);
@@ -267,7 +267,7 @@ where
         }
         Err(ResolutionError::Infeasible) => Ok(None),
         Err(ResolutionError::Other(m)) if m.contains("Time limit") => Err(Error::TimeLimit),
-        Err(e) => Err(Error::Solver(e.to_string())),
+        Err(e) => Err(Error::Solver { backend, message: e.to_string() }),
     }
 }
 
@@ -285,9 +285,7 @@ pub(crate) fn run(backend: Backend, milp: Milp, time_limit: f64) -> Result<Outco
     match rx.recv_timeout(Duration::from_secs_f64(time_limit) + GRACE) {
         Ok(outcome) => outcome,
         Err(std::sync::mpsc::RecvTimeoutError::Timeout) => Err(Error::TimeLimit),
-        Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
-            Err(Error::Solver("the solver's thread panicked".into()))
-        }
+        Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => Err(Error::SolverPanicked),
     }
 }
 
@@ -296,9 +294,10 @@ pub const GRACE: Duration = Duration::from_millis(100);
 
 fn run_now(backend: Backend, milp: Milp, time_limit: f64) -> Result<Outcome> {
     match backend {
-        Backend::Microlp => run_with(good_lp::microlp, milp, time_limit),
+        Backend::Microlp => run_with("microlp", good_lp::microlp, milp, time_limit),
         #[cfg(feature = "highs")]
         Backend::Highs => run_with(
+            "highs",
             |p| {
                 let mut m = good_lp::highs(p).set_threads(1).set_option("mip_rel_gap", 0.0);
                 m.set_verbose(false);
@@ -472,7 +471,7 @@ pub fn brute_force(inst: &Instance) -> Result<Option<(f64, Vec<usize>)>> {
     inst.validate()?;
     let n = inst.covers.len();
     if n > 22 {
-        return Err(Error::BadInstance(format!("brute force is for at most 22 candidates, not {n}")));
+        return Err(crate::instance::bad("covers", format!("brute force is for at most 22 candidates, not {n}")));
     }
     let mut best: Option<(f64, Vec<usize>)> = None;
     for mask in 0u32..(1u32 << n) {
@@ -547,8 +546,8 @@ pub fn max_coverage_with(inst: &Instance, budget: usize, opts: &Options) -> Resu
         integral_upper: None,
         read: xs.clone(),
     };
-    let (values, optimal) = run(opts.backend, milp, opts.time_limit)?
-        .ok_or_else(|| Error::Solver("the budget model is always feasible (x = 0)".into()))?;
+    let (values, optimal) =
+        run(opts.backend, milp, opts.time_limit)?.ok_or(Error::InfeasibleByConstruction { model: "budget" })?;
     let selected: Vec<usize> = values.iter().enumerate().filter(|(_, v)| **v > 0.5).map(|(s, _)| s).collect();
     let mut hit = vec![false; inst.targets];
     for &s in &selected {

@@ -216,7 +216,7 @@ fn retargeting_covers_what_it_can_with_the_least_movement() {
     let most = far.instance.covers.iter().map(Vec::len).max().unwrap_or(0);
     assert_eq!(one.covered, most.min(far.instance.targets));
     assert!(matches!(p.retarget(&far, &[], &opts), Err(Error::Core(_))), "no pairs");
-    assert!(matches!(p.retarget(&far, &[usize::MAX], &opts), Err(Error::BadInstance(_))), "no such candidate");
+    assert!(matches!(p.retarget(&far, &[usize::MAX], &opts), Err(Error::BadInstance { .. })), "no such candidate");
 }
 
 #[test]

@@ -16,7 +16,10 @@ use crate::stats::{pearson, rmse, spearman};
 /// `k < 2`; fewer samples than folds ([`Error::TooFewSamples`]).
 pub fn kfold(n: usize, k: usize, seed: u64) -> Result<Vec<Vec<usize>>> {
     if k < 2 {
-        return Err(Error::Undefined(format!("{k} folds: at least two are needed")));
+        return Err(Error::Undefined {
+            quantity: "cross-validation",
+            reason: format!("{k} folds: at least two are needed"),
+        });
     }
     if n < k {
         return Err(Error::TooFewSamples { samples: n, folds: k });
@@ -38,7 +41,10 @@ pub fn kfold(n: usize, k: usize, seed: u64) -> Result<Vec<Vec<usize>>> {
 /// `k < 2`; fewer distinct groups than folds.
 pub fn group_kfold(groups: &[usize], k: usize, seed: u64) -> Result<Vec<Vec<usize>>> {
     if k < 2 {
-        return Err(Error::Undefined(format!("{k} folds: at least two are needed")));
+        return Err(Error::Undefined {
+            quantity: "cross-validation",
+            reason: format!("{k} folds: at least two are needed"),
+        });
     }
     let mut ids: Vec<usize> = groups.to_vec();
     ids.sort_unstable();
@@ -85,13 +91,13 @@ where
     F: FnMut(&DMatrix<f64>, &DVector<f64>, &DMatrix<f64>) -> Result<DVector<f64>>,
 {
     if x.nrows() != y.len() {
-        return Err(Error::Shape(format!("{} samples but {} targets", x.nrows(), y.len())));
+        return Err(Error::Shape { field: "targets", expected: x.nrows(), found: y.len() });
     }
     let n = y.len();
     let mut pred = vec![f64::NAN; n];
     for test in folds {
         if test.iter().any(|&i| i >= n) {
-            return Err(Error::Shape("a fold names a sample that does not exist".into()));
+            return Err(Error::BadFolds { reason: "a fold names a sample that does not exist" });
         }
         let train: Vec<usize> = (0..n).filter(|i| !test.contains(i)).collect();
         let yt = DVector::from_iterator(train.len(), train.iter().map(|&i| y[i]));
@@ -101,7 +107,7 @@ where
         }
     }
     if pred.iter().any(|p| p.is_nan()) {
-        return Err(Error::Shape("the folds leave some samples unpredicted".into()));
+        return Err(Error::BadFolds { reason: "the folds leave some samples unpredicted" });
     }
     let t = y.as_slice();
     Ok(CvScores {

@@ -143,7 +143,8 @@ pub fn generate(size: usize, variants: usize, seed: u64) -> Result<Dataset> {
     let noisiness = LinguisticVariable::three("noisiness", ["clean", "grainy", "noisy"], 0.0, 1.0)?;
     let scale = Scale { min: 1.0, max: 5.0 };
     let mut rng = ChaCha12Rng::seed_from_u64(seed);
-    let bias = Normal::new(0.0, 0.25).map_err(|e| Error::Undefined(e.to_string()))?;
+    let bias =
+        Normal::new(0.0, 0.25).map_err(|e| Error::Undefined { quantity: "rater noise", reason: e.to_string() })?;
     let rater_bias: Vec<f64> = (0..12).map(|_| bias.sample(&mut rng)).collect();
     let references: Vec<(usize, Gray)> = Pattern::ALL
         .iter()
@@ -169,7 +170,8 @@ pub fn generate(size: usize, variants: usize, seed: u64) -> Result<Dataset> {
             let y = d.apply(x, &mut rng)?;
             let imp = impairment(&d, x)?;
             let q = 1.0 + 4.0 * (1.0 - imp);
-            let noise = Normal::new(0.0, 0.45).map_err(|e| Error::Undefined(e.to_string()))?;
+            let noise = Normal::new(0.0, 0.45)
+                .map_err(|e| Error::Undefined { quantity: "rater noise", reason: e.to_string() })?;
             let ratings: Vec<f64> =
                 rater_bias.iter().map(|b| (q + b + noise.sample(&mut rng)).round().clamp(1.0, 5.0)).collect();
             let panel = scale.summarise(&ratings)?;

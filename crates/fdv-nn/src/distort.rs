@@ -98,7 +98,7 @@ pub fn blur(img: &Gray, sigma: f64) -> Result<Gray> {
 /// A negative or non-finite σ.
 pub fn noise<R: Rng + ?Sized>(img: &Gray, sigma: f64, rng: &mut R) -> Result<Gray> {
     check::non_negative("sigma", sigma)?;
-    let n = Normal::new(0.0, sigma).map_err(|e| Error::Undefined(e.to_string()))?;
+    let n = Normal::new(0.0, sigma).map_err(|e| Error::Undefined { quantity: "noise", reason: e.to_string() })?;
     let px = img.pixels().iter().map(|&p| p + n.sample(rng)).collect();
     Ok(Gray::new(img.width(), img.height(), px)?.quantised())
 }
@@ -111,9 +111,9 @@ pub fn jpeg(img: &Gray, quality: u8) -> Result<Gray> {
     check::in_range("quality", f64::from(quality), 1.0, 100.0)?;
     let mut bytes = Vec::new();
     let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, quality);
-    img.to_luma8().write_with_encoder(enc).map_err(|e| Error::Image(e.to_string()))?;
+    img.to_luma8().write_with_encoder(enc).map_err(|e| Error::Image { path: None, reason: e.to_string() })?;
     let back = image::load_from_memory_with_format(&bytes, image::ImageFormat::Jpeg)
-        .map_err(|e| Error::Image(e.to_string()))?;
+        .map_err(|e| Error::Image { path: None, reason: e.to_string() })?;
     Gray::from_dynamic(&back)
 }
 

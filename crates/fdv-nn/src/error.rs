@@ -27,8 +27,13 @@ pub enum Error {
     },
     /// A quantity is undefined for this input (e.g. the noise of an image smaller than 3 × 3,
     /// or the UQI of two constant windows that differ).
-    #[error("{0}")]
-    Undefined(String),
+    #[error("{quantity} is undefined: {reason}")]
+    Undefined {
+        /// The quantity (`correlation`, `noise`, `ensemble`, …).
+        quantity: &'static str,
+        /// Why.
+        reason: String,
+    },
     /// A rating lies outside its scale.
     #[error("rating {value} outside the scale [{min}, {max}]")]
     RatingOutOfScale {
@@ -47,12 +52,31 @@ pub enum Error {
         /// Requested folds.
         folds: usize,
     },
-    /// Matrices or vectors whose shapes disagree.
-    #[error("shape mismatch: {0}")]
-    Shape(String),
+    /// Matrices or vectors whose lengths disagree: the field, the length it needs and the
+    /// length it has.
+    #[error("`{field}`: {found} given where {expected} are needed")]
+    Shape {
+        /// The field or argument.
+        field: &'static str,
+        /// The length it needs.
+        expected: usize,
+        /// The length it has.
+        found: usize,
+    },
+    /// Cross-validation folds that do not partition the samples.
+    #[error("folds: {reason}")]
+    BadFolds {
+        /// What is wrong.
+        reason: &'static str,
+    },
     /// An image file could not be read, decoded or encoded.
-    #[error("image: {0}")]
-    Image(String),
+    #[error("image{}: {reason}", path.as_ref().map(|p| format!(" {}", p.display())).unwrap_or_default())]
+    Image {
+        /// The file, when there is one.
+        path: Option<std::path::PathBuf>,
+        /// What went wrong.
+        reason: String,
+    },
     /// A CSV file is malformed; names the line.
     #[error("csv line {line}: {message}")]
     Csv {

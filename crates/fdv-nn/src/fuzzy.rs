@@ -33,7 +33,10 @@ impl Membership {
         };
         check::all_finite("membership", v.iter())?;
         if v.windows(2).any(|w| w[0] > w[1]) {
-            return Err(Error::Undefined(format!("membership breakpoints {v:?} are not ordered")));
+            return Err(Error::Undefined {
+                quantity: "membership",
+                reason: format!("breakpoints {v:?} are not ordered"),
+            });
         }
         Ok(())
     }
@@ -101,7 +104,7 @@ impl LinguisticVariable {
         for (i, (label, m)) in terms.iter().enumerate() {
             m.validate()?;
             if terms[..i].iter().any(|(l, _)| l == label) {
-                return Err(Error::Undefined(format!("term `{label}` appears twice")));
+                return Err(Error::Undefined { quantity: "variable", reason: format!("term `{label}` appears twice") });
             }
         }
         Ok(Self {
@@ -119,7 +122,7 @@ impl LinguisticVariable {
         check::finite("lo", lo)?;
         check::finite("hi", hi)?;
         if lo >= hi {
-            return Err(Error::Undefined(format!("empty universe [{lo}, {hi}]")));
+            return Err(Error::Undefined { quantity: "variable", reason: format!("empty universe [{lo}, {hi}]") });
         }
         let mid = 0.5 * (lo + hi);
         Self::new(
@@ -149,11 +152,10 @@ impl LinguisticVariable {
     /// # Errors
     /// An unknown label.
     pub fn centroid(&self, label: &str) -> Result<f64> {
-        self.terms
-            .iter()
-            .find(|t| t.label == label)
-            .map(|t| t.membership.centroid())
-            .ok_or_else(|| Error::Undefined(format!("`{label}` is not a term of `{}`", self.name)))
+        self.terms.iter().find(|t| t.label == label).map(|t| t.membership.centroid()).ok_or_else(|| Error::Undefined {
+            quantity: "term",
+            reason: format!("`{label}` is not a term of `{}`", self.name),
+        })
     }
 }
 

@@ -25,7 +25,7 @@ impl Gray {
             return Err(imss_core::Error::Empty { field: "image" }.into());
         }
         if pixels.len() != width * height {
-            return Err(Error::Shape(format!("{} pixels for a {width}×{height} image", pixels.len())));
+            return Err(Error::Shape { field: "pixels", expected: width * height, found: pixels.len() });
         }
         check::all_finite("pixels", pixels.iter())?;
         Ok(Self { width, height, pixels })
@@ -106,7 +106,8 @@ impl Gray {
     /// # Errors
     /// [`Error::Image`] when the file cannot be read or decoded.
     pub fn open(path: impl AsRef<Path>) -> Result<Self> {
-        let img = image::open(path.as_ref()).map_err(|e| Error::Image(format!("{}: {e}", path.as_ref().display())))?;
+        let img = image::open(path.as_ref())
+            .map_err(|e| Error::Image { path: Some(path.as_ref().to_path_buf()), reason: e.to_string() })?;
         Self::from_dynamic(&img)
     }
 
@@ -115,6 +116,8 @@ impl Gray {
     /// # Errors
     /// [`Error::Image`] when encoding or writing fails.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
-        self.to_luma8().save(path.as_ref()).map_err(|e| Error::Image(format!("{}: {e}", path.as_ref().display())))
+        self.to_luma8()
+            .save(path.as_ref())
+            .map_err(|e| Error::Image { path: Some(path.as_ref().to_path_buf()), reason: e.to_string() })
     }
 }

@@ -45,7 +45,10 @@ impl Ridge {
         }
         let beta = a
             .cholesky()
-            .ok_or_else(|| Error::Undefined("the normal equations are singular".into()))?
+            .ok_or_else(|| Error::Undefined {
+                quantity: "ridge solution",
+                reason: "the normal equations are singular".into(),
+            })?
             .solve(&xs.tr_mul(&yc));
         Ok(LinearModel { inputs, coefficients: beta.as_slice().to_vec(), intercept: ym })
     }
@@ -58,7 +61,7 @@ impl LinearModel {
     /// A wrong column count; non-finite inputs.
     pub fn predict(&self, x: &DMatrix<f64>) -> Result<DVector<f64>> {
         if x.ncols() != self.coefficients.len() {
-            return Err(Error::Shape(format!("{} inputs for a model of {}", x.ncols(), self.coefficients.len())));
+            return Err(Error::Shape { field: "inputs", expected: self.coefficients.len(), found: x.ncols() });
         }
         check::all_finite("inputs", x.iter())?;
         Ok(self.inputs.apply(x) * DVector::from_column_slice(&self.coefficients)

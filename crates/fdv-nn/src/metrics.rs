@@ -149,8 +149,10 @@ pub fn uqi_components(x: &Gray, y: &Gray, window: usize) -> Result<UqiComponents
             (cxy / (vx * vy).sqrt(), 2.0 * mx * my / (mx * mx + my * my), 2.0 * (vx * vy).sqrt() / (vx + vy));
         Some([c, l, s, c * l * s])
     });
-    let [c, l, s, q] =
-        sums.ok_or_else(|| Error::Undefined("a window is constant: its correlation is undefined".into()))?;
+    let [c, l, s, q] = sums.ok_or_else(|| Error::Undefined {
+        quantity: "UQI",
+        reason: "a window is constant: its correlation is undefined".into(),
+    })?;
     Ok(UqiComponents { correlation: c / count, luminance: l / count, contrast: s / count, q: q / count })
 }
 
@@ -251,9 +253,9 @@ pub fn ssim_with(x: &Gray, y: &Gray, opts: &SsimOptions) -> Result<f64> {
     Ok(total.map_or(f64::NAN, |t| t[0]) / count)
 }
 
-fn interior(img: &Gray, what: &str) -> Result<()> {
+fn interior(img: &Gray, what: &'static str) -> Result<()> {
     if img.width() < 3 || img.height() < 3 {
-        return Err(Error::Undefined(format!("{what} needs an image of at least 3 × 3 pixels")));
+        return Err(Error::Undefined { quantity: what, reason: "it needs an image of at least 3 × 3 pixels".into() });
     }
     Ok(())
 }

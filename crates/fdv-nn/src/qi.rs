@@ -79,10 +79,10 @@ impl Ensemble {
     /// As [`Ensemble::fit`]; a group list of the wrong length.
     pub fn fit_grouped(&self, x: &DMatrix<f64>, y: &DVector<f64>, groups: &[usize]) -> Result<QualityModel> {
         if groups.len() != y.len() {
-            return Err(Error::Shape(format!("{} groups for {} samples", groups.len(), y.len())));
+            return Err(Error::Shape { field: "groups", expected: y.len(), found: groups.len() });
         }
         if self.members < 2 {
-            return Err(Error::Undefined("an ensemble needs at least two members".into()));
+            return Err(Error::Undefined { quantity: "ensemble", reason: "it needs at least two members".into() });
         }
         check_set(x, y)?;
         self.training.validate()?;
@@ -116,7 +116,10 @@ impl Ensemble {
             }
         }
         if errors.is_empty() {
-            return Err(Error::Undefined("no sample is out of bag for two members: add members".into()));
+            return Err(Error::Undefined {
+                quantity: "out-of-bag spread",
+                reason: "no sample is out of bag for two members: add members".into(),
+            });
         }
         let count = errors.len() as f64;
         let residual = (errors.iter().map(|e| e * e).sum::<f64>() / count).sqrt();

@@ -5,7 +5,7 @@ use crate::error::{Error, Result};
 
 fn paired(a: &[f64], b: &[f64]) -> Result<()> {
     if a.len() != b.len() {
-        return Err(Error::Shape(format!("{} values against {}", a.len(), b.len())));
+        return Err(Error::Shape { field: "b", expected: a.len(), found: b.len() });
     }
     imss_core::check::non_empty("values", a)?;
     imss_core::check::all_finite("values", a.iter().chain(b))?;
@@ -36,7 +36,7 @@ pub fn pearson(a: &[f64], b: &[f64]) -> Result<f64> {
         sbb += (y - mb) * (y - mb);
     }
     if saa == 0.0 || sbb == 0.0 {
-        return Err(Error::Undefined("correlation of a constant sequence".into()));
+        return Err(Error::Undefined { quantity: "correlation", reason: "a sequence is constant".into() });
     }
     Ok(sab / (saa * sbb).sqrt())
 }

@@ -135,7 +135,7 @@ impl Network {
     /// A column count other than the training inputs'; non-finite inputs.
     pub fn predict(&self, x: &DMatrix<f64>) -> Result<DVector<f64>> {
         if x.ncols() != self.architecture.sizes[0] {
-            return Err(Error::Shape(format!("{} inputs for a network of {}", x.ncols(), self.architecture.sizes[0])));
+            return Err(Error::Shape { field: "inputs", expected: self.architecture.sizes[0], found: x.ncols() });
         }
         check::all_finite("inputs", x.iter())?;
         let z = self.architecture.forward(&DVector::from_column_slice(&self.theta), &self.inputs.apply(x));
@@ -146,7 +146,7 @@ impl Network {
 /// Checks a training set.
 pub(crate) fn check_set(x: &DMatrix<f64>, y: &DVector<f64>) -> Result<()> {
     if x.nrows() != y.len() {
-        return Err(Error::Shape(format!("{} samples but {} targets", x.nrows(), y.len())));
+        return Err(Error::Shape { field: "targets", expected: x.nrows(), found: y.len() });
     }
     if x.nrows() < 2 || x.ncols() == 0 {
         return Err(imss_core::Error::Empty { field: "training set" }.into());
@@ -207,7 +207,7 @@ impl Training {
     /// A zero-width layer, a negative decay, invalid optimiser or early-stopping settings.
     pub fn validate(&self) -> Result<()> {
         if self.hidden.contains(&0) {
-            return Err(Error::Undefined("a hidden layer of zero units".into()));
+            return Err(Error::Undefined { quantity: "network", reason: "a hidden layer of zero units".into() });
         }
         check::non_negative("weight_decay", self.weight_decay)?;
         match self.method {

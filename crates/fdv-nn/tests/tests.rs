@@ -84,7 +84,7 @@ fn images_round_trip_through_png_and_pgm() {
         x.save(&path).expect("writes");
         assert_eq!(Gray::open(&path).expect("reads"), x);
     }
-    assert!(matches!(Gray::open(dir.join("missing.png")), Err(Error::Image(_))));
+    assert!(matches!(Gray::open(dir.join("missing.png")), Err(Error::Image { .. })));
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -222,8 +222,8 @@ mod bad_input {
         // Constant images: the index follows Wang & Bovik's convention, its factors are undefined.
         let flat = Gray::new(8, 8, vec![100.0; 64]).expect("valid");
         assert_eq!(uqi(&flat, &flat).expect("defined"), 1.0);
-        assert!(matches!(uqi_components(&flat, &flat, 8), Err(Error::Undefined(_))));
-        assert!(matches!(pearson(&[1.0, 1.0], &[1.0, 2.0]), Err(Error::Undefined(_))));
+        assert!(matches!(uqi_components(&flat, &flat, 8), Err(Error::Undefined { .. })));
+        assert!(matches!(pearson(&[1.0, 1.0], &[1.0, 2.0]), Err(Error::Undefined { .. })));
         assert!(
             distort::blur(&a, -1.0).is_err()
                 && distort::jpeg(&a, 0).is_err()

@@ -11,12 +11,23 @@ pub enum Error {
     /// ever appear.
     #[error("the birth model is empty: give static components or enable measurement-driven birth")]
     EmptyBirth,
-    /// A scenario file could not be read.
-    #[error("scenario: {0}")]
-    Scenario(String),
+    /// A scenario file could not be read: the field's path (`model.dim_x`,
+    /// `steps[3].measurements`) and what is wrong with it.
+    #[error("scenario `{path}`: {reason}")]
+    Scenario {
+        /// Where in the file.
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A saved filter state ([`crate::FilterState`]) that no filter could have been in.
-    #[error("filter state: {0}")]
-    State(String),
+    #[error("filter state `{field}`: {reason}")]
+    State {
+        /// The part of the state (`time`, `components`, `pending`, `labels`).
+        field: &'static str,
+        /// What is wrong.
+        reason: &'static str,
+    },
 }
 
 /// `Result` with [`Error`] as the default error type.

@@ -174,23 +174,26 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
     /// weights, non-finite means or covariances or time, a label at or beyond the counter.
     pub fn restore(&mut self, state: FilterState<S>) -> Result<()> {
         let finite = |m: &[f64]| m.iter().all(|v| v.is_finite());
-        let bad = |what: &str| Err(Error::State(what.to_owned()));
+        let bad = |field, reason| Err(Error::State { field, reason });
         if state.time.is_some_and(|t| !t.is_finite()) {
-            return bad("a non-finite time");
+            return bad("time", "not finite");
         }
         for c in &state.components {
             if !(c.weight.is_finite() && c.weight >= 0.0 && finite(c.mean.as_slice()) && finite(c.cov.as_slice())) {
-                return bad("a component with a non-finite or negative weight, mean or covariance");
+                return bad("components", "a non-finite or negative weight, mean or covariance");
             }
         }
         if !state.pending.iter().all(|(w, _)| w.is_finite() && *w >= 0.0)
             || !state.lost.iter().all(|l| finite(l.mean.as_slice()) && finite(l.cov.as_slice()))
             || !state.last_estimates.iter().all(|e| finite(e.mean.as_slice()) && finite(e.cov.as_slice()))
         {
-            return bad("a birth term, lost track or estimate with non-finite values");
+            return bad(
+                "pending, lost or last_estimates",
+                "a birth term, lost track or estimate with non-finite values",
+            );
         }
         if state.labels().into_iter().any(|l| l > state.last_label()) {
-            return bad("a label beyond the label counter");
+            return bad("labels", "a label beyond the label counter");
         }
         self.state = state;
         Ok(())

@@ -201,6 +201,11 @@ pub struct TrackSummary {
     pub seconds_per_step: f64,
 }
 
+/// A scenario error at `path`.
+fn scenario(path: impl Into<String>, reason: impl Into<String>) -> Error {
+    Error::Scenario { path: path.into(), reason: reason.into() }
+}
+
 impl ScenarioFile {
     /// Parses and validates a scenario.
     ///
@@ -211,7 +216,7 @@ impl ScenarioFile {
     pub fn from_json(text: &str) -> Result<Self> {
         let de = &mut serde_json::Deserializer::from_str(text);
         let s: Self = serde_path_to_error::deserialize(de)
-            .map_err(|e| Error::Scenario(format!("{}: {}", e.path(), e.inner())))?;
+            .map_err(|e| Error::Scenario { path: e.path().to_string(), reason: e.inner().to_string() })?;
         s.validate()?;
         Ok(s)
     }
@@ -244,10 +249,10 @@ impl ScenarioFile {
             Ok(())
         };
         if !SUPPORTED.contains(&(m.dim_x, m.dim_z)) {
-            return Err(Error::Scenario(format!(
-                "model.dim_x = {}, model.dim_z = {}: supported (dim_x, dim_z) are {SUPPORTED:?}",
-                m.dim_x, m.dim_z
-            )));
+            return Err(scenario(
+                "model.dim_x",
+                format!("dim_x = {}, dim_z = {}: supported (dim_x, dim_z) are {SUPPORTED:?}", m.dim_x, m.dim_z),
+            ));
         }
         dims("model.F", &m.F, m.dim_x, m.dim_x)?;
         dims("model.Q", &m.Q, m.dim_x, m.dim_x)?;
@@ -259,11 +264,10 @@ impl ScenarioFile {
         }
         for (i, [lo, hi]) in m.clutter_region.iter().enumerate() {
             if !(lo.is_finite() && hi.is_finite() && hi > lo) {
-                return Err(Error::Scenario(format!(
-                    "model.clutter_region[{i}]: [{}, {}] is not an interval",
-                    imss_core::Shown(*lo),
-                    imss_core::Shown(*hi)
-                )));
+                return Err(scenario(
+                    format!("model.clutter_region[{i}]"),
+                    format!("[{}, {}] is not an interval", imss_core::Shown(*lo), imss_core::Shown(*hi)),
+                ));
             }
         }
         if m.birth.is_empty() {
@@ -286,10 +290,13 @@ impl ScenarioFile {
                 Error::from(e.at(name))
             })?;
             if o.position_idx.is_empty() || o.position_idx.len() > 3 {
-                return Err(Error::Scenario(format!(
-                    "model.ospa.position_idx: {} entries; the metric is scored on 1 to 3 position entries of the state",
-                    o.position_idx.len()
-                )));
+                return Err(scenario(
+                    "model.ospa.position_idx",
+                    format!(
+                        "{} entries; the metric is scored on 1 to 3 position entries of the state",
+                        o.position_idx.len()
+                    ),
+                ));
             }
             for (k, &i) in o.position_idx.iter().enumerate() {
                 if i >= m.dim_x {
@@ -302,7 +309,10 @@ impl ScenarioFile {
                     return Err(at(format!("model.ospa.position_idx[{k}]"))(e));
                 }
                 if o.position_idx[..k].contains(&i) {
-                    return Err(Error::Scenario(format!("model.ospa.position_idx[{k}]: state entry {i} given twice")));
+                    return Err(scenario(
+                        format!("model.ospa.position_idx[{k}]"),
+                        format!("state entry {i} given twice"),
+                    ));
                 }
             }
         }
@@ -310,16 +320,16 @@ impl ScenarioFile {
         check::in_range("", f.prune, 0.0, 1.0).map_err(at("model.filter.prune".into()))?;
         check::non_negative("", f.merge).map_err(at("model.filter.merge".into()))?;
         if f.max_components == 0 || f.max_components > MAX_COMPONENTS {
-            return Err(Error::Scenario(format!(
-                "model.filter.max_components: {} must lie in 1..={MAX_COMPONENTS}",
-                f.max_components
-            )));
+            return Err(scenario(
+                "model.filter.max_components",
+                format!("{} must lie in 1..={MAX_COMPONENTS}", f.max_components),
+            ));
         }
         if m.birth.len() > MAX_COMPONENTS {
-            return Err(Error::Scenario(format!(
-                "model.birth: {} terms, above the bound of {MAX_COMPONENTS}",
-                m.birth.len()
-            )));
+            return Err(scenario(
+                "model.birth",
+                format!("{} terms, above the bound of {MAX_COMPONENTS}", m.birth.len()),
+            ));
         }
         if let Some(g) = f.gate_sq_mahalanobis {
             check::positive("", g).map_err(at("model.filter.gate_sq_mahalanobis".into()))?;
@@ -337,10 +347,10 @@ impl ScenarioFile {
                 return Err(at(format!("steps[{k}].t"))(e));
             }
             if s.measurements.len() > MAX_MEASUREMENTS {
-                return Err(Error::Scenario(format!(
-                    "steps[{k}].measurements: {} in one scan, above the bound of {MAX_MEASUREMENTS}",
-                    s.measurements.len()
-                )));
+                return Err(scenario(
+                    format!("steps[{k}].measurements"),
+                    format!("{} in one scan, above the bound of {MAX_MEASUREMENTS}", s.measurements.len()),
+                ));
             }
             for (j, z) in s.measurements.iter().enumerate() {
                 if z.z.len() != m.dim_z {
@@ -404,7 +414,7 @@ impl ScenarioFile {
             (6, 3) => self.run_dims::<6, 3>(params),
             (2, 2) => self.run_dims::<2, 2>(params),
             (3, 3) => self.run_dims::<3, 3>(params),
-            (x, z) => Err(Error::Scenario(format!("unsupported dimensions dim_x = {x}, dim_z = {z}"))),
+            (x, z) => Err(scenario("model.dim_x", format!("unsupported dimensions dim_x = {x}, dim_z = {z}"))),
         }
     }
 

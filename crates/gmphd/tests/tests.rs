@@ -471,7 +471,7 @@ fn a_filter_restored_from_a_saved_state_continues_exactly() {
     let mut v: serde_json::Value = serde_json::from_str(&text).expect("parses");
     v["next_label"] = serde_json::json!(0);
     let bad: FilterState<4> = serde_json::from_value(v).expect("parses");
-    assert!(matches!(filter().restore(bad), Err(Error::State(_))));
+    assert!(matches!(filter().restore(bad), Err(Error::State { .. })));
     let mut v: serde_json::Value = serde_json::from_str(&text).expect("parses");
     v["components"][0]["weight"] = serde_json::json!(-1.0);
     let bad: FilterState<4> = serde_json::from_value(v).expect("parses");

@@ -41,8 +41,14 @@ pub struct ZenohBus {
     subscribers: Vec<zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>>,
 }
 
-fn transport(e: impl std::fmt::Display) -> Error {
-    Error::Transport(e.to_string())
+/// A transport failure in `operation`.
+fn transport(operation: &'static str) -> impl Fn(Box<dyn std::error::Error + Send + Sync>) -> Error {
+    move |e| Error::Transport { operation, reason: e.to_string() }
+}
+
+/// A poisoned lock of the in-process bus, as a transport failure.
+fn poisoned<T>(operation: &'static str) -> impl Fn(std::sync::PoisonError<T>) -> Error {
+    move |e| Error::Transport { operation, reason: e.to_string() }
 }
 
 fn json_list(v: &[String]) -> String {
@@ -68,12 +74,12 @@ impl ZenohBus {
                 r#"{"period_init_ms": 100, "period_max_ms": 1000, "period_increase_factor": 2}"#.to_owned(),
             ),
         ] {
-            c.insert_json5(key, &value).map_err(transport)?;
+            c.insert_json5(key, &value).map_err(transport("configure"))?;
         }
-        let session = zenoh::open(c).wait().map_err(transport)?;
+        let session = zenoh::open(c).wait().map_err(transport("open"))?;
         let subscribers = subscribe
             .iter()
-            .map(|k| session.declare_subscriber(k.as_str()).wait().map_err(transport))
+            .map(|k| session.declare_subscriber(k.as_str()).wait().map_err(transport("subscribe")))
             .collect::<Result<_>>()?;
         Ok(Self { session, subscribers })
     }
@@ -83,7 +89,7 @@ impl ZenohBus {
     /// # Errors
     /// A transport failure.
     pub fn close(self) -> Result<()> {
-        self.session.close().wait().map_err(transport)
+        self.session.close().wait().map_err(transport("close"))
     }
 }
 
@@ -91,14 +97,14 @@ impl Bus for ZenohBus {
     fn publish(&self, key: &str, payload: Vec<u8>) -> Result<()> {
         // Block rather than drop when the link is congested: losses are the fault injector's
         // to make, not the transport's.
-        self.session.put(key, payload).congestion_control(CongestionControl::Block).wait().map_err(transport)
+        self.session.put(key, payload).congestion_control(CongestionControl::Block).wait().map_err(transport("publish"))
     }
 
     fn recv(&self, timeout: Duration) -> Result<Option<(String, Vec<u8>)>> {
         let deadline = std::time::Instant::now() + timeout;
         loop {
             for s in &self.subscribers {
-                if let Some(sample) = s.try_recv().map_err(transport)? {
+                if let Some(sample) = s.try_recv().map_err(transport("receive"))? {
                     return Ok(Some((sample.key_expr().to_string(), sample.payload().to_bytes().to_vec())));
                 }
             }
@@ -141,7 +147,7 @@ impl MemoryBus {
 
 impl Bus for MemoryBus {
     fn publish(&self, key: &str, payload: Vec<u8>) -> Result<()> {
-        let routes = self.routes.lock().map_err(transport)?;
+        let routes = self.routes.lock().map_err(poisoned("publish"))?;
         for (prefix, tx) in routes.iter() {
             if key.starts_with(prefix.as_str()) {
                 // A closed endpoint is a node gone; the message is lost, as on a network.
@@ -153,7 +159,7 @@ impl Bus for MemoryBus {
 
     fn recv(&self, timeout: Duration) -> Result<Option<(String, Vec<u8>)>> {
         let Some(inbox) = &self.inbox else { return Ok(None) };
-        let rx = inbox.lock().map_err(transport)?;
+        let rx = inbox.lock().map_err(poisoned("receive"))?;
         Ok(rx.recv_timeout(timeout).ok())
     }
 }

@@ -66,7 +66,7 @@ pub struct Checkpoint {
 }
 
 fn damaged(path: &Path, line: usize, e: impl std::fmt::Display) -> Error {
-    Error::Checkpoint(format!("{} line {line}: {e}", path.display()))
+    Error::Checkpoint { path: Some(path.to_path_buf()), line: Some(line), reason: e.to_string() }
 }
 
 /// The writing thread: appends frames, replaces the file by a snapshot; stops at the first
@@ -184,14 +184,18 @@ impl Checkpoint {
         // The writer stopped: its error.
         self.jobs = None;
         self.join()?;
-        Err(Error::Checkpoint(format!("{}: the writer has stopped", self.path.display())))
+        Err(Error::Checkpoint { path: Some(self.path.clone()), line: None, reason: "the writer has stopped".into() })
     }
 
     fn join(&mut self) -> Result<()> {
         match self.writer.take().map(std::thread::JoinHandle::join) {
             None => Ok(()),
             Some(Ok(result)) => result,
-            Some(Err(_)) => Err(Error::Checkpoint(format!("{}: the writer panicked", self.path.display()))),
+            Some(Err(_)) => Err(Error::Checkpoint {
+                path: Some(self.path.clone()),
+                line: None,
+                reason: "the writer panicked".into(),
+            }),
         }
     }
 

@@ -231,6 +231,11 @@ pub struct FusionCore<'s> {
     seq: u64,
 }
 
+/// A checkpoint that does not fit this node (no file or line: the contents are wrong).
+fn checkpoint(reason: impl Into<String>) -> Error {
+    Error::Checkpoint { path: None, line: None, reason: reason.into() }
+}
+
 impl<'s> FusionCore<'s> {
     /// A fusion node for `system`'s room, started at wall time `now` (s).
     ///
@@ -242,9 +247,10 @@ impl<'s> FusionCore<'s> {
             || !(config.stale_after > 0.0 && config.stale_after.is_finite())
             || !(config.join_grace >= 0.0 && config.join_grace.is_finite())
         {
-            return Err(Error::Config(format!(
-                "{config:?}: need 0 < window < horizon, stale_after > 0 and join_grace ≥ 0, finite"
-            )));
+            return Err(Error::Config {
+                field: "fusion",
+                reason: format!("{config:?}: need 0 < window < horizon, stale_after > 0 and join_grace ≥ 0, finite"),
+            });
         }
         let scenario = &system.scenario();
         let (tracker, rail) = if config.moving {
@@ -300,7 +306,7 @@ impl<'s> FusionCore<'s> {
         }
         for input in log {
             if input.frame != core.next || input.vision.len() != core.pairs as usize {
-                return Err(Error::Checkpoint(format!(
+                return Err(checkpoint(format!(
                     "frame {} does not follow frame {} with {} pairs",
                     input.frame,
                     core.next as i64 - 1,
@@ -313,9 +319,9 @@ impl<'s> FusionCore<'s> {
     }
 
     fn restore(&mut self, snap: Snapshot) -> Result<()> {
-        let bad = |what: &str| Err(Error::Checkpoint(what.to_owned()));
+        let bad = |what: &str| Err(checkpoint(what));
         if snap.room != self.keys.room || snap.scenario != self.fingerprint {
-            return Err(Error::Checkpoint(format!(
+            return Err(checkpoint(format!(
                 "a checkpoint of room `{}` and scenario {:016x}, not `{}` and {:016x}",
                 snap.room, snap.scenario, self.keys.room, self.fingerprint
             )));

@@ -48,9 +48,11 @@ pub struct Faults {
 
 impl Faults {
     fn validate(&self) -> Result<()> {
-        for (name, p) in [("drop", self.drop), ("reorder", self.reorder), ("duplicate", self.duplicate)] {
+        for (name, p) in
+            [("faults.drop", self.drop), ("faults.reorder", self.reorder), ("faults.duplicate", self.duplicate)]
+        {
             if !(0.0..=1.0).contains(&p) {
-                return Err(Error::Config(format!("faults.{name} = {p} is not a probability")));
+                return Err(Error::Config { field: name, reason: format!("{p} is not a probability") });
             }
         }
         Ok(())
@@ -87,7 +89,7 @@ impl SensorOptions {
         self.faults.validate()?;
         for (name, v) in [("pace", self.pace), ("rail_wait", self.rail_wait)] {
             if !(v >= 0.0 && v.is_finite()) {
-                return Err(Error::Config(format!("{name} {v} must be finite and non-negative")));
+                return Err(Error::Config { field: name, reason: format!("{v} must be finite and non-negative") });
             }
         }
         Ok(())
@@ -127,7 +129,7 @@ pub fn await_fusion<B: Bus>(bus: &B, keys: &Keys, timeout: Duration) -> Result<u
             }
         }
     }
-    Err(Error::Transport(format!("no fusion node heard on `{key}` within {timeout:?}")))
+    Err(Error::NoFusion { key: key.to_string(), timeout })
 }
 
 /// Sends with faults: a message held back for reordering goes out after the next one.
@@ -281,8 +283,10 @@ pub fn run_sensor<B: Bus>(
 
 fn check_sensor(node: NodeId, pairs: u32) -> Result<()> {
     match node {
-        NodeId::Camera(n) if n >= pairs => Err(Error::Config(format!("no pair {n} (the room has {pairs})"))),
-        NodeId::Fusion => Err(Error::Config("the fusion node is not a sensor".into())),
+        NodeId::Camera(n) if n >= pairs => {
+            Err(Error::Config { field: "node", reason: format!("no pair {n} (the room has {pairs})") })
+        }
+        NodeId::Fusion => Err(Error::Config { field: "node", reason: "the fusion node is not a sensor".into() }),
         _ => Ok(()),
     }
 }

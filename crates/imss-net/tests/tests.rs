@@ -353,10 +353,10 @@ fn a_restarted_fusion_node_resumes_from_its_checkpoint_file() {
         text.clone() + "{\"frame\": {\"frame\": 3, \"vision\": oops}}\n" + text.lines().last().unwrap_or("") + "\n",
     )
     .expect("written");
-    let bad = format!("line {}", lines + 1);
-    assert!(matches!(Checkpoint::open(&path), Err(Error::Checkpoint(m)) if m.contains(&bad)));
+    let bad = Some(lines + 1);
+    assert!(matches!(Checkpoint::open(&path), Err(Error::Checkpoint { line, .. }) if line == bad));
     // A folder that does not exist, or a folder for a file.
-    assert!(matches!(Checkpoint::read(&path), Err(Error::Checkpoint(m)) if m.contains(&bad)));
+    assert!(matches!(Checkpoint::read(&path), Err(Error::Checkpoint { line, .. }) if line == bad));
     assert!(matches!(Checkpoint::open(&dir.join("no/such/folder.jsonl")), Err(Error::Io(_))));
     assert!(Checkpoint::read(&dir.join("absent.jsonl")).is_ok_and(|r| r.snapshot.is_none() && r.frames.is_empty()));
     assert!(Checkpoint::open(&dir).is_err());
@@ -366,15 +366,15 @@ fn a_restarted_fusion_node_resumes_from_its_checkpoint_file() {
         FusionCore::resume(s, room, FusionConfig::default(), 0.0, Some(snapshot.clone()), Vec::new()).map(|_| ())
     };
     assert!(resume("r1", &system).is_ok());
-    assert!(matches!(resume("r2", &system), Err(Error::Checkpoint(_))));
+    assert!(matches!(resume("r2", &system), Err(Error::Checkpoint { .. })));
     let mut other = system.scenario().clone();
     other.seed += 1;
     let other = System::new(other).expect("plans");
-    assert!(matches!(resume("r1", &other), Err(Error::Checkpoint(m)) if m.contains("scenario")));
+    assert!(matches!(resume("r1", &other), Err(Error::Checkpoint { reason, .. }) if reason.contains("scenario")));
     let moving = FusionConfig { moving: true, ..FusionConfig::default() };
     assert!(matches!(
         FusionCore::resume(&system, "r1", moving, 0.0, Some(snapshot), Vec::new()),
-        Err(Error::Checkpoint(_))
+        Err(Error::Checkpoint { .. })
     ));
     let _ = std::fs::remove_dir_all(&dir);
 }
