@@ -11,7 +11,7 @@ use imss_core::{PixelPoint, check};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::render::Image;
+use imss_core::GrayImage;
 
 /// A detected feature.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -26,26 +26,23 @@ pub struct Detection {
 /// window of half-width `radius` pixels.
 ///
 /// # Errors
-/// A malformed image ([`Error::BadImage`]); a fully saturated image ([`Error::Saturated`]);
+/// A fully saturated image ([`Error::Saturated`]);
 /// non-finite or negative settings.
 pub fn detect(
-    image: &Image,
+    image: &GrayImage,
     background: f64,
     threshold: f64,
     radius: usize,
     saturation: f64,
 ) -> Result<Vec<Detection>> {
-    let (w, h) = (image.width, image.height);
-    if w == 0 || h == 0 || image.pixels.len() != w * h {
-        return Err(Error::BadImage { width: w, height: h, len: image.pixels.len() });
-    }
+    let (w, h) = image.size();
     check::finite("background", background)?;
     check::positive("threshold", threshold)?;
-    if image.pixels.iter().all(|&v| f64::from(v) >= saturation) {
+    if image.pixels().iter().all(|&v| v >= saturation) {
         return Err(Error::Saturated);
     }
     let r = radius.max(1);
-    let level = (background + threshold) as f32;
+    let level = background + threshold;
     let mut out = Vec::new();
     for j in 1..h.saturating_sub(1) {
         for i in 1..w.saturating_sub(1) {
@@ -73,7 +70,7 @@ pub fn detect(
             let (mut sx, mut sy, mut s) = (0.0, 0.0, 0.0);
             for jj in j.saturating_sub(r)..=(j + r).min(h - 1) {
                 for ii in i.saturating_sub(r)..=(i + r).min(w - 1) {
-                    let q = (f64::from(image.at(ii, jj)) - background).max(0.0);
+                    let q = (image.at(ii, jj) - background).max(0.0);
                     sx += q * ii as f64;
                     sy += q * jj as f64;
                     s += q;

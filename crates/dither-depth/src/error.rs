@@ -37,16 +37,6 @@ pub enum Error {
         /// Why.
         reason: &'static str,
     },
-    /// An image is empty, or its pixel count does not match its size.
-    #[error("the image is empty or malformed ({width} × {height}, {len} pixels)")]
-    BadImage {
-        /// Width.
-        width: usize,
-        /// Height.
-        height: usize,
-        /// Pixels stored.
-        len: usize,
-    },
     /// Every pixel of the image is saturated: no feature can be located.
     #[error("the image is saturated")]
     Saturated,

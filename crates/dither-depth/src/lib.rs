@@ -16,7 +16,7 @@
 //! | design | [`DitherPlan`], [`Actuation`], [`Dither`], [`Capture`] |
 //! | combination | [`Dither::combine`], [`DitheredDepth`] (average and set-membership) |
 //! | the four steps | [`Dither::four_step`], [`Dither::estimate_point`], [`FourStep`] |
-//! | images | [`render`], [`Marker`], [`SensorNoise`], [`Image`], [`detect`], [`Detection`]; both views of a capture rendered, detected and matched: [`observe_markers`] |
+//! | images | [`render`] (a frame in electrons, an [`imss_core::GrayImage`]), [`Marker`], [`SensorNoise`], [`detect`], [`Detection`]; both views of a capture rendered, detected and matched: [`observe_markers`] |
 //! | validation | [`DepthDifference`] |
 //!
 //! # Example
@@ -55,7 +55,7 @@ pub use crate::{
     observe::{MATCH_RADIUS_PX, observe_markers},
     plan::{Actuation, Capture, Dither, DitherPlan},
     procedure::FourStep,
-    render::{Image, Marker, SensorNoise, render},
+    render::{Marker, SensorNoise, render},
 };
 pub use stereo_geom::{self, imss_core, nalgebra};
 

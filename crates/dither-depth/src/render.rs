@@ -12,12 +12,12 @@
 //! Gaussian read noise, and clips at the full well.
 
 use imss_core::nalgebra::Point3;
-use imss_core::{Camera, Intrinsics, Pose, Rig, check};
+use imss_core::{Camera, GrayImage, Intrinsics, Pose, Rig, check};
 use rand::Rng;
 use rand_distr::{Distribution, Normal, Poisson};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 
 /// A bright marker in the scene.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -54,34 +54,6 @@ impl SensorNoise {
     }
 }
 
-/// A grey-scale frame in electrons, row-major.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Image {
-    /// Columns.
-    pub width: usize,
-    /// Rows.
-    pub height: usize,
-    /// Pixel values, `width × height`, row-major.
-    pub pixels: Vec<f32>,
-}
-
-impl Image {
-    /// An image from its pixels.
-    ///
-    /// # Errors
-    /// [`Error::BadImage`] for a zero size or a pixel count other than `width × height`.
-    pub fn new(width: usize, height: usize, pixels: Vec<f32>) -> Result<Self> {
-        if width == 0 || height == 0 || pixels.len() != width * height {
-            return Err(Error::BadImage { width, height, len: pixels.len() });
-        }
-        Ok(Self { width, height, pixels })
-    }
-    /// The value at column `i`, row `j`.
-    pub fn at(&self, i: usize, j: usize) -> f32 {
-        self.pixels[j * self.width + i]
-    }
-}
-
 fn phi(x: f64) -> f64 {
     0.5 * (1.0 + libm::erf(x / std::f64::consts::SQRT_2))
 }
@@ -96,7 +68,7 @@ pub fn render<R: Rng + ?Sized>(
     markers: &[Marker],
     noise: &SensorNoise,
     rng: &mut R,
-) -> Result<Image> {
+) -> Result<GrayImage> {
     check::non_negative("noise.read", noise.read)?;
     check::non_negative("noise.background", noise.background)?;
     if !(noise.full_well > 0.0) {
@@ -143,8 +115,8 @@ pub fn render<R: Rng + ?Sized>(
                 mu
             };
             let v = photons + if noise.read > 0.0 { read.sample(rng) } else { 0.0 };
-            v.clamp(0.0, noise.full_well) as f32
+            v.clamp(0.0, noise.full_well)
         })
         .collect();
-    Image::new(w, h, pixels)
+    Ok(GrayImage::new(w, h, pixels)?)
 }

@@ -2,7 +2,7 @@
 //! detection, and bad input.
 
 use approx::assert_relative_eq;
-use dither_depth::imss_core::{ImagePoint, Intrinsics};
+use dither_depth::imss_core::{GrayImage, ImagePoint, Intrinsics};
 use dither_depth::nalgebra::Point3;
 use dither_depth::stereo_geom::{StereoPair, StereoPoint};
 use dither_depth::*;
@@ -77,7 +77,7 @@ fn rendering_integrates_the_flux_and_detection_finds_the_centroid() {
     let m = Marker { position: Point3::new(0.0123, -0.004, 2.0), radius: 2e-3, flux: 50_000.0 };
     let img = render(cam, &p.rig_to_left().retag(), &[m], &SensorNoise::none(), &mut ChaCha12Rng::seed_from_u64(0))
         .expect("valid");
-    let total: f64 = img.pixels.iter().map(|&v| f64::from(v)).sum();
+    let total: f64 = img.pixels().iter().sum();
     assert_relative_eq!(total, 50_000.0, max_relative = 1e-4);
     let dets = detect(&img, 0.0, 10.0, 6, f64::INFINITY).expect("valid");
     assert_eq!(dets.len(), 1);
@@ -123,11 +123,11 @@ mod bad_input {
 
     #[test]
     fn empty_and_saturated_images() {
-        assert!(matches!(Image::new(0, 10, vec![]), Err(Error::BadImage { .. })));
-        assert!(matches!(Image::new(2, 2, vec![0.0; 3]), Err(Error::BadImage { .. })));
-        let full = Image::new(4, 4, vec![100.0; 16]).expect("valid");
+        assert!(GrayImage::new(0, 10, vec![]).is_err(), "an empty image");
+        assert!(GrayImage::new(2, 2, vec![0.0; 3]).is_err(), "a pixel short");
+        let full = GrayImage::new(4, 4, vec![100.0; 16]).expect("valid");
         assert!(matches!(detect(&full, 0.0, 1.0, 1, 100.0), Err(Error::Saturated)));
-        let dark = Image::new(4, 4, vec![0.0; 16]).expect("valid");
+        let dark = GrayImage::new(4, 4, vec![0.0; 16]).expect("valid");
         assert!(detect(&dark, 0.0, 1.0, 1, 100.0).expect("valid").is_empty());
         assert!(detect(&dark, 0.0, 0.0, 1, 100.0).is_err(), "threshold must be positive");
         let p = pair();

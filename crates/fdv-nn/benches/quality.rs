@@ -1,13 +1,13 @@
 //! UQI and SSIM of a 512 × 512 image, and training the default network on the generated set.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use fdv_nn::{Distortion, Gray, Method, SsimOptions, Training, data, procedural, ssim_with, uqi};
+use fdv_nn::{Distortion, GrayImage, Method, SsimOptions, Training, data, procedural, ssim_with, uqi};
 use rand::SeedableRng;
 
 fn quality(c: &mut Criterion) {
     let x = procedural::render(procedural::Pattern::Scene, 512, 1).expect("renders");
     let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(2);
-    let y: Gray = Distortion::Noise(10.0).apply(&x, &mut rng).expect("distorts");
+    let y: GrayImage = Distortion::Noise(10.0).apply(&x, &mut rng).expect("distorts");
     let mut g = c.benchmark_group("512x512");
     g.bench_function("uqi (8x8)", |b| b.iter(|| uqi(&x, &y).expect("same size")));
     g.bench_function("ssim (gaussian 11, wang2004)", |b| {

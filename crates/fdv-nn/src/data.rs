@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 use crate::distort::Distortion;
 use crate::error::{Error, Result};
 use crate::fuzzy::{LinguisticVariable, Scale};
-use crate::gray::Gray;
+use crate::gray::GrayImage;
 use crate::metrics;
 use crate::procedural::{Pattern, render};
 
@@ -93,7 +93,7 @@ pub fn levels() -> Vec<Vec<Distortion>> {
 ///
 /// # Errors
 /// A reference too small for its gradient energy.
-pub fn impairment(d: &Distortion, reference: &Gray) -> Result<f64> {
+pub fn impairment(d: &Distortion, reference: &GrayImage) -> Result<f64> {
     Ok(match *d {
         Distortion::Blur(s) => {
             (1.0 - (-(s / 2.0).powi(2)).exp()) * (0.5 + 0.5 * (metrics::gradient_energy(reference)? / 2000.0).tanh())
@@ -116,8 +116,8 @@ fn level_of(d: &Distortion) -> f64 {
 ///
 /// # Errors
 /// Images of different sizes or smaller than the SSIM window.
-pub fn quantitative(x: &Gray, y: &Gray) -> Result<[f64; 7]> {
-    let sharp = |g: &Gray| metrics::sharpness(g).map(|s| (s + 1.0).ln());
+pub fn quantitative(x: &GrayImage, y: &GrayImage) -> Result<[f64; 7]> {
+    let sharp = |g: &GrayImage| metrics::sharpness(g).map(|s| (s + 1.0).ln());
     Ok([
         metrics::psnr(x, y)?.min(60.0),
         metrics::uqi(x, y)?,
@@ -146,7 +146,7 @@ pub fn generate(size: usize, variants: usize, seed: u64) -> Result<Dataset> {
     let bias =
         Normal::new(0.0, 0.25).map_err(|e| Error::Undefined { quantity: "rater noise", reason: e.to_string() })?;
     let rater_bias: Vec<f64> = (0..12).map(|_| bias.sample(&mut rng)).collect();
-    let references: Vec<(usize, Gray)> = Pattern::ALL
+    let references: Vec<(usize, GrayImage)> = Pattern::ALL
         .iter()
         .flat_map(|&p| (0..variants).map(move |v| (p, v)))
         .enumerate()

@@ -8,7 +8,7 @@ use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::gray::Gray;
+use crate::gray::GrayImage;
 
 /// A distortion and its level.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -41,7 +41,7 @@ impl Distortion {
     ///
     /// # Errors
     /// An invalid level (negative σ, quality outside 1–100, non-finite values).
-    pub fn apply<R: Rng + ?Sized>(&self, img: &Gray, rng: &mut R) -> Result<Gray> {
+    pub fn apply<R: Rng + ?Sized>(&self, img: &GrayImage, rng: &mut R) -> Result<GrayImage> {
         match *self {
             Self::Blur(s) => blur(img, s),
             Self::Noise(s) => noise(img, s, rng),
@@ -56,7 +56,7 @@ impl Distortion {
 ///
 /// # Errors
 /// A negative or non-finite σ.
-pub fn blur(img: &Gray, sigma: f64) -> Result<Gray> {
+pub fn blur(img: &GrayImage, sigma: f64) -> Result<GrayImage> {
     check::non_negative("sigma", sigma)?;
     if sigma == 0.0 {
         return Ok(img.quantised());
@@ -89,39 +89,41 @@ pub fn blur(img: &Gray, sigma: f64) -> Result<Gray> {
         out
     };
     let once = pass(img.pixels(), true);
-    Ok(Gray::new(img.width(), img.height(), pass(&once, false))?.quantised())
+    Ok(GrayImage::new(img.width(), img.height(), pass(&once, false))?.quantised())
 }
 
 /// Additive white Gaussian noise.
 ///
 /// # Errors
 /// A negative or non-finite σ.
-pub fn noise<R: Rng + ?Sized>(img: &Gray, sigma: f64, rng: &mut R) -> Result<Gray> {
+pub fn noise<R: Rng + ?Sized>(img: &GrayImage, sigma: f64, rng: &mut R) -> Result<GrayImage> {
     check::non_negative("sigma", sigma)?;
     let n = Normal::new(0.0, sigma).map_err(|e| Error::Undefined { quantity: "noise", reason: e.to_string() })?;
     let px = img.pixels().iter().map(|&p| p + n.sample(rng)).collect();
-    Ok(Gray::new(img.width(), img.height(), px)?.quantised())
+    Ok(GrayImage::new(img.width(), img.height(), px)?.quantised())
 }
 
 /// JPEG compression and decompression at `quality` (1–100), through the `image` crate.
 ///
 /// # Errors
 /// A quality outside 1–100; an encoder or decoder failure.
-pub fn jpeg(img: &Gray, quality: u8) -> Result<Gray> {
+pub fn jpeg(img: &GrayImage, quality: u8) -> Result<GrayImage> {
     check::in_range("quality", f64::from(quality), 1.0, 100.0)?;
     let mut bytes = Vec::new();
     let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, quality);
-    img.to_luma8().write_with_encoder(enc).map_err(|e| Error::Image { path: None, reason: e.to_string() })?;
+    crate::gray::to_luma8(img)
+        .write_with_encoder(enc)
+        .map_err(|e| Error::Image { path: None, reason: e.to_string() })?;
     let back = image::load_from_memory_with_format(&bytes, image::ImageFormat::Jpeg)
         .map_err(|e| Error::Image { path: None, reason: e.to_string() })?;
-    Gray::from_dynamic(&back)
+    crate::gray::from_dynamic(&back)
 }
 
 /// Adds `offset` grey levels.
 ///
 /// # Errors
 /// A non-finite offset.
-pub fn brightness(img: &Gray, offset: f64) -> Result<Gray> {
+pub fn brightness(img: &GrayImage, offset: f64) -> Result<GrayImage> {
     check::finite("offset", offset)?;
     Ok(img.map(|p| p + offset).quantised())
 }
@@ -130,7 +132,7 @@ pub fn brightness(img: &Gray, offset: f64) -> Result<Gray> {
 ///
 /// # Errors
 /// A negative or non-finite factor.
-pub fn contrast(img: &Gray, factor: f64) -> Result<Gray> {
+pub fn contrast(img: &GrayImage, factor: f64) -> Result<GrayImage> {
     check::non_negative("factor", factor)?;
     let mean = crate::metrics::brightness(img);
     Ok(img.map(|p| mean + factor * (p - mean)).quantised())

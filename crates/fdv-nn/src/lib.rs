@@ -13,7 +13,7 @@
 //!
 //! | concept | items |
 //! | --- | --- |
-//! | images | [`Gray`], [`procedural::render`], [`Pattern`], [`Distortion`], [`distort`] |
+//! | images | [`GrayImage`] (from `imss-core`; files through [`gray::open`], [`gray::save`]), [`procedural::render`], [`Pattern`], [`Distortion`], [`distort`] |
 //! | quantitative factors | [`metrics`]: [`mse`], [`psnr`], [`uqi`], [`uqi_components`], [`ssim`], [`ssim_with`], [`SsimOptions`], [`sharpness`], [`gradient_energy`], [`noise_sigma`], [`contrast`], [`brightness`] |
 //! | qualitative factors | [`Membership`], [`LinguisticVariable`], [`Scale`], [`PanelSummary`] |
 //! | network | [`Architecture`], [`Activation`], [`Training`], [`Method`], [`EarlyStopping`], [`Network`], [`Scaler`] |
@@ -24,9 +24,9 @@
 //!
 //! # Example
 //! ```
-//! use fdv_nn::{Distortion, Gray, ssim, uqi};
+//! use fdv_nn::{Distortion, GrayImage, ssim, uqi};
 //! use rand::SeedableRng;
-//! let x = Gray::from_fn(32, 32, |i, j| ((i * 7 + j * 3) % 17) as f64 * 12.0)?;
+//! let x = GrayImage::from_fn(32, 32, |i, j| ((i * 7 + j * 3) % 17) as f64 * 12.0)?;
 //! let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(1);
 //! let y = Distortion::Blur(1.0).apply(&x, &mut rng)?;
 //! assert_eq!(uqi(&x, &x)?, 1.0);
@@ -57,7 +57,7 @@ pub use crate::{
     distort::Distortion,
     error::{Error, Result},
     fuzzy::{LinguisticVariable, Membership, PanelSummary, Scale, Term},
-    gray::Gray,
+    gray::GrayImage,
     linear::{LinearModel, Ridge},
     metrics::{
         SsimOptions, UqiComponents, Window, brightness, contrast, gradient_energy, mse, noise_sigma, psnr, sharpness,
@@ -77,7 +77,7 @@ pub mod distort;
 mod error;
 mod filter;
 mod fuzzy;
-mod gray;
+pub mod gray;
 mod linear;
 pub mod metrics;
 mod mlp;

@@ -32,7 +32,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::filter::{self, gaussian};
-use crate::gray::Gray;
+use crate::gray::{GrayImage, same_size};
 
 /// The UQI window side of Wang & Bovik (2002).
 pub const UQI_WINDOW: usize = 8;
@@ -45,8 +45,8 @@ const OFFSET: f64 = 127.5;
 ///
 /// # Errors
 /// Images of different sizes.
-pub fn mse(x: &Gray, y: &Gray) -> Result<f64> {
-    x.same_size(y)?;
+pub fn mse(x: &GrayImage, y: &GrayImage) -> Result<f64> {
+    same_size(x, y)?;
     let s: f64 = x.pixels().iter().zip(y.pixels()).map(|(a, b)| (a - b) * (a - b)).sum();
     Ok(s / x.pixels().len() as f64)
 }
@@ -55,12 +55,12 @@ pub fn mse(x: &Gray, y: &Gray) -> Result<f64> {
 ///
 /// # Errors
 /// Images of different sizes.
-pub fn psnr(x: &Gray, y: &Gray) -> Result<f64> {
+pub fn psnr(x: &GrayImage, y: &GrayImage) -> Result<f64> {
     let e = mse(x, y)?;
     Ok(if e == 0.0 { f64::INFINITY } else { 10.0 * (255.0 * 255.0 / e).log10() })
 }
 
-fn check_window(img: &Gray, window: usize) -> Result<()> {
+fn check_window(img: &GrayImage, window: usize) -> Result<()> {
     if window == 0 || window > img.width() || window > img.height() {
         return Err(Error::WindowTooLarge { window, width: img.width(), height: img.height() });
     }
@@ -70,8 +70,8 @@ fn check_window(img: &Gray, window: usize) -> Result<()> {
 /// Sums `f` of the windowed moments `[Σx, Σy, Σx², Σy², Σxy]` (offset by [`OFFSET`], weighted by
 /// `k ⊗ k`) over every valid window, and returns the sums and the window count.
 fn over_windows<const K: usize>(
-    x: &Gray,
-    y: &Gray,
+    x: &GrayImage,
+    y: &GrayImage,
     k: &[f64],
     f: impl Fn([f64; 5]) -> Option<[f64; K]> + Sync,
 ) -> (Option<[f64; K]>, f64) {
@@ -84,7 +84,7 @@ fn over_windows<const K: usize>(
 ///
 /// # Errors
 /// Images of different sizes; an image smaller than the window.
-pub fn uqi(x: &Gray, y: &Gray) -> Result<f64> {
+pub fn uqi(x: &GrayImage, y: &GrayImage) -> Result<f64> {
     uqi_with(x, y, UQI_WINDOW)
 }
 
@@ -92,8 +92,8 @@ pub fn uqi(x: &Gray, y: &Gray) -> Result<f64> {
 ///
 /// # Errors
 /// Images of different sizes; a window of zero or larger than the image.
-pub fn uqi_with(x: &Gray, y: &Gray, window: usize) -> Result<f64> {
-    x.same_size(y)?;
+pub fn uqi_with(x: &GrayImage, y: &GrayImage, window: usize) -> Result<f64> {
+    same_size(x, y)?;
     check_window(x, window)?;
     let n = (window * window) as f64;
     let (total, count) = over_windows(x, y, &vec![1.0; window], |[sx, sy, sxx, syy, sxy]| {
@@ -132,8 +132,8 @@ pub struct UqiComponents {
 /// # Errors
 /// As [`uqi_with`]; [`Error::Undefined`] when a window of either image is constant (its
 /// correlation is undefined) or both windows are black.
-pub fn uqi_components(x: &Gray, y: &Gray, window: usize) -> Result<UqiComponents> {
-    x.same_size(y)?;
+pub fn uqi_components(x: &GrayImage, y: &GrayImage, window: usize) -> Result<UqiComponents> {
+    same_size(x, y)?;
     check_window(x, window)?;
     let n = (window * window) as f64;
     let (sums, count) = over_windows(x, y, &vec![1.0 / n.sqrt(); window], |[ox, oy, oxx, oyy, oxy]| {
@@ -214,7 +214,7 @@ impl Default for SsimOptions {
 ///
 /// # Errors
 /// As [`ssim_with`].
-pub fn ssim(x: &Gray, y: &Gray) -> Result<f64> {
+pub fn ssim(x: &GrayImage, y: &GrayImage) -> Result<f64> {
     ssim_with(x, y, &SsimOptions::wang2004())
 }
 
@@ -223,8 +223,8 @@ pub fn ssim(x: &Gray, y: &Gray) -> Result<f64> {
 /// # Errors
 /// Images of different sizes; a window larger than the image; non-positive `L`, a non-finite
 /// `K`, or a Gaussian with non-positive σ.
-pub fn ssim_with(x: &Gray, y: &Gray, opts: &SsimOptions) -> Result<f64> {
-    x.same_size(y)?;
+pub fn ssim_with(x: &GrayImage, y: &GrayImage, opts: &SsimOptions) -> Result<f64> {
+    same_size(x, y)?;
     imss_core::check::positive("data_range", opts.data_range)?;
     imss_core::check::non_negative("k1", opts.k1)?;
     imss_core::check::non_negative("k2", opts.k2)?;
@@ -253,7 +253,7 @@ pub fn ssim_with(x: &Gray, y: &Gray, opts: &SsimOptions) -> Result<f64> {
     Ok(total.map_or(f64::NAN, |t| t[0]) / count)
 }
 
-fn interior(img: &Gray, what: &'static str) -> Result<()> {
+fn interior(img: &GrayImage, what: &'static str) -> Result<()> {
     if img.width() < 3 || img.height() < 3 {
         return Err(Error::Undefined { quantity: what, reason: "it needs an image of at least 3 × 3 pixels".into() });
     }
@@ -261,7 +261,7 @@ fn interior(img: &Gray, what: &'static str) -> Result<()> {
 }
 
 /// Applies a 3 × 3 mask at every interior pixel.
-fn mask3(img: &Gray, m: [[f64; 3]; 3]) -> Vec<f64> {
+fn mask3(img: &GrayImage, m: [[f64; 3]; 3]) -> Vec<f64> {
     let (w, h) = (img.width(), img.height());
     let mut out = Vec::with_capacity((w - 2) * (h - 2));
     for y in 1..h - 1 {
@@ -288,7 +288,7 @@ fn variance(v: &[f64]) -> f64 {
 ///
 /// # Errors
 /// An image smaller than 3 × 3.
-pub fn sharpness(img: &Gray) -> Result<f64> {
+pub fn sharpness(img: &GrayImage) -> Result<f64> {
     interior(img, "sharpness")?;
     Ok(variance(&mask3(img, [[0.0, 1.0, 0.0], [1.0, -4.0, 1.0], [0.0, 1.0, 0.0]])))
 }
@@ -297,7 +297,7 @@ pub fn sharpness(img: &Gray) -> Result<f64> {
 ///
 /// # Errors
 /// An image smaller than 3 × 3.
-pub fn gradient_energy(img: &Gray) -> Result<f64> {
+pub fn gradient_energy(img: &GrayImage) -> Result<f64> {
     interior(img, "gradient energy")?;
     let gx = mask3(img, [[-1.0, 0.0, 1.0], [-2.0, 0.0, 2.0], [-1.0, 0.0, 1.0]]);
     let gy = mask3(img, [[-1.0, -2.0, -1.0], [0.0, 0.0, 0.0], [1.0, 2.0, 1.0]]);
@@ -308,18 +308,18 @@ pub fn gradient_energy(img: &Gray) -> Result<f64> {
 ///
 /// # Errors
 /// An image smaller than 3 × 3.
-pub fn noise_sigma(img: &Gray) -> Result<f64> {
+pub fn noise_sigma(img: &GrayImage) -> Result<f64> {
     interior(img, "the noise estimate")?;
     let r = mask3(img, [[1.0, -2.0, 1.0], [-2.0, 4.0, -2.0], [1.0, -2.0, 1.0]]);
     Ok((std::f64::consts::FRAC_PI_2).sqrt() * r.iter().map(|v| v.abs()).sum::<f64>() / (6.0 * r.len() as f64))
 }
 
 /// RMS contrast: the standard deviation of the pixels.
-pub fn contrast(img: &Gray) -> f64 {
+pub fn contrast(img: &GrayImage) -> f64 {
     variance(img.pixels()).sqrt()
 }
 
 /// Brightness: the mean pixel value.
-pub fn brightness(img: &Gray) -> f64 {
+pub fn brightness(img: &GrayImage) -> f64 {
     img.pixels().iter().sum::<f64>() / img.pixels().len() as f64
 }

@@ -7,7 +7,7 @@ use rand_chacha::ChaCha12Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
-use crate::gray::Gray;
+use crate::gray::GrayImage;
 
 /// A kind of procedural image.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -44,14 +44,14 @@ impl Pattern {
 ///
 /// # Errors
 /// A zero size.
-pub fn render(pattern: Pattern, size: usize, seed: u64) -> Result<Gray> {
+pub fn render(pattern: Pattern, size: usize, seed: u64) -> Result<GrayImage> {
     let mut rng = ChaCha12Rng::seed_from_u64(seed);
     let s = size.max(1) as f64;
     let img = match pattern {
         Pattern::Gradient => {
             let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
             let (c, d) = (a.cos(), a.sin());
-            Gray::from_fn(size, size, |x, y| {
+            GrayImage::from_fn(size, size, |x, y| {
                 let (u, v) = (x as f64 / s - 0.5, y as f64 / s - 0.5);
                 let ramp = 0.5 + 0.7 * (u * c + v * d);
                 let vignette = 1.0 - 0.6 * (u * u + v * v);
@@ -62,7 +62,7 @@ pub fn render(pattern: Pattern, size: usize, seed: u64) -> Result<Gray> {
             let a: f64 = rng.random_range(0.0..1.0);
             let cells: f64 = rng.random_range(4.0..9.0);
             let (c, d) = (a.cos(), a.sin());
-            Gray::from_fn(size, size, |x, y| {
+            GrayImage::from_fn(size, size, |x, y| {
                 let (u, v) = (x as f64 / s * cells, y as f64 / s * cells);
                 let (p, q) = (u * c - v * d, u * d + v * c);
                 if (p.floor() + q.floor()).rem_euclid(2.0) < 1.0 { 60.0 } else { 200.0 }
@@ -79,7 +79,7 @@ pub fn render(pattern: Pattern, size: usize, seed: u64) -> Result<Gray> {
                     )
                 })
                 .collect();
-            Gray::from_fn(size, size, |x, y| {
+            GrayImage::from_fn(size, size, |x, y| {
                 let (u, v) = (x as f64 / s, y as f64 / s);
                 128.0
                     + waves
@@ -97,7 +97,7 @@ pub fn render(pattern: Pattern, size: usize, seed: u64) -> Result<Gray> {
                     (n, (0..n * n).map(|_| rng.random_range(-1.0..1.0)).collect())
                 })
                 .collect();
-            Gray::from_fn(size, size, |x, y| {
+            GrayImage::from_fn(size, size, |x, y| {
                 let mut v = 0.0;
                 for (o, (n, g)) in grids.iter().enumerate() {
                     let cells = (*n - 2) as f64;
@@ -118,7 +118,7 @@ pub fn render(pattern: Pattern, size: usize, seed: u64) -> Result<Gray> {
             let light: (f64, f64) = (rng.random_range(-0.7..0.7), rng.random_range(-0.9..-0.3));
             let (cx, cy, r) = (rng.random_range(0.55..0.75), rng.random_range(0.3..0.45), rng.random_range(0.1..0.16));
             let table = (rng.random_range(0.1..0.3), rng.random_range(0.55..0.65));
-            Gray::from_fn(size, size, |x, y| {
+            GrayImage::from_fn(size, size, |x, y| {
                 let (u, v) = (x as f64 / s, y as f64 / s);
                 // Back wall above the floor line, floor below, shaded with distance.
                 let mut p = if v < 0.55 { 170.0 - 40.0 * v } else { 90.0 + 60.0 * (v - 0.55) };

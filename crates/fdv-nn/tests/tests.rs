@@ -6,7 +6,7 @@ use fdv_nn::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 
-fn scene(size: usize) -> Gray {
+fn scene(size: usize) -> GrayImage {
     procedural::render(Pattern::Scene, size, 3).expect("renders")
 }
 
@@ -35,7 +35,7 @@ fn no_reference_features_respond_to_their_distortion() {
     let blurred = distort::blur(&x, 2.0).expect("valid");
     assert!(sharpness(&blurred).expect("big enough") < 0.5 * sharpness(&x).expect("big enough"));
     assert!(gradient_energy(&blurred).expect("big enough") < gradient_energy(&x).expect("big enough"));
-    let flat = Gray::from_fn(128, 128, |i, _| 60.0 + i as f64).expect("valid");
+    let flat = GrayImage::from_fn(128, 128, |i, _| 60.0 + i as f64).expect("valid");
     let noisy = distort::noise(&flat, 8.0, &mut rng).expect("valid");
     let est = noise_sigma(&noisy).expect("big enough");
     assert!((est - 8.0).abs() < 0.8, "Immerkær estimate {est}");
@@ -81,10 +81,10 @@ fn images_round_trip_through_png_and_pgm() {
     let x = scene(33);
     for ext in ["png", "pgm"] {
         let path = dir.join(format!("scene.{ext}"));
-        x.save(&path).expect("writes");
-        assert_eq!(Gray::open(&path).expect("reads"), x);
+        fdv_nn::gray::save(&x, &path).expect("writes");
+        assert_eq!(fdv_nn::gray::open(&path).expect("reads"), x);
     }
-    assert!(matches!(Gray::open(dir.join("missing.png")), Err(Error::Image { .. })));
+    assert!(matches!(fdv_nn::gray::open(dir.join("missing.png")), Err(Error::Image { .. })));
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -212,15 +212,15 @@ mod bad_input {
         assert!(matches!(uqi(&a, &b), Err(Error::SizeMismatch { .. })));
         assert!(matches!(ssim(&a, &b), Err(Error::SizeMismatch { .. })));
         assert!(mse(&a, &b).is_err() && psnr(&a, &b).is_err());
-        assert!(Gray::new(0, 5, vec![]).is_err(), "empty image");
-        assert!(Gray::new(2, 2, vec![1.0; 3]).is_err(), "wrong pixel count");
-        assert!(Gray::new(1, 1, vec![f64::NAN]).is_err(), "NaN pixel");
-        let tiny = Gray::new(5, 5, vec![10.0; 25]).expect("valid");
+        assert!(GrayImage::new(0, 5, vec![]).is_err(), "empty image");
+        assert!(GrayImage::new(2, 2, vec![1.0; 3]).is_err(), "wrong pixel count");
+        assert!(GrayImage::new(1, 1, vec![f64::NAN]).is_err(), "NaN pixel");
+        let tiny = GrayImage::new(5, 5, vec![10.0; 25]).expect("valid");
         assert!(matches!(uqi(&tiny, &tiny), Err(Error::WindowTooLarge { .. })));
         assert!(matches!(ssim(&tiny, &tiny), Err(Error::WindowTooLarge { .. })));
-        assert!(sharpness(&Gray::new(2, 2, vec![0.0; 4]).expect("valid")).is_err());
+        assert!(sharpness(&GrayImage::new(2, 2, vec![0.0; 4]).expect("valid")).is_err());
         // Constant images: the index follows Wang & Bovik's convention, its factors are undefined.
-        let flat = Gray::new(8, 8, vec![100.0; 64]).expect("valid");
+        let flat = GrayImage::new(8, 8, vec![100.0; 64]).expect("valid");
         assert_eq!(uqi(&flat, &flat).expect("defined"), 1.0);
         assert!(matches!(uqi_components(&flat, &flat, 8), Err(Error::Undefined { .. })));
         assert!(matches!(pearson(&[1.0, 1.0], &[1.0, 2.0]), Err(Error::Undefined { .. })));

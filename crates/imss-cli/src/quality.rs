@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context as _, Result, bail};
-use fdv_nn::{Dataset, Gray, Ridge, SsimOptions, Training, cross_validate, data, group_kfold, permutation_importance};
+use fdv_nn::{Dataset, Ridge, SsimOptions, Training, cross_validate, data, group_kfold, permutation_importance};
 
 /// Command-line options of `imss quality`.
 #[derive(Debug, Clone, clap::Args)]
@@ -48,8 +48,8 @@ fn folds(text: &str) -> std::result::Result<usize, String> {
 /// Unreadable or malformed files; too few groups for the folds.
 pub fn run(args: &Args) -> Result<()> {
     if let Some(paths) = &args.metrics {
-        let x = Gray::open(&paths[0])?;
-        let y = Gray::open(&paths[1])?;
+        let x = fdv_nn::gray::open(&paths[0])?;
+        let y = fdv_nn::gray::open(&paths[1])?;
         let psnr = fdv_nn::psnr(&x, &y)?;
         // Identical images: infinite PSNR, which JSON has no number for.
         let psnr = if psnr.is_finite() { serde_json::json!(psnr) } else { serde_json::json!("inf") };

@@ -8,6 +8,7 @@
 //! | pinhole camera | [`Intrinsics`], [`ImagePoint`], [`PixelPoint`], [`PixelIndex`] |
 //! | uncertainty | [`Gaussian`] |
 //! | space | [`Aabb`] (a room, an obstacle, a volume of interest) |
+//! | images | [`GrayImage`] (a camera frame, a picture to assess) |
 //! | measurements | [`PositionMeasurement`], [`RssReading`], [`SensorId`], [`ReaderId`], [`TagId`] |
 //! | identities | [`Identity`] (a tracker's label, or the tag RFID names) |
 //! | ground truth | [`GroundTruth`], [`TruthStep`], [`TruthTarget`], [`TargetId`] |
@@ -57,6 +58,7 @@ pub use crate::{
     error::{Error, Result, Shown, check},
     frame::{Camera, Frame, Left, Pose, Rectified, Rig, Right, World},
     gaussian::{Gaussian, validate_covariance},
+    image::GrayImage,
     measurement::{Identity, PositionMeasurement, ReaderId, RssReading, SensorId, TagId},
     model::{LinearMeasurement, MeasurementModel, MotionModel},
     truth::{GroundTruth, TargetId, TruthStep, TruthTarget},
@@ -68,6 +70,7 @@ mod camera;
 mod error;
 mod frame;
 mod gaussian;
+mod image;
 mod measurement;
 mod model;
 pub mod stats;

@@ -3,9 +3,9 @@
 use approx::assert_relative_eq;
 use imss_core::nalgebra::{Matrix2, Matrix3, Point3, Rotation3, SMatrix, Vector2, Vector3};
 use imss_core::{
-    Aabb, Camera, Error, Gaussian, GroundTruth, Identity, ImagePoint, Intrinsics, LinearMeasurement, MeasurementModel,
-    MotionModel, PixelIndex, Pose, PositionMeasurement, ReaderId, Rig, RssReading, SensorId, TagId, TargetId,
-    TruthStep, TruthTarget, World,
+    Aabb, Camera, Error, Gaussian, GrayImage, GroundTruth, Identity, ImagePoint, Intrinsics, LinearMeasurement,
+    MeasurementModel, MotionModel, PixelIndex, Pose, PositionMeasurement, ReaderId, Rig, RssReading, SensorId, TagId,
+    TargetId, TruthStep, TruthTarget, World,
 };
 use proptest::prelude::*;
 
@@ -131,6 +131,23 @@ fn boxes_validate_and_occlude() {
     let flat = r#"{"lo": [0, 0, 0], "hi": [1, 0, 1]}"#;
     let e = serde_json::from_str::<Aabb>(flat).expect_err("a flat box in a file");
     assert!(e.to_string().contains("box.extent"), "{e}");
+}
+
+#[test]
+fn grey_images_validate() {
+    assert!(matches!(GrayImage::new(0, 3, vec![]), Err(Error::Empty { .. })));
+    assert!(matches!(
+        GrayImage::new(2, 2, vec![0.0; 3]),
+        Err(Error::DimensionMismatch { field: "pixels", expected: 4, found: 3 })
+    ));
+    assert!(matches!(GrayImage::new(1, 2, vec![0.0, f64::NAN]), Err(Error::NonFinite { .. })));
+    assert!(GrayImage::new(usize::MAX, 2, vec![0.0]).is_err(), "a size that overflows");
+    let img = GrayImage::from_fn(3, 2, |x, y| (x + 3 * y) as f64 * 100.0).expect("valid");
+    assert_eq!((img.size(), img.at(2, 1)), ((3, 2), 500.0));
+    assert_eq!(img.quantised().at(2, 1), 255.0, "clamped to 8 bits");
+    let json = serde_json::to_string(&img).expect("ser");
+    assert_eq!(serde_json::from_str::<GrayImage>(&json).expect("de"), img);
+    assert!(serde_json::from_str::<GrayImage>(r#"{"width": 2, "height": 2, "pixels": [1, 2, 3]}"#).is_err());
 }
 
 #[test]

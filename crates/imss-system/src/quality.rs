@@ -23,7 +23,7 @@
 
 use fdv_nn::data::{self, impairment, quantitative};
 use fdv_nn::nalgebra::DMatrix;
-use fdv_nn::{Distortion, Gray, Network, Pattern, Training};
+use fdv_nn::{Distortion, GrayImage, Network, Pattern, Training};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Exp};
@@ -86,7 +86,7 @@ pub fn active(episodes: &[Episode], time: f64) -> Option<usize> {
 #[derive(Debug, Clone)]
 pub struct FrameQuality {
     network: Network,
-    references: Vec<Gray>,
+    references: Vec<GrayImage>,
 }
 
 /// The assessment of one frame.

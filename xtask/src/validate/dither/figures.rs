@@ -108,8 +108,7 @@ pub(super) fn plot_frames(ctx: &mut Context, pair: &StereoPair) -> Result<()> {
     let hi = crops
         .iter()
         .flat_map(|(_, img, ci, cj)| {
-            (-3..=3)
-                .flat_map(move |dj| (-3..=3).map(move |di| f64::from(img.at((ci + di) as usize, (cj + dj) as usize))))
+            (-3..=3).flat_map(move |dj| (-3..=3).map(move |di| img.at((ci + di) as usize, (cj + dj) as usize)))
         })
         .fold(1.0, f64::max);
     for (area, (shift, img, ci, cj)) in [&a, &b].into_iter().zip(&crops) {
@@ -123,7 +122,7 @@ pub(super) fn plot_frames(ctx: &mut Context, pair: &StereoPair) -> Result<()> {
         chart.configure_mesh().disable_mesh().x_desc("column − c").y_desc("row − c").draw().map_err(err)?;
         chart
             .draw_series((-3..=3).flat_map(|dj| (-3..=3).map(move |di| (di, dj))).map(|(di, dj)| {
-                let v = f64::from(img.at((ci + di) as usize, (cj + dj) as usize));
+                let v = img.at((ci + di) as usize, (cj + dj) as usize);
                 Rectangle::new(
                     [(di as f64 - 0.5, dj as f64 - 0.5), (di as f64 + 0.5, dj as f64 + 0.5)],
                     ramp(v / hi).filled(),

@@ -5,7 +5,7 @@
 use anyhow::Result;
 use fdv_nn::nalgebra::DVector;
 use fdv_nn::{
-    Dataset, Ensemble, Gray, Pattern, Ridge, SsimOptions, Training, Window, cross_validate, data, group_kfold,
+    Dataset, Ensemble, GrayImage, Pattern, Ridge, SsimOptions, Training, Window, cross_validate, data, group_kfold,
     permutation_importance, procedural, psnr, rmse, ssim_with, uqi, uqi_with,
 };
 use rand::{Rng, SeedableRng};
@@ -30,7 +30,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
 }
 
 /// The per-window UQI straight from its definition (population moments), averaged over windows.
-fn uqi_direct(x: &Gray, y: &Gray, b: usize) -> f64 {
+fn uqi_direct(x: &GrayImage, y: &GrayImage, b: usize) -> f64 {
     let (mut total, mut count) = (0.0, 0usize);
     for oy in 0..=x.height() - b {
         for ox in 0..=x.width() - b {
@@ -49,7 +49,7 @@ fn uqi_direct(x: &Gray, y: &Gray, b: usize) -> f64 {
 }
 
 /// SSIM of one uniform window from its definition.
-fn ssim_direct(x: &Gray, y: &Gray, sample: bool) -> f64 {
+fn ssim_direct(x: &GrayImage, y: &GrayImage, sample: bool) -> f64 {
     let n = x.pixels().len() as f64;
     let norm = if sample { n - 1.0 } else { n };
     let (mx, my) = (x.pixels().iter().sum::<f64>() / n, y.pixels().iter().sum::<f64>() / n);
@@ -62,7 +62,7 @@ fn ssim_direct(x: &Gray, y: &Gray, sample: bool) -> f64 {
 
 fn metric_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
     let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for("fdv.metrics"));
-    let images: Vec<Gray> = Pattern::ALL
+    let images: Vec<GrayImage> = Pattern::ALL
         .iter()
         .enumerate()
         .map(|(i, &p)| procedural::render(p, 48, i as u64 + 1))
@@ -84,7 +84,7 @@ fn metric_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
         let y = fdv_nn::Distortion::Noise(8.0).apply(x, &mut rng)?;
         fold(&mut symmetry, swap((uqi(x, &y)? - uqi(&y, x)?).abs(), (uqi(x, &y)? - uqi_with(&y, x, 7)?).abs()));
         // Against the per-window definition (10 × 10 crops: nine 8 × 8 windows).
-        let crop = |g: &Gray| Gray::from_fn(10, 10, |i, j| g.at(i + 7, j + 5));
+        let crop = |g: &GrayImage| GrayImage::from_fn(10, 10, |i, j| g.at(i + 7, j + 5));
         let (cx, cy) = (crop(x)?, crop(&y)?);
         if fdv_nn::contrast(&cx) > 1.0 && fdv_nn::contrast(&cy) > 1.0 {
             let d = uqi_direct(&cx, &cy, 8);
@@ -93,7 +93,7 @@ fn metric_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
         }
         // y = a x + b on one window: Q = [2 x̄ ȳ / (x̄² + ȳ²)] · [2a / (1 + a²)].
         let (a, b) = (rng.random_range(0.3..0.9), rng.random_range(5.0..40.0));
-        let window = Gray::from_fn(8, 8, |i, j| x.at(i + 20, j + 20))?;
+        let window = GrayImage::from_fn(8, 8, |i, j| x.at(i + 20, j + 20))?;
         if fdv_nn::contrast(&window) > 1.0 {
             let lin = window.map(|v| a * v + b);
             let (mx, my) = (fdv_nn::brightness(&window), fdv_nn::brightness(&lin));
@@ -108,8 +108,8 @@ fn metric_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
     // SSIM and PSNR on hand-computed cases: one 7 × 7 uniform window; a constant offset.
     let (mut ssim_err, mut psnr_err) = ([0.0; 2], [0.0; 2]);
     for _ in 0..20 {
-        let x = Gray::from_fn(7, 7, |_, _| rng.random_range(0.0..255.0))?;
-        let y = Gray::new(
+        let x = GrayImage::from_fn(7, 7, |_, _| rng.random_range(0.0..255.0))?;
+        let y = GrayImage::new(
             7,
             7,
             x.pixels().iter().map(|v| (v + rng.random_range(-30.0..30.0)).clamp(0.0, 255.0)).collect(),
@@ -129,7 +129,7 @@ fn metric_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
             );
         }
         let delta: f64 = rng.random_range(1.0..20.0);
-        let x = Gray::from_fn(16, 16, |i, j| 100.0 + (i + j) as f64)?;
+        let x = GrayImage::from_fn(16, 16, |i, j| 100.0 + (i + j) as f64)?;
         let shifted = x.map(|v| v + delta);
         let closed = |d: f64| 10.0 * (255.0f64 * 255.0 / (d * d)).log10();
         let measured = psnr(&x, &shifted)?;
