@@ -64,8 +64,7 @@ impl Mode {
 /// How long a lost track's label is kept to be given back to a track reborn near it (s).
 pub const LABEL_MEMORY: f64 = 5.0;
 
-/// The sensor the RFID fixes come from (the stereo pairs are sensors `0, 1, …`).
-pub const RFID_SENSOR: SensorId = SensorId(1000);
+pub use rfid_lm::naming::RFID_SENSOR;
 
 /// A reported track: the tracker's label, or the tag the RFID fixes near it name.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

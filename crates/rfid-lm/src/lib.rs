@@ -17,7 +17,7 @@
 //! | calibration | [`calibrate_global`], [`calibrate_per_reader`], [`Reference`], [`Calibration`] |
 //! | the physical limit | [`crlb`], [`crlb_rmse`] |
 //! | tracking | [`RfidTracker`], [`Labelling`], [`TrackerSettings`], [`TaggedEstimate`], [`Scan`] |
-//! | naming floor tracks by tag (also the system's fusion tracker's) | [`TagVotes`], [`NamingParams`], [`Naming`], [`Renaming`], [`floor_model`], [`floor_birth`] |
+//! | naming floor tracks by tag (also the system's fusion tracker's) | [`TagVotes`], [`NamingParams`], [`Naming`], [`Renaming`], [`floor_model`], [`floor_birth`], [`RFID_SENSOR`] |
 //!
 //! # Example
 //! ```
@@ -68,7 +68,7 @@ pub use crate::{
     crlb::{crlb, crlb_rmse},
     error::{Error, Result},
     locate::{Fix, Localiser, Start},
-    naming::{Naming, NamingParams, Renaming, TagVotes, floor_birth, floor_model},
+    naming::{Naming, NamingParams, RFID_SENSOR, Renaming, TagVotes, floor_birth, floor_model},
     radio::{Layout, PathLoss, ReadSettings, Reader, simulate_readings},
     track::{Labelling, RfidTracker, Scan, TaggedEstimate, TrackerSettings},
 };

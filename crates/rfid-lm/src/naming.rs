@@ -27,10 +27,14 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use gmphd::{Estimate, MeasurementBirth};
 use imss_core::nalgebra::{Matrix2, Matrix2x4, Matrix4, Vector2, Vector4};
-use imss_core::{Gaussian, LinearMeasurement, PositionMeasurement, TagId, check};
+use imss_core::{Gaussian, LinearMeasurement, PositionMeasurement, SensorId, TagId, check};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+
+/// The sensor that RFID fixes come from as floor measurements (stereo pairs are sensors
+/// `0, 1, …`).
+pub const RFID_SENSOR: SensorId = SensorId(1000);
 
 /// The floor measurement model `$z = Hx$`, `$H$` taking `$(x, y)$` of `$[x, \dot x, y, \dot y]$`;
 /// its noise is a placeholder, as every floor measurement brings its own covariance.

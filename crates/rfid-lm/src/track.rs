@@ -5,12 +5,12 @@ use std::collections::BTreeMap;
 
 use gmphd::{Clutter, ConstantVelocity, GmPhd, GmPhdParams, Label, MeasurementBirth, ProcessNoise, Sensor};
 use imss_core::nalgebra::{Matrix4, SMatrix, Vector2, Vector4};
-use imss_core::{LinearMeasurement, PositionMeasurement, RssReading, SensorId, TagId, check};
+use imss_core::{LinearMeasurement, PositionMeasurement, RssReading, TagId, check};
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::locate::{Fix, Localiser};
-use crate::naming::{NamingParams, TagVotes, floor_birth, floor_model};
+use crate::naming::{NamingParams, RFID_SENSOR, TagVotes, floor_birth, floor_model};
 
 /// Tracker settings for a room.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -103,9 +103,6 @@ pub enum Labelling {
 
 type Filter = GmPhd<4, ConstantVelocity<4>>;
 
-/// The sensor RFID fixes come from, in the tracker's filter.
-const RFID: SensorId = SensorId(1000);
-
 /// A GM-PHD tracker fed by LM fixes, with measurement-driven birth and tag labels.
 pub struct RfidTracker {
     localiser: Localiser<2>,
@@ -145,7 +142,7 @@ impl RfidTracker {
         let votes = TagVotes::new(NamingParams { memory: s.vote_memory, ..NamingParams::fading() }.check()?);
         let anonymous = Self::filter(&s)?;
         let clutter = Clutter::uniform(s.clutter_rate, Vector2::from(s.room_lo), Vector2::from(s.room_hi))?;
-        let sensor = Sensor::new(RFID, floor_model()?, s.p_d, clutter)?;
+        let sensor = Sensor::new(RFID_SENSOR, floor_model()?, s.p_d, clutter)?;
         let birth = floor_birth(s.birth_weight, 0.5, s.velocity_std * s.velocity_std)?;
         Ok(Self { localiser, settings: s, labelling, anonymous, per_tag: BTreeMap::new(), sensor, birth, votes })
     }
@@ -219,7 +216,7 @@ impl RfidTracker {
                     .iter()
                     .zip(&rs)
                     .filter_map(|(f, r)| {
-                        Some(PositionMeasurement::from_parts(time, RFID, f.position, *r).ok()?.with_tag(f.tag))
+                        Some(PositionMeasurement::from_parts(time, RFID_SENSOR, f.position, *r).ok()?.with_tag(f.tag))
                     })
                     .collect();
                 self.votes.vote(&est, &tagged);
