@@ -15,7 +15,7 @@ use imss_core::nalgebra::{Point3, Vector3};
 use imss_core::{ReaderId, RssReading, TagId};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
-use rfid_lm::{Layout, Localiser, PathLoss, ReadSettings, Start, simulate_readings};
+use rfid_lm::{Layout, Localiser, PathLoss, ReadParams, Start, simulate_readings};
 use serde::{Deserialize, Serialize};
 
 /// `cargo xtask peers`.
@@ -128,7 +128,7 @@ impl Rfid3d {
         let corners = [(0.0, 0.0), (6.0, 0.0), (6.0, 5.0), (0.0, 5.0)];
         let mids = [(3.0, 0.0), (6.0, 2.5), (3.0, 5.0), (0.0, 2.5)];
         let mut rng = ChaCha12Rng::seed_from_u64(seed);
-        let settings = ReadSettings { sensitivity_dbm: -120.0, miss_probability: 0.0 };
+        let settings = ReadParams { sensitivity_dbm: -120.0, miss_probability: 0.0 }.check()?;
         let mut layouts = Vec::new();
         for (name, xy) in [("4", corners.to_vec()), ("8", corners.iter().chain(&mids).copied().collect())] {
             let readers: Vec<[f64; 3]> = xy.iter().map(|&(x, y)| [x, y, READER_HEIGHT]).collect();

@@ -2,7 +2,7 @@
 //! coverage matrix at 0.25 m resolution.
 
 use coverage_ilp::presets::{default_room, room};
-use coverage_ilp::{Options, greedy, presolve, solve_with};
+use coverage_ilp::{SolveConfig, greedy, presolve, solve_with};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn planning(c: &mut Criterion) {
@@ -15,12 +15,12 @@ fn planning(c: &mut Criterion) {
     g.bench_function("presolve", |b| b.iter(|| presolve(&built.instance).expect("valid")));
     g.bench_function("greedy", |b| b.iter(|| greedy(&built.instance)));
     g.bench_function("solve (microlp, presolve)", |b| {
-        b.iter(|| solve_with(&built.instance, &Options::default()).expect("solves"))
+        b.iter(|| solve_with(&built.instance, &SolveConfig::default()).expect("solves"))
     });
     g.bench_function("build + solve", |b| {
         b.iter(|| {
             let built = planner.build(targets.clone(), 1).expect("builds");
-            solve_with(&built.instance, &Options::default()).expect("solves")
+            solve_with(&built.instance, &SolveConfig::default()).expect("solves")
         })
     });
     g.finish();

@@ -18,7 +18,7 @@
 //! | person | [`Tetrahedron`], [`Target`], [`TargetKind`] |
 //! | cameras and rail | [`CameraModel`], [`CameraPose`], [`Rail`], [`Mount`], [`StereoCandidate`], [`candidates`] |
 //! | instance | [`Planner`], [`Built`], [`Instance`], [`Demand`]; its bounds [`MAX_TARGETS`], [`MAX_CANDIDATES`], [`MAX_ENTRIES`], [`MAX_COST`] |
-//! | solving | [`greedy`], [`solve`], [`solve_with`], [`Options`], [`Backend`], [`presolve`], [`Presolved`], [`max_coverage`], [`max_coverage_with`], [`Covered`], [`brute_force`], [`Solution`], [`Status`], [`MAX_TIME_LIMIT`], [`GRACE`] |
+//! | solving | [`greedy`], [`solve`], [`solve_with`], [`SolveParams`], [`SolveConfig`], [`Backend`], [`presolve`], [`Presolved`], [`max_coverage`], [`max_coverage_with`], [`Covered`], [`brute_force`], [`Solution`], [`Status`], [`MAX_TIME_LIMIT`], [`GRACE`] |
 //! | moving cameras | [`MovingPlan`], [`MovingStep`], [`Planner::plan_moving`], [`Planner::retarget`], [`Retarget`] |
 //! | plan views | [`FloorMap`], [`Planner::floor_map`] |
 //! | checking | [`verify`], [`CheckReport`] |
@@ -78,8 +78,8 @@ pub use crate::{
     presolve::{Presolved, presolve},
     rail::{Mount, Rail, StereoCandidate, candidates},
     solve::{
-        Backend, Covered, GRACE, MAX_TIME_LIMIT, Options, Solution, Status, brute_force, greedy, max_coverage,
-        max_coverage_with, solve, solve_with,
+        Backend, Covered, GRACE, MAX_TIME_LIMIT, Solution, SolveConfig, SolveParams, Status, brute_force, greedy,
+        max_coverage, max_coverage_with, solve, solve_with,
     },
     space::Space,
 };

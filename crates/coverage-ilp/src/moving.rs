@@ -23,7 +23,7 @@ use crate::error::{Error, Result};
 use crate::instance::{Built, Planner};
 use crate::presets::Position;
 use crate::rail::{Mount, StereoCandidate};
-use crate::solve::{Milp, Options, Status, run, solve_with};
+use crate::solve::{Milp, SolveConfig, Status, run, solve_with};
 
 /// One step of a moving-camera plan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -115,7 +115,7 @@ impl Planner {
     /// # Errors
     /// An empty path; invalid positions; a step no plan can cover
     /// ([`Error::UncoverableStep`]); solver failures.
-    pub fn plan_moving(&self, path: &[Vec<Position>], k: u32, opts: &Options) -> Result<MovingPlan> {
+    pub fn plan_moving(&self, path: &[Vec<Position>], k: u32, opts: &SolveConfig) -> Result<MovingPlan> {
         if path.is_empty() {
             return Err(imss_core::Error::Empty { field: "path" }.into());
         }
@@ -167,7 +167,13 @@ impl Planner {
     /// One assignment step: where the pairs standing at `held` go to cover `built`'s targets,
     /// choosing among the covering candidates (or, with `all`, every candidate, for when the
     /// idle pairs must make room); `None` when no assignment exists.
-    fn follow(&self, built: &Built, held: &[usize], all: bool, opts: &Options) -> Result<Option<(Vec<usize>, f64)>> {
+    fn follow(
+        &self,
+        built: &Built,
+        held: &[usize],
+        all: bool,
+        opts: &SolveConfig,
+    ) -> Result<Option<(Vec<usize>, f64)>> {
         let inst = &built.instance;
         let mut a = Assignment::new(self, built, held, all);
         for (t, e) in std::mem::take(&mut a.cover).into_iter().enumerate() {
@@ -192,7 +198,7 @@ impl Planner {
     /// # Errors
     /// No pairs held; a held index out of range ([`Error::BadInstance`]); more pairs than the
     /// mounts can hold apart ([`Error::NoArrangement`]), or a solver failure.
-    pub fn retarget(&self, built: &Built, held: &[usize], opts: &Options) -> Result<Retarget> {
+    pub fn retarget(&self, built: &Built, held: &[usize], opts: &SolveConfig) -> Result<Retarget> {
         // W: more than both cameras of every pair could travel (half the rail loop each).
         let w = 1.0 + held.len() as f64 * self.rail.loop_length(&self.space);
         self.retarget_weighted(built, held, &vec![w; built.instance.targets], opts)
@@ -212,7 +218,7 @@ impl Planner {
         built: &Built,
         held: &[usize],
         weights: &[f64],
-        opts: &Options,
+        opts: &SolveConfig,
     ) -> Result<Retarget> {
         if held.is_empty() {
             return Err(imss_core::Error::Empty { field: "held" }.into());
@@ -322,7 +328,7 @@ impl<'a> Assignment<'a> {
 
     /// Solves `movement + extra`; the candidate per pair and the movement, `None` when
     /// infeasible.
-    fn solve(mut self, extra: Expression, opts: &Options) -> Result<Option<(Vec<usize>, f64)>> {
+    fn solve(mut self, extra: Expression, opts: &SolveConfig) -> Result<Option<(Vec<usize>, f64)>> {
         let objective: Expression = (0..self.held.len())
             .flat_map(|j| self.pool.iter().enumerate().map(move |(i, &s)| (j, i, s)))
             .map(|(j, i, s)| self.cost(j, s) * self.y[j][i])

@@ -13,7 +13,7 @@ use good_lp::{
 };
 use std::time::{Duration, Instant};
 
-use imss_core::check;
+use imss_core::{Checked, Validate, check};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -156,9 +156,10 @@ pub enum Backend {
     Highs,
 }
 
-/// How [`solve_with`] runs.
+/// How [`solve_with`] runs (checked by [`SolveParams::check`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Options {
+#[serde(deny_unknown_fields)]
+pub struct SolveParams {
     /// Wall-clock limit of the MIP solve (s).
     pub time_limit: f64,
     /// The solver.
@@ -176,9 +177,36 @@ fn warm_by_default() -> bool {
     true
 }
 
-impl Default for Options {
+/// Checked solve parameters (from [`SolveParams::check`]); reads as [`SolveParams`].
+pub type SolveConfig = Checked<SolveParams>;
+
+impl Default for SolveParams {
     fn default() -> Self {
         Self { time_limit: 60.0, backend: Backend::Microlp, presolve: true, warm_start: true }
+    }
+}
+
+impl SolveParams {
+    /// The default parameters with another time limit.
+    pub fn within(time_limit: f64) -> Self {
+        Self { time_limit, ..Self::default() }
+    }
+
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// A time limit that is not positive or exceeds [`MAX_TIME_LIMIT`].
+    pub fn check(self) -> Result<SolveConfig> {
+        Checked::new(self)
+    }
+}
+
+impl Validate for SolveParams {
+    type Error = Error;
+    fn validate(&self) -> Result<()> {
+        check::positive("time_limit", self.time_limit)?;
+        check::in_range("time_limit", self.time_limit, 0.0, MAX_TIME_LIMIT)?;
+        Ok(())
     }
 }
 
@@ -340,7 +368,7 @@ fn cost(inst: &Instance, sel: &[usize]) -> f64 {
 /// # Errors
 /// An invalid instance; a non-positive time limit; a solver failure.
 pub fn solve(inst: &Instance, time_limit: f64) -> Result<Solution> {
-    solve_with(inst, &Options { time_limit, ..Options::default() })
+    solve_with(inst, &SolveParams::within(time_limit).check()?)
 }
 
 /// Minimises the plan's cost by ILP: infeasibility is diagnosed first (the targets with fewer
@@ -348,11 +376,9 @@ pub fn solve(inst: &Instance, time_limit: f64) -> Result<Solution> {
 /// LP-relaxation bound computed, and the MIP solved warm-started from greedy.
 ///
 /// # Errors
-/// An invalid instance; a non-positive time limit; a solver failure.
-pub fn solve_with(inst: &Instance, opts: &Options) -> Result<Solution> {
+/// An invalid instance; a solver failure.
+pub fn solve_with(inst: &Instance, opts: &SolveConfig) -> Result<Solution> {
     inst.validate()?;
-    check::positive("time_limit", opts.time_limit)?;
-    check::in_range("time_limit", opts.time_limit, 0.0, MAX_TIME_LIMIT)?;
     // One limit for every phase together: presolve, the relaxation and the MIP.
     let start = Instant::now();
     let deadline = start + Duration::from_secs_f64(opts.time_limit);
@@ -513,7 +539,7 @@ pub struct Covered {
 /// # Errors
 /// As [`solve`].
 pub fn max_coverage(inst: &Instance, budget: usize, time_limit: f64) -> Result<Covered> {
-    max_coverage_with(inst, budget, &Options { time_limit, presolve: false, ..Options::default() })
+    max_coverage_with(inst, budget, &SolveParams { presolve: false, ..SolveParams::within(time_limit) }.check()?)
 }
 
 /// The budget variant with explicit options (`presolve` is ignored: its reductions assume full
@@ -525,10 +551,9 @@ pub fn max_coverage(inst: &Instance, budget: usize, time_limit: f64) -> Result<C
 /// ```
 ///
 /// # Errors
-/// As [`solve`].
-pub fn max_coverage_with(inst: &Instance, budget: usize, opts: &Options) -> Result<Covered> {
+/// As [`solve_with`].
+pub fn max_coverage_with(inst: &Instance, budget: usize, opts: &SolveConfig) -> Result<Covered> {
     inst.validate()?;
-    check::positive("time_limit", opts.time_limit)?;
     let (mut vars, xs) = model(inst, true);
     let ys: Vec<Variable> = (0..inst.targets).map(|_| vars.add(variable().binary())).collect();
     let objective: Expression = ys.iter().copied().sum();

@@ -154,15 +154,23 @@ fn presolve_keeps_the_optimum_and_lifts_to_a_feasible_plan() {
             (None, None) => {}
             (a, b) => panic!("round {round}: feasibility differs: {a:?} vs {b:?}"),
         }
-        let with = solve_with(&inst, &Options { time_limit: 10.0, ..Options::default() }).expect("solves");
-        let without =
-            solve_with(&inst, &Options { time_limit: 10.0, presolve: false, ..Options::default() }).expect("solves");
+        let with =
+            solve_with(&inst, &SolveParams { time_limit: 10.0, ..SolveParams::default() }.check().expect("valid"))
+                .expect("solves");
+        let without = solve_with(
+            &inst,
+            &SolveParams { time_limit: 10.0, presolve: false, ..SolveParams::default() }.check().expect("valid"),
+        )
+        .expect("solves");
         let same = (with.objective - without.objective).abs() < 1e-9
             || (with.objective.is_nan() && without.objective.is_nan());
         assert!(same, "round {round}: {} vs {}", with.objective, without.objective);
         // A cold start (no greedy plan to start from or bound by) reaches the same optimum.
-        let cold =
-            solve_with(&inst, &Options { time_limit: 10.0, warm_start: false, ..Options::default() }).expect("solves");
+        let cold = solve_with(
+            &inst,
+            &SolveParams { time_limit: 10.0, warm_start: false, ..SolveParams::default() }.check().expect("valid"),
+        )
+        .expect("solves");
         let same =
             (with.objective - cold.objective).abs() < 1e-9 || (with.objective.is_nan() && cold.objective.is_nan());
         assert!(same, "round {round}: warm {} vs cold {}", with.objective, cold.objective);
@@ -174,7 +182,7 @@ fn moving_pairs_follow_a_walking_person() {
     let (p, _) = presets::default_room().expect("valid");
     let path: Vec<Vec<presets::Position>> =
         [(1.5, 1.5, 0.0), (2.5, 2.0, 0.5), (3.5, 2.5, 1.0)].iter().map(|&q| vec![q]).collect();
-    let plan = p.plan_moving(&path, 1, &Options::default()).expect("plans");
+    let plan = p.plan_moving(&path, 1, &SolveConfig::default()).expect("plans");
     assert_eq!(plan.steps.len(), 3);
     let n = plan.pairs();
     assert!(n >= 2, "three faces 120° apart need two pairs");
@@ -187,13 +195,13 @@ fn moving_pairs_follow_a_walking_person() {
     }
     assert_eq!(plan.steps[0].movement, 0.0);
     assert!((plan.movement - plan.steps.iter().map(|s| s.movement).sum::<f64>()).abs() < 1e-12);
-    assert!(matches!(p.plan_moving(&[], 1, &Options::default()), Err(Error::Core(_))), "empty path");
+    assert!(matches!(p.plan_moving(&[], 1, &SolveConfig::default()), Err(Error::Core(_))), "empty path");
 }
 
 #[test]
 fn retargeting_covers_what_it_can_with_the_least_movement() {
     let (p, _) = presets::default_room().expect("valid");
-    let opts = Options::default();
+    let opts = SolveConfig::default();
     // One person; pairs start at a plan for a far corner.
     let start = p.build(p.targets(&[(1.0, 1.0, 0.0)]).expect("inside"), 1).expect("builds");
     let held = p.plan_moving(&[vec![(1.0, 1.0, 0.0)]], 1, &opts).expect("plans").steps[0].pairs.clone();
@@ -277,10 +285,13 @@ fn footprints_lie_on_their_plane_or_at_the_range_limit() {
 fn highs_finds_the_same_optimum_as_microlp() {
     let (p, positions) = presets::default_room().expect("valid");
     let built = p.build(p.targets(&positions).expect("inside"), 1).expect("builds");
-    let micro = solve_with(&built.instance, &Options::default()).expect("solves");
+    let micro = solve_with(&built.instance, &SolveConfig::default()).expect("solves");
     for presolve in [true, false] {
-        let highs = solve_with(&built.instance, &Options { backend: Backend::Highs, presolve, ..Options::default() })
-            .expect("solves");
+        let highs = solve_with(
+            &built.instance,
+            &SolveParams { backend: Backend::Highs, presolve, ..SolveParams::default() }.check().expect("valid"),
+        )
+        .expect("solves");
         assert_eq!(highs.status, Status::Optimal);
         assert_eq!(highs.objective, micro.objective);
         assert_eq!(verify(&p, &built, &highs.selected, 0.1).expect("valid").short, Vec::<usize>::new());
@@ -292,7 +303,11 @@ fn highs_finds_the_same_optimum_as_microlp() {
         cost: None,
         conflicts: vec![],
     };
-    let sol = solve_with(&infeasible, &Options { backend: Backend::Highs, ..Options::default() }).expect("diagnosed");
+    let sol = solve_with(
+        &infeasible,
+        &SolveParams { backend: Backend::Highs, ..SolveParams::default() }.check().expect("valid"),
+    )
+    .expect("diagnosed");
     assert_eq!(sol.status, Status::Infeasible { uncoverable: vec![0] });
     let conflicted = Instance {
         targets: 2,
@@ -301,8 +316,11 @@ fn highs_finds_the_same_optimum_as_microlp() {
         cost: None,
         conflicts: vec![vec![0, 1]],
     };
-    let sol = solve_with(&conflicted, &Options { backend: Backend::Highs, presolve: false, ..Options::default() })
-        .expect("solves");
+    let sol = solve_with(
+        &conflicted,
+        &SolveParams { backend: Backend::Highs, presolve: false, ..SolveParams::default() }.check().expect("valid"),
+    )
+    .expect("solves");
     assert_eq!(sol.status, Status::Infeasible { uncoverable: vec![] });
 }
 

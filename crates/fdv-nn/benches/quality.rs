@@ -1,7 +1,7 @@
 //! UQI and SSIM of a 512 × 512 image, and training the default network on the generated set.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use fdv_nn::{Distortion, GrayImage, Method, SsimOptions, Training, data, procedural, ssim_with, uqi};
+use fdv_nn::{Distortion, GrayImage, Method, SsimOptions, TrainingParams, data, procedural, ssim_with, uqi};
 use rand::SeedableRng;
 
 fn quality(c: &mut Criterion) {
@@ -21,9 +21,12 @@ fn quality(c: &mut Criterion) {
     let mut g = c.benchmark_group("training");
     g.sample_size(10);
     g.bench_function("default network (LM)", |b| {
-        b.iter(|| Training::default().fit(&set.features, &set.target).expect("fits"))
+        b.iter(|| TrainingParams::default().fit(&set.features, &set.target).expect("fits"))
     });
-    let adam = Training { method: Method::Adam { learning_rate: 0.01, epochs: 300, batch: 32 }, ..Training::default() };
+    let adam = TrainingParams {
+        method: Method::Adam { learning_rate: 0.01, epochs: 300, batch: 32 },
+        ..TrainingParams::default()
+    };
     g.bench_function("default network (Adam)", |b| b.iter(|| adam.fit(&set.features, &set.target).expect("fits")));
     g.finish();
 }

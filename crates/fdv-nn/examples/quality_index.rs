@@ -4,7 +4,7 @@
 //!
 //! `cargo run -p fdv-nn --release --example quality_index`
 
-use fdv_nn::{Ridge, Training, cross_validate, data, group_kfold};
+use fdv_nn::{Ridge, TrainingParams, cross_validate, data, group_kfold};
 
 fn main() -> Result<(), fdv_nn::Error> {
     let set = data::generate(32, 2, 2011)?;
@@ -15,7 +15,7 @@ fn main() -> Result<(), fdv_nn::Error> {
         set.names.join(", ")
     );
     let folds = group_kfold(&set.groups, 5, 2011)?;
-    let training = Training { seed: 2011, ..Training::default() };
+    let training = TrainingParams { seed: 2011, ..TrainingParams::default() };
     let nn = cross_validate(&set.features, &set.target, &folds, |x, y, t| training.fit(x, y)?.predict(t))?;
     let ridge = Ridge { alpha: 1e-3 };
     let lin = cross_validate(&set.features, &set.target, &folds, |x, y, t| ridge.fit(x, y)?.predict(t))?;

@@ -16,7 +16,7 @@
 //! | images | [`GrayImage`] (from `imss-core`; files through [`gray::open`], [`gray::save`]), [`procedural::render`], [`Pattern`], [`Distortion`], [`distort`] |
 //! | quantitative factors | [`metrics`]: [`mse`], [`psnr`], [`uqi`], [`uqi_components`], [`ssim`], [`ssim_with`], [`SsimOptions`], [`sharpness`], [`gradient_energy`], [`noise_sigma`], [`contrast`], [`brightness`] |
 //! | qualitative factors | [`Membership`], [`LinguisticVariable`], [`Scale`], [`PanelSummary`] |
-//! | network | [`Architecture`], [`Activation`], [`Training`], [`Method`], [`EarlyStopping`], [`Network`], [`Scaler`] |
+//! | network | [`Architecture`], [`Activation`], [`TrainingParams`], [`TrainingConfig`], [`Method`], [`EarlyStopping`], [`Network`], [`Scaler`] |
 //! | baseline | [`Ridge`], [`LinearModel`] |
 //! | validation | [`kfold`], [`group_kfold`], [`cross_validate`], [`CvScores`], [`rmse`], [`pearson`], [`spearman`] |
 //! | quality index | [`Ensemble`], [`QualityModel`], [`Prediction`], [`permutation_importance`] |
@@ -67,7 +67,7 @@ pub use crate::{
     procedural::Pattern,
     qi::{Ensemble, Prediction, QualityModel, permutation_importance},
     stats::{pearson, ranks, rmse, spearman},
-    train::{EarlyStopping, Method, Network, Scaler, Training},
+    train::{EarlyStopping, Method, Network, Scaler, TrainingConfig, TrainingParams},
 };
 pub use imss_core::{self, nalgebra};
 

@@ -22,13 +22,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::stats::rmse;
-use crate::train::{Network, Training, check_set};
+use crate::train::{Network, TrainingParams, check_set};
+use imss_core::Validate;
 
 /// A bootstrap ensemble of networks.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Ensemble {
     /// How each member trains (member `m` uses seed `training.seed + m`).
-    pub training: Training,
+    pub training: TrainingParams,
     /// Number of members, at least 2.
     pub members: usize,
 }
@@ -65,7 +66,7 @@ impl Ensemble {
     /// Trains the members (in parallel; the result does not depend on the thread count).
     ///
     /// # Errors
-    /// Fewer than two members; what [`Training::fit`] rejects; no sample out of bag.
+    /// Fewer than two members; what [`TrainingParams::fit`] rejects; no sample out of bag.
     pub fn fit(&self, x: &DMatrix<f64>, y: &DVector<f64>) -> Result<QualityModel> {
         let own: Vec<usize> = (0..y.len()).collect();
         self.fit_grouped(x, y, &own)
@@ -101,7 +102,7 @@ impl Ensemble {
                 let mut in_bag = vec![false; n];
                 idx.iter().for_each(|&i| in_bag[i] = true);
                 let yb = DVector::from_iterator(idx.len(), idx.iter().map(|&i| y[i]));
-                let net = Training { seed, ..self.training.clone() }.fit(&x.select_rows(&idx), &yb)?;
+                let net = TrainingParams { seed, ..self.training.clone() }.fit(&x.select_rows(&idx), &yb)?;
                 Ok((net, in_bag))
             })
             .collect::<Result<_>>()?;

@@ -7,8 +7,8 @@
 //! by appending `$\sqrt{\alpha}\, w$` to the residuals; Adam minimises the same objective divided
 //! by the sample count.
 
-use imss_core::check;
 use imss_core::nalgebra::{DMatrix, DVector, Dyn, OMatrix};
+use imss_core::{Checked, Validate, check};
 use imss_lm::{Control, LeastSquaresProblem, LevenbergMarquardt};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
@@ -80,9 +80,10 @@ pub struct EarlyStopping {
     pub every: usize,
 }
 
-/// How to train a network.
+/// How to train a network (checked by [`TrainingParams::check`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Training {
+#[serde(deny_unknown_fields)]
+pub struct TrainingParams {
     /// Hidden layer sizes, e.g. `[8]`.
     pub hidden: Vec<usize>,
     /// Hidden activation.
@@ -97,7 +98,10 @@ pub struct Training {
     pub seed: u64,
 }
 
-impl Default for Training {
+/// Checked training parameters (from [`TrainingParams::check`]); reads as [`TrainingParams`].
+pub type TrainingConfig = Checked<TrainingParams>;
+
+impl Default for TrainingParams {
     /// One hidden layer of 8 tanh units trained by Levenberg–Marquardt for at most 50 steps
     /// with weight decay 0.3 (on standardised data) and no early stopping, seed 0: on the
     /// generated set this is the best grouped-CV RMSE among the settings tried (decay 0.01–1,
@@ -129,6 +133,14 @@ pub struct Network {
 }
 
 impl Network {
+    /// Trains a network on the rows of `x` and targets `y`.
+    ///
+    /// # Errors
+    /// Shapes that disagree; fewer than two samples; non-finite values.
+    pub fn train(cfg: &TrainingConfig, x: &DMatrix<f64>, y: &DVector<f64>) -> Result<Self> {
+        cfg.params().train(x, y)
+    }
+
     /// Predictions for the rows of `x`.
     ///
     /// # Errors
@@ -200,12 +212,9 @@ fn rms(a: &DVector<f64>, b: &DVector<f64>) -> f64 {
     ((a - b).norm_squared() / a.len().max(1) as f64).sqrt()
 }
 
-impl Training {
-    /// Checks the settings.
-    ///
-    /// # Errors
-    /// A zero-width layer, a negative decay, invalid optimiser or early-stopping settings.
-    pub fn validate(&self) -> Result<()> {
+impl Validate for TrainingParams {
+    type Error = Error;
+    fn validate(&self) -> Result<()> {
         if self.hidden.contains(&0) {
             return Err(Error::Undefined { quantity: "network", reason: "a hidden layer of zero units".into() });
         }
@@ -224,13 +233,28 @@ impl Training {
         }
         Ok(())
     }
+}
 
-    /// Trains on the rows of `x` and targets `y`.
+impl TrainingParams {
+    /// Checks the parameters.
     ///
     /// # Errors
-    /// Invalid settings; shapes that disagree; fewer than two samples; non-finite values.
+    /// A zero-width layer, a negative decay, invalid optimiser or early-stopping settings.
+    pub fn check(self) -> Result<TrainingConfig> {
+        Checked::new(self)
+    }
+
+    /// Checks the parameters and trains on the rows of `x` and targets `y`
+    /// ([`Network::train`] for checked parameters).
+    ///
+    /// # Errors
+    /// Invalid parameters; what [`Network::train`] rejects.
     pub fn fit(&self, x: &DMatrix<f64>, y: &DVector<f64>) -> Result<Network> {
         self.validate()?;
+        self.train(x, y)
+    }
+
+    fn train(&self, x: &DMatrix<f64>, y: &DVector<f64>) -> Result<Network> {
         check_set(x, y)?;
         let inputs = Scaler::fit(x);
         let ymean = y.mean();

@@ -117,7 +117,7 @@ fn both_optimisers_fit_a_smooth_function_better_than_a_line() {
         Method::LevenbergMarquardt { max_iterations: 300 },
         Method::Adam { learning_rate: 0.01, epochs: 1500, batch: 32 },
     ] {
-        let t = Training { method, weight_decay: 1e-4, early_stopping: None, ..Training::default() };
+        let t = TrainingParams { method, weight_decay: 1e-4, early_stopping: None, ..TrainingParams::default() };
         let net = t.fit(&x, &y).expect("fits");
         let err = rmse(net.predict(&x).expect("predicts").as_slice(), y.as_slice()).expect("same length");
         assert!(err < 0.3 * lin_err, "{method:?}: {err} vs linear {lin_err}");
@@ -137,12 +137,12 @@ fn early_stopping_with_levenberg_marquardt_fits_without_restarting_the_solver() 
     let (xh, yh) = (x.rows(150, 50).into_owned(), y.rows(150, 50).into_owned());
     let lin = Ridge { alpha: 0.0 }.fit(&xt, &yt).expect("fits").predict(&xh).expect("predicts");
     let lin_err = rmse(lin.as_slice(), yh.as_slice()).expect("same length");
-    let t = Training {
+    let t = TrainingParams {
         hidden: vec![16],
         method: Method::LevenbergMarquardt { max_iterations: 400 },
         weight_decay: 1e-6,
         early_stopping: Some(EarlyStopping { validation: 0.2, patience: 2, every: 5 }),
-        ..Training::default()
+        ..TrainingParams::default()
     };
     let net = t.fit(&xt, &yt).expect("fits");
     let err = rmse(net.predict(&xh).expect("predicts").as_slice(), yh.as_slice()).expect("same length");
@@ -153,7 +153,7 @@ fn early_stopping_with_levenberg_marquardt_fits_without_restarting_the_solver() 
 #[test]
 fn the_ensemble_is_deterministic_and_gives_uncertainties() {
     let (x, y) = smooth_set(120);
-    let e = Ensemble { training: Training::default(), members: 4 };
+    let e = Ensemble { training: TrainingParams::default(), members: 4 };
     let a = e.fit(&x, &y).expect("fits");
     assert_eq!(a, e.fit(&x, &y).expect("fits"));
     let p = a.predict(&x).expect("predicts");
@@ -241,14 +241,14 @@ mod bad_input {
         assert!(matches!(group_kfold(&[0, 0, 1, 1], 3, 0), Err(Error::TooFewSamples { samples: 2, folds: 3 })));
         assert!(kfold(10, 1, 0).is_err());
         let (x, mut y) = smooth_set(20);
-        let t = Training::default();
+        let t = TrainingParams::default();
         assert!(t.fit(&x, &DVector::zeros(5)).is_err(), "shapes");
         y[3] = f64::INFINITY;
         assert!(t.fit(&x, &y).is_err(), "non-finite target");
         let (mut x2, y2) = smooth_set(20);
         x2[(0, 1)] = f64::NAN;
         assert!(t.fit(&x2, &y2).is_err() && Ridge { alpha: 1.0 }.fit(&x2, &y2).is_err(), "non-finite feature");
-        assert!(Training { hidden: vec![0], ..Training::default() }.fit(&x2, &y2).is_err());
+        assert!(TrainingParams { hidden: vec![0], ..TrainingParams::default() }.fit(&x2, &y2).is_err());
         assert!(Ensemble { training: t.clone(), members: 1 }.fit(&smooth_set(20).0, &smooth_set(20).1).is_err());
         let net = t.fit(&smooth_set(20).0, &smooth_set(20).1).expect("fits");
         assert!(net.predict(&DMatrix::zeros(2, 3)).is_err(), "wrong input count");

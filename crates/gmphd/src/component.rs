@@ -37,6 +37,6 @@ pub struct Estimate<const S: usize> {
     /// The weight of the component it came from.
     pub weight: f64,
     /// Whether the track is confirmed (its label extracted at least
-    /// [`crate::GmPhdConfig::confirm`] times); a tentative estimate may be clutter.
+    /// [`crate::GmPhdParams::confirm`] times); a tentative estimate may be clutter.
     pub confirmed: bool,
 }

@@ -489,10 +489,10 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
     /// Extracts estimates: every component heavier than the extraction threshold, repeated
     /// `round(w)` times. Labels are made unique (of two components with one label the lighter
     /// takes its twin or a fresh one); a label that was not extracted in the last scan takes
-    /// back the label of a longer-lived track lost in the last [`GmPhdConfig::label_memory`]
+    /// back the label of a longer-lived track lost in the last [`GmPhdParams::label_memory`](crate::GmPhdParams::label_memory)
     /// scans when it appears where that track was predicted (label-discontinuity handling);
     /// and an estimate is `confirmed` once its label has been extracted
-    /// [`GmPhdConfig::confirm`] times.
+    /// [`GmPhdParams::confirm`](crate::GmPhdParams::confirm) times.
     pub fn extract(&mut self) -> Vec<Estimate<S>> {
         let mut idx: Vec<usize> =
             (0..self.state.components.len()).filter(|&i| self.state.components[i].weight > self.cfg.extract).collect();

@@ -30,7 +30,7 @@
 //! # Where we depart from Vo & Ma
 //! - Birth terms are added for the current scan and not predicted (Stone Soup's and Vo's
 //!   toolbox's convention); undetected birth terms are dropped unless
-//!   [`GmPhdConfig::keep_undetected_births`].
+//!   [`GmPhdParams::keep_undetected_births`].
 //! - Covariances are updated in Joseph form and symmetrised, so they stay positive definite.
 //! - Target spawning is not modelled (births cover new targets, static or from measurements).
 //! - Gating (optional) uses a sorted first-coordinate pre-gate before the Mahalanobis test.

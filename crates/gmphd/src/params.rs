@@ -1,8 +1,9 @@
 //! Filter parameters: unchecked builder, then validated configuration (linfa's pattern).
 
-use imss_core::check;
+use imss_core::{Checked, Validate, check};
+use serde::{Deserialize, Serialize};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 
 /// GM-PHD parameters, with the defaults of Vo & Ma (2006) and Vo's RFS toolbox.
 ///
@@ -14,15 +15,9 @@ use crate::error::Result;
 /// assert!(GmPhdParams::default().survival(1.5).check().is_err());
 /// # Ok::<(), gmphd::Error>(())
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct GmPhdParams {
-    cfg: GmPhdConfig,
-}
-
-/// Validated GM-PHD configuration (from [`GmPhdParams::check`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[non_exhaustive]
-pub struct GmPhdConfig {
     /// Survival probability `$p_S$`.
     pub survival: f64,
     /// Pruning threshold `T`: components lighter than this are dropped.
@@ -57,23 +52,24 @@ pub struct GmPhdConfig {
     pub confirm: usize,
 }
 
+/// Checked GM-PHD parameters (from [`GmPhdParams::check`]); reads as [`GmPhdParams`].
+pub type GmPhdConfig = Checked<GmPhdParams>;
+
 impl Default for GmPhdParams {
     fn default() -> Self {
         Self {
-            cfg: GmPhdConfig {
-                survival: 0.99,
-                prune: 1e-5,
-                merge: 4.0,
-                cap: 100,
-                extract: 0.5,
-                gate: None,
-                max_merged_weight: Some(1.0),
-                keep_undetected_births: false,
-                measurement_driven_birth: false,
-                label_memory: 10,
-                relabel_gate: None,
-                confirm: 2,
-            },
+            survival: 0.99,
+            prune: 1e-5,
+            merge: 4.0,
+            cap: 100,
+            extract: 0.5,
+            gate: None,
+            max_merged_weight: Some(1.0),
+            keep_undetected_births: false,
+            measurement_driven_birth: false,
+            label_memory: 10,
+            relabel_gate: None,
+            confirm: 2,
         }
     }
 }
@@ -83,7 +79,7 @@ macro_rules! setter {
         $(#[$doc])*
         #[must_use]
         pub fn $name(mut self, value: $t) -> Self {
-            self.cfg.$name = value;
+            self.$name = value;
             self
         }
     };
@@ -121,7 +117,14 @@ impl GmPhdParams {
     /// The first bad field, by name: probabilities outside `[0, 1]`, negative thresholds, a zero
     /// cap, a non-positive gate.
     pub fn check(self) -> Result<GmPhdConfig> {
-        let c = self.cfg;
+        Checked::new(self)
+    }
+}
+
+impl Validate for GmPhdParams {
+    type Error = Error;
+    fn validate(&self) -> Result<()> {
+        let c = self;
         check::probability("survival", c.survival)?;
         check::in_range("prune", c.prune, 0.0, 1.0)?;
         check::non_negative("merge", c.merge)?;
@@ -137,6 +140,6 @@ impl GmPhdParams {
             check::positive("relabel_gate", g)?;
         }
         check::positive("confirm", c.confirm as f64)?;
-        Ok(c)
+        Ok(())
     }
 }

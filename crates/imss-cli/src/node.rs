@@ -24,7 +24,7 @@ use std::time::Duration;
 
 use anyhow::{Context as _, Result, bail};
 use imss_net::{
-    Body, Bus, Durability, Endpoints, Faults, FusionConfig, FusionOptions, FusionReport, Keys, NodeId, SensorOptions,
+    Body, Bus, Durability, Endpoints, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId, SensorParams,
     ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor, run_sensor,
 };
 use imss_system::Dithering;
@@ -200,7 +200,7 @@ fn scenario(args: &Args) -> Result<Scenario> {
     };
     if let Some(d) = args.duration {
         s.duration = d;
-        s.validate()?;
+        imss_system::Validate::validate(&s)?;
     }
     Ok(s)
 }
@@ -231,15 +231,16 @@ pub fn run(args: &Args) -> Result<bool> {
             if let Some(dir) = args.checkpoint.as_deref().and_then(std::path::Path::parent) {
                 std::fs::create_dir_all(dir)?;
             }
-            let config = FusionConfig { stale_after: args.stale, moving: args.moving, ..FusionConfig::default() };
-            let opts = FusionOptions {
-                config,
+            let fusion = FusionParams { stale_after: args.stale, moving: args.moving, ..FusionParams::default() };
+            let opts = FusionNodeParams {
+                fusion,
                 idle: Duration::from_secs(10),
                 checkpoint: args.checkpoint.clone(),
                 durability: if args.sync { Durability::Disk } else { Durability::Process },
                 snapshot_every: args.snapshot_every,
                 stop_after: None,
-            };
+            }
+            .check()?;
             let report = run_fusion(&bus, &system, &keys, &opts)?;
             let out = out_path(args);
             if let Some(dir) = out.parent() {
@@ -274,7 +275,8 @@ pub fn run(args: &Args) -> Result<bool> {
             let live = await_fusion(&bus, &keys, Duration::from_secs(30))?;
             let faults = Faults { drop: args.drop, reorder: args.reorder, duplicate: args.duplicate, seed: 2011 };
             let from = args.from.max(live);
-            let opts = SensorOptions { pace: args.pace, from, to: args.to, faults, ..SensorOptions::default() };
+            let opts =
+                SensorParams { pace: args.pace, from, to: args.to, faults, ..SensorParams::default() }.check()?;
             let r = if args.moving {
                 run_moving_sensor(&bus, &keys, node, &system, &opts)?
             } else {

@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context as _, Result, bail};
-use fdv_nn::{Dataset, Ridge, SsimOptions, Training, cross_validate, data, group_kfold, permutation_importance};
+use fdv_nn::{Dataset, Ridge, SsimOptions, TrainingParams, cross_validate, data, group_kfold, permutation_importance};
 
 /// Command-line options of `imss quality`.
 #[derive(Debug, Clone, clap::Args)]
@@ -94,7 +94,7 @@ fn report(set: &Dataset, args: &Args) -> Result<()> {
         }
         None => group_kfold(&set.groups, args.folds, args.seed)?,
     };
-    let training = Training { seed: args.seed, ..Training::default() };
+    let training = TrainingParams { seed: args.seed, ..TrainingParams::default() };
     // A spinner while the folds train (on a terminal only).
     let bar = crate::progress::spinner(format!("cross-validating over {} folds", folds.len()));
     let start = Instant::now();

@@ -14,6 +14,7 @@
 //! | ground truth | [`GroundTruth`], [`TruthStep`], [`TruthTarget`], [`TargetId`] |
 //! | models | [`MotionModel`], [`MeasurementModel`], [`LinearMeasurement`] |
 //! | errors | [`Error`], [`Result`], [`check`] |
+//! | settings | [`Checked`], [`Validate`]: every crate's `…Params` → `check()` → `…Config` |
 //! | sample summaries | [`stats::mean`], [`stats::rms`], [`stats::quantile`] |
 //!
 //! Units are SI throughout: metres, seconds, radians; power in dBm. Every constructor that
@@ -55,6 +56,7 @@
 pub use crate::{
     aabb::Aabb,
     camera::{ImagePoint, Intrinsics, PixelIndex, PixelPoint},
+    checked::{Checked, Validate},
     error::{Error, Result, Shown, check},
     frame::{Camera, Frame, Left, Pose, Rectified, Rig, Right, World},
     gaussian::{Gaussian, validate_covariance},
@@ -67,6 +69,7 @@ pub use nalgebra;
 
 mod aabb;
 mod camera;
+mod checked;
 mod error;
 mod frame;
 mod gaussian;

@@ -7,7 +7,7 @@
 
 use std::time::Duration;
 
-use imss_net::{FusionOptions, Keys, MemoryBus, NodeId, SensorOptions, run_fusion, run_sensor};
+use imss_net::{FusionNodeParams, Keys, MemoryBus, NodeId, SensorConfig, run_fusion, run_sensor};
 use imss_system::Dithering;
 use imss_system::{Mode, Scenario, System};
 
@@ -21,13 +21,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let fusion_bus = net.endpoint(&["imss/room-1/camera", "imss/room-1/rfid"]);
     let sensors = net.endpoint(&[]);
     for n in 0..system.views().len() as u32 {
-        let sent = run_sensor(&sensors, &keys, NodeId::Camera(n), &streams, &SensorOptions::default())?;
+        let sent = run_sensor(&sensors, &keys, NodeId::Camera(n), &streams, &SensorConfig::default())?;
         println!("camera {n}: {} messages, {} bytes", sent.sent, sent.bytes);
     }
-    let sent = run_sensor(&sensors, &keys, NodeId::Rfid, &streams, &SensorOptions::default())?;
+    let sent = run_sensor(&sensors, &keys, NodeId::Rfid, &streams, &SensorConfig::default())?;
     println!("rfid: {} messages, {} bytes", sent.sent, sent.bytes);
-    let opts = FusionOptions { idle: Duration::from_secs(1), ..FusionOptions::default() };
-    let report = run_fusion(&fusion_bus, &system, &keys, &opts)?;
+    let opts = FusionNodeParams { idle: Duration::from_secs(1), ..FusionNodeParams::default() };
+    let report = run_fusion(&fusion_bus, &system, &keys, &opts.check()?)?;
     let local = system.track(&streams, Mode::Fused)?;
     let same = report
         .tracks

@@ -19,7 +19,7 @@
 //! a `tracing` warning (target `imss_net::fusion`): the first ten of each kind, then every
 //! thousandth, so that a flood cannot flood the log.
 //!
-//! **Moving pairs** ([`FusionConfig::moving`]): the pairs are the scenario's moving pairs,
+//! **Moving pairs** ([`FusionParams::moving`]): the pairs are the scenario's moving pairs,
 //! starting where `imss_system::System::rail_start` puts them. A camera node reports where its
 //! pair stood with each frame, or that it is travelling; the tracker's view of the pair
 //! follows the report. After every `replan_every`-th frame the node retargets the pairs to its
@@ -36,7 +36,7 @@
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
-use imss_core::PositionMeasurement;
+use imss_core::{Checked, PositionMeasurement, Validate};
 use imss_system::live::RailState;
 use imss_system::{Mode, System, Track, Tracker, TrackerState};
 use serde::{Deserialize, Serialize};
@@ -47,9 +47,10 @@ use crate::msg::{Body, Envelope, Keys, NodeId, RailPose, Reject, VERSION, decode
 /// How many recent rejections [`FusionCore::rejections`] keeps.
 pub const RECENT: usize = 64;
 
-/// The fusion node's settings.
+/// The fusion logic's parameters (checked by [`FusionParams::check`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct FusionConfig {
+#[serde(deny_unknown_fields)]
+pub struct FusionParams {
     /// Reorder window `$W$` (frames).
     pub window: u64,
     /// Seconds of silence after which a sensor is stale.
@@ -71,9 +72,43 @@ fn default_grace() -> f64 {
     5.0
 }
 
-impl Default for FusionConfig {
+/// Checked fusion parameters (from [`FusionParams::check`]); reads as [`FusionParams`].
+pub type FusionConfig = Checked<FusionParams>;
+
+impl Default for FusionParams {
     fn default() -> Self {
         Self { window: 10, stale_after: 1.0, join_grace: default_grace(), horizon: 1500, moving: false }
+    }
+}
+
+impl FusionParams {
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the field: a zero window, a horizon not beyond the window, a
+    /// stale time that is not positive and finite, a negative or infinite join grace.
+    pub fn check(self) -> Result<FusionConfig> {
+        Checked::new(self)
+    }
+}
+
+impl Validate for FusionParams {
+    type Error = Error;
+    fn validate(&self) -> Result<()> {
+        let bad = |field, reason: String| Err(Error::Config { field, reason });
+        if self.window == 0 {
+            return bad("window", "the reorder window must hold at least one frame".into());
+        }
+        if self.horizon <= self.window {
+            return bad("horizon", format!("{} frames must exceed the window of {}", self.horizon, self.window));
+        }
+        if !(self.stale_after > 0.0 && self.stale_after.is_finite()) {
+            return bad("stale_after", format!("{} s must be positive and finite", self.stale_after));
+        }
+        if !(self.join_grace >= 0.0 && self.join_grace.is_finite()) {
+            return bad("join_grace", format!("{} s must be non-negative and finite", self.join_grace));
+        }
+        Ok(())
     }
 }
 
@@ -240,18 +275,8 @@ impl<'s> FusionCore<'s> {
     /// A fusion node for `system`'s room, started at wall time `now` (s).
     ///
     /// # Errors
-    /// An invalid room name or settings; tracker or planner failures.
+    /// An invalid room name; tracker or planner failures.
     pub fn new(system: &'s System, room: &str, config: FusionConfig, now: f64) -> Result<Self> {
-        if config.window == 0
-            || config.horizon <= config.window
-            || !(config.stale_after > 0.0 && config.stale_after.is_finite())
-            || !(config.join_grace >= 0.0 && config.join_grace.is_finite())
-        {
-            return Err(Error::Config {
-                field: "fusion",
-                reason: format!("{config:?}: need 0 < window < horizon, stale_after > 0 and join_grace ≥ 0, finite"),
-            });
-        }
         let scenario = &system.scenario();
         let (tracker, rail) = if config.moving {
             let rail = system.rail_start()?;

@@ -13,9 +13,9 @@
 //! | concept | items |
 //! | --- | --- |
 //! | messages | [`Envelope`], [`Body`], [`NodeId`], [`RailPose`] (measurements are [`imss_core::PositionMeasurement`]s, tracks [`imss_system::Track`]s), [`encode`], [`decode`], [`Reject`], [`VERSION`], [`Keys`], [`wall_clock`] |
-//! | fusion | [`FusionCore`], [`FusionConfig`], [`Counters`], [`FrameInput`], [`PairInput`], [`Taken`], [`Rejection`], [`RECENT`] |
+//! | fusion | [`FusionCore`], [`FusionParams`], [`FusionConfig`], [`Counters`], [`FrameInput`], [`PairInput`], [`Taken`], [`Rejection`], [`RECENT`] |
 //! | checkpoint | [`Snapshot`], [`Checkpoint`], [`Durability`], [`Restored`] |
-//! | nodes | [`run_sensor`], [`run_moving_sensor`], [`sensor_body`], [`run_fusion`], [`await_fusion`], [`FusionOptions`], [`SensorOptions`], [`Faults`], [`SensorReport`], [`FusionReport`] |
+//! | nodes | [`run_sensor`], [`run_moving_sensor`], [`sensor_body`], [`run_fusion`], [`await_fusion`], [`FusionNodeParams`], [`FusionNodeConfig`], [`SensorParams`], [`SensorConfig`], [`Faults`], [`SensorReport`], [`FusionReport`] |
 //! | transport | [`Bus`], [`ZenohBus`], [`Endpoints`], [`MemoryBus`] |
 //! | a room over Zenoh in one process | [`loopback::room_over_zenoh`], [`loopback::NetPlan`], [`loopback::NetRun`], [`loopback::duplicated`], [`loopback::foreign_to`] |
 //!
@@ -25,7 +25,7 @@
 //! The whole room on an in-process bus (the same code runs over Zenoh with [`ZenohBus`]):
 //! ```
 //! use std::time::Duration;
-//! use imss_net::{FusionOptions, Keys, MemoryBus, NodeId, SensorOptions, run_fusion, run_sensor};
+//! use imss_net::{FusionNodeParams, Keys, MemoryBus, NodeId, SensorConfig, run_fusion, run_sensor};
 //! use imss_system::{Dithering, Mode, Scenario, System};
 //! let mut scenario = Scenario::care_home();
 //! scenario.duration = 2.0;
@@ -36,10 +36,10 @@
 //! let fusion_bus = net.endpoint(&["imss/room-1/camera", "imss/room-1/rfid"]);
 //! let sensors = net.endpoint(&[]);
 //! for n in 0..system.views().len() as u32 {
-//!     run_sensor(&sensors, &keys, NodeId::Camera(n), &streams, &SensorOptions::default())?;
+//!     run_sensor(&sensors, &keys, NodeId::Camera(n), &streams, &SensorConfig::default())?;
 //! }
-//! run_sensor(&sensors, &keys, NodeId::Rfid, &streams, &SensorOptions::default())?;
-//! let opts = FusionOptions { idle: Duration::from_secs(1), ..FusionOptions::default() };
+//! run_sensor(&sensors, &keys, NodeId::Rfid, &streams, &SensorConfig::default())?;
+//! let opts = FusionNodeParams { idle: Duration::from_secs(1), ..FusionNodeParams::default() }.check()?;
 //! let report = run_fusion(&fusion_bus, &system, &keys, &opts)?;
 //! let local = system.track(&streams, Mode::Fused)?;
 //! assert_eq!(report.tracks.len(), local.tracks.len());
@@ -57,11 +57,13 @@ pub use crate::{
     bus::{Bus, Endpoints, MemoryBus, ZenohBus},
     checkpoint::{Checkpoint, Durability, Restored},
     error::{Error, Result},
-    fusion::{Counters, FrameInput, FusionConfig, FusionCore, PairInput, RECENT, Rejection, Snapshot, Taken},
+    fusion::{
+        Counters, FrameInput, FusionConfig, FusionCore, FusionParams, PairInput, RECENT, Rejection, Snapshot, Taken,
+    },
     msg::{Body, Envelope, Keys, NodeId, RailPose, Reject, VERSION, decode, encode, wall_clock},
     node::{
-        Faults, FusionOptions, FusionReport, SensorOptions, SensorReport, await_fusion, run_fusion, run_moving_sensor,
-        run_sensor, sensor_body,
+        Faults, FusionNodeConfig, FusionNodeParams, FusionReport, SensorConfig, SensorParams, SensorReport,
+        await_fusion, run_fusion, run_moving_sensor, run_sensor, sensor_body,
     },
 };
 

@@ -32,8 +32,8 @@ use imss_system::{Streams, System, Track};
 
 use crate::error::Result;
 use crate::{
-    Checkpoint, Endpoints, Faults, FusionConfig, FusionOptions, FusionReport, Keys, NodeId, SensorOptions,
-    SensorReport, Snapshot, ZenohBus, await_fusion, run_fusion, run_moving_sensor, run_sensor,
+    Checkpoint, Endpoints, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId, SensorConfig,
+    SensorParams, SensorReport, Snapshot, ZenohBus, await_fusion, run_fusion, run_moving_sensor, run_sensor,
 };
 
 /// How one distributed run goes; the default is a lossless run at 40 times real time.
@@ -132,15 +132,16 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
     let fps = system.scenario().frame_rate;
     let checkpoint = std::env::temp_dir().join(format!("imss-validate-{}-{room}.jsonl", std::process::id()));
     let _ = std::fs::remove_file(&checkpoint);
-    let config = FusionConfig { stale_after: plan.stale_after, moving: plan.moving, ..FusionConfig::default() };
-    let opts = FusionOptions {
-        config,
+    let fusion = FusionParams { stale_after: plan.stale_after, moving: plan.moving, ..FusionParams::default() };
+    let params = FusionNodeParams {
+        fusion,
         idle: Duration::from_secs(5),
         checkpoint: Some(checkpoint.clone()),
         snapshot_every: 120,
         stop_after: plan.fusion_kill.map(|(at, _)| (at * fps) as u64),
-        ..FusionOptions::default()
+        ..FusionNodeParams::default()
     };
+    let (opts, again) = (params.clone().check()?, FusionNodeParams { stop_after: None, ..params }.check()?);
     let cameras = if plan.moving { system.scenario().moving.pairs } else { system.views().len() };
     let nodes: Vec<NodeId> = (0..cameras as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
     let connect = || -> Result<(ZenohBus, u64)> {
@@ -151,7 +152,7 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
         let live = await_fusion(&bus, &keys, Duration::from_secs(20))?;
         Ok((bus, live))
     };
-    let sense = |bus: &ZenohBus, node: NodeId, opts: &SensorOptions| -> Result<SensorReport> {
+    let sense = |bus: &ZenohBus, node: NodeId, opts: &SensorConfig| -> Result<SensorReport> {
         Ok(if plan.moving {
             run_moving_sensor(bus, &keys, node, system, opts)?
         } else {
@@ -172,7 +173,7 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
             std::thread::sleep(Duration::from_secs_f64(gone / plan.pace));
             // The same port again (the old listener may take a moment to let go of it).
             let bus = retry(21, Duration::from_millis(100), || fusion_session(&endpoint, room))?;
-            let mut second = run_fusion(&bus, system, &keys, &FusionOptions { stop_after: None, ..opts.clone() })?;
+            let mut second = run_fusion(&bus, system, &keys, &again)?;
             let resumed = second.first;
             let mut tracks = first.tracks;
             tracks.truncate(resumed as usize);
@@ -186,18 +187,18 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
             .map(|&node| {
                 let (connect, sense) = (&connect, &sense);
                 scope.spawn(move || -> Result<(NodeId, SensorReport)> {
-                    let opts = SensorOptions { pace: plan.pace, faults: plan.faults, ..SensorOptions::default() };
+                    let opts = SensorParams { pace: plan.pace, faults: plan.faults, ..SensorParams::default() };
                     let (bus, _) = connect()?;
                     let Some((at, gone)) = plan.kill.filter(|_| node == NodeId::Camera(0)) else {
-                        return Ok((node, sense(&bus, node, &opts)?));
+                        return Ok((node, sense(&bus, node, &opts.check()?)?));
                     };
                     // Killed: the session closes mid-run; a new one comes back later.
                     let (stop, back) = ((at * fps) as u64, ((at + gone) * fps) as u64);
-                    let mut first = sense(&bus, node, &SensorOptions { to: Some(stop), ..opts })?;
+                    let mut first = sense(&bus, node, &SensorParams { to: Some(stop), ..opts }.check()?)?;
                     bus.close()?;
                     std::thread::sleep(Duration::from_secs_f64(gone / plan.pace));
                     let (bus, live) = connect()?;
-                    let second = sense(&bus, node, &SensorOptions { from: back.max(live), ..opts })?;
+                    let second = sense(&bus, node, &SensorParams { from: back.max(live), ..opts }.check()?)?;
                     first.sent += second.sent;
                     first.bytes += second.bytes;
                     first.dropped += second.dropped;

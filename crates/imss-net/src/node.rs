@@ -29,8 +29,9 @@ use serde::{Deserialize, Serialize};
 use crate::bus::Bus;
 use crate::checkpoint::{Checkpoint, Durability};
 use crate::error::{Error, Result};
-use crate::fusion::{Counters, FusionConfig, FusionCore};
+use crate::fusion::{Counters, FusionCore, FusionParams};
 use crate::msg::{Body, Envelope, Keys, NodeId, RailPose, VERSION, decode, encode, wall_clock};
+use imss_core::{Checked, Validate};
 use imss_system::Dithering;
 
 /// Faults a sensor node injects into what it sends.
@@ -46,7 +47,8 @@ pub struct Faults {
     pub seed: u64,
 }
 
-impl Faults {
+impl Validate for Faults {
+    type Error = Error;
     fn validate(&self) -> Result<()> {
         for (name, p) in
             [("faults.drop", self.drop), ("faults.reorder", self.reorder), ("faults.duplicate", self.duplicate)]
@@ -59,9 +61,10 @@ impl Faults {
     }
 }
 
-/// How a sensor node runs.
+/// How a sensor node runs (checked by [`SensorParams::check`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct SensorOptions {
+#[serde(deny_unknown_fields)]
+pub struct SensorParams {
     /// Simulated seconds per wall second (0: as fast as possible).
     pub pace: f64,
     /// The first frame sent.
@@ -78,19 +81,40 @@ pub struct SensorOptions {
     pub rail_wait: f64,
 }
 
-impl Default for SensorOptions {
+/// Checked sensor-node parameters (from [`SensorParams::check`]); reads as [`SensorParams`].
+pub type SensorConfig = Checked<SensorParams>;
+
+impl Default for SensorParams {
     fn default() -> Self {
         Self { pace: 0.0, from: 0, to: None, faults: Faults::default(), closing: 10, rail_wait: 2.0 }
     }
 }
 
-impl SensorOptions {
+impl SensorParams {
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the field: a fault probability outside `[0, 1]`, a negative or
+    /// non-finite pace or rail wait, a last frame before the first.
+    pub fn check(self) -> Result<SensorConfig> {
+        Checked::new(self)
+    }
+}
+
+impl Validate for SensorParams {
+    type Error = Error;
     fn validate(&self) -> Result<()> {
         self.faults.validate()?;
         for (name, v) in [("pace", self.pace), ("rail_wait", self.rail_wait)] {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(Error::Config { field: name, reason: format!("{v} must be finite and non-negative") });
             }
+        }
+        if let Some(to) = self.to.filter(|&to| to < self.from) {
+            return Err(Error::Config {
+                field: "to",
+                reason: format!("frame {to} is before the first, {}", self.from),
+            });
         }
         Ok(())
     }
@@ -258,9 +282,8 @@ pub fn run_sensor<B: Bus>(
     keys: &Keys,
     node: NodeId,
     streams: &Streams,
-    opts: &SensorOptions,
+    opts: &SensorConfig,
 ) -> Result<SensorReport> {
-    opts.validate()?;
     let pairs = streams.frames.first().map_or(0, |f| f.vision.len()) as u32;
     check_sensor(node, pairs)?;
     let mut tx = Sender::new(bus, keys, node, opts.faults);
@@ -299,7 +322,7 @@ fn close<B: Bus>(
     to: u64,
     frames: u64,
     fps: f64,
-    opts: &SensorOptions,
+    opts: &SensorConfig,
 ) -> Result<()> {
     tx.flush()?;
     if to == frames && frames > 0 {
@@ -320,9 +343,8 @@ pub fn run_moving_sensor<B: Bus>(
     keys: &Keys,
     node: NodeId,
     system: &System,
-    opts: &SensorOptions,
+    opts: &SensorConfig,
 ) -> Result<SensorReport> {
-    opts.validate()?;
     let mut rail = system.rail_start()?;
     check_sensor(node, rail.pairs() as u32)?;
     let standing = |c: usize| -> Result<CameraPair> { Ok(CameraPair::new(system.candidate_view(c)?, Dithering::Off)?) };
@@ -453,11 +475,11 @@ pub struct FusionReport {
     pub latency: Vec<f64>,
 }
 
-/// How the fusion node runs.
+/// How the fusion node runs (checked by [`FusionNodeParams::check`]).
 #[derive(Debug, Clone, PartialEq)]
-pub struct FusionOptions {
-    /// The fusion logic's settings.
-    pub config: FusionConfig,
+pub struct FusionNodeParams {
+    /// The fusion logic's parameters.
+    pub fusion: FusionParams,
     /// With nothing received for this long, the rest of the run is flushed and the node ends.
     pub idle: Duration,
     /// The checkpoint file: resumed from when it exists, appended to as frames are fused.
@@ -473,10 +495,35 @@ pub struct FusionOptions {
     pub stop_after: Option<u64>,
 }
 
-impl Default for FusionOptions {
+/// Checked fusion-node parameters (from [`FusionNodeParams::check`]); reads as
+/// [`FusionNodeParams`].
+pub type FusionNodeConfig = Checked<FusionNodeParams>;
+
+impl FusionNodeParams {
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the field: invalid fusion parameters, a zero idle time.
+    pub fn check(self) -> Result<FusionNodeConfig> {
+        Checked::new(self)
+    }
+}
+
+impl Validate for FusionNodeParams {
+    type Error = Error;
+    fn validate(&self) -> Result<()> {
+        self.fusion.validate()?;
+        if self.idle.is_zero() {
+            return Err(Error::Config { field: "idle", reason: "a zero idle time ends the node at once".into() });
+        }
+        Ok(())
+    }
+}
+
+impl Default for FusionNodeParams {
     fn default() -> Self {
         Self {
-            config: FusionConfig::default(),
+            fusion: FusionParams::default(),
             idle: Duration::from_secs(5),
             checkpoint: None,
             durability: Durability::Process,
@@ -494,21 +541,22 @@ impl Default for FusionOptions {
 /// # Errors
 /// Invalid settings; a checkpoint that cannot be read or written; transport, tracker or
 /// planner failures (never a rejected message).
-pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionOptions) -> Result<FusionReport> {
+pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNodeConfig) -> Result<FusionReport> {
     let start = Instant::now();
     let now = || start.elapsed().as_secs_f64();
     let (mut checkpoint, mut core) = match &opts.checkpoint {
         Some(path) => {
             let (mut file, saved) = Checkpoint::open_with(path, opts.durability)?;
             let fresh = saved.snapshot.is_none() && saved.frames.is_empty();
-            let core = FusionCore::resume(system, &keys.room, opts.config, now(), saved.snapshot, saved.frames)?;
+            let core =
+                FusionCore::resume(system, &keys.room, opts.fusion.check()?, now(), saved.snapshot, saved.frames)?;
             if fresh {
                 // A new file starts with a snapshot: the room and scenario it belongs to.
                 file.rewrite(core.snapshot())?;
             }
             (Some(file), core)
         }
-        None => (None, FusionCore::new(system, &keys.room, opts.config, now())?),
+        None => (None, FusionCore::new(system, &keys.room, opts.fusion.check()?, now())?),
     };
     let first = core.next_frame();
     let mut written = core.checkpoint().len();

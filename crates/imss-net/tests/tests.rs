@@ -29,15 +29,15 @@ fn run(system: &System, streams: &Streams, faults: Faults) -> FusionReport {
     let fusion = net.endpoint(&["imss/r1/camera", "imss/r1/rfid"]);
     let out = net.endpoint(&[]);
     for node in sensors(system) {
-        let opts = SensorOptions { faults, ..SensorOptions::default() };
-        run_sensor(&out, &keys, node, streams, &opts).expect("sends");
+        let opts = SensorParams { faults, ..SensorParams::default() };
+        run_sensor(&out, &keys, node, streams, &opts.check().expect("valid")).expect("sends");
     }
-    run_fusion(&fusion, system, &keys, &quick()).expect("fuses")
+    run_fusion(&fusion, system, &keys, &quick().check().expect("valid")).expect("fuses")
 }
 
 /// A fusion node that ends 200 ms after the last message.
-fn quick() -> FusionOptions {
-    FusionOptions { idle: Duration::from_millis(200), ..FusionOptions::default() }
+fn quick() -> FusionNodeParams {
+    FusionNodeParams { idle: Duration::from_millis(200), ..FusionNodeParams::default() }
 }
 
 /// One detection of `camera` at `frame`.
@@ -242,8 +242,8 @@ fn rejections_are_logged_but_a_flood_does_not_flood_the_log() {
 #[test]
 fn a_silent_sensor_goes_stale_and_rejoins() {
     let (system, streams) = room(4.0);
-    let config = FusionConfig { stale_after: 0.5, join_grace: 0.5, ..FusionConfig::default() };
-    let mut core = FusionCore::new(&system, "r1", config, 0.0).expect("starts");
+    let config = FusionParams { stale_after: 0.5, join_grace: 0.5, ..FusionParams::default() };
+    let mut core = FusionCore::new(&system, "r1", config.check().expect("valid"), 0.0).expect("starts");
     let send = |core: &mut FusionCore<'_>, node: NodeId, k: usize, now: f64| {
         let f = &streams.frames[k];
         let Some(body) = sensor_body(f, node, None) else { return };
@@ -277,8 +277,8 @@ fn a_silent_sensor_goes_stale_and_rejoins() {
 #[test]
 fn a_sensor_slow_to_start_is_given_the_join_grace() {
     let (system, streams) = room(4.0);
-    let config = FusionConfig { stale_after: 0.5, join_grace: 2.0, ..FusionConfig::default() };
-    let mut core = FusionCore::new(&system, "r1", config, 0.0).expect("starts");
+    let config = FusionParams { stale_after: 0.5, join_grace: 2.0, ..FusionParams::default() };
+    let mut core = FusionCore::new(&system, "r1", config.check().expect("valid"), 0.0).expect("starts");
     // Camera 0 has not started; the others report from t = 1 s.
     for k in 0..40 {
         for node in sensors(&system).into_iter().filter(|n| *n != NodeId::Camera(0)) {
@@ -307,12 +307,13 @@ fn a_restarted_fusion_node_resumes_from_its_checkpoint_file() {
     // The node dies about halfway.
     let half = streams.frames.len() as u64 / 2;
     for node in sensors(&system) {
-        let opts = SensorOptions { to: Some(half + 20), ..SensorOptions::default() };
-        run_sensor(&out, &keys, node, &streams, &opts).expect("sends");
+        let opts = SensorParams { to: Some(half + 20), ..SensorParams::default() };
+        run_sensor(&out, &keys, node, &streams, &opts.check().expect("valid")).expect("sends");
     }
     // A snapshot every 40 frames: the file holds the last one and the frames since.
-    let dies = FusionOptions { checkpoint: Some(path.clone()), snapshot_every: 40, stop_after: Some(half), ..quick() };
-    let first = run_fusion(&fusion, &system, &keys, &dies).expect("fuses");
+    let dies =
+        FusionNodeParams { checkpoint: Some(path.clone()), snapshot_every: 40, stop_after: Some(half), ..quick() };
+    let first = run_fusion(&fusion, &system, &keys, &dies.check().expect("valid")).expect("fuses");
     let n = first.tracks.len();
     assert!(first.first == 0 && n as u64 > half, "{n}");
     let text = std::fs::read_to_string(&path).expect("written");
@@ -332,13 +333,17 @@ fn a_restarted_fusion_node_resumes_from_its_checkpoint_file() {
     assert!(!filter.labels().is_empty() && filter.labels().iter().all(|&l| l <= filter.last_label()));
     // Restarted: it resumes after the last whole frame; the sensors send from there.
     for node in sensors(&system) {
-        let opts = SensorOptions { from: resumed, ..SensorOptions::default() };
-        run_sensor(&out, &keys, node, &streams, &opts).expect("sends");
+        let opts = SensorParams { from: resumed, ..SensorParams::default() };
+        run_sensor(&out, &keys, node, &streams, &opts.check().expect("valid")).expect("sends");
     }
     // This time every batch is synced to the disk: the same file, the same tracks.
-    let again =
-        FusionOptions { checkpoint: Some(path.clone()), snapshot_every: 40, durability: Durability::Disk, ..quick() };
-    let rest = run_fusion(&fusion, &system, &keys, &again).expect("resumes");
+    let again = FusionNodeParams {
+        checkpoint: Some(path.clone()),
+        snapshot_every: 40,
+        durability: Durability::Disk,
+        ..quick()
+    };
+    let rest = run_fusion(&fusion, &system, &keys, &again.check().expect("valid")).expect("resumes");
     assert_eq!(rest.first, resumed);
     let mut tracks = first.tracks[..resumed as usize].to_vec();
     tracks.extend(rest.tracks);
@@ -371,9 +376,9 @@ fn a_restarted_fusion_node_resumes_from_its_checkpoint_file() {
     other.seed += 1;
     let other = System::new(other).expect("plans");
     assert!(matches!(resume("r1", &other), Err(Error::Checkpoint { reason, .. }) if reason.contains("scenario")));
-    let moving = FusionConfig { moving: true, ..FusionConfig::default() };
+    let moving = FusionParams { moving: true, ..FusionParams::default() };
     assert!(matches!(
-        FusionCore::resume(&system, "r1", moving, 0.0, Some(snapshot), Vec::new()),
+        FusionCore::resume(&system, "r1", moving.check().expect("valid"), 0.0, Some(snapshot), Vec::new()),
         Err(Error::Checkpoint { .. })
     ));
     let _ = std::fs::remove_dir_all(&dir);
@@ -395,7 +400,7 @@ fn run_moving_room(system: &System, faults: Faults, restart: Option<u64>) -> (Fu
     let nodes: Vec<NodeId> =
         (0..system.scenario().moving.pairs as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
     let buses: Vec<MemoryBus> = nodes.iter().map(|_| net.endpoint(&["imss/r1/rail"])).collect();
-    let opts = FusionOptions { config: FusionConfig { moving: true, ..FusionConfig::default() }, ..quick() };
+    let opts = FusionNodeParams { fusion: FusionParams { moving: true, ..FusionParams::default() }, ..quick() };
     std::thread::scope(|scope| {
         let handles: Vec<_> = nodes
             .iter()
@@ -403,21 +408,26 @@ fn run_moving_room(system: &System, faults: Faults, restart: Option<u64>) -> (Fu
             .map(|(&node, bus)| {
                 let keys = &keys;
                 scope.spawn(move || {
-                    let opts = SensorOptions { faults, ..SensorOptions::default() };
-                    run_moving_sensor(bus, keys, node, system, &opts).expect("sends")
+                    let opts = SensorParams { faults, ..SensorParams::default() };
+                    run_moving_sensor(bus, keys, node, system, &opts.check().expect("valid")).expect("sends")
                 })
             })
             .collect();
         let report = match restart {
-            None => run_fusion(&fusion, system, &keys, &opts).expect("fuses"),
+            None => run_fusion(&fusion, system, &keys, &opts.check().expect("valid")).expect("fuses"),
             Some(at) => {
                 // Killed after frame `at`; a new node resumes from the checkpoint at once.
                 let file = std::env::temp_dir().join(format!("imss-net-moving-{}.jsonl", std::process::id()));
                 let _ = std::fs::remove_file(&file);
-                let opts = FusionOptions { checkpoint: Some(file.clone()), snapshot_every: 30, ..opts };
-                let first = run_fusion(&fusion, system, &keys, &FusionOptions { stop_after: Some(at), ..opts.clone() })
-                    .expect("fuses");
-                let mut second = run_fusion(&fusion, system, &keys, &opts).expect("resumes");
+                let opts = FusionNodeParams { checkpoint: Some(file.clone()), snapshot_every: 30, ..opts };
+                let first = run_fusion(
+                    &fusion,
+                    system,
+                    &keys,
+                    &FusionNodeParams { stop_after: Some(at), ..opts.clone() }.check().expect("valid"),
+                )
+                .expect("fuses");
+                let mut second = run_fusion(&fusion, system, &keys, &opts.check().expect("valid")).expect("resumes");
                 assert_eq!(second.first as usize, first.tracks.len());
                 let _ = std::fs::remove_file(&file);
                 // `first` now tells where the second node took over.
@@ -510,18 +520,21 @@ fn a_moving_camera_rejects_bad_rail_commands_and_goes_on() {
     ] {
         fusion.publish("imss/r1/rail", bytes).expect("sent");
     }
-    let opts = SensorOptions { rail_wait: 0.0, ..SensorOptions::default() };
-    let r = run_moving_sensor(&camera, &keys, NodeId::Camera(0), &system, &opts).expect("runs");
+    let opts = SensorParams { rail_wait: 0.0, ..SensorParams::default() };
+    let r = run_moving_sensor(&camera, &keys, NodeId::Camera(0), &system, &opts.check().expect("valid")).expect("runs");
     assert_eq!((r.rejected, r.commands), (4, 0));
     assert_eq!(r.sent, system.scenario().frames() as u64 + 1, "every frame and the closing heartbeat");
-    assert!(run_moving_sensor(&camera, &keys, NodeId::Camera(1), &system, &opts).is_err(), "one moving pair");
+    assert!(
+        run_moving_sensor(&camera, &keys, NodeId::Camera(1), &system, &opts.check().expect("valid")).is_err(),
+        "one moving pair"
+    );
 }
 
 #[test]
 fn a_moving_pair_must_say_where_it_stood() {
     let system = moving_room(4.0);
-    let config = FusionConfig { moving: true, ..FusionConfig::default() };
-    let mut core = FusionCore::new(&system, "r1", config, 0.0).expect("starts");
+    let config = FusionParams { moving: true, ..FusionParams::default() };
+    let mut core = FusionCore::new(&system, "r1", config.check().expect("valid"), 0.0).expect("starts");
     let start = system.rail_start().expect("starts").held()[0];
     let here = RailPose::of(&system, start).expect("a pose");
     let with = |at: Option<RailPose>| {
@@ -545,20 +558,28 @@ fn a_moving_pair_must_say_where_it_stood() {
 
 #[test]
 fn settings_and_names_are_checked() {
-    let (system, streams) = room(2.0);
+    let (_, streams) = room(2.0);
     assert!(Keys::new("room 1/*").is_err());
-    for bad in [
-        FusionConfig { window: 0, ..FusionConfig::default() },
-        FusionConfig { stale_after: f64::NAN, ..FusionConfig::default() },
-        FusionConfig { join_grace: -1.0, ..FusionConfig::default() },
-        FusionConfig { horizon: 5, ..FusionConfig::default() },
+    for (field, bad) in [
+        ("window", FusionParams { window: 0, ..FusionParams::default() }),
+        ("stale_after", FusionParams { stale_after: f64::NAN, ..FusionParams::default() }),
+        ("join_grace", FusionParams { join_grace: -1.0, ..FusionParams::default() }),
+        ("horizon", FusionParams { horizon: 5, ..FusionParams::default() }),
     ] {
-        assert!(FusionCore::new(&system, "r1", bad, 0.0).is_err(), "{bad:?}");
+        assert!(matches!(bad.check(), Err(Error::Config { field: f, .. }) if f == field), "{bad:?}");
     }
+    let text = r#"{"window":0,"stale_after":1.0,"horizon":1500}"#;
+    assert!(serde_json::from_str::<FusionConfig>(text).is_err(), "deserialising checks");
+    let idle = FusionNodeParams { idle: Duration::ZERO, ..FusionNodeParams::default() };
+    assert!(matches!(idle.check(), Err(Error::Config { field: "idle", .. })));
     let bus = MemoryBus::network().endpoint(&[]);
     let keys = Keys::new("r1").expect("name");
-    let bad = SensorOptions { faults: Faults { drop: 1.5, ..Faults::default() }, ..SensorOptions::default() };
-    assert!(run_sensor(&bus, &keys, NodeId::Rfid, &streams, &bad).is_err());
-    assert!(run_sensor(&bus, &keys, NodeId::Camera(99), &streams, &SensorOptions::default()).is_err());
-    assert!(run_sensor(&bus, &keys, NodeId::Fusion, &streams, &SensorOptions::default()).is_err());
+    let bad = SensorParams { faults: Faults { drop: 1.5, ..Faults::default() }, ..SensorParams::default() };
+    assert!(matches!(bad.check(), Err(Error::Config { field: "faults.drop", .. })));
+    let bad = SensorParams { from: 10, to: Some(5), ..SensorParams::default() };
+    assert!(matches!(bad.check(), Err(Error::Config { field: "to", .. })));
+    let bad = SensorParams { pace: f64::INFINITY, ..SensorParams::default() };
+    assert!(matches!(bad.check(), Err(Error::Config { field: "pace", .. })));
+    assert!(run_sensor(&bus, &keys, NodeId::Camera(99), &streams, &SensorConfig::default()).is_err());
+    assert!(run_sensor(&bus, &keys, NodeId::Fusion, &streams, &SensorConfig::default()).is_err());
 }

@@ -11,7 +11,7 @@
 //!
 //! | concept | items |
 //! | --- | --- |
-//! | scenario | [`Scenario`], [`RoomSpec`], [`ObstacleSpec`], [`ZoneSpec`], [`CameraSpec`], [`RfidSpec`], [`PersonSpec`], [`PathSpec`], [`TrackerSpec`] |
+//! | scenario | [`Scenario`] (checked by [`Validate`], and by [`System::new`], which makes the checked form), [`RoomSpec`], [`ObstacleSpec`], [`ZoneSpec`], [`CameraSpec`], [`RfidSpec`], [`PersonSpec`], [`PathSpec`], [`TrackerSpec`] |
 //! | the loop | [`System`], [`PlanSummary`], [`Streams`], [`SensorFrame`], [`MovingRun`], [`Move`] |
 //! | sensors | [`View`], [`CameraPair`], [`Dithering`], [`StereoDetection`], [`RFID_SENSOR`]; every measurement an [`imss_core::PositionMeasurement`]`<2>` on the floor |
 //! | frame quality | [`FrameQuality`], [`Assessment`], [`Episode`], [`QualitySpec`] |
@@ -55,7 +55,7 @@ pub use crate::{
     vision::{CameraPair, Dithering, StereoDetection, View},
 };
 pub use gmphd;
-pub use imss_core::{self, nalgebra};
+pub use imss_core::{self, Validate, nalgebra};
 
 mod error;
 mod evaluation;

@@ -1,4 +1,4 @@
-//! Upper bounds of one run, checked by [`Scenario::validate`](crate::Scenario::validate)
+//! Upper bounds of one run, checked by [`System::new`](crate::System::new)
 //! before any work: every field that scales the work has one, high enough for a floor of a
 //! care home, low enough that a slip (millimetres for metres, a rate for a period) is caught
 //! with an error naming the field and the bound, not a run that never ends.

@@ -14,7 +14,7 @@
 //! and arrives after the longer of its two cameras' rail distances at `moving.rail_speed`; it
 //! delivers no frames until then.
 
-use coverage_ilp::{Options, StereoCandidate, Target};
+use coverage_ilp::{SolveParams, StereoCandidate, Target};
 use imss_core::nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
@@ -168,7 +168,7 @@ impl System {
             return Ok(rail.held.clone());
         }
         let (built, weights) = self.with_floor(self.planner.build(targets, 1)?);
-        let opts = Options { time_limit: 5.0, ..Options::default() };
+        let opts = SolveParams::within(5.0).check()?;
         Ok(self.planner.retarget_weighted(&built, &rail.held, &weights, &opts)?.pairs)
     }
 

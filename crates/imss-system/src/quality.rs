@@ -23,7 +23,7 @@
 
 use fdv_nn::data::{self, impairment, quantitative};
 use fdv_nn::nalgebra::DMatrix;
-use fdv_nn::{Distortion, GrayImage, Network, Pattern, Training};
+use fdv_nn::{Distortion, GrayImage, Network, Pattern, TrainingParams};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Exp};
@@ -107,7 +107,7 @@ impl FrameQuality {
     pub fn new(spec: &QualitySpec, pairs: usize, seed: u64) -> Result<Self> {
         let set = data::generate(spec.thumbnail, VARIANTS, seed)?;
         let x = set.features.columns(0, 7).into_owned();
-        let network = Training { seed, ..Training::default() }.fit(&x, &set.target)?;
+        let network = TrainingParams { seed, ..TrainingParams::default() }.fit(&x, &set.target)?;
         let references = (0..pairs)
             .map(|p| fdv_nn::procedural::render(Pattern::Scene, spec.thumbnail, seed.wrapping_add(1000 + p as u64)))
             .collect::<fdv_nn::Result<Vec<_>>>()?;

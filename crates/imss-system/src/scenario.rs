@@ -14,7 +14,7 @@
 //! ```
 
 use imss_core::nalgebra::{Point3, Vector2};
-use imss_core::{Shown, TagId};
+use imss_core::{Shown, TagId, Validate};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -333,7 +333,7 @@ impl Scenario {
     ///
     /// # Errors
     /// [`Error::Malformed`] (with the path of the offending field) for JSON that does not
-    /// match the format; [`Error::Invalid`] from [`Scenario::validate`].
+    /// match the format; [`Error::Invalid`] from [`Scenario::validate`](Validate::validate).
     pub fn from_json(text: &str) -> Result<Self> {
         let de = &mut serde_json::Deserializer::from_str(text);
         let s: Self = serde_path_to_error::deserialize(de)
@@ -342,6 +342,131 @@ impl Scenario {
         Ok(s)
     }
 
+    /// The built-in default: a 6 × 5 × 3 m care-home room with a bed, a table and a privacy
+    /// screen by the bed; cameras on a rail at 2.8 m; six RFID readers; three people for two
+    /// minutes at 25 frames per second: a resident walking the circular test motion (tagged),
+    /// a carer walking between the door, the bed side behind the screen and the table (tagged),
+    /// and a visitor without a tag wandering. The bed side is a privacy zone: no camera watches
+    /// it, so the carer is out of every camera's view while there.
+    pub fn care_home() -> Self {
+        Self {
+            room: RoomSpec {
+                size: [6.0, 5.0, 3.0],
+                obstacles: vec![
+                    ObstacleSpec { name: "bed".into(), lo: [0.3, 3.0, 0.0], hi: [2.3, 4.0, 0.6] },
+                    ObstacleSpec { name: "privacy screen".into(), lo: [0.3, 2.85, 0.0], hi: [2.3, 2.95, 1.9] },
+                    ObstacleSpec { name: "table".into(), lo: [4.3, 0.6, 0.0], hi: [5.3, 1.4, 0.75] },
+                ],
+            },
+            privacy_zones: vec![ZoneSpec { name: "bed side".into(), lo: [0.0, 2.9], hi: [2.6, 5.0] }],
+            cameras: CameraSpec {
+                focal_length: 3.6e-3,
+                pixel_pitch: 6e-6,
+                width: 640,
+                height: 480,
+                range: [0.3, 9.0],
+                rail_height: 2.8,
+                rail_spacing: 0.5,
+                pans_deg: vec![-45.0, 0.0, 45.0],
+                tilts_deg: vec![-35.0],
+                baseline: [0.3, 0.6],
+                accuracy: 0.15,
+                feature_height: 1.1,
+                detection_probability: 0.9,
+                clutter_per_frame: 0.2,
+                feature_noise: 0.03,
+                dither: false,
+            },
+            rfid: RfidSpec {
+                readers: vec![
+                    [0.0, 0.0, 2.5],
+                    [3.0, 0.0, 2.5],
+                    [6.0, 0.0, 2.5],
+                    [0.0, 5.0, 2.5],
+                    [3.0, 5.0, 2.5],
+                    [6.0, 5.0, 2.5],
+                ],
+                p0_dbm: -40.0,
+                exponent: 2.2,
+                shadowing_db: 2.0,
+                sensitivity_dbm: -90.0,
+                miss_probability: 0.05,
+                rate: 5.0,
+                tag_height: 1.0,
+            },
+            people: vec![
+                PersonSpec {
+                    name: "resident".into(),
+                    tag: Some(TagId(1)),
+                    path: PathSpec::Circle { centre: [3.6, 2.6], radius: 0.9, speed: 0.5, phase: 0.0 },
+                },
+                PersonSpec {
+                    name: "carer".into(),
+                    tag: Some(TagId(2)),
+                    path: PathSpec::Waypoints {
+                        points: vec![[5.5, 4.5], [2.8, 4.5], [1.3, 4.55], [2.8, 4.5], [4.8, 2.0]],
+                        speed: 0.7,
+                        pause: 6.0,
+                    },
+                },
+                PersonSpec {
+                    name: "visitor".into(),
+                    tag: None,
+                    path: PathSpec::RandomWalk { start: [2.0, 1.5], speed: 0.4, turn_std: 0.5 },
+                },
+            ],
+            tracker: TrackerSpec::default(),
+            quality: QualitySpec::default(),
+            moving: MovingSpec::default(),
+            duration: 120.0,
+            frame_rate: 25.0,
+            seed: 2011,
+        }
+    }
+
+    /// The obstacles as the planner's boxes.
+    pub(crate) fn space(&self) -> Result<coverage_ilp::Space> {
+        let obstacles = self
+            .room
+            .obstacles
+            .iter()
+            .map(|o| coverage_ilp::Aabb::new(Point3::from(o.lo), Point3::from(o.hi)))
+            .collect::<imss_core::Result<Vec<_>>>()?;
+        Ok(coverage_ilp::Space::new(imss_core::nalgebra::Vector3::from(self.room.size), obstacles)?)
+    }
+
+    /// The rail the cameras ride on (5 cm from the walls).
+    pub(crate) fn rail(&self) -> Result<coverage_ilp::Rail> {
+        let deg = std::f64::consts::PI / 180.0;
+        Ok(coverage_ilp::Rail {
+            height: self.cameras.rail_height,
+            spacing: self.cameras.rail_spacing,
+            inset: 0.05,
+            pans: self.cameras.pans_deg.iter().map(|p| p * deg).collect(),
+            tilts: self.cameras.tilts_deg.iter().map(|t| t * deg).collect(),
+        })
+    }
+
+    /// Camera frames between two RFID scans (a scan completes in frames `0, n, 2n, …`).
+    pub fn scan_every(&self) -> usize {
+        (self.frame_rate / self.rfid.rate).round().max(1.0) as usize
+    }
+
+    /// Number of camera frames.
+    pub fn frames(&self) -> usize {
+        (self.duration * self.frame_rate).round().max(1.0) as usize
+    }
+
+    /// The floor's corners.
+    pub(crate) fn floor(&self) -> (Vector2<f64>, Vector2<f64>) {
+        (Vector2::zeros(), Vector2::new(self.room.size[0], self.room.size[1]))
+    }
+}
+
+/// A scenario is the parameters of a [`System`](crate::System), its checked form:
+/// [`System::new`](crate::System::new) runs this check (and plans the cameras).
+impl Validate for Scenario {
+    type Error = Error;
     /// Checks every value and their consistency.
     ///
     /// # Errors
@@ -349,7 +474,7 @@ impl Scenario {
     /// duration, probabilities outside `[0, 1]`, obstacles outside the room, readers closer than
     /// 10 cm to each other, a rail mount inside an obstacle, a person whose path leaves the room
     /// or enters an obstacle, repeated tags.
-    pub fn validate(&self) -> Result<()> {
+    fn validate(&self) -> Result<()> {
         use crate::limits::*;
         for (i, v) in self.room.size.iter().enumerate() {
             positive(&format!("room.size[{i}]"), *v)?;
@@ -578,125 +703,5 @@ impl Scenario {
             }
         }
         Ok(())
-    }
-
-    /// The built-in default: a 6 × 5 × 3 m care-home room with a bed, a table and a privacy
-    /// screen by the bed; cameras on a rail at 2.8 m; six RFID readers; three people for two
-    /// minutes at 25 frames per second: a resident walking the circular test motion (tagged),
-    /// a carer walking between the door, the bed side behind the screen and the table (tagged),
-    /// and a visitor without a tag wandering. The bed side is a privacy zone: no camera watches
-    /// it, so the carer is out of every camera's view while there.
-    pub fn care_home() -> Self {
-        Self {
-            room: RoomSpec {
-                size: [6.0, 5.0, 3.0],
-                obstacles: vec![
-                    ObstacleSpec { name: "bed".into(), lo: [0.3, 3.0, 0.0], hi: [2.3, 4.0, 0.6] },
-                    ObstacleSpec { name: "privacy screen".into(), lo: [0.3, 2.85, 0.0], hi: [2.3, 2.95, 1.9] },
-                    ObstacleSpec { name: "table".into(), lo: [4.3, 0.6, 0.0], hi: [5.3, 1.4, 0.75] },
-                ],
-            },
-            privacy_zones: vec![ZoneSpec { name: "bed side".into(), lo: [0.0, 2.9], hi: [2.6, 5.0] }],
-            cameras: CameraSpec {
-                focal_length: 3.6e-3,
-                pixel_pitch: 6e-6,
-                width: 640,
-                height: 480,
-                range: [0.3, 9.0],
-                rail_height: 2.8,
-                rail_spacing: 0.5,
-                pans_deg: vec![-45.0, 0.0, 45.0],
-                tilts_deg: vec![-35.0],
-                baseline: [0.3, 0.6],
-                accuracy: 0.15,
-                feature_height: 1.1,
-                detection_probability: 0.9,
-                clutter_per_frame: 0.2,
-                feature_noise: 0.03,
-                dither: false,
-            },
-            rfid: RfidSpec {
-                readers: vec![
-                    [0.0, 0.0, 2.5],
-                    [3.0, 0.0, 2.5],
-                    [6.0, 0.0, 2.5],
-                    [0.0, 5.0, 2.5],
-                    [3.0, 5.0, 2.5],
-                    [6.0, 5.0, 2.5],
-                ],
-                p0_dbm: -40.0,
-                exponent: 2.2,
-                shadowing_db: 2.0,
-                sensitivity_dbm: -90.0,
-                miss_probability: 0.05,
-                rate: 5.0,
-                tag_height: 1.0,
-            },
-            people: vec![
-                PersonSpec {
-                    name: "resident".into(),
-                    tag: Some(TagId(1)),
-                    path: PathSpec::Circle { centre: [3.6, 2.6], radius: 0.9, speed: 0.5, phase: 0.0 },
-                },
-                PersonSpec {
-                    name: "carer".into(),
-                    tag: Some(TagId(2)),
-                    path: PathSpec::Waypoints {
-                        points: vec![[5.5, 4.5], [2.8, 4.5], [1.3, 4.55], [2.8, 4.5], [4.8, 2.0]],
-                        speed: 0.7,
-                        pause: 6.0,
-                    },
-                },
-                PersonSpec {
-                    name: "visitor".into(),
-                    tag: None,
-                    path: PathSpec::RandomWalk { start: [2.0, 1.5], speed: 0.4, turn_std: 0.5 },
-                },
-            ],
-            tracker: TrackerSpec::default(),
-            quality: QualitySpec::default(),
-            moving: MovingSpec::default(),
-            duration: 120.0,
-            frame_rate: 25.0,
-            seed: 2011,
-        }
-    }
-
-    /// The obstacles as the planner's boxes.
-    pub(crate) fn space(&self) -> Result<coverage_ilp::Space> {
-        let obstacles = self
-            .room
-            .obstacles
-            .iter()
-            .map(|o| coverage_ilp::Aabb::new(Point3::from(o.lo), Point3::from(o.hi)))
-            .collect::<imss_core::Result<Vec<_>>>()?;
-        Ok(coverage_ilp::Space::new(imss_core::nalgebra::Vector3::from(self.room.size), obstacles)?)
-    }
-
-    /// The rail the cameras ride on (5 cm from the walls).
-    pub(crate) fn rail(&self) -> Result<coverage_ilp::Rail> {
-        let deg = std::f64::consts::PI / 180.0;
-        Ok(coverage_ilp::Rail {
-            height: self.cameras.rail_height,
-            spacing: self.cameras.rail_spacing,
-            inset: 0.05,
-            pans: self.cameras.pans_deg.iter().map(|p| p * deg).collect(),
-            tilts: self.cameras.tilts_deg.iter().map(|t| t * deg).collect(),
-        })
-    }
-
-    /// Camera frames between two RFID scans (a scan completes in frames `0, n, 2n, …`).
-    pub fn scan_every(&self) -> usize {
-        (self.frame_rate / self.rfid.rate).round().max(1.0) as usize
-    }
-
-    /// Number of camera frames.
-    pub fn frames(&self) -> usize {
-        (self.duration * self.frame_rate).round().max(1.0) as usize
-    }
-
-    /// The floor's corners.
-    pub(crate) fn floor(&self) -> (Vector2<f64>, Vector2<f64>) {
-        (Vector2::zeros(), Vector2::new(self.room.size[0], self.room.size[1]))
     }
 }

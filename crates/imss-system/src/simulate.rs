@@ -9,7 +9,7 @@ use imss_core::{PositionMeasurement, SensorId};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Poisson};
-use rfid_lm::{ReadSettings, simulate_readings};
+use rfid_lm::{ReadConfig, ReadParams, simulate_readings};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -103,7 +103,7 @@ impl System {
         &self,
         time: f64,
         truth: &[Vector2<f64>],
-        settings: &ReadSettings,
+        settings: &ReadConfig,
         clutter: &Poisson<f64>,
         rng: &mut ChaCha12Rng,
     ) -> Result<Vec<PositionMeasurement<2>>> {
@@ -140,7 +140,7 @@ pub(crate) struct Simulator<'a> {
     jitter: ChaCha12Rng,
     quality_rng: ChaCha12Rng,
     rfid_clutter: Poisson<f64>,
-    settings: ReadSettings,
+    settings: ReadConfig,
     scan_every: usize,
     episodes: Vec<Vec<Episode>>,
     /// Per pair and episode, the panel's latent impairment (computed once per episode).
@@ -163,10 +163,8 @@ impl<'a> Simulator<'a> {
             jitter: ChaCha12Rng::seed_from_u64(s.seed ^ 0x6a09_e667_f3bc_c908),
             quality_rng: ChaCha12Rng::seed_from_u64(s.seed ^ 0xbb67_ae85_84ca_a73b),
             rfid_clutter: poisson(s.tracker.rfid_clutter)?,
-            settings: ReadSettings {
-                sensitivity_dbm: s.rfid.sensitivity_dbm,
-                miss_probability: s.rfid.miss_probability,
-            },
+            settings: ReadParams { sensitivity_dbm: s.rfid.sensitivity_dbm, miss_probability: s.rfid.miss_probability }
+                .check()?,
             scan_every: s.scan_every(),
             impairments: episodes
                 .iter()

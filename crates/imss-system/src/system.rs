@@ -28,8 +28,8 @@
 use coverage_ilp::{
     Built, CameraModel, Demand, Instance, Planner, Status, StereoCandidate, Target, TargetKind, Tetrahedron,
 };
-use imss_core::Intrinsics;
 use imss_core::nalgebra::{Point3, Vector2};
+use imss_core::{Intrinsics, Validate};
 use rfid_lm::{Layout, Localiser, PathLoss};
 use serde::{Deserialize, Serialize};
 

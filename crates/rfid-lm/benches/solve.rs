@@ -9,14 +9,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 use rfid_lm::imss_core::TagId;
 use rfid_lm::nalgebra::{Point3, Vector2, Vector3};
-use rfid_lm::{Layout, Localiser, PathLoss, ReadSettings, Start, simulate_readings};
+use rfid_lm::{Layout, Localiser, PathLoss, ReadParams, Start, simulate_readings};
 
 fn solve(c: &mut Criterion) {
     let model = PathLoss::new(-40.0, 1.0, 2.2, 2.0).expect("valid model");
     let corners = [(0.0, 0.0), (6.0, 0.0), (6.0, 5.0), (0.0, 5.0)].map(|(x, y)| Point3::new(x, y, 2.5));
     let layout = Layout::with_model(&corners, model).expect("valid layout");
     let mut rng = ChaCha12Rng::seed_from_u64(42);
-    let settings = ReadSettings { sensitivity_dbm: -90.0, miss_probability: 0.0 };
+    let settings = ReadParams { sensitivity_dbm: -90.0, miss_probability: 0.0 }.check().expect("valid");
     let readings =
         simulate_readings(&layout, TagId(1), &Point3::new(2.0, 3.0, 1.0), 0.0, &settings, &mut rng).expect("valid");
     let from_centre =

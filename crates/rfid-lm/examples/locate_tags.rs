@@ -10,7 +10,7 @@ use rfid_lm::imss_core::{
     TagId,
     nalgebra::{Point3, Vector2},
 };
-use rfid_lm::{Layout, Localiser, PathLoss, ReadSettings, crlb_rmse, simulate_readings};
+use rfid_lm::{Layout, Localiser, PathLoss, ReadConfig, crlb_rmse, simulate_readings};
 
 fn main() -> Result<(), rfid_lm::Error> {
     let model = PathLoss::new(-40.0, 1.0, 2.2, 2.0)?; // P0 = −40 dBm at 1 m, n = 2.2, σ = 2 dB
@@ -23,7 +23,7 @@ fn main() -> Result<(), rfid_lm::Error> {
     println!("{:>12} {:>16} {:>10} {:>10}", "tag at (m)", "fix (m)", "error (m)", "CRLB (m)");
     for (i, (x, y)) in [(1.0, 1.0), (3.0, 2.5), (5.0, 4.0), (2.0, 4.5)].into_iter().enumerate() {
         let tag = Point3::new(x, y, 1.0);
-        let readings = simulate_readings(&layout, TagId(i as u64), &tag, 0.0, &ReadSettings::default(), &mut rng)?;
+        let readings = simulate_readings(&layout, TagId(i as u64), &tag, 0.0, &ReadConfig::default(), &mut rng)?;
         let fix = localiser.locate(&readings)?;
         let error = (fix.position.x - x).hypot(fix.position.y - y);
         let bound = crlb_rmse::<2>(&layout, &tag).map_or("–".to_owned(), |b| format!("{b:.2}"));

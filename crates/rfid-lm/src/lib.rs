@@ -11,17 +11,17 @@
 //!
 //! | concept | items |
 //! | --- | --- |
-//! | radio | [`PathLoss`], [`Reader`], [`Layout`], [`ReadSettings`], [`simulate_readings`] |
+//! | radio | [`PathLoss`], [`Reader`], [`Layout`], [`ReadParams`], [`ReadConfig`], [`simulate_readings`] |
 //! | solver | [`LevenbergMarquardt`], [`Damping`], [`SCALE_FLOOR`], [`LeastSquaresProblem`], [`Minimization`], [`Termination`], [`numeric_jacobian`] |
 //! | localisation | [`Localiser`], [`Start`], [`Fix`] |
 //! | calibration | [`calibrate_global`], [`calibrate_per_reader`], [`Reference`], [`Calibration`] |
 //! | the physical limit | [`crlb`], [`crlb_rmse`] |
-//! | tracking | [`RfidTracker`], [`Labelling`], [`TrackerSettings`], [`TaggedEstimate`], [`Scan`] |
+//! | tracking | [`RfidTracker`], [`Labelling`], [`TrackerParams`], [`TrackerConfig`], [`TaggedEstimate`], [`Scan`] |
 //! | naming floor tracks by tag (also the system's fusion tracker's) | [`TagVotes`], [`NamingParams`], [`Naming`], [`Renaming`], [`floor_model`], [`floor_birth`], [`RFID_SENSOR`] |
 //!
 //! # Example
 //! ```
-//! use rfid_lm::{Layout, Localiser, PathLoss, ReadSettings, simulate_readings};
+//! use rfid_lm::{Layout, Localiser, PathLoss, ReadConfig, simulate_readings};
 //! use rfid_lm::imss_core::{TagId, nalgebra::Point3};
 //! use rand::SeedableRng;
 //! use rand_chacha::ChaCha12Rng;
@@ -31,7 +31,7 @@
 //! let layout = Layout::with_model(&corners, model)?;
 //! let tag = Point3::new(2.0, 3.0, 1.0);
 //! let mut rng = ChaCha12Rng::seed_from_u64(1);
-//! let readings = simulate_readings(&layout, TagId(7), &tag, 0.0, &ReadSettings::default(), &mut rng)?;
+//! let readings = simulate_readings(&layout, TagId(7), &tag, 0.0, &ReadConfig::default(), &mut rng)?;
 //! let fix = Localiser::<2>::new(layout, 1.0)?.locate(&readings)?;
 //! assert!(fix.termination.converged());
 //! assert!((fix.position - tag.xy().coords).norm() < 2.0);
@@ -69,8 +69,8 @@ pub use crate::{
     error::{Error, Result},
     locate::{Fix, Localiser, Start},
     naming::{Naming, NamingParams, RFID_SENSOR, Renaming, TagVotes, floor_birth, floor_model},
-    radio::{Layout, PathLoss, ReadSettings, Reader, simulate_readings},
-    track::{Labelling, RfidTracker, Scan, TaggedEstimate, TrackerSettings},
+    radio::{Layout, PathLoss, ReadConfig, ReadParams, Reader, simulate_readings},
+    track::{Labelling, RfidTracker, Scan, TaggedEstimate, TrackerConfig, TrackerParams},
 };
 pub use imss_core::{self, nalgebra};
 /// The solver, from `imss-lm` (re-exported so that a localiser's solver can be configured

@@ -27,7 +27,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use gmphd::{Estimate, MeasurementBirth};
 use imss_core::nalgebra::{Matrix2, Matrix2x4, Matrix4, Vector2, Vector4};
-use imss_core::{Gaussian, LinearMeasurement, PositionMeasurement, SensorId, TagId, check};
+use imss_core::{Checked, Gaussian, LinearMeasurement, PositionMeasurement, SensorId, TagId, Validate, check};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -111,42 +111,25 @@ impl NamingParams {
     /// A vote weight or gate that is not positive and finite, a memory outside `[0, 1]`, a
     /// negative or non-finite hold.
     pub fn check(self) -> Result<Naming> {
+        Checked::new(self)
+    }
+}
+
+impl Validate for NamingParams {
+    type Error = Error;
+    fn validate(&self) -> Result<()> {
         check::positive("naming.votes", self.votes)?;
         check::probability("naming.memory", self.memory)?;
         if let Some(h) = self.hold {
             check::non_negative("naming.hold", h)?;
         }
         check::positive("naming.gate", self.gate)?;
-        Ok(Naming { params: self })
+        Ok(())
     }
 }
 
-/// Checked [`NamingParams`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "NamingParams", into = "NamingParams")]
-pub struct Naming {
-    params: NamingParams,
-}
-
-impl Naming {
-    /// The settings.
-    pub fn params(&self) -> &NamingParams {
-        &self.params
-    }
-}
-
-impl TryFrom<NamingParams> for Naming {
-    type Error = Error;
-    fn try_from(p: NamingParams) -> Result<Self> {
-        p.check()
-    }
-}
-
-impl From<Naming> for NamingParams {
-    fn from(n: Naming) -> Self {
-        n.params
-    }
-}
+/// Checked [`NamingParams`] (from [`NamingParams::check`]); reads as [`NamingParams`].
+pub type Naming = Checked<NamingParams>;
 
 /// The votes and names of a floor tracker's labels (a checkpoint: serialisable).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -178,7 +161,7 @@ impl TagVotes {
     /// `$[x, \dot x, y, \dot y]$`) takes a vote for the tag of the fix nearest to it within
     /// the gate.
     pub fn vote(&mut self, est: &[Estimate<4>], fixes: &[PositionMeasurement<2>]) {
-        let keep = self.naming.params.memory;
+        let keep = self.naming.memory;
         if keep < 1.0 {
             self.votes.values_mut().flat_map(|v| v.values_mut()).for_each(|w| *w *= keep);
         }
@@ -191,7 +174,7 @@ impl TagVotes {
                     let tag = f.tag()?;
                     let d = f.z() - p;
                     let d2 = d.dot(&((pc + f.r()).try_inverse()? * d));
-                    (d2 < self.naming.params.gate).then_some((tag, d2))
+                    (d2 < self.naming.gate).then_some((tag, d2))
                 })
                 .min_by(|a, b| a.1.total_cmp(&b.1));
             if let Some((tag, _)) = nearest {
@@ -202,7 +185,7 @@ impl TagVotes {
 
     /// The tag of each of `labels`, reported at `time` (see the module documentation).
     pub fn name(&mut self, time: f64, labels: &[u64]) -> Vec<Option<TagId>> {
-        let p = self.naming.params;
+        let p = *self.naming.params();
         let current: BTreeSet<u64> = labels.iter().copied().collect();
         for &l in &current {
             self.last_seen.insert(l, time);

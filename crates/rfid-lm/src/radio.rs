@@ -10,7 +10,7 @@
 //! probability.
 
 use imss_core::nalgebra::Point3;
-use imss_core::{ReaderId, RssReading, TagId, check};
+use imss_core::{Checked, ReaderId, RssReading, TagId, Validate, check};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
@@ -182,36 +182,57 @@ impl From<Layout> for Vec<Reader> {
     }
 }
 
-/// How readings are simulated beyond the path loss.
+/// How readings are simulated beyond the path loss (checked by [`ReadParams::check`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct ReadSettings {
+#[serde(deny_unknown_fields)]
+pub struct ReadParams {
     /// Readings weaker than this (dBm) are not reported.
     pub sensitivity_dbm: f64,
     /// Probability that a reader misses a read it could have made.
     pub miss_probability: f64,
 }
 
-impl Default for ReadSettings {
+/// Checked reading parameters (from [`ReadParams::check`]); reads as [`ReadParams`].
+pub type ReadConfig = Checked<ReadParams>;
+
+impl Default for ReadParams {
     fn default() -> Self {
         Self { sensitivity_dbm: -80.0, miss_probability: 0.02 }
+    }
+}
+
+impl ReadParams {
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// A non-finite sensitivity; a miss probability outside `[0, 1]`.
+    pub fn check(self) -> Result<ReadConfig> {
+        Checked::new(self)
+    }
+}
+
+impl Validate for ReadParams {
+    type Error = Error;
+    fn validate(&self) -> Result<()> {
+        check::finite("sensitivity_dbm", self.sensitivity_dbm)?;
+        check::probability("miss_probability", self.miss_probability)?;
+        Ok(())
     }
 }
 
 /// Simulated readings of one tag at `position` by every reader of `layout`, at `time`.
 ///
 /// # Errors
-/// A non-finite position or time; a miss probability outside `[0, 1]`.
+/// A non-finite position or time.
 pub fn simulate_readings<R: Rng + ?Sized>(
     layout: &Layout,
     tag: TagId,
     position: &Point3<f64>,
     time: f64,
-    settings: &ReadSettings,
+    settings: &ReadConfig,
     rng: &mut R,
 ) -> Result<Vec<RssReading>> {
     check::all_finite("tag.position", position.coords.iter())?;
-    check::probability("miss_probability", settings.miss_probability)?;
-    check::finite("sensitivity_dbm", settings.sensitivity_dbm)?;
     let mut out = Vec::with_capacity(layout.readers.len());
     for r in &layout.readers {
         let mean = r.model.mean_rss((position - r.position).norm());

@@ -5,16 +5,17 @@ use std::collections::BTreeMap;
 
 use gmphd::{Clutter, ConstantVelocity, GmPhd, GmPhdParams, Label, MeasurementBirth, ProcessNoise, Sensor};
 use imss_core::nalgebra::{Matrix4, SMatrix, Vector2, Vector4};
-use imss_core::{LinearMeasurement, PositionMeasurement, RssReading, TagId, check};
+use imss_core::{Checked, LinearMeasurement, PositionMeasurement, RssReading, TagId, Validate, check};
 use serde::{Deserialize, Serialize};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::locate::{Fix, Localiser};
 use crate::naming::{NamingParams, RFID_SENSOR, TagVotes, floor_birth, floor_model};
 
-/// Tracker settings for a room.
+/// Tracker parameters for a room (checked by [`TrackerParams::check`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct TrackerSettings {
+#[serde(deny_unknown_fields)]
+pub struct TrackerParams {
     /// Process noise: white acceleration (m/s²) of the constant-velocity model.
     pub sigma_a: f64,
     /// Probability that a tag yields a fix in a scan.
@@ -49,7 +50,19 @@ fn default_vote_memory() -> f64 {
     0.7
 }
 
-impl TrackerSettings {
+/// Checked tracker parameters (from [`TrackerParams::check`]); reads as [`TrackerParams`].
+pub type TrackerConfig = Checked<TrackerParams>;
+
+impl TrackerParams {
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// The first bad field, by name: a non-positive noise, speed spread or inflation; a
+    /// probability or weight outside `[0, 1]`; a negative clutter rate; a floor with no extent.
+    pub fn check(self) -> Result<TrackerConfig> {
+        Checked::new(self)
+    }
+
     /// Defaults for people walking in a room of the given floor.
     pub fn room(lo: [f64; 2], hi: [f64; 2]) -> Self {
         Self {
@@ -64,6 +77,26 @@ impl TrackerSettings {
             coast_weight: 0.005,
             vote_memory: default_vote_memory(),
         }
+    }
+}
+
+impl Validate for TrackerParams {
+    type Error = Error;
+    fn validate(&self) -> Result<()> {
+        check::positive("sigma_a", self.sigma_a)?;
+        check::probability("p_d", self.p_d)?;
+        check::non_negative("clutter_rate", self.clutter_rate)?;
+        check::all_finite("room_lo", self.room_lo.iter())?;
+        check::all_finite("room_hi", self.room_hi.iter())?;
+        for k in 0..2 {
+            check::positive("room_hi", self.room_hi[k] - self.room_lo[k])?;
+        }
+        check::probability("birth_weight", self.birth_weight)?;
+        check::positive("velocity_std", self.velocity_std)?;
+        check::positive("inflation", self.inflation)?;
+        check::probability("coast_weight", self.coast_weight)?;
+        check::probability("vote_memory", self.vote_memory)?;
+        Ok(())
     }
 }
 
@@ -97,7 +130,7 @@ pub enum Labelling {
     ByTag,
     /// One GM-PHD filter for all fixes, as Paper IV: the filter's labels, each named by the
     /// tags of the fixes nearest to it of late ([`crate::naming`], with
-    /// [`TrackerSettings::vote_memory`]).
+    /// [`TrackerParams::vote_memory`]).
     Anonymous,
 }
 
@@ -106,7 +139,7 @@ type Filter = GmPhd<4, ConstantVelocity<4>>;
 /// A GM-PHD tracker fed by LM fixes, with measurement-driven birth and tag labels.
 pub struct RfidTracker {
     localiser: Localiser<2>,
-    settings: TrackerSettings,
+    settings: TrackerConfig,
     labelling: Labelling,
     anonymous: Filter,
     per_tag: BTreeMap<TagId, Filter>,
@@ -119,12 +152,12 @@ impl RfidTracker {
     /// A tracker using `localiser` for the fixes, labelling tracks by tag.
     ///
     /// # Errors
-    /// Invalid settings (probabilities, rates, a room with no extent).
-    pub fn new(localiser: Localiser<2>, s: TrackerSettings) -> Result<Self> {
+    /// A filter that cannot be built from the parameters.
+    pub fn new(localiser: Localiser<2>, s: TrackerConfig) -> Result<Self> {
         Self::with_labelling(localiser, s, Labelling::ByTag)
     }
 
-    fn filter(s: &TrackerSettings) -> Result<Filter> {
+    fn filter(s: &TrackerParams) -> Result<Filter> {
         let motion = ConstantVelocity::<4>::new(ProcessNoise::DiscreteAcceleration(s.sigma_a))?;
         let cfg = GmPhdParams::default().measurement_driven_birth(true).gate(Some(13.8)).check()?;
         Ok(GmPhd::new(cfg, motion, Vec::new())?)
@@ -134,11 +167,7 @@ impl RfidTracker {
     ///
     /// # Errors
     /// As [`RfidTracker::new`].
-    pub fn with_labelling(localiser: Localiser<2>, s: TrackerSettings, labelling: Labelling) -> Result<Self> {
-        check::positive("inflation", s.inflation)?;
-        check::positive("velocity_std", s.velocity_std)?;
-        check::probability("coast_weight", s.coast_weight)?;
-        check::probability("vote_memory", s.vote_memory)?;
+    pub fn with_labelling(localiser: Localiser<2>, s: TrackerConfig, labelling: Labelling) -> Result<Self> {
         let votes = TagVotes::new(NamingParams { memory: s.vote_memory, ..NamingParams::fading() }.check()?);
         let anonymous = Self::filter(&s)?;
         let clutter = Clutter::uniform(s.clutter_rate, Vector2::from(s.room_lo), Vector2::from(s.room_hi))?;

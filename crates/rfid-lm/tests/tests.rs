@@ -59,7 +59,7 @@ fn robust_start_beats_the_room_centre() {
     let (mut worse, mut better) = (0, 0);
     for _ in 0..400 {
         let tag = Point3::new(rng.random_range(0.2..5.8), rng.random_range(0.2..4.8), 1.0);
-        let rs = simulate_readings(&layout, TagId(3), &tag, 0.0, &ReadSettings::default(), &mut rng).expect("valid");
+        let rs = simulate_readings(&layout, TagId(3), &tag, 0.0, &ReadConfig::default(), &mut rng).expect("valid");
         let (a, b) = (robust.locate(&rs).expect("solves"), centre.locate(&rs).expect("solves"));
         if a.cost > b.cost * (1.0 + 1e-6) + 1e-9 {
             worse += 1;
@@ -82,7 +82,7 @@ fn bounds_keep_the_fix_in_the_room() {
     let mut rng = ChaCha12Rng::seed_from_u64(4);
     for _ in 0..200 {
         let tag = Point3::new(rng.random_range(0.0..0.5), rng.random_range(0.0..5.0), 1.0);
-        let rs = simulate_readings(&layout, TagId(3), &tag, 0.0, &ReadSettings::default(), &mut rng).expect("valid");
+        let rs = simulate_readings(&layout, TagId(3), &tag, 0.0, &ReadConfig::default(), &mut rng).expect("valid");
         let f = loc.locate(&rs).expect("solves");
         assert!(f.position.x >= 0.0 && f.position.x <= 6.0 && f.position.y >= 0.0 && f.position.y <= 5.0);
     }
@@ -106,7 +106,7 @@ fn calibration_recovers_the_model() {
             TagId(9),
             &p,
             0.0,
-            &ReadSettings { sensitivity_dbm: -120.0, miss_probability: 0.0 },
+            &ReadParams { sensitivity_dbm: -120.0, miss_probability: 0.0 }.check().expect("valid"),
             &mut rng,
         )
         .expect("valid")
@@ -197,10 +197,15 @@ fn the_tracker_follows_two_tagged_people_by_tag() {
         .expect("valid")
         .with_bounds(Vector2::new(0.0, 0.0), Vector2::new(6.0, 5.0))
         .expect("valid");
-    let mut tracker = RfidTracker::new(loc.clone(), TrackerSettings::room([0.0, 0.0], [6.0, 5.0])).expect("valid");
-    let mut anonymous =
-        RfidTracker::with_labelling(loc, TrackerSettings::room([0.0, 0.0], [6.0, 5.0]), Labelling::Anonymous)
+    let mut tracker =
+        RfidTracker::new(loc.clone(), TrackerParams::room([0.0, 0.0], [6.0, 5.0]).check().expect("valid"))
             .expect("valid");
+    let mut anonymous = RfidTracker::with_labelling(
+        loc,
+        TrackerParams::room([0.0, 0.0], [6.0, 5.0]).check().expect("valid"),
+        Labelling::Anonymous,
+    )
+    .expect("valid");
     let mut rng = ChaCha12Rng::seed_from_u64(8);
     let mut err = 0.0;
     for k in 0..120 {
@@ -209,7 +214,7 @@ fn the_tracker_follows_two_tagged_people_by_tag() {
         let mut rs = Vec::new();
         for (i, p) in people.iter().enumerate() {
             rs.extend(
-                simulate_readings(&layout, TagId(i as u64), p, t, &ReadSettings::default(), &mut rng).expect("valid"),
+                simulate_readings(&layout, TagId(i as u64), p, t, &ReadConfig::default(), &mut rng).expect("valid"),
             );
         }
         let scan = tracker.step(t, &rs).expect("step");
@@ -234,12 +239,14 @@ fn the_anonymous_tracker_forgets_old_tag_votes_at_its_vote_memory() {
         .expect("valid")
         .with_bounds(Vector2::new(0.0, 0.0), Vector2::new(6.0, 5.0))
         .expect("valid");
-    let room = TrackerSettings::room([0.0, 0.0], [6.0, 5.0]);
+    let room = TrackerParams::room([0.0, 0.0], [6.0, 5.0]);
     // One person standing still; the tag they carry changes hands after 60 scans (the new
     // tag's readings come from the same place): the label should take the new tag.
     let last_tag = |memory: f64| {
-        let settings = TrackerSettings { vote_memory: memory, ..room };
-        let mut tracker = RfidTracker::with_labelling(loc.clone(), settings, Labelling::Anonymous).expect("valid");
+        let settings = TrackerParams { vote_memory: memory, ..room };
+        let mut tracker =
+            RfidTracker::with_labelling(loc.clone(), settings.check().expect("valid"), Labelling::Anonymous)
+                .expect("valid");
         let mut rng = ChaCha12Rng::seed_from_u64(3);
         let mut tag = None;
         for k in 0..80 {
@@ -249,7 +256,7 @@ fn the_anonymous_tracker_forgets_old_tag_votes_at_its_vote_memory() {
                 id,
                 &Point3::new(3.0, 2.5, 1.0),
                 0.5 * f64::from(k),
-                &ReadSettings::default(),
+                &ReadConfig::default(),
                 &mut rng,
             )
             .expect("valid");
@@ -260,8 +267,24 @@ fn the_anonymous_tracker_forgets_old_tag_votes_at_its_vote_memory() {
     };
     assert_eq!(last_tag(room.vote_memory), Some(TagId(1)), "recent votes name the tag");
     assert_eq!(last_tag(1.0), Some(TagId(0)), "with every vote kept, the old tag still leads");
-    let bad = TrackerSettings { vote_memory: 1.5, ..room };
-    assert!(RfidTracker::with_labelling(loc, bad, Labelling::Anonymous).is_err(), "vote_memory outside [0, 1]");
+    let bad = TrackerParams { vote_memory: 1.5, ..room };
+    assert!(
+        matches!(bad.check(), Err(rfid_lm::Error::Core(e)) if e.field() == "vote_memory"),
+        "vote_memory outside [0, 1]"
+    );
+    for (field, bad) in [
+        ("sigma_a", TrackerParams { sigma_a: 0.0, ..room }),
+        ("p_d", TrackerParams { p_d: f64::NAN, ..room }),
+        ("clutter_rate", TrackerParams { clutter_rate: -1.0, ..room }),
+        ("room_hi", TrackerParams { room_hi: [0.0, 5.0], ..room }),
+        ("room_lo", TrackerParams { room_lo: [f64::INFINITY, 0.0], ..room }),
+        ("inflation", TrackerParams { inflation: -1.0, ..room }),
+    ] {
+        assert!(matches!(bad.check(), Err(rfid_lm::Error::Core(e)) if e.field() == field), "{field}");
+    }
+    assert!(ReadParams { miss_probability: 2.0, ..ReadParams::default() }.check().is_err(), "miss probability");
+    assert!(ReadParams { sensitivity_dbm: f64::NAN, ..ReadParams::default() }.check().is_err(), "NaN sensitivity");
+    assert!(serde_json::from_str::<rfid_lm::ReadConfig>(r#"{"sensitivity_dbm":-80,"miss_probability":-0.1}"#).is_err());
 }
 
 /// The localisation cost `$\tfrac12 \sum r_i^2$` (residuals in units of σ) and its gradient,
@@ -338,7 +361,7 @@ proptest::proptest! {
             .collect();
         let layout = Layout::with_model(&at, model()).expect("valid");
         let tag = Point3::new(rng.random_range(0.5..5.5), rng.random_range(0.5..4.5), rng.random_range(0.3..2.0));
-        let rs = simulate_readings(&layout, TagId(1), &tag, 0.0, &ReadSettings::default(), &mut rng).expect("valid");
+        let rs = simulate_readings(&layout, TagId(1), &tag, 0.0, &ReadConfig::default(), &mut rng).expect("valid");
         proptest::prop_assume!(rs.len() >= 4);
         let x0 = SVector::<f64, 3>::new(rng.random_range(0.5..5.5), rng.random_range(0.5..4.5), rng.random_range(0.3..2.2));
         let far = SVector::<f64, 3>::repeat(100.0);
@@ -369,7 +392,7 @@ fn a_flat_layout_keeps_the_3d_fix_below_its_readers_and_says_so() {
     let mut rng = ChaCha12Rng::seed_from_u64(21);
     for _ in 0..40 {
         let tag = Point3::new(rng.random_range(0.5..5.5), rng.random_range(0.5..4.5), 1.0);
-        let rs = simulate_readings(&layout, TagId(1), &tag, 0.0, &ReadSettings::default(), &mut rng).expect("valid");
+        let rs = simulate_readings(&layout, TagId(1), &tag, 0.0, &ReadConfig::default(), &mut rng).expect("valid");
         let fix = loc.locate(&rs).expect("locates");
         assert!(fix.side_assumed, "the fix says the side was assumed");
         assert!((0.0..=plane).contains(&fix.position.z), "z {} on the room's side", fix.position.z);

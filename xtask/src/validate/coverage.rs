@@ -6,8 +6,8 @@ use anyhow::Result;
 use coverage_ilp::nalgebra::{Point3, Vector3};
 use coverage_ilp::presets::{Position, default_room, room};
 use coverage_ilp::{
-    Aabb, Demand, Instance, Options, Planner, Space, Status, TargetKind, brute_force, max_coverage, presolve,
-    solve_with, verify,
+    Aabb, Demand, Instance, Planner, SolveConfig, SolveParams, Space, Status, TargetKind, brute_force, max_coverage,
+    presolve, solve_with, verify,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
@@ -27,8 +27,8 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     Ok(claims)
 }
 
-fn options() -> Options {
-    Options { time_limit: 60.0, ..Options::default() }
+fn options() -> SolveConfig {
+    SolveConfig::default()
 }
 
 fn status_name(s: &Status) -> &'static str {
@@ -161,7 +161,7 @@ fn cases() -> Result<Vec<Case>> {
 fn room_cases(ctx: &mut Context) -> Result<Vec<Claim>> {
     // ILP against greedy: the ILP starts cold (no greedy warm start or bound), so that "not
     // worse" is not true by construction; an unproven optimum is NaN and fails.
-    let cold = Options { warm_start: false, ..options() };
+    let cold = SolveParams { warm_start: false, ..*options() }.check()?;
     let (mut not_worse, mut not_worse_control) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
     let (mut better, mut better_control, mut stuck) = (0usize, 0usize, 0usize);
     let (mut min_share, mut min_share_control, mut presolve_diff, mut presolve_control) =
@@ -173,7 +173,7 @@ fn room_cases(ctx: &mut Context) -> Result<Vec<Claim>> {
         let ilp = solve_with(&built.instance, &cold)?;
         // The control of "not worse": the same ILP stopped after a millisecond, before it can
         // prove anything (or find a plan: the solver's error is an unproven plan too).
-        let stopped = solve_with(&built.instance, &Options { time_limit: 1e-3, ..cold }).ok();
+        let stopped = solve_with(&built.instance, &SolveParams { time_limit: 1e-3, ..*cold }.check()?).ok();
         let proven = |s: Option<&coverage_ilp::Solution>| {
             s.filter(|s| s.status == Status::Optimal).map_or(f64::NAN, |s| s.objective)
         };
@@ -200,7 +200,7 @@ fn room_cases(ctx: &mut Context) -> Result<Vec<Claim>> {
         min_share = least(min_share, a);
         min_share_control = least(min_share_control, b);
         let reduced = presolve(&built.instance)?;
-        let plain = solve_with(&built.instance, &Options { presolve: false, ..options() })?;
+        let plain = solve_with(&built.instance, &SolveParams { presolve: false, ..*options() }.check()?)?;
         // The control of presolve: a reduction that wrongly drops every candidate covering
         // target 0 (the instance becomes infeasible: NaN).
         let mut dropped = built.instance.clone();
@@ -209,7 +209,7 @@ fn room_cases(ctx: &mut Context) -> Result<Vec<Claim>> {
                 c.clear();
             }
         }
-        let wrong = solve_with(&dropped, &Options { presolve: false, ..options() })?;
+        let wrong = solve_with(&dropped, &SolveParams { presolve: false, ..*options() }.check()?)?;
         let (a, b) = ctx.pick(plain.objective, wrong.objective);
         presolve_diff = worst(presolve_diff, (a - sol.objective).abs());
         presolve_control = worst(presolve_control, (b - sol.objective).abs());

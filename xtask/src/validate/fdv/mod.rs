@@ -5,8 +5,8 @@
 use anyhow::Result;
 use fdv_nn::nalgebra::DVector;
 use fdv_nn::{
-    Dataset, Ensemble, GrayImage, Pattern, Ridge, SsimOptions, Training, Window, cross_validate, data, group_kfold,
-    permutation_importance, procedural, psnr, rmse, ssim_with, uqi, uqi_with,
+    Dataset, Ensemble, GrayImage, Pattern, Ridge, SsimOptions, TrainingParams, Window, cross_validate, data,
+    group_kfold, permutation_importance, procedural, psnr, rmse, ssim_with, uqi, uqi_with,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
@@ -232,7 +232,7 @@ fn held_out(set: &Dataset, folds: &[Vec<usize>], ensemble: &Ensemble) -> Result<
 fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
     let set = data::generate(64, 3, ctx.seed_for("fdv.data"))?;
     let folds = group_kfold(&set.groups, FOLDS, ctx.seed_for("fdv.folds"))?;
-    let training = Training { seed: ctx.seed_for("fdv.training"), ..Training::default() };
+    let training = TrainingParams { seed: ctx.seed_for("fdv.training"), ..TrainingParams::default() };
     let ridge = Ridge { alpha: 1e-3 };
     let lin = cross_validate(&set.features, &set.target, &folds, |x, y, t| ridge.fit(x, y)?.predict(t))?;
     // The network's control is trained on targets shuffled against their rows (a join on the

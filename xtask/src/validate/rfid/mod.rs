@@ -8,8 +8,8 @@ use imss_core::{RssReading, TagId};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use rfid_lm::{
-    Damping, Labelling, Layout, LevenbergMarquardt, Localiser, PathLoss, ReadSettings, Reference, RfidTracker, Start,
-    TrackerSettings, calibrate_global, crlb, simulate_readings,
+    Damping, Labelling, Layout, LevenbergMarquardt, Localiser, PathLoss, ReadParams, Reference, RfidTracker, Start,
+    TrackerParams, calibrate_global, crlb, simulate_readings,
 };
 use serde_json::json;
 
@@ -72,7 +72,7 @@ fn localisation(ctx: &mut Context, name: &str, layout: &Layout, miscalibrated: &
     let (efficient, stopped) = ctx.pick(&robust, &off);
     let (started, single) = ctx.pick(&robust, &centroid);
     let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for(&format!("rfid.localisation.{name}")));
-    let settings = ReadSettings { sensitivity_dbm: -90.0, miss_probability: 0.0 };
+    let settings = ReadParams { sensitivity_dbm: -90.0, miss_probability: 0.0 }.check()?;
     let reps = ctx.size(160, 30);
     let (mut se, mut se_control, mut crlb_sum, mut n) = (0.0, 0.0, 0.0, 0usize);
     let (mut global, mut global_control, mut global_centre, mut global_centroid) = (0usize, 0usize, 0usize, 0usize);
@@ -205,7 +205,7 @@ fn localisation_3d(ctx: &mut Context, name: &str, layout: &Layout) -> Result<Vec
     let (kept, mirrored) = ctx.pick(&robust, &above);
     let (moving, stalling) = ctx.pick(&plain, &marquardt);
     let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for(&format!("rfid.localisation3d.{name}")));
-    let settings = ReadSettings { sensitivity_dbm: -90.0, miss_probability: 0.0 };
+    let settings = ReadParams { sensitivity_dbm: -90.0, miss_probability: 0.0 }.check()?;
     let reps = ctx.size(60, 12);
     let (mut se, mut se_control, mut crlb_sum, mut n) = (0.0, 0.0, 0.0, 0usize);
     let (mut wrong, mut wrong_control, mut assumed) = (0usize, 0usize, 0usize);
@@ -367,7 +367,7 @@ fn calibration(ctx: &mut Context) -> Result<Claim> {
     let truth = model()?;
     let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for("rfid.calibration"));
     let trials = 10_000;
-    let settings = ReadSettings { sensitivity_dbm: -120.0, miss_probability: 0.0 };
+    let settings = ReadParams { sensitivity_dbm: -120.0, miss_probability: 0.0 }.check()?;
     let (mut in_p0, mut in_n, mut in_p0_control, mut in_n_control) = (0usize, 0usize, 0usize, 0usize);
     let k = 2.0;
     // The control calibrates with the reference distance d0 given as 2 m where the model's P0
@@ -444,7 +444,7 @@ struct TrackRun {
 
 fn run_tracker(
     layout: &Layout,
-    settings: TrackerSettings,
+    settings: TrackerParams,
     labelling: Labelling,
     scans: &[Vec<RssReading>],
     paths: &[Vec<Vector2<f64>>],
@@ -453,7 +453,7 @@ fn run_tracker(
 ) -> Result<(TrackRun, Vec<f64>)> {
     let localiser =
         Localiser::<2>::new(layout.clone(), TAG_HEIGHT)?.with_bounds(Vector2::zeros(), Vector2::new(ROOM.0, ROOM.1))?;
-    let mut tracker = RfidTracker::with_labelling(localiser, settings, labelling)?;
+    let mut tracker = RfidTracker::with_labelling(localiser, settings.check()?, labelling)?;
     let mut by_label: std::collections::BTreeMap<u64, std::collections::BTreeMap<usize, usize>> = Default::default();
     let (mut truth, mut est) = (Vec::new(), Vec::new());
     let (mut ospa_raw, mut ospa_track) = (Vec::new(), Vec::new());
@@ -514,7 +514,7 @@ fn tracking(ctx: &mut Context) -> Result<Vec<Claim>> {
     let (dt, steps) = (0.5, 240); // two minutes at 2 Hz
     let mut rng = ChaCha12Rng::seed_from_u64(ctx.seed_for("rfid.tracking"));
     let paths: Vec<Vec<Vector2<f64>>> = (0..3).map(|_| walk(&mut rng, steps, dt)).collect();
-    let settings = ReadSettings::default();
+    let settings = rfid_lm::ReadConfig::default();
     let mut scans = Vec::with_capacity(steps);
     for k in 0..steps {
         let mut readings: Vec<RssReading> = Vec::new();
@@ -525,10 +525,10 @@ fn tracking(ctx: &mut Context) -> Result<Vec<Claim>> {
         scans.push(readings);
     }
     let c = 2.0;
-    let room = TrackerSettings::room([0.0, 0.0], [ROOM.0, ROOM.1]);
+    let room = TrackerParams::room([0.0, 0.0], [ROOM.0, ROOM.1]);
     // The OSPA control: the fixes' covariance taken a hundred times too small, so that the
     // tracker trusts every fix and smooths nothing.
-    let trusting = TrackerSettings { inflation: room.inflation / 100.0, ..room };
+    let trusting = TrackerParams { inflation: room.inflation / 100.0, ..room };
     let (real, broken) = ctx.pick(room, trusting);
     let (by_tag, raw) = run_tracker(&layout, real, Labelling::ByTag, &scans, &paths, dt, c)?;
     let (control_run, _) = run_tracker(&layout, broken, Labelling::ByTag, &scans, &paths, dt, c)?;
