@@ -57,7 +57,7 @@ Examples:
   imss node fusion --checkpoint fusion.jsonl one node (then `imss node camera --pair 0`,
                                              `imss node rfid` in other terminals)
   imss node load --rooms 4                   four rooms at once: detections/s, latency")]
-    Node(imss_cli::node::Args),
+    Node(Box<imss_cli::node::Args>),
     /// The quality index: cross-validate on a CSV, export the generated set, or print metrics.
     #[command(after_help = "\
 Examples:

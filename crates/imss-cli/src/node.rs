@@ -1,7 +1,9 @@
-//! `imss node`: the room as separate processes over Zenoh on loopback.
+//! `imss node`: the room as separate processes over Zenoh.
 //!
-//! - `node fusion` listens on `tcp/127.0.0.1:PORT`, fuses, and writes its report (`--out`).
-//! - `node camera --pair N` and `node rfid` connect to it, wait for its heartbeat, and publish
+//! - `node fusion` listens (by default on `tcp/127.0.0.1:PORT`; `--listen ENDPOINT` for
+//!   another), fuses, and writes its report (`--out`).
+//! - `node camera --pair N` and `node rfid` connect to it (`--connect ENDPOINT`, by default
+//!   the fusion node's loopback port), wait for its heartbeat, and publish
 //!   their part of the scenario's simulated sensors (`--pace` simulated seconds per wall second,
 //!   `--drop/--reorder/--duplicate` faults, `--from/--to` frames).
 //! - `--moving`: the room runs the scenario's moving pairs; the fusion node sends them rail
@@ -14,6 +16,15 @@
 //!   and no kill they must be identical, and no frame may carry a label twice (exit 1
 //!   otherwise).
 //!
+//! - `node router` runs a Zenoh router (a floor's, `docs/scaling.md`) on `--listen`,
+//!   connected to the routers given by `--connect`, until it is stopped.
+//! - `node certs --out DIR` writes a throwaway CA and a certificate for every node of the room
+//!   (and each `--viewer`), for development and tests.
+//!
+//! Beyond loopback a node needs `--tls DIR` (mutual TLS with the room's certificates, and the
+//! room's access control; see `docs/security.md`) or `--insecure`; `node all --secure` runs the
+//! room with throwaway certificates.
+//!
 //! Rejected messages are logged to stderr (`RUST_LOG`, default `imss_net=warn`).
 
 use std::collections::BTreeMap;
@@ -24,8 +35,9 @@ use std::time::Duration;
 
 use anyhow::{Context as _, Result, bail};
 use imss_net::{
-    Body, Bus, Durability, Endpoints, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId, SensorParams,
-    ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor, run_sensor,
+    Body, Bus, BusConfig, BusParams, Durability, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId,
+    Policy, SensorParams, SessionMode, TlsFiles, ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor,
+    run_sensor, security, write_room_certificates,
 };
 use imss_system::Dithering;
 use imss_system::limits::MAX_DURATION;
@@ -100,7 +112,51 @@ pub struct Args {
     /// Run the scenario's moving pairs, steered by the fusion node's rail commands.
     #[arg(long, global = true)]
     pub moving: bool,
+    /// A Zenoh endpoint to listen on (repeatable; the fusion node's default is
+    /// `tcp/127.0.0.1:PORT`, or `tls/…` with `--tls`).
+    #[arg(long, global = true)]
+    pub listen: Vec<String>,
+    /// A Zenoh endpoint to connect to (repeatable; a sensor's default is the fusion node's
+    /// loopback port).
+    #[arg(long, global = true)]
+    pub connect: Vec<String>,
+    /// The Zenoh session mode.
+    #[arg(long, global = true, value_enum, default_value_t = ModeArg::Peer)]
+    pub mode: ModeArg,
+    /// A Zenoh configuration file (JSON5) to start from; the options above apply over it.
+    #[arg(long, global = true)]
+    pub zenoh_config: Option<PathBuf>,
+    /// Mutual TLS and the room's access control, with the certificates in this folder (as
+    /// `node certs` writes them: `ca.pem`, and `<common name>.pem`/`.key` per node).
+    #[arg(long, global = true)]
+    pub tls: Option<PathBuf>,
+    /// A viewer allowed to receive the room's tracks (repeatable; `all` observes as
+    /// `observer`, which is always allowed).
+    #[arg(long = "viewer", global = true)]
+    pub viewers: Vec<String>,
+    /// Listen or connect beyond loopback without TLS and access control.
+    #[arg(long, global = true)]
+    pub insecure: bool,
+    /// `all`: run the room with throwaway certificates and the generated access control.
+    #[arg(long, global = true)]
+    pub secure: bool,
+    /// `certs`: a host name or address the nodes are reached at, beyond loopback
+    /// (repeatable).
+    #[arg(long = "host", global = true)]
+    pub hosts: Vec<String>,
 }
+
+/// A Zenoh session mode, as a flag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModeArg {
+    /// A peer.
+    Peer,
+    /// A client of a router.
+    Client,
+}
+
+/// The viewer `node all` observes the room as.
+pub const OBSERVER: &str = "observer";
 
 /// The node to run.
 #[derive(Debug, Clone, clap::Subcommand)]
@@ -117,6 +173,11 @@ pub enum Role {
     Fusion,
     /// The whole room, each node a process.
     All,
+    /// A Zenoh router: listens on `--listen`, connects to the routers in `--connect`, and
+    /// routes until it is stopped.
+    Router,
+    /// Writes a throwaway CA and the room's node certificates to `--out` (a folder).
+    Certs,
     /// A load test: `rooms` rooms at once in this process (a Zenoh session per node, loopback),
     /// each a fusion node and its sensors; prints the detections per second the fusion nodes
     /// sustained and the publish-to-tracks latency (p50, p99).
@@ -178,6 +239,12 @@ impl Args {
                 "--from and --to choose the frames of one sensor node; `node all` runs the whole scenario (shorten it with --duration)"
             );
         }
+        if matches!(self.role, Role::All) && !(self.listen.is_empty() && self.connect.is_empty()) {
+            bail!("`node all` runs the room on loopback (--port); --listen and --connect are for single nodes");
+        }
+        if self.secure && !matches!(self.role, Role::All) {
+            bail!("--secure is for `node all`; a single node takes --tls DIR (make one with `node certs`)");
+        }
         if self.port == 0 {
             bail!("--port 0 would listen on a port the other nodes cannot know: give a port (1-65535)");
         }
@@ -205,6 +272,61 @@ fn scenario(args: &Args) -> Result<Scenario> {
     Ok(s)
 }
 
+/// The room's access-control policy: its camera pairs (fixed or moving), the RFID and fusion
+/// nodes, the observer and the `--viewer`s.
+fn policy(args: &Args, system: &System) -> Result<Policy> {
+    let cameras = if args.moving { system.scenario().moving.pairs } else { system.views().len() };
+    let mut viewers: Vec<&str> = vec![OBSERVER];
+    viewers.extend(args.viewers.iter().map(String::as_str).filter(|v| *v != OBSERVER));
+    Ok(Policy::new(&Keys::new(&args.room)?, cameras as u32, &viewers)?)
+}
+
+/// The session parameters of `role`: the flags' endpoints (or the loopback default: a
+/// listening node on `PORT`, a connecting one to it), mode, Zenoh file, and with `--tls` the
+/// role's certificate and the room's policy (of `system`).
+fn session(
+    args: &Args,
+    keys: &Keys,
+    system: Option<&System>,
+    role: &security::Role,
+    listens: bool,
+) -> Result<BusParams> {
+    let scheme = if args.tls.is_some() { "tls" } else { "tcp" };
+    let default = vec![format!("{scheme}/127.0.0.1:{}", args.port)];
+    let or_default = |v: &Vec<String>, default_here: bool| {
+        if v.is_empty() && default_here && args.zenoh_config.is_none() { default.clone() } else { v.clone() }
+    };
+    let mut p = BusParams {
+        listen: or_default(&args.listen, listens),
+        connect: or_default(&args.connect, !listens),
+        mode: match args.mode {
+            ModeArg::Peer => SessionMode::Peer,
+            ModeArg::Client => SessionMode::Client,
+        },
+        zenoh_config: args.zenoh_config.clone(),
+        insecure: args.insecure,
+        ..BusParams::default()
+    };
+    if let Some(dir) = &args.tls {
+        p.tls = Some(TlsFiles::in_folder(dir, keys, role));
+        if let Some(system) = system {
+            p.access = Some(policy(args, system)?);
+        }
+    }
+    Ok(p)
+}
+
+/// [`session`], checked.
+fn bus_config(
+    args: &Args,
+    keys: &Keys,
+    system: Option<&System>,
+    role: &security::Role,
+    listens: bool,
+) -> Result<BusConfig> {
+    Ok(session(args, keys, system, role, listens)?.check()?)
+}
+
 fn out_path(args: &Args) -> PathBuf {
     args.out.clone().unwrap_or_else(|| PathBuf::from("imss-net").join("fusion.json"))
 }
@@ -216,16 +338,34 @@ fn out_path(args: &Args) -> PathBuf {
 /// Invalid scenarios or options; transport failures; a child process that fails.
 pub fn run(args: &Args) -> Result<bool> {
     args.check()?;
-    let endpoint = format!("tcp/127.0.0.1:{}", args.port);
     let keys = Keys::new(&args.room)?;
     log_to_stderr();
     match &args.role {
         Role::All => return all(args),
         Role::Load { rooms } => return load(args, *rooms),
+        Role::Certs => {
+            let dir = args.out.clone().context("`node certs` needs --out DIR")?;
+            let system = System::new(scenario(args)?)?;
+            let written = write_room_certificates(&dir, &policy(args, &system)?, &args.hosts)?;
+            println!("wrote {} files to {} (a throwaway CA: for development and tests)", written.len(), dir.display());
+        }
+        Role::Router => {
+            let params =
+                BusParams { mode: SessionMode::Router, ..session(args, &keys, None, &security::Role::Fusion, true)? };
+            if params.listen.is_empty() {
+                bail!("a router needs --listen ENDPOINT");
+            }
+            let listening = params.listen.clone();
+            let _bus = ZenohBus::open(&params.check()?, &[])?;
+            println!("router on {listening:?}; stop it with Ctrl-C");
+            loop {
+                std::thread::sleep(Duration::from_secs(3600));
+            }
+        }
         Role::Fusion => {
             let system = System::new(scenario(args)?)?;
             let bus = ZenohBus::open(
-                &Endpoints { listen: vec![endpoint], connect: vec![] },
+                &bus_config(args, &keys, Some(&system), &security::Role::Fusion, true)?,
                 &[format!("imss/{}/camera/*", args.room), format!("imss/{}/rfid/*", args.room)],
             )?;
             if let Some(dir) = args.checkpoint.as_deref().and_then(std::path::Path::parent) {
@@ -268,7 +408,7 @@ pub fn run(args: &Args) -> Result<bool> {
             };
             let system = System::new(scenario(args)?)?;
             let bus = ZenohBus::open(
-                &Endpoints { listen: vec![], connect: vec![endpoint] },
+                &bus_config(args, &keys, Some(&system), &security::Role::of(node), false)?,
                 &[keys.sensor(NodeId::Fusion), keys.rail()],
             )?;
             // A node that joins a running room starts where the room is.
@@ -330,6 +470,21 @@ fn spawn(args: &Args, role: &[&str], extra: &[String]) -> Result<Child> {
         flag(name, v.to_string());
     }
     flag("snapshot-every", args.snapshot_every.to_string());
+    if let Some(dir) = &args.tls {
+        flag("tls", dir.display().to_string());
+    }
+    if let Some(file) = &args.zenoh_config {
+        flag("zenoh-config", file.display().to_string());
+    }
+    for v in &args.viewers {
+        flag("viewer", v.clone());
+    }
+    if args.mode == ModeArg::Client {
+        flag("mode", "client".into());
+    }
+    if args.insecure {
+        cmd.arg("--insecure");
+    }
     if args.moving {
         cmd.arg("--moving");
     }
@@ -396,6 +551,17 @@ fn all(args: &Args) -> Result<bool> {
     let system = System::new(s.clone())?;
     let keys = Keys::new(&args.room)?;
     let out = out_path(args);
+    let mut secured;
+    let args = if args.secure && args.tls.is_none() {
+        let dir = out.parent().unwrap_or(std::path::Path::new(".")).join("certs");
+        write_room_certificates(&dir, &policy(args, &system)?, &[])?;
+        println!("throwaway certificates in {}", dir.display());
+        secured = args.clone();
+        secured.tls = Some(dir);
+        &secured
+    } else {
+        args
+    };
     let checkpoint = out.with_extension("checkpoint.jsonl");
     for f in [&out, &checkpoint] {
         let _ = std::fs::remove_file(f);
@@ -403,7 +569,7 @@ fn all(args: &Args) -> Result<bool> {
     let fusion_args = [format!("--out={}", out.display()), format!("--checkpoint={}", checkpoint.display())];
     let mut fusion = Reaped(spawn(args, &["fusion"], &fusion_args)?);
     let observer = ZenohBus::open(
-        &Endpoints { listen: vec![], connect: vec![format!("tcp/127.0.0.1:{}", args.port)] },
+        &bus_config(args, &keys, Some(&system), &security::Role::Viewer(OBSERVER.into()), false)?,
         &[keys.tracks(), keys.sensor(NodeId::Fusion)],
     )?;
     // Up to 30 s for the fusion node's heartbeat, unless it exits first.

@@ -1,7 +1,11 @@
 //! The transport under the nodes: publish bytes on a key, receive what one's subscriptions
-//! match. [`ZenohBus`] is Eclipse Zenoh in peer mode with scouting off and explicit TCP
-//! endpoints; [`MemoryBus`] is an in-process stand-in for tests of the node logic.
+//! match. [`ZenohBus`] is an Eclipse Zenoh session (peer or client mode, multicast scouting
+//! off, the endpoints it is given: TCP on loopback, mutual TLS with the room's access control
+//! beyond it, see [`crate::security`]); [`MemoryBus`] is an in-process stand-in for tests of the
+//! node logic.
 
+use std::net::IpAddr;
+use std::path::PathBuf;
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -9,7 +13,11 @@ use std::time::Duration;
 use zenoh::Wait;
 use zenoh::qos::CongestionControl;
 
+use imss_core::{Checked, Validate};
+use serde_json::Value;
+
 use crate::error::{Error, Result};
+use crate::security::{Policy, TlsFiles};
 
 /// A publish/subscribe transport.
 pub trait Bus {
@@ -26,16 +34,222 @@ pub trait Bus {
     fn recv(&self, timeout: Duration) -> Result<Option<(String, Vec<u8>)>>;
 }
 
-/// Where a Zenoh node listens and whom it connects to.
-#[derive(Debug, Clone, PartialEq, Eq, Default)]
-pub struct Endpoints {
-    /// Endpoints to listen on (e.g. `tcp/127.0.0.1:17447`).
+/// How a Zenoh session takes part in the network.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SessionMode {
+    /// A peer: connects to its endpoints and accepts connections on its own.
+    #[default]
+    Peer,
+    /// A client: reaches the network through the router or peer it connects to.
+    Client,
+    /// A router: routes between the peers, clients and routers connected to it (a floor's
+    /// router, see `docs/scaling.md`).
+    Router,
+}
+
+impl SessionMode {
+    fn name(self) -> &'static str {
+        match self {
+            Self::Peer => "peer",
+            Self::Client => "client",
+            Self::Router => "router",
+        }
+    }
+}
+
+/// How a node opens its Zenoh session (checked by [`BusParams::check`]).
+///
+/// The endpoints are Zenoh's: `tcp/127.0.0.1:17447`, `tls/fusion.floor-1:17447`,
+/// `tls/[fd00::5]:7447`. A session whose endpoints are all on loopback may run over plain TCP;
+/// one that listens or connects beyond loopback needs [`BusParams::tls`] and
+/// [`BusParams::access`], or [`BusParams::insecure`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct BusParams {
+    /// Endpoints to listen on.
     pub listen: Vec<String>,
     /// Endpoints to connect to.
     pub connect: Vec<String>,
+    /// Peer, client or router.
+    pub mode: SessionMode,
+    /// Mutual TLS: this node's certificate and key and the building's CA. With it, every
+    /// endpoint must be `tls/…`, and peers without a certificate of the CA are refused.
+    pub tls: Option<TlsFiles>,
+    /// The room's access control (default deny), applied to what peers send this node and
+    /// what it sends them.
+    pub access: Option<Policy>,
+    /// A Zenoh configuration file (JSON5, Zenoh's documented format) to start from; the
+    /// settings above are applied over it.
+    pub zenoh_config: Option<PathBuf>,
+    /// Gossip scouting: peers learn of each other through the peers they reach (off by
+    /// default: a node talks only to its endpoints).
+    pub gossip: bool,
+    /// Run beyond loopback without TLS or access control (the operator's explicit choice).
+    pub insecure: bool,
 }
 
-/// Zenoh in peer mode: no multicast or gossip scouting, only the given endpoints.
+/// Checked session parameters (from [`BusParams::check`]); reads as [`BusParams`].
+pub type BusConfig = Checked<BusParams>;
+
+impl BusParams {
+    /// A node that listens on `endpoint`.
+    pub fn listening(endpoint: &str) -> Self {
+        Self { listen: vec![endpoint.to_owned()], ..Self::default() }
+    }
+
+    /// A node that connects to `endpoint`.
+    pub fn connecting(endpoint: &str) -> Self {
+        Self { connect: vec![endpoint.to_owned()], ..Self::default() }
+    }
+
+    /// The same, secured with `tls` and `access` (with their endpoints turned to `tls/`).
+    pub fn secured(self, tls: TlsFiles, access: Policy) -> Self {
+        let to_tls = |v: Vec<String>| v.into_iter().map(|e| e.replacen("tcp/", "tls/", 1)).collect();
+        Self {
+            listen: to_tls(self.listen),
+            connect: to_tls(self.connect),
+            tls: Some(tls),
+            access: Some(access),
+            ..self
+        }
+    }
+
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the field: an endpoint that is not `tcp/` or `tls/` with a
+    /// host and port, a `tcp/` endpoint with TLS or a `tls/` one without, TLS files that are
+    /// missing, a Zenoh configuration file that cannot be read; [`Error::Insecure`] for an
+    /// endpoint beyond loopback without TLS and access control (unless `insecure`).
+    pub fn check(self) -> Result<BusConfig> {
+        Checked::new(self)
+    }
+
+    /// The Zenoh configuration these parameters make.
+    fn zenoh(&self) -> Result<zenoh::Config> {
+        let mut c = match &self.zenoh_config {
+            Some(path) => zenoh::Config::from_file(path)
+                .map_err(|e| Error::Config { field: "zenoh_config", reason: format!("{}: {e}", path.display()) })?,
+            None => zenoh::Config::default(),
+        };
+        let mut set = vec![
+            ("mode", format!("\"{}\"", self.mode.name())),
+            ("scouting/multicast/enabled", "false".to_owned()),
+            ("scouting/gossip/enabled", self.gossip.to_string()),
+            // A lost peer (a fusion node restarted) is dialled again soon, then every second.
+            (
+                "connect/retry",
+                r#"{"period_init_ms": 100, "period_max_ms": 1000, "period_increase_factor": 2}"#.to_owned(),
+            ),
+        ];
+        if self.zenoh_config.is_none() || !self.listen.is_empty() {
+            set.push(("listen/endpoints", json_list(&self.listen)));
+        }
+        if self.zenoh_config.is_none() || !self.connect.is_empty() {
+            set.push(("connect/endpoints", json_list(&self.connect)));
+        }
+        if let Some(t) = &self.tls {
+            let path = |p: &PathBuf| serde_json::to_string(&p.display().to_string()).unwrap_or_default();
+            set.extend([
+                ("transport/link/tls/root_ca_certificate", path(&t.ca)),
+                ("transport/link/tls/listen_certificate", path(&t.certificate)),
+                ("transport/link/tls/listen_private_key", path(&t.private_key)),
+                ("transport/link/tls/connect_certificate", path(&t.certificate)),
+                ("transport/link/tls/connect_private_key", path(&t.private_key)),
+                ("transport/link/tls/enable_mtls", "true".to_owned()),
+            ]);
+        }
+        if let Some(p) = &self.access {
+            set.push(("access_control", p.access_control().to_string()));
+        }
+        for (key, value) in set {
+            c.insert_json5(key, &value).map_err(transport("configure"))?;
+        }
+        Ok(c)
+    }
+}
+
+/// Whether an endpoint's host is this machine's loopback; `None` when the endpoint is not
+/// `proto/host:port`.
+fn on_loopback(endpoint: &str) -> Option<bool> {
+    let (_, address) = endpoint.split_once('/')?;
+    let address = address.split('#').next()?;
+    let (host, port) = address.rsplit_once(':')?;
+    port.parse::<u16>().ok()?;
+    let host = host.trim_start_matches('[').trim_end_matches(']');
+    if host.is_empty() {
+        return None;
+    }
+    Some(host.eq_ignore_ascii_case("localhost") || host.parse::<IpAddr>().is_ok_and(|ip| ip.is_loopback()))
+}
+
+/// The endpoints of a Zenoh configuration at `key`, as strings.
+fn endpoints_of(c: &zenoh::Config, key: &str) -> Vec<String> {
+    let Ok(text) = c.get_json(key) else { return Vec::new() };
+    match serde_json::from_str::<Value>(&text) {
+        Ok(Value::Array(v)) => v.iter().filter_map(|e| e.as_str().map(str::to_owned)).collect(),
+        // Mode-dependent endpoints: every mode's.
+        Ok(Value::Object(m)) => {
+            m.values().filter_map(Value::as_array).flatten().filter_map(|e| e.as_str().map(str::to_owned)).collect()
+        }
+        _ => Vec::new(),
+    }
+}
+
+impl Validate for BusParams {
+    type Error = Error;
+    fn validate(&self) -> Result<()> {
+        // The endpoints given here, before Zenoh sees them, so that the error names the flag.
+        for (field, list) in [("listen", &self.listen), ("connect", &self.connect)] {
+            for e in list.iter() {
+                if on_loopback(e).is_none() || !(e.starts_with("tcp/") || e.starts_with("tls/")) {
+                    return Err(Error::Config {
+                        field,
+                        reason: format!("`{e}` is not `tcp/HOST:PORT` or `tls/HOST:PORT`"),
+                    });
+                }
+            }
+        }
+        if let Some(t) = &self.tls {
+            t.check_present()?;
+        }
+        // Then every endpoint the session will use, a configuration file's included.
+        let c = self.zenoh()?;
+        let tls_on =
+            self.tls.is_some() || c.get_json("transport/link/tls/enable_mtls").is_ok_and(|v| v.trim() == "true");
+        let acl_on = self.access.is_some() || c.get_json("access_control/enabled").is_ok_and(|v| v.trim() == "true");
+        for (field, list) in
+            [("listen", endpoints_of(&c, "listen/endpoints")), ("connect", endpoints_of(&c, "connect/endpoints"))]
+        {
+            for e in &list {
+                let Some(local) = on_loopback(e) else {
+                    return Err(Error::Config {
+                        field,
+                        reason: format!("`{e}` is not `tcp/HOST:PORT` or `tls/HOST:PORT`"),
+                    });
+                };
+                let tls = e.starts_with("tls/");
+                if !tls && !e.starts_with("tcp/") {
+                    return Err(Error::Config {
+                        field,
+                        reason: format!("`{e}`: only tcp/ and tls/ endpoints are built in"),
+                    });
+                }
+                if tls != tls_on {
+                    let reason =
+                        if tls { "a tls/ endpoint without TLS files" } else { "a tcp/ endpoint with TLS: use tls/" };
+                    return Err(Error::Config { field, reason: format!("`{e}`: {reason}") });
+                }
+                let secured = tls_on && acl_on;
+                if !(local || secured || self.insecure) {
+                    return Err(Error::Insecure { endpoint: e.clone() });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A Zenoh session with its subscriptions.
 pub struct ZenohBus {
     session: zenoh::Session,
     subscribers: Vec<zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>>,
@@ -59,23 +273,10 @@ impl ZenohBus {
     /// Opens a session and subscribes to `subscribe` (key expressions).
     ///
     /// # Errors
-    /// Endpoints Zenoh rejects, a port in use, invalid key expressions.
-    pub fn open(endpoints: &Endpoints, subscribe: &[String]) -> Result<Self> {
-        let mut c = zenoh::Config::default();
-        for (key, value) in [
-            ("mode", "\"peer\"".to_owned()),
-            ("scouting/multicast/enabled", "false".to_owned()),
-            ("scouting/gossip/enabled", "false".to_owned()),
-            ("listen/endpoints", json_list(&endpoints.listen)),
-            ("connect/endpoints", json_list(&endpoints.connect)),
-            // A lost peer (a fusion node restarted) is dialled again soon, then every second.
-            (
-                "connect/retry",
-                r#"{"period_init_ms": 100, "period_max_ms": 1000, "period_increase_factor": 2}"#.to_owned(),
-            ),
-        ] {
-            c.insert_json5(key, &value).map_err(transport("configure"))?;
-        }
+    /// Endpoints Zenoh rejects, a port in use, TLS files it cannot read, invalid key
+    /// expressions.
+    pub fn open(config: &BusConfig, subscribe: &[String]) -> Result<Self> {
+        let c = config.zenoh()?;
         let session = zenoh::open(c).wait().map_err(transport("open"))?;
         let subscribers = subscribe
             .iter()

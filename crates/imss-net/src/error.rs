@@ -18,6 +18,14 @@ pub enum Error {
     /// The system (scenario, planning, tracking) failed.
     #[error(transparent)]
     System(#[from] imss_system::Error),
+    /// An endpoint beyond loopback without mutual TLS and access control.
+    #[error(
+        "`{endpoint}` is beyond loopback: a room reachable from other machines needs mutual TLS and its access control (see docs/security.md), or an explicit `insecure`"
+    )]
+    Insecure {
+        /// The endpoint.
+        endpoint: String,
+    },
     /// The transport failed: in which operation, and what it said.
     #[error("transport ({operation}): {reason}")]
     Transport {

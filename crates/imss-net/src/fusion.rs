@@ -442,8 +442,22 @@ impl<'s> FusionCore<'s> {
     /// # Errors
     /// The [`Reject`] of a message that is not taken.
     pub fn receive(&mut self, bytes: &[u8], now: f64) -> std::result::Result<Taken, Reject> {
+        self.receive_from(None, bytes, now)
+    }
+
+    /// [`FusionCore::receive`] of a message that arrived on `key`: a message whose `node` is
+    /// not the node that publishes on `key` is refused as foreign (with the room's access
+    /// control binding each certificate to its key, a camera cannot speak for another).
+    ///
+    /// # Errors
+    /// As [`FusionCore::receive`].
+    pub fn receive_on(&mut self, key: &str, bytes: &[u8], now: f64) -> std::result::Result<Taken, Reject> {
+        self.receive_from(Some(key), bytes, now)
+    }
+
+    fn receive_from(&mut self, key: Option<&str>, bytes: &[u8], now: f64) -> std::result::Result<Taken, Reject> {
         self.counters.received += 1;
-        let (kind, node, reason) = match self.take(bytes, now) {
+        let (kind, node, reason) = match self.take(key, bytes, now) {
             Ok(taken) => {
                 self.counters.accepted += 1;
                 return Ok(taken);
@@ -474,7 +488,12 @@ impl<'s> FusionCore<'s> {
 
     /// [`FusionCore::receive`] without the bookkeeping of rejections: the counter a rejection
     /// goes to, and its sender when known.
-    fn take(&mut self, bytes: &[u8], now: f64) -> std::result::Result<Taken, (&'static str, Option<NodeId>, Reject)> {
+    fn take(
+        &mut self,
+        key: Option<&str>,
+        bytes: &[u8],
+        now: f64,
+    ) -> std::result::Result<Taken, (&'static str, Option<NodeId>, Reject)> {
         let m = decode(bytes, self.system.scenario().frame_rate).map_err(|e| {
             let kind = match e {
                 Reject::Malformed { .. } => "malformed",
@@ -492,6 +511,9 @@ impl<'s> FusionCore<'s> {
         };
         if m.room != self.keys.room || !belongs {
             return reject("foreign", "node", format!("{:?} of room `{}`", m.node, m.room));
+        }
+        if let Some(k) = key.filter(|&k| k != self.keys.sensor(m.node)) {
+            return reject("foreign", "node", format!("{:?} speaking on `{k}`", m.node));
         }
         if m.frame >= self.next + self.config.horizon {
             return reject("future", "frame", format!("{} is beyond the horizon", m.frame));

@@ -16,7 +16,8 @@
 //! | fusion | [`FusionCore`], [`FusionParams`], [`FusionConfig`], [`Counters`], [`FrameInput`], [`PairInput`], [`Taken`], [`Rejection`], [`RECENT`] |
 //! | checkpoint | [`Snapshot`], [`Checkpoint`], [`Durability`], [`Restored`] |
 //! | nodes | [`run_sensor`], [`run_moving_sensor`], [`sensor_body`], [`run_fusion`], [`await_fusion`], [`FusionNodeParams`], [`FusionNodeConfig`], [`SensorParams`], [`SensorConfig`], [`Faults`], [`SensorReport`], [`FusionReport`] |
-//! | transport | [`Bus`], [`ZenohBus`], [`Endpoints`], [`MemoryBus`] |
+//! | transport | [`Bus`], [`ZenohBus`], [`BusParams`], [`BusConfig`], [`SessionMode`], [`MemoryBus`] |
+//! | security | [`Role`], [`TlsFiles`], [`Policy`], [`DevCa`], [`write_room_certificates`] ([`security`]) |
 //! | a room over Zenoh in one process | [`loopback::room_over_zenoh`], [`loopback::NetPlan`], [`loopback::NetRun`], [`loopback::duplicated`], [`loopback::foreign_to`] |
 //!
 //! Only this crate knows the transport; the nodes are generic over [`Bus`].
@@ -54,7 +55,7 @@
 #![forbid(unsafe_code)]
 
 pub use crate::{
-    bus::{Bus, Endpoints, MemoryBus, ZenohBus},
+    bus::{Bus, BusConfig, BusParams, MemoryBus, SessionMode, ZenohBus},
     checkpoint::{Checkpoint, Durability, Restored},
     error::{Error, Result},
     fusion::{
@@ -65,6 +66,7 @@ pub use crate::{
         Faults, FusionNodeConfig, FusionNodeParams, FusionReport, SensorConfig, SensorParams, SensorReport,
         await_fusion, run_fusion, run_moving_sensor, run_sensor, sensor_body,
     },
+    security::{DevCa, Policy, Role, TlsFiles, write_room_certificates},
 };
 
 mod bus;
@@ -74,3 +76,4 @@ mod fusion;
 pub mod loopback;
 mod msg;
 mod node;
+pub mod security;

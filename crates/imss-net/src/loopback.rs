@@ -32,7 +32,7 @@ use imss_system::{Streams, System, Track};
 
 use crate::error::Result;
 use crate::{
-    Checkpoint, Endpoints, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId, SensorConfig,
+    BusParams, Checkpoint, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId, SensorConfig,
     SensorParams, SensorReport, Snapshot, ZenohBus, await_fusion, run_fusion, run_moving_sensor, run_sensor,
 };
 
@@ -116,7 +116,7 @@ fn retry<T>(tries: usize, pause: Duration, mut f: impl FnMut() -> Result<T>) -> 
 
 fn fusion_session(endpoint: &str, room: &str) -> Result<ZenohBus> {
     ZenohBus::open(
-        &Endpoints { listen: vec![endpoint.to_owned()], connect: vec![] },
+        &BusParams::listening(endpoint).check()?,
         &[format!("imss/{room}/camera/*"), format!("imss/{room}/rfid/*")],
     )
 }
@@ -145,10 +145,8 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
     let cameras = if plan.moving { system.scenario().moving.pairs } else { system.views().len() };
     let nodes: Vec<NodeId> = (0..cameras as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
     let connect = || -> Result<(ZenohBus, u64)> {
-        let bus = ZenohBus::open(
-            &Endpoints { listen: vec![], connect: vec![endpoint.clone()] },
-            &[keys.sensor(NodeId::Fusion), keys.rail()],
-        )?;
+        let bus =
+            ZenohBus::open(&BusParams::connecting(&endpoint).check()?, &[keys.sensor(NodeId::Fusion), keys.rail()])?;
         let live = await_fusion(&bus, &keys, Duration::from_secs(20))?;
         Ok((bus, live))
     };

@@ -275,7 +275,8 @@ impl Keys {
         }
     }
 
-    /// Every sensor of the room (what the fusion node subscribes to).
+    /// Every node of the room that publishes on `imss/<room>/<kind>/<n>` (the sensors and the
+    /// fusion heartbeat; the fusion node subscribes to `camera/*` and `rfid/*` only).
     pub fn sensors(&self) -> String {
         format!("imss/{}/*/*", self.room)
     }

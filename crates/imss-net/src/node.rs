@@ -584,10 +584,10 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
             beat = Some(Instant::now());
         }
         let flush = idle.elapsed() > opts.idle;
-        if let Some((_, bytes)) = bus.recv(Duration::from_millis(2))? {
+        if let Some((key, bytes)) = bus.recv(Duration::from_millis(2))? {
             idle = Instant::now();
             // A rejected message is counted and logged by the core; the node keeps serving.
-            if let Ok(m) = core.receive(&bytes, now()) {
+            if let Ok(m) = core.receive_on(&key, &bytes, now()) {
                 if !m.heartbeat {
                     let t = last_sent.entry(m.frame).or_insert(m.sent);
                     *t = t.max(m.sent);

@@ -10,6 +10,8 @@ use imss_system::Dithering;
 use imss_system::nalgebra::{Matrix2, Vector2};
 use imss_system::{Mode, Scenario, Streams, System, Track};
 
+mod security;
+
 fn room(seconds: f64) -> (System, Streams) {
     let mut s = Scenario::care_home();
     s.duration = seconds;
