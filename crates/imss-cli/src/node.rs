@@ -350,8 +350,13 @@ pub fn run(args: &Args) -> Result<bool> {
             println!("wrote {} files to {} (a throwaway CA: for development and tests)", written.len(), dir.display());
         }
         Role::Router => {
-            let params =
-                BusParams { mode: SessionMode::Router, ..session(args, &keys, None, &security::Role::Fusion, true)? };
+            // The room's router: its own certificate, and the room's policy enforced for
+            // every node that connects to it.
+            let system = System::new(scenario(args)?)?;
+            let params = BusParams {
+                mode: SessionMode::Router,
+                ..session(args, &keys, Some(&system), &security::Role::Router, true)?
+            };
             if params.listen.is_empty() {
                 bail!("a router needs --listen ENDPOINT");
             }
