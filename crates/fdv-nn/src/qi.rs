@@ -102,7 +102,8 @@ impl Ensemble {
                 let mut in_bag = vec![false; n];
                 idx.iter().for_each(|&i| in_bag[i] = true);
                 let yb = DVector::from_iterator(idx.len(), idx.iter().map(|&i| y[i]));
-                let net = TrainingParams { seed, ..self.training.clone() }.fit(&x.select_rows(&idx), &yb)?;
+                // Checked once above; members differ only by the seed.
+                let net = TrainingParams { seed, ..self.training.clone() }.train(&x.select_rows(&idx), &yb)?;
                 Ok((net, in_bag))
             })
             .collect::<Result<_>>()?;

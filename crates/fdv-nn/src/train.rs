@@ -254,7 +254,8 @@ impl TrainingParams {
         self.train(x, y)
     }
 
-    fn train(&self, x: &DMatrix<f64>, y: &DVector<f64>) -> Result<Network> {
+    /// Trains with parameters already checked.
+    pub(crate) fn train(&self, x: &DMatrix<f64>, y: &DVector<f64>) -> Result<Network> {
         check_set(x, y)?;
         let inputs = Scaler::fit(x);
         let ymean = y.mean();

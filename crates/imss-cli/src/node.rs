@@ -35,9 +35,9 @@ use std::time::Duration;
 
 use anyhow::{Context as _, Result, bail};
 use imss_net::{
-    Body, Bus, BusConfig, BusParams, Durability, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId,
-    Policy, SensorParams, SessionMode, TlsFiles, ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor,
-    run_sensor, security, write_room_certificates,
+    Body, Bus, BusParams, Durability, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId, Policy,
+    SensorParams, SessionMode, TlsFiles, ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor, run_sensor,
+    security, write_room_certificates,
 };
 use imss_system::Dithering;
 use imss_system::limits::MAX_DURATION;
@@ -316,17 +316,6 @@ fn session(
     Ok(p)
 }
 
-/// [`session`], checked.
-fn bus_config(
-    args: &Args,
-    keys: &Keys,
-    system: Option<&System>,
-    role: &security::Role,
-    listens: bool,
-) -> Result<BusConfig> {
-    Ok(session(args, keys, system, role, listens)?.check()?)
-}
-
 fn out_path(args: &Args) -> PathBuf {
     args.out.clone().unwrap_or_else(|| PathBuf::from("imss-net").join("fusion.json"))
 }
@@ -370,13 +359,14 @@ pub fn run(args: &Args) -> Result<bool> {
         Role::Fusion => {
             let system = System::new(scenario(args)?)?;
             let bus = ZenohBus::open(
-                &bus_config(args, &keys, Some(&system), &security::Role::Fusion, true)?,
+                &session(args, &keys, Some(&system), &security::Role::Fusion, true)?.check()?,
                 &[format!("imss/{}/camera/*", args.room), format!("imss/{}/rfid/*", args.room)],
             )?;
             if let Some(dir) = args.checkpoint.as_deref().and_then(std::path::Path::parent) {
                 std::fs::create_dir_all(dir)?;
             }
-            let fusion = FusionParams { stale_after: args.stale, moving: args.moving, ..FusionParams::default() };
+            let fusion =
+                FusionParams { stale_after: args.stale, moving: args.moving, ..FusionParams::default() }.check()?;
             let opts = FusionNodeParams {
                 fusion,
                 idle: Duration::from_secs(10),
@@ -413,7 +403,7 @@ pub fn run(args: &Args) -> Result<bool> {
             };
             let system = System::new(scenario(args)?)?;
             let bus = ZenohBus::open(
-                &bus_config(args, &keys, Some(&system), &security::Role::of(node), false)?,
+                &session(args, &keys, Some(&system), &security::Role::of(node), false)?.check()?,
                 &[keys.sensor(NodeId::Fusion), keys.rail()],
             )?;
             // A node that joins a running room starts where the room is.
@@ -574,7 +564,7 @@ fn all(args: &Args) -> Result<bool> {
     let fusion_args = [format!("--out={}", out.display()), format!("--checkpoint={}", checkpoint.display())];
     let mut fusion = Reaped(spawn(args, &["fusion"], &fusion_args)?);
     let observer = ZenohBus::open(
-        &bus_config(args, &keys, Some(&system), &security::Role::Viewer(OBSERVER.into()), false)?,
+        &session(args, &keys, Some(&system), &security::Role::Viewer(OBSERVER.into()), false)?.check()?,
         &[keys.tracks(), keys.sensor(NodeId::Fusion)],
     )?;
     // Up to 30 s for the fusion node's heartbeat, unless it exits first.

@@ -132,7 +132,8 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
     let fps = system.scenario().frame_rate;
     let checkpoint = std::env::temp_dir().join(format!("imss-validate-{}-{room}.jsonl", std::process::id()));
     let _ = std::fs::remove_file(&checkpoint);
-    let fusion = FusionParams { stale_after: plan.stale_after, moving: plan.moving, ..FusionParams::default() };
+    let fusion =
+        FusionParams { stale_after: plan.stale_after, moving: plan.moving, ..FusionParams::default() }.check()?;
     let params = FusionNodeParams {
         fusion,
         idle: Duration::from_secs(5),

@@ -247,6 +247,12 @@ pub fn decode(bytes: &[u8], frame_rate: f64) -> Result<Envelope, Reject> {
     Ok(m)
 }
 
+/// Whether `name` is a plain name (letters, digits, `-`, `_`; not empty): a room's, or a
+/// viewer's, as it appears in key expressions and certificate names.
+pub(crate) fn plain_name(name: &str) -> bool {
+    !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+}
+
 /// The key expressions of a room: `imss/<room>/<kind>/<node>`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Keys {
@@ -260,7 +266,7 @@ impl Keys {
     /// # Errors
     /// A room name with other characters (they have meaning in key expressions).
     pub fn new(room: &str) -> Result<Self, Reject> {
-        if room.is_empty() || !room.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+        if !plain_name(room) {
             return Err(invalid("room", format!("`{room}` is not a plain name")));
         }
         Ok(Self { room: room.to_owned() })

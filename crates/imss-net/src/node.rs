@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 use crate::bus::Bus;
 use crate::checkpoint::{Checkpoint, Durability};
 use crate::error::{Error, Result};
-use crate::fusion::{Counters, FusionCore, FusionParams};
+use crate::fusion::{Counters, FusionConfig, FusionCore};
 use crate::msg::{Body, Envelope, Keys, NodeId, RailPose, VERSION, decode, encode, wall_clock};
 use imss_core::{Checked, Validate};
 use imss_system::Dithering;
@@ -478,8 +478,8 @@ pub struct FusionReport {
 /// How the fusion node runs (checked by [`FusionNodeParams::check`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FusionNodeParams {
-    /// The fusion logic's parameters.
-    pub fusion: FusionParams,
+    /// The fusion logic's parameters, checked.
+    pub fusion: FusionConfig,
     /// With nothing received for this long, the rest of the run is flushed and the node ends.
     pub idle: Duration,
     /// The checkpoint file: resumed from when it exists, appended to as frames are fused.
@@ -503,7 +503,7 @@ impl FusionNodeParams {
     /// Checks the parameters.
     ///
     /// # Errors
-    /// [`Error::Config`] naming the field: invalid fusion parameters, a zero idle time.
+    /// [`Error::Config`] for a zero idle time.
     pub fn check(self) -> Result<FusionNodeConfig> {
         Checked::new(self)
     }
@@ -512,7 +512,6 @@ impl FusionNodeParams {
 impl Validate for FusionNodeParams {
     type Error = Error;
     fn validate(&self) -> Result<()> {
-        self.fusion.validate()?;
         if self.idle.is_zero() {
             return Err(Error::Config { field: "idle", reason: "a zero idle time ends the node at once".into() });
         }
@@ -523,7 +522,7 @@ impl Validate for FusionNodeParams {
 impl Default for FusionNodeParams {
     fn default() -> Self {
         Self {
-            fusion: FusionParams::default(),
+            fusion: FusionConfig::default(),
             idle: Duration::from_secs(5),
             checkpoint: None,
             durability: Durability::Process,
@@ -548,15 +547,14 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
         Some(path) => {
             let (mut file, saved) = Checkpoint::open_with(path, opts.durability)?;
             let fresh = saved.snapshot.is_none() && saved.frames.is_empty();
-            let core =
-                FusionCore::resume(system, &keys.room, opts.fusion.check()?, now(), saved.snapshot, saved.frames)?;
+            let core = FusionCore::resume(system, &keys.room, opts.fusion, now(), saved.snapshot, saved.frames)?;
             if fresh {
                 // A new file starts with a snapshot: the room and scenario it belongs to.
                 file.rewrite(core.snapshot())?;
             }
             (Some(file), core)
         }
-        None => (None, FusionCore::new(system, &keys.room, opts.fusion.check()?, now())?),
+        None => (None, FusionCore::new(system, &keys.room, opts.fusion, now())?),
     };
     let first = core.next_frame();
     let mut written = core.checkpoint().len();

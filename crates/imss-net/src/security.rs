@@ -43,7 +43,7 @@ use rcgen::{
 use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
-use crate::msg::{Keys, NodeId};
+use crate::msg::{Keys, NodeId, plain_name};
 
 /// What a certificate says its holder is, in one room.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -86,12 +86,6 @@ impl Role {
             NodeId::Fusion => Self::Fusion,
         }
     }
-
-    /// The file stem of this role's certificate and key in a folder made by
-    /// [`write_room_certificates`] (the common name).
-    fn stem(&self, keys: &Keys) -> String {
-        self.common_name(keys)
-    }
 }
 
 /// A node's TLS files (PEM): the CA that signs every node of the building, and the node's own
@@ -110,7 +104,7 @@ impl TlsFiles {
     /// The files of `role` in a folder laid out as [`write_room_certificates`] writes it:
     /// `ca.pem`, `<common name>.pem`, `<common name>.key`.
     pub fn in_folder(dir: &Path, keys: &Keys, role: &Role) -> Self {
-        let stem = role.stem(keys);
+        let stem = role.common_name(keys);
         Self {
             ca: dir.join("ca.pem"),
             certificate: dir.join(format!("{stem}.pem")),
@@ -150,7 +144,7 @@ impl Policy {
     /// `_`) or is given twice.
     pub fn new(keys: &Keys, cameras: u32, viewers: &[&str]) -> Result<Self> {
         for (i, v) in viewers.iter().enumerate() {
-            if v.is_empty() || !v.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+            if !plain_name(v) {
                 return Err(Error::Config { field: "viewers", reason: format!("`{v}` is not a plain name") });
             }
             if viewers[..i].contains(v) {
@@ -332,8 +326,8 @@ pub fn write_room_certificates(dir: &Path, policy: &Policy, hosts: &[String]) ->
     write("ca.pem".into(), ca.certificate_pem())?;
     write("ca.key".into(), ca.issuer.key().serialize_pem())?;
     for role in policy.roles() {
-        let (cert, key) = ca.issue(&role.common_name(&policy.keys), hosts)?;
-        let stem = role.stem(&policy.keys);
+        let stem = role.common_name(&policy.keys);
+        let (cert, key) = ca.issue(&stem, hosts)?;
         write(format!("{stem}.pem"), cert)?;
         write(format!("{stem}.key"), key)?;
     }

@@ -402,7 +402,10 @@ fn run_moving_room(system: &System, faults: Faults, restart: Option<u64>) -> (Fu
     let nodes: Vec<NodeId> =
         (0..system.scenario().moving.pairs as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
     let buses: Vec<MemoryBus> = nodes.iter().map(|_| net.endpoint(&["imss/r1/rail"])).collect();
-    let opts = FusionNodeParams { fusion: FusionParams { moving: true, ..FusionParams::default() }, ..quick() };
+    let opts = FusionNodeParams {
+        fusion: FusionParams { moving: true, ..FusionParams::default() }.check().expect("valid"),
+        ..quick()
+    };
     std::thread::scope(|scope| {
         let handles: Vec<_> = nodes
             .iter()
