@@ -113,7 +113,7 @@ pub struct Args {
     #[arg(long, global = true)]
     pub moving: bool,
     /// A Zenoh endpoint to listen on (repeatable; the fusion node's default is
-    /// `tcp/127.0.0.1:PORT`, or `tls/…` with `--tls`).
+    /// `tcp/127.0.0.1:PORT`, or `quic/…` with `--tls`).
     #[arg(long, global = true)]
     pub listen: Vec<String>,
     /// A Zenoh endpoint to connect to (repeatable; a sensor's default is the fusion node's
@@ -291,7 +291,7 @@ fn session(
     role: &security::Role,
     listens: bool,
 ) -> Result<BusParams> {
-    let scheme = if args.tls.is_some() { "tls" } else { "tcp" };
+    let scheme = if args.tls.is_some() { "quic" } else { "tcp" };
     let default = vec![format!("{scheme}/127.0.0.1:{}", args.port)];
     let or_default = |v: &Vec<String>, default_here: bool| {
         if v.is_empty() && default_here && args.zenoh_config.is_none() { default.clone() } else { v.clone() }

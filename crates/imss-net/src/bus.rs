@@ -59,10 +59,18 @@ impl SessionMode {
 
 /// How a node opens its Zenoh session (checked by [`BusParams::check`]).
 ///
-/// The endpoints are Zenoh's: `tcp/127.0.0.1:17447`, `tls/fusion.floor-1:17447`,
+/// The endpoints are Zenoh's: `tcp/127.0.0.1:17447`, `quic/fusion.floor-1:17447`,
 /// `tls/[fd00::5]:7447`. A session whose endpoints are all on loopback may run over plain TCP;
 /// one that listens or connects beyond loopback needs [`BusParams::tls`] and
 /// [`BusParams::access`], or [`BusParams::insecure`].
+///
+/// **QUIC or TLS over TCP.** Both are mutual TLS (rustls) with the same certificates and the
+/// same access control. [`BusParams::secured`] picks `quic/`: Zenoh 1.10's `tls/` link reads
+/// and writes one rustls session from two tasks at once (eclipse-zenoh/zenoh#2557), and on a
+/// loaded machine this now and then tears the link down (`TX task failed: handshake not
+/// complete`), losing the messages in flight until the client dials again (measured in
+/// `docs/security.md`: a burst of 7 to 15 frames in 2 runs of 10 over `tls/`, none over
+/// `quic/` or `tcp/`). `tls/` stays available for networks that pass only TCP.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct BusParams {
     /// Endpoints to listen on.
@@ -72,7 +80,8 @@ pub struct BusParams {
     /// Peer, client or router.
     pub mode: SessionMode,
     /// Mutual TLS: this node's certificate and key and the building's CA. With it, every
-    /// endpoint must be `tls/…`, and peers without a certificate of the CA are refused.
+    /// endpoint must be `quic/…` or `tls/…`, and peers without a certificate of the CA are
+    /// refused.
     pub tls: Option<TlsFiles>,
     /// The room's access control (default deny), applied to what peers send this node and
     /// what it sends them.
@@ -101,9 +110,10 @@ impl BusParams {
         Self { connect: vec![endpoint.to_owned()], ..Self::default() }
     }
 
-    /// The same, secured with `tls` and `access` (with their endpoints turned to `tls/`).
+    /// The same, secured with `tls` and `access` (with their `tcp/` endpoints turned to
+    /// `quic/`: see above why not `tls/`).
     pub fn secured(self, tls: TlsFiles, access: Policy) -> Self {
-        let to_tls = |v: Vec<String>| v.into_iter().map(|e| e.replacen("tcp/", "tls/", 1)).collect();
+        let to_tls = |v: Vec<String>| v.into_iter().map(|e| e.replacen("tcp/", "quic/", 1)).collect();
         Self {
             listen: to_tls(self.listen),
             connect: to_tls(self.connect),
@@ -116,8 +126,8 @@ impl BusParams {
     /// Checks the parameters.
     ///
     /// # Errors
-    /// [`Error::Config`] naming the field: an endpoint that is not `tcp/` or `tls/` with a
-    /// host and port, a `tcp/` endpoint with TLS or a `tls/` one without, TLS files that are
+    /// [`Error::Config`] naming the field: an endpoint that is not `tcp/`, `quic/` or `tls/`
+    /// with a host and port, a `tcp/` endpoint with TLS or a secure one without, TLS files that are
     /// missing, a Zenoh configuration file that cannot be read; [`Error::Insecure`] for an
     /// endpoint beyond loopback without TLS and access control (unless `insecure`).
     pub fn check(self) -> Result<BusConfig> {
@@ -182,6 +192,16 @@ fn on_loopback(endpoint: &str) -> Option<bool> {
     Some(host.eq_ignore_ascii_case("localhost") || host.parse::<IpAddr>().is_ok_and(|ip| ip.is_loopback()))
 }
 
+/// Whether an endpoint runs over mutual TLS (`quic/` or `tls/`).
+fn secure_scheme(endpoint: &str) -> bool {
+    endpoint.starts_with("quic/") || endpoint.starts_with("tls/")
+}
+
+/// Why `endpoint` is not one.
+fn not_an_endpoint(endpoint: &str) -> String {
+    format!("`{endpoint}` is not `tcp/HOST:PORT`, `quic/HOST:PORT` or `tls/HOST:PORT`")
+}
+
 /// The endpoints of a Zenoh configuration at `key`, as strings.
 fn endpoints_of(c: &zenoh::Config, key: &str) -> Vec<String> {
     let Ok(text) = c.get_json(key) else { return Vec::new() };
@@ -201,11 +221,8 @@ impl Validate for BusParams {
         // The endpoints given here, before Zenoh sees them, so that the error names the flag.
         for (field, list) in [("listen", &self.listen), ("connect", &self.connect)] {
             for e in list.iter() {
-                if on_loopback(e).is_none() || !(e.starts_with("tcp/") || e.starts_with("tls/")) {
-                    return Err(Error::Config {
-                        field,
-                        reason: format!("`{e}` is not `tcp/HOST:PORT` or `tls/HOST:PORT`"),
-                    });
+                if on_loopback(e).is_none() || !(e.starts_with("tcp/") || secure_scheme(e)) {
+                    return Err(Error::Config { field, reason: not_an_endpoint(e) });
                 }
             }
         }
@@ -222,21 +239,21 @@ impl Validate for BusParams {
         {
             for e in &list {
                 let Some(local) = on_loopback(e) else {
-                    return Err(Error::Config {
-                        field,
-                        reason: format!("`{e}` is not `tcp/HOST:PORT` or `tls/HOST:PORT`"),
-                    });
+                    return Err(Error::Config { field, reason: not_an_endpoint(e) });
                 };
-                let tls = e.starts_with("tls/");
+                let tls = secure_scheme(e);
                 if !tls && !e.starts_with("tcp/") {
                     return Err(Error::Config {
                         field,
-                        reason: format!("`{e}`: only tcp/ and tls/ endpoints are built in"),
+                        reason: format!("`{e}`: only tcp/, quic/ and tls/ endpoints are built in"),
                     });
                 }
                 if tls != tls_on {
-                    let reason =
-                        if tls { "a tls/ endpoint without TLS files" } else { "a tcp/ endpoint with TLS: use tls/" };
+                    let reason = if tls {
+                        "a quic/ or tls/ endpoint without TLS files"
+                    } else {
+                        "a tcp/ endpoint with TLS: use quic/ (or tls/)"
+                    };
                     return Err(Error::Config { field, reason: format!("`{e}`: {reason}") });
                 }
                 let secured = tls_on && acl_on;

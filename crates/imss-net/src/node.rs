@@ -79,6 +79,18 @@ pub struct SensorParams {
     /// A moving camera pair: how long to wait at each replan for the fusion node's rail
     /// commands (wall s; 0: never wait, take them as they come).
     pub rail_wait: f64,
+    /// At the end of the run, how long to wait for the fusion node to report (in its
+    /// heartbeat) that it has fused the last frame, before the node ends and its session
+    /// closes (wall s; 0: end at once). A QUIC link drops what it has not yet delivered
+    /// when its session closes, which would lose the last frame. The bus must subscribe to
+    /// the fusion node's heartbeat ([`Keys::sensor`] of [`NodeId::Fusion`]) for the wait to
+    /// end early.
+    #[serde(default = "default_linger")]
+    pub linger: f64,
+}
+
+fn default_linger() -> f64 {
+    2.0
 }
 
 /// Checked sensor-node parameters (from [`SensorParams::check`]); reads as [`SensorParams`].
@@ -86,7 +98,15 @@ pub type SensorConfig = Checked<SensorParams>;
 
 impl Default for SensorParams {
     fn default() -> Self {
-        Self { pace: 0.0, from: 0, to: None, faults: Faults::default(), closing: 10, rail_wait: 2.0 }
+        Self {
+            pace: 0.0,
+            from: 0,
+            to: None,
+            faults: Faults::default(),
+            closing: 10,
+            rail_wait: 2.0,
+            linger: default_linger(),
+        }
     }
 }
 
@@ -95,7 +115,7 @@ impl SensorParams {
     ///
     /// # Errors
     /// [`Error::Config`] naming the field: a fault probability outside `[0, 1]`, a negative or
-    /// non-finite pace or rail wait, a last frame before the first.
+    /// non-finite pace, rail wait or linger, a last frame before the first.
     pub fn check(self) -> Result<SensorConfig> {
         Checked::new(self)
     }
@@ -105,7 +125,7 @@ impl Validate for SensorParams {
     type Error = Error;
     fn validate(&self) -> Result<()> {
         self.faults.validate()?;
-        for (name, v) in [("pace", self.pace), ("rail_wait", self.rail_wait)] {
+        for (name, v) in [("pace", self.pace), ("rail_wait", self.rail_wait), ("linger", self.linger)] {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(Error::Config { field: name, reason: format!("{v} must be finite and non-negative") });
             }
@@ -314,8 +334,9 @@ fn check_sensor(node: NodeId, pairs: u32) -> Result<()> {
     }
 }
 
-/// Sends what is held back and, at the end of the run, the closing heartbeat: nothing more
-/// will come for the frames before it.
+/// Sends what is held back and, at the end of the run, the closing heartbeat (nothing more
+/// will come for the frames before it); then waits up to `linger` for the fusion node to
+/// have fused the last frame.
 fn close<B: Bus>(
     tx: &mut Sender<'_, B>,
     stamp: &mut Stamp<'_>,
@@ -328,6 +349,15 @@ fn close<B: Bus>(
     if to == frames && frames > 0 {
         let last = to - 1 + opts.closing;
         tx.put(stamp.envelope(last, last as f64 / fps, Body::Heartbeat))?;
+        let start = Instant::now();
+        let linger = Duration::from_secs_f64(opts.linger);
+        let fusion = stamp.keys.sensor(NodeId::Fusion);
+        while start.elapsed() < linger {
+            let Some((key, bytes)) = tx.bus.recv(linger.saturating_sub(start.elapsed()))? else { break };
+            if key == fusion && decode(&bytes, fps).is_ok_and(|e| e.frame >= frames) {
+                break;
+            }
+        }
     }
     Ok(())
 }
@@ -532,10 +562,26 @@ impl Default for FusionNodeParams {
     }
 }
 
+/// The fusion node's heartbeat number `seq`: the next frame it will fuse.
+fn heartbeat(keys: &Keys, seq: u64, frame: u64, fps: f64) -> Envelope {
+    Envelope {
+        v: VERSION,
+        room: keys.room.clone(),
+        node: NodeId::Fusion,
+        seq,
+        frame,
+        time: frame as f64 / fps,
+        sent: wall_clock(),
+        body: Body::Heartbeat,
+    }
+}
+
 /// Runs a fusion node on `bus` until every frame is processed or `opts.idle` passes with
 /// nothing received (then the rest is flushed); publishes each frame's tracks on
 /// [`Keys::tracks`], rail commands on [`Keys::rail`], and a heartbeat every 100 ms on
 /// `imss/<room>/fusion/0` (what [`await_fusion`] waits for).
+/// Once every frame is fused it sends one last heartbeat, whose frame is past the run's last
+/// (what a sensor waits for before it ends, [`SensorParams::linger`]).
 ///
 /// # Errors
 /// Invalid settings; a checkpoint that cannot be read or written; transport, tracker or
@@ -566,18 +612,7 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
     let mut beats = 0;
     while !core.done() {
         if beat.is_none_or(|b| b.elapsed() > Duration::from_millis(100)) {
-            let frame = core.next_frame();
-            let e = Envelope {
-                v: VERSION,
-                room: keys.room.clone(),
-                node: NodeId::Fusion,
-                seq: beats,
-                frame,
-                time: frame as f64 / fps,
-                sent: wall_clock(),
-                body: Body::Heartbeat,
-            };
-            bus.publish(&keys.sensor(NodeId::Fusion), encode(&e))?;
+            bus.publish(&keys.sensor(NodeId::Fusion), encode(&heartbeat(keys, beats, core.next_frame(), fps)))?;
             beats += 1;
             beat = Some(Instant::now());
         }
@@ -626,6 +661,10 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
         if opts.stop_after.is_some_and(|s| core.next_frame() > s) {
             break;
         }
+    }
+    if core.done() {
+        // The last heartbeat: every frame is fused (the sensors waiting to end may go).
+        bus.publish(&keys.sensor(NodeId::Fusion), encode(&heartbeat(keys, beats, core.next_frame(), fps)))?;
     }
     let seconds = now();
     if let Some(file) = checkpoint {

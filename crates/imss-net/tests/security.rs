@@ -71,7 +71,7 @@ fn run_room(system: &System, streams: &Streams, secure: bool, certs: &Path, othe
     assert!(cameras >= 2, "the rogue camera needs a second pair");
     let policy = Policy::new(&keys, cameras, &["dash", "intruder"]).expect("policy");
     let port = free_port();
-    let scheme = if secure { "tls" } else { "tcp" };
+    let scheme = if secure { "quic" } else { "tcp" };
     let endpoint = format!("{scheme}/127.0.0.1:{port}");
     let open = |router: bool, role: &Role, subscribe: &[String]| -> ZenohBus {
         let base = if router {
@@ -88,8 +88,12 @@ fn run_room(system: &System, streams: &Streams, secure: bool, certs: &Path, othe
     };
     let file = |role: &Role, ext: &str, dir: &Path| dir.join(format!("{}.{ext}", role.common_name(&keys)));
     let stop = AtomicBool::new(false);
-    // Idle for up to 5 s: the sensors start after the rogues.
-    let fusion_opts = FusionNodeParams { idle: Duration::from_secs(5), ..quick() }.check().expect("valid");
+    // Idle for up to 5 s: the sensors start after the rogues. A loaded machine may pause a
+    // sensor's thread for longer than the default second of silence; this test is about who
+    // may speak, not about stale sensors, so none is taken for stale within the run.
+    let patient = FusionParams { stale_after: 60.0, join_grace: 60.0, ..FusionParams::default() };
+    let fusion = patient.check().expect("valid");
+    let fusion_opts = FusionNodeParams { idle: Duration::from_secs(5), fusion, ..quick() }.check().expect("valid");
     let _router = open(true, &Role::Router, &[]);
     let fusion_bus = open(false, &Role::Fusion, &[format!("imss/{}/camera/*", keys.room), keys.sensor(NodeId::Rfid)]);
     // The rogues that listen: no certificate, another CA's camera 0; and the room's own
@@ -184,7 +188,7 @@ fn strangers_are_refused_and_the_room_is_unchanged() {
 
     let secure = run_room(&system, &streams, true, &certs, &other);
     let c = secure.report.counters;
-    assert_eq!(secure.report.tracks, local.tracks, "the secure room's tracks are the in-process ones");
+    assert_eq!(secure.report.tracks, local.tracks, "the secure room's tracks are the in-process ones: {c:?}");
     assert_eq!((c.malformed, c.foreign, c.invalid), (0, 0, 0), "camera 1 cannot speak as camera 0: {c:?}");
     assert_eq!(secure.seen.rail_fakes, 0, "a camera cannot send rail commands");
     assert_eq!(secure.seen.refused, 2, "the router refuses both strangers' sessions: {:?}", secure.seen);
@@ -223,7 +227,15 @@ fn beyond_loopback_needs_tls_and_access_control() {
     write_room_certificates(&dir, &policy, &["fusion.floor-1".into()]).expect("certificates");
     let tls = TlsFiles::in_folder(&dir, &keys, &Role::Fusion);
     let remote = BusParams::listening("tcp/192.168.1.20:7447");
-    assert!(remote.clone().secured(tls.clone(), policy.clone()).check().is_ok(), "TLS and access control");
+    let secured = remote.clone().secured(tls.clone(), policy.clone());
+    assert_eq!(secured.listen, ["quic/192.168.1.20:7447"], "secured over QUIC (docs/security.md says why)");
+    assert!(secured.check().is_ok(), "TLS and access control");
+    let over_tcp = BusParams { listen: vec!["tls/192.168.1.20:7447".into()], ..remote.clone() };
+    assert!(over_tcp.secured(tls.clone(), policy.clone()).check().is_ok(), "TLS over TCP is still allowed");
+    for e in ["quic/127.0.0.1:7447", "tls/127.0.0.1:7447"] {
+        let err = BusParams::listening(e).check().expect_err("a secure scheme needs TLS files");
+        assert!(matches!(err, Error::Config { field: "listen", .. }), "{e}: {err}");
+    }
     let tls_only = BusParams { tls: Some(tls.clone()), ..BusParams::listening("tls/192.168.1.20:7447") };
     assert!(matches!(tls_only.check(), Err(Error::Insecure { .. })), "TLS without access control");
     let mixed = BusParams { tls: Some(tls.clone()), ..BusParams::listening("tcp/127.0.0.1:7447") };

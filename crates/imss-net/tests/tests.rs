@@ -30,8 +30,10 @@ fn run(system: &System, streams: &Streams, faults: Faults) -> FusionReport {
     let net = MemoryBus::network();
     let fusion = net.endpoint(&["imss/r1/camera", "imss/r1/rfid"]);
     let out = net.endpoint(&[]);
+    // The sensors run before the fusion node (the in-process bus holds their messages): none
+    // waits at its end for a fusion node that is not running yet.
     for node in sensors(system) {
-        let opts = SensorParams { faults, ..SensorParams::default() };
+        let opts = SensorParams { faults, linger: 0.0, ..SensorParams::default() };
         run_sensor(&out, &keys, node, streams, &opts.check().expect("valid")).expect("sends");
     }
     run_fusion(&fusion, system, &keys, &quick().check().expect("valid")).expect("fuses")
@@ -335,7 +337,7 @@ fn a_restarted_fusion_node_resumes_from_its_checkpoint_file() {
     assert!(!filter.labels().is_empty() && filter.labels().iter().all(|&l| l <= filter.last_label()));
     // Restarted: it resumes after the last whole frame; the sensors send from there.
     for node in sensors(&system) {
-        let opts = SensorParams { from: resumed, ..SensorParams::default() };
+        let opts = SensorParams { from: resumed, linger: 0.0, ..SensorParams::default() };
         run_sensor(&out, &keys, node, &streams, &opts.check().expect("valid")).expect("sends");
     }
     // This time every batch is synced to the disk: the same file, the same tracks.
@@ -525,7 +527,7 @@ fn a_moving_camera_rejects_bad_rail_commands_and_goes_on() {
     ] {
         fusion.publish("imss/r1/rail", bytes).expect("sent");
     }
-    let opts = SensorParams { rail_wait: 0.0, ..SensorParams::default() };
+    let opts = SensorParams { rail_wait: 0.0, linger: 0.0, ..SensorParams::default() };
     let r = run_moving_sensor(&camera, &keys, NodeId::Camera(0), &system, &opts.check().expect("valid")).expect("runs");
     assert_eq!((r.rejected, r.commands), (4, 0));
     assert_eq!(r.sent, system.scenario().frames() as u64 + 1, "every frame and the closing heartbeat");
@@ -585,6 +587,8 @@ fn settings_and_names_are_checked() {
     assert!(matches!(bad.check(), Err(Error::Config { field: "to", .. })));
     let bad = SensorParams { pace: f64::INFINITY, ..SensorParams::default() };
     assert!(matches!(bad.check(), Err(Error::Config { field: "pace", .. })));
+    let bad = SensorParams { linger: -1.0, ..SensorParams::default() };
+    assert!(matches!(bad.check(), Err(Error::Config { field: "linger", .. })));
     assert!(run_sensor(&bus, &keys, NodeId::Camera(99), &streams, &SensorConfig::default()).is_err());
     assert!(run_sensor(&bus, &keys, NodeId::Fusion, &streams, &SensorConfig::default()).is_err());
 }
