@@ -137,7 +137,8 @@ pub struct Args {
     /// Listen or connect beyond loopback without TLS and access control.
     #[arg(long, global = true)]
     pub insecure: bool,
-    /// `all`: run the room with throwaway certificates and the generated access control.
+    /// `all`, `load`: run the room(s) with throwaway certificates and the generated access
+    /// control (mutual TLS over QUIC).
     #[arg(long, global = true)]
     pub secure: bool,
     /// `certs`: a host name or address the nodes are reached at, beyond loopback
@@ -242,8 +243,10 @@ impl Args {
         if matches!(self.role, Role::All) && !(self.listen.is_empty() && self.connect.is_empty()) {
             bail!("`node all` runs the room on loopback (--port); --listen and --connect are for single nodes");
         }
-        if self.secure && !matches!(self.role, Role::All) {
-            bail!("--secure is for `node all`; a single node takes --tls DIR (make one with `node certs`)");
+        if self.secure && !matches!(self.role, Role::All | Role::Load { .. }) {
+            bail!(
+                "--secure is for `node all` and `node load`; a single node takes --tls DIR (make one with `node certs`)"
+            );
         }
         if self.port == 0 {
             bail!("--port 0 would listen on a port the other nodes cannot know: give a port (1-65535)");
@@ -682,6 +685,7 @@ fn load(args: &Args, rooms: usize) -> Result<bool> {
         fusion_kill: None,
         moving: args.moving,
         forget: false,
+        secure: args.secure,
     };
     let start = std::time::Instant::now();
     let runs = std::thread::scope(|scope| {

@@ -19,6 +19,7 @@
 //! | transport | [`Bus`], [`ZenohBus`], [`BusParams`], [`BusConfig`], [`SessionMode`], [`MemoryBus`] |
 //! | security | [`Role`], [`TlsFiles`], [`Policy`], [`DevCa`], [`write_room_certificates`] ([`security`]) |
 //! | a room over Zenoh in one process | [`loopback::room_over_zenoh`], [`loopback::NetPlan`], [`loopback::NetRun`], [`loopback::duplicated`], [`loopback::foreign_to`] |
+//! | the room under attack, in one process | [`rogues::room_with_rogues`], [`rogues::RogueRun`], [`rogues::RogueReport`], [`rogues::FORGED_SHIFT`] |
 //!
 //! Only this crate knows the transport; the nodes are generic over [`Bus`].
 //!
@@ -76,4 +77,5 @@ mod fusion;
 pub mod loopback;
 mod msg;
 mod node;
+pub mod rogues;
 pub mod security;

@@ -1,6 +1,7 @@
 //! A whole room as nodes over Zenoh on loopback, in one process: the fusion node and every
 //! sensor node in threads of their own, each with its own Zenoh session (peers on loopback
-//! TCP, scouting off), exactly as the separate processes of `imss node all` talk. With faults
+//! TCP, or QUIC with mutual TLS and the room's access control: [`NetPlan::secure`]; scouting
+//! off), exactly as the separate processes of `imss node all` talk. With faults
 //! (lost and reordered messages), a camera node killed and restarted, and the fusion node
 //! killed and restarted from its checkpoint file.
 //!
@@ -24,6 +25,7 @@
 
 use std::collections::BTreeSet;
 use std::net::TcpListener;
+use std::path::PathBuf;
 use std::time::Duration;
 
 use imss_core::Identity;
@@ -31,6 +33,7 @@ use imss_system::gmphd::Label;
 use imss_system::{Streams, System, Track};
 
 use crate::error::Result;
+use crate::security::{Policy, Role, TlsFiles, write_room_certificates};
 use crate::{
     BusParams, Checkpoint, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId, SensorConfig,
     SensorParams, SensorReport, Snapshot, ZenohBus, await_fusion, run_fusion, run_moving_sensor, run_sensor,
@@ -56,6 +59,9 @@ pub struct NetPlan {
     /// The fusion node restarted without its checkpoint (the file deleted while it is down):
     /// the control of the restart claims.
     pub forget: bool,
+    /// Mutual TLS over QUIC with the room's access control, with throwaway certificates
+    /// written to the system's temporary folder (removed at the end); plain TCP otherwise.
+    pub secure: bool,
 }
 
 impl Default for NetPlan {
@@ -68,6 +74,7 @@ impl Default for NetPlan {
             fusion_kill: None,
             moving: false,
             forget: false,
+            secure: false,
         }
     }
 }
@@ -86,19 +93,40 @@ pub struct NetRun {
 }
 
 /// A free loopback port.
-fn free_port() -> Result<u16> {
+pub(crate) fn free_port() -> Result<u16> {
     Ok(TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
 }
 
 /// The fusion node's session of `room`, listening on a free loopback port: another port when
 /// the one found free is taken before Zenoh binds it (an ephemeral port of another session's
 /// connection, with many rooms at once).
-fn listen(room: &str) -> Result<(String, ZenohBus)> {
+fn listen(room: &Room) -> Result<(String, ZenohBus)> {
     retry(8, Duration::ZERO, || {
-        let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
+        let scheme = if room.secure.is_some() { "quic" } else { "tcp" };
+        let endpoint = format!("{scheme}/127.0.0.1:{}", free_port()?);
         let bus = fusion_session(&endpoint, room)?;
         Ok((endpoint, bus))
     })
+}
+
+/// A room's keys and, when it is secured, its certificates' folder and policy.
+struct Room {
+    keys: Keys,
+    secure: Option<(PathBuf, Policy)>,
+}
+
+impl Room {
+    /// `base`, with the certificate of `role` and the room's policy when secured.
+    fn session(&self, base: BusParams, role: &Role) -> BusParams {
+        match &self.secure {
+            Some((dir, policy)) => BusParams {
+                tls: Some(TlsFiles::in_folder(dir, &self.keys, role)),
+                access: Some(policy.clone()),
+                ..base
+            },
+            None => base,
+        }
+    }
 }
 
 /// `f` until it succeeds, at most `tries` times with `pause` between: its last error.
@@ -114,10 +142,11 @@ fn retry<T>(tries: usize, pause: Duration, mut f: impl FnMut() -> Result<T>) -> 
     last
 }
 
-fn fusion_session(endpoint: &str, room: &str) -> Result<ZenohBus> {
+fn fusion_session(endpoint: &str, room: &Room) -> Result<ZenohBus> {
+    let name = &room.keys.room;
     ZenohBus::open(
-        &BusParams::listening(endpoint).check()?,
-        &[format!("imss/{room}/camera/*"), format!("imss/{room}/rfid/*")],
+        &room.session(BusParams::listening(endpoint), &Role::Fusion).check()?,
+        &[format!("imss/{name}/camera/*"), format!("imss/{name}/rfid/*")],
     )
 }
 
@@ -128,9 +157,26 @@ fn fusion_session(endpoint: &str, room: &str) -> Result<ZenohBus> {
 /// Transport failures; a sensor that never hears the fusion node.
 pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: NetPlan) -> Result<NetRun> {
     let keys = Keys::new(room)?;
+    let cameras = if plan.moving { system.scenario().moving.pairs } else { system.views().len() };
+    let certificates = std::env::temp_dir().join(format!("imss-certs-{}-{room}", std::process::id()));
+    let secure = if plan.secure {
+        let policy = Policy::new(&keys, cameras as u32, &[])?;
+        write_room_certificates(&certificates, &policy, &[])?;
+        Some((certificates.clone(), policy))
+    } else {
+        None
+    };
+    let room = Room { keys, secure };
+    let run = run_room(system, streams, &room, plan, cameras);
+    let _ = std::fs::remove_dir_all(&certificates);
+    run
+}
+
+fn run_room(system: &System, streams: &Streams, room: &Room, plan: NetPlan, cameras: usize) -> Result<NetRun> {
+    let keys = &room.keys;
     let (endpoint, first_bus) = listen(room)?;
     let fps = system.scenario().frame_rate;
-    let checkpoint = std::env::temp_dir().join(format!("imss-validate-{}-{room}.jsonl", std::process::id()));
+    let checkpoint = std::env::temp_dir().join(format!("imss-validate-{}-{}.jsonl", std::process::id(), keys.room));
     let _ = std::fs::remove_file(&checkpoint);
     let fusion =
         FusionParams { stale_after: plan.stale_after, moving: plan.moving, ..FusionParams::default() }.check()?;
@@ -143,24 +189,23 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
         ..FusionNodeParams::default()
     };
     let (opts, again) = (params.clone().check()?, FusionNodeParams { stop_after: None, ..params }.check()?);
-    let cameras = if plan.moving { system.scenario().moving.pairs } else { system.views().len() };
     let nodes: Vec<NodeId> = (0..cameras as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
-    let connect = || -> Result<(ZenohBus, u64)> {
-        let bus =
-            ZenohBus::open(&BusParams::connecting(&endpoint).check()?, &[keys.sensor(NodeId::Fusion), keys.rail()])?;
-        let live = await_fusion(&bus, &keys, Duration::from_secs(20))?;
+    let connect = |node: NodeId| -> Result<(ZenohBus, u64)> {
+        let params = room.session(BusParams::connecting(&endpoint), &Role::of(node));
+        let bus = ZenohBus::open(&params.check()?, &[keys.sensor(NodeId::Fusion), keys.rail()])?;
+        let live = await_fusion(&bus, keys, Duration::from_secs(20))?;
         Ok((bus, live))
     };
     let sense = |bus: &ZenohBus, node: NodeId, opts: &SensorConfig| -> Result<SensorReport> {
         Ok(if plan.moving {
-            run_moving_sensor(bus, &keys, node, system, opts)?
+            run_moving_sensor(bus, keys, node, system, opts)?
         } else {
-            run_sensor(bus, &keys, node, streams, opts)?
+            run_sensor(bus, keys, node, streams, opts)?
         })
     };
     let run = std::thread::scope(|scope| {
         let fusion = scope.spawn(|| -> Result<(FusionReport, Option<u64>, Option<Snapshot>)> {
-            let first = run_fusion(&first_bus, system, &keys, &opts)?;
+            let first = run_fusion(&first_bus, system, keys, &opts)?;
             let Some((_, gone)) = plan.fusion_kill else { return Ok((first, None, None)) };
             // Killed: the session closes; a new process comes back on the same port later
             // and resumes from the checkpoint.
@@ -172,7 +217,7 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
             std::thread::sleep(Duration::from_secs_f64(gone / plan.pace));
             // The same port again (the old listener may take a moment to let go of it).
             let bus = retry(21, Duration::from_millis(100), || fusion_session(&endpoint, room))?;
-            let mut second = run_fusion(&bus, system, &keys, &again)?;
+            let mut second = run_fusion(&bus, system, keys, &again)?;
             let resumed = second.first;
             let mut tracks = first.tracks;
             tracks.truncate(resumed as usize);
@@ -187,7 +232,7 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
                 let (connect, sense) = (&connect, &sense);
                 scope.spawn(move || -> Result<(NodeId, SensorReport)> {
                     let opts = SensorParams { pace: plan.pace, faults: plan.faults, ..SensorParams::default() };
-                    let (bus, _) = connect()?;
+                    let (bus, _) = connect(node)?;
                     let Some((at, gone)) = plan.kill.filter(|_| node == NodeId::Camera(0)) else {
                         return Ok((node, sense(&bus, node, &opts.check()?)?));
                     };
@@ -196,7 +241,7 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
                     let mut first = sense(&bus, node, &SensorParams { to: Some(stop), ..opts }.check()?)?;
                     bus.close()?;
                     std::thread::sleep(Duration::from_secs_f64(gone / plan.pace));
-                    let (bus, live) = connect()?;
+                    let (bus, live) = connect(node)?;
                     let second = sense(&bus, node, &SensorParams { from: back.max(live), ..opts }.check()?)?;
                     first.sent += second.sent;
                     first.bytes += second.bytes;

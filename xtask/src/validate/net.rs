@@ -1,13 +1,16 @@
 //! Claims `net.*`: the care-home room as separate nodes (a Zenoh session each, peers on
 //! loopback TCP, scouting off) against the in-process loop: the same tracks without loss,
 //! graceful degradation with lost and reordered messages, a camera node killed and
-//! restarted, the fusion node killed and restarted from its checkpoint, and moving pairs
-//! steered by the fusion node's rail commands.
+//! restarted, the fusion node killed and restarted from its checkpoint, moving pairs
+//! steered by the fusion node's rail commands, and the room closed to strangers (mutual TLS
+//! and access control against five rogues, each check's control the same rogue against the
+//! room without them).
 
 use anyhow::{Context as _, Result};
 use imss_core::stats::quantile;
 use imss_net::Faults;
 use imss_net::loopback::{NetPlan, NetRun, duplicated, foreign_to, room_over_zenoh};
+use imss_net::rogues::{FORGED_SHIFT, RogueRun, room_with_rogues};
 use imss_system::Track;
 use imss_system::nalgebra::Vector2;
 use imss_system::{Mode, Scenario, Streams, System};
@@ -258,7 +261,70 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     );
     claims.extend(fusion_restart(ctx, &system, &streams, clean, &lossless.fusion.tracks, &local_tracks)?);
     claims.push(moving(ctx, &system, &streams, clean)?);
+    claims.extend(security(ctx, &system, &streams, &local_tracks)?);
     Ok(claims)
+}
+
+/// Claims `net.security.*`: the room over a router hub with the rogues of
+/// `imss_net::rogues` attached, secured (mutual TLS over QUIC, the room's access control);
+/// each control is the same rogue against the same room without them.
+fn security(ctx: &Context, system: &System, streams: &Streams, local: &[Vec<Track>]) -> Result<Vec<Claim>> {
+    let secured = room_with_rogues(system, streams, "secured", true).context("the secured room with rogues")?;
+    let open = room_with_rogues(system, streams, "open", false).context("the open room with rogues")?;
+    let (run, control) = ctx.pick(&secured, &open);
+    let differ = |r: &RogueRun| {
+        r.fusion.tracks.iter().zip(local).filter(|(a, b)| a != b).count() + r.fusion.tracks.len().abs_diff(local.len())
+    };
+    let admitted = |r: &RogueRun| 2usize.saturating_sub(r.rogues.refused);
+    let words = "the same rogue against the room without TLS and access control";
+    let claim = |id: &str, statement: &str, source: &str, measure: &dyn Fn(&RogueRun) -> usize| {
+        Claim::new(id, "the distributed IMSS", statement, source, Check::AtMost(0.0), measure(run) as f64)
+            .control(words, measure(control) as f64)
+    };
+    let source = "issue 23: the room is closed to strangers (docs/security.md)";
+    Ok(vec![
+        claim(
+            "net.security.strangers",
+            "Sessions the room's router admits of two strangers: a client with no certificate, one with another CA's certificate",
+            source,
+            &admitted,
+        )
+        .with("refused", json!({"secured": secured.rogues.refused, "open": open.rogues.refused})),
+        claim(
+            "net.security.stranger_tracks",
+            "Track messages the two strangers receive",
+            source,
+            &|r: &RogueRun| r.rogues.plain + r.rogues.other_ca,
+        )
+        .with("room_viewer_tracks", json!({"secured": secured.rogues.viewer_tracks, "open": open.rogues.viewer_tracks})),
+        claim(
+            "net.security.impersonation",
+            "Malformed messages camera 1's certificate gets to the fusion node on camera 0's key",
+            source,
+            &|r: &RogueRun| (r.fusion.counters.malformed + r.fusion.counters.foreign) as usize,
+        )
+        .with("counters", json!({"secured": secured.fusion.counters, "open": open.fusion.counters})),
+        claim(
+            "net.security.tracks",
+            &format!("Frames whose fused tracks differ from the in-process run's, with camera 1's certificate forging camera 0's detections (moved {FORGED_SHIFT} m) before the room starts and the other rogues at work"),
+            "the tracks equal the run without the rogues (the in-process run)",
+            &differ,
+        )
+        .samples(local.len())
+        .with("forged_messages", json!(secured.rogues.forged)),
+        claim(
+            "net.security.rail",
+            "Rail commands camera 1's certificate gets to a session of camera 0",
+            source,
+            &|r: &RogueRun| r.rogues.rail_fakes,
+        ),
+        claim(
+            "net.security.viewer_publishes",
+            "Fake track messages a viewer's certificate gets to the room's viewer",
+            source,
+            &|r: &RogueRun| r.rogues.viewer_fakes,
+        ),
+    ])
 }
 
 /// The fusion node killed at 20 s for 3 s and restarted (from its checkpoint file unless
