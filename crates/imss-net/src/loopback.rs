@@ -102,8 +102,7 @@ pub(crate) fn free_port() -> Result<u16> {
 /// connection, with many rooms at once).
 fn listen(room: &Room) -> Result<(String, ZenohBus)> {
     retry(8, Duration::ZERO, || {
-        let scheme = if room.secure.is_some() { "quic" } else { "tcp" };
-        let endpoint = format!("{scheme}/127.0.0.1:{}", free_port()?);
+        let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
         let bus = fusion_session(&endpoint, room)?;
         Ok((endpoint, bus))
     })
@@ -116,14 +115,11 @@ struct Room {
 }
 
 impl Room {
-    /// `base`, with the certificate of `role` and the room's policy when secured.
+    /// `base`, secured with the certificate of `role` and the room's policy
+    /// ([`BusParams::secured`], which also turns its `tcp/` endpoints into `quic/`).
     fn session(&self, base: BusParams, role: &Role) -> BusParams {
         match &self.secure {
-            Some((dir, policy)) => BusParams {
-                tls: Some(TlsFiles::in_folder(dir, &self.keys, role)),
-                access: Some(policy.clone()),
-                ..base
-            },
+            Some((dir, policy)) => base.secured(TlsFiles::in_folder(dir, &self.keys, role), policy.clone()),
             None => base,
         }
     }

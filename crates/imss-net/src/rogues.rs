@@ -177,11 +177,7 @@ fn attacked(
         } else {
             BusParams { mode: SessionMode::Client, ..BusParams::connecting(&endpoint) }
         };
-        let base = if secure {
-            BusParams { tls: Some(TlsFiles::in_folder(certs, keys, role)), access: Some(policy.clone()), ..base }
-        } else {
-            base
-        };
+        let base = if secure { base.secured(TlsFiles::in_folder(certs, keys, role), policy.clone()) } else { base };
         ZenohBus::open(&base.check()?, subscribe)
     };
     let file = |role: &Role, ext: &str| other.join(format!("{}.{ext}", role.common_name(keys)));
