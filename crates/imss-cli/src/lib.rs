@@ -7,7 +7,8 @@
 //! | `imss plan` | [`plan`] | plans camera pairs for the default room (JSON and SVG views), exports its covering instance, or solves an instance file |
 //! | `imss track` | [`track`] | runs the GM-PHD filter on a scenario file; writes estimates, labels and OSPA/GOSPA |
 //! | `imss system` | [`system`] | the whole loop on a scenario file: plan, simulate, track, evaluate; a report folder |
-//! | `imss node` | [`node`] | the room as separate processes over Zenoh: a camera, RFID or fusion node, or all |
+//! | `imss node` | [`node`] | the room as separate processes over Zenoh: a camera, RFID or fusion node, a router, a viewer, or all |
+//! | `imss node building` | [`building`] | floors of rooms as processes in network namespaces (or on loopback), a link between floors cut |
 //! | `imss quality` | [`quality`] | the quality index: cross-validates on a CSV, exports the generated set, or prints metrics |
 //! | `imss circular-test` | [`circular_test`] | the Paper VII sweep of the tracker over speed × angular velocity |
 //!
@@ -29,6 +30,7 @@
 //! ```
 #![forbid(unsafe_code)]
 
+pub mod building;
 pub mod circular_test;
 pub mod node;
 pub mod output;

@@ -47,7 +47,8 @@ Examples:
   imss system --print-default > room.json    its scenario, the starting point for your own
   imss system --scenario room.json --out r   your room; open r/index.html")]
     System(imss_cli::system::Args),
-    /// The room as separate processes over Zenoh: a camera, RFID or fusion node, or all.
+    /// The room as separate processes over Zenoh: a camera, RFID or fusion node, a router, a
+    /// viewer, all of a room, or a building.
     #[command(after_help = "\
 Examples:
   imss node all --duration 20                every node as a child process; compares the
@@ -56,7 +57,9 @@ Examples:
                                              lost messages, camera 0 killed and restarted
   imss node fusion --checkpoint fusion.jsonl one node (then `imss node camera --pair 0`,
                                              `imss node rfid` in other terminals)
-  imss node load --rooms 4                   four rooms at once: detections/s, latency")]
+  imss node load --rooms 4                   four rooms at once: detections/s, latency
+  imss node building --pace 1                two floors of two rooms, every node in a network
+                                             namespace (as root), the floors' link cut for 5 s")]
     Node(Box<imss_cli::node::Args>),
     /// The quality index: cross-validate on a CSV, export the generated set, or print metrics.
     #[command(after_help = "\

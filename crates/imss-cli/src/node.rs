@@ -34,6 +34,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use anyhow::{Context as _, Result, bail};
+
+use crate::building;
 use imss_net::{
     Body, Bus, BusParams, Durability, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId, Policy,
     SensorParams, SessionMode, TlsFiles, ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor, run_sensor,
@@ -141,6 +143,15 @@ pub struct Args {
     /// control (mutual TLS over QUIC).
     #[arg(long, global = true)]
     pub secure: bool,
+    /// The fusion node ends (flushing what it holds) after this long with nothing received
+    /// (wall s).
+    #[arg(long, global = true, default_value_t = 10.0)]
+    pub idle: f64,
+    /// A sensor's shared trigger clock: the wall-clock time (s since the Unix epoch) at which
+    /// the run's time 0 is due, so that a room's sensors started at different moments send
+    /// each frame together (with a pace).
+    #[arg(long, global = true)]
+    pub epoch: Option<f64>,
     /// `certs`: a host name or address the nodes are reached at, beyond loopback
     /// (repeatable).
     #[arg(long = "host", global = true)]
@@ -179,6 +190,36 @@ pub enum Role {
     Router,
     /// Writes a throwaway CA and the room's node certificates to `--out` (a folder).
     Certs,
+    /// A viewer: records the tracks of the `--watch` rooms (per frame, with their publishing
+    /// and receipt times) to `--out` (JSON); prints `ready` once it hears every room's fusion
+    /// node, and ends when the rooms have been quiet for 3 s.
+    Viewer {
+        /// A room to record (repeatable).
+        #[arg(long, required = true)]
+        watch: Vec<String>,
+    },
+    /// A building: `floors` floors with a router each and `rooms` rooms per floor, every node
+    /// a process in a network namespace of its own (as root; on loopback otherwise, or with
+    /// `--loopback`), a viewer on floor 0's router, the link between floors 1 and 0 cut for a
+    /// while; checks every room's tracks against its in-process run and what the viewer lost
+    /// against the cut (`crate::building`). Writes `--out`/building.json.
+    Building {
+        /// Floors (a router each).
+        #[arg(long, default_value_t = 2)]
+        floors: usize,
+        /// Rooms per floor.
+        #[arg(long, default_value_t = 2)]
+        rooms: usize,
+        /// The link between floors 1 and 0 cut at this simulated time (s)…
+        #[arg(long, default_value_t = 6.0)]
+        cut_at: f64,
+        /// …for this long (simulated s); 0: not cut.
+        #[arg(long, default_value_t = 5.0)]
+        cut_for: f64,
+        /// Run on loopback even as root.
+        #[arg(long)]
+        loopback: bool,
+    },
     /// A load test: `rooms` rooms at once in this process (a Zenoh session per node, loopback),
     /// each a fusion node and its sensors; prints the detections per second the fusion nodes
     /// sustained and the publish-to-tracks latency (p50, p99).
@@ -218,6 +259,10 @@ impl Args {
             finite(flag, p, 0.0, 1.0, false)?;
         }
         finite("stale", self.stale, 0.0, 3600.0, true)?;
+        finite("idle", self.idle, 0.0, 3600.0, true)?;
+        if let Some(e) = self.epoch {
+            finite("epoch", e, 0.0, f64::MAX, true)?;
+        }
         if let Some(d) = self.duration {
             finite("duration", d, 0.0, MAX_DURATION, true)?;
         }
@@ -240,8 +285,25 @@ impl Args {
                 "--from and --to choose the frames of one sensor node; `node all` runs the whole scenario (shorten it with --duration)"
             );
         }
-        if matches!(self.role, Role::All) && !(self.listen.is_empty() && self.connect.is_empty()) {
-            bail!("`node all` runs the room on loopback (--port); --listen and --connect are for single nodes");
+        if matches!(self.role, Role::All | Role::Building { .. })
+            && !(self.listen.is_empty() && self.connect.is_empty())
+        {
+            bail!(
+                "`node all` and `node building` choose their own endpoints; --listen and --connect are for single nodes"
+            );
+        }
+        if let Role::Building { floors, rooms, cut_at, cut_for, .. } = self.role {
+            if floors == 0 || floors > building::MAX_FLOORS {
+                bail!("--floors must be between 1 and {} (got {floors})", building::MAX_FLOORS);
+            }
+            if rooms == 0 || rooms > building::MAX_ROOMS_PER_FLOOR {
+                bail!("--rooms must be between 1 and {} (got {rooms})", building::MAX_ROOMS_PER_FLOOR);
+            }
+            finite("cut-at", cut_at, 0.0, MAX_DURATION, false)?;
+            finite("cut-for", cut_for, 0.0, MAX_DURATION, false)?;
+            if self.pace == 0.0 {
+                bail!("--pace 0 runs as fast as possible, so the cut cannot be timed: give a pace above 0");
+            }
         }
         if self.secure && !matches!(self.role, Role::All | Role::Load { .. }) {
             bail!(
@@ -299,8 +361,10 @@ fn session(
     let or_default = |v: &Vec<String>, default_here: bool| {
         if v.is_empty() && default_here && args.zenoh_config.is_none() { default.clone() } else { v.clone() }
     };
+    // A client reaches the network through the router it connects to: it listens nowhere.
+    let client = args.mode == ModeArg::Client;
     let mut p = BusParams {
-        listen: or_default(&args.listen, listens),
+        listen: or_default(&args.listen, listens && !client),
         connect: or_default(&args.connect, !listens),
         mode: match args.mode {
             ModeArg::Peer => SessionMode::Peer,
@@ -335,6 +399,28 @@ pub fn run(args: &Args) -> Result<bool> {
     match &args.role {
         Role::All => return all(args),
         Role::Load { rooms } => return load(args, *rooms),
+        Role::Viewer { watch } => viewer(args, watch)?,
+        &Role::Building { floors, rooms, cut_at, cut_for, loopback } => {
+            let folder = crate::output::OutputFolder::claim(
+                &args.out.clone().unwrap_or_else(|| PathBuf::from("imss-building")),
+            )?;
+            let mut plan = building::Plan {
+                floors,
+                rooms,
+                scenario: scenario(args)?,
+                pace: args.pace,
+                cut: (cut_for > 0.0).then_some((cut_at, cut_for)),
+                loopback,
+                port: args.port,
+                out: PathBuf::new(),
+            };
+            let report = folder.write("imss node building", |dir| {
+                plan.out = dir.to_path_buf();
+                building::run(&plan)
+            })?;
+            print_building(&report);
+            return Ok(report.passed());
+        }
         Role::Certs => {
             let dir = args.out.clone().context("`node certs` needs --out DIR")?;
             let system = System::new(scenario(args)?)?;
@@ -372,7 +458,7 @@ pub fn run(args: &Args) -> Result<bool> {
                 FusionParams { stale_after: args.stale, moving: args.moving, ..FusionParams::default() }.check()?;
             let opts = FusionNodeParams {
                 fusion,
-                idle: Duration::from_secs(10),
+                idle: Duration::from_secs_f64(args.idle),
                 checkpoint: args.checkpoint.clone(),
                 durability: if args.sync { Durability::Disk } else { Durability::Process },
                 snapshot_every: args.snapshot_every,
@@ -413,8 +499,15 @@ pub fn run(args: &Args) -> Result<bool> {
             let live = await_fusion(&bus, &keys, Duration::from_secs(30))?;
             let faults = Faults { drop: args.drop, reorder: args.reorder, duplicate: args.duplicate, seed: 2011 };
             let from = args.from.max(live);
-            let opts =
-                SensorParams { pace: args.pace, from, to: args.to, faults, ..SensorParams::default() }.check()?;
+            let opts = SensorParams {
+                pace: args.pace,
+                from,
+                to: args.to,
+                faults,
+                epoch: args.epoch,
+                ..SensorParams::default()
+            }
+            .check()?;
             let r = if args.moving {
                 run_moving_sensor(&bus, &keys, node, &system, &opts)?
             } else {
@@ -427,6 +520,90 @@ pub fn run(args: &Args) -> Result<bool> {
         }
     }
     Ok(true)
+}
+
+/// Records the tracks of `rooms` (see [`Role::Viewer`]).
+fn viewer(args: &Args, rooms: &[String]) -> Result<()> {
+    let fps = scenario(args)?.frame_rate;
+    let keys = rooms.iter().map(|r| Keys::new(r)).collect::<std::result::Result<Vec<_>, _>>()?;
+    let subscribe: Vec<String> = keys.iter().flat_map(|k| [k.tracks(), k.sensor(NodeId::Fusion)]).collect();
+    let name = args.viewers.first().map_or(OBSERVER, String::as_str);
+    let role = security::Role::Viewer(name.into());
+    let bus = ZenohBus::open(&session(args, &keys[0], None, &role, false)?.check()?, &subscribe)?;
+    let mut record: BTreeMap<String, building::Received> = rooms.iter().map(|r| (r.clone(), BTreeMap::new())).collect();
+    let mut heard = std::collections::BTreeSet::new();
+    let (mut ready, mut last) = (false, std::time::Instant::now());
+    let deadline = std::time::Instant::now() + Duration::from_secs(3600);
+    while last.elapsed() < Duration::from_secs(3) || !ready {
+        if std::time::Instant::now() > deadline {
+            bail!("the viewer ran for an hour");
+        }
+        let Some((_, bytes)) = bus.recv(Duration::from_millis(20))? else { continue };
+        let Ok(e) = decode(&bytes, fps) else { continue };
+        last = std::time::Instant::now();
+        match e.body {
+            Body::Tracks { tracks } => {
+                if let Some(r) = record.get_mut(&e.room) {
+                    r.insert(e.frame, (tracks, e.sent, imss_net::wall_clock()));
+                }
+            }
+            Body::Heartbeat if !ready => {
+                heard.insert(e.room);
+                if heard.len() == rooms.len() {
+                    ready = true;
+                    // The only line on stdout: what `node building` waits for.
+                    println!("ready");
+                }
+            }
+            _ => {}
+        }
+    }
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("viewer.json"));
+    std::fs::write(&out, serde_json::to_string(&record)?)?;
+    let n: usize = record.values().map(BTreeMap::len).sum();
+    eprintln!("viewer: {n} frames' tracks of {} rooms written to {}", rooms.len(), out.display());
+    Ok(())
+}
+
+/// The building's result, a line per room.
+fn print_building(r: &building::BuildingReport) {
+    match &r.network {
+        building::Network::Namespaces => println!("building: every node in a network namespace of its own"),
+        building::Network::Loopback { why } => println!("building: on loopback ({why})"),
+    }
+    if let Some(c) = r.cut {
+        println!("the link between floors 1 and 0 was down for {:.1} s", c.up - c.down);
+    }
+    for room in &r.rooms {
+        println!(
+            "{} (floor {}): {} frames, {} differ from the in-process run; the viewer saw {}, missed {} ({} outside the cut), {} altered; fusion latency p50 {:.2} ms p99 {:.2} ms (after the warm-up p99 {:.2} ms), to the viewer p50 {:.2} ms p99 {:.2} ms, worst {:.0} ms",
+            room.room,
+            room.floor,
+            room.frames,
+            room.differ,
+            room.seen,
+            room.unseen,
+            room.unseen_outside_cut,
+            room.altered,
+            room.fusion_ms.0,
+            room.fusion_ms.1,
+            room.fusion_steady_ms.1,
+            room.viewer_ms.0,
+            room.viewer_ms.1,
+            room.viewer_worst_ms
+        );
+    }
+    println!(
+        "every room: fusion latency p50 {:.2} ms p99 {:.2} ms (after the first {} s: p50 {:.2} ms p99 {:.2} ms); to the viewer p50 {:.2} ms p99 {:.2} ms; {}",
+        r.fusion_ms.0,
+        r.fusion_ms.1,
+        building::WARM_UP,
+        r.fusion_steady_ms.0,
+        r.fusion_steady_ms.1,
+        r.viewer_ms.0,
+        r.viewer_ms.1,
+        if r.passed() { "passed" } else { "FAILED" }
+    );
 }
 
 /// Logs to stderr (`RUST_LOG`, default `imss_net=warn`: the rejected messages), in colour on

@@ -513,6 +513,14 @@ fn node_checks_its_flags_before_any_process_starts() {
         ("duration -1", &["node", "all", "--duration=-1"][..], "--duration"),
         ("no rooms", &["node", "load", "--rooms", "0"][..], "--rooms"),
         ("a thousand rooms", &["node", "load", "--rooms", "1000"][..], "--rooms"),
+        ("a building of no floors", &["node", "building", "--floors", "0"][..], "--floors"),
+        ("a building of 100 rooms a floor", &["node", "building", "--rooms", "100"][..], "--rooms"),
+        ("a cut for NaN", &["node", "building", "--cut-for=NaN"][..], "--cut-for"),
+        ("a cut at -1", &["node", "building", "--cut-at=-1"][..], "--cut-at"),
+        ("a building at pace 0", &["node", "building", "--pace", "0"][..], "--pace 0"),
+        ("a building with endpoints", &["node", "building", "--connect", "tcp/10.0.0.1:7447"][..], "--connect"),
+        ("an idle of 0", &["node", "fusion", "--idle", "0"][..], "--idle"),
+        ("an epoch of inf", &["node", "camera", "--pair", "0", "--epoch=inf"][..], "--epoch"),
     ] {
         let words: &'static [&'static str] = Box::leak(Box::new([word]));
         let mut c = case(name, args, Expect::Error(words));

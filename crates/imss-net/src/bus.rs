@@ -19,6 +19,9 @@ use serde_json::Value;
 use crate::error::{Error, Result};
 use crate::security::{Policy, TlsFiles};
 
+/// How long a client session waits for its router when it opens (ms).
+const CLIENT_WAIT_MS: u64 = 20_000;
+
 /// A publish/subscribe transport.
 pub trait Bus {
     /// Publishes `payload` on `key`.
@@ -26,6 +29,18 @@ pub trait Bus {
     /// # Errors
     /// A transport failure.
     fn publish(&self, key: &str, payload: Vec<u8>) -> Result<()>;
+
+    /// Publishes `payload` on `key`, dropped rather than held where a link on its way is
+    /// congested or down: for what goes beyond the room (tracks to a building's viewers,
+    /// heartbeats), so that a slow or cut link to another floor cannot hold up the routers
+    /// that also carry the room's own sensor messages. The same as [`Bus::publish`] unless
+    /// the transport can drop.
+    ///
+    /// # Errors
+    /// A transport failure.
+    fn publish_droppable(&self, key: &str, payload: Vec<u8>) -> Result<()> {
+        self.publish(key, payload)
+    }
 
     /// The next message matching this bus's subscriptions, waiting at most `timeout`.
     ///
@@ -151,6 +166,11 @@ impl BusParams {
                 r#"{"period_init_ms": 100, "period_max_ms": 1000, "period_increase_factor": 2}"#.to_owned(),
             ),
         ];
+        if self.mode == SessionMode::Client {
+            // A client has only its router: it waits for it (a router started at the same
+            // time, or coming back) rather than failing at once.
+            set.push(("connect/timeout_ms", CLIENT_WAIT_MS.to_string()));
+        }
         if self.zenoh_config.is_none() || !self.listen.is_empty() {
             set.push(("listen/endpoints", json_list(&self.listen)));
         }
@@ -316,6 +336,10 @@ impl Bus for ZenohBus {
         // Block rather than drop when the link is congested: losses are the fault injector's
         // to make, not the transport's.
         self.session.put(key, payload).congestion_control(CongestionControl::Block).wait().map_err(transport("publish"))
+    }
+
+    fn publish_droppable(&self, key: &str, payload: Vec<u8>) -> Result<()> {
+        self.session.put(key, payload).congestion_control(CongestionControl::Drop).wait().map_err(transport("publish"))
     }
 
     fn recv(&self, timeout: Duration) -> Result<Option<(String, Vec<u8>)>> {

@@ -87,6 +87,13 @@ pub struct SensorParams {
     /// end early.
     #[serde(default = "default_linger")]
     pub linger: f64,
+    /// With a pace: the wall-clock time (s since the Unix epoch) at which the run's time 0 is
+    /// due, shared by a room's sensors as real cameras share a trigger, so that sensors
+    /// started at different moments send each frame together (`None`: the run's clock starts
+    /// when the node starts; a node started after its first frame is due sends the frames
+    /// due at once).
+    #[serde(default)]
+    pub epoch: Option<f64>,
 }
 
 fn default_linger() -> f64 {
@@ -106,6 +113,7 @@ impl Default for SensorParams {
             closing: 10,
             rail_wait: 2.0,
             linger: default_linger(),
+            epoch: None,
         }
     }
 }
@@ -129,6 +137,9 @@ impl Validate for SensorParams {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(Error::Config { field: name, reason: format!("{v} must be finite and non-negative") });
             }
+        }
+        if let Some(e) = self.epoch.filter(|e| !(e.is_finite() && *e > 0.0)) {
+            return Err(Error::Config { field: "epoch", reason: format!("{e} must be a finite time after 1970") });
         }
         if let Some(to) = self.to.filter(|&to| to < self.from) {
             return Err(Error::Config {
@@ -279,12 +290,27 @@ impl Stamp<'_> {
     }
 }
 
+/// The instant the run's time `first` is due: now, or from the shared `epoch` (at which time
+/// 0 is due) at `pace`.
+fn clock(opts: &SensorConfig, first: f64) -> (Instant, f64) {
+    let now = Instant::now();
+    let Some(epoch) = opts.epoch.filter(|_| opts.pace > 0.0) else { return (now, first) };
+    // Time 0 is due `epoch − now` from now (before now when negative).
+    let ahead = epoch - wall_clock();
+    let zero = if ahead >= 0.0 {
+        now + Duration::from_secs_f64(ahead)
+    } else {
+        now.checked_sub(Duration::from_secs_f64(-ahead)).unwrap_or(now)
+    };
+    (zero, 0.0)
+}
+
 /// Sleeps until frame time `time` is due at `pace` (simulated s per wall s) from `start`,
-/// when the first frame sent had time `first`.
+/// when time `first` was due at `start` (which may lie ahead).
 fn pace_to(pace: f64, start: Instant, first: f64, time: f64) {
     if pace > 0.0 {
-        let due = Duration::from_secs_f64(((time - first) / pace).max(0.0));
-        if let Some(wait) = due.checked_sub(start.elapsed()) {
+        let due = start + Duration::from_secs_f64(((time - first) / pace).max(0.0));
+        if let Some(wait) = due.checked_duration_since(Instant::now()) {
             std::thread::sleep(wait);
         }
     }
@@ -311,7 +337,7 @@ pub fn run_sensor<B: Bus>(
     let to = opts.to.unwrap_or(frames).min(frames);
     let fps = streams.frames.get(1).map_or(1.0, |f| 1.0 / f.time.max(1e-12));
     let mut stamp = Stamp { keys, node, seq: 0 };
-    let (start, first) = (Instant::now(), streams.frames.get(opts.from as usize).map_or(0.0, |f| f.time));
+    let (start, first) = clock(opts, streams.frames.get(opts.from as usize).map_or(0.0, |f| f.time));
     for k in opts.from..to {
         let f = &streams.frames[k as usize];
         while bus.recv(Duration::ZERO)?.is_some() {}
@@ -390,7 +416,7 @@ pub fn run_moving_sensor<B: Bus>(
     let camera = matches!(node, NodeId::Camera(_));
     // Per frame of the fusion node, per pair, the commanded candidate.
     let mut commands: BTreeMap<u64, BTreeMap<u32, usize>> = BTreeMap::new();
-    let (start, first) = (Instant::now(), opts.from as f64 / fps);
+    let (start, first) = clock(opts, opts.from as f64 / fps);
     for k in 0..to {
         let replanned = k > 0 && (k - 1) % every == every - 1;
         if camera && replanned && k > opts.from && opts.rail_wait > 0.0 {
@@ -579,7 +605,9 @@ fn heartbeat(keys: &Keys, seq: u64, frame: u64, fps: f64) -> Envelope {
 /// Runs a fusion node on `bus` until every frame is processed or `opts.idle` passes with
 /// nothing received (then the rest is flushed); publishes each frame's tracks on
 /// [`Keys::tracks`], rail commands on [`Keys::rail`], and a heartbeat every 100 ms on
-/// `imss/<room>/fusion/0` (what [`await_fusion`] waits for).
+/// `imss/<room>/fusion/0` (what [`await_fusion`] waits for). Tracks and heartbeats go out
+/// droppable ([`Bus::publish_droppable`]): a congested or cut link towards a viewer on
+/// another floor loses them there rather than holding up the room.
 /// Once every frame is fused it sends one last heartbeat, whose frame is past the run's last
 /// (what a sensor waits for before it ends, [`SensorParams::linger`]).
 ///
@@ -612,7 +640,10 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
     let mut beats = 0;
     while !core.done() {
         if beat.is_none_or(|b| b.elapsed() > Duration::from_millis(100)) {
-            bus.publish(&keys.sensor(NodeId::Fusion), encode(&heartbeat(keys, beats, core.next_frame(), fps)))?;
+            bus.publish_droppable(
+                &keys.sensor(NodeId::Fusion),
+                encode(&heartbeat(keys, beats, core.next_frame(), fps)),
+            )?;
             beats += 1;
             beat = Some(Instant::now());
         }
@@ -636,7 +667,7 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
                         latency.push(e.sent - s);
                     }
                     tracks.push(ts.clone());
-                    bus.publish(&keys.tracks(), encode(&e))?;
+                    bus.publish_droppable(&keys.tracks(), encode(&e))?;
                 }
                 Body::Rail { pair, to } => {
                     rail.push((e.frame, *pair, *to));
@@ -664,7 +695,7 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
     }
     if core.done() {
         // The last heartbeat: every frame is fused (the sensors waiting to end may go).
-        bus.publish(&keys.sensor(NodeId::Fusion), encode(&heartbeat(keys, beats, core.next_frame(), fps)))?;
+        bus.publish_droppable(&keys.sensor(NodeId::Fusion), encode(&heartbeat(keys, beats, core.next_frame(), fps)))?;
     }
     let seconds = now();
     if let Some(file) = checkpoint {

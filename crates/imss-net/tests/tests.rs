@@ -589,6 +589,54 @@ fn settings_and_names_are_checked() {
     assert!(matches!(bad.check(), Err(Error::Config { field: "pace", .. })));
     let bad = SensorParams { linger: -1.0, ..SensorParams::default() };
     assert!(matches!(bad.check(), Err(Error::Config { field: "linger", .. })));
+    for epoch in [f64::NAN, f64::INFINITY, -5.0, 0.0] {
+        let bad = SensorParams { epoch: Some(epoch), ..SensorParams::default() };
+        assert!(matches!(bad.check(), Err(Error::Config { field: "epoch", .. })), "epoch {epoch}");
+    }
     assert!(run_sensor(&bus, &keys, NodeId::Camera(99), &streams, &SensorConfig::default()).is_err());
     assert!(run_sensor(&bus, &keys, NodeId::Fusion, &streams, &SensorConfig::default()).is_err());
+}
+
+/// What `node` sends of `streams` at 25 times real time, with the shared trigger `epoch` or
+/// none, started `delay` from now: per message, its publishing time less its frame's time at
+/// the pace (the same for every message of a node on schedule).
+fn schedule(streams: &Streams, node: NodeId, epoch: Option<f64>, delay: Duration) -> Vec<f64> {
+    std::thread::sleep(delay);
+    let net = MemoryBus::network();
+    let inbox = net.endpoint(&["imss/r1/"]);
+    let keys = Keys::new("r1").expect("name");
+    let opts = SensorParams { pace: 25.0, epoch, linger: 0.0, ..SensorParams::default() };
+    run_sensor(&net.endpoint(&[]), &keys, node, streams, &opts.check().expect("valid")).expect("sends");
+    let mut sent = Vec::new();
+    while let Ok(Some((_, bytes))) = inbox.recv(Duration::ZERO) {
+        let e: Envelope = serde_json::from_slice(&bytes).expect("an envelope");
+        if !matches!(e.body, Body::Heartbeat) {
+            sent.push(e.sent - e.time / 25.0);
+        }
+    }
+    sent
+}
+
+#[test]
+fn sensors_on_one_trigger_send_each_frame_together_however_late_they_start() {
+    let (_, streams) = room(2.0);
+    let median = |v: &[f64]| imss_core::stats::quantile(v, 0.5).expect("sent");
+    // Two sensors started 0.2 s apart: their schedules' offset, with and without the trigger.
+    let offset = |epoch: Option<f64>| {
+        std::thread::scope(|s| {
+            let early = s.spawn(|| schedule(&streams, NodeId::Camera(0), epoch, Duration::ZERO));
+            let late = s.spawn(|| schedule(&streams, NodeId::Camera(1), epoch, Duration::from_millis(200)));
+            let (early, late) = (early.join().expect("early"), late.join().expect("late"));
+            if let Some(e) = epoch {
+                // On the trigger no message goes before it is due.
+                assert!(early.iter().chain(&late).all(|&t| t >= e - 1e-3), "sent before due");
+            }
+            median(&late) - median(&early)
+        })
+    };
+    let together = offset(Some(wall_clock() + 0.4));
+    assert!(together.abs() < 0.05, "on one trigger the late sensor is {together:.3} s behind");
+    // The control: without the trigger each schedule starts with its node.
+    let apart = offset(None);
+    assert!(apart > 0.15, "without a trigger the late sensor is {apart:.3} s behind");
 }
