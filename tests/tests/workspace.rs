@@ -132,7 +132,7 @@ fn net_claims_pass_in_quick_mode() {
     let dir = scratch("net");
     let report = xtask::validate::compute(2011, true, Some("net"), &dir).expect("claims run");
     assert!(report.all_pass(), "{}", report.table());
-    assert_eq!(report.claims.len(), 15);
+    assert_eq!(report.claims.len(), 17);
 }
 
 #[test]

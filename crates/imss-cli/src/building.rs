@@ -19,17 +19,15 @@
 //! routers reconnect, [`RECONNECT`]).
 //!
 //! Making namespaces needs root and `ip` (iproute2). Without them the same processes run on
-//! loopback, each floor's router on its own port and the link between floors a TCP relay
-//! in this process that drops its connections and refuses new ones while cut; the report says
-//! which ran and why.
+//! loopback, each floor's router on its own port and the link between floors a TCP relay in
+//! this process ([`imss_net::relay::Relay`]) that, cut, carries nothing and closes nothing, as
+//! a pulled cable; the report says which ran and why. `imss_net::building` is the same
+//! building in one process.
 
 use std::collections::BTreeMap;
-use std::io::{BufRead as _, BufReader, Read as _, Write as _};
-use std::net::{Shutdown, TcpListener, TcpStream};
+use std::io::{BufRead as _, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context as _, Result, bail};
@@ -37,16 +35,10 @@ use imss_core::stats::quantile;
 use imss_system::{Dithering, Mode, Scenario, System, Track};
 use serde::{Deserialize, Serialize};
 
-use imss_net::{FusionReport, wall_clock};
-
-/// Time the routers may take to find each other again after the link is restored (wall s):
-/// Zenoh dials a lost router again after at most a second (`connect/retry`), then declares
-/// its subscriptions anew.
-pub const RECONNECT: f64 = 3.0;
-
-/// Tracks published this long before the cut (wall s) may be lost with it: in flight, or in
-/// the send buffer of a connection the cut resets.
-pub const IN_FLIGHT: f64 = 0.5;
+pub use imss_net::building::{Cut, IN_FLIGHT, RECONNECT, Received};
+use imss_net::building::{touched, unseen};
+use imss_net::relay::Relay;
+use imss_net::{Delivery, FusionReport, wall_clock};
 
 /// The first simulated seconds of a run (s), left out of the steady latency: a sensor whose
 /// process started late (dozens of processes starting on a few cores) catches up there.
@@ -76,7 +68,11 @@ pub struct Plan {
     pub cut: Option<(f64, f64)>,
     /// Run on loopback even where namespaces could be made.
     pub loopback: bool,
-    /// The first loopback port (floor routers, then the relays), in the loopback variant.
+    /// How the fusion nodes publish their tracks and heartbeats (`Blocking`: the defect the
+    /// building found, for comparison).
+    pub tracks: Delivery,
+    /// The loopback port of floor 0's router (floor f's is `port + f`), in the loopback
+    /// variant.
     pub port: u16,
     /// The folder for the rooms' scenarios, reports and the viewer's record.
     pub out: PathBuf,
@@ -88,7 +84,7 @@ pub struct Plan {
 pub enum Network {
     /// Network namespaces and veth pairs.
     Namespaces,
-    /// Loopback ports, the link between floors a relay in the runner's process; why.
+    /// Loopback ports, the links between floors relays in the runner's process; why.
     Loopback {
         /// Why not namespaces.
         why: String,
@@ -128,15 +124,6 @@ pub struct RoomReport {
     pub viewer_worst_ms: f64,
 }
 
-/// The link cut, in wall time (s since the Unix epoch).
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-pub struct Cut {
-    /// When the link went down.
-    pub down: f64,
-    /// When it came up again.
-    pub up: f64,
-}
-
 /// What `node building` found.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct BuildingReport {
@@ -162,10 +149,6 @@ impl BuildingReport {
         self.rooms.iter().all(|r| r.differ == 0 && r.unseen_outside_cut == 0 && r.altered == 0 && r.seen > 0)
     }
 }
-
-/// What the viewer received of one room: per frame, the tracks, their publishing time and
-/// the receipt's (wall s).
-pub type Received = BTreeMap<u64, (Vec<Track>, f64, f64)>;
 
 /// A room of the building.
 struct Room {
@@ -289,7 +272,7 @@ impl Hosts {
         match self {
             Self::Namespaces(_) => format!("tcp/{}:{ROUTER_PORT}", link_address(f, 1)),
             Self::Loopback(r) if f == 0 => format!("tcp/127.0.0.1:{}", r.port),
-            Self::Loopback(r) => format!("tcp/127.0.0.1:{}", r.relays[f - 1].0),
+            Self::Loopback(r) => format!("tcp/127.0.0.1:{}", r.relays[f - 1].port()),
         }
     }
 
@@ -300,7 +283,7 @@ impl Hosts {
                 ip(&["-n", &ns.name("floor-1"), "link", "set", "up0", if down { "down" } else { "up" }])
             }
             Self::Loopback(r) => {
-                r.relays[0].1.set(down);
+                r.relays[0].set_down(down);
                 Ok(())
             }
         }
@@ -413,93 +396,20 @@ fn nodes(room: &Room) -> Vec<String> {
     v
 }
 
-/// The loopback variant's links between floors: a TCP relay per link (floor f's router dials
-/// `relays[f − 1].0`, relayed to floor f − 1's), each with its switch.
+/// The loopback variant's links between floors: floor f's router dials `relays[f − 1]`,
+/// relayed to floor f − 1's router.
 struct Relays {
     port: u16,
-    relays: Vec<(u16, Arc<Link>)>,
-    stop: Arc<AtomicBool>,
-}
-
-/// A relayed link's state: cut or not, and its open connections (closed when it is cut).
-#[derive(Default)]
-struct Link {
-    down: AtomicBool,
-    open: Mutex<Vec<TcpStream>>,
-}
-
-impl Link {
-    fn set(&self, down: bool) {
-        self.down.store(down, Ordering::SeqCst);
-        if down {
-            if let Ok(mut open) = self.open.lock() {
-                for s in open.drain(..) {
-                    let _ = s.shutdown(Shutdown::Both);
-                }
-            }
-        }
-    }
+    relays: Vec<Relay>,
 }
 
 impl Relays {
     fn open(plan: &Plan) -> Result<Self> {
-        let stop = Arc::new(AtomicBool::new(false));
-        let mut relays = Vec::new();
-        for f in 1..plan.floors {
-            let port = plan.port + (MAX_FLOORS + f) as u16;
-            let listener = TcpListener::bind(("127.0.0.1", port)).with_context(|| format!("relay port {port}"))?;
-            listener.set_nonblocking(true)?;
-            let link = Arc::new(Link::default());
-            let to = plan.port + (f - 1) as u16;
-            let (l, s) = (link.clone(), stop.clone());
-            std::thread::spawn(move || relay(&listener, to, &l, &s));
-            relays.push((port, link));
-        }
-        Ok(Self { port: plan.port, relays, stop })
+        let relays = (1..plan.floors)
+            .map(|f| Relay::open(([127, 0, 0, 1], plan.port + (f - 1) as u16).into()))
+            .collect::<imss_net::Result<Vec<_>>>()?;
+        Ok(Self { port: plan.port, relays })
     }
-}
-
-impl Drop for Relays {
-    fn drop(&mut self) {
-        self.stop.store(true, Ordering::SeqCst);
-        for (_, link) in &self.relays {
-            link.set(true);
-        }
-    }
-}
-
-/// Accepts on `listener` and relays each connection to `127.0.0.1:to` while the link is up.
-fn relay(listener: &TcpListener, to: u16, link: &Arc<Link>, stop: &AtomicBool) {
-    while !stop.load(Ordering::SeqCst) {
-        let Ok((a, _)) = listener.accept() else {
-            std::thread::sleep(Duration::from_millis(10));
-            continue;
-        };
-        if link.down.load(Ordering::SeqCst) {
-            drop(a);
-            continue;
-        }
-        let Ok(b) = TcpStream::connect(("127.0.0.1", to)) else { continue };
-        let _ = a.set_nonblocking(false);
-        let _ = (a.set_nodelay(true), b.set_nodelay(true));
-        let (Ok(a2), Ok(b2)) = (a.try_clone(), b.try_clone()) else { continue };
-        if let Ok(mut open) = link.open.lock() {
-            open.extend([a.try_clone(), b.try_clone()].into_iter().flatten());
-        }
-        std::thread::spawn(move || pipe(a, b2));
-        std::thread::spawn(move || pipe(b, a2));
-    }
-}
-
-/// Copies `from` to `to` until either closes.
-fn pipe(mut from: TcpStream, mut to: TcpStream) {
-    let mut buf = [0u8; 16 * 1024];
-    while let Ok(n) = from.read(&mut buf) {
-        if n == 0 || to.write_all(&buf[..n]).is_err() {
-            break;
-        }
-    }
-    let _ = (from.shutdown(Shutdown::Both), to.shutdown(Shutdown::Both));
 }
 
 /// A child process killed (and reaped) when dropped.
@@ -581,6 +491,9 @@ fn run_nodes(
     for room in rooms {
         let mut args = client(room, &["fusion".to_owned()]);
         args.extend([format!("--out={}", room.report.display()), idle.clone()]);
+        if plan.tracks == Delivery::Blocking {
+            args.push("--blocking-tracks".into());
+        }
         let _ = std::fs::remove_file(&room.report);
         fusions.push((room.name.clone(), node(hosts, &format!("{}-fusion", room.name), exe, &args, &plan.out)?));
     }
@@ -661,23 +574,11 @@ fn compare(
             tracks.iter().zip(&room.local).filter(|(a, b)| a != b).count() + tracks.len().abs_diff(room.local.len());
         let got = received.get(&room.name).unwrap_or(&empty);
         let frames = room.local.len();
-        let unseen: Vec<u64> = (0..frames as u64).filter(|k| !got.contains_key(k)).collect();
-        // An unseen frame is excused when it lies between received frames published within
-        // the cut (from its start to its end and the routers' reconnection).
-        let excused = |k: u64| {
-            let Some(c) = cut.filter(|_| room.floor >= 1) else { return false };
-            let before = got.range(..k).next_back().map_or(c.down, |(_, v)| v.1);
-            let after = got.range(k..).next().map_or(f64::INFINITY, |(_, v)| v.1);
-            before >= c.down - IN_FLIGHT && after <= c.up + RECONNECT
-        };
-        let outside = unseen.iter().filter(|&&k| !excused(k)).count();
+        let (unseen, outside) = unseen(got, frames, room.floor, cut);
         let altered = got.iter().filter(|(k, v)| tracks.get(**k as usize).is_some_and(|t| *t != v.0)).count();
         let delivery: Vec<f64> = got.values().map(|v| v.2 - v.1).collect();
-        // The latency of what the cut did not touch: beyond it, what was published from
-        // IN_FLIGHT before it to RECONNECT after it is left out.
-        let touched =
-            |sent: f64| cut.is_some_and(|c| room.floor >= 1 && sent >= c.down - IN_FLIGHT && sent <= c.up + RECONNECT);
-        let steady: Vec<f64> = got.values().filter(|v| !touched(v.1)).map(|v| v.2 - v.1).collect();
+        // The latency of what the cut did not touch.
+        let steady: Vec<f64> = got.values().filter(|v| !touched(cut, room.floor, v.1)).map(|v| v.2 - v.1).collect();
         all_fusion.extend(report.latency.iter().copied());
         let warm = (WARM_UP * room.fps) as usize;
         let steady_fusion = report.latency.get(warm..).unwrap_or_default();
@@ -689,7 +590,7 @@ fn compare(
             frames,
             differ,
             seen: got.len(),
-            unseen: unseen.len(),
+            unseen,
             unseen_outside_cut: outside,
             altered,
             fusion_ms: ms(&report.latency),

@@ -37,9 +37,9 @@ use anyhow::{Context as _, Result, bail};
 
 use crate::building;
 use imss_net::{
-    Body, Bus, BusParams, Durability, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId, Policy,
-    SensorParams, SessionMode, TlsFiles, ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor, run_sensor,
-    security, write_room_certificates,
+    Body, Bus, BusParams, Delivery, Durability, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId,
+    Policy, SensorParams, SessionMode, TlsFiles, ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor,
+    run_sensor, security, write_room_certificates,
 };
 use imss_system::Dithering;
 use imss_system::limits::MAX_DURATION;
@@ -143,6 +143,10 @@ pub struct Args {
     /// control (mutual TLS over QUIC).
     #[arg(long, global = true)]
     pub secure: bool,
+    /// The fusion node publishes its tracks and heartbeats blocking rather than droppable (a
+    /// stalled link towards a viewer then stalls the room: for tests).
+    #[arg(long, global = true)]
+    pub blocking_tracks: bool,
     /// The fusion node ends (flushing what it holds) after this long with nothing received
     /// (wall s).
     #[arg(long, global = true, default_value_t = 10.0)]
@@ -411,6 +415,7 @@ pub fn run(args: &Args) -> Result<bool> {
                 pace: args.pace,
                 cut: (cut_for > 0.0).then_some((cut_at, cut_for)),
                 loopback,
+                tracks: if args.blocking_tracks { Delivery::Blocking } else { Delivery::Droppable },
                 port: args.port,
                 out: PathBuf::new(),
             };
@@ -463,6 +468,7 @@ pub fn run(args: &Args) -> Result<bool> {
                 durability: if args.sync { Durability::Disk } else { Durability::Process },
                 snapshot_every: args.snapshot_every,
                 stop_after: None,
+                tracks: if args.blocking_tracks { Delivery::Blocking } else { Delivery::Droppable },
             }
             .check()?;
             let report = run_fusion(&bus, &system, &keys, &opts)?;
@@ -863,6 +869,7 @@ fn load(args: &Args, rooms: usize) -> Result<bool> {
         moving: args.moving,
         forget: false,
         secure: args.secure,
+        tracks: if args.blocking_tracks { Delivery::Blocking } else { Delivery::Droppable },
     };
     let start = std::time::Instant::now();
     let runs = std::thread::scope(|scope| {

@@ -49,6 +49,33 @@ pub trait Bus {
     fn recv(&self, timeout: Duration) -> Result<Option<(String, Vec<u8>)>>;
 }
 
+/// How the fusion node publishes what leaves the room (tracks and heartbeats).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Delivery {
+    /// Dropped where a link on the way is congested or down ([`Bus::publish_droppable`]): a
+    /// slow or cut link to another floor cannot hold up the room.
+    #[default]
+    Droppable,
+    /// Held until the link takes it ([`Bus::publish`]): nothing lost to congestion, at the
+    /// price that a stalled link towards a viewer stalls the routers on the way, and with
+    /// them the room's own sensor messages (the negative control of the building claims).
+    Blocking,
+}
+
+impl Delivery {
+    /// Publishes `payload` on `key` over `bus` this way.
+    ///
+    /// # Errors
+    /// A transport failure.
+    pub fn publish<B: Bus + ?Sized>(self, bus: &B, key: &str, payload: Vec<u8>) -> Result<()> {
+        match self {
+            Self::Droppable => bus.publish_droppable(key, payload),
+            Self::Blocking => bus.publish(key, payload),
+        }
+    }
+}
+
 /// How a Zenoh session takes part in the network.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SessionMode {
@@ -359,16 +386,16 @@ impl Bus for ZenohBus {
 }
 
 /// A message on the in-process bus: its key and payload.
-type Delivery = (String, Vec<u8>);
+type Message = (String, Vec<u8>);
 
 /// The endpoints of an in-process network: a key prefix and where its messages go.
-type Routes = Arc<Mutex<Vec<(String, Sender<Delivery>)>>>;
+type Routes = Arc<Mutex<Vec<(String, Sender<Message>)>>>;
 
 /// An in-process bus: every message goes to every endpoint whose prefixes match.
 #[derive(Clone, Default)]
 pub struct MemoryBus {
     routes: Routes,
-    inbox: Option<Arc<Mutex<Receiver<Delivery>>>>,
+    inbox: Option<Arc<Mutex<Receiver<Message>>>>,
 }
 
 impl MemoryBus {

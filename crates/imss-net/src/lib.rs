@@ -16,9 +16,10 @@
 //! | fusion | [`FusionCore`], [`FusionParams`], [`FusionConfig`], [`Counters`], [`FrameInput`], [`PairInput`], [`Taken`], [`Rejection`], [`RECENT`] |
 //! | checkpoint | [`Snapshot`], [`Checkpoint`], [`Durability`], [`Restored`] |
 //! | nodes | [`run_sensor`], [`run_moving_sensor`], [`sensor_body`], [`run_fusion`], [`await_fusion`], [`FusionNodeParams`], [`FusionNodeConfig`], [`SensorParams`], [`SensorConfig`], [`Faults`], [`SensorReport`], [`FusionReport`] |
-//! | transport | [`Bus`], [`ZenohBus`], [`BusParams`], [`BusConfig`], [`SessionMode`], [`MemoryBus`] |
+//! | transport | [`Bus`], [`ZenohBus`], [`BusParams`], [`BusConfig`], [`SessionMode`], [`Delivery`], [`MemoryBus`], [`relay::Relay`] (a TCP link that can be cut) |
 //! | security | [`Role`], [`TlsFiles`], [`Policy`], [`DevCa`], [`write_room_certificates`] ([`security`]) |
 //! | a room over Zenoh in one process | [`loopback::room_over_zenoh`], [`loopback::NetPlan`], [`loopback::NetRun`], [`loopback::duplicated`], [`loopback::foreign_to`] |
+//! | a building in one process | [`building::building_over_zenoh`], [`building::BuildingPlan`], [`building::BuildingRun`], [`building::RoomRun`], [`building::Cut`], [`building::Received`], [`building::unseen`] |
 //! | the room under attack, in one process | [`rogues::room_with_rogues`], [`rogues::RogueRun`], [`rogues::RogueReport`], [`rogues::FORGED_SHIFT`] |
 //!
 //! Only this crate knows the transport; the nodes are generic over [`Bus`].
@@ -56,7 +57,7 @@
 #![forbid(unsafe_code)]
 
 pub use crate::{
-    bus::{Bus, BusConfig, BusParams, MemoryBus, SessionMode, ZenohBus},
+    bus::{Bus, BusConfig, BusParams, Delivery, MemoryBus, SessionMode, ZenohBus},
     checkpoint::{Checkpoint, Durability, Restored},
     error::{Error, Result},
     fusion::{
@@ -70,6 +71,7 @@ pub use crate::{
     security::{DevCa, Policy, Role, TlsFiles, write_room_certificates},
 };
 
+pub mod building;
 mod bus;
 mod checkpoint;
 mod error;
@@ -77,5 +79,6 @@ mod fusion;
 pub mod loopback;
 mod msg;
 mod node;
+pub mod relay;
 pub mod rogues;
 pub mod security;

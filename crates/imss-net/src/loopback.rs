@@ -35,8 +35,9 @@ use imss_system::{Streams, System, Track};
 use crate::error::Result;
 use crate::security::{Policy, Role, TlsFiles, write_room_certificates};
 use crate::{
-    BusParams, Checkpoint, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId, SensorConfig,
-    SensorParams, SensorReport, Snapshot, ZenohBus, await_fusion, run_fusion, run_moving_sensor, run_sensor,
+    BusParams, Checkpoint, Delivery, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId, SensorConfig,
+    SensorParams, SensorReport, SessionMode, Snapshot, ZenohBus, await_fusion, run_fusion, run_moving_sensor,
+    run_sensor,
 };
 
 /// How one distributed run goes; the default is a lossless run at 40 times real time.
@@ -62,6 +63,8 @@ pub struct NetPlan {
     /// Mutual TLS over QUIC with the room's access control, with throwaway certificates
     /// written to the system's temporary folder (removed at the end); plain TCP otherwise.
     pub secure: bool,
+    /// How the fusion node publishes its tracks and heartbeats.
+    pub tracks: Delivery,
 }
 
 impl Default for NetPlan {
@@ -75,6 +78,7 @@ impl Default for NetPlan {
             moving: false,
             forget: false,
             secure: false,
+            tracks: Delivery::Droppable,
         }
     }
 }
@@ -101,6 +105,9 @@ pub(crate) fn free_port() -> Result<u16> {
 /// the one found free is taken before Zenoh binds it (an ephemeral port of another session's
 /// connection, with many rooms at once).
 fn listen(room: &Room) -> Result<(String, ZenohBus)> {
+    if let Some((router, _)) = &room.via {
+        return Ok((router.clone(), fusion_session(router, room)?));
+    }
     retry(8, Duration::ZERO, || {
         let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
         let bus = fusion_session(&endpoint, room)?;
@@ -108,10 +115,13 @@ fn listen(room: &Room) -> Result<(String, ZenohBus)> {
     })
 }
 
-/// A room's keys and, when it is secured, its certificates' folder and policy.
+/// A room's keys, when it is secured its certificates' folder and policy, and the routers
+/// its nodes are clients of: the fusion node's and the sensors' (none: the fusion node
+/// listens, and the sensors are its peers).
 struct Room {
     keys: Keys,
     secure: Option<(PathBuf, Policy)>,
+    via: Option<(String, String)>,
 }
 
 impl Room {
@@ -138,10 +148,23 @@ fn retry<T>(tries: usize, pause: Duration, mut f: impl FnMut() -> Result<T>) -> 
     last
 }
 
+/// A node's session: a client of the room's router, or connecting to (`listens`: listening
+/// on) `endpoint`.
+fn base(room: &Room, endpoint: &str, listens: bool) -> BusParams {
+    match &room.via {
+        Some((fusion, sensors)) => {
+            let router = if listens { fusion } else { sensors };
+            BusParams { mode: SessionMode::Client, ..BusParams::connecting(router) }
+        }
+        None if listens => BusParams::listening(endpoint),
+        None => BusParams::connecting(endpoint),
+    }
+}
+
 fn fusion_session(endpoint: &str, room: &Room) -> Result<ZenohBus> {
     let name = &room.keys.room;
     ZenohBus::open(
-        &room.session(BusParams::listening(endpoint), &Role::Fusion).check()?,
+        &room.session(base(room, endpoint, true), &Role::Fusion).check()?,
         &[format!("imss/{name}/camera/*"), format!("imss/{name}/rfid/*")],
     )
 }
@@ -162,10 +185,24 @@ pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: Net
     } else {
         None
     };
-    let room = Room { keys, secure };
+    let room = Room { keys, secure, via: None };
     let run = run_room(system, streams, &room, plan, cameras);
     let _ = std::fs::remove_dir_all(&certificates);
     run
+}
+
+/// Runs the room of `system` as nodes over Zenoh, the fusion node a client of the router at
+/// `fusion`, the sensors of the one at `sensors` (plain TCP; a building's floors,
+/// [`crate::building`]).
+pub(crate) fn room_via(
+    system: &System,
+    streams: &Streams,
+    room: &str,
+    plan: NetPlan,
+    (fusion, sensors): (&str, &str),
+) -> Result<NetRun> {
+    let room = Room { keys: Keys::new(room)?, secure: None, via: Some((fusion.to_owned(), sensors.to_owned())) };
+    run_room(system, streams, &room, plan, system.views().len())
 }
 
 fn run_room(system: &System, streams: &Streams, room: &Room, plan: NetPlan, cameras: usize) -> Result<NetRun> {
@@ -182,12 +219,13 @@ fn run_room(system: &System, streams: &Streams, room: &Room, plan: NetPlan, came
         checkpoint: Some(checkpoint.clone()),
         snapshot_every: 120,
         stop_after: plan.fusion_kill.map(|(at, _)| (at * fps) as u64),
+        tracks: plan.tracks,
         ..FusionNodeParams::default()
     };
     let (opts, again) = (params.clone().check()?, FusionNodeParams { stop_after: None, ..params }.check()?);
     let nodes: Vec<NodeId> = (0..cameras as u32).map(NodeId::Camera).chain([NodeId::Rfid]).collect();
     let connect = |node: NodeId| -> Result<(ZenohBus, u64)> {
-        let params = room.session(BusParams::connecting(&endpoint), &Role::of(node));
+        let params = room.session(base(room, &endpoint, false), &Role::of(node));
         let bus = ZenohBus::open(&params.check()?, &[keys.sensor(NodeId::Fusion), keys.rail()])?;
         let live = await_fusion(&bus, keys, Duration::from_secs(20))?;
         Ok((bus, live))

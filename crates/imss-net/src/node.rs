@@ -26,7 +26,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::bus::Bus;
+use crate::bus::{Bus, Delivery};
 use crate::checkpoint::{Checkpoint, Durability};
 use crate::error::{Error, Result};
 use crate::fusion::{Counters, FusionConfig, FusionCore};
@@ -549,6 +549,8 @@ pub struct FusionNodeParams {
     /// Stop, as if killed, once this frame is processed (at the end of its batch; for tests
     /// of a restart).
     pub stop_after: Option<u64>,
+    /// How tracks and heartbeats are published (droppable by default: see [`Delivery`]).
+    pub tracks: Delivery,
 }
 
 /// Checked fusion-node parameters (from [`FusionNodeParams::check`]); reads as
@@ -584,6 +586,7 @@ impl Default for FusionNodeParams {
             durability: Durability::Process,
             snapshot_every: 250,
             stop_after: None,
+            tracks: Delivery::Droppable,
         }
     }
 }
@@ -605,9 +608,9 @@ fn heartbeat(keys: &Keys, seq: u64, frame: u64, fps: f64) -> Envelope {
 /// Runs a fusion node on `bus` until every frame is processed or `opts.idle` passes with
 /// nothing received (then the rest is flushed); publishes each frame's tracks on
 /// [`Keys::tracks`], rail commands on [`Keys::rail`], and a heartbeat every 100 ms on
-/// `imss/<room>/fusion/0` (what [`await_fusion`] waits for). Tracks and heartbeats go out
-/// droppable ([`Bus::publish_droppable`]): a congested or cut link towards a viewer on
-/// another floor loses them there rather than holding up the room.
+/// `imss/<room>/fusion/0` (what [`await_fusion`] waits for). Tracks and heartbeats go out as
+/// `opts.tracks` says, by default droppable ([`Delivery`]): a congested or cut link towards a
+/// viewer on another floor loses them there rather than holding up the room.
 /// Once every frame is fused it sends one last heartbeat, whose frame is past the run's last
 /// (what a sensor waits for before it ends, [`SensorParams::linger`]).
 ///
@@ -640,10 +643,8 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
     let mut beats = 0;
     while !core.done() {
         if beat.is_none_or(|b| b.elapsed() > Duration::from_millis(100)) {
-            bus.publish_droppable(
-                &keys.sensor(NodeId::Fusion),
-                encode(&heartbeat(keys, beats, core.next_frame(), fps)),
-            )?;
+            let beat_now = encode(&heartbeat(keys, beats, core.next_frame(), fps));
+            opts.tracks.publish(bus, &keys.sensor(NodeId::Fusion), beat_now)?;
             beats += 1;
             beat = Some(Instant::now());
         }
@@ -667,7 +668,7 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
                         latency.push(e.sent - s);
                     }
                     tracks.push(ts.clone());
-                    bus.publish_droppable(&keys.tracks(), encode(&e))?;
+                    opts.tracks.publish(bus, &keys.tracks(), encode(&e))?;
                 }
                 Body::Rail { pair, to } => {
                     rail.push((e.frame, *pair, *to));
@@ -695,7 +696,11 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
     }
     if core.done() {
         // The last heartbeat: every frame is fused (the sensors waiting to end may go).
-        bus.publish_droppable(&keys.sensor(NodeId::Fusion), encode(&heartbeat(keys, beats, core.next_frame(), fps)))?;
+        opts.tracks.publish(
+            bus,
+            &keys.sensor(NodeId::Fusion),
+            encode(&heartbeat(keys, beats, core.next_frame(), fps)),
+        )?;
     }
     let seconds = now();
     if let Some(file) = checkpoint {

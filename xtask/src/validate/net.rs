@@ -2,13 +2,15 @@
 //! loopback TCP, scouting off) against the in-process loop: the same tracks without loss,
 //! graceful degradation with lost and reordered messages, a camera node killed and
 //! restarted, the fusion node killed and restarted from its checkpoint, moving pairs
-//! steered by the fusion node's rail commands, and the room closed to strangers (mutual TLS
+//! steered by the fusion node's rail commands, the room closed to strangers (mutual TLS
 //! and access control against five rogues, each check's control the same rogue against the
-//! room without them).
+//! room without them), and a building of two floors whose link is cut (the controls: a room
+//! across the cut, a link never restored).
 
 use anyhow::{Context as _, Result};
 use imss_core::stats::quantile;
 use imss_net::Faults;
+use imss_net::building::{BuildingPlan, BuildingRun, building_over_zenoh, unseen};
 use imss_net::loopback::{NetPlan, NetRun, duplicated, foreign_to, room_over_zenoh};
 use imss_net::rogues::{FORGED_SHIFT, RogueRun, room_with_rogues};
 use imss_system::Track;
@@ -262,7 +264,84 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     claims.extend(fusion_restart(ctx, &system, &streams, clean, &lossless.fusion.tracks, &local_tracks)?);
     claims.push(moving(ctx, &system, &streams, clean)?);
     claims.extend(security(ctx, &system, &streams, &local_tracks)?);
+    claims.extend(building(ctx)?);
     Ok(claims)
+}
+
+/// How long the building claims cut the link between floors (s at real time): longer than
+/// Zenoh's lease (10 s), so that the routers give the link up.
+const CUT: f64 = 12.0;
+
+/// Claims `net.building.*`: two floors of two rooms (`imss_net::building`, every node a
+/// client of its floor's router, the floors joined by a TCP link), the link between them cut
+/// for [`CUT`] s and restored. The controls: one room's fusion node on the other side of the
+/// cut from its sensors; the link never restored.
+fn building(ctx: &Context) -> Result<Vec<Claim>> {
+    let (mut systems, mut locals) = (Vec::new(), Vec::new());
+    for i in 0..4 {
+        let mut s = Scenario::care_home();
+        s.seed = ctx.seed_for(&format!("net.building.{i}"));
+        s.duration = 4.0 + CUT + 8.0;
+        let system = System::new(s)?;
+        let streams = system.simulate(Dithering::Off)?;
+        locals.push(system.track(&streams, Mode::Fused)?.tracks);
+        systems.push((system, streams));
+    }
+    let plan = BuildingPlan { cut: (4.0, CUT), ..BuildingPlan::default() };
+    let building = building_over_zenoh(&systems, &plan).context("the building")?;
+    let across = building_over_zenoh(&systems, &BuildingPlan { across: true, ..plan })
+        .context("the building with a room across the cut")?;
+    let never = building_over_zenoh(&systems, &BuildingPlan { restore: false, ..plan })
+        .context("the building whose link is not restored")?;
+    let (run, across) = ctx.pick(&building, &across);
+    let (cut_run, never) = ctx.pick(&building, &never);
+    let differ = |b: &BuildingRun| -> usize {
+        b.rooms
+            .iter()
+            .zip(&locals)
+            .map(|(r, local)| {
+                let net = &r.run.fusion.tracks;
+                net.iter().zip(local).filter(|(a, b)| a != b).count() + net.len().abs_diff(local.len())
+            })
+            .sum()
+    };
+    let lost = |b: &BuildingRun| -> Vec<(usize, usize)> {
+        b.rooms.iter().map(|r| unseen(&r.received, r.run.fusion.tracks.len(), r.floor, Some(b.cut))).collect()
+    };
+    let outside = |b: &BuildingRun| lost(b).iter().map(|l| l.1).sum::<usize>();
+    let p99 = |b: &BuildingRun| {
+        let v: Vec<f64> = b.rooms.iter().flat_map(|r| r.run.fusion.latency.iter().copied()).collect();
+        1e3 * quantile(&v, 0.99).unwrap_or(f64::NAN)
+    };
+    let across_words = "room f1-r0's fusion node a client of floor 0's router, its sensors of floor 1's: the cut runs through the room";
+    let never_words = "the link never restored after the cut";
+    let frames: usize = locals.iter().map(Vec::len).sum();
+    let source = "issue 23: a cut between floors costs nothing within a room, and at a viewer across it only what was published while it was down";
+    Ok(vec![
+        Claim::new(
+            "net.building.rooms",
+            "the distributed IMSS",
+            &format!("Frames of four rooms on two floors (each room's nodes clients of its floor's Zenoh router, the floors joined by a TCP link) whose fused tracks differ from their in-process runs, with the link between the floors cut for {CUT} s (longer than Zenoh's 10-s lease) and restored"),
+            source,
+            Check::AtMost(0.0),
+            differ(run) as f64,
+        )
+        .samples(frames)
+        .with("fusion_p99_ms", json!({"run": p99(run), "control": p99(across)}))
+        .control(across_words, differ(across) as f64),
+        Claim::new(
+            "net.building.cut",
+            "the distributed IMSS",
+            "Frames of those rooms whose tracks the building's viewer (a client of floor 0's router) did not receive outside the cut (from 0.5 s before it to 3 s after it, the routers' reconnection)",
+            source,
+            Check::AtMost(0.0),
+            outside(cut_run) as f64,
+        )
+        .samples(frames)
+        .with("lost_per_room", json!({"run": lost(cut_run), "control": lost(never)}))
+        .with("cut_s", json!(cut_run.cut.up - cut_run.cut.down))
+        .control(never_words, outside(never) as f64),
+    ])
 }
 
 /// Claims `net.security.*`: the room over a router hub with the rogues of
