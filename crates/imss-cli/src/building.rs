@@ -40,8 +40,8 @@ use imss_net::building::{touched, unseen};
 use imss_net::relay::Relay;
 use imss_net::{Delivery, FusionReport, wall_clock};
 
-/// The first simulated seconds of a run (s), left out of the steady latency: a sensor whose
-/// process started late (dozens of processes starting on a few cores) catches up there.
+/// The first simulated seconds of a run (s), left out of the steady latency: with dozens of
+/// processes or sessions starting on a few cores, a sensor that starts late catches up there.
 pub const WARM_UP: f64 = 2.0;
 
 /// The Zenoh port every router listens on inside its namespace.
@@ -346,6 +346,7 @@ impl Namespaces {
     /// The building's namespaces and links: a namespace per floor (its router, a bridge for
     /// its rooms' nodes), per node, and for the viewer.
     fn make(plan: &Plan, rooms: &[Room]) -> Result<Self> {
+        Self::remove_abandoned();
         let mut ns = Self { prefix: format!("imss{}", std::process::id()), made: Vec::new() };
         let viewer = ns.add("viewer")?;
         for f in 0..plan.floors {
@@ -377,6 +378,22 @@ impl Namespaces {
             }
         }
         Ok(ns)
+    }
+}
+
+impl Namespaces {
+    /// Deletes the namespaces of earlier runs whose process is gone (a run stopped by Ctrl-C or
+    /// killed leaves its `imss<pid>-…` namespaces behind).
+    fn remove_abandoned() {
+        let Ok(out) = Command::new("ip").args(["netns", "list"]).output() else { return };
+        for line in String::from_utf8_lossy(&out.stdout).lines() {
+            let Some(name) = line.split_whitespace().next() else { continue };
+            let Some((pid, _)) = name.strip_prefix("imss").and_then(|rest| rest.split_once('-')) else { continue };
+            let gone = pid.parse::<u32>().is_ok_and(|p| !Path::new(&format!("/proc/{p}")).exists());
+            if gone {
+                let _ = ip(&["netns", "del", name]);
+            }
+        }
     }
 }
 

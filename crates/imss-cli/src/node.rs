@@ -887,16 +887,23 @@ fn load(args: &Args, rooms: usize) -> Result<bool> {
     let wall = start.elapsed().as_secs_f64();
     let latency: Vec<f64> = runs.iter().flat_map(|r| r.fusion.latency.iter().copied()).collect();
     let q = |p: f64| quantile(&latency, p).unwrap_or(f64::NAN);
+    // Without each room's first seconds (its sessions' start, on a loaded machine).
+    let warm = (building::WARM_UP * system.scenario().frame_rate) as usize;
+    let steady: Vec<f64> =
+        runs.iter().flat_map(|r| r.fusion.latency.get(warm..).unwrap_or_default().iter().copied()).collect();
+    let steady_p99 = quantile(&steady, 0.99).unwrap_or(f64::NAN);
     let fused: f64 = runs.iter().map(|r| r.fusion.seconds).fold(0.0, f64::max);
     println!(
-        "{rooms} room(s), pace {}: {} detections per room; {:.0} detections/s sustained over {:.2} s (wall {:.2} s); latency p50 {:.2} ms, p99 {:.2} ms",
+        "{rooms} room(s), pace {}: {} detections per room; {:.0} detections/s sustained over {:.2} s (wall {:.2} s); latency p50 {:.2} ms, p99 {:.2} ms ({:.2} ms after each room's first {} s)",
         args.pace,
         detections,
         (detections * rooms) as f64 / fused,
         fused,
         wall,
         1e3 * q(0.5),
-        1e3 * q(0.99)
+        1e3 * q(0.99),
+        1e3 * steady_p99,
+        building::WARM_UP
     );
     Ok(runs.iter().all(|r| r.fusion.tracks.len() == streams.frames.len()))
 }
