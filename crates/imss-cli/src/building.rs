@@ -27,7 +27,7 @@
 use std::collections::BTreeMap;
 use std::io::{BufRead as _, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context as _, Result, bail};
@@ -35,8 +35,12 @@ use imss_core::stats::quantile;
 use imss_system::{Dithering, Mode, Scenario, System, Track};
 use serde::{Deserialize, Serialize};
 
+pub use imss_net::building::room_names;
 pub use imss_net::building::{Cut, IN_FLIGHT, RECONNECT, Received};
 use imss_net::building::{touched, unseen};
+use imss_net::loopback::differing;
+
+use crate::node::Reaped;
 use imss_net::relay::Relay;
 use imss_net::{Delivery, FusionReport, wall_clock};
 
@@ -161,11 +165,6 @@ struct Room {
     fps: f64,
 }
 
-/// The rooms' names, floor by floor.
-pub fn room_names(floors: usize, rooms: usize) -> Vec<(usize, String)> {
-    (0..floors).flat_map(|f| (0..rooms).map(move |r| (f, format!("f{f}-r{r}")))).collect()
-}
-
 /// Runs the building; the report is also written to `plan.out/building.json`.
 ///
 /// # Errors
@@ -190,10 +189,11 @@ pub fn run(plan: &Plan) -> Result<BuildingReport> {
             );
         }
     }
-    if plan.port.checked_add(2 * MAX_FLOORS as u16).is_none() {
+    if plan.port.checked_add(MAX_FLOORS as u16).is_none() {
         bail!(
-            "--port {} leaves no room for the floors' routers and links above it: give a port below 65500",
-            plan.port
+            "--port {} leaves no room for the floors' routers above it: give a port below {}",
+            plan.port,
+            u16::MAX - MAX_FLOORS as u16
         );
     }
     std::fs::create_dir_all(&plan.out)?;
@@ -429,21 +429,18 @@ impl Relays {
     }
 }
 
-/// A child process killed (and reaped) when dropped.
-struct Reaped(Child);
-
-impl Drop for Reaped {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-/// `imss node <args…>` on `host`, every option spelled out; its output to `<out>/logs/<host>.log`.
-fn node(hosts: &Hosts, host: &str, exe: &Path, args: &[String], out: &Path) -> Result<Reaped> {
+/// The command `imss node <args…>` on `host`, every option spelled out; its output to
+/// `<out>/logs/<host>.log`.
+fn node_command(hosts: &Hosts, host: &str, exe: &Path, args: &[String], out: &Path) -> Result<Command> {
     let mut c = hosts.command(host, exe);
     let log = std::fs::File::create(out.join("logs").join(format!("{host}.log")))?;
     c.arg("node").args(args).stdin(Stdio::null()).stdout(log.try_clone()?).stderr(log);
+    Ok(c)
+}
+
+/// `imss node <args…>` started on `host` (see [`node_command`]).
+fn node(hosts: &Hosts, host: &str, exe: &Path, args: &[String], out: &Path) -> Result<Reaped> {
+    let mut c = node_command(hosts, host, exe, args, out)?;
     Ok(Reaped(c.spawn().with_context(|| format!("starting the {host} node"))?))
 }
 
@@ -480,10 +477,8 @@ fn run_nodes(
     viewer_args.push(format!("--connect={}", hosts.uplink(0)));
     viewer_args.push(format!("--out={}", record.display()));
     viewer_args.extend(rooms.iter().map(|r| format!("--watch={}", r.name)));
-    let mut c = hosts.command("viewer", exe);
-    let log = std::fs::File::create(plan.out.join("logs").join("viewer.log"))?;
-    c.arg("node").args(&viewer_args).stdin(Stdio::null()).stdout(Stdio::piped()).stderr(log);
-    let mut viewer = Reaped(c.spawn().context("starting the viewer")?);
+    let mut c = node_command(hosts, "viewer", exe, &viewer_args, &plan.out)?;
+    let mut viewer = Reaped(c.stdout(Stdio::piped()).spawn().context("starting the viewer")?);
     // Its first line, read in a thread of its own (the viewer killed below if it never comes).
     let stdout = viewer.0.stdout.take().context("the viewer's output")?;
     let (tx, said) = std::sync::mpsc::channel();
@@ -587,8 +582,7 @@ fn compare(
             std::fs::read_to_string(&room.report).with_context(|| format!("reading {}", room.report.display()))?;
         let report: FusionReport = serde_json::from_str(&text)?;
         let tracks = &report.tracks;
-        let differ =
-            tracks.iter().zip(&room.local).filter(|(a, b)| a != b).count() + tracks.len().abs_diff(room.local.len());
+        let differ = differing(tracks, &room.local);
         let got = received.get(&room.name).unwrap_or(&empty);
         let frames = room.local.len();
         let (unseen, outside) = unseen(got, frames, room.floor, cut);

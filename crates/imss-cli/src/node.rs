@@ -240,6 +240,11 @@ pub const MAX_PACE: f64 = 1e4;
 pub const MAX_ROOMS: usize = 64;
 
 impl Args {
+    /// How the fusion node publishes its tracks and heartbeats (`--blocking-tracks`).
+    pub fn delivery(&self) -> Delivery {
+        if self.blocking_tracks { Delivery::Blocking } else { Delivery::Droppable }
+    }
+
     /// Checks every option before any process or session starts; the error names the flag.
     ///
     /// # Errors
@@ -415,7 +420,7 @@ pub fn run(args: &Args) -> Result<bool> {
                 pace: args.pace,
                 cut: (cut_for > 0.0).then_some((cut_at, cut_for)),
                 loopback,
-                tracks: if args.blocking_tracks { Delivery::Blocking } else { Delivery::Droppable },
+                tracks: args.delivery(),
                 port: args.port,
                 out: PathBuf::new(),
             };
@@ -468,7 +473,7 @@ pub fn run(args: &Args) -> Result<bool> {
                 durability: if args.sync { Durability::Disk } else { Durability::Process },
                 snapshot_every: args.snapshot_every,
                 stop_after: None,
-                tracks: if args.blocking_tracks { Delivery::Blocking } else { Delivery::Droppable },
+                tracks: args.delivery(),
             }
             .check()?;
             let report = run_fusion(&bus, &system, &keys, &opts)?;
@@ -677,7 +682,7 @@ fn spawn(args: &Args, role: &[&str], extra: &[String]) -> Result<Child> {
 }
 
 /// A child process that is killed (and reaped) when dropped: none outlives a failed room.
-struct Reaped(Child);
+pub(crate) struct Reaped(pub(crate) Child);
 
 impl Drop for Reaped {
     fn drop(&mut self) {
@@ -824,7 +829,7 @@ fn all(args: &Args) -> Result<bool> {
     } else {
         system.track(&system.simulate(Dithering::Off)?, Mode::Fused)?.tracks
     };
-    let differ = tracks.iter().zip(&local).filter(|(a, b)| a != b).count() + tracks.len().abs_diff(local.len());
+    let differ = imss_net::loopback::differing(&tracks, &local);
     let twice = imss_net::loopback::duplicated(&tracks);
     // After a fusion restart, labels the snapshot it resumed from neither held nor could issue.
     let foreign = at_kill.as_ref().map_or(0, |snapshot| imss_net::loopback::foreign_to(snapshot, &tracks, first));
@@ -869,7 +874,7 @@ fn load(args: &Args, rooms: usize) -> Result<bool> {
         moving: args.moving,
         forget: false,
         secure: args.secure,
-        tracks: if args.blocking_tracks { Delivery::Blocking } else { Delivery::Droppable },
+        tracks: args.delivery(),
     };
     let start = std::time::Instant::now();
     let runs = std::thread::scope(|scope| {

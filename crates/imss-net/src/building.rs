@@ -153,6 +153,11 @@ pub struct BuildingRun {
     pub cut: Cut,
 }
 
+/// The rooms' names, floor by floor, with their floors: `f<floor>-r<room>`.
+pub fn room_names(floors: usize, rooms: usize) -> Vec<(usize, String)> {
+    (0..floors).flat_map(|f| (0..rooms).map(move |r| (f, format!("f{f}-r{r}")))).collect()
+}
+
 /// A router session listening on a free loopback port (and dialling `up`): its endpoint.
 fn router(up: Option<&str>) -> Result<(String, ZenohBus)> {
     let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
@@ -203,8 +208,7 @@ pub fn building_over_zenoh(rooms: &[(System, Streams)], plan: &BuildingPlan) -> 
         endpoints.push(endpoint);
         routers.push(bus);
     }
-    let names: Vec<(usize, String)> =
-        (0..plan.floors).flat_map(|f| (0..plan.rooms).map(move |r| (f, format!("f{f}-r{r}")))).collect();
+    let names = room_names(plan.floors, plan.rooms);
     let keys = names.iter().map(|(_, n)| Keys::new(n)).collect::<std::result::Result<Vec<_>, _>>()?;
     let mut subscribe: Vec<String> = keys.iter().flat_map(|k| [k.tracks(), k.sensor(NodeId::Fusion)]).collect();
     subscribe.push(PROBE.to_owned());

@@ -296,6 +296,12 @@ fn run_room(system: &System, streams: &Streams, room: &Room, plan: NetPlan, came
     run
 }
 
+/// Frames of `net` whose tracks differ from `local`'s (frames one has and the other lacks
+/// included): a distributed run against its in-process run.
+pub fn differing(net: &[Vec<Track>], local: &[Vec<Track>]) -> usize {
+    net.iter().zip(local).filter(|(a, b)| a != b).count() + net.len().abs_diff(local.len())
+}
+
 /// Frames in which two tracks carry the same identity.
 pub fn duplicated(tracks: &[Vec<Track>]) -> usize {
     tracks

@@ -11,7 +11,7 @@ use anyhow::{Context as _, Result};
 use imss_core::stats::quantile;
 use imss_net::Faults;
 use imss_net::building::{BuildingPlan, BuildingRun, building_over_zenoh, unseen};
-use imss_net::loopback::{NetPlan, NetRun, duplicated, foreign_to, room_over_zenoh};
+use imss_net::loopback::{NetPlan, NetRun, differing, duplicated, foreign_to, room_over_zenoh};
 use imss_net::rogues::{FORGED_SHIFT, RogueRun, room_with_rogues};
 use imss_system::Track;
 use imss_system::nalgebra::Vector2;
@@ -296,14 +296,7 @@ fn building(ctx: &Context) -> Result<Vec<Claim>> {
     let (run, across) = ctx.pick(&building, &across);
     let (cut_run, never) = ctx.pick(&building, &never);
     let differ = |b: &BuildingRun| -> usize {
-        b.rooms
-            .iter()
-            .zip(&locals)
-            .map(|(r, local)| {
-                let net = &r.run.fusion.tracks;
-                net.iter().zip(local).filter(|(a, b)| a != b).count() + net.len().abs_diff(local.len())
-            })
-            .sum()
+        b.rooms.iter().zip(&locals).map(|(r, local)| differing(&r.run.fusion.tracks, local)).sum()
     };
     let lost = |b: &BuildingRun| -> Vec<(usize, usize)> {
         b.rooms.iter().map(|r| unseen(&r.received, r.run.fusion.tracks.len(), r.floor, Some(b.cut))).collect()
@@ -351,9 +344,7 @@ fn security(ctx: &Context, system: &System, streams: &Streams, local: &[Vec<Trac
     let secured = room_with_rogues(system, streams, "secured", true).context("the secured room with rogues")?;
     let open = room_with_rogues(system, streams, "open", false).context("the open room with rogues")?;
     let (run, control) = ctx.pick(&secured, &open);
-    let differ = |r: &RogueRun| {
-        r.fusion.tracks.iter().zip(local).filter(|(a, b)| a != b).count() + r.fusion.tracks.len().abs_diff(local.len())
-    };
+    let differ = |r: &RogueRun| differing(&r.fusion.tracks, local);
     let admitted = |r: &RogueRun| 2usize.saturating_sub(r.rogues.refused);
     let words = "the same rogue against the room without TLS and access control";
     let claim = |id: &str, statement: &str, source: &str, measure: &dyn Fn(&RogueRun) -> usize| {
@@ -499,9 +490,7 @@ fn moving(ctx: &Context, system: &System, streams: &Streams, clean: NetPlan) -> 
     let run =
         room_over_zenoh(system, streams, "moving", NetPlan { moving: true, ..clean }).context("the moving run")?;
     let local_tracks = local.score.tracks.clone();
-    let differ = |net: &[Vec<Track>]| {
-        net.iter().zip(&local_tracks).filter(|(a, b)| a != b).count() + net.len().abs_diff(local_tracks.len())
-    };
+    let differ = |net: &[Vec<Track>]| differing(net, &local_tracks);
     let count_moves = |commands: &[(u64, u32, imss_net::RailPose)]| -> Result<usize> {
         let mut at: Vec<usize> = system.rail_start()?.held().to_vec();
         let mut moves = 0;
