@@ -18,10 +18,17 @@
 //! the rooms beyond the cut, and only those published while the link was down (and while the
 //! routers reconnect, [`RECONNECT`]).
 //!
+//! A stranger on the last floor watches every room: with `--secure` (every link mutual TLS
+//! over QUIC, one CA for the building, every process under the union of the rooms' access
+//! control, [`imss_net::Building`]) it holds room `f0-r0`'s camera 0 certificate and must
+//! receive no track; over plain TCP it needs no certificate and receives them all (what
+//! securing the building prevents).
+//!
 //! Making namespaces needs root and `ip` (iproute2). Without them the same processes run on
 //! loopback, each floor's router on its own port and the link between floors a TCP relay in
 //! this process ([`imss_net::relay::Relay`]) that, cut, carries nothing and closes nothing, as
-//! a pulled cable; the report says which ran and why. `imss_net::building` is the same
+//! a pulled cable; the report says which ran and why (a secured building runs only in
+//! namespaces: the relays carry TCP, its links are QUIC). `imss_net::building` is the same
 //! building in one process.
 
 use std::collections::BTreeMap;
@@ -48,6 +55,18 @@ use imss_net::{Delivery, FusionReport, wall_clock};
 /// processes or sessions starting on a few cores, a sensor that starts late catches up there.
 pub const WARM_UP: f64 = 2.0;
 
+/// The longest the viewer may take to hear every room's fusion node (wall s).
+const READY_WAIT: f64 = 60.0;
+
+/// The stranger's host, on the last floor.
+const STRANGER: &str = "stranger";
+
+/// The building's name in its certificates.
+const BUILDING: &str = "building";
+
+/// The building's viewer.
+const MONITOR: &str = "monitor";
+
 /// The Zenoh port every router listens on inside its namespace.
 const ROUTER_PORT: u16 = 7447;
 
@@ -72,6 +91,10 @@ pub struct Plan {
     pub cut: Option<(f64, f64)>,
     /// Run on loopback even where namespaces could be made.
     pub loopback: bool,
+    /// Every link mutual TLS (QUIC) with certificates of one building CA, every session under
+    /// the building's access control ([`imss_net::Building`]); in namespaces only (the
+    /// loopback variant's relays carry TCP).
+    pub secure: bool,
     /// How the fusion nodes publish their tracks and heartbeats (`Blocking`: the defect the
     /// building found, for comparison).
     pub tracks: Delivery,
@@ -133,6 +156,14 @@ pub struct RoomReport {
 pub struct BuildingReport {
     /// How the hosts were joined.
     pub network: Network,
+    /// Whether every link was mutual TLS under the building's access control.
+    pub secure: bool,
+    /// Track messages a stranger on floor 1 (the last floor of a one-floor building) received
+    /// of any room, watching them all: in a secured building a client with room `f0-r0`'s
+    /// camera 0 certificate (a compromised camera of the building's own CA), which must get
+    /// none; in a plain one a client with no certificate (which gets them: what securing the
+    /// building prevents).
+    pub stranger: usize,
     /// The link cut.
     pub cut: Option<Cut>,
     /// Per room.
@@ -148,9 +179,10 @@ pub struct BuildingReport {
 
 impl BuildingReport {
     /// Every room's tracks equal its in-process run's, the viewer lost nothing outside the cut
-    /// and received nothing altered.
+    /// and received nothing altered; secured, the stranger received nothing.
     pub fn passed(&self) -> bool {
         self.rooms.iter().all(|r| r.differ == 0 && r.unseen_outside_cut == 0 && r.altered == 0 && r.seen > 0)
+            && !(self.secure && self.stranger > 0)
     }
 }
 
@@ -220,6 +252,11 @@ pub fn run(plan: &Plan) -> Result<BuildingReport> {
         if plan.loopback { Err(anyhow::anyhow!("asked for (--loopback)")) } else { Namespaces::make(plan, &rooms) };
     let (network, hosts) = match made {
         Ok(ns) => (Network::Namespaces, Hosts::Namespaces(ns)),
+        Err(e) if plan.secure => {
+            bail!(
+                "a secured building runs in network namespaces (its links are QUIC, the loopback variant's relays carry TCP), and they could not be made: {e:#}"
+            )
+        }
         Err(e) => {
             let why = format!("{e:#}");
             println!("the building runs on loopback, not in network namespaces: {why}");
@@ -228,9 +265,12 @@ pub fn run(plan: &Plan) -> Result<BuildingReport> {
     };
     let record = plan.out.join("viewer.json");
     let _ = std::fs::remove_file(&record);
-    let (cut, received) = run_nodes(plan, &rooms, &hosts, &exe, &record, startup)?;
+    let trust = if plan.secure { Some(Trust::write(plan, &rooms)?) } else { None };
+    let (cut, received, stranger) = run_nodes(plan, &rooms, &hosts, &exe, &record, startup, trust.as_ref())
+        .map_err(|e| anyhow::anyhow!("{e:#}\n{}", log_tails(&plan.out.join("logs"))))?;
     drop(hosts);
-    let report = compare(&rooms, network, cut, &received)?;
+    let mut report = compare(&rooms, network, cut, &received)?;
+    (report.secure, report.stranger) = (plan.secure, stranger);
     std::fs::write(plan.out.join("building.json"), serde_json::to_string_pretty(&report)?)?;
     Ok(report)
 }
@@ -368,14 +408,14 @@ impl Namespaces {
             Self::link(&floor, "up0", &upper_addr, &lower, &lower_if, Some(&lower_addr))?;
         }
         let mut host = [0usize; MAX_FLOORS];
-        for room in rooms {
-            for node in nodes(room) {
-                let f = room.floor;
-                host[f] += 1;
-                let me = ns.add(&format!("{}-{node}", room.name))?;
-                let addr = format!("10.50.{f}.{}/24", 9 + host[f]);
-                Self::link(&me, "eth0", &addr, &ns.name(&format!("floor-{f}")), &format!("n{}", host[f]), None)?;
-            }
+        let stranger = (plan.floors - 1, STRANGER.to_owned());
+        let hosts =
+            rooms.iter().flat_map(|room| nodes(room).into_iter().map(|n| (room.floor, format!("{}-{n}", room.name))));
+        for (f, name) in hosts.chain([stranger]) {
+            host[f] += 1;
+            let me = ns.add(&name)?;
+            let addr = format!("10.50.{f}.{}/24", 9 + host[f]);
+            Self::link(&me, "eth0", &addr, &ns.name(&format!("floor-{f}")), &format!("n{}", host[f]), None)?;
         }
         Ok(ns)
     }
@@ -429,6 +469,39 @@ impl Relays {
     }
 }
 
+/// A secured building's certificates (one CA) and access control, in `<out>/certs`.
+struct Trust {
+    dir: PathBuf,
+    building: imss_net::Building,
+}
+
+impl Trust {
+    fn write(plan: &Plan, rooms: &[Room]) -> Result<Self> {
+        let policies = rooms
+            .iter()
+            .map(|r| imss_net::Policy::new(&imss_net::Keys::new(&r.name)?, r.pairs as u32, &[crate::node::OBSERVER]))
+            .collect::<imss_net::Result<Vec<_>>>()?;
+        let building = imss_net::Building::new(BUILDING, plan.floors as u32, &[MONITOR], policies)?;
+        // The routers are reached at their floor's gateway and their links' addresses.
+        let mut hosts: Vec<String> = (0..plan.floors).map(floor_gateway).collect();
+        hosts.extend((0..plan.floors).flat_map(|f| [link_address(f, 1), link_address(f, 2)]));
+        let dir = plan.out.join("certs");
+        imss_net::write_building_certificates(&dir, &building, &hosts)?;
+        Ok(Self { dir, building })
+    }
+
+    /// A node's security options: the building's certificates (presenting `common_name`, or
+    /// its room role's) and access control.
+    fn args(&self, common_name: Option<&str>) -> Vec<String> {
+        let mut v = vec![
+            format!("--tls={}", self.dir.display()),
+            format!("--zenoh-config={}", self.dir.join(imss_net::BUILDING_ACCESS).display()),
+        ];
+        v.extend(common_name.map(|cn| format!("--common-name={cn}")));
+        v
+    }
+}
+
 /// The command `imss node <args…>` on `host`, every option spelled out; its output to
 /// `<out>/logs/<host>.log`.
 fn node_command(hosts: &Hosts, host: &str, exe: &Path, args: &[String], out: &Path) -> Result<Command> {
@@ -453,28 +526,38 @@ fn run_nodes(
     exe: &Path,
     record: &Path,
     startup: f64,
-) -> Result<(Option<Cut>, BTreeMap<String, Received>)> {
+    trust: Option<&Trust>,
+) -> Result<(Option<Cut>, BTreeMap<String, Received>, usize)> {
     // The sensors' shared trigger: time 0 due once every sensor process has had time to
     // start (each simulates its room first, `startup` s here, on the machine's cores; and a
     // second more), so that no sensor runs behind its schedule for want of a core while
     // others start. The fusion nodes wait that long and their usual idle time.
     let count: usize = rooms.iter().map(|r| r.pairs + 1).sum();
     let lead = 1.0 + 1.5 * startup * count as f64 / cores();
-    let idle = format!("--idle={}", lead + 10.0);
+    // The fusion nodes start before the viewer is ready: they wait for that too.
+    let idle = format!("--idle={}", READY_WAIT + lead + 10.0);
     std::fs::create_dir_all(plan.out.join("logs"))?;
     let pace = format!("--pace={}", plan.pace);
+    // Secured: QUIC, the building's certificates and access control; else plain TCP.
+    let security = |common_name: Option<&str>| match trust {
+        Some(t) => t.args(common_name),
+        None => vec!["--insecure".to_owned()],
+    };
+    let scheme = |e: String| if trust.is_some() { e.replacen("tcp/", "quic/", 1) } else { e };
     let mut routers = Vec::new();
     for f in 0..plan.floors {
         let (listen, _) = hosts.router(f);
-        let mut args = vec!["router".to_owned(), format!("--listen={listen}"), "--insecure".into()];
+        let mut args = vec!["router".to_owned(), format!("--listen={}", scheme(listen))];
+        args.extend(security(trust.map(|t| t.building.router(f as u32)).as_deref()));
         if f > 0 {
-            args.push(format!("--connect={}", hosts.uplink(f)));
+            args.push(format!("--connect={}", scheme(hosts.uplink(f))));
         }
         routers.push(node(hosts, &format!("floor-{f}"), exe, &args, &plan.out)?);
     }
     // The viewer first: it says `ready` once it hears every room's fusion node.
-    let mut viewer_args = vec!["viewer".to_owned(), "--mode=client".into(), "--insecure".into()];
-    viewer_args.push(format!("--connect={}", hosts.uplink(0)));
+    let mut viewer_args = vec!["viewer".to_owned(), "--mode=client".into()];
+    viewer_args.extend(security(trust.map(|t| t.building.viewer(MONITOR)).as_deref()));
+    viewer_args.push(format!("--connect={}", scheme(hosts.uplink(0))));
     viewer_args.push(format!("--out={}", record.display()));
     viewer_args.extend(rooms.iter().map(|r| format!("--watch={}", r.name)));
     let mut c = node_command(hosts, "viewer", exe, &viewer_args, &plan.out)?;
@@ -492,11 +575,11 @@ fn run_nodes(
             format!("--scenario={}", room.scenario.display()),
             format!("--room={}", room.name),
             "--mode=client".into(),
-            format!("--connect={}", hosts.router(room.floor).1),
-            "--insecure".into(),
+            format!("--connect={}", scheme(hosts.router(room.floor).1)),
             pace.clone(),
             "--stale=2".into(),
         ]);
+        v.extend(security(None));
         v
     };
     let mut fusions = Vec::new();
@@ -509,10 +592,24 @@ fn run_nodes(
         let _ = std::fs::remove_file(&room.report);
         fusions.push((room.name.clone(), node(hosts, &format!("{}-fusion", room.name), exe, &args, &plan.out)?));
     }
-    let ready = said.recv_timeout(Duration::from_secs(60)).ok().flatten();
+    let ready = said.recv_timeout(Duration::from_secs_f64(READY_WAIT)).ok().flatten();
     if ready.as_deref() != Some("ready") {
-        bail!("the viewer did not hear every room's fusion node within 60 s (it said {ready:?})");
+        bail!("the viewer did not hear every room's fusion node within {READY_WAIT} s (it said {ready:?})");
     }
+    // The stranger on the last floor, watching every room until the run is over: secured,
+    // with room f0-r0's camera 0 certificate (a compromised camera); else with none.
+    let last = plan.floors - 1;
+    let mut stranger_args = vec![
+        "viewer".to_owned(),
+        "--mode=client".into(),
+        format!("--connect={}", scheme(hosts.router(last).1)),
+        format!("--out={}", plan.out.join("stranger.json").display()),
+        format!("--stop-after={}", lead + plan.scenario.duration / plan.pace + 3.0),
+    ];
+    stranger_args.extend(rooms.iter().map(|r| format!("--watch={}", r.name)));
+    let camera = imss_net::Role::Camera(0).common_name(&imss_net::Keys::new(&rooms[0].name)?);
+    stranger_args.extend(security(Some(&camera)));
+    let mut stranger = node(hosts, STRANGER, exe, &stranger_args, &plan.out)?;
     let (epoch, zero) = (format!("--epoch={}", wall_clock() + lead), Instant::now() + Duration::from_secs_f64(lead));
     let mut sensors = Vec::new();
     for room in rooms {
@@ -550,9 +647,32 @@ fn run_nodes(
     if !viewer.0.wait()?.success() {
         bail!("the viewer failed");
     }
+    if !stranger.0.wait()?.success() {
+        bail!("the stranger's viewer failed");
+    }
     drop(routers);
-    let text = std::fs::read_to_string(record).with_context(|| format!("reading {}", record.display()))?;
-    Ok((cut, serde_json::from_str(&text)?))
+    let read = |path: &Path| -> Result<BTreeMap<String, Received>> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        Ok(serde_json::from_str(&text)?)
+    };
+    let strange: usize = read(&plan.out.join("stranger.json"))?.values().map(BTreeMap::len).sum();
+    Ok((cut, read(record)?, strange))
+}
+
+/// The last lines of every process's log (a failed run's output folder is not kept).
+fn log_tails(dir: &Path) -> String {
+    let mut out = String::from("the nodes' last output lines:");
+    let mut logs: Vec<PathBuf> = std::fs::read_dir(dir).into_iter().flatten().flatten().map(|e| e.path()).collect();
+    logs.sort();
+    for log in logs {
+        let text = std::fs::read_to_string(&log).unwrap_or_default();
+        let lines: Vec<&str> = text.lines().collect();
+        let name = log.file_stem().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        for line in &lines[lines.len().saturating_sub(5)..] {
+            out.push_str(&format!("\n  {name}: {line}"));
+        }
+    }
+    out
 }
 
 /// The cores this machine gives (at least one).
@@ -612,6 +732,8 @@ fn compare(
     }
     Ok(BuildingReport {
         network,
+        secure: false,
+        stranger: 0,
         cut,
         rooms: out,
         fusion_ms: ms(&all_fusion),

@@ -19,11 +19,15 @@
 //! - `node router` runs a Zenoh router (a floor's, `docs/scaling.md`) on `--listen`,
 //!   connected to the routers given by `--connect`, until it is stopped.
 //! - `node certs --out DIR` writes a throwaway CA and a certificate for every node of the room
-//!   (and each `--viewer`), for development and tests.
+//!   (and each `--viewer`), for development and tests; `--building NAME --floors F --rooms
+//!   R1,R2,…` one CA for a building's rooms, floor routers and `--viewer`s, and the building's
+//!   access control (`access.json5`).
+//! - `node viewer --watch ROOM…` records rooms' tracks; `node building` runs floors of rooms.
 //!
 //! Beyond loopback a node needs `--tls DIR` (mutual TLS with the room's certificates, and the
-//! room's access control; see `docs/security.md`) or `--insecure`; `node all --secure` runs the
-//! room with throwaway certificates.
+//! room's access control, or a `--zenoh-config` file's: a building's; `--common-name` picks a
+//! floor router's or building viewer's certificate; see `docs/security.md`) or `--insecure`;
+//! `node all --secure` and `node building --secure` run with throwaway certificates.
 //!
 //! Rejected messages are logged to stderr (`RUST_LOG`, default `imss_net=warn`).
 
@@ -37,9 +41,9 @@ use anyhow::{Context as _, Result, bail};
 
 use crate::building;
 use imss_net::{
-    Body, Bus, BusParams, Delivery, Durability, Faults, FusionNodeParams, FusionParams, FusionReport, Keys, NodeId,
-    Policy, SensorParams, SessionMode, TlsFiles, ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor,
-    run_sensor, security, write_room_certificates,
+    Body, Building, Bus, BusParams, Delivery, Durability, Faults, FusionNodeParams, FusionParams, FusionReport, Keys,
+    NodeId, Policy, SensorParams, SessionMode, TlsFiles, ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor,
+    run_sensor, security, write_building_certificates, write_room_certificates,
 };
 use imss_system::Dithering;
 use imss_system::limits::MAX_DURATION;
@@ -125,15 +129,23 @@ pub struct Args {
     /// The Zenoh session mode.
     #[arg(long, global = true, value_enum, default_value_t = ModeArg::Peer)]
     pub mode: ModeArg,
-    /// A Zenoh configuration file (JSON5) to start from; the options above apply over it.
+    /// A Zenoh configuration file (JSON5) to start from; the options above apply over it. An
+    /// `access_control` section there (a building's, from `node certs --building`) replaces
+    /// the room's generated one.
     #[arg(long, global = true)]
     pub zenoh_config: Option<PathBuf>,
     /// Mutual TLS and the room's access control, with the certificates in this folder (as
     /// `node certs` writes them: `ca.pem`, and `<common name>.pem`/`.key` per node).
     #[arg(long, global = true)]
     pub tls: Option<PathBuf>,
+    /// With `--tls`: present the certificate of this common name in the folder (a building's
+    /// floor router or viewer, e.g. `imss.home.router.floor-1`) rather than the role's in
+    /// `--room`.
+    #[arg(long, global = true)]
+    pub common_name: Option<String>,
     /// A viewer allowed to receive the room's tracks (repeatable; `all` observes as
-    /// `observer`, which is always allowed).
+    /// `observer`, which is always allowed; with `certs --building`, a viewer of the whole
+    /// building).
     #[arg(long = "viewer", global = true)]
     pub viewers: Vec<String>,
     /// Listen or connect beyond loopback without TLS and access control.
@@ -171,6 +183,10 @@ pub enum ModeArg {
     Client,
 }
 
+/// How long the fusion node keeps its session open after its last tracks (see
+/// `docs/security.md`, on QUIC).
+pub const FUSION_LINGER: Duration = Duration::from_millis(500);
+
 /// The viewer `node all` observes the room as.
 pub const OBSERVER: &str = "observer";
 
@@ -190,10 +206,25 @@ pub enum Role {
     /// The whole room, each node a process.
     All,
     /// A Zenoh router: listens on `--listen`, connects to the routers in `--connect`, and
-    /// routes until it is stopped.
+    /// routes until it is stopped (with `--tls`, enforcing the room's access control, or the
+    /// `--zenoh-config` file's: a building's).
     Router,
-    /// Writes a throwaway CA and the room's node certificates to `--out` (a folder).
-    Certs,
+    /// Writes a throwaway CA and the room's node certificates to `--out` (a folder); with
+    /// `--building`, one CA for a building's rooms, its floor routers and its viewers, and the
+    /// building's access control (`access.json5`, for every node's `--zenoh-config`).
+    Certs {
+        /// The building (its routers' and viewers' common names are
+        /// `imss.<building>.router.floor-<f>` and `imss.<building>.viewer.<name>`).
+        #[arg(long)]
+        building: Option<String>,
+        /// With `--building`: its floors (a router each).
+        #[arg(long, default_value_t = 1)]
+        floors: u32,
+        /// With `--building`: its rooms (comma-separated, or repeated), each running the
+        /// `--scenario`.
+        #[arg(long, value_delimiter = ',')]
+        rooms: Vec<String>,
+    },
     /// A viewer: records the tracks of the `--watch` rooms (per frame, with their publishing
     /// and receipt times) to `--out` (JSON); prints `ready` once it hears every room's fusion
     /// node, and ends when the rooms have been quiet for 3 s.
@@ -201,12 +232,16 @@ pub enum Role {
         /// A room to record (repeatable).
         #[arg(long, required = true)]
         watch: Vec<String>,
+        /// End after this long (wall s) whatever it heard (a rogue that may hear nothing).
+        #[arg(long)]
+        stop_after: Option<f64>,
     },
     /// A building: `floors` floors with a router each and `rooms` rooms per floor, every node
     /// a process in a network namespace of its own (as root; on loopback otherwise, or with
     /// `--loopback`), a viewer on floor 0's router, the link between floors 1 and 0 cut for a
     /// while; checks every room's tracks against its in-process run and what the viewer lost
-    /// against the cut (`crate::building`). Writes `--out`/building.json.
+    /// against the cut (`crate::building`); with `--secure`, over mutual TLS with one CA and
+    /// the building's access control (in namespaces only). Writes `--out`/building.json.
     Building {
         /// Floors (a router each).
         #[arg(long, default_value_t = 2)]
@@ -314,10 +349,16 @@ impl Args {
                 bail!("--pace 0 runs as fast as possible, so the cut cannot be timed: give a pace above 0");
             }
         }
-        if self.secure && !matches!(self.role, Role::All | Role::Load { .. }) {
+        if self.secure && !matches!(self.role, Role::All | Role::Load { .. } | Role::Building { .. }) {
             bail!(
-                "--secure is for `node all` and `node load`; a single node takes --tls DIR (make one with `node certs`)"
+                "--secure is for `node all`, `node load` and `node building`; a single node takes --tls DIR (make one with `node certs`)"
             );
+        }
+        if self.common_name.is_some() && self.tls.is_none() {
+            bail!("--common-name names a certificate in the --tls folder: give --tls DIR");
+        }
+        if let Role::Viewer { stop_after: Some(s), .. } = self.role {
+            finite("stop-after", s, 0.0, MAX_DURATION, true)?;
         }
         if self.port == 0 {
             bail!("--port 0 would listen on a port the other nodes cannot know: give a port (1-65535)");
@@ -355,6 +396,18 @@ fn policy(args: &Args, system: &System) -> Result<Policy> {
     Ok(Policy::new(&Keys::new(&args.room)?, cameras as u32, &viewers)?)
 }
 
+/// A building's trust: its `rooms` (each running `system`'s scenario, observed as
+/// [`OBSERVER`]), `floors` routers and the `--viewer`s of the whole building.
+pub fn building_trust(args: &Args, system: &System, name: &str, floors: u32, rooms: &[String]) -> Result<Building> {
+    let cameras = if args.moving { system.scenario().moving.pairs } else { system.views().len() };
+    let policies = rooms
+        .iter()
+        .map(|r| Policy::new(&Keys::new(r)?, cameras as u32, &[OBSERVER]))
+        .collect::<Result<Vec<_>, _>>()?;
+    let viewers: Vec<&str> = args.viewers.iter().map(String::as_str).collect();
+    Ok(Building::new(name, floors, &viewers, policies)?)
+}
+
 /// The session parameters of `role`: the flags' endpoints (or the loopback default: a
 /// listening node on `PORT`, a connecting one to it), mode, Zenoh file, and with `--tls` the
 /// role's certificate and the room's policy (of `system`).
@@ -384,9 +437,15 @@ fn session(
         ..BusParams::default()
     };
     if let Some(dir) = &args.tls {
-        p.tls = Some(TlsFiles::in_folder(dir, keys, role));
+        p.tls = Some(match &args.common_name {
+            Some(cn) => TlsFiles::named(dir, cn),
+            None => TlsFiles::in_folder(dir, keys, role),
+        });
+        // The configuration file's access control (a building's) stands where it has one.
         if let Some(system) = system {
-            p.access = Some(policy(args, system)?);
+            if !p.file_access_control()? {
+                p.access = Some(policy(args, system)?);
+            }
         }
     }
     Ok(p)
@@ -408,7 +467,7 @@ pub fn run(args: &Args) -> Result<bool> {
     match &args.role {
         Role::All => return all(args),
         Role::Load { rooms } => return load(args, *rooms),
-        Role::Viewer { watch } => viewer(args, watch)?,
+        Role::Viewer { watch, stop_after } => viewer(args, watch, *stop_after)?,
         &Role::Building { floors, rooms, cut_at, cut_for, loopback } => {
             let folder = crate::output::OutputFolder::claim(
                 &args.out.clone().unwrap_or_else(|| PathBuf::from("imss-building")),
@@ -420,6 +479,7 @@ pub fn run(args: &Args) -> Result<bool> {
                 pace: args.pace,
                 cut: (cut_for > 0.0).then_some((cut_at, cut_for)),
                 loopback,
+                secure: args.secure,
                 tracks: args.delivery(),
                 port: args.port,
                 out: PathBuf::new(),
@@ -431,19 +491,33 @@ pub fn run(args: &Args) -> Result<bool> {
             print_building(&report);
             return Ok(report.passed());
         }
-        Role::Certs => {
+        Role::Certs { building, floors, rooms } => {
             let dir = args.out.clone().context("`node certs` needs --out DIR")?;
             let system = System::new(scenario(args)?)?;
-            let written = write_room_certificates(&dir, &policy(args, &system)?, &args.hosts)?;
+            let written = match building {
+                Some(name) => write_building_certificates(
+                    &dir,
+                    &building_trust(args, &system, name, *floors, rooms)?,
+                    &args.hosts,
+                )?,
+                None if rooms.is_empty() => write_room_certificates(&dir, &policy(args, &system)?, &args.hosts)?,
+                None => bail!("--rooms names a building's rooms: give --building NAME"),
+            };
             println!("wrote {} files to {} (a throwaway CA: for development and tests)", written.len(), dir.display());
         }
         Role::Router => {
             // The room's router: its own certificate, and the room's policy enforced for
-            // every node that connects to it.
-            let system = System::new(scenario(args)?)?;
+            // every node that connects to it (or the configuration file's: a building's). The
+            // scenario only where the room's policy is made from it.
+            let file = BusParams { zenoh_config: args.zenoh_config.clone(), ..BusParams::default() };
+            let system = if args.tls.is_some() && !file.file_access_control()? {
+                Some(System::new(scenario(args)?)?)
+            } else {
+                None
+            };
             let params = BusParams {
                 mode: SessionMode::Router,
-                ..session(args, &keys, Some(&system), &security::Role::Router, true)?
+                ..session(args, &keys, system.as_ref(), &security::Role::Router, true)?
             };
             if params.listen.is_empty() {
                 bail!("a router needs --listen ENDPOINT");
@@ -477,6 +551,11 @@ pub fn run(args: &Args) -> Result<bool> {
             }
             .check()?;
             let report = run_fusion(&bus, &system, &keys, &opts)?;
+            // A QUIC connection drops what it has not delivered when its session closes, and
+            // nothing acknowledges the last tracks: they get a moment to leave, then the
+            // session is closed (not dropped as the process ends).
+            std::thread::sleep(FUSION_LINGER);
+            bus.close()?;
             let out = out_path(args);
             if let Some(dir) = out.parent() {
                 std::fs::create_dir_all(dir)?;
@@ -524,6 +603,7 @@ pub fn run(args: &Args) -> Result<bool> {
             } else {
                 run_sensor(&bus, &keys, node, &system.simulate(Dithering::Off)?, &opts)?
             };
+            bus.close()?;
             println!(
                 "{node:?}: {} messages, {} bytes, {} dropped, {} rail commands taken",
                 r.sent, r.bytes, r.dropped, r.commands
@@ -534,7 +614,7 @@ pub fn run(args: &Args) -> Result<bool> {
 }
 
 /// Records the tracks of `rooms` (see [`Role::Viewer`]).
-fn viewer(args: &Args, rooms: &[String]) -> Result<()> {
+fn viewer(args: &Args, rooms: &[String], stop_after: Option<f64>) -> Result<()> {
     let fps = scenario(args)?.frame_rate;
     let keys = rooms.iter().map(|r| Keys::new(r)).collect::<std::result::Result<Vec<_>, _>>()?;
     let subscribe: Vec<String> = keys.iter().flat_map(|k| [k.tracks(), k.sensor(NodeId::Fusion)]).collect();
@@ -544,8 +624,13 @@ fn viewer(args: &Args, rooms: &[String]) -> Result<()> {
     let mut record: BTreeMap<String, building::Received> = rooms.iter().map(|r| (r.clone(), BTreeMap::new())).collect();
     let mut heard = std::collections::BTreeSet::new();
     let (mut ready, mut last) = (false, std::time::Instant::now());
-    let deadline = std::time::Instant::now() + Duration::from_secs(3600);
+    let started = std::time::Instant::now();
+    let deadline = started + Duration::from_secs(3600);
+    let stop = stop_after.map(|s| started + Duration::from_secs_f64(s));
     while last.elapsed() < Duration::from_secs(3) || !ready {
+        if stop.is_some_and(|s| std::time::Instant::now() > s) {
+            break;
+        }
         if std::time::Instant::now() > deadline {
             bail!("the viewer ran for an hour");
         }
@@ -581,6 +666,14 @@ fn print_building(r: &building::BuildingReport) {
     match &r.network {
         building::Network::Namespaces => println!("building: every node in a network namespace of its own"),
         building::Network::Loopback { why } => println!("building: on loopback ({why})"),
+    }
+    if r.secure {
+        println!(
+            "secured (mutual TLS, one building CA, the building's access control): a stranger with a camera's certificate received {} track messages",
+            r.stranger
+        );
+    } else {
+        println!("plain TCP: a stranger with no certificate received {} track messages", r.stranger);
     }
     if let Some(c) = r.cut {
         println!("the link between floors 1 and 0 was down for {:.1} s", c.up - c.down);

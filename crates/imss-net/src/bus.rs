@@ -126,7 +126,7 @@ pub struct BusParams {
     /// refused.
     pub tls: Option<TlsFiles>,
     /// The room's access control (default deny), applied to what peers send this node and
-    /// what it sends them.
+    /// what it sends them; it replaces the configuration file's `access_control`, if any.
     pub access: Option<Policy>,
     /// A Zenoh configuration file (JSON5, Zenoh's documented format) to start from; the
     /// settings above are applied over it.
@@ -163,6 +163,19 @@ impl BusParams {
             access: Some(access),
             ..self
         }
+    }
+
+    /// Whether the Zenoh configuration file ([`BusParams::zenoh_config`]) enables access
+    /// control of its own (a building's: [`crate::write_building_certificates`]); `false`
+    /// without a file.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for a file that cannot be read.
+    pub fn file_access_control(&self) -> Result<bool> {
+        let Some(path) = &self.zenoh_config else { return Ok(false) };
+        let c = zenoh::Config::from_file(path)
+            .map_err(|e| Error::Config { field: "zenoh_config", reason: format!("{}: {e}", path.display()) })?;
+        Ok(c.get_json("access_control/enabled").is_ok_and(|v| v.trim() == "true"))
     }
 
     /// Checks the parameters.
@@ -249,15 +262,14 @@ fn not_an_endpoint(endpoint: &str) -> String {
     format!("`{endpoint}` is not `tcp/HOST:PORT`, `quic/HOST:PORT` or `tls/HOST:PORT`")
 }
 
-/// The endpoints of a Zenoh configuration at `key`, as strings.
-fn endpoints_of(c: &zenoh::Config, key: &str) -> Vec<String> {
+/// The endpoints of a Zenoh configuration at `key` for a session of `mode`, as strings.
+fn endpoints_of(c: &zenoh::Config, key: &str, mode: SessionMode) -> Vec<String> {
     let Ok(text) = c.get_json(key) else { return Vec::new() };
+    let strings = |v: &Vec<Value>| v.iter().filter_map(|e| e.as_str().map(str::to_owned)).collect();
     match serde_json::from_str::<Value>(&text) {
-        Ok(Value::Array(v)) => v.iter().filter_map(|e| e.as_str().map(str::to_owned)).collect(),
-        // Mode-dependent endpoints: every mode's.
-        Ok(Value::Object(m)) => {
-            m.values().filter_map(Value::as_array).flatten().filter_map(|e| e.as_str().map(str::to_owned)).collect()
-        }
+        Ok(Value::Array(v)) => strings(&v),
+        // Mode-dependent endpoints: this mode's.
+        Ok(Value::Object(m)) => m.get(mode.name()).and_then(Value::as_array).map(strings).unwrap_or_default(),
         _ => Vec::new(),
     }
 }
@@ -281,9 +293,10 @@ impl Validate for BusParams {
         let tls_on =
             self.tls.is_some() || c.get_json("transport/link/tls/enable_mtls").is_ok_and(|v| v.trim() == "true");
         let acl_on = self.access.is_some() || c.get_json("access_control/enabled").is_ok_and(|v| v.trim() == "true");
-        for (field, list) in
-            [("listen", endpoints_of(&c, "listen/endpoints")), ("connect", endpoints_of(&c, "connect/endpoints"))]
-        {
+        for (field, list) in [
+            ("listen", endpoints_of(&c, "listen/endpoints", self.mode)),
+            ("connect", endpoints_of(&c, "connect/endpoints", self.mode)),
+        ] {
             for e in &list {
                 let Some(local) = on_loopback(e) else {
                     return Err(Error::Config { field, reason: not_an_endpoint(e) });

@@ -17,7 +17,7 @@
 //! | checkpoint | [`Snapshot`], [`Checkpoint`], [`Durability`], [`Restored`] |
 //! | nodes | [`run_sensor`], [`run_moving_sensor`], [`sensor_body`], [`run_fusion`], [`await_fusion`], [`FusionNodeParams`], [`FusionNodeConfig`], [`SensorParams`], [`SensorConfig`], [`Faults`], [`SensorReport`], [`FusionReport`] |
 //! | transport | [`Bus`], [`ZenohBus`], [`BusParams`], [`BusConfig`], [`SessionMode`], [`Delivery`], [`MemoryBus`], [`relay::Relay`] (a TCP link that can be cut) |
-//! | security | [`Role`], [`TlsFiles`], [`Policy`], [`DevCa`], [`write_room_certificates`] ([`security`]) |
+//! | security | [`Role`], [`TlsFiles`], [`Policy`], [`Building`], [`DevCa`], [`write_room_certificates`], [`write_building_certificates`], [`BUILDING_ACCESS`] ([`security`]) |
 //! | a room over Zenoh in one process | [`loopback::room_over_zenoh`], [`loopback::NetPlan`], [`loopback::NetRun`], [`loopback::differing`], [`loopback::duplicated`], [`loopback::foreign_to`] |
 //! | a building in one process | [`building::building_over_zenoh`], [`building::BuildingPlan`], [`building::BuildingRun`], [`building::RoomRun`], [`building::Cut`], [`building::Received`], [`building::unseen`], [`building::touched`], [`building::room_names`] |
 //! | the room under attack, in one process | [`rogues::room_with_rogues`], [`rogues::RogueRun`], [`rogues::RogueReport`], [`rogues::FORGED_SHIFT`] |
@@ -68,7 +68,9 @@ pub use crate::{
         Faults, FusionNodeConfig, FusionNodeParams, FusionReport, SensorConfig, SensorParams, SensorReport,
         await_fusion, run_fusion, run_moving_sensor, run_sensor, sensor_body,
     },
-    security::{DevCa, Policy, Role, TlsFiles, write_room_certificates},
+    security::{
+        BUILDING_ACCESS, Building, DevCa, Policy, Role, TlsFiles, write_building_certificates, write_room_certificates,
+    },
 };
 
 pub mod building;

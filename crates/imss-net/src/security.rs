@@ -19,6 +19,11 @@
 //! to ([`crate::FusionCore::receive_on`]): with the policy binding a certificate to its key, a
 //! camera cannot speak for another.
 //!
+//! A building ([`Building`]) has one CA for all its rooms, a router per floor and viewers of
+//! the whole building, named in every room's policy; its routers and viewers enforce the union
+//! of the rooms' access control, written as a Zenoh configuration file by
+//! [`write_building_certificates`].
+//!
 //! [`BusParams::check`](crate::BusParams::check) refuses an endpoint beyond loopback without
 //! both, unless the operator says `insecure`. [`write_room_certificates`] makes a throwaway CA
 //! and the room's node certificates for development and tests; production uses the operator's
@@ -104,11 +109,17 @@ impl TlsFiles {
     /// The files of `role` in a folder laid out as [`write_room_certificates`] writes it:
     /// `ca.pem`, `<common name>.pem`, `<common name>.key`.
     pub fn in_folder(dir: &Path, keys: &Keys, role: &Role) -> Self {
-        let stem = role.common_name(keys);
+        Self::named(dir, &role.common_name(keys))
+    }
+
+    /// The files of the certificate named `common_name` (a room's node, or a building's router
+    /// or viewer: [`Building::router`], [`Building::viewer`]) in a folder laid out as
+    /// [`write_room_certificates`] and [`write_building_certificates`] write it.
+    pub fn named(dir: &Path, common_name: &str) -> Self {
         Self {
             ca: dir.join("ca.pem"),
-            certificate: dir.join(format!("{stem}.pem")),
-            private_key: dir.join(format!("{stem}.key")),
+            certificate: dir.join(format!("{common_name}.pem")),
+            private_key: dir.join(format!("{common_name}.key")),
         }
     }
 
@@ -134,6 +145,16 @@ pub struct Policy {
     keys: Keys,
     cameras: u32,
     viewers: Vec<String>,
+    /// Common names from outside the room trusted as its routers and its viewers (a
+    /// building's: [`Building::new`]).
+    outside: Outside,
+}
+
+/// The common names from outside a room that its policy trusts.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+struct Outside {
+    routers: Vec<String>,
+    viewers: Vec<String>,
 }
 
 impl Policy {
@@ -151,7 +172,12 @@ impl Policy {
                 return Err(Error::Config { field: "viewers", reason: format!("`{v}` is given twice") });
             }
         }
-        Ok(Self { keys: keys.clone(), cameras, viewers: viewers.iter().map(|v| (*v).to_owned()).collect() })
+        Ok(Self {
+            keys: keys.clone(),
+            cameras,
+            viewers: viewers.iter().map(|v| (*v).to_owned()).collect(),
+            outside: Outside::default(),
+        })
     }
 
     /// The room.
@@ -178,70 +204,92 @@ impl Policy {
     /// | router | everything of the room | everything of the room |
     ///
     /// and every subject may declare subscriptions within `imss/<room>/**` (which reveals only
-    /// what it asks for, and gets it only where the table allows).
+    /// what it asks for, and gets it only where the table allows). In a [`Building`], the
+    /// building's floor routers are routers of the room and its viewers viewers of the room.
     pub fn access_control(&self) -> Value {
+        let mut acl = Sections::default();
+        self.sections("", &mut acl);
+        acl.into_json()
+    }
+
+    /// Appends this room's rules, subjects and policies to `acl`, their ids prefixed by
+    /// `prefix` (so that several rooms' sections can stand in one `access_control`).
+    fn sections(&self, prefix: &str, acl: &mut Sections) {
         let k = &self.keys;
         let cn = |r: &Role| r.common_name(k);
+        let id = |s: &str| format!("{prefix}{s}");
         let heartbeat = k.sensor(NodeId::Fusion);
-        let mut rules = vec![
-            rule(
-                "declare",
-                json!(["declare_subscriber"]),
-                json!(["ingress", "egress"]),
-                json!([format!("imss/{}/**", k.room)]),
-            ),
-            rule("rfid-sends", json!(["put"]), json!(["ingress"]), json!([k.sensor(NodeId::Rfid)])),
-            rule("fusion-sends", json!(["put"]), json!(["ingress"]), json!([heartbeat, k.tracks(), k.rail()])),
-            rule(
-                "to-fusion",
-                json!(["put"]),
-                json!(["egress"]),
-                json!([format!("imss/{}/camera/*", k.room), k.sensor(NodeId::Rfid)]),
-            ),
-            rule("to-cameras", json!(["put"]), json!(["egress"]), json!([heartbeat, k.rail()])),
-            rule("to-rfid", json!(["put"]), json!(["egress"]), json!([heartbeat])),
-            rule("forward", json!(["put"]), json!(["ingress", "egress"]), json!([format!("imss/{}/**", k.room)])),
-        ];
-        let mut subjects = vec![
-            json!({"id": "rfid", "cert_common_names": [cn(&Role::Rfid)]}),
-            json!({"id": "fusion", "cert_common_names": [cn(&Role::Fusion)]}),
-            json!({"id": "router", "cert_common_names": [cn(&Role::Router)]}),
-        ];
-        let mut policies = vec![
-            json!({"id": "rfid", "rules": ["declare", "rfid-sends", "to-rfid"], "subjects": ["rfid"]}),
-            json!({"id": "fusion", "rules": ["declare", "fusion-sends", "to-fusion"], "subjects": ["fusion"]}),
-            json!({"id": "router", "rules": ["declare", "forward"], "subjects": ["router"]}),
-        ];
+        let mut rule = |name: &str, messages: Value, flows: Value, key_exprs: Value| {
+            acl.rules.push(json!({
+                "id": id(name), "messages": messages, "flows": flows, "permission": "allow", "key_exprs": key_exprs,
+            }));
+        };
+        let room = format!("imss/{}/**", k.room);
+        rule("declare", json!(["declare_subscriber"]), json!(["ingress", "egress"]), json!([room]));
+        rule("rfid-sends", json!(["put"]), json!(["ingress"]), json!([k.sensor(NodeId::Rfid)]));
+        rule("fusion-sends", json!(["put"]), json!(["ingress"]), json!([heartbeat, k.tracks(), k.rail()]));
+        rule(
+            "to-fusion",
+            json!(["put"]),
+            json!(["egress"]),
+            json!([format!("imss/{}/camera/*", k.room), k.sensor(NodeId::Rfid)]),
+        );
+        rule("to-cameras", json!(["put"]), json!(["egress"]), json!([heartbeat, k.rail()]));
+        rule("to-rfid", json!(["put"]), json!(["egress"]), json!([heartbeat]));
+        rule("forward", json!(["put"]), json!(["ingress", "egress"]), json!([room]));
         for n in 0..self.cameras {
-            let id = format!("camera-{n}");
-            rules.push(rule(
-                &format!("{id}-sends"),
+            rule(
+                &format!("camera-{n}-sends"),
                 json!(["put"]),
                 json!(["ingress"]),
                 json!([k.sensor(NodeId::Camera(n))]),
-            ));
-            subjects.push(json!({"id": id, "cert_common_names": [cn(&Role::Camera(n))]}));
-            policies
-                .push(json!({"id": id, "rules": ["declare", format!("{id}-sends"), "to-cameras"], "subjects": [id]}));
+            );
         }
-        if !self.viewers.is_empty() {
-            rules.push(rule("to-viewers", json!(["put"]), json!(["egress"]), json!([k.tracks(), heartbeat])));
-            let names: Vec<String> = self.viewers.iter().map(|v| cn(&Role::Viewer(v.clone()))).collect();
-            subjects.push(json!({"id": "viewers", "cert_common_names": names}));
-            policies.push(json!({"id": "viewers", "rules": ["declare", "to-viewers"], "subjects": ["viewers"]}));
+        let viewers: Vec<String> =
+            self.viewers.iter().map(|v| cn(&Role::Viewer(v.clone()))).chain(self.outside.viewers.clone()).collect();
+        if !viewers.is_empty() {
+            rule("to-viewers", json!(["put"]), json!(["egress"]), json!([k.tracks(), heartbeat]));
         }
-        json!({
-            "enabled": true,
-            "default_permission": "deny",
-            "rules": rules,
-            "subjects": subjects,
-            "policies": policies,
-        })
+        let mut routers = vec![cn(&Role::Router)];
+        routers.extend(self.outside.routers.iter().cloned());
+        let mut subject = |name: &str, names: Vec<String>, rules: &[String]| {
+            acl.subjects.push(json!({"id": id(name), "cert_common_names": names}));
+            let rules: Vec<String> = rules.iter().map(|r| id(r)).collect();
+            acl.policies.push(json!({"id": id(name), "rules": rules, "subjects": [id(name)]}));
+        };
+        let rules = |r: &[&str]| -> Vec<String> { r.iter().map(|s| (*s).to_owned()).collect() };
+        subject("rfid", vec![cn(&Role::Rfid)], &rules(&["declare", "rfid-sends", "to-rfid"]));
+        subject("fusion", vec![cn(&Role::Fusion)], &rules(&["declare", "fusion-sends", "to-fusion"]));
+        subject("router", routers, &rules(&["declare", "forward"]));
+        for n in 0..self.cameras {
+            let name = format!("camera-{n}");
+            let sends = format!("{name}-sends");
+            subject(&name, vec![cn(&Role::Camera(n))], &rules(&["declare", &sends, "to-cameras"]));
+        }
+        if !viewers.is_empty() {
+            subject("viewers", viewers, &rules(&["declare", "to-viewers"]));
+        }
     }
 }
 
-fn rule(id: &str, messages: Value, flows: Value, key_exprs: Value) -> Value {
-    json!({"id": id, "messages": messages, "flows": flows, "permission": "allow", "key_exprs": key_exprs})
+/// The three lists of an `access_control` section.
+#[derive(Default)]
+struct Sections {
+    rules: Vec<Value>,
+    subjects: Vec<Value>,
+    policies: Vec<Value>,
+}
+
+impl Sections {
+    fn into_json(self) -> Value {
+        json!({
+            "enabled": true,
+            "default_permission": "deny",
+            "rules": self.rules,
+            "subjects": self.subjects,
+            "policies": self.policies,
+        })
+    }
 }
 
 fn tls_error(e: rcgen::Error) -> Error {
@@ -303,6 +351,117 @@ fn validity(params: &mut CertificateParams) {
     params.not_after = rcgen::date_time_ymd(2100, 1, 1);
 }
 
+/// A building's trust: its rooms under one CA, a Zenoh router per floor that carries every
+/// room's messages, and viewers of the whole building (the carers' monitor).
+///
+/// Every room's policy names the floor routers as its routers and the building's viewers as
+/// its viewers ([`Building::rooms`]); a floor router, and a viewer, enforce the union of the
+/// rooms' policies ([`Building::access_control`]), so that camera `n` of room A may still
+/// publish only `imss/A/camera/n` wherever it connects, and no room's certificate reaches
+/// another room's keys.
+///
+/// ```
+/// use imss_net::{Building, Keys, Policy};
+/// let rooms = ["f0-r0", "f1-r0"].map(|r| Policy::new(&Keys::new(r).unwrap(), 2, &[]).unwrap());
+/// let building = Building::new("home", 2, &["monitor"], rooms.to_vec())?;
+/// assert_eq!(building.router(1), "imss.home.router.floor-1");
+/// assert_eq!(building.viewer("monitor"), "imss.home.viewer.monitor");
+/// let acl = building.access_control();
+/// assert_eq!(acl["default_permission"], "deny");
+/// assert!(acl["subjects"].as_array().unwrap().iter().any(|s| s["id"] == "f1-r0/camera-1"));
+/// # Ok::<(), imss_net::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Building {
+    name: String,
+    floors: u32,
+    viewers: Vec<String>,
+    rooms: Vec<Policy>,
+}
+
+impl Building {
+    /// The building `name` with `floors` floors (a router each), the named building-wide
+    /// viewers, and its rooms (each room's policy then also trusts the floor routers and the
+    /// building's viewers).
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the field: a name or viewer that is not a plain name (letters,
+    /// digits, `-`, `_`), a viewer given twice, no floors or no rooms, a room given twice or
+    /// named as the building.
+    pub fn new(name: &str, floors: u32, viewers: &[&str], rooms: Vec<Policy>) -> Result<Self> {
+        if !plain_name(name) {
+            return Err(Error::Config { field: "building", reason: format!("`{name}` is not a plain name") });
+        }
+        if floors == 0 {
+            return Err(Error::Config { field: "floors", reason: "a building has at least one floor".into() });
+        }
+        if rooms.is_empty() {
+            return Err(Error::Config { field: "rooms", reason: "a building has at least one room".into() });
+        }
+        // The same checks as a room's viewers.
+        Policy::new(&Keys::new(name)?, 0, viewers)?;
+        for (i, r) in rooms.iter().enumerate() {
+            let room = &r.keys.room;
+            if room == name {
+                return Err(Error::Config {
+                    field: "rooms",
+                    reason: format!("room `{room}` has the building's name: their viewers' names would be the same"),
+                });
+            }
+            if rooms[..i].iter().any(|o| o.keys.room == *room) {
+                return Err(Error::Config { field: "rooms", reason: format!("room `{room}` is given twice") });
+            }
+        }
+        let mut b =
+            Self { name: name.to_owned(), floors, viewers: viewers.iter().map(|v| (*v).to_owned()).collect(), rooms };
+        let outside = Outside {
+            routers: (0..floors).map(|f| b.router(f)).collect(),
+            viewers: b.viewers.iter().map(|v| b.viewer(v)).collect(),
+        };
+        for r in &mut b.rooms {
+            r.outside = outside.clone();
+        }
+        Ok(b)
+    }
+
+    /// The common name of floor `floor`'s router: `imss.<building>.router.floor-<floor>`.
+    pub fn router(&self, floor: u32) -> String {
+        format!("imss.{}.router.floor-{floor}", self.name)
+    }
+
+    /// The common name of the building's viewer `name`: `imss.<building>.viewer.<name>`.
+    pub fn viewer(&self, name: &str) -> String {
+        format!("imss.{}.viewer.{name}", self.name)
+    }
+
+    /// The rooms' policies, each trusting the building's routers and viewers.
+    pub fn rooms(&self) -> &[Policy] {
+        &self.rooms
+    }
+
+    /// The common names of every certificate of the building: each room's nodes, routers and
+    /// viewers ([`Policy::roles`]), the floor routers, the building's viewers.
+    pub fn common_names(&self) -> Vec<String> {
+        let mut out: Vec<String> =
+            self.rooms.iter().flat_map(|p| p.roles().into_iter().map(|r| r.common_name(&p.keys))).collect();
+        out.extend((0..self.floors).map(|f| self.router(f)));
+        out.extend(self.viewers.iter().map(|v| self.viewer(v)));
+        out
+    }
+
+    /// Zenoh's `access_control` section for a floor router or a viewer of the building: the
+    /// union of the rooms' sections ([`Policy::access_control`]), each id prefixed by its room
+    /// (`<room>/<id>`). A peer that matches several subjects (a floor router, a building
+    /// viewer: one per room) may do what any of them allows.
+    pub fn access_control(&self) -> Value {
+        let mut acl = Sections::default();
+        for r in &self.rooms {
+            r.sections(&format!("{}/", r.keys.room), &mut acl);
+        }
+        acl.into_json()
+    }
+}
+
 /// Writes a throwaway CA (`ca.pem`, and its key `ca.key`) and a certificate and key for every
 /// role of `policy` into `dir` (created if needed), laid out for [`TlsFiles::in_folder`].
 /// `hosts` are the host names or addresses the nodes are reached at, beyond loopback. Returns
@@ -314,8 +473,40 @@ fn validity(params: &mut CertificateParams) {
 /// # Errors
 /// A folder or file that cannot be written; an invalid host name.
 pub fn write_room_certificates(dir: &Path, policy: &Policy, hosts: &[String]) -> Result<Vec<PathBuf>> {
+    let names = policy.roles().iter().map(|r| r.common_name(&policy.keys)).collect::<Vec<_>>();
+    write_certificates(dir, &format!("imss {} development CA", policy.keys.room), &names, hosts)
+}
+
+/// The Zenoh configuration file (JSON5) that [`write_building_certificates`] writes beside the
+/// certificates: the building's access control, for its floor routers, its viewers and its
+/// rooms' nodes (`--zenoh-config`).
+pub const BUILDING_ACCESS: &str = "access.json5";
+
+/// Writes one throwaway CA for the whole building (`ca.pem`, `ca.key`), a certificate and key
+/// for every common name of [`Building::common_names`] into `dir` (created if needed), laid
+/// out for [`TlsFiles::named`], and the building's access control as a Zenoh configuration
+/// file, [`BUILDING_ACCESS`] (`{"access_control": …}`). `hosts` are the host names or
+/// addresses the nodes and routers are reached at, beyond loopback. Returns the files written.
+///
+/// For development and tests, as [`write_room_certificates`].
+///
+/// # Errors
+/// A folder or file that cannot be written; an invalid host name.
+pub fn write_building_certificates(dir: &Path, building: &Building, hosts: &[String]) -> Result<Vec<PathBuf>> {
+    let mut written =
+        write_certificates(dir, &format!("imss {} development CA", building.name), &building.common_names(), hosts)?;
+    let path = dir.join(BUILDING_ACCESS);
+    let text = serde_json::to_string_pretty(&json!({ "access_control": building.access_control() }))
+        .map_err(|e| Error::Config { field: "access_control", reason: e.to_string() })?;
+    std::fs::write(&path, text)?;
+    written.push(path);
+    Ok(written)
+}
+
+/// A new CA named `ca_name` and a certificate per common name, into `dir`.
+fn write_certificates(dir: &Path, ca_name: &str, names: &[String], hosts: &[String]) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
-    let ca = DevCa::new(&format!("imss {} development CA", policy.keys.room))?;
+    let ca = DevCa::new(ca_name)?;
     let mut written = Vec::new();
     let mut write = |name: String, text: String| -> Result<()> {
         let path = dir.join(name);
@@ -325,9 +516,8 @@ pub fn write_room_certificates(dir: &Path, policy: &Policy, hosts: &[String]) ->
     };
     write("ca.pem".into(), ca.certificate_pem())?;
     write("ca.key".into(), ca.issuer.key().serialize_pem())?;
-    for role in policy.roles() {
-        let stem = role.common_name(&policy.keys);
-        let (cert, key) = ca.issue(&stem, hosts)?;
+    for stem in names {
+        let (cert, key) = ca.issue(stem, hosts)?;
         write(format!("{stem}.pem"), cert)?;
         write(format!("{stem}.key"), key)?;
     }

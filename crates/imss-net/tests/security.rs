@@ -79,3 +79,78 @@ fn beyond_loopback_needs_tls_and_access_control() {
     assert!(Policy::new(&keys, 1, &["a b"]).is_err() && Policy::new(&keys, 1, &["a", "a"]).is_err());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A building's trust: one CA for every room, the floor routers and the building's viewers
+/// named in every room's policy, and the access control of its routers the union of its rooms'
+/// (ids prefixed by room, so that none collides). What the union lets through is shown by
+/// `imss node building --secure` (crates/imss-cli/tests/building.rs).
+#[test]
+fn a_building_has_one_ca_and_the_union_of_its_rooms_policies() {
+    let room = |r: &str| Policy::new(&Keys::new(r).expect("a name"), 2, &["dash"]).expect("policy");
+    let b = Building::new("home", 2, &["monitor"], vec![room("f0-r0"), room("f1-r0")]).expect("building");
+    let acl = b.access_control();
+    assert_eq!(acl["default_permission"], "deny");
+    for list in ["rules", "subjects", "policies"] {
+        let ids: Vec<&str> = acl[list].as_array().expect(list).iter().map(|v| v["id"].as_str().expect("id")).collect();
+        let mut unique = ids.clone();
+        unique.sort_unstable();
+        unique.dedup();
+        assert_eq!(unique.len(), ids.len(), "{list} ids are unique: {ids:?}");
+    }
+    let find = |list: &str, id: &str| -> serde_json::Value {
+        acl[list].as_array().expect(list).iter().find(|v| v["id"] == id).cloned().unwrap_or_else(|| panic!("{id}"))
+    };
+    for r in ["f0-r0", "f1-r0"] {
+        let routers = find("subjects", &format!("{r}/router"))["cert_common_names"].clone();
+        assert_eq!(
+            routers,
+            serde_json::json!([format!("imss.{r}.router"), "imss.home.router.floor-0", "imss.home.router.floor-1"])
+        );
+        let viewers = find("subjects", &format!("{r}/viewers"))["cert_common_names"].clone();
+        assert_eq!(viewers, serde_json::json!([format!("imss.{r}.viewer.dash"), "imss.home.viewer.monitor"]));
+        let camera = find("policies", &format!("{r}/camera-1"));
+        assert_eq!(
+            camera["rules"],
+            serde_json::json!([format!("{r}/declare"), format!("{r}/camera-1-sends"), format!("{r}/to-cameras")])
+        );
+        assert_eq!(
+            find("rules", &format!("{r}/camera-1-sends"))["key_exprs"],
+            serde_json::json!([format!("imss/{r}/camera/1")])
+        );
+    }
+    // A room's own policy, as its nodes apply it, trusts the building's routers and viewers.
+    let own = b.rooms()[1].access_control();
+    let router = own["subjects"].as_array().expect("subjects").iter().find(|s| s["id"] == "router").expect("router");
+    assert_eq!(router["cert_common_names"][2], "imss.home.router.floor-1");
+    // What is refused, naming the field.
+    let field = |r: Result<Building>| match r {
+        Err(Error::Config { field, .. }) => field,
+        other => panic!("refused: {other:?}"),
+    };
+    assert_eq!(field(Building::new("a b", 1, &[], vec![room("x")])), "building");
+    assert_eq!(field(Building::new("home", 0, &[], vec![room("x")])), "floors");
+    assert_eq!(field(Building::new("home", 1, &[], vec![])), "rooms");
+    assert_eq!(field(Building::new("home", 1, &[], vec![room("x"), room("x")])), "rooms");
+    assert_eq!(field(Building::new("home", 1, &[], vec![room("home")])), "rooms");
+    assert_eq!(field(Building::new("home", 1, &["m", "m"], vec![room("x")])), "viewers");
+    // One CA, a certificate per common name, the access control as a Zenoh file.
+    let dir = std::env::temp_dir().join(format!("imss-building-certs-{}", std::process::id()));
+    let written = write_building_certificates(&dir, &b, &["10.50.0.1".into()]).expect("certificates");
+    assert_eq!(written.len(), 2 + 2 * b.common_names().len() + 1);
+    for cn in b.common_names() {
+        assert!(TlsFiles::named(&dir, &cn).check_present().is_ok(), "{cn}");
+    }
+    assert_eq!(b.common_names().len(), 2 * (2 + 3 + 1) + 2 + 1, "per room 2 cameras, rfid, fusion, router, dash");
+    let file = Some(dir.join(BUILDING_ACCESS));
+    let remote = BusParams { zenoh_config: file.clone(), ..BusParams::listening("quic/10.50.0.1:7447") };
+    assert!(remote.file_access_control().expect("the file reads"));
+    let tls = TlsFiles::named(&dir, &b.router(0));
+    assert!(
+        BusParams { tls: Some(tls.clone()), ..remote.clone() }.check().is_ok(),
+        "secured by the file's access control"
+    );
+    let without = BusParams { tls: Some(tls), zenoh_config: None, ..remote };
+    assert!(!without.file_access_control().expect("no file"));
+    assert!(matches!(without.check(), Err(Error::Insecure { .. })), "TLS alone is not enough beyond loopback");
+    let _ = std::fs::remove_dir_all(&dir);
+}
