@@ -239,8 +239,10 @@ pub fn run(plan: &Plan) -> Result<BuildingReport> {
         std::fs::create_dir_all(&dir)?;
         let scenario = dir.join("scenario.json");
         std::fs::write(&scenario, serde_json::to_string_pretty(&s)?)?;
-        let system = System::new(s)?;
+        // What a sensor process does before its first frame: make the room's system and
+        // simulate it.
         let started = Instant::now();
+        let system = System::new(s)?;
         let streams = system.simulate(Dithering::Off)?;
         startup = startup.max(started.elapsed().as_secs_f64());
         let local = system.track(&streams, Mode::Fused)?.tracks;
