@@ -521,6 +521,24 @@ fn node_checks_its_flags_before_any_process_starts() {
         ("a building with endpoints", &["node", "building", "--connect", "tcp/10.0.0.1:7447"][..], "--connect"),
         ("an idle of 0", &["node", "fusion", "--idle", "0"][..], "--idle"),
         ("an epoch of inf", &["node", "camera", "--pair", "0", "--epoch=inf"][..], "--epoch"),
+        ("a viewer stopping after -1 s", &["node", "viewer", "--watch", "a", "--stop-after=-1"][..], "--stop-after"),
+        ("a common name without --tls", &["node", "router", "--common-name", "imss.b.router.floor-0"][..], "--tls"),
+        (
+            "a building's rooms without a building",
+            &["node", "certs", "--out", "certs", "--rooms", "a,b"][..],
+            "--building",
+        ),
+        ("a building of no rooms", &["node", "certs", "--out", "certs", "--building", "home"][..], "rooms"),
+        (
+            "a building of no floors' certificates",
+            &["node", "certs", "--out", "certs", "--building", "home", "--floors", "0", "--rooms", "a"][..],
+            "floors",
+        ),
+        (
+            "a room named as its building",
+            &["node", "certs", "--out", "certs", "--building", "home", "--rooms", "home"][..],
+            "building's name",
+        ),
     ] {
         let words: &'static [&'static str] = Box::leak(Box::new([word]));
         let mut c = case(name, args, Expect::Error(words));
