@@ -390,19 +390,23 @@ fn scenario(args: &Args) -> Result<Scenario> {
 /// The room's access-control policy: its camera pairs (fixed or moving), the RFID and fusion
 /// nodes, the observer and the `--viewer`s.
 fn policy(args: &Args, system: &System) -> Result<Policy> {
-    let cameras = if args.moving { system.scenario().moving.pairs } else { system.views().len() };
     let mut viewers: Vec<&str> = vec![OBSERVER];
     viewers.extend(args.viewers.iter().map(String::as_str).filter(|v| *v != OBSERVER));
-    Ok(Policy::new(&Keys::new(&args.room)?, cameras as u32, &viewers)?)
+    Ok(Policy::new(&Keys::new(&args.room)?, cameras(args, system), &viewers)?)
+}
+
+/// The camera pairs a room's policy names: the scenario's moving pairs with `--moving`, else
+/// its fixed ones.
+fn cameras(args: &Args, system: &System) -> u32 {
+    (if args.moving { system.scenario().moving.pairs } else { system.views().len() }) as u32
 }
 
 /// A building's trust: its `rooms` (each running `system`'s scenario, observed as
 /// [`OBSERVER`]), `floors` routers and the `--viewer`s of the whole building.
 pub fn building_trust(args: &Args, system: &System, name: &str, floors: u32, rooms: &[String]) -> Result<Building> {
-    let cameras = if args.moving { system.scenario().moving.pairs } else { system.views().len() };
     let policies = rooms
         .iter()
-        .map(|r| Policy::new(&Keys::new(r)?, cameras as u32, &[OBSERVER]))
+        .map(|r| Policy::new(&Keys::new(r)?, cameras(args, system), &[OBSERVER]))
         .collect::<Result<Vec<_>, _>>()?;
     let viewers: Vec<&str> = args.viewers.iter().map(String::as_str).collect();
     Ok(Building::new(name, floors, &viewers, policies)?)

@@ -172,10 +172,15 @@ impl BusParams {
     /// # Errors
     /// [`Error::Config`] for a file that cannot be read.
     pub fn file_access_control(&self) -> Result<bool> {
-        let Some(path) = &self.zenoh_config else { return Ok(false) };
-        let c = zenoh::Config::from_file(path)
-            .map_err(|e| Error::Config { field: "zenoh_config", reason: format!("{}: {e}", path.display()) })?;
-        Ok(c.get_json("access_control/enabled").is_ok_and(|v| v.trim() == "true"))
+        Ok(self.file_config()?.is_some_and(|c| access_control_on(&c)))
+    }
+
+    /// The configuration file's contents, if there is one.
+    fn file_config(&self) -> Result<Option<zenoh::Config>> {
+        let Some(path) = &self.zenoh_config else { return Ok(None) };
+        zenoh::Config::from_file(path)
+            .map(Some)
+            .map_err(|e| Error::Config { field: "zenoh_config", reason: format!("{}: {e}", path.display()) })
     }
 
     /// Checks the parameters.
@@ -191,11 +196,7 @@ impl BusParams {
 
     /// The Zenoh configuration these parameters make.
     fn zenoh(&self) -> Result<zenoh::Config> {
-        let mut c = match &self.zenoh_config {
-            Some(path) => zenoh::Config::from_file(path)
-                .map_err(|e| Error::Config { field: "zenoh_config", reason: format!("{}: {e}", path.display()) })?,
-            None => zenoh::Config::default(),
-        };
+        let mut c = self.file_config()?.unwrap_or_default();
         let mut set = vec![
             ("mode", format!("\"{}\"", self.mode.name())),
             ("scouting/multicast/enabled", "false".to_owned()),
@@ -236,6 +237,11 @@ impl BusParams {
         }
         Ok(c)
     }
+}
+
+/// Whether a Zenoh configuration enables access control.
+fn access_control_on(c: &zenoh::Config) -> bool {
+    c.get_json("access_control/enabled").is_ok_and(|v| v.trim() == "true")
 }
 
 /// Whether an endpoint's host is this machine's loopback; `None` when the endpoint is not
@@ -292,7 +298,7 @@ impl Validate for BusParams {
         let c = self.zenoh()?;
         let tls_on =
             self.tls.is_some() || c.get_json("transport/link/tls/enable_mtls").is_ok_and(|v| v.trim() == "true");
-        let acl_on = self.access.is_some() || c.get_json("access_control/enabled").is_ok_and(|v| v.trim() == "true");
+        let acl_on = self.access.is_some() || access_control_on(&c);
         for (field, list) in [
             ("listen", endpoints_of(&c, "listen/endpoints", self.mode)),
             ("connect", endpoints_of(&c, "connect/endpoints", self.mode)),
