@@ -4,8 +4,8 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gmphd::nalgebra::SVector;
-use gmphd::{ScenarioFile, ospa};
+use gmphd::nalgebra::{SVector, Vector2};
+use gmphd::{Convention, MotSequence, ScenarioFile, TrackPoint, clear_mot, hota, identity, ospa};
 
 fn vo_ma(c: &mut Criterion) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/vo-ma-2d.json");
@@ -29,6 +29,40 @@ fn metrics(c: &mut Criterion) {
     let est: Vec<SVector<f64, 3>> =
         truth.iter().map(|x| x + SVector::from_fn(|_, _| rand() * 0.2 - 0.1)).take(38).collect();
     c.bench_function("ospa_40_targets", |b| b.iter(|| black_box(ospa(&truth, &est, 1.0, 1.0).expect("valid"))));
+
+    // The size for the field's scores: 1000 frames of 20 targets, the tracks noisy, a
+    // tenth missed, ids exchanged now and then.
+    let paths: Vec<Vec<TrackPoint<2>>> = (0..1000)
+        .map(|k| {
+            (0..20u64)
+                .map(|i| TrackPoint {
+                    id: i,
+                    x: Vector2::new(i as f64 * 3.0 + 0.01 * k as f64, (k as f64 * 0.02).sin()),
+                })
+                .collect()
+        })
+        .collect();
+    let mut tracks: Vec<Vec<TrackPoint<2>>> = Vec::with_capacity(paths.len());
+    for (k, f) in paths.iter().enumerate() {
+        let mut frame = Vec::new();
+        for p in f {
+            if rand() > 0.1 {
+                let id = if k > 500 && p.id < 4 { 3 - p.id } else { p.id };
+                frame.push(TrackPoint { id, x: p.x + Vector2::new(rand() - 0.5, rand() - 0.5) * 0.6 });
+            }
+        }
+        tracks.push(frame);
+    }
+    let seq = MotSequence::points(&paths, &tracks, 2.0).expect("valid");
+    let mut group = c.benchmark_group("mot_1000_frames_20_targets");
+    group.bench_function("clear_mot_and_idf1", |b| {
+        b.iter(|| {
+            black_box(clear_mot(&seq, 0.5, Convention::TrackEval).expect("valid"));
+            black_box(identity(&seq, 0.5).expect("valid"))
+        })
+    });
+    group.bench_function("hota", |b| b.iter(|| black_box(hota(&seq))));
+    group.finish();
 }
 
 criterion_group!(benches, vo_ma, metrics);

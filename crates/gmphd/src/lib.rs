@@ -21,6 +21,7 @@
 //! | components and output | [`Component`], [`Estimate`], [`Label`] |
 //! | models | [`ConstantVelocity`], [`ProcessNoise`], [`LinearMotion`], [`Sensor`], [`DetectionProbability`], [`Clutter`] |
 //! | metrics | [`ospa`], [`gospa`], [`MAX_CUTOFF_POWER`], [`ospa2`], [`label_statistics`], [`assign`] |
+//! | tracking scores (CLEAR MOT, IDF1, HOTA) | [`MotSequence`] (of [`TrackPoint`]s or [`TrackBox`]es, [`BoundingBox`], [`Measure`]); [`clear_mot`] → [`ClearMot`] under a [`Convention`]; [`identity`] → [`Identity`] (IDF1); [`hota`] → [`Hota`] at [`hota_alphas`]; all three: [`MotScores`] |
 //! | test signal | [`CircularScenario`], [`CircularTarget`] (Paper VII); its reference tracker and sweep: [`circular::track`], [`circular::Sweep`], [`circular::Cell`], [`circular::RunScore`] |
 //! | files | [`ScenarioFile`] (the Vo–Ma JSON layout) |
 //!
@@ -57,8 +58,13 @@ pub use crate::{
     component::{Component, Estimate, Label},
     error::{Error, Result},
     filter::{FilterState, GmPhd, UpdateReport},
+    metrics::MotScores,
     metrics::assignment::assign,
+    metrics::clear::{ClearMot, Convention, clear_mot},
+    metrics::hota::{Hota, hota, hota_alphas},
+    metrics::identity::{Identity, identity},
     metrics::ospa::{Gospa, MAX_CUTOFF_POWER, Ospa, gospa, ospa},
+    metrics::sequence::{BoundingBox, Measure, MotSequence, TrackBox},
     metrics::tracks::{LabelStats, TrackPoint, label_statistics, ospa2},
     motion::{ConstantVelocity, LinearMotion, ProcessNoise},
     params::{GmPhdConfig, GmPhdParams},

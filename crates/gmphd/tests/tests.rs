@@ -477,3 +477,236 @@ fn a_filter_restored_from_a_saved_state_continues_exactly() {
     let bad: FilterState<4> = serde_json::from_value(v).expect("parses");
     assert!(filter().restore(bad).is_err());
 }
+
+/// CLEAR MOT, IDF1 and HOTA against the committed figures of py-motmetrics and TrackEval
+/// (`xtask/peers/mot_metrics.py`), and their bad input.
+mod mot_metrics {
+    use super::*;
+    use serde_json::Value;
+
+    /// The fixture's sequences: name, scored sequence, TrackEval's and py-motmetrics' figures.
+    fn fixture() -> Vec<(String, MotSequence, Value, Value)> {
+        let d: Value = serde_json::from_str(include_str!("data/mot-peers.json")).expect("fixture");
+        let zero = d["zero_distance"].as_f64().expect("zero distance");
+        let rows = |frame: &Value, side: &str| -> Vec<Vec<f64>> {
+            frame[side]
+                .as_array()
+                .expect("rows")
+                .iter()
+                .map(|r| r.as_array().expect("row").iter().map(|x| x.as_f64().expect("number")).collect())
+                .collect()
+        };
+        d["sequences"]
+            .as_array()
+            .expect("sequences")
+            .iter()
+            .map(|s| {
+                let frames = s["frames"].as_array().expect("frames");
+                let seq = if s["kind"] == "points" {
+                    let side = |name| -> Vec<Vec<TrackPoint<2>>> {
+                        frames
+                            .iter()
+                            .map(|f| {
+                                rows(f, name)
+                                    .iter()
+                                    .map(|r| TrackPoint { id: r[0] as u64, x: Vector2::new(r[1], r[2]) })
+                                    .collect()
+                            })
+                            .collect()
+                    };
+                    MotSequence::points(&side("truth"), &side("tracks"), zero).expect("points")
+                } else {
+                    let side = |name| -> Vec<Vec<TrackBox>> {
+                        frames
+                            .iter()
+                            .map(|f| {
+                                rows(f, name)
+                                    .iter()
+                                    .map(|r| TrackBox {
+                                        id: r[0] as u64,
+                                        bbox: BoundingBox { left: r[1], top: r[2], width: r[3], height: r[4] },
+                                    })
+                                    .collect()
+                            })
+                            .collect()
+                    };
+                    MotSequence::boxes(&side("truth"), &side("tracks")).expect("boxes")
+                };
+                let name = s["name"].as_str().expect("name").to_owned();
+                (name, seq, s["trackeval"].clone(), s["motmetrics"].clone())
+            })
+            .collect()
+    }
+
+    fn close(name: &str, what: &str, ours: f64, peer: &Value) {
+        let peer = peer.as_f64().unwrap_or_else(|| panic!("{name}: {what} missing"));
+        assert!((ours - peer).abs() <= 1e-9, "{name}: {what} = {ours}, the peer's {peer}");
+    }
+
+    #[test]
+    fn the_fixture_covers_the_hard_cases() {
+        let f = fixture();
+        assert!(f.iter().map(|(_, s, _, _)| s.len()).sum::<usize>() >= 300, "a few hundred frames");
+        let te = |key: &str| f.iter().map(|(_, _, t, _)| t["clear"][key].as_f64().expect("figure")).sum::<f64>();
+        assert!(te("IDSW") > 10.0 && te("Frag") > 10.0 && te("CLR_FP") > 10.0, "switches, gaps, false tracks");
+        // The two conventions differ on these sequences, so that each is tested for its own.
+        let differ = f.iter().any(|(_, _, t, m)| {
+            t["clear"]["Frag"].as_f64() != m["num_fragmentations"].as_f64()
+                || t["clear"]["MT"].as_f64() != m["mostly_tracked"].as_f64()
+        });
+        assert!(differ, "the fixture must tell TrackEval's fragmentation or MT rule from py-motmetrics'");
+    }
+
+    #[test]
+    fn clear_mot_equals_trackeval() {
+        for (name, seq, te, _) in fixture() {
+            let c = clear_mot(&seq, 0.5, Convention::TrackEval).expect("valid");
+            let t = &te["clear"];
+            for (what, ours) in [
+                ("CLR_TP", c.tp as f64),
+                ("CLR_FN", c.fn_ as f64),
+                ("CLR_FP", c.fp as f64),
+                ("IDSW", c.id_switches as f64),
+                ("Frag", c.fragmentations as f64),
+                ("MT", c.mostly_tracked as f64),
+                ("PT", c.partially_tracked as f64),
+                ("ML", c.mostly_lost as f64),
+                ("MOTA", c.mota()),
+                ("MODA", c.moda()),
+                ("MOTP", c.motp()),
+                ("sMOTA", c.smota()),
+                ("CLR_Re", c.recall()),
+                ("CLR_Pr", c.precision()),
+            ] {
+                close(&name, what, ours, &t[what]);
+            }
+        }
+    }
+
+    #[test]
+    fn clear_mot_equals_py_motmetrics() {
+        for (name, seq, _, mm) in fixture() {
+            let c = clear_mot(&seq, 0.5, Convention::PyMotMetrics).expect("valid");
+            for (what, ours) in [
+                ("num_detections", c.tp as f64),
+                ("num_misses", c.fn_ as f64),
+                ("num_false_positives", c.fp as f64),
+                ("num_switches", c.id_switches as f64),
+                ("num_fragmentations", c.fragmentations as f64),
+                ("mostly_tracked", c.mostly_tracked as f64),
+                ("partially_tracked", c.partially_tracked as f64),
+                ("mostly_lost", c.mostly_lost as f64),
+                ("mota", c.mota()),
+                ("motp", c.motp_distance()),
+                ("recall", c.recall()),
+                ("precision", c.precision()),
+            ] {
+                close(&name, what, ours, &mm[what]);
+            }
+        }
+    }
+
+    #[test]
+    fn identity_equals_both_peers() {
+        for (name, seq, te, mm) in fixture() {
+            let i = identity(&seq, 0.5).expect("valid");
+            let t = &te["identity"];
+            for (what, ours) in [
+                ("IDTP", i.idtp as f64),
+                ("IDFP", i.idfp as f64),
+                ("IDFN", i.idfn as f64),
+                ("IDF1", i.idf1()),
+                ("IDP", i.idp()),
+                ("IDR", i.idr()),
+            ] {
+                close(&name, what, ours, &t[what]);
+                close(&name, what, ours, &mm[what.to_lowercase()]);
+            }
+        }
+    }
+
+    #[test]
+    fn hota_equals_trackeval() {
+        for (name, seq, te, _) in fixture() {
+            let h = hota(&seq);
+            let t = &te["hota"];
+            for (what, ours) in [
+                ("HOTA", &h.hota),
+                ("DetA", &h.det_a),
+                ("AssA", &h.ass_a),
+                ("DetRe", &h.det_re),
+                ("DetPr", &h.det_pr),
+                ("AssRe", &h.ass_re),
+                ("AssPr", &h.ass_pr),
+                ("LocA", &h.loc_a),
+            ] {
+                for (a, x) in ours.iter().enumerate() {
+                    close(&name, &format!("{what}[{a}]"), *x, &t[what][a]);
+                }
+            }
+            for (what, ours) in [("HOTA_TP", &h.tp), ("HOTA_FN", &h.fn_), ("HOTA_FP", &h.fp)] {
+                for (a, x) in ours.iter().enumerate() {
+                    close(&name, &format!("{what}[{a}]"), *x as f64, &t[what][a]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_perfect_tracker_scores_one_and_a_broken_one_does_not() {
+        let p = |id, x: f64, y: f64| TrackPoint { id, x: Vector2::new(x, y) };
+        let truth: Vec<Vec<TrackPoint<2>>> =
+            (0..20).map(|k| vec![p(1, k as f64, 0.0), p(2, 0.0, k as f64 + 5.0)]).collect();
+        let seq = MotSequence::points(&truth, &truth, 1.0).expect("valid");
+        let s = MotScores::of(&seq).expect("valid");
+        assert_eq!((s.clear.mota(), s.identity.idf1(), s.hota.score()), (1.0, 1.0, 1.0));
+        // The control: the same tracks with their ids exchanged half way.
+        let swapped: Vec<Vec<TrackPoint<2>>> = truth
+            .iter()
+            .enumerate()
+            .map(|(k, f)| f.iter().map(|q| TrackPoint { id: if k < 10 { q.id } else { 3 - q.id }, ..*q }).collect())
+            .collect();
+        let s = MotScores::of(&MotSequence::points(&truth, &swapped, 1.0).expect("valid")).expect("valid");
+        assert_eq!(s.clear.id_switches, 2);
+        assert!(s.clear.mota() < 1.0 && s.identity.idf1() <= 0.5 + 1e-12 && s.hota.score() < 0.75);
+    }
+
+    #[test]
+    fn bad_input_is_refused_or_documented() {
+        let p = |id, x: f64| TrackPoint { id, x: Vector2::new(x, 0.0) };
+        let empty: Vec<Vec<TrackPoint<2>>> = vec![];
+        assert!(MotSequence::points(&empty, &empty, 1.0).is_err(), "an empty sequence");
+        let one = vec![vec![p(1, 0.0)]];
+        assert!(MotSequence::points(&one, &[], 1.0).is_err(), "different lengths");
+        for z in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(MotSequence::points(&one, &one, z).is_err(), "zero distance {z}");
+        }
+        let dup = vec![vec![p(1, 0.0), p(1, 3.0)]];
+        let e = MotSequence::points(&dup, &one, 1.0).expect_err("duplicate ids");
+        assert!(e.to_string().contains("truth[0]") && e.to_string().contains("twice"), "{e}");
+        assert!(MotSequence::points(&[vec![p(1, f64::NAN)]], &one, 1.0).is_err(), "a NaN coordinate");
+        let seq = MotSequence::points(&one, &one, 1.0).expect("valid");
+        for t in [0.0, -0.5, 1.5, f64::NAN] {
+            assert!(clear_mot(&seq, t, Convention::TrackEval).is_err(), "threshold {t}");
+            assert!(identity(&seq, t).is_err(), "threshold {t}");
+        }
+        // Frames with no detections, and sequences with no truth or no tracks: documented zeros.
+        let none: Vec<Vec<TrackPoint<2>>> = vec![vec![], vec![]];
+        let some = vec![vec![p(1, 0.0)], vec![]];
+        let s = MotScores::of(&MotSequence::points(&some, &none, 1.0).expect("valid")).expect("valid");
+        assert_eq!(
+            (s.clear.fn_, s.clear.mota(), s.identity.idf1(), s.hota.score(), s.hota.loc_a()),
+            (1, 0.0, 0.0, 0.0, 1.0)
+        );
+        let s = MotScores::of(&MotSequence::points(&none, &none, 1.0).expect("valid")).expect("valid");
+        assert_eq!((s.clear.mota(), s.clear.motp(), s.identity.idf1()), (0.0, 0.0, 0.0));
+        // Boxes: zero area overlaps nothing; a negative or non-finite size is refused.
+        let b = |id, w: f64| TrackBox { id, bbox: BoundingBox { left: 0.0, top: 0.0, width: w, height: 10.0 } };
+        let s = MotSequence::boxes(&[vec![b(1, 0.0)]], &[vec![b(1, 0.0)]]).expect("zero area is valid");
+        assert_eq!(clear_mot(&s, 0.5, Convention::TrackEval).expect("valid").tp, 0);
+        for w in [-1.0, f64::NAN, f64::INFINITY] {
+            let e = MotSequence::boxes(&[vec![b(1, 10.0)]], &[vec![b(2, w)]]).expect_err("bad box");
+            assert!(e.to_string().contains("tracks[0]"), "{e}");
+        }
+    }
+}

@@ -77,6 +77,19 @@ pub fn assign(cost: &[f64], n: usize, m: usize) -> Vec<usize> {
     rows
 }
 
+/// [`assign`] for any shape: the optimal pairs `(row, column)` of an `n × m` cost matrix
+/// (row-major), `min(n, m)` of them, in increasing row order.
+pub(crate) fn assign_pairs(cost: &[f64], n: usize, m: usize) -> Vec<(usize, usize)> {
+    if n <= m {
+        return assign(cost, n, m).into_iter().enumerate().collect();
+    }
+    let transposed: Vec<f64> = (0..m).flat_map(|j| (0..n).map(move |i| cost[i * m + j])).collect();
+    let mut pairs: Vec<(usize, usize)> =
+        assign(&transposed, m, n).into_iter().enumerate().map(|(j, i)| (i, j)).collect();
+    pairs.sort_unstable();
+    pairs
+}
+
 #[cfg(test)]
 mod tests {
     use super::assign;

@@ -1,5 +1,39 @@
 //! Performance metrics for multi-target tracking.
 
 pub(crate) mod assignment;
+pub(crate) mod clear;
+pub(crate) mod hota;
+pub(crate) mod identity;
 pub(crate) mod ospa;
+pub(crate) mod sequence;
 pub(crate) mod tracks;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::Result;
+
+/// The field's three figures of a sequence at TrackEval's defaults (similarity threshold 0.5,
+/// [`clear::Convention::TrackEval`]): CLEAR MOT, the identity metrics and HOTA.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MotScores {
+    /// CLEAR MOT.
+    pub clear: clear::ClearMot,
+    /// IDF1, IDP, IDR.
+    pub identity: identity::Identity,
+    /// HOTA.
+    pub hota: hota::Hota,
+}
+
+impl MotScores {
+    /// The scores of a sequence.
+    ///
+    /// # Errors
+    /// None at the default threshold; kept for a future threshold argument.
+    pub fn of(seq: &sequence::MotSequence) -> Result<Self> {
+        Ok(Self {
+            clear: clear::clear_mot(seq, 0.5, clear::Convention::TrackEval)?,
+            identity: identity::identity(seq, 0.5)?,
+            hota: hota::hota(seq),
+        })
+    }
+}
