@@ -39,4 +39,12 @@ pub struct Estimate<const S: usize> {
     /// Whether the track is confirmed (its label extracted at least
     /// [`crate::GmPhdParams::confirm`] times); a tentative estimate may be clutter.
     pub confirmed: bool,
+    /// Whether this is a confirmed track that was not extracted this scan, reported at its
+    /// prediction until [`crate::GmPhdParams::deletion`] ends it.
+    #[serde(default)]
+    pub coasting: bool,
+    /// The track's number as users see it: 1, 2, 3, … in the order tracks are first reported
+    /// confirmed (labels themselves are sparse); `None` while tentative.
+    #[serde(default)]
+    pub track: Option<u64>,
 }

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::component::{Component, Estimate, Label};
 use crate::error::{Error, Result};
-use crate::params::GmPhdConfig;
+use crate::params::{Deletion, GmPhdConfig};
 use crate::sensor::Sensor;
 
 /// What one sensor update found, for measurement-driven birth and diagnostics.
@@ -29,6 +29,9 @@ struct LostTrack<const S: usize> {
     mean: SVector<f64, S>,
     cov: SMatrix<f64, S, S>,
     age: usize,
+    /// Reported at its prediction (confirmed when lost, and its deletion rule has not fired).
+    #[serde(default)]
+    coasting: bool,
 }
 
 /// Everything a filter carries from one scan to the next, apart from its configuration, motion
@@ -48,6 +51,14 @@ pub struct FilterState<const S: usize> {
     lost: Vec<LostTrack<S>>,
     hits: std::collections::BTreeMap<Label, usize>,
     split_from: std::collections::BTreeMap<Label, Label>,
+    /// Per label, whether it was extracted in each of its last 64 scans (bit 0 the last).
+    #[serde(default)]
+    history: std::collections::BTreeMap<Label, u64>,
+    /// The track numbers users see, per label, and the last one given.
+    #[serde(default)]
+    shown: std::collections::BTreeMap<Label, u64>,
+    #[serde(default)]
+    last_shown: u64,
 }
 
 impl<const S: usize> FilterState<S> {
@@ -137,6 +148,9 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                 lost: Vec::new(),
                 hits: std::collections::BTreeMap::new(),
                 split_from: std::collections::BTreeMap::new(),
+                history: std::collections::BTreeMap::new(),
+                shown: std::collections::BTreeMap::new(),
+                last_shown: 0,
             },
         })
     }
@@ -263,7 +277,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                 predict_moments(&F, &Q, &mut e.mean, &mut e.cov);
             }
             let memory = self.cfg.label_memory;
-            self.state.lost.retain(|l| l.age <= memory);
+            self.state.lost.retain(|l| l.age <= memory || l.coasting);
         }
         let births: Vec<(f64, Gaussian<S>)> = self.birth.iter().cloned().chain(self.state.pending.drain(..)).collect();
         for (w, g) in births {
@@ -491,8 +505,12 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
     /// takes its twin or a fresh one); a label that was not extracted in the last scan takes
     /// back the label of a longer-lived track lost in the last [`GmPhdParams::label_memory`](crate::GmPhdParams::label_memory)
     /// scans when it appears where that track was predicted (label-discontinuity handling);
-    /// and an estimate is `confirmed` once its label has been extracted
-    /// [`GmPhdParams::confirm`](crate::GmPhdParams::confirm) times.
+    /// an estimate is `confirmed` once its label has been extracted
+    /// [`GmPhdParams::confirm`](crate::GmPhdParams::confirm) times (within
+    /// [`GmPhdParams::confirm_within`](crate::GmPhdParams::confirm_within) scans, if set); a
+    /// confirmed track that is not extracted **coasts**, reported at its prediction with
+    /// [`Estimate::coasting`] until [`GmPhdParams::deletion`](crate::GmPhdParams::deletion)
+    /// fires; and confirmed estimates carry a compact [`Estimate::track`] number.
     pub fn extract(&mut self) -> Vec<Estimate<S>> {
         let mut idx: Vec<usize> =
             (0..self.state.components.len()).filter(|&i| self.state.components[i].weight > self.cfg.extract).collect();
@@ -536,7 +554,8 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         // Tracks extracted last scan and not now join the lost ones (already predicted to now).
         for prev in std::mem::take(&mut self.state.last_estimates) {
             if !seen.contains(&prev.label) && !self.state.lost.iter().any(|l| l.label == prev.label) {
-                self.state.lost.push(LostTrack { label: prev.label, mean: prev.mean, cov: prev.cov, age: 0 });
+                let coasting = prev.confirmed;
+                self.state.lost.push(LostTrack { label: prev.label, mean: prev.mean, cov: prev.cov, age: 0, coasting });
             }
         }
         if self.cfg.label_memory > 0 {
@@ -577,6 +596,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             }
         }
         let mut out = Vec::new();
+        let mut extracted_now = BTreeSet::new();
         for &i in &idx {
             let copies = (self.state.components[i].weight.round() as usize).max(1);
             if copies >= 2 && self.state.components[i].twin.is_none() {
@@ -589,15 +609,77 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                     (1, Some(t)) => t,
                     _ => self.fresh_label(),
                 };
+                extracted_now.insert(label);
+                let history = self.state.history.entry(label).or_insert(0);
+                *history = (*history << 1) | 1;
+                let in_window = self.cfg.confirm_within.map(|n| (*history & window(n)).count_ones() as usize);
                 let hits = self.state.hits.entry(label).or_insert(0);
-                *hits += 1;
+                *hits = match in_window {
+                    // M-of-N: the count confirms only within the window; once confirmed, it stays.
+                    Some(w) if *hits < self.cfg.confirm => {
+                        if w >= self.cfg.confirm {
+                            self.cfg.confirm
+                        } else {
+                            (*hits + 1).min(self.cfg.confirm - 1)
+                        }
+                    }
+                    _ => *hits + 1,
+                };
                 let confirmed = *hits >= self.cfg.confirm;
-                out.push(Estimate { label, mean: c.mean, cov: c.cov, weight: c.weight, confirmed });
+                out.push(Estimate {
+                    label,
+                    mean: c.mean,
+                    cov: c.cov,
+                    weight: c.weight,
+                    confirmed,
+                    coasting: false,
+                    track: None,
+                });
+            }
+        }
+        for (label, history) in &mut self.state.history {
+            if !extracted_now.contains(label) {
+                *history <<= 1;
             }
         }
         // Returning tracks are no longer lost.
         let now: BTreeSet<Label> = out.iter().map(|e| e.label).collect();
         self.state.lost.retain(|l| !now.contains(&l.label));
+        self.state.extracted = now;
+        self.state.last_estimates.clone_from(&out);
+        // Confirmed tracks not extracted coast until their deletion rule fires.
+        let mut weight_of: std::collections::BTreeMap<Label, f64> = std::collections::BTreeMap::new();
+        for c in &self.state.components {
+            *weight_of.entry(c.label).or_insert(0.0) += c.weight;
+        }
+        for l in self.state.lost.iter_mut().filter(|l| l.coasting) {
+            let weight = weight_of.get(&l.label).copied().unwrap_or(0.0);
+            l.coasting = match self.cfg.deletion {
+                Deletion::Misses { max } => l.age < max,
+                Deletion::MOfN { m, n } => {
+                    (self.state.history.get(&l.label).copied().unwrap_or(0) & window(n)).count_ones() as usize >= m
+                }
+                Deletion::Weight { min } => weight >= min,
+            };
+            if l.coasting {
+                out.push(Estimate {
+                    label: l.label,
+                    mean: l.mean,
+                    cov: l.cov,
+                    weight,
+                    confirmed: true,
+                    coasting: true,
+                    track: None,
+                });
+            }
+        }
+        // Track numbers for users, in the order tracks are first reported confirmed.
+        for e in out.iter_mut().filter(|e| e.confirmed) {
+            let next = self.state.last_shown + 1;
+            let n = *self.state.shown.entry(e.label).or_insert(next);
+            self.state.last_shown = self.state.last_shown.max(n);
+            e.track = Some(n);
+        }
         // Forget the history of labels that no component or lost track carries any more.
         let alive: BTreeSet<Label> = self
             .state
@@ -609,8 +691,11 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             .collect();
         self.state.hits.retain(|l, _| alive.contains(l));
         self.state.split_from.retain(|l, _| alive.contains(l));
-        self.state.extracted = now;
-        self.state.last_estimates.clone_from(&out);
+        self.state.history.retain(|l, _| alive.contains(l));
+        self.state.shown.retain(|l, _| alive.contains(l));
+        for e in &mut self.state.last_estimates {
+            e.track = self.state.shown.get(&e.label).copied();
+        }
         out
     }
 
@@ -654,6 +739,11 @@ impl<const S: usize, const M: usize> Gain<S, M> {
         let log_norm = -0.5 * (M as f64) * (2.0 * core::f64::consts::PI).ln() - 0.5 * log_det;
         Some(Self { S: S_, chol, K, P: (P + P.transpose()) * 0.5, log_norm })
     }
+}
+
+/// The bits of the last `n` scans of a history (`n ≤ 64`).
+fn window(n: usize) -> u64 {
+    if n >= 64 { u64::MAX } else { (1u64 << n) - 1 }
 }
 
 /// χ² quantile at 99.9 % for `dof` degrees of freedom (Wilson–Hilferty; within 1 % for

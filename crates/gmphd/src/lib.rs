@@ -16,7 +16,7 @@
 //!
 //! | concept | items |
 //! | --- | --- |
-//! | filter | [`GmPhd`], [`GmPhdParams`], [`GmPhdConfig`], [`UpdateReport`]; checkpoints: [`FilterState`], [`GmPhd::state`], [`GmPhd::restore`] |
+//! | filter | [`GmPhd`], [`GmPhdParams`] (track management: [`Deletion`], [`GmPhdParams::people`]), [`GmPhdConfig`], [`UpdateReport`]; checkpoints: [`FilterState`], [`GmPhd::state`], [`GmPhd::restore`] |
 //! | birth | static terms in [`GmPhd::new`]; measurement-driven: [`MeasurementBirth`], [`GmPhd::add_births`] |
 //! | components and output | [`Component`], [`Estimate`], [`Label`] |
 //! | models | [`ConstantVelocity`], [`ProcessNoise`], [`LinearMotion`], [`Sensor`], [`DetectionProbability`], [`Clutter`] |
@@ -67,7 +67,7 @@ pub use crate::{
     metrics::sequence::{BoundingBox, Measure, MotSequence, TrackBox},
     metrics::tracks::{LabelStats, TrackPoint, label_statistics, ospa2},
     motion::{ConstantVelocity, LinearMotion, ProcessNoise},
-    params::{GmPhdConfig, GmPhdParams},
+    params::{Deletion, GmPhdConfig, GmPhdParams},
     scenario::{ScenarioFile, TrackOutput},
     sensor::{Clutter, DetectionProbability, ScalarFn, Sensor},
 };

@@ -13,6 +13,8 @@ use crate::error::{Error, Result};
 /// let cfg = GmPhdParams::default().survival(0.99).gate(Some(13.8)).check()?;
 /// assert_eq!(cfg.merge, 4.0);
 /// assert!(GmPhdParams::default().survival(1.5).check().is_err());
+/// // A person tracker at 25 frames per second coasts through 10 missed frames.
+/// assert_eq!(GmPhdParams::people(25.0)?.deletion, gmphd::Deletion::Misses { max: 10 });
 /// # Ok::<(), gmphd::Error>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -47,9 +49,56 @@ pub struct GmPhdParams {
     /// Squared Mahalanobis gate (on the whole state) for giving a remembered label back;
     /// `None` takes χ² at 99.9 % for the state dimension.
     pub relabel_gate: Option<f64>,
-    /// Extractions after which a label's estimates are confirmed (M-of-M confirmation; 1
-    /// confirms at once).
+    /// Extractions after which a label's estimates are confirmed (1 confirms at once).
     pub confirm: usize,
+    /// The window of the confirmation rule: `Some(n)` confirms a label extracted
+    /// [`GmPhdParams::confirm`] times within its last `n` scans (M-of-N, `n ≤ 64`); `None`
+    /// counts its extractions since birth.
+    pub confirm_within: Option<usize>,
+    /// When a confirmed track that the filter stops extracting (a missed detection drops its
+    /// weight below the extraction threshold) stops being reported. Until then it **coasts**:
+    /// its prediction is reported, flagged [`crate::Estimate::coasting`]. The default,
+    /// `Misses { max: 0 }`, reports no coasting track (Vo & Ma's filter);
+    /// [`GmPhdParams::people`] coasts a person tracker through 0.4 s of misses.
+    pub deletion: Deletion,
+}
+
+/// The rule that ends a coasting track (see [`GmPhdParams::deletion`]).
+///
+/// A track coasts from the first scan it is confirmed and not extracted; it is reported again
+/// as an ordinary estimate once extracted (its own component detected again, or a new estimate
+/// given its label back within [`GmPhdParams::label_memory`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "rule", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Deletion {
+    /// Deleted after more than `max` consecutive scans without extraction (MATLAB's
+    /// `trackerGNN` with `DeletionThreshold = [max+1 max+1]`, Stone Soup's
+    /// `UpdateTimeStepsDeleter`).
+    Misses {
+        /// The most consecutive missed scans reported (0: no coasting).
+        max: usize,
+    },
+    /// Deleted once fewer than `m` of the track's last `n` scans extracted it (`1 ≤ m ≤ n ≤
+    /// 64`).
+    MOfN {
+        /// Extractions needed in the window.
+        m: usize,
+        /// The window, in scans.
+        n: usize,
+    },
+    /// Deleted once the weight the filter carries under the track's label (its missed-detection
+    /// component, `$(1 - p_D)\,p_S$` lighter at every miss) falls below `min`, `0 < min ≤ 1`
+    /// (an existence test).
+    Weight {
+        /// The least weight of a coasting track.
+        min: f64,
+    },
+}
+
+impl Default for Deletion {
+    fn default() -> Self {
+        Self::Misses { max: 0 }
+    }
 }
 
 /// Checked GM-PHD parameters (from [`GmPhdParams::check`]); reads as [`GmPhdParams`].
@@ -70,6 +119,8 @@ impl Default for GmPhdParams {
             label_memory: 10,
             relabel_gate: None,
             confirm: 2,
+            confirm_within: None,
+            deletion: Deletion::default(),
         }
     }
 }
@@ -110,6 +161,23 @@ impl GmPhdParams {
         relabel_gate: Option<f64>);
     setter!(/// Extractions needed to confirm a track.
         confirm: usize);
+    setter!(/// The confirmation window (M-of-N), or `None`.
+        confirm_within: Option<usize>);
+    setter!(/// The deletion rule of coasting tracks.
+        deletion: Deletion);
+
+    /// A person tracker's settings at `frame_rate` scans per second: a confirmed track coasts
+    /// through misses for 0.4 s (10 scans at 25 frames per second, where a detector that misses
+    /// a third of the people misses one five times running once in 250 frames), and a lost
+    /// label is remembered twice as long. The rest as [`GmPhdParams::default`].
+    ///
+    /// # Errors
+    /// A frame rate that is not positive and finite.
+    pub fn people(frame_rate: f64) -> Result<Self> {
+        check::positive("frame_rate", check::finite("frame_rate", frame_rate)?)?;
+        let coast = (0.4 * frame_rate).ceil().max(1.0) as usize;
+        Ok(Self::default().deletion(Deletion::Misses { max: coast }).label_memory(2 * coast))
+    }
 
     /// Validates the parameters.
     ///
@@ -140,6 +208,19 @@ impl Validate for GmPhdParams {
             check::positive("relabel_gate", g)?;
         }
         check::positive("confirm", c.confirm as f64)?;
+        if let Some(n) = c.confirm_within {
+            check::in_range("confirm_within", n as f64, c.confirm as f64, 64.0)?;
+        }
+        match c.deletion {
+            Deletion::Misses { .. } => {}
+            Deletion::MOfN { m, n } => {
+                check::positive("deletion.m", m as f64)?;
+                check::in_range("deletion.n", n as f64, m as f64, 64.0)?;
+            }
+            Deletion::Weight { min } => {
+                check::in_range("deletion.min", check::positive("deletion.min", min)?, 0.0, 1.0)?;
+            }
+        }
         Ok(())
     }
 }

@@ -5,14 +5,28 @@
 //! {"model": {"name"?, "K"?, "state_order"?, "seed"?,
 //!            "dim_x", "dim_z", "dt", "F", "Q", "H", "R", "p_d", "p_s", "clutter_rate",
 //!            "clutter_region": [[lo, hi], ...], "birth": [{"w", "m", "P"}],
-//!            "filter": {"prune", "merge", "max_components", "gate_sq_mahalanobis", "extract_w"},
-//!            "ospa": {"c", "p", "position_idx"}},
+//!            "birth_from_measurements"?: {"w", "threshold", "P"},
+//!            "filter": {"prune", "merge", "max_components", "gate_sq_mahalanobis", "extract_w",
+//!                       "label_memory"?, "relabel_gate"?, "confirm"?, "confirm_within"?,
+//!                       "deletion"?: {"rule": "misses", "max"} | {"rule": "m_of_n", "m", "n"}
+//!                                    | {"rule": "weight", "min"}},
+//!            "ospa": {"c", "p", "position_idx"}, "mot"?: {"zero_distance"}},
 //!  "steps": [{"k", "t", "truth": [{"id", "x"}], "measurements": [{"z"}]}]}
 //! ```
 //! Supported dimensions (`dim_x`, `dim_z`): (2, 1), (4, 2), (6, 3), (2, 2), (3, 3). Fields
 //! marked `?` are optional (`gate_sq_mahalanobis` too: no gate when absent; `ospa`: no
 //! scoring); a field the layout does not have is an error, so a misspelt one is never
 //! silently a default. Errors name the field by its path in the file (`model.birth[2].P`).
+//!
+//! The track-management settings of `filter` default to [`GmPhdParams::default`]'s (no
+//! coasting, labels remembered 10 scans, confirmed after 2 extractions). With
+//! `birth_from_measurements`, every measurement that existing tracks explain less than
+//! `threshold` proposes a birth term of weight `w (1 − explained)` for the next scan
+//! ([`crate::MeasurementBirth`]), its mean the state that `H` maps onto the measurement
+//! (`$H^\top (H H^\top)^{-1} z$`, the unmeasured entries 0) and its covariance `P`; `birth`
+//! may then be empty. With truth and `ospa`, the output is also scored by CLEAR MOT, IDF1 and
+//! HOTA on the position entries, with TrackEval's Euclidean similarity of zero distance
+//! `mot.zero_distance` (default: the OSPA cut-off `c`, so that pairs within `c / 2` match).
 
 use std::time::Instant;
 
@@ -20,11 +34,15 @@ use imss_core::nalgebra::{SMatrix, SVector};
 use imss_core::{Gaussian, LinearMeasurement, SensorId, check};
 use serde::{Deserialize, Serialize};
 
+use crate::birth::MeasurementBirth;
 use crate::error::{Error, Result};
 use crate::filter::GmPhd;
+use crate::metrics::MotScores;
 use crate::metrics::ospa::{gospa, ospa};
+use crate::metrics::sequence::MotSequence;
+use crate::metrics::tracks::TrackPoint;
 use crate::motion::LinearMotion;
-use crate::params::GmPhdParams;
+use crate::params::{Deletion, GmPhdParams};
 use crate::sensor::{Clutter, Sensor};
 
 /// The largest `model.filter.max_components` (and birth terms) of a scenario file.
@@ -89,9 +107,31 @@ pub struct ModelSpec {
     pub clutter_rate: f64,
     pub clutter_region: Vec<[f64; 2]>,
     pub birth: Vec<BirthSpec>,
+    #[serde(default)]
+    pub birth_from_measurements: Option<MeasurementBirthSpec>,
     pub filter: FilterSpec,
     #[serde(default)]
     pub ospa: Option<OspaSpec>,
+    #[serde(default)]
+    pub mot: Option<MotSpec>,
+}
+
+/// Measurement-driven birth: weight, explanation threshold and the born state's covariance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(non_snake_case, missing_docs)]
+#[serde(deny_unknown_fields)]
+pub struct MeasurementBirthSpec {
+    pub w: f64,
+    pub threshold: f64,
+    pub P: Vec<Vec<f64>>,
+}
+
+/// CLEAR MOT, IDF1 and HOTA settings: the zero distance of the Euclidean similarity.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+#[serde(deny_unknown_fields)]
+pub struct MotSpec {
+    pub zero_distance: f64,
 }
 
 /// One static birth term.
@@ -115,6 +155,16 @@ pub struct FilterSpec {
     #[serde(default)]
     pub gate_sq_mahalanobis: Option<f64>,
     pub extract_w: f64,
+    #[serde(default)]
+    pub label_memory: Option<usize>,
+    #[serde(default)]
+    pub relabel_gate: Option<f64>,
+    #[serde(default)]
+    pub confirm: Option<usize>,
+    #[serde(default)]
+    pub confirm_within: Option<usize>,
+    #[serde(default)]
+    pub deletion: Option<Deletion>,
 }
 
 /// Metric settings: cut-off, order, and which state entries are the position.
@@ -184,9 +234,12 @@ pub struct TrackStep {
 #[allow(missing_docs)]
 pub struct EstimateOut {
     pub label: u64,
+    /// The compact track number of a confirmed estimate ([`crate::Estimate::track`]).
+    pub track: Option<u64>,
     pub x: Vec<f64>,
     pub w: f64,
     pub confirmed: bool,
+    pub coasting: bool,
 }
 
 /// Summary of [`TrackOutput`].
@@ -197,8 +250,42 @@ pub struct TrackSummary {
     pub gospa_mean: Option<f64>,
     /// Distinct labels extracted over the run.
     pub labels: usize,
+    /// CLEAR MOT, IDF1 and HOTA of the estimates that OSPA scores (with truth and `ospa`).
+    pub mot: Option<MotSummary>,
     /// Wall time of the filter loop per scan (seconds), metrics excluded.
     pub seconds_per_step: f64,
+}
+
+/// The field's tracking scores of a run, at TrackEval's defaults ([`crate::MotScores`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct MotSummary {
+    pub mota: f64,
+    /// Mean distance of the matched pairs (the state's units).
+    pub motp: f64,
+    pub id_switches: usize,
+    pub idf1: f64,
+    pub hota: f64,
+    pub det_a: f64,
+    pub ass_a: f64,
+    /// The zero distance of the similarity (pairs within half of it match).
+    pub zero_distance: f64,
+}
+
+impl MotSummary {
+    /// The summary of a sequence's scores.
+    pub fn of(s: &crate::MotScores, zero_distance: f64) -> Self {
+        Self {
+            mota: s.clear.mota(),
+            motp: s.clear.motp_distance(),
+            id_switches: s.clear.id_switches,
+            idf1: s.identity.idf1(),
+            hota: s.hota.score(),
+            det_a: s.hota.det_a(),
+            ass_a: s.hota.ass_a(),
+            zero_distance,
+        }
+    }
 }
 
 /// A scenario error at `path`.
@@ -270,8 +357,25 @@ impl ScenarioFile {
                 ));
             }
         }
-        if m.birth.is_empty() {
+        if m.birth.is_empty() && m.birth_from_measurements.is_none() {
             return Err(Error::EmptyBirth);
+        }
+        if let Some(b) = &m.birth_from_measurements {
+            check::probability("", b.w).map_err(at("model.birth_from_measurements.w".into()))?;
+            check::probability("", b.threshold).map_err(at("model.birth_from_measurements.threshold".into()))?;
+            dims("model.birth_from_measurements.P", &b.P, m.dim_x, m.dim_x)?;
+            covariance(&b.P).map_err(at("model.birth_from_measurements.P".into()))?;
+            let h = imss_core::nalgebra::DMatrix::from_fn(m.dim_z, m.dim_x, |i, j| m.H[i][j]);
+            if (&h * h.transpose()).cholesky().is_none() {
+                return Err(scenario(
+                    "model.birth_from_measurements",
+                    "H H^T is singular: no state maps onto a measurement",
+                ));
+            }
+        }
+        if let Some(spec) = &m.mot {
+            check::positive("", check::finite("", spec.zero_distance).map_err(at("model.mot.zero_distance".into()))?)
+                .map_err(at("model.mot.zero_distance".into()))?;
         }
         for (i, b) in m.birth.iter().enumerate() {
             check::non_negative("", b.w).map_err(at(format!("model.birth[{i}].w")))?;
@@ -376,13 +480,20 @@ impl ScenarioFile {
     /// Invalid values.
     pub fn params(&self) -> Result<GmPhdParams> {
         let f = &self.model.filter;
-        let p = GmPhdParams::default()
+        let d = GmPhdParams::default();
+        let p = d
             .survival(self.model.p_s)
             .prune(f.prune)
             .merge(f.merge)
             .cap(f.max_components)
             .gate(f.gate_sq_mahalanobis)
-            .extract(f.extract_w);
+            .extract(f.extract_w)
+            .label_memory(f.label_memory.unwrap_or(d.label_memory))
+            .relabel_gate(f.relabel_gate.or(d.relabel_gate))
+            .confirm(f.confirm.unwrap_or(d.confirm))
+            .confirm_within(f.confirm_within.or(d.confirm_within))
+            .deletion(f.deletion.unwrap_or(d.deletion))
+            .measurement_driven_birth(self.model.birth_from_measurements.is_some());
         // Named as the file names them.
         p.check().map_err(|e| match e {
             Error::Core(e) => {
@@ -393,6 +504,12 @@ impl ScenarioFile {
                     "cap" => "model.filter.max_components",
                     "gate" => "model.filter.gate_sq_mahalanobis",
                     "extract" => "model.filter.extract_w",
+                    "relabel_gate" => "model.filter.relabel_gate",
+                    "confirm" => "model.filter.confirm",
+                    "confirm_within" => "model.filter.confirm_within",
+                    "deletion.m" => "model.filter.deletion.m",
+                    "deletion.n" => "model.filter.deletion.n",
+                    "deletion.min" => "model.filter.deletion.min",
                     other => other,
                 }
                 .to_owned();
@@ -445,6 +562,22 @@ impl ScenarioFile {
                 Ok((b.w, g))
             })
             .collect::<Result<Vec<_>>>()?;
+        let from_measurements = match &m.birth_from_measurements {
+            Some(b) => {
+                let cov = Gaussian::new(SVector::<f64, S>::zeros(), mat(&b.P))
+                    .map_err(|e| Error::from(e.at("model.birth_from_measurements.P")))?;
+                let pinv = h.transpose()
+                    * (h * h.transpose()).try_inverse().ok_or_else(|| {
+                        scenario("model.birth_from_measurements", "H H^T is singular: no state maps onto a measurement")
+                    })?;
+                let p = *cov.cov();
+                Some(MeasurementBirth::new(b.w, b.threshold, move |z: &SVector<f64, M>| {
+                    Gaussian::new(pinv * z, p).unwrap_or(cov)
+                })?)
+            }
+            None => None,
+        };
+        let params = params.measurement_driven_birth(params.measurement_driven_birth || from_measurements.is_some());
         let mut filter = GmPhd::new(params.check()?, motion, birth)?;
         let zs: Vec<Vec<SVector<f64, M>>> = self
             .steps
@@ -454,7 +587,13 @@ impl ScenarioFile {
         let start = Instant::now();
         let mut estimates = Vec::with_capacity(self.steps.len());
         for (s, z) in self.steps.iter().zip(&zs) {
-            estimates.push(filter.step(s.t, &sensor, z)?);
+            filter.predict_to(s.t)?;
+            let report = filter.update(&sensor, z)?;
+            filter.reduce();
+            estimates.push(filter.extract());
+            if let Some(b) = &from_measurements {
+                filter.add_births(b.propose(&report, z))?;
+            }
         }
         let seconds_per_step = start.elapsed().as_secs_f64() / self.steps.len().max(1) as f64;
         let pos = m.ospa.as_ref().map(|o| o.position_idx.clone()).unwrap_or_else(|| (0..S).collect());
@@ -490,9 +629,11 @@ impl ScenarioFile {
                     .iter()
                     .map(|e| EstimateOut {
                         label: e.label.0,
+                        track: e.track,
                         x: e.mean.iter().copied().collect(),
                         w: e.weight,
                         confirmed: e.confirmed,
+                        coasting: e.coasting,
                     })
                     .collect(),
                 ospa: o,
@@ -500,12 +641,32 @@ impl ScenarioFile {
             });
         }
         let mean = |s: f64| (n_scored > 0).then(|| s / n_scored as f64);
+        let mot = match &m.ospa {
+            Some(spec) if self.steps.iter().all(|s| s.truth.is_some()) && !self.steps.is_empty() => {
+                let zero = m.mot.as_ref().map_or(spec.c, |t| t.zero_distance);
+                let truth: Vec<Vec<TrackPoint<3>>> = self
+                    .steps
+                    .iter()
+                    .map(|s| s.truth.iter().flatten().map(|t| TrackPoint { id: t.id, x: project(&t.x) }).collect())
+                    .collect();
+                let tracks: Vec<Vec<TrackPoint<3>>> = estimates
+                    .iter()
+                    .map(|est| {
+                        est.iter().map(|e| TrackPoint { id: e.label.0, x: project(e.mean.as_slice()) }).collect()
+                    })
+                    .collect();
+                let seq = MotSequence::points(&truth, &tracks, zero)?;
+                Some(MotSummary::of(&MotScores::of(&seq)?, zero))
+            }
+            _ => None,
+        };
         Ok(TrackOutput {
             steps,
             summary: TrackSummary {
                 ospa_mean: mean(sum_o),
                 gospa_mean: mean(sum_g),
                 labels: labels.len(),
+                mot,
                 seconds_per_step,
             },
         })

@@ -125,6 +125,46 @@ mod bad_input {
         let err = ScenarioFile::from_json(&bad_cov).expect_err("an indefinite birth covariance").to_string();
         assert!(err.contains("model.birth[0].P"), "{err}");
     }
+
+    #[test]
+    fn scenario_files_set_track_management_and_measurement_birth() {
+        let good = include_str!("data/tiny-scenario.json");
+        let filter = r#""extract_w": 0.5}"#;
+        let managed = good.replace(
+            filter,
+            r#""extract_w": 0.5, "label_memory": 4, "confirm": 3, "confirm_within": 5,
+               "deletion": {"rule": "m_of_n", "m": 2, "n": 4}}"#,
+        );
+        let p = ScenarioFile::from_json(&managed).expect("valid").params().expect("valid");
+        assert_eq!((p.label_memory, p.confirm, p.confirm_within), (4, 3, Some(5)));
+        assert_eq!(p.deletion, Deletion::MOfN { m: 2, n: 4 });
+        let out = ScenarioFile::from_json(good).expect("valid");
+        let mot = out.run(out.params().expect("valid")).expect("runs").summary.mot.expect("truth and ospa: scored");
+        assert_eq!(mot.zero_distance, 10.0, "the OSPA cut-off by default");
+        assert!((0.0..=1.0).contains(&mot.idf1) && mot.mota <= 1.0);
+        // Measurement-driven birth with no static birth term.
+        let adaptive = good.replace(
+            r#""birth": [{"w": 0.1, "m": [0, 0, 0, 0], "P": [[100, 0, 0, 0], [0, 10, 0, 0], [0, 0, 100, 0], [0, 0, 0, 10]]}]"#,
+            r#""birth": [], "birth_from_measurements": {"w": 0.2, "threshold": 0.5, "P": [[1, 0, 0, 0], [0, 4, 0, 0], [0, 0, 1, 0], [0, 0, 0, 4]]}"#,
+        );
+        let s = ScenarioFile::from_json(&adaptive).expect("valid");
+        let out = s.run(s.params().expect("valid")).expect("runs");
+        assert!(out.steps[0].estimates.is_empty(), "births come from the first scan's measurements");
+        assert!(!out.steps[2].estimates.is_empty(), "and become tracks: {:?}", out.steps[2]);
+        for (text, field) in [
+            (adaptive.replace(r#""w": 0.2"#, r#""w": 1.2"#), "model.birth_from_measurements.w"),
+            (adaptive.replace(r#""P": [[1, 0, 0, 0]"#, r#""P": [[-1, 0, 0, 0]"#), "model.birth_from_measurements.P"),
+            (managed.replace(r#""m": 2, "n": 4"#, r#""m": 5, "n": 4"#), "model.filter.deletion.n"),
+            (managed.replace(r#""rule": "m_of_n""#, r#""rule": "never""#), "deletion"),
+            (
+                good.replace(r#""position_idx": [0, 2]}"#, r#""position_idx": [0, 2]}, "mot": {"zero_distance": 0}"#),
+                "model.mot.zero_distance",
+            ),
+        ] {
+            let err = ScenarioFile::from_json(&text).and_then(|s| s.params()).expect_err(field).to_string();
+            assert!(err.contains(field), "{field}: {err}");
+        }
+    }
 }
 
 mod filter {
@@ -708,5 +748,136 @@ mod mot_metrics {
             let e = MotSequence::boxes(&[vec![b(1, 10.0)]], &[vec![b(2, w)]]).expect_err("bad box");
             assert!(e.to_string().contains("tracks[0]"), "{e}");
         }
+    }
+}
+
+/// Track management: coasting through misses, the deletion rules, M-of-N confirmation and the
+/// track numbers users see.
+mod coasting {
+    use super::*;
+
+    fn with(params: GmPhdParams) -> GmPhd<4, ConstantVelocity<4>> {
+        let motion = ConstantVelocity::new(ProcessNoise::DiscreteAcceleration(0.5)).expect("valid");
+        GmPhd::new(params.check().expect("valid"), motion, birth()).expect("valid")
+    }
+
+    /// One target on a line, missed at the scans `missed`: per scan, the estimates.
+    fn run(params: GmPhdParams, missed: impl Fn(usize) -> bool) -> Vec<Vec<Estimate<4>>> {
+        let mut f = with(params);
+        let s = sensor(0.9, 0.5, 1.0);
+        (0..40)
+            .map(|k| {
+                let t = k as f64;
+                let z = if missed(k) { vec![] } else { vec![Vector2::new(-20.0 + t, 5.0 - 0.25 * t)] };
+                f.step(t, &s, &z).expect("step")
+            })
+            .collect()
+    }
+
+    fn gap(k: usize) -> bool {
+        (10..15).contains(&k)
+    }
+
+    #[test]
+    fn no_coasting_is_the_plain_filter() {
+        let plain = run(GmPhdParams::default(), gap);
+        let zero = run(GmPhdParams::default().deletion(Deletion::Misses { max: 0 }), gap);
+        assert_eq!(plain, zero);
+        assert!((10..15).all(|k| plain[k].is_empty()), "the plain filter drops the missed target");
+        assert!(plain.iter().flatten().all(|e| !e.coasting));
+    }
+
+    #[test]
+    fn a_confirmed_track_coasts_until_its_misses_run_out() {
+        let est = run(GmPhdParams::default().deletion(Deletion::Misses { max: 3 }), gap);
+        let label = est[9][0].label;
+        for (k, scan) in est.iter().enumerate().take(13).skip(10) {
+            assert_eq!(scan.len(), 1, "scan {k}");
+            let e = &scan[0];
+            assert!(e.coasting && e.confirmed && e.label == label, "scan {k}: {e:?}");
+            // Its prediction: on the line, to within the growing uncertainty.
+            let truth = Vector2::new(-20.0 + k as f64, 5.0 - 0.25 * k as f64);
+            assert!((Vector2::new(e.mean[0], e.mean[2]) - truth).norm() < 3.0);
+        }
+        assert!(est[13].is_empty() && est[14].is_empty(), "deleted after three misses");
+        assert!(est[16].iter().any(|e| e.label == label && !e.coasting), "and given back on return");
+        // Long enough a rule coasts through the whole gap.
+        let est = run(GmPhdParams::default().deletion(Deletion::Misses { max: 5 }), gap);
+        assert!((10..15).all(|k| est[k].len() == 1 && est[k][0].coasting));
+        assert!((5..40).all(|k| est[k].iter().all(|e| e.label == label)), "one label throughout");
+    }
+
+    #[test]
+    fn the_m_of_n_and_weight_rules() {
+        // 3 of the last 5: the window holds the 3 last hits for two missed scans.
+        let est = run(GmPhdParams::default().deletion(Deletion::MOfN { m: 3, n: 5 }), gap);
+        assert!(est[10][0].coasting && est[11][0].coasting && est[12].is_empty(), "{:?}", &est[10..13]);
+        // The label's weight after one miss is about 0.1 · 0.99, after two 0.01.
+        let est = run(GmPhdParams::default().deletion(Deletion::Weight { min: 0.05 }), gap);
+        assert!(est[10].len() == 1 && est[10][0].coasting && est[10][0].weight < 0.12, "{:?}", est[10]);
+        assert!(est[11].is_empty());
+    }
+
+    #[test]
+    fn m_of_n_confirmation() {
+        // Detected every other scan: extracted at every detection, never twice in two scans.
+        let every_other = |k: usize| k % 2 == 1;
+        let m_of_m = run(GmPhdParams::default(), every_other);
+        assert!(m_of_m.iter().flatten().any(|e| e.confirmed), "two extractions since birth confirm");
+        let windowed = run(GmPhdParams::default().confirm_within(Some(2)), every_other);
+        assert!(windowed.iter().flatten().all(|e| !e.confirmed && e.track.is_none()));
+        let wider = run(GmPhdParams::default().confirm_within(Some(3)), every_other);
+        assert!(wider.iter().flatten().any(|e| e.confirmed), "two in three scans");
+    }
+
+    #[test]
+    fn users_see_compact_track_numbers() {
+        // Two targets far apart, born at different scans, with clutter: labels are sparse, the
+        // numbers 1 and 2 in order of first report.
+        let mut f = with(GmPhdParams::default());
+        let s = sensor(0.95, 1.0, 1.0);
+        let mut seen = std::collections::BTreeMap::new();
+        for k in 0..30 {
+            let t = k as f64;
+            let mut z = vec![Vector2::new(-30.0 + t, 0.0)];
+            if k >= 10 {
+                z.push(Vector2::new(20.0, 30.0 - t));
+            }
+            for e in f.step(t, &s, &z).expect("step").into_iter().filter(|e| e.confirmed) {
+                seen.insert(e.track.expect("a confirmed track has a number"), e.label);
+            }
+        }
+        let numbers: Vec<u64> = seen.keys().copied().collect();
+        assert_eq!(numbers, vec![1, 2], "{seen:?}");
+        assert!(seen.values().any(|l| l.0 > 2), "the labels themselves are sparse: {seen:?}");
+    }
+
+    #[test]
+    fn the_rules_read_from_json_and_bad_ones_are_refused() {
+        let p: GmPhdParams =
+            serde_json::from_str(r#"{"deletion": {"rule": "m_of_n", "m": 3, "n": 5}, "confirm_within": 4}"#)
+                .expect("parses");
+        assert_eq!((p.deletion, p.confirm_within), (Deletion::MOfN { m: 3, n: 5 }, Some(4)));
+        let back: GmPhdParams = serde_json::from_str(&serde_json::to_string(&p).expect("json")).expect("parses");
+        assert_eq!(back, p);
+        assert!(serde_json::from_str::<GmPhdParams>(r#"{"deletion": {"rule": "misses", "most": 3}}"#).is_err());
+        for bad in [
+            Deletion::MOfN { m: 0, n: 5 },
+            Deletion::MOfN { m: 4, n: 3 },
+            Deletion::MOfN { m: 3, n: 65 },
+            Deletion::Weight { min: 0.0 },
+            Deletion::Weight { min: 1.5 },
+            Deletion::Weight { min: f64::NAN },
+        ] {
+            let e = GmPhdParams::default().deletion(bad).check().expect_err("refused");
+            assert!(e.to_string().contains("deletion."), "{bad:?}: {e}");
+        }
+        assert!(GmPhdParams::default().confirm(3).confirm_within(Some(2)).check().is_err());
+        assert!(GmPhdParams::default().confirm_within(Some(65)).check().is_err());
+        for rate in [0.0, -25.0, f64::NAN, f64::INFINITY] {
+            assert!(GmPhdParams::people(rate).is_err(), "frame rate {rate}");
+        }
+        let p = GmPhdParams::people(25.0).expect("valid");
+        assert_eq!((p.deletion, p.label_memory), (Deletion::Misses { max: 10 }, 20));
     }
 }

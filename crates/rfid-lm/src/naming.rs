@@ -233,6 +233,8 @@ mod tests {
             cov: Matrix4::identity() * 0.05,
             weight: 1.0,
             confirmed: true,
+            coasting: false,
+            track: Some(label),
         }
     }
 
