@@ -598,95 +598,32 @@ mod mot_metrics {
     }
 
     #[test]
-    fn clear_mot_equals_trackeval() {
-        for (name, seq, te, _) in fixture() {
-            let c = clear_mot(&seq, 0.5, Convention::TrackEval).expect("valid");
-            let t = &te["clear"];
-            for (what, ours) in [
-                ("CLR_TP", c.tp as f64),
-                ("CLR_FN", c.fn_ as f64),
-                ("CLR_FP", c.fp as f64),
-                ("IDSW", c.id_switches as f64),
-                ("Frag", c.fragmentations as f64),
-                ("MT", c.mostly_tracked as f64),
-                ("PT", c.partially_tracked as f64),
-                ("ML", c.mostly_lost as f64),
-                ("MOTA", c.mota()),
-                ("MODA", c.moda()),
-                ("MOTP", c.motp()),
-                ("sMOTA", c.smota()),
-                ("CLR_Re", c.recall()),
-                ("CLR_Pr", c.precision()),
-            ] {
-                close(&name, what, ours, &t[what]);
-            }
-        }
-    }
-
-    #[test]
-    fn clear_mot_equals_py_motmetrics() {
-        for (name, seq, _, mm) in fixture() {
-            let c = clear_mot(&seq, 0.5, Convention::PyMotMetrics).expect("valid");
-            for (what, ours) in [
-                ("num_detections", c.tp as f64),
-                ("num_misses", c.fn_ as f64),
-                ("num_false_positives", c.fp as f64),
-                ("num_switches", c.id_switches as f64),
-                ("num_fragmentations", c.fragmentations as f64),
-                ("mostly_tracked", c.mostly_tracked as f64),
-                ("partially_tracked", c.partially_tracked as f64),
-                ("mostly_lost", c.mostly_lost as f64),
-                ("mota", c.mota()),
-                ("motp", c.motp_distance()),
-                ("recall", c.recall()),
-                ("precision", c.precision()),
-            ] {
-                close(&name, what, ours, &mm[what]);
-            }
-        }
-    }
-
-    #[test]
-    fn identity_equals_both_peers() {
+    fn clear_mot_and_idf1_equal_each_peer_under_its_convention() {
         for (name, seq, te, mm) in fixture() {
-            let i = identity(&seq, 0.5).expect("valid");
-            let t = &te["identity"];
-            for (what, ours) in [
-                ("IDTP", i.idtp as f64),
-                ("IDFP", i.idfp as f64),
-                ("IDFN", i.idfn as f64),
-                ("IDF1", i.idf1()),
-                ("IDP", i.idp()),
-                ("IDR", i.idr()),
-            ] {
-                close(&name, what, ours, &t[what]);
-                close(&name, what, ours, &mm[what.to_lowercase()]);
+            for (convention, clear_peer, identity_peer) in
+                [(Convention::TrackEval, &te["clear"], &te["identity"]), (Convention::PyMotMetrics, &mm, &mm)]
+            {
+                let c = clear_mot(&seq, 0.5, convention).expect("valid");
+                for (what, ours) in c.named(convention) {
+                    close(&name, what, ours, &clear_peer[what]);
+                }
+                for (what, ours) in identity(&seq, 0.5).expect("valid").named(convention) {
+                    close(&name, what, ours, &identity_peer[what]);
+                }
             }
+            // TrackEval's further figures.
+            let c = clear_mot(&seq, 0.5, Convention::TrackEval).expect("valid");
+            close(&name, "MODA", c.moda(), &te["clear"]["MODA"]);
+            close(&name, "sMOTA", c.smota(), &te["clear"]["sMOTA"]);
         }
     }
 
     #[test]
     fn hota_equals_trackeval() {
         for (name, seq, te, _) in fixture() {
-            let h = hota(&seq);
-            let t = &te["hota"];
-            for (what, ours) in [
-                ("HOTA", &h.hota),
-                ("DetA", &h.det_a),
-                ("AssA", &h.ass_a),
-                ("DetRe", &h.det_re),
-                ("DetPr", &h.det_pr),
-                ("AssRe", &h.ass_re),
-                ("AssPr", &h.ass_pr),
-                ("LocA", &h.loc_a),
-            ] {
+            for (what, ours) in hota(&seq).named() {
                 for (a, x) in ours.iter().enumerate() {
-                    close(&name, &format!("{what}[{a}]"), *x, &t[what][a]);
-                }
-            }
-            for (what, ours) in [("HOTA_TP", &h.tp), ("HOTA_FN", &h.fn_), ("HOTA_FP", &h.fp)] {
-                for (a, x) in ours.iter().enumerate() {
-                    close(&name, &format!("{what}[{a}]"), *x as f64, &t[what][a]);
+                    close(&name, &format!("{what}[{a}]"), *x, &te["hota"][what][a]);
                 }
             }
         }

@@ -95,6 +95,48 @@ impl ClearMot {
     pub fn precision(&self) -> f64 {
         self.over(self.tp as f64, self.tp + self.fp)
     }
+
+    /// The figures under the names the convention's implementation reports them by (TrackEval's
+    /// `CLR_TP`, `MOTA`, … or py-motmetrics' `num_detections`, `mota`, …; MOTP as TrackEval's
+    /// mean similarity or py-motmetrics' mean distance), for reports and for comparing with them.
+    pub fn named(&self, convention: Convention) -> Vec<(&'static str, f64)> {
+        let counts = [
+            self.tp,
+            self.fn_,
+            self.fp,
+            self.id_switches,
+            self.fragmentations,
+            self.mostly_tracked,
+            self.partially_tracked,
+            self.mostly_lost,
+        ]
+        .map(|c| c as f64);
+        let (names, motp): ([&'static str; 12], f64) = match convention {
+            Convention::TrackEval => (
+                ["CLR_TP", "CLR_FN", "CLR_FP", "IDSW", "Frag", "MT", "PT", "ML", "MOTA", "MOTP", "CLR_Re", "CLR_Pr"],
+                self.motp(),
+            ),
+            Convention::PyMotMetrics => (
+                [
+                    "num_detections",
+                    "num_misses",
+                    "num_false_positives",
+                    "num_switches",
+                    "num_fragmentations",
+                    "mostly_tracked",
+                    "partially_tracked",
+                    "mostly_lost",
+                    "mota",
+                    "motp",
+                    "recall",
+                    "precision",
+                ],
+                self.motp_distance(),
+            ),
+        };
+        let values = counts.into_iter().chain([self.mota(), motp, self.recall(), self.precision()]);
+        names.into_iter().zip(values).collect()
+    }
 }
 
 /// CLEAR MOT of a sequence: pairs with similarity at least `threshold` may match (TrackEval's

@@ -64,6 +64,25 @@ impl Hota {
     pub fn loc_a(&self) -> f64 {
         Self::mean(&self.loc_a)
     }
+
+    /// The per-threshold figures under TrackEval's names (`HOTA`, `DetA`, `AssA`, `DetRe`,
+    /// `DetPr`, `AssRe`, `AssPr`, `LocA`, `HOTA_TP`, `HOTA_FN`, `HOTA_FP`).
+    pub fn named(&self) -> Vec<(&'static str, Vec<f64>)> {
+        let counts = |v: &[usize]| v.iter().map(|&c| c as f64).collect();
+        vec![
+            ("HOTA", self.hota.clone()),
+            ("DetA", self.det_a.clone()),
+            ("AssA", self.ass_a.clone()),
+            ("DetRe", self.det_re.clone()),
+            ("DetPr", self.det_pr.clone()),
+            ("AssRe", self.ass_re.clone()),
+            ("AssPr", self.ass_pr.clone()),
+            ("LocA", self.loc_a.clone()),
+            ("HOTA_TP", counts(&self.tp)),
+            ("HOTA_FN", counts(&self.fn_)),
+            ("HOTA_FP", counts(&self.fp)),
+        ]
+    }
 }
 
 /// HOTA of a sequence (Luiten et al. 2021) as TrackEval's `HOTA.eval_sequence`: in each frame

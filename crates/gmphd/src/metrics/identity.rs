@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::assignment::assign_pairs;
+use super::clear::Convention;
 use super::sequence::{MotSequence, check_threshold};
 use crate::error::Result;
 
@@ -35,6 +36,17 @@ impl Identity {
     /// Identity recall, `IDTP / (IDTP + IDFN)`.
     pub fn idr(&self) -> f64 {
         self.idtp as f64 / ((self.idtp + self.idfn) as f64).max(1.0)
+    }
+
+    /// The figures under the names the convention's implementation reports them by
+    /// (TrackEval's `IDTP`, `IDF1`, … or py-motmetrics' `idtp`, `idf1`, …).
+    pub fn named(&self, convention: Convention) -> Vec<(&'static str, f64)> {
+        let names = match convention {
+            Convention::TrackEval => ["IDTP", "IDFP", "IDFN", "IDF1", "IDP", "IDR"],
+            Convention::PyMotMetrics => ["idtp", "idfp", "idfn", "idf1", "idp", "idr"],
+        };
+        let values = [self.idtp as f64, self.idfp as f64, self.idfn as f64, self.idf1(), self.idp(), self.idr()];
+        names.into_iter().zip(values).collect()
     }
 }
 

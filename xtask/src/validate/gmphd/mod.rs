@@ -14,6 +14,7 @@ use gmphd::circular::{Cell, OSPA_C, PROCESS_NOISE, Sweep};
 use imss_cli::circular_test;
 
 mod figures;
+mod peers;
 use figures::plot_vo_ma;
 
 /// The Vo–Ma scenario and Stone Soup's results on it, committed with the repository.
@@ -26,6 +27,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     claims.push(circular(ctx)?);
     claims.extend(health(ctx)?);
     claims.push(metrics(ctx)?);
+    claims.extend(peers::claims(ctx)?);
     Ok(claims)
 }
 
@@ -79,6 +81,34 @@ fn vo_ma(ctx: &mut Context) -> Result<Vec<Claim>> {
         .map(|s| s.estimates.iter().map(|e| TrackPoint { id: e.label, x: Vector2::new(e.x[0], e.x[2]) }).collect())
         .collect();
     let stats = gmphd::label_statistics(&truth, &est, 50.0)?;
+    // The field's scores of both trackers' labels: TrackEval's Euclidean similarity with zero
+    // distance c = 100 m (pairs within 50 m match, 5σ of the measurement noise).
+    let ss_xs = ss["est"].as_array().context("Stone Soup's estimates")?;
+    let ss_tags = ss["est_tags"].as_array().context("Stone Soup's tags")?;
+    let ss_est: Vec<Vec<TrackPoint<2>>> = ss_xs
+        .iter()
+        .zip(ss_tags)
+        .map(|(xs, tags)| {
+            let xs = xs.as_array().into_iter().flatten();
+            xs.zip(tags.as_array().into_iter().flatten())
+                .map(|(x, t)| {
+                    let at = |i: usize| x[i].as_f64().unwrap_or(f64::NAN);
+                    TrackPoint { id: t.as_u64().unwrap_or(0), x: Vector2::new(at(0), at(2)) }
+                })
+                .collect()
+        })
+        .collect();
+    let scores = |est: &[Vec<TrackPoint<2>>]| -> Result<gmphd::MotScores> {
+        Ok(gmphd::MotScores::of(&gmphd::MotSequence::points(&truth, est, OSPA_VO_MA_C)?)?)
+    };
+    let (ours, theirs) = (scores(&est)?, scores(&ss_est)?);
+    let low_pd_out = run(&low_pd)?;
+    let low_pd_est: Vec<Vec<TrackPoint<2>>> = low_pd_out
+        .steps
+        .iter()
+        .map(|s| s.estimates.iter().map(|e| TrackPoint { id: e.label, x: Vector2::new(e.x[0], e.x[2]) }).collect())
+        .collect();
+    let (idf1, control_idf1) = ctx.pick(ours.identity.idf1(), scores(&low_pd_est)?.identity.idf1());
     let card: f64 = scenario
         .steps
         .iter()
@@ -109,6 +139,10 @@ fn vo_ma(ctx: &mut Context) -> Result<Vec<Claim>> {
         .with("stone_soup_gospa_mean", ss_summary["gospa_mean"].clone())
         .with("mean_abs_cardinality_error", json!(card))
         .with("stone_soup_mean_abs_cardinality_error", json!(ss_card))
+        .with("mota", json!(ours.clear.mota()))
+        .with("hota", json!(ours.hota.score()))
+        .with("stone_soup_mota", json!(theirs.clear.mota()))
+        .with("stone_soup_hota", json!(theirs.hota.score()))
         .control("the filter's measurement noise given as σ = 10 m where the variance 100 m² belongs", control_ospa),
         Claim::new(
             "gmphd.vo_ma.labels",
@@ -126,7 +160,36 @@ fn vo_ma(ctx: &mut Context) -> Result<Vec<Claim>> {
         .with("fragmentations", json!(stats.fragmentations))
         .with("labels_per_true_track", json!(stats.per_target))
         .control("the filter assumes p_D = 0.2 where the sensor has 0.98 (a mistyped detection probability)", control_labels as f64),
+        Claim::new(
+            "gmphd.vo_ma.idf1",
+            "VII",
+            "on the Vo–Ma scenario, label continuity by IDF1 (TrackEval's Euclidean similarity, zero distance 100 m: pairs within 50 m match) is no worse than Stone Soup 1.9.1's on the same measurements",
+            "Stone Soup 1.9.1's estimates and tags (xtask/data/vo-ma-2d), scored by the same gmphd::identity that equals TrackEval",
+            Check::AtLeast(theirs.identity.idf1()),
+            idf1,
+        )
+        .samples(out.steps.len())
+        .with("imss", mot_json(&ours))
+        .with("stone_soup", mot_json(&theirs))
+        .control("the filter assumes p_D = 0.2 where the sensor has 0.98 (a mistyped detection probability)", control_idf1),
     ])
+}
+
+/// The OSPA cut-off of the Vo–Ma scenario, and the zero distance of its CLEAR MOT, IDF1, HOTA.
+const OSPA_VO_MA_C: f64 = 100.0;
+
+/// The field's scores of a run, for a report.
+pub(crate) fn mot_json(s: &gmphd::MotScores) -> Value {
+    json!({
+        "mota": s.clear.mota(),
+        "motp": s.clear.motp_distance(),
+        "id_switches": s.clear.id_switches,
+        "fragmentations": s.clear.fragmentations,
+        "idf1": s.identity.idf1(),
+        "hota": s.hota.score(),
+        "det_a": s.hota.det_a(),
+        "ass_a": s.hota.ass_a(),
+    })
 }
 
 fn circular(ctx: &mut Context) -> Result<Claim> {
