@@ -5,6 +5,7 @@
 
 pub mod peers;
 pub mod validate;
+pub mod walkers;
 
 use std::path::PathBuf;
 

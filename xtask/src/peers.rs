@@ -39,6 +39,16 @@ enum What {
         #[arg(long, default_value_t = 15)]
         seed: u64,
     },
+    /// A simulated MOTChallenge sequence (det.txt, gt.txt, seqinfo.ini): people walking,
+    /// a detector that misses 35 % of them with 9 px noise and false alarms.
+    Mot {
+        /// The folder to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Seed of the paths and the detector.
+        #[arg(long, default_value_t = 2026)]
+        seed: u64,
+    },
 }
 
 /// Runs `cargo xtask peers`.
@@ -51,6 +61,29 @@ pub fn run(args: &Args) -> Result<()> {
             let data = Rfid3d::generate(*tags, *seed)?;
             data.write(out)?;
             println!("{} tags × {} layouts written to {}", tags, data.layouts.len(), out.display());
+            Ok(())
+        }
+        What::Mot { out, seed } => {
+            let walkers = crate::walkers::Walkers::default();
+            let (gt, det) = walkers.generate(*seed);
+            std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+            let seqinfo = format!(
+                "[Sequence]\nname=mot-people\nimDir=img1\nframeRate=25\nseqLength={}\nimWidth=1920\nimHeight=1080\nimExt=.jpg\n",
+                walkers.frames
+            );
+            for (name, text) in
+                [("gt.txt", gmphd::write_mot_truth(&gt)), ("det.txt", gmphd::write_mot(&det)), ("seqinfo.ini", seqinfo)]
+            {
+                let path = out.join(name);
+                std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+            }
+            println!(
+                "{} frames: {} true boxes, {} detections, written to {}",
+                walkers.frames,
+                gt.len(),
+                det.len(),
+                out.display()
+            );
             Ok(())
         }
     }

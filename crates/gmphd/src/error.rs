@@ -20,6 +20,14 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// A MOTChallenge text file could not be read: the line (from 1) and what is wrong with it.
+    #[error("line {line}: {reason}")]
+    MotFile {
+        /// The line, from 1.
+        line: usize,
+        /// What is wrong.
+        reason: String,
+    },
     /// A saved filter state ([`crate::FilterState`]) that no filter could have been in.
     #[error("filter state `{field}`: {reason}")]
     State {

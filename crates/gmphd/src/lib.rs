@@ -23,7 +23,8 @@
 //! | metrics | [`ospa`], [`gospa`], [`MAX_CUTOFF_POWER`], [`ospa2`], [`label_statistics`], [`assign`] |
 //! | tracking scores (CLEAR MOT, IDF1, HOTA) | [`MotSequence`] (of [`TrackPoint`]s or [`TrackBox`]es, [`BoundingBox`], [`Measure`]); [`clear_mot`] → [`ClearMot`] under a [`Convention`]; [`identity`] → [`Identity`] (IDF1); [`hota`] → [`Hota`] at [`hota_alphas`]; all three: [`MotScores`] |
 //! | test signal | [`CircularScenario`], [`CircularTarget`] (Paper VII); its reference tracker and sweep: [`circular::track`], [`circular::Sweep`], [`circular::Cell`], [`circular::RunScore`] |
-//! | files | [`ScenarioFile`] (the Vo–Ma JSON layout) |
+//! | files | [`ScenarioFile`] (the Vo–Ma JSON layout); MOTChallenge text: [`MotRow`], [`read_mot`], [`write_mot`], [`write_mot_truth`], [`by_frame`], [`truth_boxes`] |
+//! | a detector's boxes | [`track_boxes`] with an [`ImageModel`] (pixels) and an [`Anchor`] → [`ImageTrack`]s |
 //!
 //! Notation: `S` is the state size, `M` the measurement size; `F`, `Q`, `H`, `R` as in the
 //! Kalman literature. The state order of [`ConstantVelocity`] is `$[x, \dot x, y, \dot y, z, \dot z]$`.
@@ -58,6 +59,7 @@ pub use crate::{
     component::{Component, Estimate, Label},
     error::{Error, Result},
     filter::{FilterState, GmPhd, UpdateReport},
+    image::{Anchor, ImageModel, ImageTrack, track_boxes},
     metrics::MotScores,
     metrics::assignment::assign,
     metrics::clear::{ClearMot, Convention, clear_mot},
@@ -66,6 +68,7 @@ pub use crate::{
     metrics::ospa::{Gospa, MAX_CUTOFF_POWER, Ospa, gospa, ospa},
     metrics::sequence::{BoundingBox, Measure, MotSequence, TrackBox},
     metrics::tracks::{LabelStats, TrackPoint, label_statistics, ospa2},
+    motchallenge::{MotRow, by_frame, read_mot, truth_boxes, write_mot, write_mot_truth},
     motion::{ConstantVelocity, LinearMotion, ProcessNoise},
     params::{Deletion, GmPhdConfig, GmPhdParams},
     scenario::{ScenarioFile, TrackOutput},
@@ -78,7 +81,9 @@ pub mod circular;
 mod component;
 mod error;
 mod filter;
+mod image;
 mod metrics;
+mod motchallenge;
 mod motion;
 mod params;
 pub mod scenario;

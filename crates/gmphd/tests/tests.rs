@@ -818,3 +818,44 @@ mod coasting {
         assert_eq!((p.deletion, p.label_memory), (Deletion::Misses { max: 10 }, 20));
     }
 }
+
+/// MOTChallenge files and the image-plane tracker.
+mod motchallenge {
+    use super::*;
+
+    #[test]
+    fn rows_read_back_as_written_and_group_by_frame() {
+        let text = "3,-1,10.5,20,30,60,0.9,-1,-1,-1\n1,-1,0,0,5,5,0.5,-1,-1,-1\n";
+        let rows = read_mot(text).expect("valid");
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].bbox, BoundingBox { left: 10.5, top: 20.0, width: 30.0, height: 60.0 });
+        let again = read_mot(&write_mot(&rows)).expect("valid");
+        assert_eq!(again[0], rows[1], "written sorted by frame");
+        let frames = by_frame(&rows, 5);
+        assert_eq!(frames.iter().map(Vec::len).collect::<Vec<_>>(), vec![1, 0, 1, 0, 0]);
+        let e = read_mot("1,-1,0,0,5,5,0.5\n2,-1,0,0,-5,5,0.5\n").expect_err("negative width");
+        assert!(matches!(e, Error::MotFile { line: 2, .. }), "{e}");
+        let truth =
+            read_mot(&write_mot_truth(&[MotRow { frame: 1, id: 4, bbox: rows[0].bbox, conf: 1.0 }])).expect("gt");
+        assert_eq!(truth_boxes(&truth, 2).expect("valid")[0][0].id, 4);
+    }
+
+    #[test]
+    fn the_tracker_refuses_bad_models_and_detections() {
+        let b = BoundingBox { left: 0.0, top: 0.0, width: 10.0, height: 20.0 };
+        let frames = vec![vec![MotRow { frame: 1, id: -1, bbox: b, conf: 1.0 }]];
+        for m in [
+            ImageModel { frame_rate: 0.0, ..ImageModel::default() },
+            ImageModel { sigma_z: f64::NAN, ..ImageModel::default() },
+            ImageModel { p_d: 1.5, ..ImageModel::default() },
+            ImageModel { birth_weight: -0.1, ..ImageModel::default() },
+        ] {
+            assert!(track_boxes(&m, Anchor::Centre, &frames).is_err(), "{m:?}");
+        }
+        let nan = vec![vec![MotRow { frame: 1, id: -1, bbox: BoundingBox { left: f64::NAN, ..b }, conf: 1.0 }]];
+        assert!(track_boxes(&ImageModel::default(), Anchor::Centre, &nan).is_err());
+        assert!(track_boxes(&ImageModel::default(), Anchor::Centre, &[]).expect("no frames").is_empty());
+        let b2 = Anchor::BottomCentre.place(Vector2::new(5.0, 20.0), (10.0, 20.0));
+        assert_eq!(b2, b);
+    }
+}

@@ -182,6 +182,92 @@ fn track_rejects_bad_scenarios_by_their_field() {
     run(cases, &dir);
 }
 
+#[test]
+fn track_reads_motchallenge_files_and_names_the_bad_line() {
+    let dir = scratch("track-mot");
+    let seq = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../xtask/data/mot-people");
+    let (det, gt) = (path(&seq.join("det.txt")), path(&seq.join("gt.txt")));
+    let out = path(&dir.join("tracks.json"));
+    let good = "1,-1,100,300,80,200,0.9,-1,-1,-1\n2,-1,104,300,80,200,0.8,-1,-1,-1\n";
+    let mut cases = Vec::new();
+    let file = |name: &str, text: &str| {
+        let f = dir.join(name);
+        std::fs::write(&f, text).expect("writes");
+        path(&f)
+    };
+    let bad_lines: [(&str, String, &'static [&'static str]); 7] = [
+        ("too few fields", format!("{good}3,-1,100,300,80\n"), &["line 3", "5 fields"]),
+        ("a word for a number", format!("{good}3,-1,left,300,80,200,0.9\n"), &["line 3", "bb_left", "`left`"]),
+        ("NaN width", format!("{good}3,-1,100,300,NaN,200,0.9\n"), &["line 3", "bb_width is not finite"]),
+        ("infinite height", format!("3,-1,100,300,80,inf,0.9\n{good}"), &["line 1", "bb_height is not finite"]),
+        ("negative size", format!("{good}3,-1,100,300,-80,200,0.9\n"), &["line 3", "negative size"]),
+        ("frame 0", format!("0,-1,100,300,80,200,0.9\n{good}"), &["line 1", "frame"]),
+        ("fractional frame", format!("{good}2.5,-1,100,300,80,200,0.9\n"), &["line 3", "frame `2.5`"]),
+    ];
+    for (name, text, words) in bad_lines {
+        let f = file(&format!("{}.txt", name.replace(' ', "-")), &text);
+        cases.push(case(name, &["track", "--mot-det", &f, "--out", &out], Expect::Error(words)));
+    }
+    let empty = file("empty.txt", "");
+    cases.push(case(
+        "no detections",
+        &["track", "--mot-det", &empty, "--out", &out],
+        Expect::Error(&["no detections"]),
+    ));
+    let shuffled = file(
+        "shuffled.txt",
+        "7,-1,120,300,80,200,0.9\r\n\r\n1,-1,100,300,80,200,0.9\r\n3, -1, 108, 300, 80, 200, 0.9\r\n",
+    );
+    cases.push(case(
+        "frames out of order and missing, CRLF, spaces",
+        &["track", "--mot-det", &shuffled, "--out", &out],
+        Expect::Prints(&["7 frames, 3 detections"]),
+    ));
+    let twice = file("gt-twice.txt", "1,1,100,300,80,200,1,1,1\n2,1,104,300,80,200,1,1,1\n2,1,300,300,80,200,1,1,1\n");
+    cases.push(case(
+        "ground truth with one id twice in a frame",
+        &["track", "--mot-det", &file("det2.txt", good), "--mot-gt", &twice, "--out", &out],
+        Expect::Error(&["frame 2 has one id twice"]),
+    ));
+    let unknown = file("model-unknown.json", r#"{"frame_rate": 25, "sigma_zz": 3}"#);
+    cases.push(case(
+        "a misspelt model field",
+        &["track", "--mot-det", &det, "--model", &unknown, "--out", &out],
+        Expect::Error(&["unknown field `sigma_zz`"]),
+    ));
+    let zero_rate = file("model-rate.json", r#"{"frame_rate": 0}"#);
+    cases.push(case(
+        "frame rate 0",
+        &["track", "--mot-det", &det, "--model", &zero_rate, "--out", &out],
+        Expect::Error(&["frame_rate"]),
+    ));
+    cases.push(case(
+        "ground truth without detections",
+        &["track", "--mot-gt", &gt, "--out", &out],
+        Expect::Error(&["--mot-det"]),
+    ));
+    cases.push(case(
+        "a scenario and detections at once",
+        &["track", "--scenario", &gt, "--mot-det", &det, "--out", &out],
+        Expect::Error(&["cannot be used with"]),
+    ));
+    let res = path(&dir.join("res.txt"));
+    cases.push(case(
+        "the committed sequence, scored",
+        &["track", "--mot-det", &det, "--mot-gt", &gt, "--out", &out, "--mot-out", &res],
+        Expect::Prints(&["300 frames", "MOTA", "IDF1", "HOTA", "OSPA"]),
+    ));
+    cases.push(case(
+        "the box centres",
+        &["track", "--mot-det", &det, "--point", "centre", "--out", &out],
+        Expect::Prints(&["300 frames"]),
+    ));
+    run(cases, &dir);
+    // The results file reads back as MOTChallenge rows, one id per track.
+    let rows = gmphd::read_mot(&std::fs::read_to_string(dir.join("res.txt")).expect("written")).expect("MOT rows");
+    assert!(rows.len() > 1000 && rows.iter().all(|r| r.id >= 1), "{} rows", rows.len());
+}
+
 /// A user's files in `dir`: a folder holding `thesis.tex`, and the file `name`.
 fn user_files(dir: &Path, name: &str) -> (PathBuf, PathBuf) {
     let mine = dir.join("mine");

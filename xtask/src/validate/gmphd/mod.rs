@@ -13,6 +13,7 @@ use super::{Check, Claim, Context, worst};
 use gmphd::circular::{Cell, OSPA_C, PROCESS_NOISE, Sweep};
 use imss_cli::circular_test;
 
+mod coasting;
 mod figures;
 mod peers;
 use figures::plot_vo_ma;
@@ -28,6 +29,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     claims.extend(health(ctx)?);
     claims.push(metrics(ctx)?);
     claims.extend(peers::claims(ctx)?);
+    claims.extend(coasting::claims(ctx)?);
     Ok(claims)
 }
 
