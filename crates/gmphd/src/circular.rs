@@ -31,7 +31,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::{
-    Clutter, ConstantVelocity, GmPhd, GmPhdParams, LabelStats, ProcessNoise, Sensor, TrackPoint, label_statistics, ospa,
+    Clutter, ConstantVelocity, GmPhd, GmPhdParams, LabelStats, MotScores, MotSequence, ProcessNoise, Sensor,
+    TrackPoint, label_statistics, ospa,
 };
 
 /// One target of the test signal.
@@ -225,7 +226,13 @@ pub struct RunScore {
     pub truth: Vec<Vec<TrackPoint<3>>>,
     /// Label statistics (association within 0.5 m).
     pub labels: LabelStats,
+    /// CLEAR MOT, IDF1 and HOTA (TrackEval's Euclidean similarity, zero distance
+    /// [`MOT_ZERO_DISTANCE`]: pairs within 0.5 m match, as the label statistics).
+    pub mot: MotScores,
 }
+
+/// The zero distance of the test's CLEAR MOT, IDF1 and HOTA (m).
+pub const MOT_ZERO_DISTANCE: f64 = 1.0;
 
 /// The reference tracker of the test on one run: constant velocity with continuous white
 /// acceleration `q` (m²/s³; [`PROCESS_NOISE`] by default), the scenario's stereo-like
@@ -267,7 +274,8 @@ pub fn track(scenario: &CircularScenario, run: &CircularRun, q: f64) -> Result<R
         truth.push(x);
     }
     let labels = label_statistics(&truth, &estimates, 0.5)?;
-    Ok(RunScore { ospa: ospas, cardinality, estimates, truth, labels })
+    let mot = MotScores::of(&MotSequence::points(&truth, &estimates, MOT_ZERO_DISTANCE)?)?;
+    Ok(RunScore { ospa: ospas, cardinality, estimates, truth, labels, mot })
 }
 
 /// The sweep of Paper VII: [`CircularScenario::two_targets`] at each speed and angular
@@ -312,6 +320,12 @@ pub struct Cell {
     pub label_switches: usize,
     /// Runs in which each target kept exactly one label throughout.
     pub runs_labels_preserved: usize,
+    /// Mean MOTA over runs ([`RunScore::mot`]).
+    pub mota: f64,
+    /// Mean IDF1 over runs.
+    pub idf1: f64,
+    /// Mean HOTA over runs.
+    pub hota: f64,
     /// Runs.
     pub runs: usize,
 }
@@ -330,6 +344,7 @@ impl Sweep {
         scenario.noise = scenario.noise.map(|s| s * self.noise_scale);
         scenario.p_d = self.p_d;
         let (mut all, mut card, mut switches, mut preserved) = (Vec::new(), 0.0, 0, 0);
+        let (mut mota, mut idf1, mut hota) = (0.0, 0.0, 0.0);
         let mut first = None;
         for r in 0..self.runs {
             let run = scenario.generate(seed.wrapping_add(r as u64))?;
@@ -337,6 +352,9 @@ impl Sweep {
             all.extend(res.ospa.iter().copied());
             card += res.cardinality.iter().map(|c| c.unsigned_abs() as f64).sum::<f64>() / res.cardinality.len() as f64;
             switches += res.labels.switches;
+            mota += res.mot.clear.mota() / self.runs as f64;
+            idf1 += res.mot.identity.idf1() / self.runs as f64;
+            hota += res.mot.hota.score() / self.runs as f64;
             if res.labels.switches == 0
                 && res.labels.per_target.values().all(|l| l.len() == 1)
                 && res.labels.per_target.len() == 2
@@ -354,6 +372,9 @@ impl Sweep {
             cardinality_error: card / self.runs as f64,
             label_switches: switches,
             runs_labels_preserved: preserved,
+            mota,
+            idf1,
+            hota,
             runs: self.runs,
         };
         Ok((cell, first.ok_or(imss_core::Error::Empty { field: "runs" })?))

@@ -80,12 +80,12 @@ pub fn run(args: &Args) -> Result<()> {
     }
     bar.finish_and_clear();
     println!(
-        "{:>6} {:>6} {:>7} {:>10} {:>10} {:>8} {:>9} {:>10}",
-        "v", "ω", "r", "OSPA mean", "OSPA p95", "|ΔN|", "switches", "preserved"
+        "{:>6} {:>6} {:>7} {:>10} {:>10} {:>8} {:>9} {:>10} {:>6} {:>6} {:>6}",
+        "v", "ω", "r", "OSPA mean", "OSPA p95", "|ΔN|", "switches", "preserved", "MOTA", "IDF1", "HOTA"
     );
     for c in &cells {
         println!(
-            "{:>6.2} {:>6.2} {:>7.3} {:>10.4} {:>10.4} {:>8.4} {:>9} {:>7}/{}",
+            "{:>6.2} {:>6.2} {:>7.3} {:>10.4} {:>10.4} {:>8.4} {:>9} {:>7}/{:<2} {:>6.3} {:>6.3} {:>6.3}",
             c.v,
             c.omega,
             c.radius,
@@ -94,7 +94,10 @@ pub fn run(args: &Args) -> Result<()> {
             c.cardinality_error,
             c.label_switches,
             c.runs_labels_preserved,
-            c.runs
+            c.runs,
+            c.mota,
+            c.idf1,
+            c.hota
         );
     }
     let json = serde_json::json!({

@@ -80,10 +80,20 @@ pub fn run(args: &Args) -> Result<()> {
 /// frames tracked and the mean error.
 pub fn evaluation_table(system: &System, evaluation: &Evaluation) -> Table {
     let people: Vec<String> = system.scenario().people.iter().map(|p| p.name.clone()).collect();
-    let mut header: Vec<String> =
-        ["cameras", "dither", "gate", "sensors", "mean OSPA (m)", "mean GOSPA (m)", "label switches"]
-            .map(str::to_owned)
-            .to_vec();
+    let mut header: Vec<String> = [
+        "cameras",
+        "dither",
+        "gate",
+        "sensors",
+        "mean OSPA (m)",
+        "mean GOSPA (m)",
+        "MOTA",
+        "IDF1",
+        "HOTA",
+        "label switches",
+    ]
+    .map(str::to_owned)
+    .to_vec();
     header.extend(people.iter().map(|p| format!("{p}: tracked / error (m)")));
     let rows = evaluation
         .rows()
@@ -101,6 +111,9 @@ pub fn evaluation_table(system: &System, evaluation: &Evaluation) -> Table {
                 c.mode.name().to_owned(),
                 format!("{:.3}", s.mean_ospa),
                 format!("{:.3}", s.mean_gospa),
+                s.mot.as_ref().map_or("–".to_owned(), |m| format!("{:.3}", m.mota)),
+                s.mot.as_ref().map_or("–".to_owned(), |m| format!("{:.3}", m.idf1)),
+                s.mot.as_ref().map_or("–".to_owned(), |m| format!("{:.3}", m.hota)),
                 s.switches.to_string(),
             ];
             r.extend(people.iter().map(|p| {

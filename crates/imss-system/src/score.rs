@@ -5,7 +5,8 @@
 
 use std::collections::BTreeMap;
 
-use gmphd::{TrackPoint, gospa, label_statistics, ospa};
+use gmphd::scenario::MotSummary;
+use gmphd::{MotScores, MotSequence, TrackPoint, gospa, label_statistics, ospa};
 use imss_core::nalgebra::Vector2;
 use imss_core::{Identity, PositionMeasurement};
 use serde::{Deserialize, Serialize};
@@ -42,6 +43,10 @@ pub struct ModeScore {
     pub per_person: BTreeMap<String, PersonScore>,
     /// Pair frames the quality gate dropped.
     pub gated: usize,
+    /// CLEAR MOT, IDF1 and HOTA (TrackEval's conventions; Euclidean similarity of zero
+    /// distance twice the OSPA cut-off, so that pairs within the cut-off match).
+    #[serde(default)]
+    pub mot: Option<gmphd::scenario::MotSummary>,
 }
 
 /// How well one person was tracked.
@@ -207,6 +212,12 @@ impl Scorer {
     pub(crate) fn finish(self, s: &Scenario) -> Result<ModeScore> {
         let c = s.tracker.ospa_cutoff;
         let stats = label_statistics(&self.truth, &self.est, c)?;
+        let mot = if self.truth.is_empty() {
+            None
+        } else {
+            let seq = MotSequence::points(&self.truth, &self.est, 2.0 * c)?;
+            Some(MotSummary::of(&MotScores::of(&seq)?, 2.0 * c))
+        };
         let identity: BTreeMap<u64, Identity> = self.numbers.iter().map(|(id, n)| (*n, *id)).collect();
         let labels = stats
             .per_target
@@ -235,6 +246,7 @@ impl Scorer {
             assigned: self.assigned,
             per_person,
             gated: self.gated,
+            mot,
         })
     }
 }

@@ -121,6 +121,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         .with("mean_ospa", json!({"vision": vision.mean_ospa, "rfid": rfid.mean_ospa, "fused": fused.mean_ospa}))
         .with("mean_gospa", json!({"vision": vision.mean_gospa, "rfid": rfid.mean_gospa, "fused": fused.mean_gospa}))
         .with("switches", json!({"vision": vision.switches, "rfid": rfid.switches, "fused": fused.switches}))
+        .with("mot", json!({"vision": vision.mot, "rfid": rfid.mot, "fused": fused.mot}))
         .with("per_person", json!({"vision": vision.per_person, "rfid": rfid.per_person, "fused": fused.per_person}))
         .control("the RFID fixes' covariance understated a hundred times", fusion_control),
     ];

@@ -235,6 +235,9 @@ fn circular(ctx: &mut Context) -> Result<Claim> {
     )
     .samples(d.runs)
     .with("ospa_c_m", json!(OSPA_C))
+    .with("mota", json!(d.mota))
+    .with("idf1", json!(d.idf1))
+    .with("hota", json!(d.hota))
     .with("cells", json!(cells))
     .control("the filter's process noise mistyped 10⁴ times too small (q = 2·10⁻⁴ m²/s³)", share(&c)))
 }

@@ -440,6 +440,9 @@ struct TrackRun {
     purity: f64,
     /// Track-frames reported.
     track_frames: usize,
+    /// CLEAR MOT, IDF1 and HOTA (Euclidean similarity, zero distance 2 m: pairs within 1 m,
+    /// the fix accuracy, match).
+    mot: gmphd::MotScores,
 }
 
 fn run_tracker(
@@ -489,6 +492,7 @@ fn run_tracker(
         }
     }
     let stats = gmphd::label_statistics(&truth, &est, 1.5)?;
+    let mot = gmphd::MotScores::of(&gmphd::MotSequence::points(&truth, &est, 2.0)?)?;
     // Label purity: the share of matched track-frames whose label's most frequent person is
     // the one they are matched to.
     let (major, all) = by_label
@@ -504,6 +508,7 @@ fn run_tracker(
             tag_agreement: agree.0 as f64 / agree.1.max(1) as f64,
             purity: major as f64 / all.max(1) as f64,
             track_frames: agree.1,
+            mot,
         },
         ospa_raw,
     ))
@@ -590,6 +595,7 @@ fn tracking(ctx: &mut Context) -> Result<Vec<Claim>> {
         )
         .samples(steps)
         .with("ospa_tracks_m", json!(by_tag.ospa))
+        .with("mot", crate::validate::gmphd::mot_json(&by_tag.mot))
         .with("ospa_raw_fixes_m", json!(ospa_raw))
         .with("by_tag", json!({"breaks": breaks, "duplicates": duplicates, "rmse_track_to_its_person_m": (se / n_se.max(1) as f64).sqrt(), "tag_names_nearest_person": by_tag.tag_agreement}))
         .control("the fixes' covariance taken a hundred times too small (the tracker trusts every fix)", upper(&control_run)),
@@ -607,6 +613,7 @@ fn tracking(ctx: &mut Context) -> Result<Vec<Claim>> {
         .with("extra_labels_and_switches", json!(extra(&anon.stats)))
         .with("labels_per_person", json!(anon.stats.per_target))
         .with("ospa_m", json!(anon.ospa))
+        .with("mot", crate::validate::gmphd::mot_json(&anon.mot))
         .with("note", json!("position-matched statistics swap people that pass within the fix accuracy (about 1 m with four readers); the tag decides identity"))
         .control("the tags' readings shuffled among the people (tag i read where person i + 1 walks)", anon_control.tag_agreement),
     ])
