@@ -1,5 +1,5 @@
 //! GM-PHD throughput: one scan of the Vo–Ma scenario (the figure compared with Stone Soup),
-//! and the metrics on many targets.
+//! with and without scoring against the truth, and the metrics on many targets.
 
 use std::hint::black_box;
 
@@ -16,6 +16,10 @@ fn vo_ma(c: &mut Criterion) {
     let mut group = c.benchmark_group("vo_ma_2d");
     group.throughput(criterion::Throughput::Elements(scans));
     group.bench_function("100_scans", |b| b.iter(|| black_box(scenario.run(params).expect("runs"))));
+    // The filter alone: without truth scoring (OSPA, GOSPA, CLEAR MOT, IDF1, HOTA).
+    let mut unscored = scenario.clone();
+    unscored.model.ospa = None;
+    group.bench_function("100_scans_unscored", |b| b.iter(|| black_box(unscored.run(params).expect("runs"))));
     group.finish();
 }
 
