@@ -274,7 +274,7 @@ pub fn track(scenario: &CircularScenario, run: &CircularRun, q: f64) -> Result<R
         truth.push(x);
     }
     let labels = label_statistics(&truth, &estimates, 0.5)?;
-    let mot = MotScores::of(&MotSequence::points(&truth, &estimates, MOT_ZERO_DISTANCE)?)?;
+    let mot = MotScores::of(&MotSequence::points(&truth, &estimates, MOT_ZERO_DISTANCE)?);
     Ok(RunScore { ospa: ospas, cardinality, estimates, truth, labels, mot })
 }
 

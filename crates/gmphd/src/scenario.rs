@@ -656,7 +656,7 @@ impl ScenarioFile {
                     })
                     .collect();
                 let seq = MotSequence::points(&truth, &tracks, zero)?;
-                Some(MotSummary::of(&MotScores::of(&seq)?, zero))
+                Some(MotSummary::of(&MotScores::of(&seq), zero))
             }
             _ => None,
         };

@@ -635,7 +635,7 @@ mod mot_metrics {
         let truth: Vec<Vec<TrackPoint<2>>> =
             (0..20).map(|k| vec![p(1, k as f64, 0.0), p(2, 0.0, k as f64 + 5.0)]).collect();
         let seq = MotSequence::points(&truth, &truth, 1.0).expect("valid");
-        let s = MotScores::of(&seq).expect("valid");
+        let s = MotScores::of(&seq);
         assert_eq!((s.clear.mota(), s.identity.idf1(), s.hota.score()), (1.0, 1.0, 1.0));
         // The control: the same tracks with their ids exchanged half way.
         let swapped: Vec<Vec<TrackPoint<2>>> = truth
@@ -643,7 +643,7 @@ mod mot_metrics {
             .enumerate()
             .map(|(k, f)| f.iter().map(|q| TrackPoint { id: if k < 10 { q.id } else { 3 - q.id }, ..*q }).collect())
             .collect();
-        let s = MotScores::of(&MotSequence::points(&truth, &swapped, 1.0).expect("valid")).expect("valid");
+        let s = MotScores::of(&MotSequence::points(&truth, &swapped, 1.0).expect("valid"));
         assert_eq!(s.clear.id_switches, 2);
         assert!(s.clear.mota() < 1.0 && s.identity.idf1() <= 0.5 + 1e-12 && s.hota.score() < 0.75);
     }
@@ -670,12 +670,13 @@ mod mot_metrics {
         // Frames with no detections, and sequences with no truth or no tracks: documented zeros.
         let none: Vec<Vec<TrackPoint<2>>> = vec![vec![], vec![]];
         let some = vec![vec![p(1, 0.0)], vec![]];
-        let s = MotScores::of(&MotSequence::points(&some, &none, 1.0).expect("valid")).expect("valid");
+        let s = MotScores::of(&MotSequence::points(&some, &none, 1.0).expect("valid"));
         assert_eq!(
             (s.clear.fn_, s.clear.mota(), s.identity.idf1(), s.hota.score(), s.hota.loc_a()),
             (1, 0.0, 0.0, 0.0, 1.0)
         );
-        let s = MotScores::of(&MotSequence::points(&none, &none, 1.0).expect("valid")).expect("valid");
+        let s = MotScores::of(&MotSequence::points(&none, &none, 1.0).expect("valid"));
+        assert!(MotScores::at(&MotSequence::points(&none, &none, 1.0).expect("valid"), 0.0).is_err());
         assert_eq!((s.clear.mota(), s.clear.motp(), s.identity.idf1()), (0.0, 0.0, 0.0));
         // Boxes: zero area overlaps nothing; a negative or non-finite size is refused.
         let b = |id, w: f64| TrackBox { id, bbox: BoundingBox { left: 0.0, top: 0.0, width: w, height: 10.0 } };

@@ -171,7 +171,7 @@ fn score(gt: &[gmphd::MotRow], tracks: &[Vec<gmphd::ImageTrack>], anchor: Anchor
     let truth = gmphd::truth_boxes(gt, tracks.len() as u64)?;
     let est: Vec<Vec<TrackBox>> =
         tracks.iter().map(|f| f.iter().map(|t| TrackBox { id: t.track, bbox: t.bbox }).collect()).collect();
-    let s = MotScores::of(&MotSequence::boxes(&truth, &est)?)?;
+    let s = MotScores::of(&MotSequence::boxes(&truth, &est)?);
     let point = |b: &gmphd::BoundingBox| anchor.of(b);
     let mut ospa = 0.0;
     for (t, e) in truth.iter().zip(&est) {

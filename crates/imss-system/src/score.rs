@@ -216,7 +216,7 @@ impl Scorer {
             None
         } else {
             let seq = MotSequence::points(&self.truth, &self.est, 2.0 * c)?;
-            Some(MotSummary::of(&MotScores::of(&seq)?, 2.0 * c))
+            Some(MotSummary::of(&MotScores::of(&seq), 2.0 * c))
         };
         let identity: BTreeMap<u64, Identity> = self.numbers.iter().map(|(id, n)| (*n, *id)).collect();
         let labels = stats

@@ -25,14 +25,20 @@ pub struct MotScores {
 }
 
 impl MotScores {
-    /// The scores of a sequence.
+    /// The scores of a sequence at TrackEval's default threshold, 0.5.
+    pub fn of(seq: &sequence::MotSequence) -> Self {
+        Self::at(seq, 0.5).expect("0.5 is a valid threshold")
+    }
+
+    /// The scores of a sequence with CLEAR MOT and IDF1 at a similarity `threshold` (HOTA has
+    /// its own thresholds).
     ///
     /// # Errors
-    /// None at the default threshold; kept for a future threshold argument.
-    pub fn of(seq: &sequence::MotSequence) -> Result<Self> {
+    /// A threshold outside `(0, 1]`.
+    pub fn at(seq: &sequence::MotSequence, threshold: f64) -> Result<Self> {
         Ok(Self {
-            clear: clear::clear_mot(seq, 0.5, clear::Convention::TrackEval)?,
-            identity: identity::identity(seq, 0.5)?,
+            clear: clear::clear_mot(seq, threshold, clear::Convention::TrackEval)?,
+            identity: identity::identity(seq, threshold)?,
             hota: hota::hota(seq),
         })
     }

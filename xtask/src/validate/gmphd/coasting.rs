@@ -25,7 +25,7 @@ fn model(coast: bool) -> Result<ImageModel> {
 /// CLEAR MOT, IDF1 and HOTA of tracks against ground truth (boxes, IoU ≥ 0.5).
 fn scores(gt: &[MotRow], tracks: &[Vec<TrackBox>]) -> Result<MotScores> {
     let truth = gmphd::truth_boxes(gt, tracks.len() as u64)?;
-    Ok(MotScores::of(&MotSequence::boxes(&truth, tracks)?)?)
+    Ok(MotScores::of(&MotSequence::boxes(&truth, tracks)?))
 }
 
 fn tracked(model: &ImageModel, gt: &[MotRow], det: &[MotRow]) -> Result<MotScores> {

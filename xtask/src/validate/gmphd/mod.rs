@@ -101,7 +101,7 @@ fn vo_ma(ctx: &mut Context) -> Result<Vec<Claim>> {
         })
         .collect();
     let scores = |est: &[Vec<TrackPoint<2>>]| -> Result<gmphd::MotScores> {
-        Ok(gmphd::MotScores::of(&gmphd::MotSequence::points(&truth, est, OSPA_VO_MA_C)?)?)
+        Ok(gmphd::MotScores::of(&gmphd::MotSequence::points(&truth, est, OSPA_VO_MA_C)?))
     };
     let (ours, theirs) = (scores(&est)?, scores(&ss_est)?);
     let low_pd_out = run(&low_pd)?;

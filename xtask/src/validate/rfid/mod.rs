@@ -492,7 +492,7 @@ fn run_tracker(
         }
     }
     let stats = gmphd::label_statistics(&truth, &est, 1.5)?;
-    let mot = gmphd::MotScores::of(&gmphd::MotSequence::points(&truth, &est, 2.0)?)?;
+    let mot = gmphd::MotScores::of(&gmphd::MotSequence::points(&truth, &est, 2.0)?);
     // Label purity: the share of matched track-frames whose label's most frequent person is
     // the one they are matched to.
     let (major, all) = by_label
