@@ -21,6 +21,7 @@
 //! | components and output | [`Component`], [`Estimate`], [`Label`] |
 //! | models | [`ConstantVelocity`], [`ProcessNoise`], [`LinearMotion`], [`Sensor`], [`DetectionProbability`], [`Clutter`] |
 //! | metrics | [`ospa`], [`gospa`], [`MAX_CUTOFF_POWER`], [`ospa2`], [`label_statistics`], [`assign`] |
+//! | filter consistency | [`nees`] (also NIS), [`chi2_quantile`], [`chi2_band`], [`Consistency`] over runs and time (Bar-Shalom) |
 //! | tracking scores (CLEAR MOT, IDF1, HOTA) | [`MotSequence`] (of [`TrackPoint`]s or [`TrackBox`]es, [`BoundingBox`], [`Measure`]); [`clear_mot`] → [`ClearMot`] under a [`Convention`]; [`identity`] → [`Identity`] (IDF1); [`hota`] → [`Hota`] at [`hota_alphas`]; all three: [`MotScores`] |
 //! | test signal | [`CircularScenario`], [`CircularTarget`] (Paper VII); its reference tracker and sweep: [`circular::track`], [`circular::Sweep`], [`circular::Cell`], [`circular::RunScore`] |
 //! | files | [`ScenarioFile`] (the Vo–Ma JSON layout); MOTChallenge text: [`MotRow`], [`read_mot`], [`write_mot`], [`write_mot_truth`], [`by_frame`], [`truth_boxes`] |
@@ -49,6 +50,8 @@
 //!   sub-pattern assignment metric", FUSION 2017 (GOSPA).
 //! - M. Beard, B.-T. Vo, B.-N. Vo, "OSPA⁽²⁾: using the OSPA metric to evaluate multi-target
 //!   tracking performance", ICCAIS 2017.
+//! - Y. Bar-Shalom, X. R. Li, T. Kirubarajan, *Estimation with Applications to Tracking and
+//!   Navigation*, Wiley 2001, §5.4 (NEES, NIS and their χ² bands).
 //! - J. Chen, thesis (BTH 2011), Paper VII: GM-PHD with a stereo camera and the circular test.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
@@ -63,6 +66,7 @@ pub use crate::{
     metrics::MotScores,
     metrics::assignment::assign,
     metrics::clear::{ClearMot, Convention, clear_mot},
+    metrics::consistency::{Consistency, chi2_band, chi2_quantile, nees},
     metrics::hota::{Hota, hota, hota_alphas},
     metrics::identity::{Identity, identity},
     metrics::ospa::{Gospa, MAX_CUTOFF_POWER, Ospa, gospa, ospa},

@@ -860,3 +860,93 @@ mod motchallenge {
         assert_eq!(b2, b);
     }
 }
+
+/// NEES, NIS and their χ² bands.
+mod consistency {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, StandardNormal};
+
+    #[test]
+    fn chi_square_quantiles_equal_scipys() {
+        let d: serde_json::Value = serde_json::from_str(include_str!("data/scipy-chi2.json")).expect("fixture");
+        let cases = d["quantiles"].as_array().expect("quantiles");
+        assert_eq!(cases.len(), 50);
+        for c in cases {
+            let (p, k, x) = (c["p"].as_f64().expect("p"), c["dof"].as_u64().expect("dof"), c["x"].as_f64().expect("x"));
+            let ours = chi2_quantile(p, k as usize).expect("valid");
+            assert!((ours - x).abs() <= 1e-9 * x.abs().max(1e-3), "χ²({k}) at {p}: {ours}, SciPy {x}");
+        }
+        let (lo, hi) = chi2_band(2, 50, 0.95).expect("valid");
+        assert!(lo < 2.0 && 2.0 < hi && (hi - lo) < 1.2, "({lo}, {hi})");
+    }
+
+    /// A Kalman filter on a random walk observed directly, its NEES per step over `runs` runs,
+    /// with the filter's covariance scaled by `scale` (1: the truth).
+    fn kalman_nees(runs: usize, steps: usize, scale: f64) -> Vec<Vec<f64>> {
+        let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(7);
+        let (q, r) = (0.5f64, 2.0f64);
+        let mut out = vec![Vec::new(); steps];
+        for _ in 0..runs {
+            let (mut x, mut m, mut p) =
+                (Vector2::<f64>::zeros(), Vector2::<f64>::zeros(), Matrix2::<f64>::identity() * 0.0);
+            for slot in out.iter_mut() {
+                let w: f64 = StandardNormal.sample(&mut rng);
+                let v: f64 = StandardNormal.sample(&mut rng);
+                let w2: f64 = StandardNormal.sample(&mut rng);
+                let v2: f64 = StandardNormal.sample(&mut rng);
+                x += Vector2::new(w, w2) * q.sqrt();
+                let z = x + Vector2::new(v, v2) * r.sqrt();
+                p += Matrix2::identity() * q;
+                let k = p * (p + Matrix2::identity() * r).try_inverse().expect("invertible");
+                m += k * (z - m);
+                p = (Matrix2::identity() - k) * p;
+                slot.push(nees(&(m - x), &(p * scale)).expect("valid"));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_consistent_kalman_filter_is_inside_its_bands_and_a_mis_set_one_is_not() {
+        // NEES is correlated over time: judged per step, over the runs.
+        let good = Consistency::of(&kalman_nees(50, 100, 1.0), 2, 0.95).expect("valid");
+        assert!(good.inside > 0.85, "{} of the steps inside their bands", good.inside);
+        assert!((good.mean - 2.0).abs() < 0.15, "mean NEES {}", good.mean);
+        // The control: the filter's covariance a quarter of the truth (overconfident).
+        let bad = Consistency::of(&kalman_nees(50, 100, 0.25), 2, 0.95).expect("valid");
+        assert!(!bad.mean_inside() && bad.inside < 0.05, "{} in {:?}, {} inside", bad.mean, bad.band, bad.inside);
+        // Independent χ²(2) values (as a consistent filter's NIS): the overall mean too.
+        let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(3);
+        let white: Vec<Vec<f64>> = (0..100)
+            .map(|_| {
+                (0..20)
+                    .map(|_| {
+                        let (a, b): (f64, f64) = (StandardNormal.sample(&mut rng), StandardNormal.sample(&mut rng));
+                        a * a + b * b
+                    })
+                    .collect()
+            })
+            .collect();
+        let nis = Consistency::of(&white, 2, 0.95).expect("valid");
+        assert!(nis.mean_inside() && nis.inside > 0.85, "{} in {:?}, {} inside", nis.mean, nis.band, nis.inside);
+    }
+
+    #[test]
+    fn bad_input_is_refused() {
+        let e = Vector2::new(1.0, 0.0);
+        assert!(nees(&Vector2::new(f64::NAN, 0.0), &Matrix2::identity()).is_err());
+        assert!(nees(&e, &Matrix2::zeros()).is_err(), "singular");
+        assert!(nees(&e, &Matrix2::new(1.0, 2.0, 0.0, 1.0)).is_err(), "not symmetric");
+        assert!(nees(&e, &(Matrix2::identity() * -1.0)).is_err(), "negative definite");
+        for (p, k) in [(0.0, 2), (1.0, 2), (f64::NAN, 2), (0.5, 0)] {
+            assert!(chi2_quantile(p, k).is_err(), "p {p}, dof {k}");
+        }
+        assert!(chi2_band(2, 0, 0.95).is_err() && chi2_band(2, 5, 1.0).is_err());
+        assert!(Consistency::of(&[vec![], vec![]], 2, 0.95).is_err(), "no values");
+        assert!(Consistency::of(&[vec![-1.0]], 2, 0.95).is_err(), "negative");
+        assert!(Consistency::of(&[vec![f64::INFINITY]], 2, 0.95).is_err(), "infinite");
+        let c = Consistency::of(&[vec![], vec![2.0]], 2, 0.95).expect("a step without values is fine");
+        assert!(c.per_step[0].is_nan() && c.inside == 1.0);
+    }
+}

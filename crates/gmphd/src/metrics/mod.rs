@@ -2,6 +2,7 @@
 
 pub(crate) mod assignment;
 pub(crate) mod clear;
+pub(crate) mod consistency;
 pub(crate) mod hota;
 pub(crate) mod identity;
 pub(crate) mod ospa;
