@@ -648,12 +648,9 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         self.state.extracted = now;
         self.state.last_estimates.clone_from(&out);
         // Confirmed tracks not extracted coast until their deletion rule fires.
-        let mut weight_of: std::collections::BTreeMap<Label, f64> = std::collections::BTreeMap::new();
-        for c in &self.state.components {
-            *weight_of.entry(c.label).or_insert(0.0) += c.weight;
-        }
+        let components = &self.state.components;
         for l in self.state.lost.iter_mut().filter(|l| l.coasting) {
-            let weight = weight_of.get(&l.label).copied().unwrap_or(0.0);
+            let weight: f64 = components.iter().filter(|c| c.label == l.label).map(|c| c.weight).sum();
             l.coasting = match self.cfg.deletion {
                 Deletion::Misses { max } => l.age < max,
                 Deletion::MOfN { m, n } => {

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::birth::MeasurementBirth;
 use crate::error::Result;
 use crate::filter::GmPhd;
-use crate::metrics::sequence::BoundingBox;
+use crate::metrics::sequence::{BoundingBox, TrackBox};
 use crate::motchallenge::MotRow;
 use crate::motion::{ConstantVelocity, ProcessNoise};
 use crate::params::GmPhdParams;
@@ -70,8 +70,8 @@ pub struct ImageModel {
     pub birth_sigma_v: f64,
     /// Detections below this confidence are ignored (0: none).
     pub min_conf: f64,
-    /// The filter's settings; `None` takes [`GmPhdParams::people`] at `frame_rate` with the
-    /// χ² gate at 99.9 % (13.8).
+    /// The filter's settings (births always come from the detections); `None` takes
+    /// [`GmPhdParams::people`] at `frame_rate` with the χ² gate at 99.9 % (13.8).
     pub filter: Option<GmPhdParams>,
 }
 
@@ -100,7 +100,7 @@ impl ImageModel {
     pub fn params(&self) -> Result<GmPhdParams> {
         match self.filter {
             Some(p) => Ok(p),
-            None => Ok(GmPhdParams::people(self.frame_rate)?.gate(Some(13.8)).measurement_driven_birth(true)),
+            None => Ok(GmPhdParams::people(self.frame_rate)?.gate(Some(13.8))),
         }
     }
 }
@@ -119,6 +119,11 @@ pub struct ImageTrack {
 }
 
 impl ImageTrack {
+    /// The track's box under its track number, as scored against ground truth.
+    pub fn boxed(&self) -> TrackBox {
+        TrackBox { id: self.track, bbox: self.bbox }
+    }
+
     /// The track as a MOTChallenge results row of `frame`.
     pub fn row(&self, frame: u64) -> MotRow {
         MotRow { frame, id: self.track as i64, bbox: self.bbox, conf: self.weight.min(1.0) }

@@ -169,8 +169,7 @@ const OSPA_C_PX: f64 = 100.0;
 
 fn score(gt: &[gmphd::MotRow], tracks: &[Vec<gmphd::ImageTrack>], anchor: Anchor) -> Result<Scores> {
     let truth = gmphd::truth_boxes(gt, tracks.len() as u64)?;
-    let est: Vec<Vec<TrackBox>> =
-        tracks.iter().map(|f| f.iter().map(|t| TrackBox { id: t.track, bbox: t.bbox }).collect()).collect();
+    let est: Vec<Vec<TrackBox>> = tracks.iter().map(|f| f.iter().map(gmphd::ImageTrack::boxed).collect()).collect();
     let s = MotScores::of(&MotSequence::boxes(&truth, &est)?);
     let point = |b: &gmphd::BoundingBox| anchor.of(b);
     let mut ospa = 0.0;

@@ -272,7 +272,9 @@ fn motmetrics(seq: &MotSequence, tau: f64) -> ClearMot {
         let rows: Vec<usize> = (0..n).filter(|&i| !row_done[i]).collect();
         let cols: Vec<usize> = (0..m).filter(|&j| !col_done[j]).collect();
         if rows.iter().any(|&i| cols.iter().any(|&j| valid(i, j))) {
-            let big = 2.0 * (rows.len().min(cols.len()) as f64) * (max_distance(seq) + 1.0) + 1.0;
+            // A forbidden pair costs more than any assignment of allowed ones (py-motmetrics'
+            // `add_expensive_edges`): the most pairs first, then the least distance.
+            let big = 2.0 * (rows.len().min(cols.len()) as f64) * (seq.measure.distance(0.0) + 1.0) + 1.0;
             let cost: Vec<f64> = rows
                 .iter()
                 .flat_map(|&i| {
@@ -320,9 +322,4 @@ fn motmetrics(seq: &MotSequence, tau: f64) -> ClearMot {
         }
     }
     r
-}
-
-/// The largest distance a pair can have (for the cost of a forbidden pair).
-fn max_distance(seq: &MotSequence) -> f64 {
-    seq.measure.distance(0.0)
 }

@@ -32,8 +32,7 @@ fn tracked(model: &ImageModel, gt: &[MotRow], det: &[MotRow]) -> Result<MotScore
     let last = gt.iter().map(|r| r.frame).max().unwrap_or(0);
     let frames = gmphd::by_frame(det, last);
     let tracks = gmphd::track_boxes(model, Anchor::BottomCentre, &frames)?;
-    let boxes: Vec<Vec<TrackBox>> =
-        tracks.iter().map(|f| f.iter().map(|t| TrackBox { id: t.track, bbox: t.bbox }).collect()).collect();
+    let boxes: Vec<Vec<TrackBox>> = tracks.iter().map(|f| f.iter().map(gmphd::ImageTrack::boxed).collect()).collect();
     scores(gt, &boxes)
 }
 
