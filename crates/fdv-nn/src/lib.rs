@@ -16,9 +16,11 @@
 //! | images | [`GrayImage`] (from `imss-core`; files through [`gray::open`], [`gray::save`]), [`procedural::render`], [`Pattern`], [`Distortion`], [`distort`] |
 //! | quantitative factors | [`metrics`]: [`mse`], [`psnr`], [`uqi`], [`uqi_components`], [`ssim`], [`ssim_with`], [`SsimOptions`], [`sharpness`], [`gradient_energy`], [`noise_sigma`], [`contrast`], [`brightness`] |
 //! | qualitative factors | [`Membership`], [`LinguisticVariable`], [`Scale`], [`PanelSummary`] |
-//! | network | [`Architecture`], [`Activation`], [`TrainingParams`], [`TrainingConfig`], [`Method`], [`EarlyStopping`], [`Network`], [`Scaler`] |
+//! | network | [`Architecture`], [`Activation`], [`TrainingParams`], [`TrainingConfig`], [`Method`], [`Regularisation`], [`EarlyStopping`], [`Network`], [`Scaler`] |
+//! | Bayesian regularisation | [`evidence`]: [`Evidence`] (MacKay's evidence framework, `trainbr`) |
 //! | baseline | [`Ridge`], [`LinearModel`] |
 //! | validation | [`kfold`], [`group_kfold`], [`cross_validate`], [`CvScores`], [`rmse`], [`pearson`], [`spearman`] |
+//! | model selection | [`ModelSearch`], [`Criterion`], [`Selection`], [`Candidate`] |
 //! | quality index | [`Ensemble`], [`QualityModel`], [`Prediction`], [`permutation_importance`] |
 //! | data | [`Dataset`], [`data::generate`], [`Dataset::from_csv`] |
 //!
@@ -56,6 +58,7 @@ pub use crate::{
     data::Dataset,
     distort::Distortion,
     error::{Error, Result},
+    evidence::Evidence,
     fuzzy::{LinguisticVariable, Membership, PanelSummary, Scale, Term},
     gray::GrayImage,
     linear::{LinearModel, Ridge},
@@ -66,8 +69,9 @@ pub use crate::{
     mlp::{Activation, Architecture},
     procedural::Pattern,
     qi::{Ensemble, Prediction, QualityModel, permutation_importance},
+    select::{Candidate, Criterion, ModelSearch, Selection},
     stats::{pearson, ranks, rmse, spearman},
-    train::{EarlyStopping, Method, Network, Scaler, TrainingConfig, TrainingParams},
+    train::{EarlyStopping, Method, Network, Regularisation, Scaler, TrainingConfig, TrainingParams},
 };
 pub use imss_core::{self, nalgebra};
 
@@ -75,6 +79,7 @@ mod cv;
 pub mod data;
 pub mod distort;
 mod error;
+pub mod evidence;
 mod filter;
 mod fuzzy;
 pub mod gray;
@@ -83,6 +88,7 @@ pub mod metrics;
 mod mlp;
 pub mod procedural;
 mod qi;
+mod select;
 mod stats;
 mod train;
 

@@ -21,6 +21,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::select::{ModelSearch, Selection};
 use crate::stats::rmse;
 use crate::train::{Network, TrainingParams, check_set};
 use imss_core::Validate;
@@ -28,10 +29,15 @@ use imss_core::Validate;
 /// A bootstrap ensemble of networks.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Ensemble {
-    /// How each member trains (member `m` uses seed `training.seed + m`).
+    /// How each member trains (member `m` uses seed `training.seed + m`); with a `search`,
+    /// the base the search varies.
     pub training: TrainingParams,
     /// Number of members, at least 2.
     pub members: usize,
+    /// A model search run on the training data before the members train (see
+    /// [`ModelSearch::select`]); `None`: `training` as given.
+    #[serde(default)]
+    pub search: Option<ModelSearch>,
 }
 
 /// A fitted quality-index model.
@@ -43,6 +49,9 @@ pub struct QualityModel {
     pub residual: f64,
     /// The mean squared out-of-bag spread `$\overline{s^2}$`.
     pub mean_spread2: f64,
+    /// The model search's result, when the ensemble ran one.
+    #[serde(default)]
+    pub selection: Option<Selection>,
 }
 
 /// A predicted quality index.
@@ -77,7 +86,8 @@ impl Ensemble {
     /// cross-validation does.
     ///
     /// # Errors
-    /// As [`Ensemble::fit`]; a group list of the wrong length.
+    /// As [`Ensemble::fit`]; a group list of the wrong length; what [`ModelSearch::select`]
+    /// rejects.
     pub fn fit_grouped(&self, x: &DMatrix<f64>, y: &DVector<f64>, groups: &[usize]) -> Result<QualityModel> {
         if groups.len() != y.len() {
             return Err(Error::Shape { field: "groups", expected: y.len(), found: groups.len() });
@@ -87,6 +97,8 @@ impl Ensemble {
         }
         check_set(x, y)?;
         self.training.validate()?;
+        let selection = self.search.as_ref().map(|s| s.select(&self.training, x, y, groups)).transpose()?;
+        let training = selection.as_ref().map_or(&self.training, |s| &s.chosen);
         let n = y.len();
         let mut ids: Vec<usize> = groups.to_vec();
         ids.sort_unstable();
@@ -95,7 +107,7 @@ impl Ensemble {
         let fitted: Vec<(Network, Vec<bool>)> = (0..self.members)
             .into_par_iter()
             .map(|m| {
-                let seed = self.training.seed.wrapping_add(m as u64);
+                let seed = training.seed.wrapping_add(m as u64);
                 let mut rng = ChaCha12Rng::seed_from_u64(seed ^ 0x5eed_b007);
                 let idx: Vec<usize> =
                     (0..ids.len()).flat_map(|_| members[rng.random_range(0..ids.len())].iter().copied()).collect();
@@ -103,7 +115,7 @@ impl Ensemble {
                 idx.iter().for_each(|&i| in_bag[i] = true);
                 let yb = DVector::from_iterator(idx.len(), idx.iter().map(|&i| y[i]));
                 // Checked once above; members differ only by the seed.
-                let net = TrainingParams { seed, ..self.training.clone() }.train(&x.select_rows(&idx), &yb)?;
+                let net = TrainingParams { seed, ..training.clone() }.train(&x.select_rows(&idx), &yb)?;
                 Ok((net, in_bag))
             })
             .collect::<Result<_>>()?;
@@ -125,7 +137,12 @@ impl Ensemble {
         }
         let count = errors.len() as f64;
         let residual = (errors.iter().map(|e| e * e).sum::<f64>() / count).sqrt();
-        Ok(QualityModel { networks: fitted.into_iter().map(|(n, _)| n).collect(), residual, mean_spread2: s2 / count })
+        Ok(QualityModel {
+            networks: fitted.into_iter().map(|(n, _)| n).collect(),
+            residual,
+            mean_spread2: s2 / count,
+            selection,
+        })
     }
 }
 

@@ -1,11 +1,14 @@
 //! Training the network: inputs and target standardised, weights Glorot-initialised from a
 //! seed, then either Levenberg–Marquardt on the residuals (the classic choice for small
-//! networks; the solver of `imss-lm`) or Adam on mini-batches, with weight decay `$\alpha$` on
-//! the weights and optional early stopping on a held-out share of the training set.
+//! networks; the solver of `imss-lm`) or Adam on mini-batches, regularised by a fixed weight
+//! decay `$\alpha$` on the weights (with optional early stopping on a held-out share of the
+//! training set) or, the default with Levenberg–Marquardt, by Bayesian regularisation
+//! ([`Regularisation::Evidence`], see [`crate::evidence`]).
 //!
-//! Levenberg–Marquardt minimises `$\tfrac12 \sum_i (f(x_i) - y_i)^2 + \tfrac{\alpha}{2} \lVert w \rVert^2$`
-//! by appending `$\sqrt{\alpha}\, w$` to the residuals; Adam minimises the same objective divided
-//! by the sample count.
+//! With a fixed decay, Levenberg–Marquardt minimises
+//! `$\tfrac12 \sum_i (f(x_i) - y_i)^2 + \tfrac{\alpha}{2} \lVert w \rVert^2$` by appending
+//! `$\sqrt{\alpha}\, w$` to the residuals; Adam minimises the same objective divided by the
+//! sample count.
 
 use imss_core::nalgebra::{DMatrix, DVector, Dyn, OMatrix};
 use imss_core::{Checked, Validate, check};
@@ -16,6 +19,7 @@ use rand_chacha::ChaCha12Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::evidence::{self, Evidence};
 use crate::mlp::{Activation, Architecture};
 
 /// Column means and standard deviations (a constant column keeps scale 1).
@@ -68,6 +72,31 @@ pub enum Method {
     },
 }
 
+/// How the parameters are held small.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Regularisation {
+    /// A fixed weight decay `$\alpha$` on the weights (not the biases), on standardised data.
+    Fixed {
+        /// `$\alpha$`.
+        weight_decay: f64,
+    },
+    /// Bayesian regularisation (MacKay 1992; Foresee & Hagan 1997): the decay and the noise
+    /// level re-estimated from the evidence during Levenberg–Marquardt training, every
+    /// parameter under the prior (see [`crate::evidence`]). Levenberg–Marquardt only, without
+    /// early stopping (the evidence replaces the held-out set).
+    Evidence,
+}
+
+impl Regularisation {
+    /// The fixed decay, or `None` under Bayesian regularisation.
+    pub fn weight_decay(&self) -> Option<f64> {
+        match self {
+            Self::Fixed { weight_decay } => Some(*weight_decay),
+            Self::Evidence => None,
+        }
+    }
+}
+
 /// Early stopping: train on all but `validation` of the training set, keep the parameters with
 /// the lowest validation error, stop after `patience` checks without improvement.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -90,8 +119,8 @@ pub struct TrainingParams {
     pub activation: Activation,
     /// The optimiser.
     pub method: Method,
-    /// Weight decay `$\alpha$` (on standardised data).
-    pub weight_decay: f64,
+    /// How the parameters are held small.
+    pub regularisation: Regularisation,
     /// Early stopping, if any.
     pub early_stopping: Option<EarlyStopping>,
     /// Seed of the initialisation (and of the validation split and the batches).
@@ -102,17 +131,14 @@ pub struct TrainingParams {
 pub type TrainingConfig = Checked<TrainingParams>;
 
 impl Default for TrainingParams {
-    /// One hidden layer of 8 tanh units trained by Levenberg–Marquardt for at most 50 steps
-    /// with weight decay 0.3 (on standardised data) and no early stopping, seed 0: on the
-    /// generated set this is the best grouped-CV RMSE among the settings tried (decay 0.01–1,
-    /// 6–10 units, 30–200 steps, early stopping on 15 %), and holding out data for early
-    /// stopping cost more accuracy than it saved.
+    /// One hidden layer of 8 tanh units trained by Levenberg–Marquardt for at most 200 steps
+    /// with Bayesian regularisation (the decay set by the data, as MATLAB's `trainbr`), seed 0.
     fn default() -> Self {
         Self {
             hidden: vec![8],
             activation: Activation::Tanh,
-            method: Method::LevenbergMarquardt { max_iterations: 50 },
-            weight_decay: 0.3,
+            method: Method::LevenbergMarquardt { max_iterations: 200 },
+            regularisation: Regularisation::Evidence,
             early_stopping: None,
             seed: 0,
         }
@@ -130,6 +156,9 @@ pub struct Network {
     pub inputs: Scaler,
     /// Target mean and scale.
     pub target: (f64, f64),
+    /// What Bayesian regularisation settled on (`None` with a fixed decay).
+    #[serde(default)]
+    pub evidence: Option<Evidence>,
 }
 
 impl Network {
@@ -168,13 +197,14 @@ pub(crate) fn check_set(x: &DMatrix<f64>, y: &DVector<f64>) -> Result<()> {
     Ok(())
 }
 
-/// The regularised least-squares problem of one training set.
-struct Fit<'a> {
-    arch: &'a Architecture,
-    x: &'a DMatrix<f64>,
-    y: &'a DVector<f64>,
-    decay: f64,
-    mask: Vec<bool>,
+/// The regularised least-squares problem of one training set: residuals `$f(x_i) - y_i$`
+/// and `$\sqrt{\text{decay}}\,\theta_k$` for the parameters in `mask`.
+pub(crate) struct Fit<'a> {
+    pub(crate) arch: &'a Architecture,
+    pub(crate) x: &'a DMatrix<f64>,
+    pub(crate) y: &'a DVector<f64>,
+    pub(crate) decay: f64,
+    pub(crate) mask: Vec<bool>,
 }
 
 impl LeastSquaresProblem<Dyn> for Fit<'_> {
@@ -218,7 +248,20 @@ impl Validate for TrainingParams {
         if self.hidden.contains(&0) {
             return Err(Error::Undefined { quantity: "network", reason: "a hidden layer of zero units".into() });
         }
-        check::non_negative("weight_decay", self.weight_decay)?;
+        if let Regularisation::Fixed { weight_decay } = self.regularisation {
+            check::non_negative("weight_decay", weight_decay)?;
+        } else if !matches!(self.method, Method::LevenbergMarquardt { .. }) {
+            return Err(Error::Undefined {
+                quantity: "Bayesian regularisation",
+                reason: "it needs Levenberg–Marquardt's Gauss–Newton curvature: use a fixed weight decay with Adam"
+                    .into(),
+            });
+        } else if self.early_stopping.is_some() {
+            return Err(Error::Undefined {
+                quantity: "Bayesian regularisation",
+                reason: "the evidence replaces early stopping's held-out set: set early_stopping to None".into(),
+            });
+        }
         match self.method {
             Method::LevenbergMarquardt { max_iterations } => check::positive("max_iterations", max_iterations as f64)?,
             Method::Adam { learning_rate, epochs, batch } => {
@@ -239,7 +282,8 @@ impl TrainingParams {
     /// Checks the parameters.
     ///
     /// # Errors
-    /// A zero-width layer, a negative decay, invalid optimiser or early-stopping settings.
+    /// A zero-width layer, a negative decay, invalid optimiser or early-stopping settings;
+    /// Bayesian regularisation with Adam or with early stopping.
     pub fn check(self) -> Result<TrainingConfig> {
         Checked::new(self)
     }
@@ -278,29 +322,33 @@ impl TrainingParams {
         let pick = |idx: &[usize]| (xs.select_rows(idx), DVector::from_iterator(idx.len(), idx.iter().map(|&i| ys[i])));
         let (xt, yt) = pick(train);
         let (xv, yv) = pick(val);
-        let theta = match self.method {
-            Method::LevenbergMarquardt { max_iterations } => {
-                self.lm(&arch, &xt, &yt, &xv, &yv, theta0, max_iterations)?
+        let decay = self.regularisation.weight_decay();
+        let (theta, evidence) = match (self.method, decay) {
+            (Method::LevenbergMarquardt { max_iterations }, None) => {
+                let (theta, ev) = evidence::train(&arch, &xt, &yt, theta0, max_iterations)?;
+                (theta, Some(ev))
             }
-            Method::Adam { learning_rate, epochs, batch } => {
-                self.adam(&arch, (&xt, &yt), (&xv, &yv), theta0, (learning_rate, epochs, batch), &mut rng)
+            (Method::LevenbergMarquardt { max_iterations }, Some(decay)) => {
+                (self.lm(&arch, (&xt, &yt), (&xv, &yv), theta0, max_iterations, decay)?, None)
+            }
+            (Method::Adam { learning_rate, epochs, batch }, decay) => {
+                let settings = (learning_rate, epochs, batch, decay.unwrap_or(0.0));
+                (self.adam(&arch, (&xt, &yt), (&xv, &yv), theta0, settings, &mut rng), None)
             }
         };
-        Ok(Network { architecture: arch, theta: theta.as_slice().to_vec(), inputs, target: (ymean, ystd) })
+        Ok(Network { architecture: arch, theta: theta.as_slice().to_vec(), inputs, target: (ymean, ystd), evidence })
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn lm(
         &self,
         arch: &Architecture,
-        xt: &DMatrix<f64>,
-        yt: &DVector<f64>,
-        xv: &DMatrix<f64>,
-        yv: &DVector<f64>,
+        (xt, yt): (&DMatrix<f64>, &DVector<f64>),
+        (xv, yv): (&DMatrix<f64>, &DVector<f64>),
         theta0: DVector<f64>,
         max_iterations: usize,
+        decay: f64,
     ) -> Result<DVector<f64>> {
-        let problem = Fit { arch, x: xt, y: yt, decay: self.weight_decay, mask: arch.weight_mask() };
+        let problem = Fit { arch, x: xt, y: yt, decay, mask: arch.weight_mask() };
         let Some(stop) = self.early_stopping.filter(|_| !yv.is_empty()) else {
             let lm = LevenbergMarquardt::default().with_max_iterations(max_iterations)?;
             return Ok(lm.minimize(&problem, theta0).x);
@@ -337,7 +385,7 @@ impl TrainingParams {
         (xt, yt): (&DMatrix<f64>, &DVector<f64>),
         (xv, yv): (&DMatrix<f64>, &DVector<f64>),
         mut theta: DVector<f64>,
-        (lr, epochs, batch): (f64, usize, usize),
+        (lr, epochs, batch, decay): (f64, usize, usize, f64),
         rng: &mut ChaCha12Rng,
     ) -> DVector<f64> {
         let p = theta.len();
@@ -359,7 +407,7 @@ impl TrainingParams {
                 let mut g = jac.tr_mul(&r) / chunk.len() as f64;
                 for k in 0..p {
                     if mask[k] {
-                        g[k] += self.weight_decay * theta[k] / n as f64;
+                        g[k] += decay * theta[k] / n as f64;
                     }
                 }
                 t += 1;

@@ -117,7 +117,8 @@ fn both_optimisers_fit_a_smooth_function_better_than_a_line() {
         Method::LevenbergMarquardt { max_iterations: 300 },
         Method::Adam { learning_rate: 0.01, epochs: 1500, batch: 32 },
     ] {
-        let t = TrainingParams { method, weight_decay: 1e-4, early_stopping: None, ..TrainingParams::default() };
+        let regularisation = Regularisation::Fixed { weight_decay: 1e-4 };
+        let t = TrainingParams { method, regularisation, early_stopping: None, ..TrainingParams::default() };
         let net = t.fit(&x, &y).expect("fits");
         let err = rmse(net.predict(&x).expect("predicts").as_slice(), y.as_slice()).expect("same length");
         assert!(err < 0.3 * lin_err, "{method:?}: {err} vs linear {lin_err}");
@@ -140,7 +141,7 @@ fn early_stopping_with_levenberg_marquardt_fits_without_restarting_the_solver() 
     let t = TrainingParams {
         hidden: vec![16],
         method: Method::LevenbergMarquardt { max_iterations: 400 },
-        weight_decay: 1e-6,
+        regularisation: Regularisation::Fixed { weight_decay: 1e-6 },
         early_stopping: Some(EarlyStopping { validation: 0.2, patience: 2, every: 5 }),
         ..TrainingParams::default()
     };
@@ -150,10 +151,63 @@ fn early_stopping_with_levenberg_marquardt_fits_without_restarting_the_solver() 
     assert_eq!(t.fit(&xt, &yt).expect("fits"), net, "seeded: the same network twice");
 }
 
+/// `n` items in groups of three: a linear truth plus noise of deviation `noise`, or a smooth
+/// nonlinear one.
+fn grouped_set(n: usize, linear: bool, noise: f64) -> (DMatrix<f64>, DVector<f64>, Vec<usize>) {
+    let x = DMatrix::from_fn(n, 3, |i, j| ((i * (j + 3)) as f64 * 0.731 + j as f64).sin() * 1.5);
+    let mut rng = ChaCha12Rng::seed_from_u64(17);
+    let normal = rand_distr::Normal::new(0.0, noise.max(1e-12)).expect("valid deviation");
+    let y = DVector::from_fn(n, |i, _| {
+        let t = if linear {
+            0.6 * x[(i, 0)] - 0.4 * x[(i, 1)] + 0.2 * x[(i, 2)]
+        } else {
+            (2.0 * x[(i, 0)]).tanh() + 0.5 * x[(i, 1)] * x[(i, 1)] - 0.3 * (x[(i, 2)] * 2.0).sin()
+        };
+        t + rand_distr::Distribution::sample(&normal, &mut rng)
+    });
+    (x, y, (0..n).map(|i| i / 3).collect())
+}
+
+#[test]
+fn bayesian_regularisation_holds_a_wide_network_on_a_small_noisy_set() {
+    // 60 noisy items and 8 hidden units (41 parameters): with almost no decay the network
+    // fits the noise; the evidence sets a prior that keeps it near the linear truth.
+    let (x, y, _) = grouped_set(60, true, 0.6);
+    let (xh, yh, _) = grouped_set(600, true, 0.0);
+    let held = |regularisation| {
+        let t = TrainingParams { regularisation, ..TrainingParams::default() };
+        let net = t.fit(&x, &y).expect("fits");
+        (rmse(net.predict(&xh).expect("predicts").as_slice(), yh.as_slice()).expect("same length"), net)
+    };
+    let (loose, _) = held(Regularisation::Fixed { weight_decay: 1e-6 });
+    let (bayes, net) = held(Regularisation::Evidence);
+    let ev = net.evidence.expect("Bayesian regularisation reports its evidence");
+    assert!(bayes < 0.6 * loose, "Bayesian {bayes} vs unregularised {loose}");
+    assert!(ev.gamma < 0.6 * 41.0, "fewer effective parameters than the 41: γ = {}", ev.gamma);
+}
+
+#[test]
+fn the_evidence_chooses_the_linear_model_for_linear_noisy_data_and_a_network_otherwise() {
+    let search = ModelSearch::default();
+    let base = TrainingParams::default();
+    let (x, y, g) = grouped_set(60, true, 0.6);
+    let lin = search.select(&base, &x, &y, &g).expect("selects");
+    assert!(lin.linear(), "linear noisy data: {:?}", lin.candidates);
+    let (x, y, g) = grouped_set(150, false, 0.05);
+    let nonlin = search.select(&base, &x, &y, &g).expect("selects");
+    assert!(!nonlin.linear(), "a smooth nonlinear truth: {:?}", nonlin.candidates);
+    assert_eq!(nonlin.candidates.len(), 4);
+    // The inner grouped cross-validation agrees.
+    let cv = ModelSearch { criterion: Criterion::GroupedCv { folds: 5 }, ..ModelSearch::default() };
+    assert!(!cv.select(&base, &x, &y, &g).expect("selects").linear());
+    let (x, y, g) = grouped_set(60, true, 0.6);
+    assert!(cv.select(&base, &x, &y, &g).expect("selects").linear());
+}
+
 #[test]
 fn the_ensemble_is_deterministic_and_gives_uncertainties() {
     let (x, y) = smooth_set(120);
-    let e = Ensemble { training: TrainingParams::default(), members: 4 };
+    let e = Ensemble { training: TrainingParams::default(), members: 4, search: None };
     let a = e.fit(&x, &y).expect("fits");
     assert_eq!(a, e.fit(&x, &y).expect("fits"));
     let p = a.predict(&x).expect("predicts");
@@ -249,9 +303,38 @@ mod bad_input {
         x2[(0, 1)] = f64::NAN;
         assert!(t.fit(&x2, &y2).is_err() && Ridge { alpha: 1.0 }.fit(&x2, &y2).is_err(), "non-finite feature");
         assert!(TrainingParams { hidden: vec![0], ..TrainingParams::default() }.fit(&x2, &y2).is_err());
-        assert!(Ensemble { training: t.clone(), members: 1 }.fit(&smooth_set(20).0, &smooth_set(20).1).is_err());
+        assert!(
+            Ensemble { training: t.clone(), members: 1, search: None }
+                .fit(&smooth_set(20).0, &smooth_set(20).1)
+                .is_err()
+        );
         let net = t.fit(&smooth_set(20).0, &smooth_set(20).1).expect("fits");
         assert!(net.predict(&DMatrix::zeros(2, 3)).is_err(), "wrong input count");
+        // Bayesian regularisation needs LM and no early stopping.
+        let adam = Method::Adam { learning_rate: 0.01, epochs: 10, batch: 8 };
+        assert!(TrainingParams { method: adam, ..t.clone() }.check().is_err());
+        let stop = Some(EarlyStopping { validation: 0.2, patience: 2, every: 5 });
+        assert!(TrainingParams { early_stopping: stop, ..t.clone() }.check().is_err());
+        let negative = Regularisation::Fixed { weight_decay: -1.0 };
+        assert!(TrainingParams { regularisation: negative, ..t.clone() }.check().is_err());
+        // Model searches.
+        let (x, y) = smooth_set(20);
+        let groups: Vec<usize> = (0..20).map(|i| i / 2).collect();
+        let search = ModelSearch::default();
+        assert!(ModelSearch { hidden: vec![], ..search.clone() }.select(&t, &x, &y, &groups).is_err(), "no candidate");
+        let restarts = Criterion::Evidence { restarts: 0 };
+        assert!(ModelSearch { criterion: restarts, ..search.clone() }.select(&t, &x, &y, &groups).is_err());
+        let folds = Criterion::GroupedCv { folds: 1 };
+        assert!(ModelSearch { criterion: folds, ..search.clone() }.select(&t, &x, &y, &groups).is_err());
+        let many = Criterion::GroupedCv { folds: 11 };
+        assert!(ModelSearch { criterion: many, ..search.clone() }.select(&t, &x, &y, &groups).is_err(), "groups");
+        let decays = ModelSearch {
+            weight_decays: vec![f64::NAN],
+            criterion: Criterion::GroupedCv { folds: 2 },
+            ..search.clone()
+        };
+        assert!(decays.select(&t, &x, &y, &groups).is_err(), "NaN decay");
+        assert!(search.select(&t, &x, &y, &groups[..5]).is_err(), "groups of the wrong length");
         assert!(LinguisticVariable::new("v", &[("a", Membership::Triangular(2.0, 1.0, 3.0))]).is_err());
         assert!(LinguisticVariable::three("v", ["a", "b", "c"], 1.0, 1.0).is_err());
     }

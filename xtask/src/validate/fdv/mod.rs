@@ -269,7 +269,7 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
         })
         .0
     };
-    let ensemble = Ensemble { training: training.clone(), members: 10 };
+    let ensemble = Ensemble { training: training.clone(), members: 10, search: None };
     let (value, u) = held_out(&set, &folds, &ensemble)?;
     // The calibration control understates every uncertainty by half.
     let covered = |scale: f64| {
