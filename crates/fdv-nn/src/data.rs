@@ -1,25 +1,37 @@
 //! Data sets of factors and panel scores: the generated one that ships with the code
 //! (procedural images, graded distortions, a simulated panel) and a loader for a user's CSV.
 //!
-//! # The simulated panel
-//! Each distorted item has a latent quality on the 1–5 scale, `$q^* = 1 + 4(1 - i)$`, with one
-//! impairment `$i \in [0, 1)$` per distortion, depending on its level and on the content of the
-//! reference `$x$` (masking):
+//! # The simulated panel study ([`PanelSpec`])
+//! The world and the measurement are kept apart. Each source image is rendered from a
+//! [`Pattern`] and a seed; each of its distortions (a graded level of [`levels`]) makes the
+//! distorted image, and the *hidden* impairment `$i \in [0, 1)$` of that distortion on that
+//! content sets the item's latent quality `$q^* = 1 + 4(1 - i)$` (masking by content):
 //! - blur σ: `$i = (1 - e^{-(\sigma/2)^2})(0.5 + 0.5 \tanh(G_x/2000))$`, `$G_x$` the gradient energy;
 //! - noise σ: `$i = \tanh(\sigma / (10 + C_x/4))$`, `$C_x$` the RMS contrast;
 //! - JPEG quality `$Q$`: `$i = e^{-Q/12}$`;
 //! - brightness offset `$b$`: `$i = 0.8 \tanh(|b|/80)$`;
 //! - contrast factor `$c$`: `$i = 0.8 \tanh(1.2\,|\ln c|)$`.
 //!
-//! Twelve raters score every item: rater `$r$` has a bias `$\beta_r \sim N(0, 0.25^2)$` and each
-//! score is `$\mathrm{clamp}(\mathrm{round}(q^* + \beta_r + \varepsilon), 1, 5)$`,
-//! `$\varepsilon \sim N(0, 0.45^2)$`; the item's target is the panel mean and its spread the
-//! raters' standard deviation. Three expert raters describe *sharpness* (blurred / soft / sharp)
-//! and *noisiness* (clean / grainy / noisy) in words, from the perceived impairment plus
-//! `$N(0, 0.12^2)$`; the terms' centroids, averaged, are the qualitative inputs.
+//! Every factor is *computed from the images*, never copied from `$i$`: the seven
+//! [`quantitative`] metrics, and the experts' words for *sharpness* (blurred / soft / sharp)
+//! and *noisiness* (clean / grainy / noisy), which three experts give from what the distorted
+//! image shows (its measured loss of sharpness `$\ell = \ln\frac{s_y+1}{s_x+1}$` seen as the
+//! blur `$1 - e^{\min(\ell, 0)}$`, its measured noise `$\sigma_y$` seen as `$\tanh(\sigma_y/20)$`)
+//! through their own perception noise `$N(0, \sigma_e^2)$`; the terms' centroids, averaged,
+//! are the qualitative inputs.
+//!
+//! The panel's raters differ as real ones do: rater `$r$` has a bias `$b_r \sim N(0, \sigma_b^2)$`
+//! and a scale use `$s_r = e^{N(0, \sigma_s^2)}$` (how far from the middle of the scale they
+//! go), each item carries an effect `$u_i \sim N(0, \sigma_u^2)$` that no factor sees (content,
+//! taste) and each rating its own disagreement `$\varepsilon \sim N(0, \sigma_\varepsilon^2)$`:
+//! ```math
+//! \text{score}_{ri} = \operatorname{clamp}\big(\operatorname{round}(3 + s_r (q^*_i + u_i - 3) + b_r + \varepsilon_{ri}),\ 1,\ 5\big) ;
+//! ```
+//! the item's target is the panel mean and its spread the raters' standard deviation.
+//! [`PanelSpec::large_clean`] and [`PanelSpec::small_noisy`] are the two regimes users meet.
 
 use imss_core::nalgebra::{DMatrix, DVector};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Normal};
 use rayon::prelude::*;
@@ -129,84 +141,213 @@ pub fn quantitative(x: &GrayImage, y: &GrayImage) -> Result<[f64; 7]> {
     ])
 }
 
+/// A generated panel study (see the [module](self)): the sources, their distortions, the
+/// raters and the experts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PanelSpec {
+    /// Image side (pixels), at least 16.
+    pub size: usize,
+    /// Source images; source `g` is [`Pattern::ALL`]`[g mod 5]` with its own seed.
+    pub sources: usize,
+    /// Distortions per source, drawn without repeats from the 25 graded levels of
+    /// [`levels`]; `None`: every level.
+    pub distortions: Option<usize>,
+    /// Raters, each scoring every item.
+    pub raters: usize,
+    /// `$\sigma_b$`: the spread of the raters' biases (score points).
+    pub rater_bias: f64,
+    /// `$\sigma_s$`: the spread of the log of the raters' scale use.
+    pub scale_use: f64,
+    /// `$\sigma_\varepsilon$`: each rating's own disagreement (score points).
+    pub disagreement: f64,
+    /// `$\sigma_u$`: the items' effect no factor sees (score points).
+    pub item_effect: f64,
+    /// `$\sigma_e$`: the experts' perception noise (on the `[0, 1]` scale of the words).
+    pub expert_noise: f64,
+}
+
+impl PanelSpec {
+    /// Every pattern with `variants` seeds, every graded level, twelve raters who differ only
+    /// by a bias (`$\sigma_b = 0.25$`, `$\sigma_\varepsilon = 0.45$`), no item effect, experts
+    /// to 0.12: the set [`generate`] makes.
+    pub fn every_level(size: usize, variants: usize) -> Self {
+        Self {
+            size,
+            sources: Pattern::ALL.len() * variants,
+            distortions: None,
+            raters: 12,
+            rater_bias: 0.25,
+            scale_use: 0.0,
+            disagreement: 0.45,
+            item_effect: 0.0,
+            expert_noise: 0.12,
+        }
+    }
+
+    /// A large clean set: 200 sources of 32 × 32, five distortions each (1000 items), 15
+    /// raters with biases (0.25), scale use (0.15) and disagreement (0.45), a small item
+    /// effect (0.15), experts to 0.12.
+    pub fn large_clean() -> Self {
+        Self {
+            size: 32,
+            sources: 200,
+            distortions: Some(5),
+            raters: 15,
+            rater_bias: 0.25,
+            scale_use: 0.15,
+            disagreement: 0.45,
+            item_effect: 0.15,
+            expert_noise: 0.12,
+        }
+    }
+
+    /// A small noisy set like the real ones users bring: 40 sources, three distortions each
+    /// (120 items), six raters who disagree (bias 0.4, scale use 0.3, disagreement 0.9), an
+    /// item effect of 0.9 score points that no factor sees, experts to 0.25: a linear model's
+    /// grouped cross-validated Pearson correlation is then near 0.4.
+    pub fn small_noisy() -> Self {
+        Self {
+            size: 32,
+            sources: 40,
+            distortions: Some(3),
+            raters: 6,
+            rater_bias: 0.4,
+            scale_use: 0.3,
+            disagreement: 0.9,
+            item_effect: 1.3,
+            expert_noise: 0.25,
+        }
+    }
+
+    /// Checks the values, naming the field.
+    ///
+    /// # Errors
+    /// A size below 16; no source, distortion or rater; more distortions than the 25 levels;
+    /// a negative or non-finite spread.
+    pub fn check(&self) -> Result<()> {
+        if self.size < 16 {
+            return Err(Error::WindowTooLarge { window: 11, width: self.size, height: self.size });
+        }
+        imss_core::check::positive("sources", self.sources as f64)?;
+        imss_core::check::positive("raters", self.raters as f64)?;
+        if let Some(k) = self.distortions {
+            imss_core::check::in_range("distortions", k as f64, 1.0, LEVELS as f64)?;
+        }
+        for (field, v) in [
+            ("rater_bias", self.rater_bias),
+            ("scale_use", self.scale_use),
+            ("disagreement", self.disagreement),
+            ("item_effect", self.item_effect),
+            ("expert_noise", self.expert_noise),
+        ] {
+            imss_core::check::non_negative(field, v)?;
+        }
+        Ok(())
+    }
+
+    /// The study, deterministic in `seed`.
+    ///
+    /// # Errors
+    /// What [`PanelSpec::check`] rejects.
+    pub fn generate(&self, seed: u64) -> Result<Dataset> {
+        self.check()?;
+        let sharpness = LinguisticVariable::three("sharpness", ["blurred", "soft", "sharp"], 0.0, 1.0)?;
+        let noisiness = LinguisticVariable::three("noisiness", ["clean", "grainy", "noisy"], 0.0, 1.0)?;
+        let scale = Scale { min: 1.0, max: 5.0 };
+        let normal = |sd: f64, what: &'static str| {
+            Normal::new(0.0, sd).map_err(|e| Error::Undefined { quantity: what, reason: e.to_string() })
+        };
+        let mut rng = ChaCha12Rng::seed_from_u64(seed);
+        let mut raters_rng = ChaCha12Rng::seed_from_u64(seed ^ 0x6a09_e667_f3bc_c908);
+        let bias = normal(self.rater_bias, "rater bias")?;
+        let slope = normal(self.scale_use, "scale use")?;
+        let raters: Vec<(f64, f64)> =
+            (0..self.raters).map(|_| (bias.sample(&mut raters_rng), slope.sample(&mut raters_rng).exp())).collect();
+        let every: Vec<(Distortion, usize)> =
+            levels().into_iter().flat_map(|kind| kind.into_iter().enumerate().map(|(g, d)| (d, g))).collect();
+        let mut jobs = Vec::new();
+        let mut references = Vec::with_capacity(self.sources);
+        for g in 0..self.sources {
+            let pattern = Pattern::ALL[g % Pattern::ALL.len()];
+            let variant = g / Pattern::ALL.len();
+            let image_seed = seed.wrapping_mul(31).wrapping_add(((g % Pattern::ALL.len()) * 7919 + variant) as u64);
+            references.push(render(pattern, self.size, image_seed)?);
+            let chosen: Vec<usize> = match self.distortions {
+                None => (0..every.len()).collect(),
+                Some(k) => {
+                    let mut idx = rand::seq::index::sample(&mut rng, every.len(), k).into_vec();
+                    idx.sort_unstable();
+                    idx
+                }
+            };
+            jobs.extend(chosen.into_iter().map(|d| (g, every[d].0, every[d].1)));
+        }
+        let (item_effect, disagreement, expert) = (
+            normal(self.item_effect, "item effect")?,
+            normal(self.disagreement, "rater disagreement")?,
+            normal(self.expert_noise, "expert noise")?,
+        );
+        let rows: Vec<(Vec<f64>, f64, f64, usize, ItemInfo)> = jobs
+            .par_iter()
+            .enumerate()
+            .map(|(i, &(g, d, grade))| {
+                // Two streams per item: the world's (the distortion, what the experts see) and
+                // the panel's, so that the factors do not depend on the panel.
+                let item = 0x9e37_79b9_7f4a_7c15u64.wrapping_mul(i as u64 + 1);
+                let mut rng = ChaCha12Rng::seed_from_u64(seed ^ item);
+                let mut panel_rng = ChaCha12Rng::seed_from_u64(seed ^ item ^ 0x2545_f491_4f6c_dd1d);
+                let x = &references[g];
+                let y = d.apply(x, &mut rng)?;
+                let q = 1.0 + 4.0 * (1.0 - impairment(&d, x)?) + item_effect.sample(&mut panel_rng);
+                let ratings: Vec<f64> = raters
+                    .iter()
+                    .map(|(b, s)| {
+                        (3.0 + s * (q - 3.0) + b + disagreement.sample(&mut panel_rng)).round().clamp(1.0, 5.0)
+                    })
+                    .collect();
+                let panel = scale.summarise(&ratings)?;
+                let mut f = quantitative(x, &y)?.to_vec();
+                // The experts' words for what the distorted image shows.
+                let (seen_blur, seen_noise) = (1.0 - f[3].min(0.0).exp(), (f[4] / 20.0).tanh());
+                let mut words = |v: &LinguisticVariable, shown: f64| -> Result<f64> {
+                    let mut s = 0.0;
+                    for _ in 0..3 {
+                        s += v.centroid(v.describe((shown + expert.sample(&mut rng)).clamp(0.0, 1.0)))?;
+                    }
+                    Ok(s / 3.0)
+                };
+                let (sharp, noisy) = (words(&sharpness, 1.0 - seen_blur)?, words(&noisiness, seen_noise)?);
+                f.extend([sharp, noisy]);
+                Ok((f, panel.mean, panel.spread, g, ItemInfo { kind: d.kind().to_owned(), level: level_of(&d), grade }))
+            })
+            .collect::<Result<_>>()?;
+        let n = rows.len();
+        Ok(Dataset {
+            names: FACTORS.iter().map(|s| (*s).to_owned()).collect(),
+            features: DMatrix::from_fn(n, FACTORS.len(), |i, j| rows[i].0[j]),
+            target: DVector::from_iterator(n, rows.iter().map(|r| r.1)),
+            spread: rows.iter().map(|r| r.2).collect(),
+            raters: vec![self.raters; n],
+            groups: rows.iter().map(|r| r.3).collect(),
+            info: rows.into_iter().map(|r| Some(r.4)).collect(),
+            fold: None,
+        })
+    }
+}
+
+/// The number of graded distortion levels of [`levels`].
+const LEVELS: usize = 25;
+
 /// The generated data set: every [`Pattern`] with `variants` seeds at `size × size`, each with
-/// every graded distortion of [`levels`], scored by the simulated panel; deterministic in `seed`.
+/// every graded distortion of [`levels`], scored by the simulated panel
+/// ([`PanelSpec::every_level`]); deterministic in `seed`.
 ///
 /// # Errors
 /// `size` below 16 or zero variants.
 pub fn generate(size: usize, variants: usize, seed: u64) -> Result<Dataset> {
-    if size < 16 {
-        return Err(Error::WindowTooLarge { window: 11, width: size, height: size });
-    }
     imss_core::check::positive("variants", variants as f64)?;
-    let sharpness = LinguisticVariable::three("sharpness", ["blurred", "soft", "sharp"], 0.0, 1.0)?;
-    let noisiness = LinguisticVariable::three("noisiness", ["clean", "grainy", "noisy"], 0.0, 1.0)?;
-    let scale = Scale { min: 1.0, max: 5.0 };
-    let mut rng = ChaCha12Rng::seed_from_u64(seed);
-    let bias =
-        Normal::new(0.0, 0.25).map_err(|e| Error::Undefined { quantity: "rater noise", reason: e.to_string() })?;
-    let rater_bias: Vec<f64> = (0..12).map(|_| bias.sample(&mut rng)).collect();
-    let references: Vec<(usize, GrayImage)> = Pattern::ALL
-        .iter()
-        .flat_map(|&p| (0..variants).map(move |v| (p, v)))
-        .enumerate()
-        .map(|(g, (p, v))| Ok((g, render(p, size, seed.wrapping_mul(31).wrapping_add((g * 7919 + v) as u64))?)))
-        .collect::<Result<_>>()?;
-    let jobs: Vec<(usize, usize, Distortion, usize)> = references
-        .iter()
-        .flat_map(|(g, _)| {
-            levels()
-                .into_iter()
-                .flat_map(move |kind| kind.into_iter().enumerate().map(move |(grade, d)| (*g, grade, d)))
-        })
-        .enumerate()
-        .map(|(i, (g, grade, d))| (i, g, d, grade))
-        .collect();
-    let rows: Vec<(Vec<f64>, f64, f64, usize, ItemInfo)> = jobs
-        .par_iter()
-        .map(|&(i, g, d, grade)| {
-            let mut rng = ChaCha12Rng::seed_from_u64(seed ^ (0x9e37_79b9_7f4a_7c15u64.wrapping_mul(i as u64 + 1)));
-            let x = &references[g].1;
-            let y = d.apply(x, &mut rng)?;
-            let imp = impairment(&d, x)?;
-            let q = 1.0 + 4.0 * (1.0 - imp);
-            let noise = Normal::new(0.0, 0.45)
-                .map_err(|e| Error::Undefined { quantity: "rater noise", reason: e.to_string() })?;
-            let ratings: Vec<f64> =
-                rater_bias.iter().map(|b| (q + b + noise.sample(&mut rng)).round().clamp(1.0, 5.0)).collect();
-            let panel = scale.summarise(&ratings)?;
-            // Experts' words for what they perceive.
-            let perceived_blur = if matches!(d, Distortion::Blur(_)) { imp } else { 0.05 };
-            let perceived_noise = match d {
-                Distortion::Noise(_) => imp,
-                Distortion::Jpeg(_) => 0.5 * imp,
-                _ => 0.05,
-            };
-            let words = |v: &LinguisticVariable, truth: f64, rng: &mut ChaCha12Rng| -> Result<f64> {
-                let mut s = 0.0;
-                for _ in 0..3 {
-                    let seen = (truth + 0.12 * rng.sample::<f64, _>(rand_distr::StandardNormal)).clamp(0.0, 1.0);
-                    s += v.centroid(v.describe(seen))?;
-                }
-                Ok(s / 3.0)
-            };
-            let mut f = quantitative(x, &y)?.to_vec();
-            f.push(words(&sharpness, 1.0 - perceived_blur, &mut rng)?);
-            f.push(words(&noisiness, perceived_noise, &mut rng)?);
-            Ok((f, panel.mean, panel.spread, g, ItemInfo { kind: d.kind().to_owned(), level: level_of(&d), grade }))
-        })
-        .collect::<Result<_>>()?;
-    let n = rows.len();
-    Ok(Dataset {
-        names: FACTORS.iter().map(|s| (*s).to_owned()).collect(),
-        features: DMatrix::from_fn(n, FACTORS.len(), |i, j| rows[i].0[j]),
-        target: DVector::from_iterator(n, rows.iter().map(|r| r.1)),
-        spread: rows.iter().map(|r| r.2).collect(),
-        raters: vec![12; n],
-        groups: rows.iter().map(|r| r.3).collect(),
-        info: rows.into_iter().map(|r| Some(r.4)).collect(),
-        fold: None,
-    })
+    PanelSpec::every_level(size, variants).generate(seed)
 }
 
 /// The most rows of one CSV file.
@@ -326,6 +467,33 @@ impl Dataset {
             groups: rows.iter().map(|r| r.4).collect(),
             info: vec![None; n],
             fold: fold.map(|_| rows.iter().map(|r| r.5.unwrap_or(0)).collect()),
+        })
+    }
+
+    /// The sets' rows one after the other, as one set (groups as they are: renumber them
+    /// first to keep sets' sources apart).
+    ///
+    /// # Errors
+    /// No set; sets whose factor names differ.
+    pub fn concat(sets: &[Dataset]) -> Result<Self> {
+        let first = sets.first().ok_or(imss_core::Error::Empty { field: "data sets" })?;
+        if let Some(other) = sets.iter().find(|s| s.names != first.names) {
+            return Err(Error::Undefined {
+                quantity: "joined data set",
+                reason: format!("factors {:?} and {:?} differ", first.names, other.names),
+            });
+        }
+        let n: usize = sets.iter().map(|s| s.target.len()).sum();
+        let rows: Vec<(&Dataset, usize)> = sets.iter().flat_map(|s| (0..s.target.len()).map(move |i| (s, i))).collect();
+        Ok(Self {
+            names: first.names.clone(),
+            features: DMatrix::from_fn(n, first.names.len(), |i, j| rows[i].0.features[(rows[i].1, j)]),
+            target: DVector::from_iterator(n, rows.iter().map(|(s, i)| s.target[*i])),
+            spread: rows.iter().map(|(s, i)| s.spread[*i]).collect(),
+            raters: rows.iter().map(|(s, i)| s.raters[*i]).collect(),
+            groups: rows.iter().map(|(s, i)| s.groups[*i]).collect(),
+            info: rows.iter().map(|(s, i)| s.info[*i].clone()).collect(),
+            fold: sets.iter().map(|s| s.fold.clone()).collect::<Option<Vec<Vec<usize>>>>().map(|f| f.concat()),
         })
     }
 

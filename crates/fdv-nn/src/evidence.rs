@@ -48,6 +48,11 @@ const STEPS_PER_UPDATE: usize = 5;
 /// The relative change of `$\alpha$` and `$\beta$` below which they have settled.
 const SETTLED: f64 = 1e-3;
 
+/// The range `$\alpha$` and `$\beta$` are kept in: at its top end `$\alpha$` holds every
+/// parameter at zero (the data hold no signal the model can use: a null model), `$\beta$` an
+/// exact fit.
+const HYPER_RANGE: (f64, f64) = (1e-10, 1e10);
+
 /// The hyper-parameters Bayesian regularisation settled on, and the model's evidence.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Evidence {
@@ -132,14 +137,18 @@ pub(crate) fn train(
         used += run.iterations.max(1);
         theta = run.x;
         let c = curvature(arch, &theta, x, y, alpha, beta).ok_or_else(undefined)?;
-        if c.e_w <= f64::MIN_POSITIVE || c.e_d <= f64::MIN_POSITIVE || c.gamma >= n as f64 - 1e-9 {
-            // An exact fit or a null model: the fixed point is not defined; keep the last.
+        if c.gamma >= n as f64 - 1e-9 {
+            // As many effective parameters as samples: the noise is not determined.
             break;
         }
-        let (a, b) = (c.gamma.max(1e-9) / (2.0 * c.e_w), (n as f64 - c.gamma) / (2.0 * c.e_d));
+        let (lo, hi) = HYPER_RANGE;
+        let a = (c.gamma / (2.0 * c.e_w)).clamp(lo, hi);
+        let b = ((n as f64 - c.gamma) / (2.0 * c.e_d)).clamp(lo, hi);
         let settled = ((a - alpha) / alpha).abs() < SETTLED && ((b - beta) / beta).abs() < SETTLED;
+        let edge = [a, b].iter().any(|v| *v == lo || *v == hi);
         (alpha, beta, updates) = (a, b, updates + 1);
-        if (settled && run.termination.converged()) || used >= max_iterations {
+        if (settled && run.termination.converged()) || edge || used >= max_iterations {
+            // Settled, at the range's edge (a null model or an exact fit), or out of steps.
             break;
         }
     }

@@ -8,8 +8,13 @@
 //! ```math
 //! \mathrm{QI}(x) = W_L\,\phi(\cdots \phi(W_1 x + b_1) \cdots) + b_L ,
 //! ```
-//! trained by Levenberg–Marquardt (or Adam) to the panel's mean scores; a bootstrap ensemble
-//! gives each QI a standard uncertainty, checked against held-out panel scores.
+//! trained by Levenberg–Marquardt (or Adam) to the panel's mean scores, by default with
+//! Bayesian regularisation: the weight decay `$\alpha$` and the noise precision `$\beta$` at
+//! the evidence's fixed point `$\alpha = \gamma / 2E_W$`, `$\beta = (N - \gamma)/2E_D$`
+//! ([`evidence`]). The network's size, the linear model among the candidates, is chosen inside
+//! the training data ([`ModelSearch`]); a bootstrap ensemble gives each QI a standard
+//! uncertainty and a 68.3 % interval calibrated on its out-of-bag errors, checked against
+//! held-out panel scores.
 //!
 //! | concept | items |
 //! | --- | --- |
@@ -22,7 +27,7 @@
 //! | validation | [`kfold`], [`group_kfold`], [`cross_validate`], [`CvScores`], [`rmse`], [`pearson`], [`spearman`] |
 //! | model selection | [`ModelSearch`], [`Criterion`], [`Selection`], [`Candidate`] |
 //! | quality index | [`Ensemble`], [`QualityModel`], [`Prediction`], [`permutation_importance`] |
-//! | data | [`Dataset`], [`data::generate`], [`Dataset::from_csv`] |
+//! | data | [`Dataset`], [`PanelSpec`] (a generated panel study: [`PanelSpec::large_clean`], [`PanelSpec::small_noisy`]), [`data::generate`], [`Dataset::from_csv`] |
 //!
 //! # Example
 //! ```
@@ -39,9 +44,11 @@
 //! # Where we depart from the thesis
 //! Paper VIII's network size, inputs and data are unknown; ours is reconstructed (one hidden
 //! layer of tanh units, LM training, inputs standardised rather than scaled to [−1, 1]) and
-//! its data set is generated: procedural images, graded distortions and a simulated panel whose
-//! formula is documented in [`data`]. The uncertainty is a bootstrap-ensemble estimate rather
-//! than a full GUM budget.
+//! its data sets are generated: procedural images, graded distortions, factors computed from
+//! the images and a simulated panel whose formula is documented in [`data`]. Paper VIII fixes
+//! the network; we choose its size (or the linear model) by the evidence, since on a small
+//! noisy panel a network loses to a linear model. The uncertainty is a bootstrap-ensemble
+//! estimate rather than a full GUM budget.
 //!
 //! # References
 //! - J. Chen et al., "Fuzzily defined variable and a neural network for quality measurement"
@@ -50,12 +57,17 @@
 //! - Z. Wang et al., "Image quality assessment: from error visibility to structural
 //!   similarity", IEEE Trans. Image Process. 13(4), 2004.
 //! - J. Immerkær, "Fast noise variance estimation", CVIU 64(2), 1996.
+//! - D. J. C. MacKay, "A practical Bayesian framework for backpropagation networks", Neural
+//!   Computation 4(3), 1992.
+//! - F. D. Foresee, M. T. Hagan, "Gauss–Newton approximation to Bayesian learning", ICNN 1997.
+//! - B. Kim, C. Xu, R. F. Barber, "Predictive inference is free with the jackknife+-after-bootstrap",
+//!   NeurIPS 2020.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
 pub use crate::{
     cv::{CvScores, cross_validate, group_kfold, kfold},
-    data::Dataset,
+    data::{Dataset, PanelSpec},
     distort::Distortion,
     error::{Error, Result},
     evidence::Evidence,

@@ -8,7 +8,13 @@
 //! so that `$u^2$` averages to the out-of-bag mean squared error and grows where the members
 //! disagree. With [`Ensemble::fit_grouped`] the resampling draws whole groups (all items of one
 //! source image), so the out-of-bag error is that of unseen images, as in grouped
-//! cross-validation; a calibrated `$u$` has about 68 % of held-out panel scores within `$\pm u$`.
+//! cross-validation.
+//!
+//! The errors of a quality index are rarely Gaussian (a set mixes distortions the model fits
+//! well and badly), so `$\pm u$` need not cover 68.3 %. The interval of 68.3 % coverage is
+//! `$\pm k u$`, the coverage factor `$k$` (GUM's, for that probability) the 68.3 % quantile of
+//! the out-of-bag normalised errors `$|e_i| / u_i$` (a jackknife+-after-bootstrap
+//! calibration, Kim, Xu & Barber 2020): [`Prediction::interval`].
 //!
 //! Which factors matter: the permutation importance, the rise in RMSE when one input column is
 //! shuffled (Breiman 2001).
@@ -49,6 +55,9 @@ pub struct QualityModel {
     pub residual: f64,
     /// The mean squared out-of-bag spread `$\overline{s^2}$`.
     pub mean_spread2: f64,
+    /// The coverage factor `$k$` of the 68.3 % interval (see [`Prediction::interval`]).
+    #[serde(default = "unit")]
+    pub coverage_factor: f64,
     /// The model search's result, when the ensemble ran one.
     #[serde(default)]
     pub selection: Option<Selection>,
@@ -63,7 +72,21 @@ pub struct Prediction {
     pub uncertainty: f64,
     /// The members' spread `$s$`.
     pub spread: f64,
+    /// The half-width `$k u$` of the interval that holds the panel's score with a probability
+    /// of 68.3 %: the errors of a quality index are rarely Gaussian, so `$\pm u$` need not
+    /// cover 68.3 %; the coverage factor `$k$` is the 68.3 % quantile of the ensemble's
+    /// out-of-bag normalised errors `$|e_i|/u_i$` (a jackknife+-after-bootstrap calibration,
+    /// Kim, Xu & Barber 2020), scaled by `$\sqrt{1 - \sum_i s_i^2 (1/m_i - 1/M) / \sum_i e_i^2}$`
+    /// for the extra variance of an out-of-bag mean over `$m_i$` of the `$M$` members.
+    pub interval: f64,
 }
+
+fn unit() -> f64 {
+    1.0
+}
+
+/// The share of the out-of-bag errors the interval `$\pm k u$` is to cover.
+const COVERAGE: f64 = 0.683;
 
 fn mean_std(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
@@ -120,13 +143,16 @@ impl Ensemble {
             })
             .collect::<Result<_>>()?;
         let preds: Vec<DVector<f64>> = fitted.iter().map(|(net, _)| net.predict(x)).collect::<Result<_>>()?;
-        let (mut errors, mut s2): (Vec<f64>, f64) = (Vec::new(), 0.0);
+        let (mut errors, mut spreads, mut s2, mut thin) = (Vec::new(), Vec::new(), 0.0, 0.0);
         for i in 0..n {
             let oob: Vec<f64> = fitted.iter().zip(&preds).filter(|((_, bag), _)| !bag[i]).map(|(_, p)| p[i]).collect();
             if oob.len() >= 2 {
                 let (m, s) = mean_std(&oob);
                 errors.push((m - y[i]).abs());
+                spreads.push(s);
                 s2 += s * s;
+                // The out-of-bag mean averages fewer members than a prediction does.
+                thin += s * s * (1.0 / oob.len() as f64 - 1.0 / self.members as f64);
             }
         }
         if errors.is_empty() {
@@ -137,10 +163,27 @@ impl Ensemble {
         }
         let count = errors.len() as f64;
         let residual = (errors.iter().map(|e| e * e).sum::<f64>() / count).sqrt();
+        let base = (residual * residual - s2 / count).max(0.0);
+        let mut normalised: Vec<f64> = errors
+            .iter()
+            .zip(&spreads)
+            .map(|(e, s)| {
+                let u = (base + s * s).sqrt();
+                if u > 0.0 { e / u } else { 0.0 }
+            })
+            .collect();
+        normalised.sort_by(f64::total_cmp);
+        // The conformal quantile: the ⌈(n + 1) p⌉-th smallest of n.
+        let rank = ((normalised.len() as f64 + 1.0) * COVERAGE).ceil() as usize;
+        // Scaled to the error of the whole ensemble's mean: the out-of-bag errors carry the
+        // extra variance of averaging m_i < M members, s_i² (1/m_i − 1/M).
+        let thinner = (1.0 - thin / (residual * residual * count)).clamp(0.0, 1.0).sqrt();
+        let coverage_factor = normalised[rank.clamp(1, normalised.len()) - 1] * thinner;
         Ok(QualityModel {
             networks: fitted.into_iter().map(|(n, _)| n).collect(),
             residual,
             mean_spread2: s2 / count,
+            coverage_factor: if coverage_factor > 0.0 { coverage_factor } else { 1.0 },
             selection,
         })
     }
@@ -158,7 +201,8 @@ impl QualityModel {
             .map(|i| {
                 let v: Vec<f64> = preds.iter().map(|p| p[i]).collect();
                 let (value, spread) = mean_std(&v);
-                Prediction { value, uncertainty: (base + spread * spread).sqrt(), spread }
+                let uncertainty = (base + spread * spread).sqrt();
+                Prediction { value, uncertainty, spread, interval: self.coverage_factor * uncertainty }
             })
             .collect())
     }

@@ -7,6 +7,7 @@
 
 use imss_core::nalgebra::{DMatrix, DVector};
 use imss_core::{Validate, check};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::cv::group_kfold;
@@ -161,33 +162,41 @@ impl ModelSearch {
         for t in &tried {
             t.validate()?;
         }
-        let mut candidates = Vec::with_capacity(tried.len());
-        for t in &tried {
-            let score = match self.criterion {
-                Criterion::Evidence { restarts } => {
-                    let mut best = f64::NEG_INFINITY;
-                    for r in 0..restarts as u64 {
-                        let net = TrainingParams { seed: t.seed.wrapping_add(r * 7_919), ..t.clone() }.train(x, y)?;
-                        best = best.max(net.evidence.map_or(f64::NEG_INFINITY, |e| e.log_evidence));
+        // In parallel; each candidate's score depends only on its own seeds.
+        let scores: Vec<f64> = tried
+            .par_iter()
+            .map(|t| -> Result<f64> {
+                Ok(match self.criterion {
+                    Criterion::Evidence { restarts } => {
+                        let mut best = f64::NEG_INFINITY;
+                        for r in 0..restarts as u64 {
+                            let net =
+                                TrainingParams { seed: t.seed.wrapping_add(r * 7_919), ..t.clone() }.train(x, y)?;
+                            best = best.max(net.evidence.map_or(f64::NEG_INFINITY, |e| e.log_evidence));
+                        }
+                        best
                     }
-                    best
-                }
-                Criterion::GroupedCv { folds } => {
-                    let folds = group_kfold(groups, folds, t.seed)?;
-                    let n = y.len();
-                    let mut pred = vec![0.0; n];
-                    for test in &folds {
-                        let train: Vec<usize> = (0..n).filter(|i| test.binary_search(i).is_err()).collect();
-                        let yt = DVector::from_iterator(train.len(), train.iter().map(|&i| y[i]));
-                        let net = t.train(&x.select_rows(&train), &yt)?;
-                        let p = net.predict(&x.select_rows(test))?;
-                        test.iter().zip(p.iter()).for_each(|(&i, &v)| pred[i] = v);
+                    Criterion::GroupedCv { folds } => {
+                        let folds = group_kfold(groups, folds, t.seed)?;
+                        let n = y.len();
+                        let mut pred = vec![0.0; n];
+                        for test in &folds {
+                            let train: Vec<usize> = (0..n).filter(|i| test.binary_search(i).is_err()).collect();
+                            let yt = DVector::from_iterator(train.len(), train.iter().map(|&i| y[i]));
+                            let net = t.train(&x.select_rows(&train), &yt)?;
+                            let p = net.predict(&x.select_rows(test))?;
+                            test.iter().zip(p.iter()).for_each(|(&i, &v)| pred[i] = v);
+                        }
+                        -rmse(&pred, y.as_slice())?
                     }
-                    -rmse(&pred, y.as_slice())?
-                }
-            };
-            candidates.push(Candidate { hidden: t.hidden.clone(), regularisation: t.regularisation, score });
-        }
+                })
+            })
+            .collect::<Result<_>>()?;
+        let candidates: Vec<Candidate> = tried
+            .iter()
+            .zip(scores)
+            .map(|(t, score)| Candidate { hidden: t.hidden.clone(), regularisation: t.regularisation, score })
+            .collect();
         let best = (0..tried.len())
             .max_by(|&a, &b| candidates[a].score.total_cmp(&candidates[b].score).then(b.cmp(&a)))
             .ok_or(imss_core::Error::Empty { field: "model search: hidden" })?;

@@ -205,6 +205,32 @@ fn the_evidence_chooses_the_linear_model_for_linear_noisy_data_and_a_network_oth
 }
 
 #[test]
+fn a_panel_studys_factors_come_from_the_images_not_from_the_panel() {
+    let spec = PanelSpec { sources: 10, ..PanelSpec::small_noisy() };
+    let a = spec.generate(3).expect("generates");
+    assert_eq!(a, spec.generate(3).expect("generates"), "deterministic");
+    assert_eq!((a.target.len(), a.groups.iter().max().copied()), (30, Some(9)));
+    // Another panel of the same images: the same factors, other scores.
+    let other = PanelSpec { raters: 20, item_effect: 0.0, disagreement: 0.2, rater_bias: 0.0, ..spec };
+    let b = other.generate(3).expect("generates");
+    assert_eq!(a.features, b.features, "the factors depend on the images only");
+    assert_ne!(a.target, b.target);
+    // The item effect no factor sees lowers what any model of the factors can reach.
+    let fit = |s: &Dataset| {
+        let p =
+            Ridge { alpha: 1e-3 }.fit(&s.features, &s.target).expect("fits").predict(&s.features).expect("predicts");
+        pearson(p.as_slice(), s.target.as_slice()).expect("defined")
+    };
+    let big = PanelSpec { sources: 60, ..spec };
+    let clean = PanelSpec { item_effect: 0.0, disagreement: 0.3, raters: 20, ..big };
+    assert!(fit(&big.generate(5).expect("generates")) + 0.2 < fit(&clean.generate(5).expect("generates")));
+    // Pooled sets.
+    let both = Dataset::concat(&[a.clone(), b.clone()]).expect("joins");
+    assert_eq!(both.target.len(), 60);
+    assert_eq!(both.subset(&(30..60).collect::<Vec<_>>()).features, b.features);
+}
+
+#[test]
 fn the_ensemble_is_deterministic_and_gives_uncertainties() {
     let (x, y) = smooth_set(120);
     let e = Ensemble { training: TrainingParams::default(), members: 4, search: None };
@@ -335,6 +361,24 @@ mod bad_input {
         };
         assert!(decays.select(&t, &x, &y, &groups).is_err(), "NaN decay");
         assert!(search.select(&t, &x, &y, &groups[..5]).is_err(), "groups of the wrong length");
+        // Panel studies.
+        let spec = PanelSpec::small_noisy();
+        for bad in [
+            PanelSpec { size: 8, ..spec },
+            PanelSpec { sources: 0, ..spec },
+            PanelSpec { raters: 0, ..spec },
+            PanelSpec { distortions: Some(0), ..spec },
+            PanelSpec { distortions: Some(26), ..spec },
+            PanelSpec { item_effect: -1.0, ..spec },
+            PanelSpec { disagreement: f64::NAN, ..spec },
+            PanelSpec { scale_use: f64::INFINITY, ..spec },
+        ] {
+            assert!(bad.generate(1).is_err(), "{bad:?}");
+        }
+        assert!(Dataset::concat(&[]).is_err());
+        let mut renamed = data::generate(16, 1, 1).expect("generates");
+        renamed.names[0] = "other".into();
+        assert!(Dataset::concat(&[data::generate(16, 1, 1).expect("generates"), renamed]).is_err());
         assert!(LinguisticVariable::new("v", &[("a", Membership::Triangular(2.0, 1.0, 3.0))]).is_err());
         assert!(LinguisticVariable::three("v", ["a", "b", "c"], 1.0, 1.0).is_err());
     }

@@ -5,8 +5,8 @@
 use anyhow::Result;
 use fdv_nn::nalgebra::DVector;
 use fdv_nn::{
-    Dataset, Ensemble, GrayImage, Pattern, Ridge, SsimOptions, TrainingParams, Window, cross_validate, data,
-    group_kfold, permutation_importance, procedural, psnr, rmse, ssim_with, uqi, uqi_with,
+    Criterion, Dataset, Ensemble, GrayImage, ModelSearch, PanelSpec, Pattern, Ridge, SsimOptions, TrainingParams,
+    Window, cross_validate, group_kfold, permutation_importance, procedural, psnr, rmse, ssim_with, uqi, uqi_with,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
@@ -212,168 +212,285 @@ fn metric_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
     ])
 }
 
-/// Out-of-fold predictions with uncertainties, from ensembles trained without each fold.
-fn held_out(set: &Dataset, folds: &[Vec<usize>], ensemble: &Ensemble) -> Result<(Vec<f64>, Vec<f64>)> {
-    let n = set.target.len();
-    let (mut value, mut u) = (vec![0.0; n], vec![0.0; n]);
-    for test in folds {
-        let train: Vec<usize> = (0..n).filter(|i| !test.contains(i)).collect();
-        let yt = DVector::from_iterator(train.len(), train.iter().map(|&i| set.target[i]));
-        let groups: Vec<usize> = train.iter().map(|&i| set.groups[i]).collect();
-        let model = ensemble.fit_grouped(&set.features.select_rows(&train), &yt, &groups)?;
-        for (k, p) in model.predict(&set.features.select_rows(test))?.into_iter().enumerate() {
-            value[test[k]] = p.value;
-            u[test[k]] = p.uncertainty;
-        }
-    }
-    Ok((value, u))
+/// Out-of-fold quality indices of one preset: the ensemble's values and uncertainties and
+/// the hidden sizes its model search chose per fold.
+struct HeldOut {
+    value: Vec<f64>,
+    u: Vec<f64>,
+    chosen: Vec<Vec<usize>>,
 }
 
-fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
-    let set = data::generate(64, 3, ctx.seed_for("fdv.data"))?;
-    let folds = group_kfold(&set.groups, FOLDS, ctx.seed_for("fdv.folds"))?;
-    let training = TrainingParams { seed: ctx.seed_for("fdv.training"), ..TrainingParams::default() };
-    let ridge = Ridge { alpha: 1e-3 };
-    let lin = cross_validate(&set.features, &set.target, &folds, |x, y, t| ridge.fit(x, y)?.predict(t))?;
-    // The network's control is trained on targets shuffled against their rows (a join on the
-    // wrong key).
-    let shuffle_seed = ctx.seed_for("fdv.misaligned");
-    let misaligned = |y: &DVector<f64>| {
-        use rand::seq::SliceRandom;
-        let mut order: Vec<usize> = (0..y.len()).collect();
-        order.shuffle(&mut ChaCha12Rng::seed_from_u64(shuffle_seed));
-        DVector::from_fn(y.len(), |i, _| y[order[i]])
-    };
-    let (nn, nn_broken) = ctx.controlled(|broken| {
-        Ok(cross_validate(&set.features, &set.target, &folds, |x, y, t| {
-            if broken { training.fit(x, &misaligned(y))?.predict(t) } else { training.fit(x, y)?.predict(t) }
-        })?)
-    })?;
-    // "Must beat" with its sampling error: the 95 % bootstrap interval over image sources
-    // (groups) of the network's correlation minus ridge's; its lower end must exceed zero.
-    let mut sources: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
-    for (i, g) in set.groups.iter().enumerate() {
-        sources.entry(*g).or_default().push(i);
+/// Out-of-fold predictions with uncertainties, from ensembles trained without each fold;
+/// with `shuffle`, each fold's training targets are first shuffled against their rows (the
+/// control: a join on the wrong key).
+fn held_out(set: &Dataset, folds: &[Vec<usize>], ensemble: &Ensemble, shuffle: Option<u64>) -> Result<HeldOut> {
+    let n = set.target.len();
+    let (mut value, mut u, mut chosen) = (vec![0.0; n], vec![0.0; n], Vec::new());
+    for test in folds {
+        let train: Vec<usize> = (0..n).filter(|i| test.binary_search(i).is_err()).collect();
+        let mut yt = DVector::from_iterator(train.len(), train.iter().map(|&i| set.target[i]));
+        if let Some(seed) = shuffle {
+            use rand::seq::SliceRandom;
+            let mut order: Vec<usize> = (0..yt.len()).collect();
+            order.shuffle(&mut ChaCha12Rng::seed_from_u64(seed));
+            yt = DVector::from_fn(yt.len(), |i, _| yt[order[i]]);
+        }
+        let groups: Vec<usize> = train.iter().map(|&i| set.groups[i]).collect();
+        let model = ensemble.fit_grouped(&set.features.select_rows(&train), &yt, &groups)?;
+        chosen.push(
+            model.selection.as_ref().map_or_else(|| ensemble.training.hidden.clone(), |s| s.chosen.hidden.clone()),
+        );
+        for (k, p) in model.predict(&set.features.select_rows(test))?.into_iter().enumerate() {
+            value[test[k]] = p.value;
+            u[test[k]] = p.interval;
+        }
     }
-    let sources: Vec<Vec<usize>> = sources.into_values().collect();
-    let seed = ctx.seed_for("fdv.bootstrap");
-    let lower = |net: &fdv_nn::CvScores, corr: fn(&[f64], &[f64]) -> fdv_nn::Result<f64>| {
-        stats::bootstrap_interval(&sources, 1000, 0.95, seed, |groups| {
+    Ok(HeldOut { value, u, chosen })
+}
+
+/// One preset over `seeds` generated sets, pooled (each set's sources kept apart): ridge's
+/// and the quality network's grouped cross-validated predictions, and the network's on
+/// shuffled training targets (the control).
+struct Study {
+    set: Dataset,
+    ridge: Vec<f64>,
+    nn: HeldOut,
+    broken: HeldOut,
+    sources: Vec<Vec<usize>>,
+    seeds: usize,
+}
+
+fn study(ctx: &Context, name: &str, spec: &PanelSpec, seeds: usize, members: usize) -> Result<Study> {
+    let training = TrainingParams { seed: ctx.seed_for("fdv.training"), ..TrainingParams::default() };
+    let search = ModelSearch { criterion: Criterion::Evidence { restarts: ctx.size(3, 2) }, ..ModelSearch::default() };
+    let ensemble = Ensemble { training, members, search: Some(search) };
+    let ridge = Ridge { alpha: 1e-3 };
+    let mut parts: Vec<(Dataset, Vec<f64>, HeldOut, HeldOut)> = Vec::with_capacity(seeds);
+    for k in 0..seeds as u64 {
+        let set = spec.generate(ctx.seed_for(&format!("fdv.{name}.data")).wrapping_add(k))?;
+        let folds = group_kfold(&set.groups, FOLDS, ctx.seed_for("fdv.folds").wrapping_add(k))?;
+        let lin = cross_validate(&set.features, &set.target, &folds, |x, y, t| ridge.fit(x, y)?.predict(t))?;
+        let shuffle = ctx.seed_for("fdv.misaligned").wrapping_add(k);
+        let (nn, broken) = ctx.controlled(|broken| held_out(&set, &folds, &ensemble, broken.then_some(shuffle)))?;
+        parts.push((set, lin.predictions, nn, broken));
+    }
+    // Pool the sets, numbering the sources of set k after those of the sets before it.
+    let mut offset = 0;
+    let mut sets = Vec::with_capacity(seeds);
+    let (mut ridge, mut nn, mut broken) = (
+        Vec::new(),
+        HeldOut { value: vec![], u: vec![], chosen: vec![] },
+        HeldOut { value: vec![], u: vec![], chosen: vec![] },
+    );
+    for (mut set, lin, a, b) in parts {
+        let next = offset + set.groups.iter().max().map_or(0, |g| g + 1);
+        set.groups.iter_mut().for_each(|g| *g += offset);
+        offset = next;
+        sets.push(set);
+        ridge.extend(lin);
+        for (pool, part) in [(&mut nn, a), (&mut broken, b)] {
+            pool.value.extend(part.value);
+            pool.u.extend(part.u);
+            pool.chosen.extend(part.chosen);
+        }
+    }
+    let set = Dataset::concat(&sets)?;
+    let mut by_source: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+    for (i, g) in set.groups.iter().enumerate() {
+        by_source.entry(*g).or_default().push(i);
+    }
+    Ok(Study { set, ridge, nn, broken, sources: by_source.into_values().collect(), seeds })
+}
+
+impl Study {
+    /// The `level` bootstrap interval over the sources of `stat(network, ridge, target)` on
+    /// the resampled items.
+    fn interval(&self, net: &[f64], seed: u64, stat: impl Fn(&[f64], &[f64], &[f64]) -> f64) -> (f64, f64) {
+        stats::bootstrap_interval(&self.sources, 1000, 0.95, seed, |groups| {
             let items: Vec<usize> = groups.iter().flat_map(|g| g.iter().copied()).collect();
             let pick = |v: &[f64]| items.iter().map(|&i| v[i]).collect::<Vec<_>>();
-            let y = pick(set.target.as_slice());
-            match (corr(&pick(&net.predictions), &y), corr(&pick(&lin.predictions), &y)) {
-                (Ok(a), Ok(b)) => a - b,
-                _ => f64::NAN,
-            }
+            stat(&pick(net), &pick(&self.ridge), &pick(self.set.target.as_slice()))
         })
-        .0
-    };
-    let ensemble = Ensemble { training: training.clone(), members: 10, search: None };
-    let (value, u) = held_out(&set, &folds, &ensemble)?;
-    // The calibration control understates every uncertainty by half.
-    let covered = |scale: f64| {
-        value.iter().zip(&u).zip(set.target.iter()).filter(|((v, u), t)| (*v - *t).abs() <= scale * **u).count() as f64
-            / value.len() as f64
-    };
-    let (scale, scale_broken) = ctx.pick(1.0, 0.5);
-    let (coverage, coverage_broken) = (covered(scale), covered(scale_broken));
-    // The held-out errors of one source image's items are correlated (they share the source's
-    // content and its fold), so the items are no independent binomial trials: the tolerance is
-    // the half-width of the 99 % bootstrap interval of the covered share over the sources,
-    // never less than the binomial interval of the items.
-    let inside: Vec<bool> =
-        value.iter().zip(&u).zip(set.target.iter()).map(|((v, u), t)| (*v - *t).abs() <= *u).collect();
-    let (lo, hi) = stats::bootstrap_interval(&sources, 2000, 0.99, ctx.seed_for("fdv.calibration"), |groups| {
-        let (hit, all) = groups
-            .iter()
-            .flat_map(|g| g.iter())
-            .fold((0usize, 0usize), |(h, a), &i| (h + usize::from(inside[i]), a + 1));
-        hit as f64 / all as f64
-    });
-    let binomial_items = stats::binomial_half_width(0.683, value.len(), 2.576);
-    let binomial = worst(binomial_items, (hi - lo) / 2.0);
-    let ens_rmse = rmse(&value, set.target.as_slice())?;
-    let panel_u: f64 = (set.spread.iter().zip(&set.raters).map(|(s, r)| s * s / *r as f64).sum::<f64>()
-        / set.spread.len() as f64)
-        .sqrt();
-    let mean_u = u.iter().sum::<f64>() / u.len() as f64;
-    // Which factors matter: permutation importance of a model trained on the first four folds,
-    // scored on the fifth.
-    let train: Vec<usize> = folds[..FOLDS - 1].iter().flatten().copied().collect();
-    let test = &folds[FOLDS - 1];
-    let yt = DVector::from_iterator(train.len(), train.iter().map(|&i| set.target[i]));
-    let model = training.fit(&set.features.select_rows(&train), &yt)?;
-    let yv = DVector::from_iterator(test.len(), test.iter().map(|&i| set.target[i]));
-    let importance = permutation_importance(
-        |x| model.predict(x),
-        &set.features.select_rows(test),
-        &yv,
-        5,
-        ctx.seed_for("fdv.importance"),
-    )?;
-    let importance: serde_json::Map<String, serde_json::Value> =
-        set.names.iter().zip(&importance).map(|(n, v)| (n.clone(), json!(v))).collect();
-    plot_predictions(ctx, &set, &value, &u)?;
-    plot_levels(ctx, &set, &value)?;
-    let summary = json!({
-        "items": set.target.len(), "groups": FOLDS, "factors": set.names,
-        "ridge": {"rmse": lin.rmse, "pearson": lin.pearson, "spearman": lin.spearman},
-        "network": {"rmse": nn.rmse, "pearson": nn.pearson, "spearman": nn.spearman},
-        "ensemble_rmse": ens_rmse,
-    });
-    Ok(vec![
-        Claim::new(
-            "fdv.nn.rmse",
+    }
+
+    /// How often each hidden size was chosen over the folds and seeds.
+    fn chosen(&self) -> serde_json::Value {
+        let mut count: std::collections::BTreeMap<String, usize> = Default::default();
+        for h in &self.nn.chosen {
+            *count.entry(if h.is_empty() { "linear".to_owned() } else { format!("{h:?}") }).or_default() += 1;
+        }
+        json!(count)
+    }
+
+    fn scores(&self) -> Result<serde_json::Value> {
+        let t = self.set.target.as_slice();
+        let score = |p: &[f64]| -> Result<serde_json::Value> {
+            Ok(json!({"rmse": rmse(p, t)?, "pearson": fdv_nn::pearson(p, t)?, "spearman": fdv_nn::spearman(p, t)?}))
+        };
+        Ok(json!({
+            "items": t.len(), "sources": self.sources.len(), "sets": self.seeds, "folds": FOLDS,
+            "factors": self.set.names, "ridge": score(&self.ridge)?, "network": score(&self.nn.value)?,
+            "chosen_hidden_units": self.chosen(),
+        }))
+    }
+
+    /// The calibration claim of this study's uncertainties.
+    fn calibration(&self, ctx: &Context, id: &str, which: &str) -> Result<Claim> {
+        let (value, u, set) = (&self.nn.value, &self.nn.u, &self.set);
+        // The calibration control understates every uncertainty by half.
+        let covered = |scale: f64| {
+            value.iter().zip(u).zip(set.target.iter()).filter(|((v, u), t)| (*v - *t).abs() <= scale * **u).count()
+                as f64
+                / value.len() as f64
+        };
+        let (scale, scale_broken) = ctx.pick(1.0, 0.5);
+        // The held-out errors of one source's items are correlated (they share its content and
+        // its fold): the tolerance is the half-width of the 99 % bootstrap interval of the
+        // covered share over the sources, never less than the binomial interval of the items.
+        let inside: Vec<bool> =
+            value.iter().zip(u).zip(set.target.iter()).map(|((v, u), t)| (*v - *t).abs() <= *u).collect();
+        let (lo, hi) = stats::bootstrap_interval(&self.sources, 2000, 0.99, ctx.seed_for(id), |groups| {
+            let (hit, all) = groups
+                .iter()
+                .flat_map(|g| g.iter())
+                .fold((0usize, 0usize), |(h, a), &i| (h + usize::from(inside[i]), a + 1));
+            hit as f64 / all as f64
+        });
+        let binomial_items = stats::binomial_half_width(0.683, value.len(), 2.576);
+        let binomial = worst(binomial_items, (hi - lo) / 2.0);
+        let coverage = covered(scale);
+        let panel_u: f64 = (set.spread.iter().zip(&set.raters).map(|(s, r)| s * s / *r as f64).sum::<f64>()
+            / set.spread.len() as f64)
+            .sqrt();
+        Ok(Claim::new(
+            id,
             "VIII",
-            "Grouped 5-fold CV (no image in both train and test): network RMSE / linear-regression RMSE",
-            "the network must beat the ridge baseline",
-            Check::AtMost(0.9),
-            nn.rmse / lin.rmse,
-        )
-        .samples(set.target.len())
-        .with("scores", summary)
-        .control(MISALIGNED, nn_broken.rmse / lin.rmse),
-        Claim::new(
-            "fdv.nn.pearson",
-            "VIII",
-            "Grouped CV: Pearson correlation with the panel mean, network − linear (lower end of the 95 % bootstrap interval over image sources)",
-            "the network must beat the ridge baseline beyond the sampling error",
-            Check::Above(0.0),
-            lower(&nn, fdv_nn::pearson),
-        )
-        .samples(sources.len())
-        .with("difference", json!(nn.pearson - lin.pearson))
-        .control(MISALIGNED, lower(&nn_broken, fdv_nn::pearson)),
-        Claim::new(
-            "fdv.nn.spearman",
-            "VIII",
-            "Grouped CV: Spearman correlation with the panel mean, network − linear (lower end of the 95 % bootstrap interval over image sources)",
-            "the network must beat the ridge baseline beyond the sampling error",
-            Check::Above(0.0),
-            lower(&nn, fdv_nn::spearman),
-        )
-        .samples(sources.len())
-        .with("difference", json!(nn.spearman - lin.spearman))
-        .control(MISALIGNED, lower(&nn_broken, fdv_nn::spearman)),
-        Claim::new(
-            "fdv.qi.calibration",
-            "VIII",
-            "Share of held-out panel means within ± the predicted standard uncertainty (bootstrap ensemble)",
-            "a standard uncertainty covers about 68.3 %; the tolerance is the half-width of the 99 % bootstrap interval over the image sources (whose items share their held-out error), at least the 99 % binomial interval of the items",
+            &format!("{which}: share of held-out panel means within the quality index's 68.3 % interval ± k u (standard uncertainty u of the bootstrap ensemble over sources, coverage factor k from its out-of-bag errors; grouped 5-fold CV)"),
+            "the interval's stated coverage, 68.3 %; the tolerance is the half-width of the 99 % bootstrap interval over the sources (whose items share their held-out error), at least the 99 % binomial interval of the items",
             Check::Absolute { reference: 0.683, tolerance: binomial },
             coverage,
         )
         .samples(value.len())
-        .with("sources", json!(sources.len()))
+        .with("sources", json!(self.sources.len()))
         .with("bootstrap_99_over_sources", json!([lo, hi]))
         .with("binomial_99_half_width_by_items", json!(binomial_items))
         .with("within_binomial_by_items", json!((coverage - 0.683).abs() <= binomial_items))
-        .control("every uncertainty understated by half", coverage_broken)
-        .with("mean_uncertainty", json!(mean_u))
-        .with("ensemble_rmse", json!(ens_rmse))
-        .with("panel_uncertainty_of_mean", json!(panel_u))
-        .with("permutation_importance", json!(importance)),
+        .control("every interval understated by half", covered(scale_broken))
+        .with("mean_interval", json!(u.iter().sum::<f64>() / u.len() as f64))
+        .with("panel_uncertainty_of_mean", json!(panel_u)))
+    }
+}
+
+fn difference(corr: fn(&[f64], &[f64]) -> fdv_nn::Result<f64>) -> impl Fn(&[f64], &[f64], &[f64]) -> f64 {
+    move |a, b, t| match (corr(a, t), corr(b, t)) {
+        (Ok(a), Ok(b)) => a - b,
+        _ => f64::NAN,
+    }
+}
+
+fn rmse_of(a: &[f64], t: &[f64]) -> f64 {
+    rmse(a, t).unwrap_or(f64::NAN)
+}
+
+fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let members = ctx.size(10, 6);
+    let small = study(ctx, "small", &PanelSpec::small_noisy(), ctx.size(8, 4), members)?;
+    let large = study(ctx, "large", &PanelSpec::large_clean(), ctx.size(2, 1), members)?;
+    let seed = ctx.seed_for("fdv.bootstrap");
+    // Small noisy sets: the network must not lose to ridge beyond the sampling error.
+    let rmse_gap = |s: &Study, net: &[f64]| s.interval(net, seed, |a, b, t| rmse_of(a, t) - rmse_of(b, t));
+    let pearson_gap = |s: &Study, net: &[f64]| s.interval(net, seed, difference(fdv_nn::pearson));
+    let small_scores = small.scores()?;
+    let (small_rmse, small_rmse_c) = (rmse_gap(&small, &small.nn.value), rmse_gap(&small, &small.broken.value));
+    let (small_r, small_r_c) = (pearson_gap(&small, &small.nn.value), pearson_gap(&small, &small.broken.value));
+    // Large clean sets: the network must clearly beat ridge.
+    let ratio = |s: &Study, net: &[f64]| s.interval(net, seed, |a, b, t| rmse_of(a, t) / rmse_of(b, t));
+    let spearman_gap = |s: &Study, net: &[f64]| s.interval(net, seed, difference(fdv_nn::spearman));
+    let large_scores = large.scores()?;
+    let small_label = "the small noisy preset (PanelSpec::small_noisy: 40 sources × 3 distortions, 6 raters who disagree, an item effect no factor sees)";
+    let large_label = "the large clean preset (PanelSpec::large_clean: 200 sources × 5 distortions, 15 raters)";
+    plot_predictions(ctx, &large.set, &large.nn.value, &large.nn.u)?;
+    plot_levels(ctx, &large.set, &large.nn.value)?;
+    // Which factors matter: permutation importance of a model trained on all but the last
+    // fifth of the large set's sources, scored on that fifth.
+    let importance = {
+        let cut = large.sources.len() * 4 / 5;
+        let train: Vec<usize> = large.sources[..cut].iter().flatten().copied().collect();
+        let test: Vec<usize> = large.sources[cut..].iter().flatten().copied().collect();
+        let pick = |idx: &[usize]| DVector::from_iterator(idx.len(), idx.iter().map(|&i| large.set.target[i]));
+        let training = TrainingParams { seed: ctx.seed_for("fdv.training"), ..TrainingParams::default() };
+        let model = training.fit(&large.set.features.select_rows(&train), &pick(&train))?;
+        let imp = permutation_importance(
+            |x| model.predict(x),
+            &large.set.features.select_rows(&test),
+            &pick(&test),
+            5,
+            ctx.seed_for("fdv.importance"),
+        )?;
+        large.set.names.iter().zip(&imp).map(|(n, v)| (n.clone(), json!(v))).collect::<serde_json::Map<_, _>>()
+    };
+    Ok(vec![
+        Claim::new(
+            "fdv.nn.small_rmse",
+            "VIII",
+            &format!("{small_label}, pooled over its generated sets: grouped 5-fold CV RMSE of the quality index (a bootstrap ensemble whose model — hidden units, the linear model among them — is chosen by the evidence inside each training fold) minus ridge's, lower end of the 95 % bootstrap interval over sources"),
+            "no worse than ridge within the sampling error: the interval reaches zero or below",
+            Check::AtMost(0.0),
+            small_rmse.0,
+        )
+        .samples(small.sources.len())
+        .with("interval_95", json!(small_rmse))
+        .with("scores", small_scores.clone())
+        .control(MISALIGNED, small_rmse_c.0),
+        Claim::new(
+            "fdv.nn.small_pearson",
+            "VIII",
+            &format!("{small_label}: Pearson correlation with the panel mean, quality index minus ridge, upper end of the 95 % bootstrap interval over sources"),
+            "no lower than ridge's within the sampling error: the interval reaches zero or above",
+            Check::AtLeast(0.0),
+            small_r.1,
+        )
+        .samples(small.sources.len())
+        .with("interval_95", json!(small_r))
+        .with("chosen_hidden_units", small.chosen())
+        .control(MISALIGNED, small_r_c.1),
+        Claim::new(
+            "fdv.nn.large_rmse",
+            "VIII",
+            &format!("{large_label}: grouped 5-fold CV RMSE of the quality index / ridge's, upper end of the 95 % bootstrap interval over sources"),
+            "clearly better than ridge: at least 10 % lower RMSE",
+            Check::AtMost(0.9),
+            ratio(&large, &large.nn.value).1,
+        )
+        .samples(large.sources.len())
+        .with("interval_95", json!(ratio(&large, &large.nn.value)))
+        .with("scores", large_scores)
+        .control(MISALIGNED, ratio(&large, &large.broken.value).1),
+        Claim::new(
+            "fdv.nn.large_pearson",
+            "VIII",
+            &format!("{large_label}: Pearson correlation with the panel mean, quality index minus ridge, lower end of the 95 % bootstrap interval over sources"),
+            "the network must beat the ridge baseline beyond the sampling error",
+            Check::Above(0.0),
+            pearson_gap(&large, &large.nn.value).0,
+        )
+        .samples(large.sources.len())
+        .with("interval_95", json!(pearson_gap(&large, &large.nn.value)))
+        .control(MISALIGNED, pearson_gap(&large, &large.broken.value).0),
+        Claim::new(
+            "fdv.nn.large_spearman",
+            "VIII",
+            &format!("{large_label}: Spearman correlation with the panel mean, quality index minus ridge, lower end of the 95 % bootstrap interval over sources"),
+            "the network must beat the ridge baseline beyond the sampling error",
+            Check::Above(0.0),
+            spearman_gap(&large, &large.nn.value).0,
+        )
+        .samples(large.sources.len())
+        .with("interval_95", json!(spearman_gap(&large, &large.nn.value)))
+        .with("permutation_importance", json!(importance))
+        .control(MISALIGNED, spearman_gap(&large, &large.broken.value).0),
+        small.calibration(ctx, "fdv.qi.calibration_small", "the small noisy preset")?,
+        large.calibration(ctx, "fdv.qi.calibration_large", "the large clean preset")?,
     ])
 }
 
