@@ -29,6 +29,7 @@
 //! | the problem | [`LeastSquaresProblem`], [`Bounds`], [`numeric_jacobian`] |
 //! | the solver | [`LevenbergMarquardt`], [`Damping`], [`SCALE_FLOOR`] |
 //! | a run | [`Minimization`], [`Termination`], [`Iterate`], [`Control`] |
+//! | the normal equations | [`normal`]: [`normal::gram`], [`normal::gradient`], [`normal::Backend`] (nalgebra below [`normal::FAER_FROM`] unknowns, faer from there) |
 //!
 //! # Example
 //! Rosenbrock's function as least squares, `$r = (10(y - x^2),\ 1 - x)$`:
@@ -74,6 +75,8 @@
 //! - J. Nocedal, S. Wright, *Numerical Optimization*, 2nd ed., §10.3.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
+
+pub mod normal;
 
 pub use crate::solver::{
     Bounds, Control, Damping, Iterate, LeastSquaresProblem, LevenbergMarquardt, Minimization, SCALE_FLOOR, Termination,

@@ -7,6 +7,8 @@ use imss_core::nalgebra::{DVector, DefaultAllocator, Dim, Dyn, OMatrix, OVector}
 
 use imss_core::Result;
 
+use crate::normal::{Backend, gradient, gram};
+
 /// A least-squares problem: residuals `r(x)` and their Jacobian `$J = \partial r/\partial x$`.
 pub trait LeastSquaresProblem<D: Dim>
 where
@@ -222,8 +224,9 @@ impl LevenbergMarquardt {
             return Minimization { x, cost, iterations: 0, evaluations, termination: Termination::NonFinite, jtj };
         }
         problem.jacobian(&x, &mut J);
-        let mut jtj = J.tr_mul(&J);
-        let mut g = J.tr_mul(&r);
+        let backend = Backend::for_unknowns(n.value());
+        let mut jtj = gram(&J, backend);
+        let mut g = gradient(&J, &r, backend);
         // The damping scale D (see `Damping`).
         let mut scale = OVector::<f64, D>::zeros_generic(n, imss_core::nalgebra::Const::<1>);
         rescale(&mut scale, &jtj, self.damping);
@@ -298,8 +301,8 @@ impl LevenbergMarquardt {
             std::mem::swap(&mut r, &mut r_new);
             cost = c_new;
             problem.jacobian(&x, &mut J);
-            jtj = J.tr_mul(&J);
-            g = J.tr_mul(&r);
+            jtj = gram(&J, backend);
+            g = gradient(&J, &r, backend);
             rescale(&mut scale, &jtj, self.damping);
             if observe(&Iterate { iteration: iterations, x: &x, cost, lambda }) == Control::Stop {
                 break Termination::Stopped;

@@ -1,0 +1,99 @@
+//! The normal equations of a step: the Gram matrix `$J^\top J$` and the gradient
+//! `$J^\top r$`, by nalgebra for few unknowns and by faer's blocked SIMD product for many.
+//!
+//! nalgebra's `tr_mul` forms each entry of `$J^\top J$` as a dot product of two columns, the
+//! right shape for the handful of unknowns of a tag's position; for the hundreds of weights of
+//! a network over thousands of items faer's cache-blocked kernel is many times faster. The
+//! crossover, [`FAER_FROM`] unknowns, is measured by the criterion benchmark
+//! `cargo bench -p imss-lm --bench normal` (each row of `$J$` one residual, ten residuals per
+//! unknown).
+
+use faer::{Accum, MatMut, MatRef, Par};
+use imss_core::nalgebra::allocator::Allocator;
+use imss_core::nalgebra::{DVector, DefaultAllocator, Dim, Dyn, OMatrix, OVector};
+
+/// From this many unknowns on, `$J^\top J$` is formed by faer (below, by nalgebra). Measured
+/// on this project's CI machine (criterion, `$10n \times n$` Jacobians), nalgebra / faer:
+///
+/// | unknowns `$n$` | 4 | 8 | 16 | 32 | 64 | 128 | 256 |
+/// | --- | --- | --- | --- | --- | --- | --- | --- |
+/// | nalgebra | 0.16 µs | 1.0 µs | 7.7 µs | 58 µs | 0.45 ms | 4.1 ms | 38 ms |
+/// | faer | 0.24 µs | 0.56 µs | 3.2 µs | 16 µs | 0.14 ms | 0.99 ms | 7.9 ms |
+///
+/// faer loses at 4 unknowns (a tag's position and its reference power: nalgebra's fixed-size
+/// dot products) and wins from 8 on, 1.8× there and 4.8× at 256.
+pub const FAER_FROM: usize = 8;
+
+/// Which library forms the products.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    /// nalgebra's column dot products.
+    Nalgebra,
+    /// faer's blocked matrix product, single-threaded.
+    Faer,
+}
+
+impl Backend {
+    /// The faster backend for `unknowns` (see [`FAER_FROM`]).
+    pub fn for_unknowns(unknowns: usize) -> Self {
+        if unknowns >= FAER_FROM { Self::Faer } else { Self::Nalgebra }
+    }
+}
+
+/// `$J^\top J$` by `backend`.
+pub fn gram<D: Dim>(j: &OMatrix<f64, Dyn, D>, backend: Backend) -> OMatrix<f64, D, D>
+where
+    DefaultAllocator: Allocator<Dyn, D> + Allocator<D, D>,
+{
+    match backend {
+        Backend::Nalgebra => j.tr_mul(j),
+        Backend::Faer => {
+            let (m, n) = j.shape_generic();
+            let mut out = OMatrix::<f64, D, D>::zeros_generic(n, n);
+            let jf = MatRef::from_column_major_slice(j.as_slice(), m.value(), n.value());
+            let dst = MatMut::from_column_major_slice_mut(out.as_mut_slice(), n.value(), n.value());
+            faer::linalg::matmul::matmul(dst, Accum::Replace, jf.transpose(), jf, 1.0, Par::Seq);
+            out
+        }
+    }
+}
+
+/// `$J^\top r$` by `backend`.
+pub fn gradient<D: Dim>(j: &OMatrix<f64, Dyn, D>, r: &DVector<f64>, backend: Backend) -> OVector<f64, D>
+where
+    DefaultAllocator: Allocator<Dyn, D> + Allocator<D>,
+{
+    match backend {
+        Backend::Nalgebra => j.tr_mul(r),
+        Backend::Faer => {
+            let (m, n) = j.shape_generic();
+            let mut out = OVector::<f64, D>::zeros_generic(n, imss_core::nalgebra::Const::<1>);
+            let jf = MatRef::from_column_major_slice(j.as_slice(), m.value(), n.value());
+            let rf = MatRef::from_column_major_slice(r.as_slice(), r.len(), 1);
+            let dst = MatMut::from_column_major_slice_mut(out.as_mut_slice(), n.value(), 1);
+            faer::linalg::matmul::matmul(dst, Accum::Replace, jf.transpose(), rf, 1.0, Par::Seq);
+            out
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use imss_core::nalgebra::{Const, DMatrix};
+
+    #[test]
+    fn both_backends_agree() {
+        for (m, n) in [(3, 2), (40, 16), (300, 37)] {
+            let j = DMatrix::from_fn(m, n, |i, k| ((i * 31 + k * 7) as f64 * 0.37).sin());
+            let r = DVector::from_fn(m, |i, _| (i as f64 * 0.11).cos());
+            let (a, b) = (gram(&j, Backend::Nalgebra), gram(&j, Backend::Faer));
+            assert!((&a - &b).abs().max() < 1e-12 * a.abs().max(), "{m} × {n}");
+            let (g, h) = (gradient(&j, &r, Backend::Nalgebra), gradient(&j, &r, Backend::Faer));
+            assert!((&g - &h).abs().max() < 1e-12 * g.abs().max().max(1.0), "{m} × {n}");
+        }
+        // Fixed-size unknowns too.
+        let j = OMatrix::<f64, Dyn, Const<3>>::from_fn(20, |i, k| (i + 2 * k) as f64);
+        assert_eq!(gram(&j, Backend::Faer), gram(&j, Backend::Nalgebra));
+    }
+}
