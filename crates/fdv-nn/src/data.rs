@@ -70,6 +70,10 @@ pub struct Dataset {
     pub raters: Vec<usize>,
     /// The group of each item (its source image): grouped cross-validation keeps groups whole.
     pub groups: Vec<usize>,
+    /// The text of each group id, when the groups were named (a CSV's `group` column of text);
+    /// empty when they are numbers.
+    #[serde(default)]
+    pub group_names: Vec<String>,
     /// What each item is, when known.
     pub info: Vec<Option<ItemInfo>>,
     /// A given cross-validation fold per item (the CSV's optional `fold` column).
@@ -330,6 +334,7 @@ impl PanelSpec {
             spread: rows.iter().map(|r| r.2).collect(),
             raters: vec![self.raters; n],
             groups: rows.iter().map(|r| r.3).collect(),
+            group_names: Vec::new(),
             info: rows.into_iter().map(|r| Some(r.4)).collect(),
             fold: None,
         })
@@ -358,25 +363,50 @@ pub const MAX_COLUMNS: usize = 10_000;
 pub const MAX_FOLDS: usize = 100;
 
 impl Dataset {
-    /// Reads a CSV of factors and panel scores: a header row, then one row per item. Columns
-    /// `group` (the item's source, an integer) and `qi` (the panel score) are required;
-    /// `spread` (the panel's standard deviation), `raters` and `fold` (a given cross-validation
-    /// split, 0-based) are optional; every other column is a factor.
+    /// Reads a CSV of factors and panel scores (by the `csv` crate): a header row, then one
+    /// row per item. Columns `group` (the item's source: any text, e.g. an image's name, or a
+    /// number) and `qi` (the panel score) are required; `spread` (the panel's standard
+    /// deviation), `raters` and `fold` (a given cross-validation split, 0-based) are optional;
+    /// every other column is a factor.
     ///
-    /// A UTF-8 byte-order mark is skipped. At most [`MAX_ROWS`] rows and [`MAX_COLUMNS`]
-    /// columns.
+    /// Fields may be quoted (`"a, b"`), lines end in LF or CRLF, a UTF-8 byte-order mark is
+    /// skipped, blank lines are ignored, and a first column without a name (or named
+    /// `Unnamed: 0`), the index pandas' `to_csv` writes, is dropped. Groups that are all
+    /// non-negative integers keep their numbers; otherwise each distinct text becomes a group
+    /// id in order of first appearance, its text in [`Dataset::group_names`]. At most
+    /// [`MAX_ROWS`] rows and [`MAX_COLUMNS`] columns.
     ///
     /// # Errors
-    /// [`Error::Csv`] naming the line for a missing, unnamed or repeated column, a ragged row,
-    /// a value that is not a finite number, a negative `spread`, `raters` not a positive
-    /// integer, fold ids that are not `0..k` (every id used, `2 ≤ k ≤` [`MAX_FOLDS`]); an empty
-    /// file.
+    /// [`Error::Csv`] naming the line (and the column) for a missing, unnamed or repeated
+    /// column, a ragged row, an unclosed quote or invalid UTF-8, a value that is not a finite
+    /// number, a negative `spread`, `raters` not a positive integer, fold ids that are not
+    /// `0..k` (every id used, `2 ≤ k ≤` [`MAX_FOLDS`]); an empty file.
     pub fn from_csv(text: &str) -> Result<Self> {
         // A spreadsheet's UTF-8 byte-order mark is not part of the first column's name.
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-        let (_, header) = lines.next().ok_or(imss_core::Error::Empty { field: "csv" })?;
-        let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+        if text.trim().is_empty() {
+            return Err(imss_core::Error::Empty { field: "csv" }.into());
+        }
+        // The 1-based line of a record that starts at a byte offset: the csv crate's offset (and
+        // line count) can fall on the terminator before the record (CRLF).
+        let bytes = text.as_bytes();
+        let line_of = |byte: u64| {
+            let mut b = (byte as usize).min(bytes.len());
+            while b < bytes.len() && matches!(bytes[b], b'\r' | b'\n') {
+                b += 1;
+            }
+            1 + bytes[..b].iter().filter(|&&c| c == b'\n').count()
+        };
+        let at = |e: &csv::Error| e.position().map_or(1, |p| line_of(p.byte()));
+        let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_bytes());
+        let header = reader.headers().map_err(|e| Error::Csv { line: at(&e), message: e.to_string() })?.clone();
+        let mut cols: Vec<&str> = header.iter().collect();
+        // pandas writes its index as a first column without a name.
+        let index = matches!(cols.first(), Some(&"") | Some(&"Unnamed: 0")) && cols.len() > 1;
+        if index {
+            cols.remove(0);
+        }
+        let skip = usize::from(index);
         if cols.len() > MAX_COLUMNS {
             return Err(Error::Csv {
                 line: 1,
@@ -385,7 +415,7 @@ impl Dataset {
         }
         for (c, name) in cols.iter().enumerate() {
             if name.is_empty() {
-                return Err(Error::Csv { line: 1, message: format!("column {} has no name", c + 1) });
+                return Err(Error::Csv { line: 1, message: format!("column {} has no name", c + 1 + skip) });
             }
             if cols[..c].contains(name) {
                 return Err(Error::Csv { line: 1, message: format!("column `{name}` appears twice") });
@@ -401,15 +431,25 @@ impl Dataset {
             return Err(Error::Csv { line: 1, message: "no factor columns".into() });
         }
         let mut rows = Vec::new();
-        for (k, line) in lines {
-            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-            let line = k + 1;
+        let mut group_text: Vec<String> = Vec::new();
+        for record in reader.records() {
+            let record = record.map_err(|e| Error::Csv {
+                line: at(&e),
+                message: match e.kind() {
+                    csv::ErrorKind::UnequalLengths { len, .. } => {
+                        format!("{} cells for {} columns", (*len as usize).saturating_sub(skip), cols.len())
+                    }
+                    _ => e.to_string(),
+                },
+            })?;
+            let line = record.position().map_or(0, |p| line_of(p.byte()));
+            if record.iter().all(str::is_empty) {
+                continue;
+            }
             if rows.len() == MAX_ROWS {
                 return Err(Error::Csv { line, message: format!("more than {MAX_ROWS} rows, the bound of one file") });
             }
-            if cells.len() != cols.len() {
-                return Err(Error::Csv { line, message: format!("{} cells for {} columns", cells.len(), cols.len()) });
-            }
+            let cells: Vec<&str> = record.iter().skip(skip).collect();
             let num = |c: usize| -> Result<f64> {
                 cells[c].parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| Error::Csv {
                     line,
@@ -422,7 +462,9 @@ impl Dataset {
                     message: format!("`{}` in column `{}` is not a non-negative integer", cells[c], cols[c]),
                 })
             };
-            let g = int(group)?;
+            if cells[group].is_empty() {
+                return Err(Error::Csv { line, message: "column `group` is empty".into() });
+            }
             let k = fold.map(int).transpose()?;
             let f: Vec<f64> = factor_cols.iter().map(|&c| num(c)).collect::<Result<_>>()?;
             let r = match raters {
@@ -436,14 +478,15 @@ impl Dataset {
             if sd < 0.0 {
                 return Err(Error::Csv { line, message: format!("`spread` {sd} is a negative standard deviation") });
             }
-            rows.push((f, num(qi)?, sd, r, g, k));
+            group_text.push(cells[group].to_owned());
+            rows.push((f, num(qi)?, sd, r, k));
         }
         if rows.is_empty() {
             return Err(imss_core::Error::Empty { field: "csv rows" }.into());
         }
         if fold.is_some() {
             // A given split: fold ids 0, 1, …, k − 1, each used, k from 2 to MAX_FOLDS.
-            let used: std::collections::BTreeSet<usize> = rows.iter().filter_map(|r| r.5).collect();
+            let used: std::collections::BTreeSet<usize> = rows.iter().filter_map(|r| r.4).collect();
             let k = used.len();
             if !(2..=MAX_FOLDS).contains(&k) || used.iter().copied().ne(0..k) {
                 let shown: Vec<String> = used.iter().take(8).map(usize::to_string).collect();
@@ -457,6 +500,25 @@ impl Dataset {
                 });
             }
         }
+        // Numbered groups keep their numbers; named ones are numbered by first appearance.
+        let numbers: Option<Vec<usize>> = group_text.iter().map(|g| g.parse::<usize>().ok()).collect();
+        let (groups, group_names) = match numbers {
+            Some(g) => (g, Vec::new()),
+            None => {
+                let mut names: Vec<String> = Vec::new();
+                let mut ids = std::collections::HashMap::new();
+                let g = group_text
+                    .iter()
+                    .map(|t| {
+                        *ids.entry(t.clone()).or_insert_with(|| {
+                            names.push(t.clone());
+                            names.len() - 1
+                        })
+                    })
+                    .collect();
+                (g, names)
+            }
+        };
         let n = rows.len();
         Ok(Self {
             names: factor_cols.iter().map(|&c| cols[c].to_owned()).collect(),
@@ -464,14 +526,15 @@ impl Dataset {
             target: DVector::from_iterator(n, rows.iter().map(|r| r.1)),
             spread: rows.iter().map(|r| r.2).collect(),
             raters: rows.iter().map(|r| r.3).collect(),
-            groups: rows.iter().map(|r| r.4).collect(),
+            groups,
+            group_names,
             info: vec![None; n],
-            fold: fold.map(|_| rows.iter().map(|r| r.5.unwrap_or(0)).collect()),
+            fold: fold.map(|_| rows.iter().map(|r| r.4.unwrap_or(0)).collect()),
         })
     }
 
     /// The sets' rows one after the other, as one set (groups as they are: renumber them
-    /// first to keep sets' sources apart).
+    /// first to keep sets' sources apart; group names are not kept).
     ///
     /// # Errors
     /// No set; sets whose factor names differ.
@@ -492,6 +555,7 @@ impl Dataset {
             spread: rows.iter().map(|(s, i)| s.spread[*i]).collect(),
             raters: rows.iter().map(|(s, i)| s.raters[*i]).collect(),
             groups: rows.iter().map(|(s, i)| s.groups[*i]).collect(),
+            group_names: Vec::new(),
             info: rows.iter().map(|(s, i)| s.info[*i].clone()).collect(),
             fold: sets.iter().map(|s| s.fold.clone()).collect::<Option<Vec<Vec<usize>>>>().map(|f| f.concat()),
         })
@@ -506,6 +570,7 @@ impl Dataset {
             spread: idx.iter().map(|&i| self.spread[i]).collect(),
             raters: idx.iter().map(|&i| self.raters[i]).collect(),
             groups: idx.iter().map(|&i| self.groups[i]).collect(),
+            group_names: self.group_names.clone(),
             info: idx.iter().map(|&i| self.info[i].clone()).collect(),
             fold: self.fold.as_ref().map(|f| idx.iter().map(|&i| f[i]).collect()),
         }

@@ -398,5 +398,32 @@ mod bad_input {
         );
         let given = Dataset::from_csv("group,qi,fold,a\n1,2,1,3\n2,3,0,4\n").expect("valid");
         assert_eq!((given.fold, given.names), (Some(vec![1, 0]), vec!["a".to_owned()]));
+        // Errors name the line and the column.
+        let e = Dataset::from_csv("group,qi,psnr\nlena,3.5,31\nlena,x,30\n").expect_err("not a number").to_string();
+        assert!(e.contains("line 3") && e.contains("`qi`"), "{e}");
+        let e = Dataset::from_csv("group,qi,psnr\r\nlena,3.5,31\r\nlena,3.1\r\n").expect_err("ragged").to_string();
+        assert!(e.contains("line 3") && e.contains("2 cells for 3 columns"), "{e}");
+        let e = Dataset::from_csv("group,qi,psnr\n\"lena,3.5,31\n").expect_err("open quote").to_string();
+        assert!(e.contains("line"), "{e}");
+        assert!(matches!(Dataset::from_csv("group,qi,psnr\n,3.5,31\n"), Err(Error::Csv { line: 2, .. })), "no group");
+        assert!(matches!(Dataset::from_csv("group,,psnr\na,3.5,31\n"), Err(Error::Csv { line: 1, .. })), "no name");
+    }
+
+    #[test]
+    fn csv_files_from_spreadsheets_and_pandas() {
+        // A spreadsheet's export: byte-order mark, CRLF, quoted names with commas, a blank line.
+        let sheet = "\u{feff}group,qi,\"psnr, dB\",ssim\r\n\"lena, 512\",3.5,31.2,0.91\r\n\r\nbaboon,2.5,28.0,0.80\r\n\"lena, 512\",4.0,33.0,0.95\r\n";
+        let d = Dataset::from_csv(sheet).expect("reads");
+        assert_eq!(d.names, vec!["psnr, dB".to_owned(), "ssim".to_owned()]);
+        assert_eq!(d.groups, vec![0, 1, 0]);
+        assert_eq!(d.group_names, vec!["lena, 512".to_owned(), "baboon".to_owned()]);
+        assert_eq!(d.target.as_slice(), &[3.5, 2.5, 4.0]);
+        // pandas' to_csv: an unnamed index column first.
+        let pandas = ",group,qi,psnr\n0,7,3.5,31\n1,7,2.0,25\n2,9,4.5,36\n";
+        let p = Dataset::from_csv(pandas).expect("reads");
+        assert_eq!((p.names.clone(), p.groups.clone()), (vec!["psnr".to_owned()], vec![7, 7, 9]));
+        assert!(p.group_names.is_empty(), "numbered groups keep their numbers");
+        let named = "Unnamed: 0,group,qi,psnr\n0,a,3.5,31\n1,b,2.0,25\n";
+        assert_eq!(Dataset::from_csv(named).expect("reads").names, vec!["psnr".to_owned()]);
     }
 }

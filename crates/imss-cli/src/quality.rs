@@ -1,9 +1,12 @@
 //! `imss quality`: the quality index on a user's data, and the exports that the
 //! side-by-side comparisons with scikit-image and scikit-learn read.
 //!
-//! - `--csv FILE`: grouped cross-validation of the default network against ridge regression on
-//!   a CSV of factors and panel scores (columns `group`, `qi`, optional `spread`/`raters`, any
-//!   number of factor columns), with the permutation importance of each factor.
+//! - `--csv FILE`: grouped cross-validation of the quality index (a bootstrap ensemble whose
+//!   model, the linear one among the candidates, is chosen by the evidence inside each training
+//!   fold) against ridge regression on a CSV of factors and panel scores (columns `group`, `qi`,
+//!   optional `spread`/`raters`/`fold`, any number of factor columns), the model chosen on the
+//!   whole file, and the permutation importance of each factor; `--predictions FILE` writes each
+//!   item's held-out prediction with its standard uncertainty and 68.3 % interval.
 //! - `--export FILE`: the generated data set as such a CSV, with a `fold` column giving the
 //!   grouped 5-fold split used here.
 //! - `--metrics X Y`: the full-reference metrics of image `Y` against `X`, as JSON.
@@ -13,7 +16,14 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context as _, Result, bail};
-use fdv_nn::{Dataset, Ridge, SsimOptions, TrainingParams, cross_validate, data, group_kfold, permutation_importance};
+use fdv_nn::nalgebra::DVector;
+use fdv_nn::{
+    Dataset, Ensemble, ModelSearch, Prediction, Ridge, Selection, SsimOptions, TrainingParams, cross_validate, data,
+    group_kfold, pearson, permutation_importance, rmse, spearman,
+};
+
+/// Members of the quality index's bootstrap ensemble.
+const MEMBERS: usize = 10;
 
 /// Command-line options of `imss quality`.
 #[derive(Debug, Clone, clap::Args)]
@@ -34,6 +44,10 @@ pub struct Args {
     /// Seed of the generated set, the folds and the network.
     #[arg(long, default_value_t = 2011)]
     pub seed: u64,
+    /// With `--csv`: write each item's held-out prediction, standard uncertainty and 68.3 %
+    /// interval to this CSV.
+    #[arg(long, requires = "csv")]
+    pub predictions: Option<PathBuf>,
 }
 
 fn folds(text: &str) -> std::result::Result<usize, String> {
@@ -85,6 +99,13 @@ pub fn run(args: &Args) -> Result<()> {
     report(&set, args)
 }
 
+/// A chosen model in words: its hidden units (or the linear model) and its evidence.
+fn describe(sel: &Selection) -> String {
+    let best = sel.candidates.iter().map(|c| c.score).fold(f64::NEG_INFINITY, f64::max);
+    let shape = if sel.linear() { "linear".to_owned() } else { format!("{:?} hidden units", sel.chosen.hidden) };
+    format!("{shape} (log evidence {best:.1})")
+}
+
 fn report(set: &Dataset, args: &Args) -> Result<()> {
     // The file's own split when it has one, else grouped folds.
     let folds = match &set.fold {
@@ -95,25 +116,66 @@ fn report(set: &Dataset, args: &Args) -> Result<()> {
         None => group_kfold(&set.groups, args.folds, args.seed)?,
     };
     let training = TrainingParams { seed: args.seed, ..TrainingParams::default() };
+    let ensemble = Ensemble { training, members: MEMBERS, search: Some(ModelSearch::default()) };
     // A spinner while the folds train (on a terminal only).
     let bar = crate::progress::spinner(format!("cross-validating over {} folds", folds.len()));
     let start = Instant::now();
-    let nn = cross_validate(&set.features, &set.target, &folds, |x, y, t| training.fit(x, y)?.predict(t))?;
+    let n = set.target.len();
+    let mut held: Vec<Option<(Prediction, usize)>> = vec![None; n];
+    let mut chosen = Vec::with_capacity(folds.len());
+    for (k, test) in folds.iter().enumerate() {
+        let train: Vec<usize> = (0..n).filter(|i| !test.contains(i)).collect();
+        let yt = DVector::from_iterator(train.len(), train.iter().map(|&i| set.target[i]));
+        let groups: Vec<usize> = train.iter().map(|&i| set.groups[i]).collect();
+        let model = ensemble.fit_grouped(&set.features.select_rows(&train), &yt, &groups)?;
+        chosen.push(model.selection.as_ref().map(describe).unwrap_or_default());
+        for (p, &i) in model.predict(&set.features.select_rows(test))?.into_iter().zip(test) {
+            held[i] = Some((p, k));
+        }
+    }
+    let held: Vec<(Prediction, usize)> =
+        held.into_iter().collect::<Option<_>>().context("the folds leave items unpredicted")?;
     let seconds = start.elapsed().as_secs_f64();
+    let value: Vec<f64> = held.iter().map(|(p, _)| p.value).collect();
+    let t = set.target.as_slice();
     let ridge = Ridge { alpha: 1e-3 };
     let lin = cross_validate(&set.features, &set.target, &folds, |x, y, t| ridge.fit(x, y)?.predict(t))?;
-    let model = training.fit(&set.features, &set.target)?;
-    let importance = permutation_importance(|x| model.predict(x), &set.features, &set.target, 5, args.seed)?;
+    let whole = ensemble.fit_grouped(&set.features, &set.target, &set.groups)?;
+    let importance = permutation_importance(|x| whole.predict_values(x), &set.features, &set.target, 5, args.seed)?;
     bar.finish_and_clear();
     let split = if set.fold.is_some() { "the file's" } else { "grouped" };
     println!(
-        "{} items, {} factors, {split} {}-fold CV ({seconds:.3} s for the network's folds)",
+        "{} items, {} factors, {split} {}-fold CV ({seconds:.3} s for the quality index's folds)",
         set.target.len(),
         set.names.len(),
         folds.len()
     );
-    println!("  network: RMSE {:.4}, Pearson {:.4}, Spearman {:.4}", nn.rmse, nn.pearson, nn.spearman);
+    println!(
+        "  quality index: RMSE {:.4}, Pearson {:.4}, Spearman {:.4}",
+        rmse(&value, t)?,
+        pearson(&value, t)?,
+        spearman(&value, t)?
+    );
     println!("  ridge:   RMSE {:.4}, Pearson {:.4}, Spearman {:.4}", lin.rmse, lin.pearson, lin.spearman);
+    println!("  model chosen per fold: {}", chosen.join("; "));
+    if let Some(sel) = &whole.selection {
+        println!("model chosen on the whole file: {}", describe(sel));
+        if sel.linear() {
+            println!("  the evidence prefers the linear model: the factors hold too little signal for a network");
+        }
+    }
+    let covered = held.iter().zip(t).filter(|((p, _), y)| (p.value - **y).abs() <= p.interval).count();
+    println!("  held-out items within their 68.3 % interval: {:.1} %", 100.0 * covered as f64 / n as f64);
+    if let Some(out) = &args.predictions {
+        let mut csv = String::from("item,group,fold,qi,predicted,uncertainty,interval_68\n");
+        for (i, (p, k)) in held.iter().enumerate() {
+            let group = set.group_names.get(set.groups[i]).cloned().unwrap_or_else(|| set.groups[i].to_string());
+            let group = if group.contains([',', '"']) { format!("\"{}\"", group.replace('"', "\"\"")) } else { group };
+            writeln!(csv, "{i},{group},{k},{},{},{},{}", t[i], p.value, p.uncertainty, p.interval)?;
+        }
+        std::fs::write(out, csv).with_context(|| format!("writing {}", out.display()))?;
+        println!("held-out predictions written to {}", out.display());
+    }
     println!("permutation importance (rise in RMSE, in-sample):");
     let mut order: Vec<usize> = (0..importance.len()).collect();
     order.sort_by(|&a, &b| importance[b].total_cmp(&importance[a]));

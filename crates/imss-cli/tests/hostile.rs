@@ -451,7 +451,13 @@ fn quality_rejects_bad_csv_files_by_line_and_column() {
     };
     cases.push(csv("zero raters", edit("raters-0", &with_raters("0")), Expect::Error(&["line 2", "`raters`"])));
     cases.push(csv("2.5 raters", edit("raters-frac", &with_raters("2.5")), Expect::Error(&["line 2", "`raters`"])));
-    cases.push(csv("12 raters", edit("raters-12", &with_raters("12")), Expect::Prints(&["5-fold"])));
+    cases.push(csv("12 raters", edit("raters-12", &with_raters("12")), Expect::Prints(&["5-fold", "model chosen"])));
+    let predictions = path(&dir.join("predictions.csv"));
+    cases.push(case(
+        "predictions written",
+        &["quality", "--csv", &path(&set), "--predictions", &predictions],
+        Expect::Prints(&["model chosen on the whole file", "within their 68.3 % interval", "predictions written"]),
+    ));
     cases.push(csv(
         "a NaN factor",
         edit("nan", &|l| column(l, 5, |_| "NaN".into())),
