@@ -1,7 +1,22 @@
-//! UQI and SSIM of a 512 × 512 image, and training the default network on the generated set.
+//! UQI and SSIM of a 512 × 512 image; training the default network on the generated set; and
+//! Bayesian-regularised training of 500 items × 10 factors with 8 hidden units. (At 5000 items
+//! × 20 factors with 32 hidden units, 705 weights, one training takes about two minutes: each
+//! Gauss–Newton step forms a 705 × 705 `JᵀJ` from 5000 rows.)
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use fdv_nn::{Distortion, GrayImage, Method, SsimOptions, TrainingParams, data, procedural, ssim_with, uqi};
+use fdv_nn::nalgebra::{DMatrix, DVector};
+use fdv_nn::{
+    Distortion, GrayImage, Method, Regularisation, SsimOptions, TrainingParams, data, procedural, ssim_with, uqi,
+};
+
+/// `n` items of `k` factors and a smooth noisy target.
+fn synthetic(n: usize, k: usize) -> (DMatrix<f64>, DVector<f64>) {
+    let x = DMatrix::from_fn(n, k, |i, j| ((i * (j + 3) + 7 * j) as f64 * 0.613).sin());
+    let y = DVector::from_fn(n, |i, _| {
+        (2.0 * x[(i, 0)]).tanh() + 0.5 * x[(i, 1)] * x[(i, 1)] + 0.3 * x[(i, 2)] + 0.2 * ((i * 7919) as f64).sin()
+    });
+    (x, y)
+}
 use rand::SeedableRng;
 
 fn quality(c: &mut Criterion) {
@@ -25,9 +40,14 @@ fn quality(c: &mut Criterion) {
     });
     let adam = TrainingParams {
         method: Method::Adam { learning_rate: 0.01, epochs: 300, batch: 32 },
+        regularisation: Regularisation::Fixed { weight_decay: 0.3 },
         ..TrainingParams::default()
     };
     g.bench_function("default network (Adam)", |b| b.iter(|| adam.fit(&set.features, &set.target).expect("fits")));
+    let (x, y) = synthetic(500, 10);
+    g.bench_function("Bayesian regularisation, 500 × 10, 8 units", |b| {
+        b.iter(|| TrainingParams::default().fit(&x, &y).expect("fits"))
+    });
     g.finish();
 }
 

@@ -231,6 +231,38 @@ fn a_panel_studys_factors_come_from_the_images_not_from_the_panel() {
 }
 
 #[test]
+fn degenerate_sets_give_an_error_or_the_documented_behaviour() {
+    let (x, y, g) = grouped_set(45, true, 0.3);
+    let t = TrainingParams::default();
+    let search = ModelSearch::default();
+    // A constant factor keeps scale 1 (it standardises to zero) and a copied factor is only
+    // collinear: both train, and the prior holds the copies' weights together.
+    let mut with_constant = x.clone().insert_column(3, 4.0);
+    let net = t.fit(&with_constant, &y).expect("a constant factor trains");
+    assert!(net.predict(&with_constant).expect("predicts").iter().all(|v| v.is_finite()));
+    with_constant.set_column(3, &x.column(0).into_owned());
+    let copied = with_constant;
+    assert!(search.select(&t, &copied, &y, &g).expect("a copied factor selects").linear(), "linear data");
+    // Every score equal: the network predicts that score; correlation is undefined and says so.
+    let flat = DVector::from_element(45, 3.0);
+    let net = t.fit(&x, &flat).expect("equal scores train");
+    assert!(net.predict(&x).expect("predicts").iter().all(|v| (v - 3.0).abs() < 1e-6));
+    let folds = group_kfold(&g, 5, 1).expect("folds");
+    assert!(matches!(
+        cross_validate(&x, &flat, &folds, |a, b, c| t.fit(a, b)?.predict(c)),
+        Err(Error::Undefined { .. })
+    ));
+    let e = Ensemble { training: t.clone(), members: 3, search: Some(search.clone()) };
+    let model = e.fit_grouped(&x, &flat, &g).expect("equal scores fit");
+    assert!(model.predict(&x).expect("predicts").iter().all(|p| p.value.is_finite() && p.interval.is_finite()));
+    // Fewer groups than folds.
+    let few: Vec<usize> = (0..45).map(|i| i % 3).collect();
+    assert!(matches!(group_kfold(&few, 5, 1), Err(Error::TooFewSamples { samples: 3, folds: 5 })));
+    let cv = ModelSearch { criterion: Criterion::GroupedCv { folds: 5 }, ..search };
+    assert!(matches!(cv.select(&t, &x, &y, &few), Err(Error::TooFewSamples { .. })));
+}
+
+#[test]
 fn the_ensemble_is_deterministic_and_gives_uncertainties() {
     let (x, y) = smooth_set(120);
     let e = Ensemble { training: TrainingParams::default(), members: 4, search: None };

@@ -19,8 +19,20 @@ use figures::{plot_levels, plot_predictions};
 
 const FOLDS: usize = 5;
 
-/// The network claims' control.
+/// The large preset's control.
 const MISALIGNED: &str = "the network trained on targets shuffled against their rows (a join on the wrong key)";
+
+/// The small preset's control.
+const NO_PRIOR: &str = "the prior switched off: 8 hidden units, weight decay 1e-6, no model search (it overfits)";
+
+/// How a study's control breaks the quality index.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Broken {
+    /// Training targets shuffled against their rows.
+    Shuffled,
+    /// No prior: a wide network, almost no decay, no model search.
+    NoPrior,
+}
 
 /// Runs every `fdv.*` claim and writes the FDV plots.
 pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
@@ -260,10 +272,16 @@ struct Study {
     seeds: usize,
 }
 
-fn study(ctx: &Context, name: &str, spec: &PanelSpec, seeds: usize, members: usize) -> Result<Study> {
+fn study(ctx: &Context, name: &str, spec: &PanelSpec, seeds: usize, members: usize, control: Broken) -> Result<Study> {
     let training = TrainingParams { seed: ctx.seed_for("fdv.training"), ..TrainingParams::default() };
     let search = ModelSearch { criterion: Criterion::Evidence { restarts: ctx.size(3, 2) }, ..ModelSearch::default() };
-    let ensemble = Ensemble { training, members, search: Some(search) };
+    let ensemble = Ensemble { training: training.clone(), members, search: Some(search) };
+    let loose = TrainingParams {
+        hidden: vec![8],
+        regularisation: fdv_nn::Regularisation::Fixed { weight_decay: 1e-6 },
+        ..training
+    };
+    let unregularised = Ensemble { training: loose, members, search: None };
     let ridge = Ridge { alpha: 1e-3 };
     let mut parts: Vec<(Dataset, Vec<f64>, HeldOut, HeldOut)> = Vec::with_capacity(seeds);
     for k in 0..seeds as u64 {
@@ -271,7 +289,11 @@ fn study(ctx: &Context, name: &str, spec: &PanelSpec, seeds: usize, members: usi
         let folds = group_kfold(&set.groups, FOLDS, ctx.seed_for("fdv.folds").wrapping_add(k))?;
         let lin = cross_validate(&set.features, &set.target, &folds, |x, y, t| ridge.fit(x, y)?.predict(t))?;
         let shuffle = ctx.seed_for("fdv.misaligned").wrapping_add(k);
-        let (nn, broken) = ctx.controlled(|broken| held_out(&set, &folds, &ensemble, broken.then_some(shuffle)))?;
+        let (nn, broken) = ctx.controlled(|broken| match (broken, control) {
+            (false, _) => held_out(&set, &folds, &ensemble, None),
+            (true, Broken::Shuffled) => held_out(&set, &folds, &ensemble, Some(shuffle)),
+            (true, Broken::NoPrior) => held_out(&set, &folds, &unregularised, None),
+        })?;
         parts.push((set, lin.predictions, nn, broken));
     }
     // Pool the sets, numbering the sources of set k after those of the sets before it.
@@ -394,8 +416,8 @@ fn rmse_of(a: &[f64], t: &[f64]) -> f64 {
 
 fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
     let members = ctx.size(10, 6);
-    let small = study(ctx, "small", &PanelSpec::small_noisy(), ctx.size(8, 4), members)?;
-    let large = study(ctx, "large", &PanelSpec::large_clean(), ctx.size(2, 1), members)?;
+    let small = study(ctx, "small", &PanelSpec::small_noisy(), ctx.size(8, 4), members, Broken::NoPrior)?;
+    let large = study(ctx, "large", &PanelSpec::large_clean(), ctx.size(2, 1), members, Broken::Shuffled)?;
     let seed = ctx.seed_for("fdv.bootstrap");
     // Small noisy sets: the network must not lose to ridge beyond the sampling error.
     let rmse_gap = |s: &Study, net: &[f64]| s.interval(net, seed, |a, b, t| rmse_of(a, t) - rmse_of(b, t));
@@ -441,7 +463,7 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
         .samples(small.sources.len())
         .with("interval_95", json!(small_rmse))
         .with("scores", small_scores.clone())
-        .control(MISALIGNED, small_rmse_c.0),
+        .control(NO_PRIOR, small_rmse_c.0),
         Claim::new(
             "fdv.nn.small_pearson",
             "VIII",
@@ -453,7 +475,7 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
         .samples(small.sources.len())
         .with("interval_95", json!(small_r))
         .with("chosen_hidden_units", small.chosen())
-        .control(MISALIGNED, small_r_c.1),
+        .control(NO_PRIOR, small_r_c.1),
         Claim::new(
             "fdv.nn.large_rmse",
             "VIII",
