@@ -23,7 +23,7 @@
 
 use fdv_nn::data::{self, impairment, quantitative};
 use fdv_nn::nalgebra::DMatrix;
-use fdv_nn::{Distortion, GrayImage, Network, Pattern, TrainingParams};
+use fdv_nn::{Distortion, GrayImage, Method, Network, Pattern, Regularisation, TrainingParams};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Exp};
@@ -107,7 +107,15 @@ impl FrameQuality {
     pub fn new(spec: &QualitySpec, pairs: usize, seed: u64) -> Result<Self> {
         let set = data::generate(spec.thumbnail, VARIANTS, seed)?;
         let x = set.features.columns(0, 7).into_owned();
-        let network = TrainingParams { seed, ..TrainingParams::default() }.fit(&x, &set.target)?;
+        // The gate's network: a fixed decay of 1 over 50 steps (the evidence's choice on this set
+        // drops too few degraded frames at some seeds).
+        let training = TrainingParams {
+            seed,
+            method: Method::LevenbergMarquardt { max_iterations: 50 },
+            regularisation: Regularisation::Fixed { weight_decay: 1.0 },
+            ..TrainingParams::default()
+        };
+        let network = training.fit(&x, &set.target)?;
         let references = (0..pairs)
             .map(|p| fdv_nn::procedural::render(Pattern::Scene, spec.thumbnail, seed.wrapping_add(1000 + p as u64)))
             .collect::<fdv_nn::Result<Vec<_>>>()?;
