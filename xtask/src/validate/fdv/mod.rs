@@ -429,6 +429,9 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
     let ratio = |s: &Study, net: &[f64]| s.interval(net, seed, |a, b, t| rmse_of(a, t) / rmse_of(b, t));
     let spearman_gap = |s: &Study, net: &[f64]| s.interval(net, seed, difference(fdv_nn::spearman));
     let large_scores = large.scores()?;
+    let (large_ratio, large_ratio_c) = (ratio(&large, &large.nn.value), ratio(&large, &large.broken.value));
+    let (large_r, large_r_c) = (pearson_gap(&large, &large.nn.value), pearson_gap(&large, &large.broken.value));
+    let (large_s, large_s_c) = (spearman_gap(&large, &large.nn.value), spearman_gap(&large, &large.broken.value));
     let small_label = "the small noisy preset (PanelSpec::small_noisy: 40 sources × 3 distortions, 6 raters who disagree, an item effect no factor sees)";
     let large_label = "the large clean preset (PanelSpec::large_clean: 200 sources × 5 distortions, 15 raters)";
     plot_predictions(ctx, &large.set, &large.nn.value, &large.nn.u)?;
@@ -462,7 +465,7 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
         )
         .samples(small.sources.len())
         .with("interval_95", json!(small_rmse))
-        .with("scores", small_scores.clone())
+        .with("scores", small_scores)
         .control(NO_PRIOR, small_rmse_c.0),
         Claim::new(
             "fdv.nn.small_pearson",
@@ -482,35 +485,35 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
             &format!("{large_label}: grouped 5-fold CV RMSE of the quality index / ridge's, upper end of the 95 % bootstrap interval over sources"),
             "clearly better than ridge: at least 10 % lower RMSE",
             Check::AtMost(0.9),
-            ratio(&large, &large.nn.value).1,
+            large_ratio.1,
         )
         .samples(large.sources.len())
-        .with("interval_95", json!(ratio(&large, &large.nn.value)))
+        .with("interval_95", json!(large_ratio))
         .with("scores", large_scores)
-        .control(MISALIGNED, ratio(&large, &large.broken.value).1),
+        .control(MISALIGNED, large_ratio_c.1),
         Claim::new(
             "fdv.nn.large_pearson",
             "VIII",
             &format!("{large_label}: Pearson correlation with the panel mean, quality index minus ridge, lower end of the 95 % bootstrap interval over sources"),
             "the network must beat the ridge baseline beyond the sampling error",
             Check::Above(0.0),
-            pearson_gap(&large, &large.nn.value).0,
+            large_r.0,
         )
         .samples(large.sources.len())
-        .with("interval_95", json!(pearson_gap(&large, &large.nn.value)))
-        .control(MISALIGNED, pearson_gap(&large, &large.broken.value).0),
+        .with("interval_95", json!(large_r))
+        .control(MISALIGNED, large_r_c.0),
         Claim::new(
             "fdv.nn.large_spearman",
             "VIII",
             &format!("{large_label}: Spearman correlation with the panel mean, quality index minus ridge, lower end of the 95 % bootstrap interval over sources"),
             "the network must beat the ridge baseline beyond the sampling error",
             Check::Above(0.0),
-            spearman_gap(&large, &large.nn.value).0,
+            large_s.0,
         )
         .samples(large.sources.len())
-        .with("interval_95", json!(spearman_gap(&large, &large.nn.value)))
+        .with("interval_95", json!(large_s))
         .with("permutation_importance", json!(importance))
-        .control(MISALIGNED, spearman_gap(&large, &large.broken.value).0),
+        .control(MISALIGNED, large_s_c.0),
         small.calibration(ctx, "fdv.qi.calibration_small", "the small noisy preset")?,
         large.calibration(ctx, "fdv.qi.calibration_large", "the large clean preset")?,
     ])
