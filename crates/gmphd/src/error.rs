@@ -28,6 +28,12 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// A considered bias ([`crate::Bias`]) or its maps are malformed.
+    #[error("bias: {reason}")]
+    Bias {
+        /// What is wrong.
+        reason: &'static str,
+    },
     /// A saved filter state ([`crate::FilterState`]) that no filter could have been in.
     #[error("filter state `{field}`: {reason}")]
     State {

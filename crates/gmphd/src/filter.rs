@@ -3,11 +3,12 @@
 
 use std::collections::BTreeSet;
 
-use imss_core::nalgebra::{SMatrix, SVector};
+use imss_core::nalgebra::{DMatrix, SMatrix, SVector};
 use imss_core::{Gaussian, MeasurementModel, MotionModel, check};
 use serde::{Deserialize, Serialize};
 
 use crate::component::{Component, Estimate, Label};
+use crate::consider::{self, Bias, Considered};
 use crate::error::{Error, Result};
 use crate::params::{Deletion, GmPhdConfig};
 use crate::sensor::Sensor;
@@ -20,6 +21,11 @@ pub struct UpdateReport {
     pub explained: Vec<f64>,
     /// Component–measurement pairs that passed the gate.
     pub gated_pairs: usize,
+    /// Per component before the update (in the order of [`GmPhd::components`]), the
+    /// measurement nearest to it in the metric of its innovation covariance `$S$` and its
+    /// normalised innovation squared `$\nu^\top S^{-1} \nu$` (the NIS, with the consider
+    /// terms of [`GmPhd::update_considering`]); `None` when no measurement came near.
+    pub nearest: Vec<Option<(usize, f64)>>,
 }
 
 /// A lost track whose label may be given back.
@@ -193,7 +199,12 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             return bad("time", "not finite");
         }
         for c in &state.components {
-            if !(c.weight.is_finite() && c.weight >= 0.0 && finite(c.mean.as_slice()) && finite(c.cov.as_slice())) {
+            if !(c.weight.is_finite()
+                && c.weight >= 0.0
+                && finite(c.mean.as_slice())
+                && finite(c.cov.as_slice())
+                && c.consider.values().all(|m| m.nrows() == S && finite(m.as_slice())))
+            {
                 return bad("components", "a non-finite or negative weight, mean or covariance");
             }
         }
@@ -268,6 +279,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             for c in &mut self.state.components {
                 c.weight *= ps;
                 predict_moments(&F, &Q, &mut c.mean, &mut c.cov);
+                consider::predicted(&mut c.consider, &F);
             }
             for l in &mut self.state.lost {
                 predict_moments(&F, &Q, &mut l.mean, &mut l.cov);
@@ -289,6 +301,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                 label,
                 twin: None,
                 undetected_birth: true,
+                consider: Default::default(),
             });
         }
     }
@@ -309,7 +322,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         sensor: &Sensor<S, M, H>,
         measurements: &[SVector<f64, M>],
     ) -> Result<UpdateReport> {
-        self.update_inner(sensor, measurements, None)
+        self.update_inner(sensor, measurements, None, None)
     }
 
     /// [`GmPhd::update`] where each measurement brings its own noise covariance `$R_z$` (a
@@ -324,17 +337,31 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         measurements: &[SVector<f64, M>],
         noise: &[SMatrix<f64, M, M>],
     ) -> Result<UpdateReport> {
-        if noise.len() != measurements.len() {
-            return Err(imss_core::Error::DimensionMismatch {
-                field: "noise",
-                expected: measurements.len(),
-                found: noise.len(),
-            }
-            .into());
-        }
-        let noise =
-            noise.iter().map(|r| imss_core::validate_covariance("noise", *r)).collect::<imss_core::Result<Vec<_>>>()?;
-        self.update_inner(sensor, measurements, Some(&noise))
+        let noise = checked_noise(noise, measurements.len())?;
+        self.update_inner(sensor, measurements, Some(&noise), None)
+    }
+
+    /// [`GmPhd::update_with_noise`] by a source whose errors hold a static `bias` besides the
+    /// white noise `$R_z$` of each measurement: `$z = h(x) + G_z \beta + v$`, `maps` giving
+    /// each measurement's `$G_z$` (`$M \times n_b$`). The filter considers the bias (Schmidt's
+    /// consider filter, see [`Bias`]): each component keeps its cross-covariance with it, and
+    /// the innovation covariance, gain and posterior covariance account for it, so that a
+    /// source watched for many scans does not make the tracks over-confident.
+    ///
+    /// # Errors
+    /// As [`GmPhd::update_with_noise`]; a different number of maps and measurements; a map
+    /// of the wrong shape or with non-finite values ([`Error::Bias`]).
+    pub fn update_considering<const M: usize, H: MeasurementModel<S, M>>(
+        &mut self,
+        sensor: &Sensor<S, M, H>,
+        measurements: &[SVector<f64, M>],
+        noise: &[SMatrix<f64, M, M>],
+        bias: &Bias,
+        maps: &[DMatrix<f64>],
+    ) -> Result<UpdateReport> {
+        let noise = checked_noise(noise, measurements.len())?;
+        consider::check_maps::<M>(bias, maps, measurements.len())?;
+        self.update_inner(sensor, measurements, Some(&noise), Some(Considered { bias, maps }))
     }
 
     fn update_inner<const M: usize, H: MeasurementModel<S, M>>(
@@ -342,6 +369,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         sensor: &Sensor<S, M, H>,
         measurements: &[SVector<f64, M>],
         noise: Option<&[SMatrix<f64, M, M>]>,
+        bias: Option<Considered<'_>>,
     ) -> Result<UpdateReport> {
         for z in measurements {
             check::all_finite("measurement", z.iter())?;
@@ -356,6 +384,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         let mut detected: Vec<(usize, bool, Component<S>)> = Vec::new();
         let mut missed = Vec::with_capacity(self.state.components.len());
         let mut gated_pairs = 0;
+        let mut nearest = Vec::with_capacity(self.state.components.len());
         // Each detection of a birth term is a different candidate target: it gets a label of
         // its own, so that two targets born from one term never share (and swap) a label.
         let mut next_label = self.state.next_label;
@@ -364,6 +393,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             if p_d < 1.0 {
                 missed.push(Component { weight: c.weight * (1.0 - p_d), ..c.clone() });
             }
+            nearest.push(None);
             if p_d == 0.0 || n_z == 0 {
                 continue;
             }
@@ -372,7 +402,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             let model_gain = Gain::new(c, &Hj, &sensor.model.noise(&c.mean));
             // The pre-gate needs one innovation covariance for all measurements.
             let (lo, hi) = match (self.cfg.gate, &model_gain, noise) {
-                (Some(g), Some(gain), None) => {
+                (Some(g), Some(gain), None) if bias.is_none() => {
                     let half = (g * gain.S[(0, 0)]).sqrt();
                     (
                         sorted0.partition_point(|v| *v < z_pred[0] - half),
@@ -383,16 +413,26 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
             };
             for &zi in &order[lo..hi] {
                 let own;
-                let gain = match noise {
-                    Some(rs) => {
+                let gain = match (noise, &bias) {
+                    (_, Some(b)) => {
+                        let r = noise.map_or_else(|| sensor.model.noise(&c.mean), |rs| rs[zi]);
+                        own = Gain::considering(c, &Hj, &r, b.bias, &b.maps[zi]);
+                        own.as_ref()
+                    }
+                    (Some(rs), None) => {
                         own = Gain::new(c, &Hj, &rs[zi]);
                         own.as_ref()
                     }
-                    None => model_gain.as_ref(),
+                    (None, None) => model_gain.as_ref(),
                 };
                 let Some(gain) = gain else { continue };
                 let nu = measurements[zi] - z_pred;
                 let d2 = nu.dot(&gain.chol.solve(&nu));
+                if let Some(slot) = nearest.last_mut()
+                    && slot.is_none_or(|(_, best)| d2 < best)
+                {
+                    *slot = Some((zi, d2));
+                }
                 if self.cfg.gate.is_some_and(|g| d2 > g) {
                     continue;
                 }
@@ -404,13 +444,15 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                 } else {
                     c.label
                 };
+                let map = bias.as_ref().map(|b| (b.bias, &b.maps[zi]));
                 let term = Component {
                     weight,
                     mean: c.mean + gain.K * nu,
                     cov: gain.P,
                     label,
+                    twin: c.twin,
                     undetected_birth: false,
-                    ..c.clone()
+                    consider: consider::updated(&c.consider, &gain.K, &Hj, map),
                 };
                 detected.push((zi, c.undetected_birth, term));
             }
@@ -430,7 +472,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         }
         missed.extend(detected.into_iter().map(|(_, _, d)| d).filter(|d| d.weight > 0.0 && d.weight.is_finite()));
         self.state.components = missed;
-        Ok(UpdateReport { explained, gated_pairs })
+        Ok(UpdateReport { explained, gated_pairs, nearest })
     }
 
     /// Drops undetected birth terms (unless configured to keep them), prunes components below
@@ -487,6 +529,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                     .find(|&&i| comps[i].label != lead.label && comps[i].weight > cfg.extract)
                     .map(|&i| comps[i].label)
             });
+            let consider = consider::merged::<S>(members.iter().map(|&i| (comps[i].weight, &comps[i].consider)), w);
             merged.push(Component {
                 weight,
                 mean,
@@ -494,6 +537,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                 label: lead.label,
                 twin,
                 undetected_birth: false,
+                consider,
             });
         }
         merged.truncate(cfg.cap);
@@ -736,6 +780,39 @@ impl<const S: usize, const M: usize> Gain<S, M> {
         let log_norm = -0.5 * (M as f64) * (2.0 * core::f64::consts::PI).ln() - 0.5 * log_det;
         Some(Self { S: S_, chol, K, P: (P + P.transpose()) * 0.5, log_norm })
     }
+
+    /// The same under a considered bias of map `G` (see [`Bias`]): `$S$` with the consider
+    /// terms, `$K = (P H^\top + C G^\top) S^{-1}$`, `$P^+ = P - K S K^\top$`. `None` when
+    /// `$S$` or `$P^+$` is not positive definite.
+    fn considering(
+        c: &Component<S>,
+        H: &SMatrix<f64, M, S>,
+        R: &SMatrix<f64, M, M>,
+        bias: &Bias,
+        G: &DMatrix<f64>,
+    ) -> Option<Self> {
+        let (extra, CG) = consider::innovation_terms(&c.consider, H, bias, G);
+        let S_ = H * c.cov * H.transpose() + R + extra;
+        let S_ = (S_ + S_.transpose()) * 0.5;
+        let chol = S_.cholesky()?;
+        let K = (c.cov * H.transpose() + CG) * chol.inverse();
+        let P = c.cov - K * S_ * K.transpose();
+        let P = (P + P.transpose()) * 0.5;
+        P.cholesky()?;
+        let log_det = 2.0 * chol.l_dirty().diagonal().iter().map(|d| d.ln()).sum::<f64>();
+        let log_norm = -0.5 * (M as f64) * (2.0 * core::f64::consts::PI).ln() - 0.5 * log_det;
+        Some(Self { S: S_, chol, K, P, log_norm })
+    }
+}
+
+/// One noise covariance per measurement, each symmetric positive definite.
+fn checked_noise<const M: usize>(noise: &[SMatrix<f64, M, M>], measurements: usize) -> Result<Vec<SMatrix<f64, M, M>>> {
+    if noise.len() != measurements {
+        return Err(
+            imss_core::Error::DimensionMismatch { field: "noise", expected: measurements, found: noise.len() }.into()
+        );
+    }
+    Ok(noise.iter().map(|r| imss_core::validate_covariance("noise", *r)).collect::<imss_core::Result<Vec<_>>>()?)
 }
 
 /// The bits of the last `n` scans of a history (`n ≤ 64`).

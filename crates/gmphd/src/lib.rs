@@ -17,6 +17,7 @@
 //! | concept | items |
 //! | --- | --- |
 //! | filter | [`GmPhd`], [`GmPhdParams`] (track management: [`Deletion`], [`GmPhdParams::people`]), [`GmPhdConfig`], [`UpdateReport`]; checkpoints: [`FilterState`], [`GmPhd::state`], [`GmPhd::restore`] |
+//! | static sensor biases (Schmidt's consider filter) | [`Bias`], [`GmPhd::update_considering`], [`Component::cross_covariance`] |
 //! | birth | static terms in [`GmPhd::new`]; measurement-driven: [`MeasurementBirth`], [`GmPhd::add_births`] |
 //! | components and output | [`Component`], [`Estimate`], [`Label`] |
 //! | models | [`ConstantVelocity`], [`ProcessNoise`], [`LinearMotion`], [`Sensor`], [`DetectionProbability`], [`Clutter`] |
@@ -60,6 +61,7 @@ pub use crate::{
     birth::{MeasurementBirth, StateOf},
     circular::{CircularRun, CircularScenario, CircularTarget},
     component::{Component, Estimate, Label},
+    consider::Bias,
     error::{Error, Result},
     filter::{FilterState, GmPhd, UpdateReport},
     image::{Anchor, ImageModel, ImageTrack, track_boxes},
@@ -83,6 +85,7 @@ pub use imss_core::{self, nalgebra};
 mod birth;
 pub mod circular;
 mod component;
+mod consider;
 mod error;
 mod filter;
 mod image;

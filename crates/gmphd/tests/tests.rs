@@ -323,6 +323,152 @@ mod filter {
     }
 }
 
+mod consider {
+    use super::*;
+    use gmphd::nalgebra::DMatrix;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, StandardNormal};
+
+    const R: f64 = 0.01;
+    const B: f64 = 0.09;
+
+    fn bias() -> Bias {
+        Bias::new(7, DMatrix::identity(2, 2) * B).expect("valid")
+    }
+
+    /// Position NEES of the heaviest component at the last of `scans` scans of one target
+    /// seen by one source whose errors hold a static bias `b ~ N(0, B I)` besides white noise
+    /// `R I`, mean over `runs` Monte Carlo runs; `considering` the bias or not.
+    fn mean_nees(considering: bool, runs: usize, scans: usize) -> f64 {
+        let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(11);
+        let mut g = || -> f64 { StandardNormal.sample(&mut rng) };
+        let s = sensor(1.0, 1e-9, R);
+        let maps = vec![DMatrix::identity(2, 2)];
+        let mut total = 0.0;
+        for _ in 0..runs {
+            let mut f = filter();
+            let b = Vector2::new(g(), g()) * B.sqrt();
+            let mut last = None;
+            for k in 0..scans {
+                let t = k as f64;
+                let truth = Vector2::new(1.0 + 0.2 * t, 2.0 - 0.1 * t);
+                f.predict_to(t).expect("clock");
+                let z = truth + b + Vector2::new(g(), g()) * R.sqrt();
+                let r = [Matrix2::identity() * R];
+                if considering {
+                    f.update_considering(&s, &[z], &r, &bias(), &maps).expect("update");
+                } else {
+                    f.update_with_noise(&s, &[z], &r).expect("update");
+                }
+                f.reduce();
+                let c = f.components().iter().max_by(|a, b| a.weight.total_cmp(&b.weight)).expect("a component");
+                let e = Vector2::new(c.mean[0], c.mean[2]) - truth;
+                let p = Matrix2::new(c.cov[(0, 0)], c.cov[(0, 2)], c.cov[(2, 0)], c.cov[(2, 2)]);
+                last = Some(e.dot(&(p.try_inverse().expect("invertible") * e)));
+            }
+            total += last.expect("scans");
+        }
+        total / runs as f64
+    }
+
+    #[test]
+    fn the_covariance_stays_honest_under_a_static_bias() {
+        // 400 runs: the mean of χ²₂ has a standard error of 0.1.
+        let considered = mean_nees(true, 400, 20);
+        assert!((considered - 2.0).abs() < 0.35, "consider filter: mean NEES {considered}");
+        // The control: the bias taken for white noise is averaged away, and the covariance
+        // claims R/n where the error is B.
+        let ignored = mean_nees(false, 400, 20);
+        assert!(ignored > 10.0, "the bias ignored: mean NEES {ignored}");
+    }
+
+    #[test]
+    fn a_zero_bias_is_the_plain_update_and_the_cross_covariance_follows_the_closed_form() {
+        let s = sensor(1.0, 1e-9, R);
+        let (mut a, mut b) = (filter(), filter());
+        let zero = Bias::new(1, DMatrix::zeros(2, 2)).expect("a zero prior is allowed");
+        let maps = vec![DMatrix::identity(2, 2)];
+        for k in 0..5 {
+            let z = [Vector2::new(0.3 * k as f64, -0.2 * k as f64)];
+            let r = [Matrix2::identity() * R];
+            a.predict_to(k as f64).expect("clock");
+            b.predict_to(k as f64).expect("clock");
+            a.update_with_noise(&s, &z, &r).expect("update");
+            b.update_considering(&s, &z, &r, &zero, &maps).expect("update");
+        }
+        for (x, y) in a.components().iter().zip(b.components()) {
+            assert_relative_eq!(x.mean, y.mean, epsilon = 1e-9);
+            assert_relative_eq!(x.cov, y.cov, epsilon = 1e-9);
+            assert_relative_eq!(x.weight, y.weight, epsilon = 1e-9);
+        }
+        // One update from an uncorrelated prior: C = −K G B, with K = P Hᵀ S⁻¹ and
+        // S = H P Hᵀ + G B Gᵀ + R.
+        let mut f = filter();
+        f.predict_to(0.0).expect("clock");
+        let z = [Vector2::new(3.0, -4.0)];
+        f.update_considering(&s, &z, &[Matrix2::identity() * R], &bias(), &maps).expect("update");
+        let P0 = *birth()[0].1.cov();
+        let H = h2();
+        let S = H * P0 * H.transpose() + Matrix2::identity() * (B + R);
+        let K = P0 * H.transpose() * S.try_inverse().expect("invertible");
+        let want = -K * Matrix2::identity() * B;
+        let c = f.components().iter().max_by(|a, b| a.weight.total_cmp(&b.weight)).expect("a component");
+        let got = c.cross_covariance(7).expect("updated by source 7");
+        for i in 0..4 {
+            for j in 0..2 {
+                assert_relative_eq!(got[(i, j)], want[(i, j)], epsilon = 1e-9);
+            }
+        }
+        assert_relative_eq!(c.cov, P0 - K * S * K.transpose(), epsilon = 1e-9);
+    }
+
+    #[test]
+    fn a_checkpoint_keeps_the_cross_covariances() {
+        let s = sensor(0.9, 0.1, R);
+        let maps = vec![DMatrix::identity(2, 2)];
+        let mut f = filter();
+        for k in 0..4 {
+            f.predict_to(k as f64).expect("clock");
+            f.update_considering(&s, &[Vector2::new(k as f64, 1.0)], &[Matrix2::identity() * R], &bias(), &maps)
+                .expect("update");
+            f.reduce();
+        }
+        let text = serde_json::to_string(&f.state()).expect("serialises");
+        let mut g = filter();
+        g.restore(serde_json::from_str(&text).expect("reads back")).expect("restores");
+        assert!(g.components().iter().any(|c| c.cross_covariance(7).is_some()));
+        for k in 4..7 {
+            let z = [Vector2::new(k as f64, 1.0)];
+            for h in [&mut f, &mut g] {
+                h.predict_to(k as f64).expect("clock");
+                h.update_considering(&s, &z, &[Matrix2::identity() * R], &bias(), &maps).expect("update");
+                h.reduce();
+            }
+        }
+        assert_eq!(f.state(), g.state());
+    }
+
+    #[test]
+    fn malformed_biases_and_maps_are_rejected() {
+        assert!(matches!(Bias::new(0, DMatrix::zeros(0, 0)), Err(Error::Bias { .. })));
+        assert!(matches!(Bias::new(0, DMatrix::zeros(2, 3)), Err(Error::Bias { .. })));
+        assert!(matches!(Bias::new(0, DMatrix::from_element(2, 2, f64::NAN)), Err(Error::Bias { .. })));
+        assert!(matches!(Bias::new(0, DMatrix::from_row_slice(2, 2, &[1.0, 0.5, 0.0, 1.0])), Err(Error::Bias { .. })));
+        assert!(matches!(Bias::new(0, DMatrix::from_diagonal_element(2, 2, -1.0)), Err(Error::Bias { .. })));
+        let s = sensor(0.9, 0.1, R);
+        let mut f = filter();
+        f.predict_to(0.0).expect("clock");
+        let z = [Vector2::new(1.0, 1.0)];
+        let r = [Matrix2::identity() * R];
+        assert!(f.update_considering(&s, &z, &r, &bias(), &[]).is_err(), "one map per measurement");
+        let wrong = vec![DMatrix::identity(3, 2)];
+        assert!(matches!(f.update_considering(&s, &z, &r, &bias(), &wrong), Err(Error::Bias { .. })));
+        let nan = vec![DMatrix::from_element(2, 2, f64::NAN)];
+        assert!(matches!(f.update_considering(&s, &z, &r, &bias(), &nan), Err(Error::Bias { .. })));
+        assert!(f.update_considering(&s, &z, &[], &bias(), &[DMatrix::identity(2, 2)]).is_err());
+    }
+}
+
 mod metrics {
     use super::*;
 

@@ -22,13 +22,16 @@
 //! Version 2 carries measurements as `imss_core::PositionMeasurement` (time, sensor, mean and
 //! covariance, tag) and tracks as `imss_system::Track` (identity `{"label": n}` or
 //! `{"tag": n}`); version 1's packed track identities (a tag as `2³² + tag`) are gone.
+//! Version 4: a detection's covariance is the random part of its error only; the pair's
+//! static bias (calibration, body offset) is considered by the fusion node's tracker
+//! (`imss_system::View::with_budget`), where version 3 spread it over each detection.
 
 use imss_core::{PositionMeasurement, SensorId};
 use imss_system::{RFID_SENSOR, System, Track};
 use serde::{Deserialize, Serialize};
 
 /// The format version this crate writes and accepts.
-pub const VERSION: u16 = 3;
+pub const VERSION: u16 = 4;
 
 /// Which node sent a message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]

@@ -17,14 +17,14 @@ use std::sync::Arc;
 use gmphd::{
     Clutter, ConstantVelocity, Estimate, FilterState, GmPhd, GmPhdParams, MeasurementBirth, ProcessNoise, Sensor,
 };
-use imss_core::nalgebra::{Matrix2, Point3, SMatrix, SVector, Vector2};
+use imss_core::nalgebra::{DMatrix, Point3, SMatrix, SVector, Vector2};
 use imss_core::{Gaussian, Identity, LinearMeasurement, PositionMeasurement, SensorId};
 use rfid_lm::naming::{NamingParams, TagVotes, floor_birth, floor_model};
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::scenario::Scenario;
-use crate::vision::View;
+use crate::vision::{BIAS_DIM, View};
 
 type Filter = GmPhd<4, ConstantVelocity<4>>;
 
@@ -105,7 +105,7 @@ pub struct Tracker {
     filter: Filter,
     scenario: Scenario,
     /// Per pair, its sensor model; `None` while the pair is moving on the rail.
-    vision: Vec<Option<FloorSensor>>,
+    vision: Vec<Option<Pair>>,
     rfid: FloorSensor,
     birth: MeasurementBirth<4, 2>,
     mode: Mode,
@@ -115,6 +115,24 @@ pub struct Tracker {
     naming: TagVotes,
     /// The normalised innovations squared of the last frame (see [`Tracker::innovations`]).
     nis: Vec<f64>,
+}
+
+/// A pair as the tracker sees it: its sensor model and, where its error budget has a
+/// systematic part, its view and static bias, which the filter considers.
+struct Pair {
+    sensor: FloorSensor,
+    bias: Option<(View, gmphd::Bias)>,
+}
+
+impl Pair {
+    fn new(scenario: &Scenario, i: usize, view: &View) -> Result<Self> {
+        let sensor = vision_sensor(scenario, i, view)?;
+        let bias = match view.bias_prior() {
+            Some(b) if scenario.tracker.consider_bias => Some((view.clone(), gmphd::Bias::new(i as u32, b)?)),
+            _ => None,
+        };
+        Ok(Self { sensor, bias })
+    }
 }
 
 /// Components at least this heavy are tracks whose innovations are scored.
@@ -141,7 +159,7 @@ impl Tracker {
         let filter = GmPhd::new(cfg, motion, Vec::new())?;
         let (lo, hi) = scenario.floor();
         let vision =
-            views.iter().enumerate().map(|(i, v)| vision_sensor(scenario, i, v).map(Some)).collect::<Result<_>>()?;
+            views.iter().enumerate().map(|(i, v)| Pair::new(scenario, i, v).map(Some)).collect::<Result<_>>()?;
         let clutter = Clutter::uniform(t.rfid_clutter, lo, hi)?;
         let rfid = Sensor::new(RFID_SENSOR, floor_model()?, t.rfid_detection_probability, clutter)?;
         let birth = floor_birth(t.birth_weight, 0.1, 0.5)?;
@@ -184,7 +202,7 @@ impl Tracker {
     /// # Errors
     /// An index beyond the pairs the tracker was built with.
     pub fn set_view(&mut self, i: usize, view: Option<&View>) -> Result<()> {
-        let sensor = view.map(|v| vision_sensor(&self.scenario, i, v)).transpose()?;
+        let sensor = view.map(|v| Pair::new(&self.scenario, i, v)).transpose()?;
         let slot = self.vision.get_mut(i).ok_or_else(|| crate::Error::invalid("pair", format!("no pair {i}")))?;
         *slot = sensor;
         Ok(())
@@ -209,10 +227,11 @@ impl Tracker {
     }
 
     /// The normalised innovations squared `$\nu^\top S^{-1} \nu$` of the last
-    /// [`Tracker::step`], `$S = H P H^\top + R$`: per sensor update, for each component
-    /// heavy enough to be a track (weight ≥ 0.5), the innovation of the measurement nearest to
-    /// it in that metric, when it passes the χ² gate of 0.999 (13.8, two degrees of freedom).
-    /// A consistent tracker's values are χ²-distributed with two degrees of freedom (slightly
+    /// [`Tracker::step`], `$S = H P H^\top + R$` with the consider terms of a pair's static
+    /// bias (see [`crate::View::with_budget`]): per sensor update, for each component heavy
+    /// enough to be a track (weight ≥ 0.5), the innovation of the measurement nearest to it in
+    /// that metric, when it passes the χ² gate of 0.999 (13.8, two degrees of freedom). A
+    /// consistent tracker's values are χ²-distributed with two degrees of freedom (slightly
     /// thinned at the top by the gate).
     pub fn innovations(&self) -> &[f64] {
         &self.nis
@@ -222,30 +241,32 @@ impl Tracker {
     fn update(&mut self, sensor: usize, ms: &[PositionMeasurement<2>]) -> Result<Vec<(f64, Gaussian<4>)>> {
         let zs: Vec<Vector2<f64>> = ms.iter().map(|m| *m.z()).collect();
         let rs: Vec<SMatrix<f64, 2, 2>> = ms.iter().map(|m| *m.r()).collect();
-        let s = if sensor == usize::MAX {
-            &self.rfid
+        let heavy: Vec<bool> = self.filter.components().iter().map(|c| c.weight >= NIS_WEIGHT).collect();
+        let report = if sensor == usize::MAX {
+            self.filter.update_with_noise(&self.rfid, &zs, &rs)?
         } else {
-            match self.vision.get(sensor) {
-                Some(Some(s)) => s,
-                _ => return Ok(Vec::new()),
+            let Some(Some(pair)) = self.vision.get(sensor) else { return Ok(Vec::new()) };
+            match &pair.bias {
+                None => self.filter.update_with_noise(&pair.sensor, &zs, &rs)?,
+                Some((view, bias)) => {
+                    // A detection the pair cannot map (it could not have triangulated it)
+                    // carries no bias term.
+                    let height = self.scenario.cameras.feature_height;
+                    let maps = zs
+                        .iter()
+                        .map(|z| Ok(view.bias_map(z, height)?.unwrap_or_else(|| DMatrix::zeros(2, BIAS_DIM))))
+                        .collect::<Result<Vec<_>>>()?;
+                    self.filter.update_considering(&pair.sensor, &zs, &rs, bias, &maps)?
+                }
             }
         };
-        for c in self.filter.components().iter().filter(|c| c.weight >= NIS_WEIGHT) {
-            let p = Matrix2::new(c.cov[(0, 0)], c.cov[(0, 2)], c.cov[(2, 0)], c.cov[(2, 2)]);
-            let x = Vector2::new(c.mean[0], c.mean[2]);
-            let nearest = zs
-                .iter()
-                .zip(&rs)
-                .filter_map(|(z, r)| {
-                    let nu = z - x;
-                    (p + r).cholesky().map(|ch| nu.dot(&ch.solve(&nu)))
-                })
-                .fold(f64::INFINITY, f64::min);
-            if nearest < NIS_GATE {
-                self.nis.push(nearest);
+        for (heavy, nearest) in heavy.iter().zip(&report.nearest) {
+            if let (true, Some((_, nis))) = (heavy, nearest)
+                && *nis < NIS_GATE
+            {
+                self.nis.push(*nis);
             }
         }
-        let report = self.filter.update_with_noise(s, &zs, &rs)?;
         Ok(self.birth.propose(&report, &zs))
     }
 

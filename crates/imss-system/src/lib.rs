@@ -45,11 +45,13 @@
 //! correlated radio shadowing with walls, bodies and multipath outliers, people who hide each
 //! other, misses correlated in time, pixel noise, the torso's surface for its axis and
 //! calibration errors drawn per run. The localiser fits robustly ([`rfid_lm::RobustParams`])
-//! and each detection's covariance carries the installer's [`ErrorBudget`], its systematic
-//! part spread over the tracker's averaging window ([`View::with_budget`]).
+//! and each detection's covariance carries the random part of the installer's [`ErrorBudget`];
+//! its systematic part (calibration, body offset) is each pair's static bias, which the tracker
+//! considers (Schmidt's consider filter, [`View::with_budget`], [`View::bias_prior`],
+//! [`View::bias_map`]).
 //! [`Scenario::idealised`] is the same room as the models see it. In the realistic room
-//! (`cargo xtask validate`, claims `mismatch.tracking.nees` and `mismatch.system.fusion`) the
-//! fused tracker's NEES stays in its χ² band over Monte Carlo runs, while fusion no longer
+//! (`cargo xtask validate`, claims `mismatch.tracking.nees`, `mismatch.tracking.nis` and `mismatch.system.fusion`)
+//! the fused tracker's NEES and NIS stay in their χ² bands over Monte Carlo runs, while fusion no longer
 //! beats vision clearly: the room's RFID fixes are metres off.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
@@ -65,7 +67,7 @@ pub use crate::{
     score::{ModeScore, PersonScore},
     simulate::{Hidden, SensorFrame, Streams},
     system::{PlanSummary, System},
-    vision::{CameraPair, Dithering, StereoDetection, View},
+    vision::{BIAS_DIM, CameraPair, Dithering, StereoDetection, View},
     world::{CalibrationSpec, DetectorSpec, ErrorBudget, WorldSpec},
 };
 pub use gmphd;

@@ -204,6 +204,16 @@ pub struct TrackerSpec {
     pub rfid_inflation: f64,
     /// OSPA cut-off (m).
     pub ospa_cutoff: f64,
+    /// Whether the tracker considers each pair's static bias (its calibration error and the
+    /// body offset, from the error budget; see [`crate::View::with_budget`]). Off, it takes
+    /// the detections' errors as white, which makes its tracks over-confident wherever the
+    /// budget has a systematic part.
+    #[serde(default = "considering")]
+    pub consider_bias: bool,
+}
+
+fn considering() -> bool {
+    true
 }
 
 impl Default for TrackerSpec {
@@ -216,6 +226,7 @@ impl Default for TrackerSpec {
             rfid_clutter: 0.05,
             rfid_inflation: 1.5,
             ospa_cutoff: 1.0,
+            consider_bias: true,
         }
     }
 }
@@ -486,11 +497,6 @@ impl Scenario {
     /// Camera frames between two RFID scans (a scan completes in frames `0, n, 2n, …`).
     pub fn scan_every(&self) -> usize {
         (self.frame_rate / self.rfid.rate).round().max(1.0) as usize
-    }
-
-    /// The tracker's white-acceleration displacement per frame `$\sigma_a T^2$` (m).
-    pub fn tracker_step(&self) -> f64 {
-        self.tracker.sigma_a / self.frame_rate.powi(2)
     }
 
     /// Number of camera frames.

@@ -179,7 +179,7 @@ impl System {
                     planner.space.clone(),
                     scenario.privacy_zones.clone(),
                 )
-                .map(|v| v.with_budget(scenario.cameras.error_budget, scenario.tracker_step()))
+                .map(|v| v.with_budget(scenario.cameras.error_budget))
             })
             .collect::<Result<Vec<_>>>()?;
         let slots = views.len().max(scenario.moving.pairs);
@@ -254,6 +254,6 @@ impl System {
             self.planner.space.clone(),
             self.scenario.privacy_zones.clone(),
         )
-        .map(|v| v.with_budget(self.scenario.cameras.error_budget, self.scenario.tracker_step()))
+        .map(|v| v.with_budget(self.scenario.cameras.error_budget))
     }
 }

@@ -8,7 +8,7 @@
 
 use coverage_ilp::{CameraModel, Space, StereoCandidate, Target};
 use dither_depth::{Actuation, Dither, DitherPlan};
-use imss_core::nalgebra::{Matrix2, Matrix3, Point3, Rotation3, Vector2, Vector3};
+use imss_core::nalgebra::{DMatrix, DVector, Matrix3, Point3, Rotation3, Vector2, Vector3};
 use imss_core::{Intrinsics, PositionMeasurement, SensorId};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
@@ -56,14 +56,13 @@ pub struct View {
     pub space: Space,
     /// Masked floor areas.
     pub zones: Vec<ZoneSpec>,
-    /// What the detections' covariances are built from beyond the quantisation and the
+    /// What the detections' errors are budgeted from beyond the quantisation and the
     /// feature's jitter (zero from [`View::new`]; see [`View::with_budget`]).
     pub budget: ErrorBudget,
-    /// The tracker's white-acceleration displacement per frame `$\sigma_a T^2$` (m): with
-    /// the random part of a detection's error it sets over how many frames the tracker
-    /// averages the pair's detections (see [`View::with_budget`]).
-    pub tracker_step: f64,
 }
+
+/// The dimension of a pair's static bias `$\beta$` (see [`View::bias_prior`]).
+pub const BIAS_DIM: usize = 8;
 
 impl View {
     /// The view of a planned candidate.
@@ -82,36 +81,78 @@ impl View {
         let centre = Point3::from((candidate.poses.0.position.coords + candidate.poses.1.position.coords) / 2.0);
         let baseline = (candidate.poses.1.position - candidate.poses.0.position).dot(&x);
         let pair = StereoPair::parallel(intrinsics, baseline)?;
-        Ok(Self {
-            candidate,
-            pair,
-            centre,
-            rotation,
-            model,
-            space,
-            zones,
-            budget: ErrorBudget::default(),
-            tracker_step: 0.0,
-        })
+        Ok(Self { candidate, pair, centre, rotation, model, space, zones, budget: ErrorBudget::default() })
     }
 
-    /// The same view with the detections' covariances built from `budget`, for a tracker whose
-    /// white acceleration moves a target by `tracker_step` = `$\sigma_a T^2$` a frame.
+    /// The same view with the detections' errors budgeted by `budget`.
     ///
     /// A detection's error has a random part `$R_r$` (quantisation, pixel noise, jitter), new
-    /// every frame, and a systematic part `$R_s$` (the pair's calibration error and the body
-    /// offset) that is the same frame after frame. A tracker that averages `$n$` frames of the
-    /// pair's detections as if their errors were independent would claim `$R_r/n + R_s/n$`
-    /// where the truth is `$R_r/n + R_s$`; each detection therefore carries
-    /// `$R = R_r + n R_s$`, with `$n = (2 - \alpha)/\alpha$` the averaging window of the
-    /// steady-state constant-velocity filter whose position gain `$\alpha$` follows from the
-    /// tracking index `$\lambda = \sigma_a T^2 / \sigma_r$` (Kalata 1984:
-    /// `$\alpha = -(\lambda^2 + 8\lambda - (\lambda + 4)\sqrt{\lambda^2 + 8\lambda})/8$`,
-    /// `$\sigma_r$` the random part's largest deviation on the floor). With a zero step the
-    /// window is one frame.
+    /// every frame, which its covariance carries, and a systematic part that is the same frame
+    /// after frame: the pair's calibration error and the body offset. That part is the pair's
+    /// static bias `$\beta$` of prior [`View::bias_prior`], entering a detection at floor point
+    /// `$z$` through [`View::bias_map`] `$G_z$`; the tracker considers it (Schmidt's consider
+    /// filter, `gmphd::GmPhd::update_considering`), so that averaging a pair's detections over
+    /// many frames does not average the bias away.
     #[must_use]
-    pub fn with_budget(self, budget: ErrorBudget, tracker_step: f64) -> Self {
-        Self { budget, tracker_step, ..self }
+    pub fn with_budget(self, budget: ErrorBudget) -> Self {
+        Self { budget, ..self }
+    }
+
+    /// The prior covariance `$B$` of the pair's static bias
+    /// `$\beta = (\delta c, \delta\theta, \delta\psi, o)$`: the rig's shift `$\delta c$`
+    /// (m) and turn `$\delta\theta$` (rad) by the calibration's stated accuracy, the right
+    /// camera's yaw against the left `$\delta\psi$` (rad, the same accuracy) and the body
+    /// offset `$o$` (m) along the horizontal viewing direction; `None` when the budget has no
+    /// systematic part.
+    pub fn bias_prior(&self) -> Option<DMatrix<f64>> {
+        let b = &self.budget;
+        let (pos, ang) = (b.calibration.position_m, b.calibration.angle_deg.to_radians());
+        let d = [pos, pos, pos, ang, ang, ang, ang, b.body_offset];
+        d.iter()
+            .any(|v| *v > 0.0)
+            .then(|| DMatrix::from_diagonal(&DVector::from_iterator(BIAS_DIM, d.iter().map(|v| v * v))))
+    }
+
+    /// The map `$G_z$` (2 × [`BIAS_DIM`]) of the pair's bias into the floor position of a
+    /// detection at floor point `z` of a feature at `height`: the rig's shift moves the point
+    /// by `$-\delta c$`, its turn by `$r \times \delta\theta$` (`$r$` from the rig's centre
+    /// to the point), the right camera's yaw along the viewing ray by the triangulation's
+    /// derivative in the right image's column times the focal length, and the body offset along
+    /// the horizontal direction to the pair. `None` where the pair cannot triangulate the point.
+    ///
+    /// # Errors
+    /// A non-finite point.
+    pub fn bias_map(&self, z: &Vector2<f64>, height: f64) -> Result<Option<DMatrix<f64>>> {
+        let p = Point3::new(z.x, z.y, height);
+        let r = p - self.centre;
+        let mut g = DMatrix::zeros(2, BIAS_DIM);
+        g[(0, 0)] = -1.0;
+        g[(1, 1)] = -1.0;
+        // r × δθ = [r]ₓ δθ, its floor rows.
+        g[(0, 3)] = 0.0;
+        g[(0, 4)] = -r.z;
+        g[(0, 5)] = r.y;
+        g[(1, 3)] = r.z;
+        g[(1, 4)] = 0.0;
+        g[(1, 5)] = -r.x;
+        let q = self.to_rig(&p);
+        let Some(s) = self.pair.project(&q)? else { return Ok(None) };
+        let f = self.pair.right().focal_length();
+        // A yaw small enough to stay linear, large enough against rounding.
+        let eps = 1e-5;
+        let mut moved = s;
+        moved.right.u += f * eps;
+        let (Some(a), Some(b)) = (self.pair.triangulate(&s)?, self.pair.triangulate(&moved)?) else { return Ok(None) };
+        let dq = self.rotation.transpose() * ((b - a) / eps);
+        g[(0, 6)] = dq.x;
+        g[(1, 6)] = dq.y;
+        let toward = Vector2::new(self.centre.x - p.x, self.centre.y - p.y);
+        if toward.norm() > 1e-9 {
+            let u = toward.normalize();
+            g[(0, 7)] = u.x;
+            g[(1, 7)] = u.y;
+        }
+        Ok(Some(g))
     }
 
     /// World to rig coordinates.
@@ -135,21 +176,6 @@ impl View {
             && self.candidate.poses.1.sees(&self.model, &t, &self.space)
             && matches!(self.pair.quantise(&self.to_rig(p)), Ok(Some(_)))
     }
-}
-
-/// The frames `$n = (2 - \alpha)/\alpha$` a steady-state constant-velocity filter averages
-/// measurements of covariance `random` over, for a white-acceleration step `step` (m); see
-/// [`View::with_budget`].
-fn averaging_window(step: f64, random: &Matrix2<f64>) -> f64 {
-    let (a, b, c) = (random[(0, 0)], random[(0, 1)], random[(1, 1)]);
-    let sigma = (0.5 * (a + c) + (0.25 * (a - c).powi(2) + b * b).sqrt()).sqrt();
-    if !(step > 0.0 && sigma > 0.0) {
-        return 1.0;
-    }
-    let l = step / sigma;
-    let root = (l * l + 8.0 * l).sqrt();
-    let alpha = (-(l * l) - 8.0 * l + (l + 4.0) * root) / 8.0;
-    if alpha > 0.0 { ((2.0 - alpha) / alpha).max(1.0) } else { 1.0 }
 }
 
 /// Whether the pairs dither (Papers II, III): four image pairs with sub-pixel sensor shifts
@@ -287,17 +313,12 @@ impl CameraPair {
         };
         let b = &v.budget;
         let var_l = var + (b.pixel_noise * pitch).powi(2);
-        let var_yaw = (v.pair.right().focal_length() * b.calibration.angle_deg.to_radians()).powi(2);
         let Some(cov) = v.pair.triangulation_covariance(&rig, var_l, var_l)? else { return Ok(None) };
         let world = v.to_world(&rig);
         let rt = v.rotation.transpose();
-        let random = floor_block(&(rt * cov * v.rotation + Matrix3::identity() * (jitter * jitter)));
-        let mut systematic = floor_block(&b.pose_covariance(&world, &v.centre));
-        if var_yaw > 0.0 {
-            let Some(yaw) = v.pair.triangulation_covariance(&rig, 0.0, var_yaw)? else { return Ok(None) };
-            systematic += floor_block(&(rt * yaw * v.rotation));
-        }
-        let r = random + systematic * averaging_window(v.tracker_step, &random);
+        // The random part only: the systematic part is the pair's static bias, which the
+        // tracker considers (see `View::with_budget`).
+        let r = floor_block(&(rt * cov * v.rotation + Matrix3::identity() * (jitter * jitter)));
         if r.cholesky().is_none() {
             return Ok(None);
         }
@@ -306,5 +327,47 @@ impl CameraPair {
             point: world,
             depth_error: rig.z - v.to_rig(p).z,
         }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Scenario, System};
+
+    /// `$G B G^\top$` of the bias map is the budget's closed-form covariance: the pose error's
+    /// `$\sigma_c^2 I + \sigma_\theta^2 (|r|^2 I - r r^\top)$`, the body offset along the
+    /// viewing direction, and the right camera's yaw through the triangulation's covariance.
+    #[test]
+    fn the_bias_map_carries_the_budget() {
+        let scenario = Scenario::care_home();
+        let system = System::new(scenario.clone()).expect("the default room builds");
+        let height = scenario.cameras.feature_height;
+        let mut checked = 0;
+        for v in system.views() {
+            let b = v.bias_prior().expect("the care home's budget has a systematic part");
+            for (x, y) in [(1.0, 1.0), (2.5, 2.0), (4.0, 3.5)] {
+                let p = Point3::new(x, y, height);
+                let Some(g) = v.bias_map(&Vector2::new(x, y), height).expect("finite") else { continue };
+                let ours = &g * &b * g.transpose();
+                let rig = v.to_rig(&p);
+                let f = v.pair.right().focal_length();
+                let yaw = (f * v.budget.calibration.angle_deg.to_radians()).powi(2);
+                let Some(t) = v.pair.triangulation_covariance(&rig, 0.0, yaw).expect("finite") else { continue };
+                let rt = v.rotation.transpose();
+                let want = floor_block(&v.budget.pose_covariance(&p, &v.centre)) + floor_block(&(rt * t * v.rotation));
+                for i in 0..2 {
+                    for j in 0..2 {
+                        let tol = 1e-3 * want.abs().max() + 1e-12;
+                        assert!((ours[(i, j)] - want[(i, j)]).abs() < tol, "{ours} vs {want}");
+                    }
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked >= 3, "only {checked} points checked");
+        // An empty budget has no bias.
+        let plain = system.views()[0].clone().with_budget(ErrorBudget::default());
+        assert!(plain.bias_prior().is_none());
     }
 }

@@ -213,7 +213,9 @@ impl ErrorBudget {
     /// The budget's extra covariance of a detection at world point `p` by a pair centred at
     /// `centre` (world frame, m²): the calibration's pose error moves the point by
     /// `$\delta c + \delta\theta \times r$`, `$r = p - c$`, and the body offset lies along
-    /// the horizontal viewing direction.
+    /// the horizontal viewing direction. (The tracker's form is the pair's bias map,
+    /// [`crate::View::bias_map`]; this closed form checks it.)
+    #[cfg(test)]
     pub(crate) fn pose_covariance(&self, p: &Point3<f64>, centre: &Point3<f64>) -> Matrix3<f64> {
         let c = &self.calibration;
         let r = p - centre;

@@ -124,6 +124,16 @@ fn understated(streams: &Streams, factor: f64) -> Streams {
     out
 }
 
+/// A consistency claim's per-run shares inside the band, measured and control (swapped
+/// under fault injection), with the half-width of the t interval of the measured mean.
+struct PerRun {
+    share: f64,
+    control: f64,
+    half: f64,
+    shares: Vec<f64>,
+    control_shares: Vec<f64>,
+}
+
 /// Per frame, the NEES values of every run pooled (Bar-Shalom's average over Monte Carlo runs).
 fn pooled(runs: &[Vec<Vec<f64>>]) -> Vec<Vec<f64>> {
     let frames = runs.iter().map(Vec::len).max().unwrap_or(0);
@@ -151,59 +161,96 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     let fused = runs.score(Mode::Fused);
     let mut claims = Vec::new();
 
-    // 1. NEES of the fused tracker over Monte Carlo runs (each its own calibration errors,
-    //    radio channel and detections). The control tracks the same streams with the vision
-    //    detections' covariances understated four times (a budget that leaves out the
-    //    calibration, the body offset and the pixel noise is smaller still).
-    let (mut nees, mut nees_control) = (vec![fused.nees.clone()], Vec::new());
-    nees_control.push(system.track(&understated(&runs.streams, 4.0), Mode::Fused)?.nees);
+    // 1. NEES and NIS of the fused tracker over Monte Carlo runs (each its own calibration
+    //    errors, radio channel and detections). The control tracks the same streams with the
+    //    pairs' static biases not considered: the detections' systematic errors (calibration,
+    //    body offset) taken for white noise, which the filter then averages away.
+    let white = |scenario: &Scenario| -> Result<System> {
+        let mut s = scenario.clone();
+        s.tracker.consider_bias = false;
+        Ok(System::new(s)?)
+    };
+    //    The NIS does not show a bias the track shares with the detections, so its control
+    //    understates the detections' own (random) covariance four times instead.
+    let ignoring = white(&real)?.track(&runs.streams, Mode::Fused)?;
+    let overconfident = system.track(&understated(&runs.streams, 4.0), Mode::Fused)?;
+    let (mut nees, mut nees_control) = (vec![fused.nees.clone()], vec![ignoring.nees]);
+    let (mut nis, mut nis_control) = (vec![fused.nis.clone()], vec![overconfident.nis]);
     for r in 1..monte_carlo {
-        let sys = System::new(room(ctx.seed_for(&format!("mismatch.tracking.{r}"))))?;
+        let scenario = room(ctx.seed_for(&format!("mismatch.tracking.{r}")));
+        let sys = System::new(scenario.clone())?;
         let streams = sys.simulate(Dithering::Off)?;
-        nees.push(sys.track(&streams, Mode::Fused)?.nees);
-        nees_control.push(sys.track(&understated(&streams, 4.0), Mode::Fused)?.nees);
+        let own = sys.track(&streams, Mode::Fused)?;
+        nees.push(own.nees);
+        nees_control.push(white(&scenario)?.track(&streams, Mode::Fused)?.nees);
+        nis.push(own.nis);
+        nis_control.push(sys.track(&understated(&streams, 4.0), Mode::Fused)?.nis);
     }
     let mean = |v: &[Vec<f64>]| Consistency::of(v, 2, LEVEL).map(|c| c.mean).unwrap_or(f64::NAN);
-    let per_run: Vec<f64> = nees.iter().map(|v| mean(v)).collect();
+    let mean_of = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     // The runs are the independent units (each draws its own calibration errors, which bias
     // a whole run): the share inside the single-run band per run, and the t interval of its
-    // mean over the runs.
-    let shares = |runs: &[Vec<Vec<f64>>]| -> Result<Vec<f64>> {
-        runs.iter().map(|v| Ok(Consistency::of(v, 2, LEVEL)?.inside)).collect()
+    // mean over the runs. The interval's spread is the room's own (its runs' shares),
+    // whichever side is measured, so that a broken model's wider spread cannot widen the
+    // check it is judged by.
+    let per_run = |values: &[Vec<Vec<f64>>], broken: &[Vec<Vec<f64>>]| -> Result<PerRun> {
+        let shares = |runs: &[Vec<Vec<f64>>]| -> Result<Vec<f64>> {
+            runs.iter().map(|v| Ok(Consistency::of(v, 2, LEVEL)?.inside)).collect()
+        };
+        let (own, control) = (shares(values)?, shares(broken)?);
+        let own_mean = mean_of(&own);
+        let sd = (own.iter().map(|x| (x - own_mean).powi(2)).sum::<f64>() / (own.len().max(2) - 1) as f64).sqrt();
+        let half = stats::t_quantile(0.975, (monte_carlo.max(2) - 1) as f64) * sd / (monte_carlo as f64).sqrt();
+        let (a, b) = ctx.pick(own, control);
+        Ok(PerRun { share: mean_of(&a), control: mean_of(&b), half, shares: a, control_shares: b })
     };
-    let (own, broken) = (shares(&nees)?, shares(&nees_control)?);
-    let (per_run_share, per_run_control) = ctx.pick(&own, &broken);
-    let mean_of = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-    let (share, control_share) = (mean_of(per_run_share), mean_of(per_run_control));
-    // The interval's spread is the room's own (its runs' shares), whichever side is
-    // measured, so that a broken model's wider spread cannot widen the check it is judged by.
-    let own_mean = mean_of(&own);
-    let sd = (own.iter().map(|x| (x - own_mean).powi(2)).sum::<f64>() / (own.len().max(2) - 1) as f64).sqrt();
-    let half = stats::t_quantile(0.975, (monte_carlo.max(2) - 1) as f64) * sd / (monte_carlo as f64).sqrt();
+    let nees_runs = per_run(&nees, &nees_control)?;
+    let nis_runs = per_run(&nis, &nis_control)?;
+    let means = |v: &[Vec<Vec<f64>>]| v.iter().map(|r| mean(r)).collect::<Vec<f64>>();
+    let (nees_means, nis_means) = (means(&nees), means(&nis));
     let (nees, nees_control) = (pooled(&nees), pooled(&nees_control));
+    let (nis, nis_control) = (pooled(&nis), pooled(&nis_control));
     let (measured, control) = ctx.pick(&nees, &nees_control);
     let (pooled_share, n, deff) = nees_inside(measured, block)?;
+    const CONTROL: &str = "the pairs' static biases not considered (tracker.consider_bias = false): the detections' calibration and body-offset errors taken for white noise";
     claims.push(
         Claim::new(
             "mismatch.tracking.nees",
             "VII, IX",
             "the realistic care-home room (correlated radio shadowing with walls, bodies and outliers; people hiding each other; correlated misses; pixel noise; the torso's surface for its axis; calibration errors drawn per run): share of frames whose NEES of the fused tracker's matched estimates (2 degrees of freedom, against the truth) lies inside its 95 % χ² band, per Monte Carlo run, averaged over the runs; 0.95 within the t interval of that mean over the runs (the runs are the independent units: each draws its own calibration errors)",
             "Bar-Shalom, Li & Kirubarajan 2001, §5.4: a consistent filter's NEES is χ² with 2 degrees of freedom per estimate; 95 % of frames inside the 95 % band",
-            Check::Absolute { reference: LEVEL, tolerance: half },
-            share,
+            Check::Absolute { reference: LEVEL, tolerance: nees_runs.half },
+            nees_runs.share,
         )
         .samples(n)
         .with("runs", json!(monte_carlo))
-        .with("share_per_run", json!(per_run_share))
-        .with("control_share_per_run", json!(per_run_control))
+        .with("share_per_run", json!(nees_runs.shares))
+        .with("control_share_per_run", json!(nees_runs.control_shares))
         .with("pooled_over_runs", json!({"share": pooled_share, "design_effect_5s_blocks": deff, "note": "the NEES averaged over the runs per frame against the χ²/runs band: the runs' calibration biases do not average out in three or eight runs, so this share is reported, not judged"}))
-        .with("mean_nees_per_run", json!(per_run))
-        .with("mean_nees", json!({"realistic": mean(measured), "idealised": mean(&idealised.score(Mode::Fused).nees), "vision_understated_4x": mean(control)}))
-        .with("mean_nis", json!({"realistic": mean(&fused.nis), "idealised": mean(&idealised.score(Mode::Fused).nis)}))
-        .with("nis_note", json!("the systematic errors (calibration, body offset) enter each detection's covariance over the tracker's averaging window (imss_system::View::with_budget), so that the track's covariance keeps them; the innovations do not show them (the track carries the same bias as the detections), so the realistic room's NIS lies below its band: conservative, by that design"))
+        .with("mean_nees_per_run", json!(nees_means))
+        .with("mean_nees", json!({"realistic": mean(measured), "idealised": mean(&idealised.score(Mode::Fused).nees), "biases_ignored": mean(control)}))
         .with("error_budget", json!(real.cameras.error_budget))
         .with("world", json!(real.world))
-        .control("the vision detections' covariances understated four times", control_share),
+        .control(CONTROL, nees_runs.control),
+    );
+    let (measured, control) = ctx.pick(&nis, &nis_control);
+    claims.push(
+        Claim::new(
+            "mismatch.tracking.nis",
+            "VII, IX",
+            "the realistic care-home room: share of frames whose mean NIS of the fused tracker (per sensor update, each track's nearest measurement within the 0.999 gate; 2 degrees of freedom; the innovation covariance with the consider terms of each pair's static bias) lies inside its 95 % χ² band, per Monte Carlo run, averaged over the runs; 0.95 within the t interval of that mean over the runs",
+            "Bar-Shalom, Li & Kirubarajan 2001, §5.4: a consistent filter's NIS is χ² with 2 degrees of freedom per innovation; 95 % of frames inside the 95 % band",
+            Check::Absolute { reference: LEVEL, tolerance: nis_runs.half },
+            nis_runs.share,
+        )
+        .samples(measured.iter().filter(|v| !v.is_empty()).count())
+        .with("runs", json!(monte_carlo))
+        .with("share_per_run", json!(nis_runs.shares))
+        .with("control_share_per_run", json!(nis_runs.control_shares))
+        .with("mean_nis_per_run", json!(nis_means))
+        .with("mean_nis", json!({"realistic": mean(measured), "idealised": mean(&idealised.score(Mode::Fused).nis), "vision_understated_4x": mean(control)}))
+        .with("note", json!("the nearest measurement is the one scored, which biases the NIS low where measurements crowd, and the gate thins its top: both make the mean slightly below 2"))
+        .control("the vision detections' (random) covariances understated four times", nis_runs.control),
     );
 
     // 2. Fusion against the better single sensor, in the realistic room: non-inferiority

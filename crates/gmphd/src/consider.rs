@@ -1,0 +1,186 @@
+//! Static sensor biases the filter considers but does not estimate: Schmidt's consider
+//! (Schmidt–Kalman) filter inside the GM-PHD update.
+//!
+//! A measurement of source `$j$` (a camera pair, whose calibration error is drawn once and
+//! then stays) is `$z = h(x) + G_z \beta_j + v$`, with `$\beta_j \sim \mathcal N(0, B_j)$` the
+//! source's bias, the same at every scan, `$G_z$` its map into measurement space at that
+//! measurement, and `$v \sim \mathcal N(0, R_z)$` the noise that is new every scan. Treating
+//! `$G_z \beta_j$` as white noise makes a filter over-confident: averaging `$n$` scans, it
+//! claims `$(G B G^\top)/n$` where the truth is `$G B G^\top$`. Each component therefore
+//! carries its cross-covariance `$C_j = \operatorname{Cov}(x, \beta_j)$` with every source it
+//! has seen, and an update by source `$j$` uses
+//! ```math
+//! S = H P H^\top + H C_j G^\top + G C_j^\top H^\top + G B_j G^\top + R, \qquad
+//! K = (P H^\top + C_j G^\top) S^{-1},
+//! ```
+//! ```math
+//! P \leftarrow P - K S K^\top, \qquad
+//! C_i \leftarrow C_i - K (H C_i + [i = j]\, G B_j) \ \text{for every source } i ,
+//! ```
+//! and the prediction `$C_i \leftarrow F C_i$` (the biases are static). The bias itself is
+//! never updated (the consider filter: its prior `$B_j$` stays), so the covariances stay
+//! honest however long the source watches. Merging averages the cross-covariances by weight,
+//! births start uncorrelated with every bias, and an update without a bias (a sensor with
+//! white errors) still carries each `$C_i$` through `$(I - K H) C_i$`.
+//!
+//! Reference: S. F. Schmidt, "Application of state-space methods to navigation problems",
+//! Advances in Control Systems 3, 1966; the form above as in B. D. Tapley, B. E. Schutz and
+//! G. H. Born, *Statistical Orbit Determination* (2004), §6.4 (the consider covariance), and
+//! R. Zanetti, C. D'Souza, "Recursive implementations of the Schmidt-Kalman consider filter",
+//! J. Astronaut. Sci. 60, 2013.
+
+#![allow(non_snake_case)]
+
+use std::collections::BTreeMap;
+
+use imss_core::nalgebra::{DMatrix, SMatrix};
+
+use crate::error::{Error, Result};
+
+/// One source's static bias `$\beta_j \sim \mathcal N(0, B_j)$`: its id and its prior
+/// covariance `$B_j$`, symmetric positive semi-definite.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bias {
+    source: u32,
+    cov: DMatrix<f64>,
+}
+
+impl Bias {
+    /// The bias of `source` with prior covariance `cov` (`$n_b \times n_b$`).
+    ///
+    /// # Errors
+    /// [`Error::Bias`] for an empty or non-square matrix, non-finite entries, an asymmetric
+    /// matrix or a negative eigenvalue.
+    pub fn new(source: u32, cov: DMatrix<f64>) -> Result<Self> {
+        let bad = |reason: &'static str| Err(Error::Bias { reason });
+        if cov.nrows() == 0 || cov.nrows() != cov.ncols() {
+            return bad("the prior covariance must be square and not empty");
+        }
+        if cov.iter().any(|v| !v.is_finite()) {
+            return bad("the prior covariance holds a non-finite value");
+        }
+        let scale = cov.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if (&cov - cov.transpose()).iter().any(|v| v.abs() > 1e-12 * scale.max(1e-300)) {
+            return bad("the prior covariance is not symmetric");
+        }
+        if cov.clone().symmetric_eigenvalues().iter().any(|l| *l < -1e-12 * scale) {
+            return bad("the prior covariance has a negative eigenvalue");
+        }
+        Ok(Self { source, cov })
+    }
+
+    /// The source's id.
+    pub fn source(&self) -> u32 {
+        self.source
+    }
+
+    /// The prior covariance `$B_j$`.
+    pub fn cov(&self) -> &DMatrix<f64> {
+        &self.cov
+    }
+
+    /// Its dimension `$n_b$`.
+    pub fn dim(&self) -> usize {
+        self.cov.nrows()
+    }
+}
+
+/// One update's bias: the source's [`Bias`] and, per measurement, its map `$G_z$`
+/// (`$M \times n_b$`).
+pub(crate) struct Considered<'a> {
+    pub(crate) bias: &'a Bias,
+    pub(crate) maps: &'a [DMatrix<f64>],
+}
+
+/// The cross-covariances `$C_i$` of a component, by source.
+pub(crate) type CrossCovariances = BTreeMap<u32, DMatrix<f64>>;
+
+fn dynamic<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> DMatrix<f64> {
+    DMatrix::from_fn(R, C, |i, j| m[(i, j)])
+}
+
+fn fixed<const R: usize, const C: usize>(m: &DMatrix<f64>) -> SMatrix<f64, R, C> {
+    SMatrix::from_fn(|i, j| m[(i, j)])
+}
+
+/// The consider terms of one component and one measurement: `$S$`'s bias part
+/// `$H C_j G^\top + G C_j^\top H^\top + G B_j G^\top$` and the gain's `$C_j G^\top$`.
+pub(crate) fn innovation_terms<const S: usize, const M: usize>(
+    cross: &CrossCovariances,
+    H: &SMatrix<f64, M, S>,
+    bias: &Bias,
+    G: &DMatrix<f64>,
+) -> (SMatrix<f64, M, M>, SMatrix<f64, S, M>) {
+    let CG = match cross.get(&bias.source) {
+        Some(C) => C * G.transpose(),
+        None => DMatrix::zeros(S, M),
+    };
+    let HCG = dynamic(H) * &CG;
+    let bias_part = &HCG + HCG.transpose() + G * &bias.cov * G.transpose();
+    (fixed(&bias_part), fixed(&CG))
+}
+
+/// The cross-covariances after an update of gain `K`: `$C_i - K (H C_i + [i = j] G B_j)$`
+/// for every source `$i$` (`$j$` the update's source, when it has a bias).
+pub(crate) fn updated<const S: usize, const M: usize>(
+    cross: &CrossCovariances,
+    K: &SMatrix<f64, S, M>,
+    H: &SMatrix<f64, M, S>,
+    bias: Option<(&Bias, &DMatrix<f64>)>,
+) -> CrossCovariances {
+    let (K, H) = (dynamic(K), dynamic(H));
+    let mut out: CrossCovariances = cross.iter().map(|(i, C)| (*i, C - &K * (&H * C))).collect();
+    if let Some((b, G)) = bias {
+        let own = out.entry(b.source).or_insert_with(|| DMatrix::zeros(S, b.dim()));
+        *own -= &K * (G * &b.cov);
+    }
+    out
+}
+
+/// The cross-covariances after the prediction `$C_i \leftarrow F C_i$`.
+pub(crate) fn predicted<const S: usize>(cross: &mut CrossCovariances, F: &SMatrix<f64, S, S>) {
+    let F = dynamic(F);
+    for C in cross.values_mut() {
+        *C = &F * &*C;
+    }
+}
+
+/// The weighted mean of several components' cross-covariances (a source a member has not
+/// seen counts as uncorrelated).
+pub(crate) fn merged<'a, const S: usize>(
+    members: impl IntoIterator<Item = (f64, &'a CrossCovariances)>,
+    total: f64,
+) -> CrossCovariances {
+    let mut out = CrossCovariances::new();
+    for (w, cross) in members {
+        for (i, C) in cross {
+            let acc = out.entry(*i).or_insert_with(|| DMatrix::zeros(S, C.ncols()));
+            if acc.shape() == C.shape() {
+                *acc += C * (w / total);
+            }
+        }
+    }
+    out
+}
+
+/// Checks one update's maps against its measurements: one `$M \times n_b$` map of finite
+/// values per measurement.
+pub(crate) fn check_maps<const M: usize>(bias: &Bias, maps: &[DMatrix<f64>], measurements: usize) -> Result<()> {
+    if maps.len() != measurements {
+        return Err(imss_core::Error::DimensionMismatch {
+            field: "bias maps",
+            expected: measurements,
+            found: maps.len(),
+        }
+        .into());
+    }
+    for G in maps {
+        if G.shape() != (M, bias.dim()) {
+            return Err(Error::Bias { reason: "a bias map's shape is not measurement × bias dimension" });
+        }
+        if G.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Bias { reason: "a bias map holds a non-finite value" });
+        }
+    }
+    Ok(())
+}
