@@ -1,7 +1,8 @@
 //! UQI and SSIM of a 512 × 512 image; training the default network on the generated set; and
-//! Bayesian-regularised training of 500 items × 10 factors with 8 hidden units. (At 5000 items
-//! × 20 factors with 32 hidden units, 705 weights, one training takes about two minutes: each
-//! Gauss–Newton step forms a 705 × 705 `JᵀJ` from 5000 rows.)
+//! Bayesian-regularised training of 500 items × 10 factors with 8 hidden units, and of 5000
+//! items × 20 factors with 32 hidden units (705 weights: each Gauss–Newton step forms a
+//! 705 × 705 `JᵀJ` from 5000 rows, and each re-estimate of the hyper-parameters takes its
+//! eigenvalues).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use fdv_nn::nalgebra::{DMatrix, DVector};
@@ -48,6 +49,9 @@ fn quality(c: &mut Criterion) {
     g.bench_function("Bayesian regularisation, 500 × 10, 8 units", |b| {
         b.iter(|| TrainingParams::default().fit(&x, &y).expect("fits"))
     });
+    let (x, y) = synthetic(5000, 20);
+    let wide = TrainingParams { hidden: vec![32], ..TrainingParams::default() };
+    g.bench_function("Bayesian regularisation, 5000 × 20, 32 units", |b| b.iter(|| wide.fit(&x, &y).expect("fits")));
     g.finish();
 }
 

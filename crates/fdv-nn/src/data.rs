@@ -561,6 +561,42 @@ impl Dataset {
         })
     }
 
+    /// The set's own fold split ([`Dataset::fold`]) as the test items of each fold, the form
+    /// [`crate::cross_validate`] and [`crate::Ensemble::cross_validate`] take.
+    #[must_use]
+    pub fn folds(&self) -> Option<Vec<Vec<usize>>> {
+        let fold = self.fold.as_ref()?;
+        let k = fold.iter().copied().max().map_or(0, |m| m + 1);
+        Some((0..k).map(|j| (0..fold.len()).filter(|&i| fold[i] == j).collect()).collect())
+    }
+
+    /// The set as a CSV that [`Dataset::from_csv`] reads back to the same set (numbers in
+    /// their shortest exact form): columns `fold` (when the set has a split), `group` (its
+    /// name when the set has [`Dataset::group_names`]), `qi`, `spread`, `raters` and the
+    /// factors. Texts holding a comma or a quote are quoted.
+    #[must_use]
+    pub fn to_csv(&self) -> String {
+        use std::fmt::Write as _;
+        let quote = |t: &str| {
+            if t.contains([',', '"', '\n', '\r']) { format!("\"{}\"", t.replace('"', "\"\"")) } else { t.to_owned() }
+        };
+        let mut out = String::new();
+        let names: Vec<String> = self.names.iter().map(|n| quote(n)).collect();
+        let fold = if self.fold.is_some() { "fold," } else { "" };
+        let _ = writeln!(out, "{fold}group,qi,spread,raters,{}", names.join(","));
+        for i in 0..self.target.len() {
+            if let Some(f) = &self.fold {
+                let _ = write!(out, "{},", f[i]);
+            }
+            let g = self.groups[i];
+            let group = self.group_names.get(g).map_or_else(|| g.to_string(), |t| quote(t));
+            let row: Vec<String> = self.features.row(i).iter().map(|v| format!("{v:e}")).collect();
+            let _ =
+                writeln!(out, "{group},{:e},{:e},{},{}", self.target[i], self.spread[i], self.raters[i], row.join(","));
+        }
+        out
+    }
+
     /// The rows `idx` as a new data set.
     pub fn subset(&self, idx: &[usize]) -> Self {
         Self {

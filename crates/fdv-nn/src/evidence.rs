@@ -77,23 +77,40 @@ struct Curvature {
     e_w: f64,
 }
 
+///
+/// `gram` is `$J^\top J$` at `theta` when the caller has it (Levenberg–Marquardt's last
+/// `$J^\top J + \text{decay}\, I$` less the decay), else it is formed here.
 fn curvature(
     arch: &Architecture,
     theta: &DVector<f64>,
-    x: &DMatrix<f64>,
-    y: &DVector<f64>,
-    alpha: f64,
-    beta: f64,
+    (x, y): (&DMatrix<f64>, &DVector<f64>),
+    (alpha, beta): (f64, f64),
+    gram: Option<DMatrix<f64>>,
 ) -> Option<Curvature> {
-    let (f, jac) = arch.jacobian(theta, x);
-    let e_d = 0.5 * (f - y).norm_squared();
+    let e_d = 0.5 * (arch.forward(theta, x) - y).norm_squared();
     let e_w = 0.5 * theta.norm_squared();
+    let w = theta.len();
+    let gram = gram.unwrap_or_else(|| {
+        let (_, jac) = arch.jacobian(theta, x);
+        imss_lm::normal::gram(&jac, imss_lm::normal::Backend::for_unknowns(w))
+    });
     // Through the eigenvalues λ of JᵀJ (MacKay's form): A's are βλ + α, well defined however
     // small α is against β‖JᵀJ‖, where a Cholesky factor of A would lose it to rounding.
-    let lambda = jac.tr_mul(&jac).symmetric_eigenvalues().map(|l| l.max(0.0) * beta);
+    let lambda: Vec<f64> = imss_lm::normal::symmetric_eigenvalues(&gram, imss_lm::normal::Backend::for_eigen(w))
+        .into_iter()
+        .map(|l| l.max(0.0) * beta)
+        .collect();
     let log_det = lambda.iter().map(|l| (l + alpha).ln()).sum::<f64>();
     let gamma = lambda.iter().map(|l| l / (l + alpha)).sum::<f64>();
     (e_d.is_finite() && e_w.is_finite() && log_det.is_finite()).then_some(Curvature { gamma, log_det, e_d, e_w })
+}
+
+/// The data's `$J^\top J$` from the regularised problem's `$J^\top J + \text{decay}\, I$`.
+fn data_gram(mut jtj: DMatrix<f64>, decay: f64) -> DMatrix<f64> {
+    for i in 0..jtj.nrows() {
+        jtj[(i, i)] -= decay;
+    }
+    jtj
 }
 
 /// The log evidence of the mode whose curvature is `c` under `$\alpha, \beta$` (see the
@@ -136,7 +153,8 @@ pub(crate) fn train(
         let run = lm.minimize(&Fit { arch, x, y, decay: alpha / beta, mask: mask.clone() }, theta.clone());
         used += run.iterations.max(1);
         theta = run.x;
-        let c = curvature(arch, &theta, x, y, alpha, beta).ok_or_else(undefined)?;
+        let c = curvature(arch, &theta, (x, y), (alpha, beta), Some(data_gram(run.jtj, alpha / beta)))
+            .ok_or_else(undefined)?;
         if c.gamma >= n as f64 - 1e-9 {
             // As many effective parameters as samples: the noise is not determined.
             break;
@@ -154,8 +172,10 @@ pub(crate) fn train(
     }
     // The mode under the final hyper-parameters.
     let lm = LevenbergMarquardt::default().with_max_iterations(STEPS_PER_UPDATE)?;
-    theta = lm.minimize(&Fit { arch, x, y, decay: alpha / beta, mask }, theta).x;
-    let c = curvature(arch, &theta, x, y, alpha, beta).ok_or_else(undefined)?;
+    let run = lm.minimize(&Fit { arch, x, y, decay: alpha / beta, mask }, theta);
+    theta = run.x;
+    let c =
+        curvature(arch, &theta, (x, y), (alpha, beta), Some(data_gram(run.jtj, alpha / beta))).ok_or_else(undefined)?;
     let log_evidence = log_evidence(&c, n, w, alpha, beta, true);
     Ok((theta, Evidence { alpha, beta, gamma: c.gamma, log_evidence, updates }))
 }
@@ -184,7 +204,7 @@ mod tests {
         let (theta, ev) = train(&arch, &x, &y, DVector::zeros(3), 200).expect("trains");
         // The model's features: the inputs and the bias's constant column.
         let phi = DMatrix::from_fn(n, 3, |i, j| if j < 2 { x[(i, j)] } else { 1.0 });
-        let c = curvature(&arch, &theta, &x, &y, ev.alpha, ev.beta).expect("curvature");
+        let c = curvature(&arch, &theta, (&x, &y), (ev.alpha, ev.beta), None).expect("curvature");
         let ours = log_evidence(&c, n, 3, ev.alpha, ev.beta, false);
         let want = direct(&phi, &y, ev.alpha, ev.beta);
         assert!((ours - want).abs() < 1e-6, "{ours} vs {want}");

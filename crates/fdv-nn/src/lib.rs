@@ -80,7 +80,7 @@ pub use crate::{
     },
     mlp::{Activation, Architecture},
     procedural::Pattern,
-    qi::{Ensemble, Prediction, QualityModel, permutation_importance},
+    qi::{Ensemble, HeldOut, Prediction, QualityModel, permutation_importance},
     select::{Candidate, Criterion, ModelSearch, Selection},
     stats::{pearson, ranks, rmse, spearman},
     train::{EarlyStopping, Method, Network, Regularisation, Scaler, TrainingConfig, TrainingParams},

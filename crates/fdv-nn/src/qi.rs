@@ -189,6 +189,82 @@ impl Ensemble {
     }
 }
 
+/// The held-out quality indices of a cross-validation ([`Ensemble::cross_validate`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HeldOut {
+    /// Each item's prediction by the ensemble trained without its fold.
+    pub predictions: Vec<Prediction>,
+    /// Each item's fold (its index in the folds given).
+    pub fold: Vec<usize>,
+    /// Per fold, the model search's result on its training items (`None` without a search).
+    pub selections: Vec<Option<Selection>>,
+}
+
+impl HeldOut {
+    /// The predicted values, item by item.
+    #[must_use]
+    pub fn values(&self) -> Vec<f64> {
+        self.predictions.iter().map(|p| p.value).collect()
+    }
+}
+
+impl Ensemble {
+    /// Grouped cross-validation of the whole procedure: for each fold, the model search (if
+    /// any) and the members train on the other folds' items only (resampled by `groups`), and
+    /// predict the fold's items. The folds must cover every item exactly once; keep each group
+    /// inside one fold (as [`crate::group_kfold`] does), or the held-out error is that of seen
+    /// groups.
+    ///
+    /// # Errors
+    /// Shapes that disagree; folds that name a missing item, repeat one or leave one out; what
+    /// [`Ensemble::fit_grouped`] rejects on a fold's training items.
+    pub fn cross_validate(
+        &self,
+        x: &DMatrix<f64>,
+        y: &DVector<f64>,
+        groups: &[usize],
+        folds: &[Vec<usize>],
+    ) -> Result<HeldOut> {
+        let n = y.len();
+        if x.nrows() != n {
+            return Err(Error::Shape { field: "targets", expected: x.nrows(), found: n });
+        }
+        if groups.len() != n {
+            return Err(Error::Shape { field: "groups", expected: n, found: groups.len() });
+        }
+        let mut fold = vec![usize::MAX; n];
+        for (k, test) in folds.iter().enumerate() {
+            for &i in test {
+                match fold.get_mut(i) {
+                    None => return Err(Error::BadFolds { reason: "a fold names a sample that does not exist" }),
+                    Some(f) if *f != usize::MAX => {
+                        return Err(Error::BadFolds { reason: "a sample is in more than one fold" });
+                    }
+                    Some(f) => *f = k,
+                }
+            }
+        }
+        if fold.contains(&usize::MAX) {
+            return Err(Error::BadFolds { reason: "the folds leave some samples unpredicted" });
+        }
+        let mut predictions = vec![None; n];
+        let mut selections = Vec::with_capacity(folds.len());
+        for (k, test) in folds.iter().enumerate() {
+            let train: Vec<usize> = (0..n).filter(|&i| fold[i] != k).collect();
+            let yt = DVector::from_iterator(train.len(), train.iter().map(|&i| y[i]));
+            let gt: Vec<usize> = train.iter().map(|&i| groups[i]).collect();
+            let model = self.fit_grouped(&x.select_rows(&train), &yt, &gt)?;
+            for (p, &i) in model.predict(&x.select_rows(test))?.into_iter().zip(test) {
+                predictions[i] = Some(p);
+            }
+            selections.push(model.selection);
+        }
+        // Every item is in exactly one fold (checked above), so each has its prediction.
+        let predictions = predictions.into_iter().flatten().collect();
+        Ok(HeldOut { predictions, fold, selections })
+    }
+}
+
 impl QualityModel {
     /// The QI of each row of `x`, with its uncertainty.
     ///

@@ -16,9 +16,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context as _, Result, bail};
-use fdv_nn::nalgebra::DVector;
 use fdv_nn::{
-    Dataset, Ensemble, ModelSearch, Prediction, Ridge, Selection, SsimOptions, TrainingParams, cross_validate, data,
+    Dataset, Ensemble, ModelSearch, PanelSpec, Ridge, Selection, SsimOptions, TrainingParams, cross_validate,
     group_kfold, pearson, permutation_importance, rmse, spearman,
 };
 
@@ -44,10 +43,36 @@ pub struct Args {
     /// Seed of the generated set, the folds and the network.
     #[arg(long, default_value_t = 2011)]
     pub seed: u64,
+    /// With `--export`: which generated panel.
+    #[arg(long, value_enum, default_value_t = Preset::EveryLevel, requires = "export")]
+    pub preset: Preset,
     /// With `--csv`: write each item's held-out prediction, standard uncertainty and 68.3 %
     /// interval to this CSV.
     #[arg(long, requires = "csv")]
     pub predictions: Option<PathBuf>,
+}
+
+/// The generated panels `--export` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Preset {
+    /// Every pattern at every graded level, 3 variants each, 12 raters
+    /// (`PanelSpec::every_level(64, 3)`).
+    EveryLevel,
+    /// A small noisy panel: 40 sources × 3 distortions, 6 raters who disagree
+    /// (`PanelSpec::small_noisy`).
+    Small,
+    /// A large clean panel: 200 sources × 5 distortions, 15 raters (`PanelSpec::large_clean`).
+    Large,
+}
+
+impl Preset {
+    fn spec(self) -> PanelSpec {
+        match self {
+            Self::EveryLevel => PanelSpec::every_level(64, 3),
+            Self::Small => PanelSpec::small_noisy(),
+            Self::Large => PanelSpec::large_clean(),
+        }
+    }
 }
 
 fn folds(text: &str) -> std::result::Result<usize, String> {
@@ -75,14 +100,14 @@ pub fn run(args: &Args) -> Result<()> {
         return Ok(());
     }
     if let Some(path) = &args.export {
-        let set = data::generate(64, 3, args.seed)?;
+        let mut set = args.preset.spec().generate(args.seed)?;
         let folds = group_kfold(&set.groups, args.folds, args.seed)?;
-        let mut csv = format!("fold,group,qi,spread,{}\n", set.names.join(","));
-        for i in 0..set.target.len() {
-            let fold = folds.iter().position(|f| f.contains(&i)).unwrap_or(0);
-            let row: Vec<String> = set.features.row(i).iter().map(|v| format!("{v:e}")).collect();
-            writeln!(csv, "{fold},{},{:e},{:e},{}", set.groups[i], set.target[i], set.spread[i], row.join(","))?;
+        let mut fold = vec![0; set.target.len()];
+        for (k, test) in folds.iter().enumerate() {
+            test.iter().for_each(|&i| fold[i] = k);
         }
+        set.fold = Some(fold);
+        let csv = set.to_csv();
         std::fs::write(path, csv).with_context(|| format!("writing {}", path.display()))?;
         println!(
             "{} items, {} factors, {} folds written to {}",
@@ -108,11 +133,8 @@ fn describe(sel: &Selection) -> String {
 
 fn report(set: &Dataset, args: &Args) -> Result<()> {
     // The file's own split when it has one, else grouped folds.
-    let folds = match &set.fold {
-        Some(f) => {
-            let k = f.iter().copied().max().unwrap_or(0) + 1;
-            (0..k).map(|j| (0..f.len()).filter(|&i| f[i] == j).collect()).collect()
-        }
+    let folds = match set.folds() {
+        Some(f) => f,
         None => group_kfold(&set.groups, args.folds, args.seed)?,
     };
     let training = TrainingParams { seed: args.seed, ..TrainingParams::default() };
@@ -121,22 +143,10 @@ fn report(set: &Dataset, args: &Args) -> Result<()> {
     let bar = crate::progress::spinner(format!("cross-validating over {} folds", folds.len()));
     let start = Instant::now();
     let n = set.target.len();
-    let mut held: Vec<Option<(Prediction, usize)>> = vec![None; n];
-    let mut chosen = Vec::with_capacity(folds.len());
-    for (k, test) in folds.iter().enumerate() {
-        let train: Vec<usize> = (0..n).filter(|i| !test.contains(i)).collect();
-        let yt = DVector::from_iterator(train.len(), train.iter().map(|&i| set.target[i]));
-        let groups: Vec<usize> = train.iter().map(|&i| set.groups[i]).collect();
-        let model = ensemble.fit_grouped(&set.features.select_rows(&train), &yt, &groups)?;
-        chosen.push(model.selection.as_ref().map(describe).unwrap_or_default());
-        for (p, &i) in model.predict(&set.features.select_rows(test))?.into_iter().zip(test) {
-            held[i] = Some((p, k));
-        }
-    }
-    let held: Vec<(Prediction, usize)> =
-        held.into_iter().collect::<Option<_>>().context("the folds leave items unpredicted")?;
+    let held = ensemble.cross_validate(&set.features, &set.target, &set.groups, &folds)?;
+    let chosen: Vec<String> = held.selections.iter().map(|s| s.as_ref().map(describe).unwrap_or_default()).collect();
     let seconds = start.elapsed().as_secs_f64();
-    let value: Vec<f64> = held.iter().map(|(p, _)| p.value).collect();
+    let value = held.values();
     let t = set.target.as_slice();
     let ridge = Ridge { alpha: 1e-3 };
     let lin = cross_validate(&set.features, &set.target, &folds, |x, y, t| ridge.fit(x, y)?.predict(t))?;
@@ -164,11 +174,11 @@ fn report(set: &Dataset, args: &Args) -> Result<()> {
             println!("  the evidence prefers the linear model: the factors hold too little signal for a network");
         }
     }
-    let covered = held.iter().zip(t).filter(|((p, _), y)| (p.value - **y).abs() <= p.interval).count();
+    let covered = held.predictions.iter().zip(t).filter(|(p, y)| (p.value - **y).abs() <= p.interval).count();
     println!("  held-out items within their 68.3 % interval: {:.1} %", 100.0 * covered as f64 / n as f64);
     if let Some(out) = &args.predictions {
         let mut csv = String::from("item,group,fold,qi,predicted,uncertainty,interval_68\n");
-        for (i, (p, k)) in held.iter().enumerate() {
+        for (i, (p, k)) in held.predictions.iter().zip(&held.fold).enumerate() {
             let group = set.group_names.get(set.groups[i]).cloned().unwrap_or_else(|| set.groups[i].to_string());
             let group = if group.contains([',', '"']) { format!("\"{}\"", group.replace('"', "\"\"")) } else { group };
             writeln!(csv, "{i},{group},{k},{},{},{},{}", t[i], p.value, p.uncertainty, p.interval)?;

@@ -442,13 +442,9 @@ fn quality_rejects_bad_csv_files_by_line_and_column() {
         edit("spread", &|l| column(l, 3, |_| "-1".into())),
         Expect::Error(&["line 2", "`spread`"]),
     ));
-    let with_raters = |r: &'static str| {
-        move |l: &[&str]| -> String {
-            let mut out = vec![format!("{},raters", l[0])];
-            out.extend(l[1..].iter().map(|row| format!("{row},{r}")));
-            out.join("\n")
-        }
-    };
+    // The export's fifth column is `raters`.
+    assert!(lines[0].starts_with("fold,group,qi,spread,raters,"), "the export's columns: {}", lines[0]);
+    let with_raters = |r: &'static str| move |l: &[&str]| -> String { column(l, 4, |_| r.into()) };
     cases.push(csv("zero raters", edit("raters-0", &with_raters("0")), Expect::Error(&["line 2", "`raters`"])));
     cases.push(csv("2.5 raters", edit("raters-frac", &with_raters("2.5")), Expect::Error(&["line 2", "`raters`"])));
     cases.push(csv("12 raters", edit("raters-12", &with_raters("12")), Expect::Prints(&["5-fold", "model chosen"])));

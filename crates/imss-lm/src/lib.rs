@@ -29,7 +29,7 @@
 //! | the problem | [`LeastSquaresProblem`], [`Bounds`], [`numeric_jacobian`] |
 //! | the solver | [`LevenbergMarquardt`], [`Damping`], [`SCALE_FLOOR`] |
 //! | a run | [`Minimization`], [`Termination`], [`Iterate`], [`Control`] |
-//! | the normal equations | [`normal`]: [`normal::gram`], [`normal::gradient`], [`normal::Backend`] (nalgebra below [`normal::FAER_FROM`] unknowns, faer from there) |
+//! | the normal equations | [`normal`]: [`normal::gram`], [`normal::gradient`], [`normal::solve_spd`], [`normal::symmetric_eigenvalues`], [`normal::Backend`] (nalgebra below [`normal::FAER_FROM`], [`normal::FAER_SOLVE_FROM`] and [`normal::FAER_EIGEN_FROM`] unknowns, faer from there) |
 //!
 //! # Example
 //! Rosenbrock's function as least squares, `$r = (10(y - x^2),\ 1 - x)$`:

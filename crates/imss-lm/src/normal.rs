@@ -1,5 +1,7 @@
 //! The normal equations of a step: the Gram matrix `$J^\top J$` and the gradient
-//! `$J^\top r$`, by nalgebra for few unknowns and by faer's blocked SIMD product for many.
+//! `$J^\top r$`, by nalgebra for few unknowns and by faer's blocked SIMD product for many; the
+//! step's Cholesky solve of `$(J^\top J + \lambda D)\,\delta = -J^\top r$`; and the
+//! eigenvalues of `$J^\top J$` that Bayesian regularisation needs.
 //!
 //! nalgebra's `tr_mul` forms each entry of `$J^\top J$` as a dot product of two columns, the
 //! right shape for the handful of unknowns of a tag's position; for the hundreds of weights of
@@ -10,7 +12,7 @@
 
 use faer::{Accum, MatMut, MatRef, Par};
 use imss_core::nalgebra::allocator::Allocator;
-use imss_core::nalgebra::{DVector, DefaultAllocator, Dim, Dyn, OMatrix, OVector};
+use imss_core::nalgebra::{DMatrix, DVector, DefaultAllocator, Dim, Dyn, OMatrix, OVector};
 
 /// From this many unknowns on, `$J^\top J$` is formed by faer (below, by nalgebra). Measured
 /// on this project's CI machine (criterion, `$10n \times n$` Jacobians), nalgebra / faer:
@@ -37,6 +39,18 @@ impl Backend {
     /// The faster backend for `unknowns` (see [`FAER_FROM`]).
     pub fn for_unknowns(unknowns: usize) -> Self {
         if unknowns >= FAER_FROM { Self::Faer } else { Self::Nalgebra }
+    }
+
+    /// The faster backend for a Cholesky solve of `unknowns` unknowns (see
+    /// [`FAER_SOLVE_FROM`]).
+    pub fn for_solve(unknowns: usize) -> Self {
+        if unknowns >= FAER_SOLVE_FROM { Self::Faer } else { Self::Nalgebra }
+    }
+
+    /// The faster backend for the eigenvalues of a symmetric `rows × rows` matrix (see
+    /// [`FAER_EIGEN_FROM`]).
+    pub fn for_eigen(rows: usize) -> Self {
+        if rows >= FAER_EIGEN_FROM { Self::Faer } else { Self::Nalgebra }
     }
 }
 
@@ -77,6 +91,57 @@ where
     }
 }
 
+/// The solution of `$A x = b$` for a symmetric positive definite `a` (its lower triangle read)
+/// by a Cholesky factor, by `backend`; `None` when `a` is not positive definite.
+pub fn solve_spd<D: Dim>(a: OMatrix<f64, D, D>, b: &OVector<f64, D>, backend: Backend) -> Option<OVector<f64, D>>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    match backend {
+        Backend::Nalgebra => a.cholesky().map(|c| c.solve(b)),
+        Backend::Faer => {
+            use faer::linalg::solvers::SolveCore;
+            let n = a.nrows();
+            let af = MatRef::from_column_major_slice(a.as_slice(), n, n);
+            let llt = af.llt(faer::Side::Lower).ok()?;
+            let mut x = b.clone();
+            llt.solve_in_place_with_conj(faer::Conj::No, MatMut::from_column_major_slice_mut(x.as_mut_slice(), n, 1));
+            x.iter().all(|v| v.is_finite()).then_some(x)
+        }
+    }
+}
+
+/// From this many unknowns on, [`solve_spd`] is faster by faer.
+pub const FAER_SOLVE_FROM: usize = 32;
+
+/// The eigenvalues of the symmetric matrix `a` (its lower triangle read), in nondecreasing
+/// order, by `backend`: nalgebra's implicit QR below [`FAER_EIGEN_FROM`] rows, faer's
+/// blocked tridiagonalisation and divide and conquer from there (measured by the criterion
+/// benchmark `normal`).
+///
+/// # Panics
+/// Never on a square matrix; `a` must be square. A faer decomposition that does not converge
+/// (it converges for every finite symmetric matrix) falls back to nalgebra's.
+pub fn symmetric_eigenvalues(a: &DMatrix<f64>, backend: Backend) -> Vec<f64> {
+    let by_nalgebra = || {
+        let mut v: Vec<f64> = a.clone().symmetric_eigenvalues().iter().copied().collect();
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    match backend {
+        Backend::Nalgebra => by_nalgebra(),
+        Backend::Faer => {
+            let n = a.nrows();
+            let af = MatRef::from_column_major_slice(a.as_slice(), n, a.ncols());
+            af.self_adjoint_eigenvalues(faer::Side::Lower).unwrap_or_else(|_| by_nalgebra())
+        }
+    }
+}
+
+/// From this many rows on, [`symmetric_eigenvalues`] is faster by faer (see the benchmark
+/// table of [`Backend::for_eigen`]).
+pub const FAER_EIGEN_FROM: usize = 16;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -91,6 +156,27 @@ mod tests {
             assert!((&a - &b).abs().max() < 1e-12 * a.abs().max(), "{m} × {n}");
             let (g, h) = (gradient(&j, &r, Backend::Nalgebra), gradient(&j, &r, Backend::Faer));
             assert!((&g - &h).abs().max() < 1e-12 * g.abs().max().max(1.0), "{m} × {n}");
+        }
+        // Cholesky solves agree.
+        for n in [3, 40, 90] {
+            let j = DMatrix::from_fn(3 * n, n, |i, k| ((i * 17 + k * 3) as f64 * 0.41).sin());
+            let a = gram(&j, Backend::Faer) + DMatrix::identity(n, n);
+            let b = DVector::from_fn(n, |i, _| i as f64 - 2.0);
+            let x = solve_spd(a.clone(), &b, Backend::Nalgebra).expect("positive definite");
+            let y = solve_spd(a.clone(), &b, Backend::Faer).expect("positive definite");
+            assert!((&x - &y).norm() < 1e-10 * x.norm(), "{n}");
+            assert!((&a * &y - &b).norm() < 1e-9 * b.norm());
+            let indefinite = DMatrix::from_diagonal(&DVector::from_fn(n, |i, _| if i == 1 { -1.0 } else { 1.0 }));
+            assert!(solve_spd(indefinite.clone(), &b, Backend::Faer).is_none());
+            assert!(solve_spd(indefinite, &b, Backend::Nalgebra).is_none());
+        }
+        // The eigenvalues of JᵀJ agree.
+        for n in [3, 20, 70] {
+            let j = DMatrix::from_fn(3 * n, n, |i, k| ((i * 13 + k * 5) as f64 * 0.29).cos());
+            let g = gram(&j, Backend::Faer);
+            let (a, b) = (symmetric_eigenvalues(&g, Backend::Nalgebra), symmetric_eigenvalues(&g, Backend::Faer));
+            let scale = a.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-10 * scale), "{n}: {a:?} vs {b:?}");
         }
         // Fixed-size unknowns too.
         let j = OMatrix::<f64, Dyn, Const<3>>::from_fn(20, |i, k| (i + 2 * k) as f64);

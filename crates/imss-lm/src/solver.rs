@@ -7,7 +7,7 @@ use imss_core::nalgebra::{DVector, DefaultAllocator, Dim, Dyn, OMatrix, OVector}
 
 use imss_core::Result;
 
-use crate::normal::{Backend, gradient, gram};
+use crate::normal::{Backend, gradient, gram, solve_spd};
 
 /// A least-squares problem: residuals `r(x)` and their Jacobian `$J = \partial r/\partial x$`.
 pub trait LeastSquaresProblem<D: Dim>
@@ -225,6 +225,7 @@ impl LevenbergMarquardt {
         }
         problem.jacobian(&x, &mut J);
         let backend = Backend::for_unknowns(n.value());
+        let solver = Backend::for_solve(n.value());
         let mut jtj = gram(&J, backend);
         let mut g = gradient(&J, &r, backend);
         // The damping scale D (see `Damping`).
@@ -265,12 +266,11 @@ impl LevenbergMarquardt {
                         rhs[i] = 0.0;
                     }
                 }
-                let Some(ch) = A.cholesky() else {
+                let Some(step) = solve_spd(A, &rhs, solver) else {
                     lambda *= nu;
                     nu *= 2.0;
                     continue;
                 };
-                let step = ch.solve(&rhs);
                 let x_new = project(&x + &step);
                 let delta = &x_new - &x;
                 problem.residuals(&x_new, &mut r_new);

@@ -6,6 +6,11 @@
 //! `xtask/peers/scipy_rfid_lm.py FILE` fits them and writes SciPy's figures, committed in
 //! `xtask/peers/figures/`; the workspace test `peers` runs `rfid-lm` on the same readings and
 //! compares.
+//!
+//! `cargo xtask peers quality --out DIR` writes the generated quality panels (the small noisy
+//! and the large clean preset, with their fold splits) that `xtask/peers/sklearn_mlp.py` runs
+//! scikit-learn's `MLPRegressor` on; the claims `fdv.nn.sklearn_*` run the quality index on
+//! the same files and folds.
 
 use std::path::{Path, PathBuf};
 
@@ -17,6 +22,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use rfid_lm::{Layout, Localiser, PathLoss, ReadParams, Start, simulate_readings};
 use serde::{Deserialize, Serialize};
+
+pub mod quality;
 
 /// `cargo xtask peers`.
 #[derive(ClapArgs)]
@@ -37,6 +44,15 @@ enum What {
         tags: usize,
         /// Seed of the tag positions and the shadowing.
         #[arg(long, default_value_t = 15)]
+        seed: u64,
+    },
+    /// The generated quality panels for the comparison with scikit-learn's MLPRegressor.
+    Quality {
+        /// The folder to write (`quality-small-K.csv`, `quality-large-K.csv`).
+        #[arg(long)]
+        out: PathBuf,
+        /// Seed of the panels and their folds.
+        #[arg(long, default_value_t = quality::SEED)]
         seed: u64,
     },
     /// A simulated MOTChallenge sequence (det.txt, gt.txt, seqinfo.ini): people walking,
@@ -61,6 +77,15 @@ pub fn run(args: &Args) -> Result<()> {
             let data = Rfid3d::generate(*tags, *seed)?;
             data.write(out)?;
             println!("{} tags × {} layouts written to {}", tags, data.layouts.len(), out.display());
+            Ok(())
+        }
+        What::Quality { out, seed } => {
+            for (name, set) in quality::generate(*seed)? {
+                let path = out.join(format!("{name}.csv"));
+                std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+                std::fs::write(&path, set.to_csv()).with_context(|| format!("writing {}", path.display()))?;
+                println!("{} items, {} factors written to {}", set.target.len(), set.names.len(), path.display());
+            }
             Ok(())
         }
         What::Mot { out, seed } => {

@@ -2,7 +2,7 @@
 //! network against a linear baseline under grouped cross-validation, and the calibration of the
 //! quality index's uncertainty (Paper VIII).
 
-use anyhow::Result;
+use anyhow::{Context as _, Result};
 use fdv_nn::nalgebra::DVector;
 use fdv_nn::{
     Criterion, Dataset, Ensemble, GrayImage, ModelSearch, PanelSpec, Pattern, Ridge, SsimOptions, TrainingParams,
@@ -224,8 +224,9 @@ fn metric_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
     ])
 }
 
-/// Out-of-fold quality indices of one preset: the ensemble's values and uncertainties and
-/// the hidden sizes its model search chose per fold.
+/// Out-of-fold quality indices of one preset: the ensemble's values and interval half-widths
+/// and the hidden sizes its model search chose per fold.
+#[derive(Clone)]
 struct HeldOut {
     value: Vec<f64>,
     u: Vec<f64>,
@@ -233,31 +234,23 @@ struct HeldOut {
 }
 
 /// Out-of-fold predictions with uncertainties, from ensembles trained without each fold;
-/// with `shuffle`, each fold's training targets are first shuffled against their rows (the
-/// control: a join on the wrong key).
+/// with `shuffle`, the training targets are first shuffled against their rows (the control: a
+/// join on the wrong key; the held-out items are still scored against their own targets).
 fn held_out(set: &Dataset, folds: &[Vec<usize>], ensemble: &Ensemble, shuffle: Option<u64>) -> Result<HeldOut> {
-    let n = set.target.len();
-    let (mut value, mut u, mut chosen) = (vec![0.0; n], vec![0.0; n], Vec::new());
-    for test in folds {
-        let train: Vec<usize> = (0..n).filter(|i| test.binary_search(i).is_err()).collect();
-        let mut yt = DVector::from_iterator(train.len(), train.iter().map(|&i| set.target[i]));
-        if let Some(seed) = shuffle {
-            use rand::seq::SliceRandom;
-            let mut order: Vec<usize> = (0..yt.len()).collect();
-            order.shuffle(&mut ChaCha12Rng::seed_from_u64(seed));
-            yt = DVector::from_fn(yt.len(), |i, _| yt[order[i]]);
-        }
-        let groups: Vec<usize> = train.iter().map(|&i| set.groups[i]).collect();
-        let model = ensemble.fit_grouped(&set.features.select_rows(&train), &yt, &groups)?;
-        chosen.push(
-            model.selection.as_ref().map_or_else(|| ensemble.training.hidden.clone(), |s| s.chosen.hidden.clone()),
-        );
-        for (k, p) in model.predict(&set.features.select_rows(test))?.into_iter().enumerate() {
-            value[test[k]] = p.value;
-            u[test[k]] = p.interval;
-        }
+    let mut y = set.target.clone();
+    if let Some(seed) = shuffle {
+        use rand::seq::SliceRandom;
+        let mut order: Vec<usize> = (0..y.len()).collect();
+        order.shuffle(&mut ChaCha12Rng::seed_from_u64(seed));
+        y = DVector::from_fn(y.len(), |i, _| set.target[order[i]]);
     }
-    Ok(HeldOut { value, u, chosen })
+    let cv = ensemble.cross_validate(&set.features, &y, &set.groups, folds)?;
+    let chosen = cv
+        .selections
+        .iter()
+        .map(|s| s.as_ref().map_or_else(|| ensemble.training.hidden.clone(), |s| s.chosen.hidden.clone()))
+        .collect();
+    Ok(HeldOut { value: cv.values(), u: cv.predictions.iter().map(|p| p.interval).collect(), chosen })
 }
 
 /// One preset over `seeds` generated sets, pooled (each set's sources kept apart): ridge's
@@ -273,6 +266,25 @@ struct Study {
 }
 
 fn study(ctx: &Context, name: &str, spec: &PanelSpec, seeds: usize, members: usize, control: Broken) -> Result<Study> {
+    let sets = (0..seeds as u64)
+        .map(|k| {
+            let set = spec.generate(ctx.seed_for(&format!("fdv.{name}.data")).wrapping_add(k))?;
+            let folds = group_kfold(&set.groups, FOLDS, ctx.seed_for("fdv.folds").wrapping_add(k))?;
+            Ok((set, folds))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    study_of(ctx, sets, members, Some(control))
+}
+
+/// [`study`] on given sets and their folds; without a `control`, the study's broken
+/// predictions are its own (nothing is judged against them).
+fn study_of(
+    ctx: &Context,
+    sets: Vec<(Dataset, Vec<Vec<usize>>)>,
+    members: usize,
+    control: Option<Broken>,
+) -> Result<Study> {
+    let seeds = sets.len();
     let training = TrainingParams { seed: ctx.seed_for("fdv.training"), ..TrainingParams::default() };
     let search = ModelSearch { criterion: Criterion::Evidence { restarts: ctx.size(3, 2) }, ..ModelSearch::default() };
     let ensemble = Ensemble { training: training.clone(), members, search: Some(search) };
@@ -284,16 +296,20 @@ fn study(ctx: &Context, name: &str, spec: &PanelSpec, seeds: usize, members: usi
     let unregularised = Ensemble { training: loose, members, search: None };
     let ridge = Ridge { alpha: 1e-3 };
     let mut parts: Vec<(Dataset, Vec<f64>, HeldOut, HeldOut)> = Vec::with_capacity(seeds);
-    for k in 0..seeds as u64 {
-        let set = spec.generate(ctx.seed_for(&format!("fdv.{name}.data")).wrapping_add(k))?;
-        let folds = group_kfold(&set.groups, FOLDS, ctx.seed_for("fdv.folds").wrapping_add(k))?;
+    for (k, (set, folds)) in (0u64..).zip(sets) {
         let lin = cross_validate(&set.features, &set.target, &folds, |x, y, t| ridge.fit(x, y)?.predict(t))?;
         let shuffle = ctx.seed_for("fdv.misaligned").wrapping_add(k);
-        let (nn, broken) = ctx.controlled(|broken| match (broken, control) {
-            (false, _) => held_out(&set, &folds, &ensemble, None),
-            (true, Broken::Shuffled) => held_out(&set, &folds, &ensemble, Some(shuffle)),
-            (true, Broken::NoPrior) => held_out(&set, &folds, &unregularised, None),
-        })?;
+        let (nn, broken) = match control {
+            None => {
+                let nn = held_out(&set, &folds, &ensemble, None)?;
+                (nn.clone(), nn)
+            }
+            Some(control) => ctx.controlled(|broken| match (broken, control) {
+                (false, _) => held_out(&set, &folds, &ensemble, None),
+                (true, Broken::Shuffled) => held_out(&set, &folds, &ensemble, Some(shuffle)),
+                (true, Broken::NoPrior) => held_out(&set, &folds, &unregularised, None),
+            })?,
+        };
         parts.push((set, lin.predictions, nn, broken));
     }
     // Pool the sets, numbering the sources of set k after those of the sets before it.
@@ -417,6 +433,9 @@ fn rmse_of(a: &[f64], t: &[f64]) -> f64 {
 fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
     let members = ctx.size(10, 6);
     let small = study(ctx, "small", &PanelSpec::small_noisy(), ctx.size(8, 4), members, Broken::NoPrior)?;
+    // Beside scikit-learn (on its committed panels; not needed when the controls are injected).
+    let mut sklearn = if ctx.inject { Default::default() } else { sklearn_comparison(ctx)? };
+    let mut beside = |preset: &str| sklearn.remove(preset).unwrap_or(serde_json::Value::Null);
     let large = study(ctx, "large", &PanelSpec::large_clean(), ctx.size(2, 1), members, Broken::Shuffled)?;
     let seed = ctx.seed_for("fdv.bootstrap");
     // Small noisy sets: the network must not lose to ridge beyond the sampling error.
@@ -466,6 +485,7 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
         .samples(small.sources.len())
         .with("interval_95", json!(small_rmse))
         .with("scores", small_scores)
+        .with("sklearn", beside("small"))
         .control(NO_PRIOR, small_rmse_c.0),
         Claim::new(
             "fdv.nn.small_pearson",
@@ -490,6 +510,7 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
         .samples(large.sources.len())
         .with("interval_95", json!(large_ratio))
         .with("scores", large_scores)
+        .with("sklearn", beside("large"))
         .control(MISALIGNED, large_ratio_c.1),
         Claim::new(
             "fdv.nn.large_pearson",
@@ -517,6 +538,76 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
         small.calibration(ctx, "fdv.qi.calibration_small", "the small noisy preset")?,
         large.calibration(ctx, "fdv.qi.calibration_large", "the large clean preset")?,
     ])
+}
+
+/// The quality index beside scikit-learn's `MLPRegressor` on the committed panels
+/// (`xtask/peers/data/quality-*.csv`, written by `cargo xtask peers quality`) and their folds,
+/// scikit-learn's held-out predictions from `xtask/peers/sklearn_mlp.py`: per preset, the
+/// held-out RMSE of each, the gap to scikit-learn's best MLPRegressor configuration and its
+/// 95 % bootstrap interval over sources. Reported with the claims, not judged: on these panels
+/// the two tie within the sampling error (see the claims' `sklearn` field).
+fn sklearn_comparison(ctx: &Context) -> Result<std::collections::BTreeMap<String, serde_json::Value>> {
+    let (recorded, figures) = crate::peers::quality::recorded()?;
+    let members = ctx.size(10, 6);
+    let mut out = std::collections::BTreeMap::new();
+    for preset in ["small", "large"] {
+        let panels: Vec<&crate::peers::quality::Recorded> = recorded.iter().filter(|r| r.preset == preset).collect();
+        let Some(first) = panels.first() else {
+            anyhow::bail!("no committed {preset} panel for the scikit-learn comparison")
+        };
+        let sets = panels
+            .iter()
+            .map(|r| Ok((r.set.clone(), r.set.folds().context("a committed panel without its folds")?)))
+            .collect::<Result<Vec<_>>>()?;
+        let study = study_of(ctx, sets, members, None)?;
+        let t = study.set.target.as_slice();
+        // Each configuration's pooled held-out predictions, in the pooled set's order.
+        let pooled = |config: &str| -> Vec<f64> {
+            panels.iter().flat_map(|r| r.sklearn.configs[config].predictions.iter().copied()).collect()
+        };
+        let mut peers: Vec<(String, f64, f64)> = first
+            .sklearn
+            .configs
+            .keys()
+            .map(|c| {
+                let p = pooled(c);
+                (c.clone(), rmse_of(&p, t), fdv_nn::pearson(&p, t).unwrap_or(f64::NAN))
+            })
+            .collect();
+        peers.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let Some((best, best_rmse, _)) = peers.iter().find(|p| p.0.starts_with("MLPRegressor")).cloned() else {
+            anyhow::bail!("the committed figures hold no MLPRegressor")
+        };
+        let best_pred = pooled(&best);
+        let paired = stats::bootstrap_interval(&study.sources, 1000, 0.95, ctx.seed_for("fdv.bootstrap"), |groups| {
+            let items: Vec<usize> = groups.iter().flat_map(|g| g.iter().copied()).collect();
+            let pick = |v: &[f64]| items.iter().map(|&i| v[i]).collect::<Vec<_>>();
+            rmse_of(&pick(&study.nn.value), &pick(t)) - rmse_of(&pick(&best_pred), &pick(t))
+        });
+        let table: serde_json::Map<String, serde_json::Value> = peers
+            .iter()
+            .map(|(c, r, p)| {
+                let seconds: f64 = panels.iter().map(|x| x.sklearn.configs[c].fit_seconds).sum();
+                (c.clone(), json!({"rmse": r, "pearson": p, "fit_seconds": seconds}))
+            })
+            .collect();
+        out.insert(
+            preset.to_owned(),
+            json!({
+                "panels": panels.iter().map(|r| r.sklearn.file.clone()).collect::<Vec<_>>(),
+                "items": t.len(),
+                "sklearn_version": figures.sklearn,
+                "quality_index_rmse": rmse_of(&study.nn.value, t),
+                "quality_index_chosen_hidden_units": study.chosen(),
+                "ridge_rmse": rmse_of(&study.ridge, t),
+                "sklearn_best": best,
+                "rmse_minus_sklearn_best": rmse_of(&study.nn.value, t) - best_rmse,
+                "interval_95_over_sources": paired,
+                "sklearn": table,
+            }),
+        );
+    }
+    Ok(out)
 }
 
 fn kinds(set: &Dataset) -> Vec<String> {
