@@ -111,8 +111,14 @@ where
     }
 }
 
-/// From this many unknowns on, [`solve_spd`] is faster by faer.
-pub const FAER_SOLVE_FROM: usize = 32;
+/// From this many unknowns on, [`solve_spd`] is faster by faer. Measured (criterion, the
+/// benchmark `normal`, `$J^\top J + I$` of a `$10n \times n$` Jacobian), nalgebra / faer:
+///
+/// | unknowns `$n$` | 4 | 16 | 32 | 64 | 128 | 256 | 705 |
+/// | --- | --- | --- | --- | --- | --- | --- | --- |
+/// | nalgebra | 0.16 µs | 1.1 µs | 6.5 µs | 30 µs | 98 µs | 0.71 ms | 17 ms |
+/// | faer | 0.36 µs | 1.5 µs | 6.7 µs | 28 µs | 60 µs | 0.29 ms | 3.9 ms |
+pub const FAER_SOLVE_FROM: usize = 64;
 
 /// The eigenvalues of the symmetric matrix `a` (its lower triangle read), in nondecreasing
 /// order, by `backend`: nalgebra's implicit QR below [`FAER_EIGEN_FROM`] rows, faer's
@@ -138,9 +144,14 @@ pub fn symmetric_eigenvalues(a: &DMatrix<f64>, backend: Backend) -> Vec<f64> {
     }
 }
 
-/// From this many rows on, [`symmetric_eigenvalues`] is faster by faer (see the benchmark
-/// table of [`Backend::for_eigen`]).
-pub const FAER_EIGEN_FROM: usize = 16;
+/// From this many rows on, [`symmetric_eigenvalues`] is faster by faer. Measured (criterion,
+/// the benchmark `normal`, `$J^\top J$` of a `$10n \times n$` Jacobian), nalgebra / faer:
+///
+/// | rows `$n$` | 4 | 16 | 32 | 64 | 128 | 256 | 705 |
+/// | --- | --- | --- | --- | --- | --- | --- | --- |
+/// | nalgebra | 0.75 µs | 11 µs | 52 µs | 232 µs | 1.06 ms | 6.1 ms | — |
+/// | faer | 1.3 µs | 15 µs | 58 µs | 223 µs | 0.88 ms | 3.9 ms | 45 ms |
+pub const FAER_EIGEN_FROM: usize = 64;
 
 #[cfg(test)]
 mod tests {
