@@ -570,6 +570,22 @@ impl Dataset {
         Some((0..k).map(|j| (0..fold.len()).filter(|&i| fold[i] == j).collect()).collect())
     }
 
+    /// The set with the split `folds` (the test items of each fold, as [`crate::group_kfold`]
+    /// gives them) as its own [`Dataset::fold`]; items no fold names go to fold 0.
+    #[must_use]
+    pub fn with_folds(mut self, folds: &[Vec<usize>]) -> Self {
+        let mut fold = vec![0; self.target.len()];
+        for (k, test) in folds.iter().enumerate() {
+            for &i in test {
+                if let Some(f) = fold.get_mut(i) {
+                    *f = k;
+                }
+            }
+        }
+        self.fold = Some(fold);
+        self
+    }
+
     /// The set as a CSV that [`Dataset::from_csv`] reads back to the same set (numbers in
     /// their shortest exact form): columns `fold` (when the set has a split), `group` (its
     /// name when the set has [`Dataset::group_names`]), `qi`, `spread`, `raters` and the

@@ -128,6 +128,10 @@ pub(crate) fn updated<const S: usize, const M: usize>(
     H: &SMatrix<f64, M, S>,
     bias: Option<(&Bias, &DMatrix<f64>)>,
 ) -> CrossCovariances {
+    if cross.is_empty() && bias.is_none() {
+        // The common case of a filter without biases: nothing to carry.
+        return CrossCovariances::new();
+    }
     let (K, H) = (dynamic(K), dynamic(H));
     let mut out: CrossCovariances = cross.iter().map(|(i, C)| (*i, C - &K * (&H * C))).collect();
     if let Some((b, G)) = bias {

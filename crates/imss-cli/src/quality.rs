@@ -100,13 +100,9 @@ pub fn run(args: &Args) -> Result<()> {
         return Ok(());
     }
     if let Some(path) = &args.export {
-        let mut set = args.preset.spec().generate(args.seed)?;
+        let set = args.preset.spec().generate(args.seed)?;
         let folds = group_kfold(&set.groups, args.folds, args.seed)?;
-        let mut fold = vec![0; set.target.len()];
-        for (k, test) in folds.iter().enumerate() {
-            test.iter().for_each(|&i| fold[i] = k);
-        }
-        set.fold = Some(fold);
+        let set = set.with_folds(&folds);
         let csv = set.to_csv();
         std::fs::write(path, csv).with_context(|| format!("writing {}", path.display()))?;
         println!(

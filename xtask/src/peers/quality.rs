@@ -34,14 +34,9 @@ pub fn generate(seed: u64) -> Result<Vec<(String, Dataset)>> {
     for (p, (preset, spec, count)) in presets().into_iter().enumerate() {
         for k in 0..count {
             let s = seed.wrapping_mul(1000).wrapping_add(100 * p as u64 + k);
-            let mut set = spec.generate(s)?;
+            let set = spec.generate(s)?;
             let folds = group_kfold(&set.groups, FOLDS, s)?;
-            let mut fold = vec![0; set.target.len()];
-            for (j, test) in folds.iter().enumerate() {
-                test.iter().for_each(|&i| fold[i] = j);
-            }
-            set.fold = Some(fold);
-            out.push((format!("quality-{preset}-{k}"), set));
+            out.push((format!("quality-{preset}-{k}"), set.with_folds(&folds)));
         }
     }
     Ok(out)
