@@ -1,8 +1,9 @@
-//! Building and solving the default 5 × 5 × 3 m room, and building the 10 × 10 × 3 m room's
-//! coverage matrix at 0.25 m resolution.
+//! Building and solving the default 5 × 5 × 3 m room, building the 10 × 10 × 3 m room's
+//! coverage matrix at 0.25 m resolution, and each backend on instances of the scaling family
+//! (`presets::scaling`) to a proven optimum.
 
-use coverage_ilp::presets::{default_room, room};
-use coverage_ilp::{SolveConfig, greedy, presolve, solve_with};
+use coverage_ilp::presets::{default_room, room, scaling};
+use coverage_ilp::{Backend, SolveConfig, SolveParams, greedy, presolve, solve_with};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn planning(c: &mut Criterion) {
@@ -30,6 +31,24 @@ fn planning(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("build", |b| b.iter(|| big.build(targets.clone(), 1).expect("builds")));
     g.finish();
+    // Instances each backend proves within a minute (7 m, two tilts, k = 1: 17 pairs; 10 m,
+    // one tilt, k = 2: 64 pairs).
+    let backends = [
+        ("set cover", Backend::SetCover),
+        ("microlp", Backend::Microlp),
+        #[cfg(feature = "highs")]
+        ("highs", Backend::Highs),
+    ];
+    for (width, tilts, k) in [(7.0, 2, 1), (10.0, 1, 2)] {
+        let inst = scaling(width, tilts, k).expect("valid");
+        let mut g = c.benchmark_group(format!("scaling {width} m, {tilts} tilts, k = {k}"));
+        g.sample_size(10);
+        for (name, backend) in backends {
+            let params = SolveParams { backend, ..SolveParams::within(120.0) }.check().expect("valid");
+            g.bench_function(name, |b| b.iter(|| solve_with(&inst, &params).expect("solves")));
+        }
+        g.finish();
+    }
 }
 
 criterion_group!(benches, planning);

@@ -142,6 +142,37 @@ impl Instance {
         self.cost.as_ref().map_or(1.0, |c| c[s])
     }
 
+    /// The instance restricted to the targets some plan can cover (those not in
+    /// [`Status::Infeasible`]'s list: enough covering candidates, on distinct mounts where
+    /// the demand is at most [`PACKING_CHECK`](crate::PACKING_CHECK)), with the kept targets'
+    /// indices in `self`: what a planner asks for when the room has blind spots.
+    ///
+    /// [`Status::Infeasible`]: crate::Status::Infeasible
+    ///
+    /// # Errors
+    /// An invalid instance.
+    pub fn coverable(&self) -> Result<(Self, Vec<usize>)> {
+        self.validate()?;
+        let dropped = crate::solve::uncoverable(self);
+        let kept: Vec<usize> = (0..self.targets).filter(|t| dropped.binary_search(t).is_err()).collect();
+        let mut index = vec![u32::MAX; self.targets];
+        for (i, &t) in kept.iter().enumerate() {
+            index[t] = i as u32;
+        }
+        let covers = self
+            .covers
+            .iter()
+            .map(|c| c.iter().map(|&t| index[t as usize]).filter(|&i| i != u32::MAX).collect())
+            .collect();
+        let demand = match &self.demand {
+            Demand::Uniform(k) => Demand::Uniform(*k),
+            Demand::PerTarget(v) => Demand::PerTarget(kept.iter().map(|&t| v[t]).collect()),
+        };
+        let inst =
+            Self { targets: kept.len(), covers, demand, cost: self.cost.clone(), conflicts: self.conflicts.clone() };
+        Ok((inst, kept))
+    }
+
     /// Parses and validates an instance from JSON.
     ///
     /// # Errors

@@ -18,7 +18,7 @@
 //! | person | [`Tetrahedron`], [`Target`], [`TargetKind`] |
 //! | cameras and rail | [`CameraModel`], [`CameraPose`], [`Rail`], [`Mount`], [`StereoCandidate`], [`candidates`] |
 //! | instance | [`Planner`], [`Built`], [`Instance`], [`Demand`]; its bounds [`MAX_TARGETS`], [`MAX_CANDIDATES`], [`MAX_ENTRIES`], [`MAX_COST`] |
-//! | solving | [`greedy`], [`solve`], [`solve_with`], [`SolveParams`], [`SolveConfig`], [`Backend`], [`presolve`], [`Presolved`], [`max_coverage`], [`max_coverage_with`], [`Covered`], [`brute_force`], [`Solution`], [`Status`], [`MAX_TIME_LIMIT`], [`GRACE`] |
+//! | solving | [`greedy`], [`solve`], [`solve_with`], [`solve_observed`], [`Progress`], [`SolveParams`], [`SolveConfig`], [`Backend`], [`presolve`], [`Presolved`], [`max_coverage`], [`max_coverage_with`], [`Covered`], [`brute_force`], [`Solution`], [`Status`], [`MAX_TIME_LIMIT`], [`GRACE`], [`PACKING_CHECK`] |
 //! | moving cameras | [`MovingPlan`], [`MovingStep`], [`Planner::plan_moving`], [`Planner::retarget`], [`Retarget`] |
 //! | plan views | [`FloorMap`], [`Planner::floor_map`] |
 //! | checking | [`verify`], [`CheckReport`] |
@@ -48,10 +48,42 @@
 //! while minimising rail travel (an assignment ILP per step).
 //!
 //! # Solvers
-//! The pure-Rust `microlp` backend is the default, so nothing but the Rust toolchain is needed.
-//! The `highs` feature adds the `Backend::Highs` variant of [`Backend`] (HiGHS through `good_lp`; building it needs
-//! `cmake` and `libclang-dev`). Every solve has a time limit; [`Status::Feasible`] carries the
-//! gap to the LP-relaxation bound when the limit stops it.
+//! Three backends ([`Backend`]) solve the same model; every solve has one time limit for all
+//! its phases, and [`Status::Feasible`] carries the proven gap when the limit stops it.
+//! - `microlp` (pure Rust, through `good_lp`), the default: nothing but the Rust toolchain is
+//!   needed.
+//! - [`Backend::SetCover`], our own exact covering solver (pure Rust): Lagrangian bounds of the
+//!   covering and group rows (the groups' triangle cliques added) maximised by the volume
+//!   algorithm; plans from a Lagrangian greedy with 2-for-1 exchanges, from refining around
+//!   the best plan (Caprara, Fischetti & Toth 1999) and from a row-weighting local search (Gao
+//!   et al. 2015); reduced-cost fixing; depth-first branch and bound on the averaged solution's
+//!   most fractional candidate. [`solve_observed`] reports its incumbent and bound as it goes.
+//! - HiGHS (C++, feature `highs`, through `good_lp`; building it needs `cmake` and
+//!   `libclang-dev`).
+//!
+//! Before any backend, infeasibility is diagnosed: the targets with fewer covering candidates
+//! than their demand, or (demand up to [`PACKING_CHECK`]) with no `$k_t$` of them on distinct
+//! mounts, are named ([`Status::Infeasible`]), and [`Instance::coverable`] drops them.
+//!
+//! Seconds to a proven optimum on the scaling family ([`presets::scaling`]; sizes after
+//! presolve; one thread each, test profile, this project's 2-core machine, limits 60 s, HiGHS
+//! 120 s; `>` marks the limit, with the plan then returned):
+//!
+//! | room, tilts, k | candidates × targets | optimum | HiGHS 1.16 | microlp | SetCover |
+//! | --- | --- | --- | --- | --- | --- |
+//! | 5 m, 2, 1 | 178 × 128 | 11 | 0.17 | 0.01 | 0.13 |
+//! | 5 m, 2, 2 | 498 × 268 | 18 | 0.55 | 0.26 | 0.25 |
+//! | 7 m, 1, 2 | 388 × 526 | 34 | 0.13 | 0.16 | 0.27 |
+//! | 7 m, 2, 1 | 444 × 512 | 17 | 1.84 | 1.37 | 0.61 |
+//! | 7 m, 2, 2 | 818 × 700 | 30 | 12.2 | 8.05 | > 60 (30) |
+//! | 10 m, 1, 1 | 470 × 850 | 45 | 13.3 | 58.1 | > 60 (46) |
+//! | 10 m, 1, 2 | 624 × 1234 | 64 | 1.34 | 7.64 | 0.98 |
+//! | 10 m, 2, 1 | 788 × 1240 | 33 | 57.0 | > 60 (40) | > 60 (34) |
+//! | 10 m, 2, 2 | 1298 × 1470 | ≤ 60 | > 120 (60) | > 60 (76) | > 60 (61) |
+//!
+//! `SetCover` is the fastest on the mid-sized instances and returns far better plans than
+//! `microlp` when the limit stops both; on the hardest its Lagrangian bound (within 0.1 of the
+//! LP's) needs more branching than HiGHS's cuts do, so it is not the default yet.
 //!
 //! # Where we depart from the thesis
 //! Papers V and VI's constraint equations are not available; the formulation is reconstructed
@@ -68,6 +100,7 @@
 #![forbid(unsafe_code)]
 
 pub use crate::{
+    branch::Progress,
     camera::{CameraModel, CameraPose},
     check::{CheckReport, verify},
     error::{Error, Result},
@@ -78,23 +111,26 @@ pub use crate::{
     presolve::{Presolved, presolve},
     rail::{Mount, Rail, StereoCandidate, candidates},
     solve::{
-        Backend, Covered, GRACE, MAX_TIME_LIMIT, Solution, SolveConfig, SolveParams, Status, brute_force, greedy,
-        max_coverage, max_coverage_with, solve, solve_with,
+        Backend, Covered, GRACE, MAX_TIME_LIMIT, PACKING_CHECK, Solution, SolveConfig, SolveParams, Status,
+        brute_force, greedy, max_coverage, max_coverage_with, solve, solve_observed, solve_with,
     },
     space::Space,
 };
 pub use imss_core::Aabb;
 pub use stereo_geom::{self, imss_core, nalgebra};
 
+mod branch;
 mod camera;
 mod check;
 mod error;
 mod instance;
+mod lagrange;
 mod map;
 mod moving;
 mod person;
 pub mod presets;
 mod presolve;
+mod primal;
 mod rail;
 mod solve;
 mod space;

@@ -5,7 +5,7 @@ use imss_core::nalgebra::Vector3;
 
 use crate::camera::CameraModel;
 use crate::error::Result;
-use crate::instance::Planner;
+use crate::instance::{Instance, Planner};
 use crate::person::{TargetKind, Tetrahedron};
 use crate::rail::Rail;
 use crate::space::Space;
@@ -60,4 +60,30 @@ pub fn room(width: f64, depth: f64, height: f64, grid: f64) -> Result<(Planner, 
 /// Never for these constants; the `Result` carries the model's validation.
 pub fn default_room() -> Result<(Planner, Vec<Position>)> {
     room(5.0, 5.0, 3.0, 0.5)
+}
+
+/// The solvers' scaling family: the covering core of [`room`]`(width, width, 3, 0.5)` with the
+/// first `tilts` of its tilts (−30°, then −50°) and demand `k`: restricted to the targets some
+/// plan can cover ([`Instance::coverable`]), and without the mount groups (a mount may carry
+/// several cameras; with the groups most of these rooms have no plan at all). Rooms of 5, 7 and
+/// 10 m with one or two tilts and `k` of 1 or 2 are the instances on which the backends
+/// ([`Backend`]) are compared.
+///
+/// [`Backend`]: crate::Backend
+///
+/// # Errors
+/// A non-positive width, `tilts` not 1 or 2, or `k` = 0.
+pub fn scaling(width: f64, tilts: usize, k: u32) -> Result<Instance> {
+    if !(1..=2).contains(&tilts) {
+        return Err(crate::instance::bad("tilts", format!("{tilts} tilts: the family has 1 or 2")));
+    }
+    if k == 0 {
+        return Err(crate::instance::bad("demand", "k = 0 asks for nothing"));
+    }
+    let (mut planner, positions) = room(width, width, 3.0, 0.5)?;
+    planner.rail.tilts.truncate(tilts);
+    let built = planner.build(planner.targets(&positions)?, k)?;
+    let mut core = built.instance.coverable()?.0;
+    core.conflicts.clear();
+    Ok(core)
 }

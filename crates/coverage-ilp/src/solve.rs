@@ -16,8 +16,10 @@ use std::time::{Duration, Instant};
 use imss_core::{Checked, Validate, check};
 use serde::{Deserialize, Serialize};
 
+use crate::branch::{Progress, search};
 use crate::error::{Error, Result};
 use crate::instance::Instance;
+use crate::lagrange::Problem;
 use crate::presolve::presolve_until;
 
 /// How a solve ended.
@@ -32,9 +34,10 @@ pub enum Status {
         gap: f64,
     },
     /// No plan exists; the targets no candidate set can cover (empty when only the mount
-    /// conflicts make it infeasible).
+    /// groups of several targets together make it infeasible).
     Infeasible {
-        /// Targets with fewer covering candidates than their demand.
+        /// Targets with fewer covering candidates than their demand, or (demand up to
+        /// [`PACKING_CHECK`]) with no `$k_t$` covering candidates free of a shared mount.
         uncoverable: Vec<usize>,
     },
 }
@@ -50,18 +53,72 @@ pub struct Solution {
     pub objective: f64,
     /// The greedy plan's cost (`None` when greedy finds none).
     pub greedy: Option<f64>,
-    /// The LP-relaxation lower bound.
+    /// A proven lower bound on any plan's cost: the plan's own cost when optimal; else the
+    /// LP relaxation's (`good_lp` backends) or the search's lowest open bound
+    /// ([`Backend::SetCover`]).
     pub bound: f64,
 }
 
-fn uncoverable(inst: &Instance) -> Vec<usize> {
-    let mut count = vec![0u32; inst.targets];
-    for c in &inst.covers {
+/// The targets that no plan can cover enough: fewer covering candidates than their demand, or
+/// (for demands up to [`PACKING_CHECK`]) no `$k_t$` of them free of a shared mount group.
+pub(crate) fn uncoverable(inst: &Instance) -> Vec<usize> {
+    let mut rows: Vec<Vec<u32>> = vec![Vec::new(); inst.targets];
+    for (s, c) in inst.covers.iter().enumerate() {
         for &t in c {
-            count[t as usize] += 1;
+            rows[t as usize].push(s as u32);
         }
     }
-    (0..inst.targets).filter(|&t| count[t] < inst.demand.of(t)).collect()
+    let mut groups: Vec<Vec<u32>> = vec![Vec::new(); inst.covers.len()];
+    for (g, members) in inst.conflicts.iter().enumerate() {
+        for &s in members {
+            groups[s as usize].push(g as u32);
+        }
+    }
+    (0..inst.targets)
+        .filter(|&t| {
+            let k = inst.demand.of(t);
+            rows[t].len() < k as usize || (k <= PACKING_CHECK && !packable(&rows[t], &groups, k as usize))
+        })
+        .collect()
+}
+
+/// The largest demand for which the infeasibility diagnosis ([`Status::Infeasible`]) checks
+/// the mount groups: a depth-first search for `$k_t$` covering candidates that share no group,
+/// cut off after a hundred thousand steps (which counts as found).
+pub const PACKING_CHECK: u32 = 3;
+/// The packing search's cut-off (steps).
+const PACKING_WORK: usize = 100_000;
+
+/// Whether `k` of the candidates `cands` share no group pairwise (depth-first, cut off after
+/// [`PACKING_WORK`] steps, which counts as yes).
+fn packable(cands: &[u32], groups: &[Vec<u32>], k: usize) -> bool {
+    fn clash(groups: &[Vec<u32>], a: u32, b: u32) -> bool {
+        groups[a as usize].iter().any(|g| groups[b as usize].contains(g))
+    }
+    fn dfs(cands: &[u32], groups: &[Vec<u32>], chosen: &mut Vec<u32>, from: usize, k: usize, work: &mut usize) -> bool {
+        if chosen.len() == k {
+            return true;
+        }
+        for i in from..cands.len() {
+            *work += 1;
+            if *work > PACKING_WORK {
+                return true;
+            }
+            if cands.len() - i < k - chosen.len() {
+                return false;
+            }
+            let c = cands[i];
+            if chosen.iter().all(|&o| !clash(groups, o, c)) {
+                chosen.push(c);
+                if dfs(cands, groups, chosen, i + 1, k, work) {
+                    return true;
+                }
+                chosen.pop();
+            }
+        }
+        false
+    }
+    dfs(cands, groups, &mut Vec::with_capacity(k), 0, k, &mut 0)
 }
 
 /// The greedy plan: repeatedly the candidate with the most still-needed coverage per cost,
@@ -144,16 +201,37 @@ pub fn greedy(inst: &Instance) -> Option<Vec<usize>> {
     Some(chosen)
 }
 
-/// The MIP solver behind `good_lp`.
+/// The solver of the covering problem.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[non_exhaustive]
 pub enum Backend {
-    /// The pure-Rust `microlp` (branch and bound over a dual simplex); always available.
+    /// The pure-Rust `microlp` (branch and bound over a dual simplex) through `good_lp`; always
+    /// available, and the default (the crate's docs compare the three on
+    /// [`presets::scaling`]).
+    ///
+    /// [`presets::scaling`]: crate::presets::scaling
     #[default]
     Microlp,
-    /// HiGHS (C++, feature `highs`), run to a zero relative gap.
+    /// Our own exact covering solver: Lagrangian bounds by the volume algorithm, a Lagrangian
+    /// greedy with exchanges, refining and a row-weighting local search for plans, reduced-cost
+    /// fixing, and depth-first branch and bound; pure Rust, always available, and the only
+    /// backend that reports its progress ([`solve_observed`]). Models that are not covering
+    /// problems (the budget variant, the moving pairs' assignment) go to `microlp` under this
+    /// choice.
+    SetCover,
+    /// HiGHS (C++, feature `highs`) through `good_lp`, run to a zero relative gap.
     #[cfg(feature = "highs")]
     Highs,
+}
+
+impl Backend {
+    /// The backend for a general integer program: itself, or `microlp` for [`Backend::SetCover`].
+    pub(crate) fn general(self) -> Self {
+        match self {
+            Self::SetCover => Self::Microlp,
+            other => other,
+        }
+    }
 }
 
 /// How [`solve_with`] runs (checked by [`SolveParams::check`]).
@@ -182,7 +260,7 @@ pub type SolveConfig = Checked<SolveParams>;
 
 impl Default for SolveParams {
     fn default() -> Self {
-        Self { time_limit: 60.0, backend: Backend::Microlp, presolve: true, warm_start: true }
+        Self { time_limit: 60.0, backend: Backend::default(), presolve: true, warm_start: true }
     }
 }
 
@@ -321,8 +399,8 @@ pub(crate) fn run(backend: Backend, milp: Milp, time_limit: f64) -> Result<Outco
 pub const GRACE: Duration = Duration::from_millis(100);
 
 fn run_now(backend: Backend, milp: Milp, time_limit: f64) -> Result<Outcome> {
-    match backend {
-        Backend::Microlp => run_with("microlp", good_lp::microlp, milp, time_limit),
+    match backend.general() {
+        Backend::SetCover | Backend::Microlp => run_with("microlp", good_lp::microlp, milp, time_limit),
         #[cfg(feature = "highs")]
         Backend::Highs => run_with(
             "highs",
@@ -378,6 +456,16 @@ pub fn solve(inst: &Instance, time_limit: f64) -> Result<Solution> {
 /// # Errors
 /// An invalid instance; a solver failure.
 pub fn solve_with(inst: &Instance, opts: &SolveConfig) -> Result<Solution> {
+    solve_observed(inst, opts, &mut |_| {})
+}
+
+/// [`solve_with`], with `report` shown the search's progress (incumbent, bound, nodes) at every
+/// better plan and about every half second, when the backend is [`Backend::SetCover`] (the
+/// `good_lp` backends report nothing while they run).
+///
+/// # Errors
+/// As [`solve_with`].
+pub fn solve_observed(inst: &Instance, opts: &SolveConfig, report: &mut dyn FnMut(&Progress)) -> Result<Solution> {
     inst.validate()?;
     // One limit for every phase together: presolve, the relaxation and the MIP.
     let start = Instant::now();
@@ -406,16 +494,6 @@ pub fn solve_with(inst: &Instance, opts: &SolveConfig) -> Result<Solution> {
     };
     let work = reduced.as_ref().map_or(inst, |p| &p.instance);
     let integral = (0..work.covers.len()).all(|s| work.cost_of(s).fract() == 0.0);
-    // Out of time, the bound falls back to a dual-feasible one computed in one pass.
-    let grace = GRACE.as_secs_f64();
-    let bound = match relaxation(work, opts.backend, (left() / 3.0 - grace).max(1e-3)) {
-        Ok(b) => b.max(dual_bound(work)),
-        Err(Error::TimeLimit) => dual_bound(work),
-        Err(e) => return Err(e),
-    };
-    if bound == f64::INFINITY {
-        return Ok(infeasible(Vec::new(), bound));
-    }
     let fallback = |bound: f64| -> Result<Solution> {
         let Some(selected) = greedy_plan.clone() else { return Err(Error::TimeLimit) };
         let value = cost(inst, &selected);
@@ -427,6 +505,44 @@ pub fn solve_with(inst: &Instance, opts: &SolveConfig) -> Result<Solution> {
             bound,
         })
     };
+    if opts.backend == Backend::SetCover {
+        let problem = Problem::new(work);
+        let start = opts.warm_start.then(|| greedy(work)).flatten().map(|sel| {
+            let mut x = vec![false; problem.n()];
+            sel.iter().for_each(|&s| x[s] = true);
+            (problem.cost_of(&x), x)
+        });
+        let searched = search(&problem, start, deadline, report);
+        let bound = searched.bound.max(dual_bound(work));
+        return match (searched.plan, searched.finished) {
+            (None, true) => Ok(infeasible(Vec::new(), f64::INFINITY)),
+            (None, false) => fallback(bound),
+            (Some((_, x)), finished) => {
+                let chosen: Vec<usize> = (0..x.len()).filter(|&s| x[s]).collect();
+                let selected = reduced.as_ref().map_or_else(|| chosen.clone(), |p| p.lift(&chosen));
+                let value = cost(inst, &selected);
+                let status =
+                    if finished { Status::Optimal } else { Status::Feasible { gap: gap(value, bound, integral) } };
+                Ok(Solution {
+                    status,
+                    selected,
+                    objective: value,
+                    greedy: greedy_cost,
+                    bound: if finished { value } else { bound },
+                })
+            }
+        };
+    }
+    // Out of time, the bound falls back to a dual-feasible one computed in one pass.
+    let grace = GRACE.as_secs_f64();
+    let bound = match relaxation(work, opts.backend, (left() / 3.0 - grace).max(1e-3)) {
+        Ok(b) => b.max(dual_bound(work)),
+        Err(Error::TimeLimit) => dual_bound(work),
+        Err(e) => return Err(e),
+    };
+    if bound == f64::INFINITY {
+        return Ok(infeasible(Vec::new(), bound));
+    }
     if left() <= 0.0 {
         return fallback(bound);
     }

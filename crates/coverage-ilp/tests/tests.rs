@@ -324,12 +324,157 @@ fn highs_finds_the_same_optimum_as_microlp() {
     assert_eq!(sol.status, Status::Infeasible { uncoverable: vec![] });
 }
 
+/// The exact covering solver ([`Backend::SetCover`]) against brute force, its progress reports,
+/// its time limit and its diagnosis of infeasibility.
+mod set_cover {
+    use super::*;
+
+    /// Random instances shaped like the rail's: candidates are pairs of mounts (two groups
+    /// each, so odd cycles of conflicts occur), with demands of 1 or 2 and, every other round,
+    /// fractional costs.
+    fn rail_like(rand: &mut impl FnMut() -> u32, round: usize) -> Instance {
+        let (mounts, m) = (5 + rand() as usize % 4, 4 + rand() as usize % 7);
+        let mut covers = Vec::new();
+        let mut groups: Vec<Vec<u32>> = vec![Vec::new(); mounts];
+        for a in 0..mounts {
+            for b in a + 1..(a + 3).min(mounts) {
+                for _ in 0..1 + rand() % 2 {
+                    groups[a].push(covers.len() as u32);
+                    groups[b].push(covers.len() as u32);
+                    covers.push((0..m as u32).filter(|_| rand().is_multiple_of(3)).collect::<Vec<u32>>());
+                }
+            }
+        }
+        let n = covers.len().min(18);
+        covers.truncate(n);
+        for g in &mut groups {
+            g.retain(|&s| (s as usize) < n);
+        }
+        Instance {
+            targets: m,
+            covers,
+            demand: if round.is_multiple_of(3) {
+                Demand::PerTarget((0..m).map(|_| 1 + rand() % 2).collect())
+            } else {
+                Demand::Uniform(1)
+            },
+            cost: (round % 2 == 1).then(|| (0..n).map(|_| 0.5 + f64::from(rand() % 7) * 0.25).collect()),
+            conflicts: groups.into_iter().filter(|g| g.len() > 1).collect(),
+        }
+    }
+
+    fn feasible(inst: &Instance, plan: &[usize]) -> bool {
+        let mut have = vec![0u32; inst.targets];
+        plan.iter().flat_map(|&s| &inst.covers[s]).for_each(|&t| have[t as usize] += 1);
+        (0..inst.targets).all(|t| have[t] >= inst.demand.of(t))
+            && inst.conflicts.iter().all(|g| g.iter().filter(|s| plan.contains(&(**s as usize))).count() <= 1)
+    }
+
+    #[test]
+    fn it_agrees_with_brute_force() {
+        let mut rand = lcg(2022);
+        let (mut optimal, mut infeasible, mut branched) = (0, 0, 0);
+        for round in 0..300 {
+            let inst = rail_like(&mut rand, round);
+            let truth = brute_force(&inst).expect("small");
+            for presolve in [true, false] {
+                let params = SolveParams { backend: Backend::SetCover, presolve, ..SolveParams::within(10.0) };
+                let mut nodes = 0;
+                let sol =
+                    solve_observed(&inst, &params.check().expect("valid"), &mut |p| nodes = p.nodes).expect("solves");
+                branched += usize::from(nodes > 1);
+                match &truth {
+                    Some((cost, _)) => {
+                        assert_eq!(sol.status, Status::Optimal, "round {round}");
+                        assert!((sol.objective - cost).abs() < 1e-9, "round {round}: {} vs {cost}", sol.objective);
+                        assert!(feasible(&inst, &sol.selected), "round {round}: the plan is feasible");
+                        optimal += 1;
+                    }
+                    None => {
+                        assert!(matches!(sol.status, Status::Infeasible { .. }), "round {round}: {:?}", sol.status);
+                        infeasible += 1;
+                    }
+                }
+            }
+        }
+        // Both outcomes are exercised, and so is the branching.
+        assert!(optimal > 100 && infeasible > 20, "{optimal} optimal, {infeasible} infeasible");
+        assert!(branched > 10, "{branched} solves branched");
+    }
+
+    #[test]
+    fn its_progress_closes_in_on_the_optimum() {
+        let inst = presets::scaling(7.0, 2, 1).expect("valid");
+        let mut seen: Vec<Progress> = Vec::new();
+        let params = SolveParams { backend: Backend::SetCover, ..SolveParams::within(60.0) };
+        let sol = solve_observed(&inst, &params.check().expect("valid"), &mut |p| seen.push(*p)).expect("solves");
+        // HiGHS and microlp prove 17 pairs optimal (LP bound 16.2).
+        assert_eq!((sol.status.clone(), sol.objective), (Status::Optimal, 17.0));
+        assert!(feasible(&inst, &sol.selected));
+        assert!(seen.len() >= 2, "{seen:?}");
+        for w in seen.windows(2) {
+            assert!(w[1].incumbent <= w[0].incumbent && w[1].bound >= w[0].bound - 1e-9, "{w:?}");
+        }
+        assert!(seen.iter().all(|p| p.bound <= p.incumbent && p.bound <= sol.objective + 1e-9), "{seen:?}");
+        let last = seen.last().expect("reported");
+        assert_eq!((last.incumbent, last.bound, last.open), (17.0, 17.0, 0));
+        assert!(seen[0].bound < 17.0 && seen[0].bound > 16.0, "the root's bound: {:?}", seen[0]);
+        assert!(sol.greedy.is_none_or(|g| g >= sol.objective));
+    }
+
+    #[test]
+    fn its_time_limit_holds_with_a_plan_and_its_gap() {
+        // Optimal at 30 pairs (HiGHS, microlp), LP bound 28.8: a half second proves nothing.
+        let inst = presets::scaling(7.0, 2, 2).expect("valid");
+        let params = SolveParams { backend: Backend::SetCover, ..SolveParams::within(0.5) };
+        let started = std::time::Instant::now();
+        let mut last = None;
+        let short = solve_observed(&inst, &params.check().expect("valid"), &mut |p| last = Some(*p)).expect("a plan");
+        assert!(started.elapsed().as_secs_f64() < 0.5 + 1.0, "the limit is kept: {:?}", started.elapsed());
+        let Status::Feasible { gap } = short.status else { panic!("{:?}", short.status) };
+        assert!(gap > 0.0 && short.bound <= 30.0 && short.objective >= 30.0, "{short:?}");
+        assert!((gap - (short.objective - short.bound.ceil()) / short.objective).abs() < 1e-9, "{short:?}");
+        assert!(feasible(&inst, &short.selected));
+        let last = last.expect("reported");
+        assert_eq!((last.incumbent, last.bound), (short.objective, short.bound));
+    }
+
+    #[test]
+    fn infeasibility_names_the_targets_the_mounts_starve() {
+        // Target 1 is covered by two candidates, but both use mount group 0.
+        let inst = Instance {
+            targets: 2,
+            covers: vec![vec![0, 1], vec![1], vec![0]],
+            demand: Demand::PerTarget(vec![1, 2]),
+            cost: None,
+            conflicts: vec![vec![0, 1]],
+        };
+        for backend in [Backend::SetCover, Backend::Microlp] {
+            let params = SolveParams { backend, ..SolveParams::within(5.0) };
+            let sol = solve_with(&inst, &params.check().expect("valid")).expect("diagnosed");
+            assert_eq!(sol.status, Status::Infeasible { uncoverable: vec![1] });
+        }
+        // What can be covered: target 0 alone, as target 0 of the restricted instance.
+        let (core, kept) = inst.coverable().expect("valid");
+        assert_eq!((core.targets, kept, core.demand.clone()), (1, vec![0], Demand::PerTarget(vec![1])));
+        assert_eq!(core.covers, vec![vec![0], vec![], vec![0]]);
+        assert_eq!(solve(&core, 5.0).expect("solves").objective, 1.0);
+        // The control: without the group, target 1 is covered twice.
+        let open = Instance { conflicts: vec![], ..inst };
+        let sol = solve(&open, 5.0).expect("solves");
+        assert_eq!((sol.status, sol.objective), (Status::Optimal, 2.0));
+    }
+}
+
 mod bad_input {
     use super::*;
 
     #[test]
     fn rooms_targets_ranges_and_files() {
         assert!(Space::new(Vector3::new(0.0, 5.0, 3.0), vec![]).is_err(), "empty room");
+        for (width, tilts, k) in [(0.0, 1, 1), (-5.0, 1, 1), (f64::NAN, 1, 1), (5.0, 0, 1), (5.0, 3, 1), (5.0, 1, 0)] {
+            assert!(presets::scaling(width, tilts, k).is_err(), "scaling({width}, {tilts}, {k})");
+        }
         let p = planner(Vector3::new(5.0, 5.0, 3.0), vec![]);
         assert!(matches!(p.targets(&[(6.0, 1.0, 0.0)]), Err(Error::OutsideRoom { .. })));
         assert!(matches!(candidates(&[], &p.rail, 1.0, 0.5), Err(Error::InvertedRange { .. })));

@@ -6,8 +6,14 @@
 
 fn main() -> anyhow::Result<()> {
     let out = std::env::temp_dir().join(format!("imss-plan-example-{}", std::process::id()));
-    let args =
-        imss_cli::plan::Args { export: None, instance: None, json: false, time_limit: 30.0, out: Some(out.clone()) };
+    let args = imss_cli::plan::Args {
+        export: None,
+        instance: None,
+        json: false,
+        time_limit: 30.0,
+        solver: imss_cli::plan::Solver::Microlp,
+        out: Some(out.clone()),
+    };
     imss_cli::plan::run(&args)?;
     let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("plan.json"))?)?;
     println!(

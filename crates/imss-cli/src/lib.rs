@@ -24,7 +24,14 @@
 //! The commands are functions too: plan the default room into a folder.
 //! ```no_run
 //! let out = std::env::temp_dir().join("imss-plan-example");
-//! let args = imss_cli::plan::Args { export: None, instance: None, json: false, time_limit: 60.0, out: Some(out) };
+//! let args = imss_cli::plan::Args {
+//!     export: None,
+//!     instance: None,
+//!     json: false,
+//!     time_limit: 60.0,
+//!     solver: imss_cli::plan::Solver::Microlp,
+//!     out: Some(out),
+//! };
 //! imss_cli::plan::run(&args)?;
 //! # Ok::<(), anyhow::Error>(())
 //! ```

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Context as _, Result};
 use coverage_ilp::presets::default_room;
-use coverage_ilp::{Instance, Status, solve, verify};
+use coverage_ilp::{Backend, Instance, Progress, Solution, SolveParams, Status, solve_observed, verify};
 
 /// Command-line options of `imss plan`.
 #[derive(Debug, Clone, clap::Args)]
@@ -20,29 +20,66 @@ pub struct Args {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
-    /// Solver time limit (s).
+    /// Solver time limit (s), for every phase together.
     #[arg(long, default_value_t = 60.0)]
     pub time_limit: f64,
+    /// The solver: `microlp` (the default), `set-cover` (our own, which shows its incumbent and
+    /// bound as it goes), or `highs` (when built with the `highs` feature).
+    #[arg(long, value_enum, default_value_t = Solver::Microlp)]
+    pub solver: Solver,
     /// Where the default room's plan goes (`plan.json`, `plan-top.svg`, `plan-side.svg`);
     /// default `imss-plan` in the current folder.
     #[arg(long, conflicts_with_all = ["export", "instance"])]
     pub out: Option<PathBuf>,
 }
 
-/// Runs `solve` under a spinner (on a terminal only).
-fn solving<T>(solve: impl FnOnce() -> T) -> T {
-    let bar = crate::progress::spinner("solving the covering ILP".to_owned());
-    let out = solve();
+/// The solvers of `imss plan --solver`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Solver {
+    /// `microlp` through `good_lp`.
+    Microlp,
+    /// Our own covering solver (Lagrangian bounds, branch and bound).
+    SetCover,
+    /// HiGHS (needs the `highs` feature).
+    Highs,
+}
+
+impl Solver {
+    fn backend(self) -> Result<Backend> {
+        Ok(match self {
+            Self::Microlp => Backend::Microlp,
+            Self::SetCover => Backend::SetCover,
+            #[cfg(feature = "highs")]
+            Self::Highs => Backend::Highs,
+            #[cfg(not(feature = "highs"))]
+            Self::Highs => {
+                anyhow::bail!("this imss was built without the `highs` feature: --solver highs is not available")
+            }
+        })
+    }
+}
+
+/// Solves `inst` with the chosen solver under a spinner that shows the search's incumbent and
+/// bound (on a terminal only).
+fn solving(inst: &Instance, args: &Args) -> Result<Solution> {
+    let params = SolveParams { backend: args.solver.backend()?, ..SolveParams::within(args.time_limit) }.check()?;
+    let bar = crate::progress::spinner("solving the covering problem".to_owned());
+    let sol = solve_observed(inst, &params, &mut |p: &Progress| {
+        bar.set_message(format!(
+            "solving: best plan {}, bound {:.2}, {} nodes, {} open",
+            p.incumbent, p.bound, p.nodes, p.open
+        ));
+    });
     bar.finish_and_clear();
-    out
+    Ok(sol?)
 }
 
 /// Plans the default room into `out`.
-fn plan_default(out: &crate::output::OutputFolder, time_limit: f64) -> Result<()> {
+fn plan_default(out: &crate::output::OutputFolder, args: &Args) -> Result<()> {
     let (planner, positions) = default_room()?;
     let built = planner.build(planner.targets(&positions)?, 1)?;
     let start = Instant::now();
-    let sol = solving(|| solve(&built.instance, time_limit))?;
+    let sol = solving(&built.instance, args)?;
     let seconds = start.elapsed().as_secs_f64();
     let check = verify(&planner, &built, &sol.selected, 0.1)?;
     let pairs: Vec<_> = sol.selected.iter().map(|&s| built.candidates[s]).collect();
@@ -103,12 +140,12 @@ pub fn run(args: &Args) -> Result<()> {
     let Some(path) = args.instance.as_ref() else {
         let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("imss-plan"));
         let folder = crate::output::OutputFolder::claim(&dir)?;
-        return plan_default(&folder, args.time_limit);
+        return plan_default(&folder, args);
     };
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let inst = Instance::from_json(&text)?;
     let start = Instant::now();
-    let sol = solving(|| solve(&inst, args.time_limit))?;
+    let sol = solving(&inst, args)?;
     let seconds = start.elapsed().as_secs_f64();
     let (status, gap) = match &sol.status {
         Status::Optimal => ("optimal", 0.0),

@@ -353,6 +353,22 @@ fn plan_rejects_bad_instances_and_keeps_its_time_limit() {
         ));
     }
     cases.push(case("a small instance", &["plan", "--instance", &good, "--json"], Expect::Prints(&["\"optimal\""])));
+    cases.push(case(
+        "a small instance, our own solver",
+        &["plan", "--instance", &good, "--json", "--solver", "set-cover"],
+        Expect::Prints(&["\"optimal\""]),
+    ));
+    cases.push(case(
+        "an unknown solver",
+        &["plan", "--instance", &good, "--solver", "cplex"],
+        Expect::Error(&["cplex"]),
+    ));
+    #[cfg(not(feature = "highs"))]
+    cases.push(case(
+        "HiGHS in a build without it",
+        &["plan", "--instance", &good, "--solver", "highs"],
+        Expect::Error(&["without the `highs` feature"]),
+    ));
     let infeasible = variant(&dir, "infeasible.json", &base, |v| v["demand"] = json!(3));
     cases.push(case(
         "an infeasible instance",
@@ -363,6 +379,13 @@ fn plan_rejects_bad_instances_and_keeps_its_time_limit() {
     let big = variant(&dir, "big.json", &big_instance(20_000, 2_000), |_| {});
     let mut limited =
         case("20 000 targets, 1 s", &["plan", "--instance", &big, "--time-limit", "1"], Expect::Prints(&["feasible"]));
+    limited.within = Duration::from_secs(10);
+    cases.push(limited);
+    let mut limited = case(
+        "20 000 targets, 1 s, our own solver",
+        &["plan", "--instance", &big, "--time-limit", "1", "--solver", "set-cover"],
+        Expect::Prints(&["feasible"]),
+    );
     limited.within = Duration::from_secs(10);
     cases.push(limited);
     // Output folders: never one holding other files, never `.`, never a file.

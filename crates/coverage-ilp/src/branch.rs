@@ -1,0 +1,248 @@
+//! Branch and bound over Lagrangian bounds: the exact covering solver of [`Backend::SetCover`].
+//!
+//! The root's bound comes from a long subgradient ascent ([`crate::lagrange`]), run with the
+//! primal heuristic ([`crate::primal`]) every few steps; reduced-cost fixing against the
+//! incumbent then removes candidates for good. The search is depth first: at each node a short
+//! ascent from its parent's multipliers bounds it, the node is pruned once its bound reaches
+//! the incumbent's cost (less one for integral costs), fixings by reduced cost follow, and the
+//! node branches on the candidate whose averaged subproblem value is nearest ½, the child with
+//! the candidate in first. The plan is proven optimal when no node is left; at the time limit
+//! the best plan is returned with the lowest bound of the nodes still open.
+//!
+//! [`Backend::SetCover`]: crate::Backend::SetCover
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::lagrange::{Fix, Multipliers, Node, Problem, Steps, ascend, fix_by_reduced_cost};
+use crate::primal;
+
+/// The state of a running solve, as [`solve_observed`](crate::solve_observed) reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    /// Seconds since the solve began.
+    pub elapsed: f64,
+    /// The best plan's cost so far (`∞` before the first).
+    pub incumbent: f64,
+    /// The proven lower bound on any plan's cost.
+    pub bound: f64,
+    /// Nodes of the search bounded so far.
+    pub nodes: usize,
+    /// Nodes waiting.
+    pub open: usize,
+}
+
+/// How the search ended.
+#[derive(Debug, Clone)]
+pub(crate) struct Searched {
+    /// The best plan and its cost.
+    pub(crate) plan: Option<(f64, Vec<bool>)>,
+    /// The proven lower bound (the plan's cost when optimal; `∞` when no plan exists).
+    pub(crate) bound: f64,
+    /// Whether the search finished (optimal, or no plan).
+    pub(crate) finished: bool,
+}
+
+/// The root's ascent.
+const ROOT: Steps = Steps { max: 4000, lambda: 1.0, patience: 40 };
+/// Each node's ascent.
+const NODE: Steps = Steps { max: 400, lambda: 0.5, patience: 15 };
+/// Iterations of the root's local search.
+const LOCAL_SEARCH: usize = 20_000;
+/// Rounds of [`refine`].
+const REFINE_ROUNDS: usize = 24;
+/// Each refining round's ascent.
+const REFINE: Steps = Steps { max: 300, lambda: 0.5, patience: 15 };
+/// The root runs the heuristic every this many visits (each visit is ten steps).
+const ROOT_HEURISTIC: usize = 2;
+
+/// Finds a cheapest plan of `p`, starting from `start` (a plan, if one is known), until
+/// `deadline`; `report` sees the progress at every new plan and about every half second.
+pub(crate) fn search(
+    p: &Problem,
+    start: Option<(f64, Vec<bool>)>,
+    deadline: Instant,
+    report: &mut dyn FnMut(&Progress),
+) -> Searched {
+    let began = Instant::now();
+    let mut best = start;
+    let mut upper = best.as_ref().map_or(p.everything, |(c, _)| *c);
+    let mut nodes = 0;
+    let mut last_report = began;
+    let mut root = Node::root(p);
+    if root.starved(p) {
+        return Searched { plan: None, bound: f64::INFINITY, finished: true };
+    }
+    // The root.
+    let mut visits = 0;
+    let root_ascent = {
+        let best_ref = &mut best;
+        let root_ref = &root;
+        ascend(p, root_ref, Multipliers::start(p), &mut upper, ROOT, deadline, &mut |m, upper| {
+            visits += 1;
+            if visits % ROOT_HEURISTIC == 0 {
+                offer(p, primal::plan(p, root_ref, &m.u, *upper, f64::INFINITY, deadline), best_ref, upper);
+            }
+        })
+    };
+    nodes += 1;
+    offer(p, root_ascent.plan.clone(), &mut best, &mut upper);
+    offer(p, primal::plan(p, &root, &root_ascent.best.u, upper, f64::INFINITY, deadline), &mut best, &mut upper);
+    refine(p, &root, &root_ascent, &mut best, &mut upper, deadline);
+    if let Some((_, x)) = best.clone()
+        && root_ascent.bound < p.prune_at(upper)
+    {
+        offer(p, primal::local_search(p, &root, &x, LOCAL_SEARCH, deadline), &mut best, &mut upper);
+    }
+    let root_bound = root_ascent.bound;
+    // The lowest bound over the open nodes, and no higher than the best plan (what the closed
+    // nodes hold costs at least as much).
+    let progress = |best: &Option<(f64, Vec<bool>)>, bound: f64, nodes: usize, open: usize| {
+        let incumbent = best.as_ref().map_or(f64::INFINITY, |(c, _)| *c);
+        Progress { elapsed: began.elapsed().as_secs_f64(), incumbent, bound: bound.min(incumbent), nodes, open }
+    };
+    report(&progress(&best, root_bound, nodes, 0));
+    let done = |best: Option<(f64, Vec<bool>)>, nodes: usize, report: &mut dyn FnMut(&Progress)| {
+        let bound = best.as_ref().map_or(f64::INFINITY, |(c, _)| *c);
+        report(&progress(&best, bound, nodes, 0));
+        Searched { plan: best, bound, finished: true }
+    };
+    if root_ascent.closed || root_bound >= p.prune_at(upper) {
+        return done(best, nodes, report);
+    }
+    if !fix_by_reduced_cost(p, &mut root, root_ascent.bound, &root_ascent.reduced, upper) || root.starved(p) {
+        return done(best, nodes, report);
+    }
+    // Depth first: each entry is a node, its parent's multipliers and its parent's bound.
+    let mut stack: Vec<(Node, Multipliers, f64)> = Vec::new();
+    branch(p, root, &root_ascent.average, &root_ascent.reduced, root_ascent.best, root_bound, &mut stack, &mut |x| {
+        offer(p, Some((p.cost_of(&x), x)), &mut best, &mut upper);
+    });
+    while let Some((mut node, m, parent)) = stack.pop() {
+        if Instant::now() >= deadline {
+            stack.push((node, m, parent));
+            let open = stack.iter().map(|e| e.2).fold(f64::INFINITY, f64::min).max(root_bound);
+            let last = progress(&best, open, nodes, stack.len());
+            report(&last);
+            return Searched { plan: best, bound: last.bound, finished: false };
+        }
+        if parent >= p.prune_at(upper) || node.starved(p) {
+            continue;
+        }
+        nodes += 1;
+        let ascent = ascend(p, &node, m, &mut upper, NODE, deadline, &mut |_, _| {});
+        let improved = offer(p, ascent.plan.clone(), &mut best, &mut upper)
+            | offer(
+                p,
+                primal::plan(p, &node, &ascent.best.u, upper, 2.0 * p.max_cost, deadline),
+                &mut best,
+                &mut upper,
+            );
+        let bound = ascent.bound.max(parent);
+        if improved || last_report.elapsed().as_secs_f64() >= 0.5 {
+            last_report = Instant::now();
+            let open = stack.iter().map(|e| e.2).fold(bound, f64::min).max(root_bound);
+            report(&progress(&best, open, nodes, stack.len()));
+        }
+        if ascent.closed || bound >= p.prune_at(upper) {
+            continue;
+        }
+        if !fix_by_reduced_cost(p, &mut node, ascent.bound, &ascent.reduced, upper) || node.starved(p) {
+            continue;
+        }
+        branch(p, node, &ascent.average, &ascent.reduced, ascent.best, bound, &mut stack, &mut |x| {
+            offer(p, Some((p.cost_of(&x), x)), &mut best, &mut upper);
+        });
+    }
+    done(best, nodes, report)
+}
+
+/// Refining (after Caprara, Fischetti & Toth's column fixing): keeps a share of the
+/// incumbent's candidates, those with the lowest reduced costs and a few at random, fixed in,
+/// bounds the rest by a short ascent with the heuristic at every visit, and repeats with the
+/// share growing from ⅕ to ⅘ over the rounds (a large-neighbourhood search around the best
+/// plan).
+fn refine(
+    p: &Problem,
+    root: &Node,
+    ascent: &crate::lagrange::Ascent,
+    best: &mut Option<(f64, Vec<bool>)>,
+    upper: &mut f64,
+    deadline: Instant,
+) {
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut unit = || {
+        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for round in 0..REFINE_ROUNDS {
+        if Instant::now() >= deadline || ascent.bound >= p.prune_at(*upper) {
+            return;
+        }
+        let Some((_, plan)) = best.as_ref() else { return };
+        let share = 0.2 + 0.6 * round as f64 / (REFINE_ROUNDS - 1) as f64;
+        let mut chosen: Vec<(f64, usize)> = (0..p.n())
+            .filter(|&s| plan[s] && root.fix[s] == Fix::Free)
+            .map(|s| (ascent.reduced[s] + unit() * 0.5, s))
+            .collect();
+        chosen.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let keep = (share * chosen.len() as f64).round() as usize;
+        let mut node = root.clone();
+        if !chosen.iter().take(keep).all(|&(_, s)| node.include(p, s)) || node.starved(p) {
+            continue;
+        }
+        let found = ascend(p, &node, ascent.best.clone(), upper, REFINE, deadline, &mut |m, upper| {
+            offer(p, primal::plan(p, &node, &m.u, *upper, f64::INFINITY, deadline), best, upper);
+        });
+        offer(p, found.plan, best, upper);
+    }
+}
+
+/// Keeps `plan` when it is feasible and cheaper than `best`, lowering `upper`; whether it was kept.
+fn offer(p: &Problem, plan: Option<(f64, Vec<bool>)>, best: &mut Option<(f64, Vec<bool>)>, upper: &mut f64) -> bool {
+    match plan {
+        Some((cost, x)) if best.as_ref().is_none_or(|(c, _)| cost < *c) && p.feasible(&x) => {
+            *upper = upper.min(cost);
+            *best = Some((cost, x));
+            true
+        }
+        _ => false,
+    }
+}
+
+/// Pushes `node`'s two children (the candidate out, then in, so that the one with it in is
+/// searched first); a node with nothing left free is a plan, offered to `leaf`.
+#[allow(clippy::too_many_arguments)]
+fn branch(
+    p: &Problem,
+    node: Node,
+    average: &[f64],
+    reduced: &[f64],
+    m: Multipliers,
+    bound: f64,
+    stack: &mut Vec<(Node, Multipliers, f64)>,
+    leaf: &mut dyn FnMut(Vec<bool>),
+) {
+    let free = (0..p.n()).filter(|&s| node.fix[s] == Fix::Free);
+    // The most fractional averaged value; ties (and an integral average) by the most negative
+    // reduced cost.
+    let pick = free.max_by(|&a, &b| {
+        let frac = |s: usize| average[s].min(1.0 - average[s]);
+        frac(a).total_cmp(&frac(b)).then(reduced[b].total_cmp(&reduced[a])).then(b.cmp(&a))
+    });
+    let Some(s) = pick else {
+        let x: Vec<bool> = node.fix.iter().map(|f| *f == Fix::One).collect();
+        if p.feasible(&x) {
+            leaf(x);
+        }
+        return;
+    };
+    let mut out = node.clone();
+    out.exclude(s);
+    stack.push((out, m.clone(), bound));
+    let mut with = node;
+    if with.include(p, s) {
+        stack.push((with, m, bound));
+    }
+}
