@@ -66,15 +66,17 @@
 //! mounts, are named ([`Status::Infeasible`]), and [`Instance::coverable`] drops them.
 //!
 //! Seconds to a proven optimum on the scaling family ([`presets::scaling`]; sizes after
-//! presolve; one thread each, test profile, this project's 2-core machine, limits 60 s, HiGHS
-//! 120 s; `>` marks the limit, with the plan then returned):
+//! presolve; each backend after our presolve, one thread, test profile, this project's 2-core
+//! machine, limits 60 s, HiGHS 120 s; `>` marks the limit, with the plan then returned).
+//! HiGHS run on the raw instances by `xtask/peers/highs_cover.py` (highspy) gives similar
+//! times; the claim `coverage.solver.highs` checks the optima:
 //!
 //! | room, tilts, k | candidates × targets | optimum | HiGHS 1.16 | microlp | SetCover |
 //! | --- | --- | --- | --- | --- | --- |
 //! | 5 m, 2, 1 | 178 × 128 | 11 | 0.17 | 0.01 | 0.13 |
-//! | 5 m, 2, 2 | 498 × 268 | 18 | 0.55 | 0.26 | 0.25 |
-//! | 7 m, 1, 2 | 388 × 526 | 34 | 0.13 | 0.16 | 0.27 |
-//! | 7 m, 2, 1 | 444 × 512 | 17 | 1.84 | 1.37 | 0.61 |
+//! | 5 m, 2, 2 | 498 × 268 | 18 | 0.55 | 0.26 | 0.07 |
+//! | 7 m, 1, 2 | 388 × 526 | 34 | 0.13 | 0.16 | 0.14 |
+//! | 7 m, 2, 1 | 444 × 512 | 17 | 1.84 | 1.37 | 0.44 |
 //! | 7 m, 2, 2 | 818 × 700 | 30 | 12.2 | 8.05 | > 60 (30) |
 //! | 10 m, 1, 1 | 470 × 850 | 45 | 13.3 | 58.1 | > 60 (46) |
 //! | 10 m, 1, 2 | 624 × 1234 | 64 | 1.34 | 7.64 | 0.98 |

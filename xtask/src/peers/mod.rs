@@ -11,6 +11,10 @@
 //! and the large clean preset, with their fold splits) that `xtask/peers/sklearn_mlp.py` runs
 //! scikit-learn's `MLPRegressor` on; the claims `fdv.nn.sklearn_*` run the quality index on
 //! the same files and folds.
+//!
+//! `cargo xtask peers coverage --out DIR` writes the covering instances of the scaling family
+//! that `xtask/peers/highs_cover.py` solves with HiGHS; the claim `coverage.solver.highs` solves
+//! them with `coverage-ilp`'s own solver and compares.
 
 use std::path::{Path, PathBuf};
 
@@ -23,6 +27,7 @@ use rand_chacha::ChaCha12Rng;
 use rfid_lm::{Layout, Localiser, PathLoss, ReadParams, Start, simulate_readings};
 use serde::{Deserialize, Serialize};
 
+pub mod coverage;
 pub mod quality;
 
 /// `cargo xtask peers`.
@@ -55,6 +60,12 @@ enum What {
         #[arg(long, default_value_t = quality::SEED)]
         seed: u64,
     },
+    /// The covering instances of the scaling family, for the comparison with HiGHS.
+    Coverage {
+        /// The folder to write (`scaling-<width>-<tilts>-<k>.json`).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// A simulated MOTChallenge sequence (det.txt, gt.txt, seqinfo.ini): people walking,
     /// a detector that misses 35 % of them with 9 px noise and false alarms.
     Mot {
@@ -85,6 +96,16 @@ pub fn run(args: &Args) -> Result<()> {
                 std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
                 std::fs::write(&path, set.to_csv()).with_context(|| format!("writing {}", path.display()))?;
                 println!("{} items, {} factors written to {}", set.target.len(), set.names.len(), path.display());
+            }
+            Ok(())
+        }
+        What::Coverage { out } => {
+            std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+            for (name, inst) in coverage::generate()? {
+                let path = out.join(format!("{name}.json"));
+                std::fs::write(&path, serde_json::to_string(&inst)?)
+                    .with_context(|| format!("writing {}", path.display()))?;
+                println!("{} candidates, {} targets written to {}", inst.covers.len(), inst.targets, path.display());
             }
             Ok(())
         }

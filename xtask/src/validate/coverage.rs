@@ -1,13 +1,14 @@
 //! Claims `coverage.*`: planning the stereo pairs of a room (Papers V and VI) — the Paper V
 //! case, ILP against greedy on the 5 × 5 × 3 m room, the independent check, brute force on tiny
-//! instances, presolve, and the moving-camera plan along a tracked path.
+//! instances, presolve, the moving-camera plan along a tracked path, and our own covering solver
+//! against HiGHS's committed figures.
 
 use anyhow::Result;
 use coverage_ilp::nalgebra::{Point3, Vector3};
 use coverage_ilp::presets::{Position, default_room, room};
 use coverage_ilp::{
-    Aabb, Demand, Instance, Planner, SolveConfig, SolveParams, Space, Status, TargetKind, brute_force, max_coverage,
-    presolve, solve_with, verify,
+    Aabb, Backend, Demand, Instance, Planner, SolveConfig, SolveParams, Space, Status, TargetKind, brute_force,
+    max_coverage, presolve, solve_with, verify,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
@@ -24,6 +25,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     claims.extend(room_cases(ctx)?);
     claims.push(brute(ctx)?);
     claims.extend(moving(ctx)?);
+    claims.push(against_highs(ctx)?);
     Ok(claims)
 }
 
@@ -438,4 +440,63 @@ fn moving(ctx: &mut Context) -> Result<Vec<Claim>> {
         )
         .control("the moves with the pairs assigned to the new plan in index order", moved_naive - replan),
     ])
+}
+
+/// The instances of the family that [`against_highs`] claims: those HiGHS proved optimal within
+/// this many seconds (its committed figures). The rest are solved and reported (full runs).
+const EASY_FOR_HIGHS: f64 = 5.0;
+/// The limit of our own solver per instance (s).
+const OWN_LIMIT: f64 = 60.0;
+
+/// Our own covering solver (`Backend::SetCover`) on the scaling family against HiGHS's committed
+/// figures (`xtask/peers/highs_cover.py`): the same proven optimum, the times side by side.
+fn against_highs(ctx: &mut Context) -> Result<Claim> {
+    let highs = crate::peers::coverage::recorded()?;
+    let (mut disagree, mut disagree_control, mut claimed) = (0usize, 0usize, 0usize);
+    let mut rows = Vec::new();
+    for ((name, inst), run) in crate::peers::coverage::generate()?.into_iter().zip(&highs.instances) {
+        let easy = run.optimal() && run.seconds <= EASY_FOR_HIGHS;
+        if !easy && ctx.quick {
+            continue;
+        }
+        let solve = |backend: Backend, limit: f64| -> Result<(coverage_ilp::Solution, f64)> {
+            let params = SolveParams { backend, ..SolveParams::within(limit) }.check()?;
+            let started = std::time::Instant::now();
+            let sol = solve_with(&inst, &params)?;
+            Ok((sol, started.elapsed().as_secs_f64()))
+        };
+        // The control: the solver stopped after a millisecond, before it proves its plan.
+        let ((own, own_seconds), (stopped, _)) = {
+            let real = solve(Backend::SetCover, OWN_LIMIT)?;
+            let broken = solve(Backend::SetCover, 1e-3)?;
+            ctx.pick(real, broken)
+        };
+        let (micro, micro_seconds) = solve(Backend::Microlp, OWN_LIMIT)?;
+        let agrees =
+            |s: &coverage_ilp::Solution| s.status == Status::Optimal && (s.objective - run.objective).abs() < 1e-6;
+        if easy {
+            claimed += 1;
+            disagree += usize::from(!agrees(&own));
+            disagree_control += usize::from(!agrees(&stopped));
+        }
+        rows.push(json!({
+            "instance": name, "claimed": easy, "candidates": inst.covers.len(), "targets": inst.targets,
+            "highs": {"status": run.status, "objective": run.objective, "bound": run.bound, "seconds": run.seconds},
+            "set_cover": {"status": status_name(&own.status), "objective": own.objective, "bound": own.bound, "seconds": own_seconds},
+            "microlp": {"status": status_name(&micro.status), "objective": micro.objective, "bound": micro.bound, "seconds": micro_seconds},
+        }));
+    }
+    Ok(Claim::new(
+        "coverage.solver.highs",
+        "V",
+        "Our own covering solver (Lagrangian bounds, branch and bound) proves the same optimum as HiGHS on the scaling family's instances that HiGHS proves within 5 s (rooms of 5, 7 and 10 m, one or two tilts, k = 1 or 2; disagreements: not proven, or another cost). The harder ones are solved and reported in full runs, not claimed: there our solver does not prove the optimum within 60 s",
+        "HiGHS (highspy), xtask/peers/figures/highs_cover.json",
+        Check::AtMost(0.0),
+        disagree as f64,
+    )
+    .samples(claimed)
+    .with("highs", json!(highs.highs))
+    .with("instances", json!(rows))
+    .with("limit_s", json!(OWN_LIMIT))
+    .control("the solver stopped after 1 ms, before it proves its plan", disagree_control as f64))
 }

@@ -1,0 +1,72 @@
+"""Solve the scaling family's covering instances (`cargo xtask peers coverage --out DIR`) with
+HiGHS through highspy, one thread, for the side-by-side comparison with coverage-ilp's own
+solver (claim `coverage.solver.highs`). Optional: the project never depends on Python; run it
+from a venv with highspy.
+
+    python xtask/peers/highs_cover.py DIR > xtask/peers/figures/highs_cover.json
+"""
+import json
+import pathlib
+import sys
+import time
+
+import highspy
+import numpy as np
+
+LIMIT = 120.0
+FAMILY = [(w, t, k) for w in (5, 7, 10) for t in (1, 2) for k in (1, 2)]
+
+
+def solve(d):
+    n, m = len(d["covers"]), d["targets"]
+    groups = d.get("conflicts", [])
+    k = d["demand"]
+    demand = [k] * m if isinstance(k, int) else list(k)
+    cost = d.get("cost") or [1.0] * n
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    h.setOptionValue("threads", 1)
+    h.setOptionValue("time_limit", LIMIT)
+    h.setOptionValue("mip_rel_gap", 0.0)
+    inf = highspy.kHighsInf
+    h.addVars(n, np.zeros(n), np.ones(n))
+    h.changeColsCost(n, np.arange(n, dtype=np.int32), np.asarray(cost, dtype=float))
+    h.changeColsIntegrality(n, np.arange(n, dtype=np.int32), np.full(n, highspy.HighsVarType.kInteger))
+    rows = [[] for _ in range(m)]
+    for s, c in enumerate(d["covers"]):
+        for t in c:
+            rows[t].append(s)
+    for t in range(m):
+        idx = np.asarray(rows[t], dtype=np.int32)
+        h.addRow(float(demand[t]), inf, len(idx), idx, np.ones(len(idx)))
+    for g in groups:
+        idx = np.asarray(g, dtype=np.int32)
+        h.addRow(-inf, 1.0, len(idx), idx, np.ones(len(idx)))
+    start = time.perf_counter()
+    h.run()
+    seconds = time.perf_counter() - start
+    info = h.getInfo()
+    return {
+        "candidates": n,
+        "targets": m,
+        "status": h.modelStatusToString(h.getModelStatus()),
+        "objective": info.objective_function_value,
+        "bound": info.mip_dual_bound,
+        "seconds": seconds,
+    }
+
+
+folder = pathlib.Path(sys.argv[1])
+runs = []
+for w, t, k in FAMILY:
+    name = f"scaling-{w}-{t}-{k}"
+    d = json.load(open(folder / f"{name}.json"))
+    runs.append({"name": name, **solve(d)})
+    print(name, runs[-1], file=sys.stderr)
+print(json.dumps({
+    "about": "HiGHS on the scaling family's covering instances (cargo xtask peers coverage), one thread, "
+    "mip_rel_gap 0; made by xtask/peers/highs_cover.py on the project's 2-core machine",
+    "highs": highspy.Highs().version(),
+    "time_limit": LIMIT,
+    "instances": runs,
+}, indent=1))
