@@ -46,8 +46,10 @@ pub(crate) struct Searched {
 
 /// The root's ascent.
 const ROOT: Steps = Steps { max: 4000, lambda: 1.0, patience: 40 };
-/// Each node's ascent.
-const NODE: Steps = Steps { max: 400, lambda: 0.5, patience: 15 };
+/// Each node's ascent: short, from the parent's multipliers (150 steps rather than 400 tripled
+/// the node rate and proved the scaling family's 7 m, k = 2 instance in 28 s rather than more
+/// than 60; with 100 the bounds were too weak to prove it within 60 s).
+const NODE: Steps = Steps { max: 150, lambda: 0.3, patience: 10 };
 /// Iterations of the root's local search.
 const LOCAL_SEARCH: usize = 20_000;
 /// Rounds of [`refine`].

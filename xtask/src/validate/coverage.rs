@@ -489,7 +489,7 @@ fn against_highs(ctx: &mut Context) -> Result<Claim> {
     Ok(Claim::new(
         "coverage.solver.highs",
         "V",
-        "Our own covering solver (Lagrangian bounds, branch and bound) proves the same optimum as HiGHS on the scaling family's instances that HiGHS proves within 5 s (rooms of 5, 7 and 10 m, one or two tilts, k = 1 or 2; disagreements: not proven, or another cost). The harder ones are solved and reported in full runs, not claimed: there our solver does not prove the optimum within 60 s",
+        "Our own covering solver (Lagrangian bounds, branch and bound) proves the same optimum as HiGHS on the scaling family's instances that HiGHS proves within 5 s (rooms of 5, 7 and 10 m, one or two tilts, k = 1 or 2; disagreements: not proven, or another cost). The harder four are solved and reported in full runs, not claimed: our solver proves the 7 m, k = 2 one in about 30 s (HiGHS 10 s), and not the three 10 m ones within 60 s",
         "HiGHS (highspy), xtask/peers/figures/highs_cover.json",
         Check::AtMost(0.0),
         disagree as f64,
