@@ -80,12 +80,14 @@
 //! | 7 m, 2, 2 | 818 × 700 | 30 | 12.2 | 8.05 | 28.5 |
 //! | 10 m, 1, 1 | 470 × 850 | 45 | 13.3 | 58.1 | > 60 (46) |
 //! | 10 m, 1, 2 | 624 × 1234 | 64 | 1.34 | 7.64 | 0.62 |
-//! | 10 m, 2, 1 | 788 × 1240 | 33 | 57.0 | > 60 (40) | > 60 (34) |
-//! | 10 m, 2, 2 | 1298 × 1470 | ≤ 60 | > 120 (60) | > 60 (76) | > 60 (61) |
+//! | 10 m, 2, 1 | 788 × 1240 | 33 | 57.0 | > 60 (33 or 40) | > 60 (34) |
+//! | 10 m, 2, 2 | 1298 × 1470 | ≤ 60 | > 120 (60) | > 60 (60 or 76) | > 60 (61) |
 //!
-//! `SetCover` is the fastest on the mid-sized instances and returns far better plans than
-//! `microlp` when the limit stops both; on the hardest its Lagrangian bound (within 0.1 of the
-//! LP's) needs more branching than HiGHS's cuts do, so it is not the default yet.
+//! At the limit `microlp` returns its MIP's best plan, or greedy's when its thread does not
+//! answer in time (both happened in two runs: the two plans in its column); `SetCover` returned
+//! the same plan in both. `SetCover` is the fastest on the mid-sized instances; on the hardest
+//! its Lagrangian bound (within 0.1 of the LP's) needs more branching than HiGHS's cuts do, so it
+//! is not the default yet.
 //!
 //! # Where we depart from the thesis
 //! Papers V and VI's constraint equations are not available; the formulation is reconstructed
