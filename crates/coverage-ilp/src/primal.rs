@@ -8,7 +8,8 @@
 //! target still in need keeps enough unblocked candidates (a one-step look-ahead over the
 //! groups). The plan is then pruned: chosen candidates, the costliest first, are dropped while
 //! the rest still meet every demand, and improved by exchanges of two chosen candidates for one
-//! cheaper candidate ([`exchange`]).
+//! cheaper candidate ([`exchange`]). The root's best plan is then the start of a row-weighting
+//! local search ([`local_search`]).
 
 use std::time::Instant;
 
