@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::lagrange::{Fix, Multipliers, Node, Problem, Steps, ascend, fix_by_reduced_cost};
+use crate::lagrange::{Ascent, Fix, Multipliers, Node, Problem, Steps, ascend, fix_by_reduced_cost};
 use crate::primal;
 
 /// The state of a running solve, as [`solve_observed`](crate::solve_observed) reports it.
@@ -118,14 +118,17 @@ pub(crate) fn search(
     }
     // Depth first: each entry is a node, its parent's multipliers and its parent's bound.
     let mut stack: Vec<(Node, Multipliers, f64)> = Vec::new();
-    branch(p, root, &root_ascent.average, &root_ascent.reduced, root_ascent.best, root_bound, &mut stack, &mut |x| {
+    // The lowest bound of the nodes waiting and `current`'s, never below the root's.
+    let lowest = |stack: &[(Node, Multipliers, f64)], current: f64| {
+        stack.iter().map(|e| e.2).fold(current, f64::min).max(root_bound)
+    };
+    branch(p, root, root_ascent, root_bound, &mut stack, &mut |x| {
         offer(p, Some((p.cost_of(&x), x)), &mut best, &mut upper);
     });
     while let Some((mut node, m, parent)) = stack.pop() {
         if Instant::now() >= deadline {
             stack.push((node, m, parent));
-            let open = stack.iter().map(|e| e.2).fold(f64::INFINITY, f64::min).max(root_bound);
-            let last = progress(&best, open, nodes, stack.len());
+            let last = progress(&best, lowest(&stack, f64::INFINITY), nodes, stack.len());
             report(&last);
             return Searched { plan: best, bound: last.bound, finished: false };
         }
@@ -144,8 +147,7 @@ pub(crate) fn search(
         let bound = ascent.bound.max(parent);
         if improved || last_report.elapsed().as_secs_f64() >= 0.5 {
             last_report = Instant::now();
-            let open = stack.iter().map(|e| e.2).fold(bound, f64::min).max(root_bound);
-            report(&progress(&best, open, nodes, stack.len()));
+            report(&progress(&best, lowest(&stack, bound), nodes, stack.len()));
         }
         if ascent.closed || bound >= p.prune_at(upper) {
             continue;
@@ -153,7 +155,7 @@ pub(crate) fn search(
         if !fix_by_reduced_cost(p, &mut node, ascent.bound, &ascent.reduced, upper) || node.starved(p) {
             continue;
         }
-        branch(p, node, &ascent.average, &ascent.reduced, ascent.best, bound, &mut stack, &mut |x| {
+        branch(p, node, ascent, bound, &mut stack, &mut |x| {
             offer(p, Some((p.cost_of(&x), x)), &mut best, &mut upper);
         });
     }
@@ -168,16 +170,13 @@ pub(crate) fn search(
 fn refine(
     p: &Problem,
     root: &Node,
-    ascent: &crate::lagrange::Ascent,
+    ascent: &Ascent,
     best: &mut Option<(f64, Vec<bool>)>,
     upper: &mut f64,
     deadline: Instant,
 ) {
-    let mut state = 0x9E37_79B9_7F4A_7C15u64;
-    let mut unit = || {
-        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut stream = primal::Stream::new(0x9E37_79B9_7F4A_7C15);
+    let mut unit = || (stream.next() >> 11) as f64 / (1u64 << 53) as f64;
     for round in 0..REFINE_ROUNDS {
         if Instant::now() >= deadline || ascent.bound >= p.prune_at(*upper) {
             return;
@@ -213,19 +212,18 @@ fn offer(p: &Problem, plan: Option<(f64, Vec<bool>)>, best: &mut Option<(f64, Ve
     }
 }
 
-/// Pushes `node`'s two children (the candidate out, then in, so that the one with it in is
-/// searched first); a node with nothing left free is a plan, offered to `leaf`.
-#[allow(clippy::too_many_arguments)]
+/// Pushes `node`'s two children, with its `ascent`'s multipliers and `bound` (the candidate out,
+/// then in, so that the one with it in is searched first); a node with nothing left free is a
+/// plan, offered to `leaf`.
 fn branch(
     p: &Problem,
     node: Node,
-    average: &[f64],
-    reduced: &[f64],
-    m: Multipliers,
+    ascent: Ascent,
     bound: f64,
     stack: &mut Vec<(Node, Multipliers, f64)>,
     leaf: &mut dyn FnMut(Vec<bool>),
 ) {
+    let Ascent { average, reduced, best: m, .. } = ascent;
     let free = (0..p.n()).filter(|&s| node.fix[s] == Fix::Free);
     // The most fractional averaged value; ties (and an integral average) by the most negative
     // reduced cost.
@@ -234,10 +232,7 @@ fn branch(
         frac(a).total_cmp(&frac(b)).then(reduced[b].total_cmp(&reduced[a])).then(b.cmp(&a))
     });
     let Some(s) = pick else {
-        let x: Vec<bool> = node.fix.iter().map(|f| *f == Fix::One).collect();
-        if p.feasible(&x) {
-            leaf(x);
-        }
+        leaf(node.fix.iter().map(|f| *f == Fix::One).collect());
         return;
     };
     let mut out = node.clone();

@@ -63,6 +63,19 @@ pub struct Instance {
     pub conflicts: Vec<Vec<u32>>,
 }
 
+/// The transpose of index lists: for each of `len` items, the lists (by index) that name it, in
+/// order (the candidates covering each target from `covers`, the groups of each candidate from
+/// `conflicts`).
+pub(crate) fn transpose(lists: &[Vec<u32>], len: usize) -> Vec<Vec<u32>> {
+    let mut out = vec![Vec::new(); len];
+    for (i, list) in lists.iter().enumerate() {
+        for &j in list {
+            out[j as usize].push(i as u32);
+        }
+    }
+    out
+}
+
 /// An [`Error::BadInstance`] at `field`.
 pub(crate) fn bad(field: impl Into<String>, reason: impl Into<String>) -> Error {
     Error::BadInstance { field: field.into(), reason: reason.into() }

@@ -8,20 +8,25 @@
 //! r_s = c_s - \sum_{t \in S_s} u_t + \sum_{G \ni s} v_G,
 //! ```
 //! a lower bound on every plan's cost for every `$u, v \ge 0$` (weak duality); its maximum over
-//! `$u, v$` is the LP relaxation's value. `$L$` is maximised by projected subgradient steps
-//! (Held, Wolfe & Crowder 1974; Beasley 1990): with `$x_s = [r_s < 0]$` the subgradient is
-//! `$g_t = k_t - \sum_{s \ni t} x_s$`, `$h_G = \sum_{s \in G} x_s - 1$`, and the step
-//! `$\lambda (U - L) / \lVert (g, h) \rVert^2$` towards the incumbent's cost `$U$`, `$\lambda$`
-//! halved whenever the bound stalls. Components of the subgradient that would push a zero
-//! multiplier below zero are dropped from the step (Beasley's projection). An exponential
-//! average of the subproblem's solutions (the volume algorithm's primal estimate; Barahona &
-//! Anbil 2000) approximates the LP's fractional solution, on which the branching decides.
+//! `$u, v$` is the LP relaxation's value. `$L$` is maximised by the volume algorithm (Barahona &
+//! Anbil 2000), a subgradient method (Held, Wolfe & Crowder 1974) that steps from the best
+//! multipliers along the violation of the averaged subproblem solution `$\bar x \leftarrow
+//! \alpha x + (1 - \alpha) \bar x$` (with `$x_s = [r_s < 0]$`): `$g_t = k_t - \sum_{s \ni t}
+//! \bar x_s$`, `$h_G = \sum_{s \in G} \bar x_s - 1$`, step `$\lambda (T - L) / \lVert (g, h)
+//! \rVert^2$` towards a target `$T$` a little above the bound and never above the incumbent's
+//! cost. `$\lambda$` grows by a tenth after an improving step whose new subgradient still points
+//! along the step, and shrinks to two thirds after a run of steps without improvement.
+//! Components that would push a zero multiplier below zero are dropped from the step
+//! (Beasley's projection, 1990). `$\bar x$` approximates the LP's fractional solution, on which
+//! the branching decides.
 //!
 //! **Reduced-cost fixing**: forcing `$x_s$` against the subproblem's choice raises the bound by
 //! `$|r_s|$`, so a candidate with `$L + |r_s|$` at or above the prune threshold takes the
 //! subproblem's value in every better plan.
 
 use std::time::Instant;
+
+use crate::instance::transpose;
 
 /// A candidate's state at a node of the search.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -63,37 +68,19 @@ impl Problem {
     pub(crate) fn new(inst: &crate::Instance) -> Self {
         let n = inst.covers.len();
         let cost: Vec<f64> = (0..n).map(|s| inst.cost_of(s)).collect();
-        let mut rows = vec![Vec::new(); inst.targets];
-        for (s, c) in inst.covers.iter().enumerate() {
-            for &t in c {
-                rows[t as usize].push(s as u32);
-            }
-        }
-        let mut in_groups = vec![Vec::new(); n];
-        for (g, members) in inst.conflicts.iter().enumerate() {
-            for &s in members {
-                in_groups[s as usize].push(g as u32);
-            }
-        }
         let integral = cost.iter().all(|c| c.fract() == 0.0);
         let mut groups = inst.conflicts.clone();
-        groups.extend(triangles(&in_groups));
-        let mut in_groups = vec![Vec::new(); n];
-        for (g, members) in groups.iter().enumerate() {
-            for &s in members {
-                in_groups[s as usize].push(g as u32);
-            }
-        }
+        groups.extend(triangles(&transpose(&inst.conflicts, n)));
         let everything = cost.iter().sum::<f64>() + 1.0;
         Self {
             max_cost: cost.iter().copied().fold(0.0, f64::max),
             everything,
             cost,
             cols: inst.covers.clone(),
-            rows,
+            rows: transpose(&inst.covers, inst.targets),
             demand: (0..inst.targets).map(|t| inst.demand.of(t)).collect(),
+            in_groups: transpose(&groups, n),
             groups,
-            in_groups,
             integral,
         }
     }
@@ -291,7 +278,7 @@ pub(crate) fn evaluate(p: &Problem, node: &Node, m: &Multipliers) -> Evaluation 
     Evaluation { bound, reduced, x }
 }
 
-/// What a run of subgradient steps found.
+/// What an ascent found.
 #[derive(Debug, Clone)]
 pub(crate) struct Ascent {
     /// The best bound.
@@ -304,8 +291,7 @@ pub(crate) struct Ascent {
     pub(crate) average: Vec<f64>,
     /// The cheapest plan among the subproblem's solutions that were feasible, with its cost.
     pub(crate) plan: Option<(f64, Vec<bool>)>,
-    /// Whether the bound proved the node: it reaches the prune threshold, or a subproblem
-    /// solution was feasible and complementary (optimal at the node).
+    /// Whether the bound proved the node: it reaches the prune threshold for the incumbent.
     pub(crate) closed: bool,
 }
 
@@ -316,7 +302,7 @@ pub(crate) struct Steps {
     pub(crate) max: usize,
     /// The first step's `$\lambda$`.
     pub(crate) lambda: f64,
-    /// Steps without a better bound before `$\lambda$` is halved.
+    /// Steps without a better bound before `$\lambda$` shrinks to two thirds.
     pub(crate) patience: usize,
 }
 

@@ -64,8 +64,9 @@ pub fn default_room() -> Result<(Planner, Vec<Position>)> {
 
 /// The solvers' scaling family: the covering core of [`room`]`(width, width, 3, 0.5)` with the
 /// first `tilts` of its tilts (−30°, then −50°) and demand `k`: restricted to the targets some
-/// plan can cover ([`Instance::coverable`]), and without the mount groups (a mount may carry
-/// several cameras; with the groups most of these rooms have no plan at all). Rooms of 5, 7 and
+/// plan can cover under the mount groups ([`Instance::coverable`]), and then without the groups
+/// (a mount may carry several cameras; with the groups most of these rooms have no plan at
+/// all). Rooms of 5, 7 and
 /// 10 m with one or two tilts and `k` of 1 or 2 are the instances on which the backends
 /// ([`Backend`]) are compared.
 ///

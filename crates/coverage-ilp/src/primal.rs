@@ -143,13 +143,7 @@ pub(crate) fn prune(p: &Problem, node: &Node, x: &mut [bool]) {
 /// until none is left (a 2-for-1 local search; the plan stays feasible throughout).
 pub(crate) fn exchange(p: &Problem, node: &Node, x: &mut [bool], deadline: Instant) {
     let m = p.rows.len();
-    let mut have = vec![0u32; m];
-    // Groups in use, counted by member.
-    let mut used = vec![0u32; p.groups.len()];
-    for s in (0..p.n()).filter(|&s| x[s]) {
-        p.cols[s].iter().for_each(|&t| have[t as usize] += 1);
-        p.in_groups[s].iter().for_each(|&g| used[g as usize] += 1);
-    }
+    let mut tally = Tally::of(p, x);
     // Per target: how many of the pair cover it, and whether it is short without them.
     let mut hits = vec![0u32; m];
     let mut is_short = vec![false; m];
@@ -166,14 +160,15 @@ pub(crate) fn exchange(p: &Problem, node: &Node, x: &mut [bool], deadline: Insta
                 let mut short: Vec<u32> = Vec::new();
                 for &t in p.cols[a].iter().chain(&p.cols[b]) {
                     let t = t as usize;
-                    if !is_short[t] && have[t] - hits[t] < p.demand[t] {
+                    if !is_short[t] && tally.cover[t] - hits[t] < p.demand[t] {
                         is_short[t] = true;
                         short.push(t as u32);
                     }
                 }
                 let budget = p.cost[a] + p.cost[b];
                 // One more cover must do for each short target, and the newcomer must cover all.
-                let one_more = short.iter().all(|&t| have[t as usize] - hits[t as usize] + 1 >= p.demand[t as usize]);
+                let one_more =
+                    short.iter().all(|&t| tally.cover[t as usize] - hits[t as usize] + 1 >= p.demand[t as usize]);
                 let fits = |c: usize| {
                     !x[c]
                         && node.fix[c] == Fix::Free
@@ -181,7 +176,7 @@ pub(crate) fn exchange(p: &Problem, node: &Node, x: &mut [bool], deadline: Insta
                         && p.cols[c].iter().filter(|&&t| is_short[t as usize]).count() == short.len()
                         && p.in_groups[c].iter().all(|&g| {
                             let freed = u32::from(p.in_groups[a].contains(&g)) + u32::from(p.in_groups[b].contains(&g));
-                            used[g as usize] == freed
+                            tally.used[g as usize] == freed
                         })
                 };
                 // Both redundant: both go; else the cheapest fitting cover of the first short one.
@@ -201,13 +196,7 @@ pub(crate) fn exchange(p: &Problem, node: &Node, x: &mut [bool], deadline: Insta
                 }
                 if let Some(add) = found {
                     for (s, on) in [(a, false), (b, false)].into_iter().chain(add.map(|c| (c, true))) {
-                        x[s] = on;
-                        for &t in &p.cols[s] {
-                            if on { have[t as usize] += 1 } else { have[t as usize] -= 1 }
-                        }
-                        for &g in &p.in_groups[s] {
-                            if on { used[g as usize] += 1 } else { used[g as usize] -= 1 }
-                        }
+                        tally.set(p, x, s, on);
                     }
                     continue 'search;
                 }
@@ -233,28 +222,13 @@ pub(crate) fn local_search(
 ) -> Option<(f64, Vec<bool>)> {
     let n = p.n();
     let mut x = x.to_vec();
-    let mut cover = vec![0u32; p.rows.len()];
-    let mut used = vec![0u32; p.groups.len()];
-    for s in (0..n).filter(|&s| x[s]) {
-        p.cols[s].iter().for_each(|&t| cover[t as usize] += 1);
-        p.in_groups[s].iter().for_each(|&g| used[g as usize] += 1);
-    }
+    let mut tally = Tally::of(p, &x);
     let mut weight = vec![1.0f64; p.rows.len()];
     let mut cost = p.cost_of(&x);
     let start = cost;
     let mut best: Option<(f64, Vec<bool>)> = None;
     let (mut last_in, mut last_out) = (usize::MAX, usize::MAX);
-    let mut state = 0x2545_F491_4F6C_DD1Du64;
-    let toggle = |s: usize, on: bool, x: &mut [bool], cover: &mut [u32], used: &mut [u32], cost: &mut f64| {
-        x[s] = on;
-        for &t in &p.cols[s] {
-            if on { cover[t as usize] += 1 } else { cover[t as usize] -= 1 }
-        }
-        for &g in &p.in_groups[s] {
-            if on { used[g as usize] += 1 } else { used[g as usize] -= 1 }
-        }
-        *cost += if on { p.cost[s] } else { -p.cost[s] };
-    };
+    let mut stream = Stream::new(0x2545_F491_4F6C_DD1D);
     // The weighted loss of taking s out.
     let loss = |s: usize, cover: &[u32], weight: &[f64]| -> f64 {
         p.cols[s].iter().filter(|&&t| cover[t as usize] <= p.demand[t as usize]).map(|&t| weight[t as usize]).sum()
@@ -265,28 +239,33 @@ pub(crate) fn local_search(
             la.total_cmp(&lb).then(a.cmp(&b))
         })
     };
+    // The targets short of their demand.
+    let short_of = |cover: &[u32]| -> Vec<usize> { (0..p.rows.len()).filter(|&t| cover[t] < p.demand[t]).collect() };
+    let mut short = short_of(&tally.cover);
     for i in 0..iterations {
         if i % 256 == 255 && Instant::now() >= deadline {
             break;
         }
-        let short: Vec<usize> = (0..p.rows.len()).filter(|&t| cover[t] < p.demand[t]).collect();
         if short.is_empty() {
             if cost < best.as_ref().map_or(start, |b| b.0) - 1e-9 {
                 best = Some((cost, x.clone()));
             }
             // Below the best again: the candidate of least loss leaves.
-            let Some(s) = out_of(&x, &cover, &weight, usize::MAX) else { break };
-            toggle(s, false, &mut x, &mut cover, &mut used, &mut cost);
+            let Some(s) = out_of(&x, &tally.cover, &weight, usize::MAX) else { break };
+            tally.set(p, &mut x, s, false);
+            cost -= p.cost[s];
             last_out = s;
+            short = short_of(&tally.cover);
             continue;
         }
-        if let Some(s) = out_of(&x, &cover, &weight, last_in) {
-            toggle(s, false, &mut x, &mut cover, &mut used, &mut cost);
+        if let Some(s) = out_of(&x, &tally.cover, &weight, last_in) {
+            tally.set(p, &mut x, s, false);
+            cost -= p.cost[s];
             last_out = s;
         }
-        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-        let short: Vec<usize> = (0..p.rows.len()).filter(|&t| cover[t] < p.demand[t]).collect();
-        let t = short[(state >> 33) as usize % short.len()];
+        let cover = &tally.cover;
+        let after = short_of(cover);
+        let t = after[(stream.next() >> 33) as usize % after.len()];
         let gain = |s: usize| -> f64 {
             p.cols[s].iter().filter(|&&t| cover[t as usize] < p.demand[t as usize]).map(|&t| weight[t as usize]).sum()
         };
@@ -294,17 +273,69 @@ pub(crate) fn local_search(
             .iter()
             .map(|&s| s as usize)
             .filter(|&s| !x[s] && node.fix[s] == Fix::Free && s != last_out)
-            .filter(|&s| p.in_groups[s].iter().all(|&g| used[g as usize] == 0))
+            .filter(|&s| p.in_groups[s].iter().all(|&g| tally.used[g as usize] == 0))
             .max_by(|&a, &b| {
                 (gain(a) / p.cost[a].max(1e-9)).total_cmp(&(gain(b) / p.cost[b].max(1e-9))).then(b.cmp(&a))
             });
         if let Some(s) = add {
-            toggle(s, true, &mut x, &mut cover, &mut used, &mut cost);
+            tally.set(p, &mut x, s, true);
+            cost += p.cost[s];
             last_in = s;
         }
-        for t in (0..p.rows.len()).filter(|&t| cover[t] < p.demand[t]) {
+        // Still short after the swap: heavier, and the next step's short targets.
+        short = short_of(&tally.cover);
+        for &t in &short {
             weight[t] += 1.0;
         }
     }
     best
+}
+
+/// How many times a plan covers each target and uses each group.
+struct Tally {
+    cover: Vec<u32>,
+    used: Vec<u32>,
+}
+
+impl Tally {
+    /// The counts of the plan `x`.
+    fn of(p: &Problem, x: &[bool]) -> Self {
+        let mut tally = Self { cover: vec![0; p.rows.len()], used: vec![0; p.groups.len()] };
+        for s in (0..p.n()).filter(|&s| x[s]) {
+            tally.count(p, s, true);
+        }
+        tally
+    }
+
+    /// Puts `s` into the plan `x` (`on`) or takes it out, with the counts.
+    fn set(&mut self, p: &Problem, x: &mut [bool], s: usize, on: bool) {
+        x[s] = on;
+        self.count(p, s, on);
+    }
+
+    fn count(&mut self, p: &Problem, s: usize, on: bool) {
+        for &t in &p.cols[s] {
+            if on { self.cover[t as usize] += 1 } else { self.cover[t as usize] -= 1 }
+        }
+        for &g in &p.in_groups[s] {
+            if on { self.used[g as usize] += 1 } else { self.used[g as usize] -= 1 }
+        }
+    }
+}
+
+/// The solver's pseudo-random stream (Knuth's MMIX linear congruential generator), fixed so
+/// that a solve gives the same plan every run.
+pub(crate) struct Stream(u64);
+
+impl Stream {
+    /// The stream from `seed`.
+    pub(crate) fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    /// The next state.
+    pub(crate) fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        self.0
+    }
 }

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::branch::{Progress, search};
 use crate::error::{Error, Result};
-use crate::instance::Instance;
+use crate::instance::{Instance, transpose};
 use crate::lagrange::Problem;
 use crate::presolve::presolve_until;
 
@@ -62,18 +62,8 @@ pub struct Solution {
 /// The targets that no plan can cover enough: fewer covering candidates than their demand, or
 /// (for demands up to [`PACKING_CHECK`]) no `$k_t$` of them free of a shared mount group.
 pub(crate) fn uncoverable(inst: &Instance) -> Vec<usize> {
-    let mut rows: Vec<Vec<u32>> = vec![Vec::new(); inst.targets];
-    for (s, c) in inst.covers.iter().enumerate() {
-        for &t in c {
-            rows[t as usize].push(s as u32);
-        }
-    }
-    let mut groups: Vec<Vec<u32>> = vec![Vec::new(); inst.covers.len()];
-    for (g, members) in inst.conflicts.iter().enumerate() {
-        for &s in members {
-            groups[s as usize].push(g as u32);
-        }
-    }
+    let rows = transpose(&inst.covers, inst.targets);
+    let groups = transpose(&inst.conflicts, inst.covers.len());
     (0..inst.targets)
         .filter(|&t| {
             let k = inst.demand.of(t);

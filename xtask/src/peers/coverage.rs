@@ -76,7 +76,7 @@ impl HighsRun {
     }
 }
 
-/// The committed figures, checked against the family (names and sizes).
+/// The committed figures, checked against the family's names (in order).
 ///
 /// # Errors
 /// A missing or malformed file, or one for other instances.

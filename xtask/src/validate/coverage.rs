@@ -454,11 +454,12 @@ fn against_highs(ctx: &mut Context) -> Result<Claim> {
     let highs = crate::peers::coverage::recorded()?;
     let (mut disagree, mut disagree_control, mut claimed) = (0usize, 0usize, 0usize);
     let mut rows = Vec::new();
-    for ((name, inst), run) in crate::peers::coverage::generate()?.into_iter().zip(&highs.instances) {
+    for ((width, tilts, k), run) in crate::peers::coverage::family().into_iter().zip(&highs.instances) {
         let easy = run.optimal() && run.seconds <= EASY_FOR_HIGHS;
         if !easy && ctx.quick {
             continue;
         }
+        let inst = coverage_ilp::presets::scaling(width, tilts, k)?;
         let solve = |backend: Backend, limit: f64| -> Result<(coverage_ilp::Solution, f64)> {
             let params = SolveParams { backend, ..SolveParams::within(limit) }.check()?;
             let started = std::time::Instant::now();
@@ -480,7 +481,7 @@ fn against_highs(ctx: &mut Context) -> Result<Claim> {
             disagree_control += usize::from(!agrees(&stopped));
         }
         rows.push(json!({
-            "instance": name, "claimed": easy, "candidates": inst.covers.len(), "targets": inst.targets,
+            "instance": run.name, "claimed": easy, "candidates": inst.covers.len(), "targets": inst.targets,
             "highs": {"status": run.status, "objective": run.objective, "bound": run.bound, "seconds": run.seconds},
             "set_cover": {"status": status_name(&own.status), "objective": own.objective, "bound": own.bound, "seconds": own_seconds},
             "microlp": {"status": status_name(&micro.status), "objective": micro.objective, "bound": micro.bound, "seconds": micro_seconds},
