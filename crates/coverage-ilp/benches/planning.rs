@@ -1,4 +1,5 @@
-//! Building and solving the default 5 × 5 × 3 m room, building the 10 × 10 × 3 m room's
+//! Building and solving the default 5 × 5 × 3 m room (and building it with the wide design
+//! space: vergences, pairs across a corner, three lenses), building the 10 × 10 × 3 m room's
 //! coverage matrix at 0.25 m resolution, and each backend on instances of the scaling family
 //! (`presets::scaling`) to a proven optimum.
 
@@ -24,6 +25,11 @@ fn planning(c: &mut Criterion) {
             solve_with(&built.instance, &SolveConfig::default()).expect("solves")
         })
     });
+    let mut wide = planner.clone();
+    wide.rail.vergences = [0.0_f64, 15.0, 30.0].map(f64::to_radians).to_vec();
+    wide.rail.corners = true;
+    wide.lenses = vec![2.8e-3, 3.6e-3, 6e-3];
+    g.bench_function("build, wide design space", |b| b.iter(|| wide.build(targets.clone(), 1).expect("builds")));
     g.finish();
     let (big, positions) = room(10.0, 10.0, 3.0, 0.25).expect("valid");
     let targets = big.targets(&positions).expect("inside");
@@ -31,8 +37,8 @@ fn planning(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("build", |b| b.iter(|| big.build(targets.clone(), 1).expect("builds")));
     g.finish();
-    // Instances each backend proves within a minute (7 m, two tilts, k = 1: 17 pairs; 10 m,
-    // one tilt, k = 2: 64 pairs).
+    // Instances each backend proves within a minute (7 m, two tilts, k = 1: 18 pairs; 10 m,
+    // one tilt, k = 2: 80 pairs).
     let backends = [
         ("set cover", Backend::SetCover),
         ("microlp", Backend::Microlp),

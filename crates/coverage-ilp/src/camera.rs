@@ -18,6 +18,7 @@ use crate::space::Space;
 
 /// A camera's optics and the limits of useful viewing.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CameraModel {
     /// The pinhole camera.
     pub intrinsics: Intrinsics,

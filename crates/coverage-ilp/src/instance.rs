@@ -1,8 +1,8 @@
 //! The set-cover instance: which candidate covers which target, computed once, in parallel,
 //! stored sparsely and serialisable (the `plan --export` format).
 
-use imss_core::check;
 use imss_core::nalgebra::Point3;
+use imss_core::{Intrinsics, check};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use stereo_geom::StereoPair;
@@ -201,6 +201,7 @@ impl Instance {
 
 /// Everything needed to plan a room.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Planner {
     /// The room.
     pub space: Space,
@@ -218,6 +219,29 @@ pub struct Planner {
     pub person: Tetrahedron,
     /// Faces or vertices.
     pub kind: TargetKind,
+    /// The lens set (focal lengths, m): each pair carries one of them on both cameras, on the
+    /// camera's sensor. Empty (and absent from a file): the camera's own lens only.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lenses: Vec<f64>,
+    /// Dither stages `$N$` per camera (Papers II, III; `dither_depth::DitherPlan::stages`):
+    /// every pair fuses `$N^2$` image pairs whose pixel grids are offset by `$k\,p/N$`, so its
+    /// disparity is quantised at `$p/N$` and its depth step shrinks accordingly (the thesis's
+    /// two-stage dither, `$N = 2$`, halves it). 1 (and absent from a file): no dither.
+    #[serde(default = "no_dither", skip_serializing_if = "is_no_dither")]
+    pub dither: u32,
+}
+
+/// The largest number of dither stages a planner takes: beyond it the sub-pixel shifts are
+/// below what a sensor shift or a camera translation sets reliably (Paper III's actuator
+/// resolves about a tenth of a pixel).
+pub const MAX_DITHER: u32 = 8;
+
+fn no_dither() -> u32 {
+    1
+}
+
+fn is_no_dither(n: &u32) -> bool {
+    *n == 1
 }
 
 /// The result of building an instance: mounts, candidates, targets and the instance.
@@ -252,38 +276,139 @@ impl Planner {
         Ok(out)
     }
 
-    /// The depth quantisation step of a candidate at `p`: the plane spacing of the parallel pair
-    /// with the baseline component perpendicular to the optical axis, from `stereo-geom`.
-    pub fn depth_step(&self, c: &StereoCandidate, p: &Point3<f64>) -> Option<f64> {
-        let (x, y, z) = c.poses.0.axes();
-        let base = c.poses.1.position - c.poses.0.position;
-        let b = base.dot(&x);
-        let pair = StereoPair::parallel(self.camera.intrinsics, b.abs().max(1e-9)).ok()?;
-        let d = p - c.poses.0.position;
-        let q = Point3::new(d.dot(&x) - b / 2.0, d.dot(&y), d.dot(&z));
-        pair.depth_interval(&q).ok().flatten().map(|i| i.length)
+    /// The camera models of the lens set, in its order: the camera with each lens's focal
+    /// length (its fields of view follow), or the camera alone when the set is empty.
+    ///
+    /// # Errors
+    /// A focal length that is not positive and finite (field `lenses`).
+    pub fn models(&self) -> Result<Vec<CameraModel>> {
+        if self.lenses.is_empty() {
+            return Ok(vec![self.camera]);
+        }
+        let i = &self.camera.intrinsics;
+        let (nx, ny) = i.resolution();
+        let shift = i.sensor_shift();
+        self.lenses
+            .iter()
+            .map(|&f| {
+                check::positive("lenses", f)?;
+                let intrinsics = Intrinsics::new(f, i.pixel_pitch(), nx, ny)?.with_sensor_shift(shift.x, shift.y)?;
+                Ok(CameraModel { intrinsics, ..self.camera })
+            })
+            .collect()
     }
 
-    /// Whether candidate `c` covers target `t`: both cameras see it and its depth step is within
-    /// the accuracy demand.
-    pub fn covers(&self, c: &StereoCandidate, t: &Target) -> bool {
-        c.poses.0.sees(&self.camera, t, &self.space)
-            && c.poses.1.sees(&self.camera, t, &self.space)
-            && self.depth_step(c, &t.point).is_some_and(|s| s <= self.accuracy)
+    /// The camera model of candidate `c`'s lens.
+    ///
+    /// # Errors
+    /// As [`Planner::models`]; a lens index outside the set.
+    pub fn model_of(&self, c: &StereoCandidate) -> Result<CameraModel> {
+        let models = self.models()?;
+        let n = models.len();
+        models.into_iter().nth(c.lens).ok_or_else(|| bad("lens", format!("lens {} of a set of {n}", c.lens)))
+    }
+
+    /// Candidate `c` as a `stereo-geom` pair in the world frame (the rig frame is the world's):
+    /// its two poses as they are, parallel, convergent or across a corner, each camera's pixel
+    /// grid as the pair's dither fuses it (pitch `$p/N$` on the same sensor, see
+    /// [`Planner::dither`]).
+    ///
+    /// # Errors
+    /// A pose that is not finite; coinciding lens centres.
+    pub fn pair(&self, c: &StereoCandidate, model: &CameraModel) -> Result<StereoPair> {
+        let left = c.poses.0.world_to_camera()?.retag();
+        let right = c.poses.1.world_to_camera()?.retag();
+        let grid = self.fused_grid(&model.intrinsics)?;
+        Ok(StereoPair::general(grid, grid, left, right)?)
+    }
+
+    /// The pixel grid a dither of [`Planner::dither`] stages fuses: the same lens and sensor
+    /// (`$N$` times the pixels at `$1/N$` of the pitch), so the same field of view.
+    fn fused_grid(&self, i: &Intrinsics) -> Result<Intrinsics> {
+        if self.dither == 1 {
+            return Ok(*i);
+        }
+        let n = self.dither;
+        let (nx, ny) = i.resolution();
+        let shift = i.sensor_shift();
+        let (Some(nx), Some(ny)) = (nx.checked_mul(n), ny.checked_mul(n)) else {
+            return Err(bad("dither", format!("{n} stages on a sensor of {nx} × {ny} pixels: too many pixels")));
+        };
+        Ok(Intrinsics::new(i.focal_length(), i.pixel_pitch() / f64::from(n), nx, ny)?
+            .with_sensor_shift(shift.x, shift.y)?)
+    }
+
+    /// The depth quantisation step of `pair` at `p`: the distance along the viewing ray between
+    /// the quantised iso-disparity surfaces that bracket `p` (`stereo-geom`'s
+    /// [`StereoPair::depth_interval`] for the pair's actual geometry), or `None` where they are
+    /// not met.
+    pub fn depth_step(pair: &StereoPair, p: &Point3<f64>) -> Option<f64> {
+        pair.depth_interval(p).ok().flatten().map(|i| i.length)
+    }
+
+    /// Whether candidate `c` covers target `t`: both cameras see it (with the candidate's lens)
+    /// and its depth step is within the accuracy demand.
+    ///
+    /// # Errors
+    /// As [`Planner::model_of`] and [`Planner::pair`].
+    pub fn covers(&self, c: &StereoCandidate, t: &Target) -> Result<bool> {
+        let model = self.model_of(c)?;
+        Ok(self.covers_with(c, &model, &self.pair(c, &model)?, t))
+    }
+
+    /// [`Planner::covers`] with the candidate's camera `model` and `pair` made once.
+    pub(crate) fn covers_with(&self, c: &StereoCandidate, model: &CameraModel, pair: &StereoPair, t: &Target) -> bool {
+        c.poses.0.sees(model, t, &self.space)
+            && c.poses.1.sees(model, t, &self.space)
+            && Self::depth_step(pair, &t.point).is_some_and(|s| s <= self.accuracy)
+    }
+
+    /// Checks what a file may get wrong and the constructors would not let through: the
+    /// camera's ranges and view angle, the person, the room's corner at the origin, the
+    /// accuracy, the lens set, the dither and the rail.
+    ///
+    /// # Errors
+    /// As [`CameraModel::new`], [`Tetrahedron::new`] and [`Planner::models`]; a room whose
+    /// corner is not the origin; a non-positive accuracy; a dither of no stages or more than
+    /// [`MAX_DITHER`] (field `dither`); an invalid rail (as [`Rail::mounts`]).
+    pub fn check(&self) -> Result<()> {
+        let c = &self.camera;
+        CameraModel::new(c.intrinsics, c.min_range, c.max_range, c.max_view_angle)?;
+        Tetrahedron::new(self.person.base_radius, self.person.height)?;
+        if self.space.room.lo() != Point3::origin() {
+            return Err(bad("space.room", "the room's corner must be the origin"));
+        }
+        check::positive("accuracy", self.accuracy)?;
+        if !(1..=MAX_DITHER).contains(&self.dither) {
+            return Err(bad("dither", format!("{} stages: from 1 (no dither) to {MAX_DITHER}", self.dither)));
+        }
+        self.models()?;
+        self.rail.mounts(&self.space)?;
+        Ok(())
     }
 
     /// Builds the covering instance for `targets` with coverage demand `k`.
     ///
     /// # Errors
-    /// Invalid rail or baselines; `accuracy` not positive.
+    /// As [`Planner::check`]; invalid baselines.
     pub fn build(&self, targets: Vec<Target>, k: u32) -> Result<Built> {
-        check::positive("accuracy", self.accuracy)?;
+        self.check()?;
+        let models = self.models()?;
         let mounts = self.rail.mounts(&self.space)?;
-        let cands = candidates(&mounts, &self.rail, self.b_min, self.b_max)?;
+        let cands = candidates(&mounts, &self.rail, self.b_min, self.b_max, models.len())?;
         let covers: Vec<Vec<u32>> = cands
             .par_iter()
-            .map(|c| targets.iter().enumerate().filter(|(_, t)| self.covers(c, t)).map(|(i, _)| i as u32).collect())
-            .collect();
+            .map(|c| {
+                let model = &models[c.lens];
+                let pair = self.pair(c, model)?;
+                Ok(targets
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, t)| self.covers_with(c, model, &pair, t))
+                    .map(|(i, _)| i as u32)
+                    .collect())
+            })
+            .collect::<Result<_>>()?;
         let mut by_mount: Vec<Vec<u32>> = vec![Vec::new(); mounts.len()];
         for (s, c) in cands.iter().enumerate() {
             by_mount[c.mounts.0].push(s as u32);

@@ -4,9 +4,22 @@
 //! cameras ride on a rail around the upper walls; a camera sees a face when it lies in its field
 //! of view (spherical coordinates about the optical axis), within range, facing it and
 //! unoccluded; a stereo pair covers the face when both cameras see it and its depth quantisation
-//! step (from `stereo-geom`) is within the required accuracy. The binary coverage data are
-//! computed once (in parallel) and the number of pairs is minimised by integer linear
-//! programming:
+//! step is within the required accuracy. The step is `stereo-geom`'s
+//! [`StereoPair::depth_interval`](stereo_geom::StereoPair::depth_interval) for the pair's actual
+//! geometry: the distance along the viewing ray between the quantised iso-disparity surfaces
+//! `$D = u_l - u_r = k\,p + D_0$` that bracket the target, for parallel pairs, convergent pairs
+//! and pairs across a corner alike.
+//!
+//! The design space: pairs of two mounts with a baseline in `$[B_{min}, B_{max}]$` on one wall or
+//! (with [`Rail::corners`]) on two adjacent walls; the pair's azimuth `$\psi_0$` is its
+//! baseline's inward normal, and with pan offset `$\phi$` and vergence `$v$` from
+//! [`Rail::vergences`] the cameras look along `$\psi_0 + \phi \mp v/2$` (left, right) at one tilt;
+//! both carry one lens of [`Planner::lenses`] (focal lengths on the camera's sensor, with the
+//! fields of view they give). With [`Planner::dither`] `$= N$` stages per camera (Papers II,
+//! III) every pair fuses `$N^2$` image pairs whose grids are offset by `$k\,p/N$`: the levels
+//! `$D_k$` are `$p/N$` apart, and the step shrinks by `$N$` to first order (the thesis's
+//! two-stage dither halves it). The binary coverage data are computed once (in parallel) and the
+//! number of pairs is minimised by integer linear programming:
 //! ```math
 //! \min \sum_s x_s \quad \text{s.t.} \quad \sum_{s \ni t} x_s \ge k\ \ \forall t, \qquad
 //! \sum_{s \ni m} x_s \le 1\ \ \forall \text{ mounts } m, \qquad x_s \in \{0,1\}.
@@ -16,12 +29,13 @@
 //! | --- | --- |
 //! | space | [`Space`], [`Aabb`] (from `imss-core`) |
 //! | person | [`Tetrahedron`], [`Target`], [`TargetKind`] |
-//! | cameras and rail | [`CameraModel`], [`CameraPose`], [`Rail`], [`Mount`], [`StereoCandidate`], [`candidates`] |
+//! | cameras and rail | [`CameraModel`], [`CameraPose`], [`Rail`] (pans, tilts, vergences, corners), [`Mount`], [`StereoCandidate`], [`candidates`] |
+//! | lenses and depth | [`Planner::lenses`], [`Planner::dither`], [`MAX_DITHER`], [`Planner::models`], [`Planner::pair`], [`Planner::depth_step`] |
 //! | instance | [`Planner`], [`Built`], [`Instance`], [`Demand`]; its bounds [`MAX_TARGETS`], [`MAX_CANDIDATES`], [`MAX_ENTRIES`], [`MAX_COST`] |
 //! | solving | [`greedy`], [`solve`], [`solve_with`], [`solve_observed`], [`Progress`], [`SolveParams`], [`SolveConfig`], [`Backend`], [`presolve`], [`Presolved`], [`max_coverage`], [`max_coverage_with`], [`Covered`], [`brute_force`], [`Solution`], [`Status`], [`MAX_TIME_LIMIT`], [`GRACE`], [`PACKING_CHECK`] |
 //! | moving cameras | [`MovingPlan`], [`MovingStep`], [`Planner::plan_moving`], [`Planner::retarget`], [`Retarget`] |
 //! | plan views | [`FloorMap`], [`Planner::floor_map`] |
-//! | checking | [`verify`], [`CheckReport`] |
+//! | checking | [`verify`], [`CheckReport`], [`MARCH`] |
 //! | ready-made rooms | [`presets`] |
 //!
 //! # Example
@@ -73,28 +87,38 @@
 //!
 //! | room, tilts, k | candidates × targets | optimum | HiGHS 1.16 | microlp | SetCover |
 //! | --- | --- | --- | --- | --- | --- |
-//! | 5 m, 2, 1 | 178 × 128 | 11 | 0.17 | 0.01 | 0.14 |
-//! | 5 m, 2, 2 | 498 × 268 | 18 | 0.55 | 0.26 | 0.05 |
-//! | 7 m, 1, 2 | 388 × 526 | 34 | 0.13 | 0.16 | 0.11 |
-//! | 7 m, 2, 1 | 444 × 512 | 17 | 1.84 | 1.37 | 0.42 |
-//! | 7 m, 2, 2 | 818 × 700 | 30 | 12.2 | 8.05 | 28.5 |
-//! | 10 m, 1, 1 | 470 × 850 | 45 | 13.3 | 58.1 | > 60 (46) |
-//! | 10 m, 1, 2 | 624 × 1234 | 64 | 1.34 | 7.64 | 0.62 |
-//! | 10 m, 2, 1 | 788 × 1240 | 33 | 57.0 | > 60 (33 or 40) | > 60 (34) |
-//! | 10 m, 2, 2 | 1298 × 1470 | ≤ 60 | > 120 (60) | > 60 (60 or 76) | > 60 (61) |
+//! | 5 m, 1, 1 | 22 × 22 | 22 | 0.00 | 0.00 | 0.00 |
+//! | 5 m, 1, 2 | 222 × 114 | 24 | 0.03 | 0.01 | 0.02 |
+//! | 5 m, 2, 1 | 166 × 108 | 11 | 0.11 | 0.02 | 0.18 |
+//! | 5 m, 2, 2 | 496 × 260 | 18 | 0.16 | 0.15 | 0.07 |
+//! | 7 m, 1, 1 | 48 × 48 | 38 | 0.02 | 0.01 | 0.01 |
+//! | 7 m, 1, 2 | 384 × 456 | 40 | 0.14 | 0.09 | 0.10 |
+//! | 7 m, 2, 1 | 484 × 502 | 18 | 3.29 | 16.5 | 1.75 |
+//! | 7 m, 2, 2 | 816 × 676 | 31 | 16.5 | > 60 (32) | > 60 (32) |
+//! | 10 m, 1, 1 | 378 × 616 | 56 | 0.29 | 0.84 | 0.24 |
+//! | 10 m, 1, 2 | 614 × 1146 | 80 | 1.83 | 6.27 | 0.97 |
+//! | 10 m, 2, 1 | 874 × 1324 | 34 | 29.4 | > 60 (36) | > 60 (34) |
+//! | 10 m, 2, 2 | 1292 × 1516 | ≤ 64 | > 120 (64) | > 60 (66) | > 60 (64) |
 //!
-//! At the limit `microlp` returns its MIP's best plan, or greedy's when its thread does not
-//! answer in time (both happened in two runs: the two plans in its column); `SetCover` returned
-//! the same plan in both. `SetCover` is the fastest on the mid-sized instances; on the hardest
-//! its Lagrangian bound (within 0.1 of the LP's) needs more branching than HiGHS's cuts do, so it
-//! is not the default yet.
+//! At the limit each backend returns its best plan (in parentheses) with its proven gap.
+//! `SetCover` is the fastest where the instance is proven within seconds; on the hardest its
+//! Lagrangian bound (within 0.3 of the LP's: 29.62 against 29.87 on the 7 m, k = 2 instance)
+//! needs more branching than HiGHS's cuts do, so it is not the default yet. The depth test of
+//! the pair's actual geometry (not the parallel approximation of earlier versions) changed
+//! these instances; the table and the committed HiGHS figures are of the current model.
 //!
 //! # Where we depart from the thesis
 //! Papers V and VI's constraint equations are not available; the formulation is reconstructed
 //! (after Hörster & Lienhart's camera-placement ILP). The spherical field of view is the box
-//! inscribed in the rectangular frustum (the paper's box is slightly generous at the corners),
-//! and a stereo pair is two mounts on one wall with a shared pan and tilt. Paper V's rooms,
-//! angles and grids are unknown; [`presets`] holds the rooms we use instead.
+//! inscribed in the rectangular frustum (the paper's box is slightly generous at the corners).
+//! The two cameras of a pair share a tilt and a lens and turn symmetrically by half the vergence
+//! (Paper V lets each camera take any azimuth; a vergence set with the pan set covers the
+//! symmetric pairs of it); pairs across a corner are Paper VI's cameras on different walls, with
+//! the same baseline bounds. Paper V's rooms, angles and grids are unknown; [`presets`] holds the
+//! rooms we use instead. A dither is a setting of the whole room (every pair dithers, with
+//! uniform stages on both cameras), not a choice per pair; its grid is the fused one, whatever
+//! the actuation (a sensor shift, or Paper II's camera translation, whose offset holds at the
+//! rough depth only).
 //!
 //! # References
 //! - J. Chen et al., "Optimal camera planning under versatile user constraints in multi-camera
@@ -106,9 +130,9 @@
 pub use crate::{
     branch::Progress,
     camera::{CameraModel, CameraPose},
-    check::{CheckReport, verify},
+    check::{CheckReport, MARCH, verify},
     error::{Error, Result},
-    instance::{Built, Demand, Instance, MAX_CANDIDATES, MAX_COST, MAX_ENTRIES, MAX_TARGETS, Planner},
+    instance::{Built, Demand, Instance, MAX_CANDIDATES, MAX_COST, MAX_DITHER, MAX_ENTRIES, MAX_TARGETS, Planner},
     map::FloorMap,
     moving::{CHANGE, MovingPlan, MovingStep, Retarget},
     person::{Target, TargetKind, Tetrahedron},

@@ -38,12 +38,25 @@ impl Planner {
     /// The floor map of the `selected` candidates of `built`, at `height`, in cells of `cell`.
     ///
     /// # Errors
-    /// A non-positive cell; a height outside the room.
+    /// A non-positive cell; a height outside the room; a selected candidate or lens that
+    /// `built` or the lens set does not have.
     pub fn floor_map(&self, built: &Built, selected: &[usize], cell: f64, height: f64) -> Result<FloorMap> {
         check::positive("cell", cell)?;
         check::in_range("height", height, 0.0, self.space.room.hi().z)?;
         let nx = (self.space.room.hi().x / cell).ceil() as usize;
         let ny = (self.space.room.hi().y / cell).ceil() as usize;
+        let models = self.models()?;
+        let chosen = selected
+            .iter()
+            .map(|&s| {
+                let c = built.candidates.get(s).ok_or_else(|| {
+                    crate::instance::bad("selected", format!("candidate {s} of {}", built.candidates.len()))
+                })?;
+                let model =
+                    models.get(c.lens).ok_or_else(|| crate::instance::bad("lens", format!("lens {}", c.lens)))?;
+                Ok((c, model, self.pair(c, model)?))
+            })
+            .collect::<Result<Vec<_>>>()?;
         let mut counts = vec![0u32; nx * ny];
         for iy in 0..ny {
             for ix in 0..nx {
@@ -54,7 +67,7 @@ impl Planner {
                 );
                 let t = Target { point: p, normal: None, position: 0 };
                 counts[iy * nx + ix] =
-                    selected.iter().map(|&s| &built.candidates[s]).filter(|c| self.covers(c, &t)).count() as u32;
+                    chosen.iter().filter(|(c, model, pair)| self.covers_with(c, model, pair, &t)).count() as u32;
             }
         }
         Ok(FloorMap { cell, nx, ny, height, counts })

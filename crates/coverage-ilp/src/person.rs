@@ -29,6 +29,7 @@ pub struct Target {
 
 /// Tetrahedron dimensions.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Tetrahedron {
     /// Circumradius of the base triangle (m).
     pub base_radius: f64,

@@ -34,12 +34,16 @@ pub fn room(width: f64, depth: f64, height: f64, grid: f64) -> Result<(Planner, 
             inset: 0.05,
             pans: [-60.0, -30.0, 0.0, 30.0, 60.0].map(|p| p * deg).to_vec(),
             tilts: vec![-30.0 * deg, -50.0 * deg],
+            vergences: vec![0.0],
+            corners: false,
         },
         b_min: 0.5,
         b_max: 1.0,
         accuracy: 0.1,
         person: Tetrahedron::new(0.3, 1.7)?,
         kind: TargetKind::Faces,
+        lenses: Vec::new(),
+        dither: 1,
     };
     let steps = |len: f64| ((len - 2.0) / grid + 1e-9).floor().max(0.0) as usize + 1;
     let (nx, ny) = (steps(width), steps(depth));

@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 
 /// A room with obstacles.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Space {
     /// The room, `[0, size]`.
     pub room: Aabb,

@@ -17,12 +17,16 @@ fn planner(size: Vector3<f64>, obstacles: Vec<Aabb>) -> Planner {
             inset: 0.05,
             pans: vec![-60.0 * deg, -30.0 * deg, 0.0, 30.0 * deg, 60.0 * deg],
             tilts: vec![-20.0 * deg, -40.0 * deg, -60.0 * deg],
+            vergences: vec![0.0],
+            corners: false,
         },
         b_min: 0.3,
         b_max: 1.0,
         accuracy: 0.1,
         person: Tetrahedron::new(0.3, 1.7).expect("valid"),
         kind: TargetKind::Faces,
+        lenses: Vec::new(),
+        dither: 1,
     }
 }
 
@@ -259,7 +263,8 @@ fn the_floor_map_counts_the_pairs_that_cover_each_cell() {
             normal: None,
             position: 0,
         };
-        let direct = sol.selected.iter().filter(|&&s| p.covers(&built.candidates[s], &t)).count() as u32;
+        let direct =
+            sol.selected.iter().filter(|&&s| p.covers(&built.candidates[s], &t).expect("valid")).count() as u32;
         assert_eq!(map.at(ix, iy), direct);
     }
     assert!(map.at(5, 5) >= 2, "the room's centre is seen by several pairs");
@@ -278,6 +283,133 @@ fn footprints_lie_on_their_plane_or_at_the_range_limit() {
         let at_range = ((q - pose.position).norm() - p.camera.max_range).abs() < 1e-9;
         assert!(on_plane || at_range, "{q:?}");
     }
+}
+
+#[test]
+fn a_two_stage_dither_halves_the_depth_step() {
+    // Paper II: with the thesis's four image pairs (two stages per camera) the disparity is
+    // quantised at p/2, so the step along the ray is half the undithered one, to the first
+    // order in step/range, at every point the pair sees.
+    let plain = planner(Vector3::new(5.0, 5.0, 3.0), vec![]);
+    let dithered = Planner { dither: 2, ..plain.clone() };
+    let built = plain.build(plain.targets(&[(2.5, 2.5, 0.0), (1.5, 3.5, 1.0)]).expect("inside"), 1).expect("builds");
+    let (mut ratios, mut seen) = (Vec::new(), 0);
+    for c in built.candidates.iter().step_by(7) {
+        let model = plain.model_of(c).expect("valid");
+        let (a, b) = (plain.pair(c, &model).expect("valid"), dithered.pair(c, &model).expect("valid"));
+        for t in &built.targets {
+            if !(c.poses.0.sees(&model, t, &plain.space) && c.poses.1.sees(&model, t, &plain.space)) {
+                continue;
+            }
+            seen += 1;
+            if let (Some(x), Some(y)) = (Planner::depth_step(&a, &t.point), Planner::depth_step(&b, &t.point)) {
+                ratios.push(y / x);
+            }
+        }
+    }
+    assert!(ratios.len() >= 50 && ratios.len() == seen, "{} steps of {seen} seen targets", ratios.len());
+    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    assert!((mean - 0.5).abs() < 0.01, "mean ratio {mean}");
+    assert!(ratios.iter().all(|r| (r - 0.5).abs() < 0.05), "{ratios:?}");
+    // Never more pairs than without the dither, and its plan passes the independent check
+    // (whose march uses the fused grid's levels).
+    let positions: Vec<(f64, f64, f64)> =
+        (0..3).flat_map(|i| (0..3).map(move |j| (1.5 + i as f64, 1.5 + j as f64, 0.0))).collect();
+    let plan = |p: &Planner| {
+        let built = p.build(p.targets(&positions).expect("inside"), 1).expect("builds");
+        let sol = solve(&built.instance, 20.0).expect("solves");
+        assert_eq!(sol.status, Status::Optimal);
+        assert_eq!(verify(p, &built, &sol.selected, 0.01).expect("checks").share(), 1.0);
+        sol.objective
+    };
+    let tight = |p: &Planner| Planner { accuracy: 0.03, ..p.clone() };
+    assert!(plan(&tight(&dithered)) < plan(&tight(&plain)), "a tight accuracy: the dither saves pairs");
+}
+
+#[test]
+fn a_convergent_pair_has_the_closed_form_convergent_step() {
+    // A level pair on wall 0 (y = 0.05, looking along +y) turned in by 20°: in the rig frame
+    // of stereo-geom's convergent pair (x along the baseline, y down, z forward; origin
+    // between the lenses) its step must be the closed-form conics' at every point.
+    let mut p = planner(Vector3::new(5.0, 5.0, 3.0), vec![]);
+    let v = 20f64.to_radians();
+    (p.rail.pans, p.rail.tilts, p.rail.vergences) = (vec![0.0], vec![0.0], vec![v]);
+    let mounts = p.rail.mounts(&p.space).expect("valid");
+    let all = candidates(&mounts, &p.rail, 0.5, 1.0, 1).expect("valid");
+    let c = *all.iter().find(|c| mounts[c.mounts.0].wall == 0).expect("a pair on wall 0");
+    assert!((c.vergence - v).abs() < 1e-12 && c.poses.1.pan - c.poses.0.pan > 0.0);
+    assert!(c.poses.0.position.x < c.poses.1.position.x, "the left camera is on the left");
+    let model = p.model_of(&c).expect("valid");
+    let general = p.pair(&c, &model).expect("valid");
+    let convergent =
+        stereo_geom::StereoPair::convergent(model.intrinsics, model.intrinsics, c.baseline, v / 2.0, v / 2.0)
+            .expect("valid");
+    let mid = Point3::from((c.poses.0.position.coords + c.poses.1.position.coords) / 2.0);
+    let mut compared = 0;
+    for (dx, dy, dz) in [(0.0, 2.0, 0.0), (0.3, 3.0, -0.2), (-0.5, 2.5, 0.3), (0.1, 4.0, 0.1)] {
+        let world = mid + Vector3::new(dx, dy, dz);
+        let rig = Point3::new(dx, -dz, dy);
+        let ours = Planner::depth_step(&general, &world);
+        let closed = convergent.depth_interval(&rig).expect("finite").map(|i| i.length);
+        match (ours, closed) {
+            (Some(a), Some(b)) => {
+                assert!((a - b).abs() <= 1e-6 * b, "at {world}: {a} against {b}");
+                compared += 1;
+            }
+            (a, b) => assert_eq!(a.is_some(), b.is_some(), "at {world}"),
+        }
+    }
+    assert!(compared >= 3, "{compared} points compared");
+    // A divergent pair (the vergence the wrong way round) has another step.
+    let divergent = stereo_geom::StereoPair::general(
+        model.intrinsics,
+        model.intrinsics,
+        CameraPose { pan: c.poses.0.pan + v, ..c.poses.0 }.world_to_camera().expect("valid").retag(),
+        CameraPose { pan: c.poses.1.pan - v, ..c.poses.1 }.world_to_camera().expect("valid").retag(),
+    )
+    .expect("valid");
+    let at = mid + Vector3::new(0.0, 2.0, 0.0);
+    let (a, b) = (Planner::depth_step(&general, &at), Planner::depth_step(&divergent, &at));
+    assert!(a.zip(b).is_none_or(|(a, b)| (a - b).abs() > 1e-3 * a), "{a:?} {b:?}");
+}
+
+#[test]
+fn pairs_across_a_corner_look_into_the_room_and_plan_fewer_pairs() {
+    let (mut p, positions) = presets::default_room().expect("valid");
+    let targets = p.targets(&positions).expect("inside");
+    let narrow = p.build(targets.clone(), 1).expect("builds");
+    p.rail.corners = true;
+    let wide = p.build(targets, 1).expect("builds");
+    let corner: Vec<&StereoCandidate> = wide.candidates.iter().filter(|c| c.across_corner(&wide.mounts)).collect();
+    assert!(!corner.is_empty() && wide.candidates.len() == narrow.candidates.len() + corner.len());
+    for c in &corner {
+        let (a, b) = (&wide.mounts[c.mounts.0], &wide.mounts[c.mounts.1]);
+        assert!((a.wall + 1) % 4 == b.wall || (b.wall + 1) % 4 == a.wall, "adjacent walls");
+        assert!((0.5 - 1e-9..=1.0 + 1e-9).contains(&c.baseline));
+    }
+    // With no pan offset a pair across a corner looks along its baseline's inward normal: into
+    // the room, at 45° to both walls for mounts equally far from the corner.
+    let mut level = p.rail.clone();
+    level.pans = vec![0.0];
+    let only: Vec<StereoCandidate> = candidates(&wide.mounts, &level, 0.5, 1.0, 1)
+        .expect("valid")
+        .into_iter()
+        .filter(|c| c.across_corner(&wide.mounts))
+        .collect();
+    assert!(!only.is_empty());
+    for c in &only {
+        let (a, b) = (wide.mounts[c.mounts.0].position, wide.mounts[c.mounts.1].position);
+        let axis = c.poses.0.axes().2;
+        assert!(axis.dot(&(b - a)).abs() < 1e-9, "perpendicular to the baseline");
+        let centre = Point3::new(2.5, 2.5, a.z);
+        assert!(axis.dot(&(centre - a)) > 0.0, "into the room: {c:?}");
+    }
+    let params = SolveParams { backend: Backend::SetCover, ..SolveParams::within(30.0) }.check().expect("valid");
+    let (a, b) =
+        (solve_with(&narrow.instance, &params).expect("solves"), solve_with(&wide.instance, &params).expect("solves"));
+    assert_eq!((a.status.clone(), b.status.clone()), (Status::Optimal, Status::Optimal));
+    assert!(b.objective < a.objective, "corners: {} against {}", b.objective, a.objective);
+    assert_eq!(verify(&p, &wide, &b.selected, 0.01).expect("valid").share(), 1.0);
 }
 
 #[cfg(feature = "highs")]
@@ -408,8 +540,8 @@ mod set_cover {
         let mut seen: Vec<Progress> = Vec::new();
         let params = SolveParams { backend: Backend::SetCover, ..SolveParams::within(60.0) };
         let sol = solve_observed(&inst, &params.check().expect("valid"), &mut |p| seen.push(*p)).expect("solves");
-        // HiGHS and microlp prove 17 pairs optimal (LP bound 16.2).
-        assert_eq!((sol.status.clone(), sol.objective), (Status::Optimal, 17.0));
+        // HiGHS proves 18 pairs optimal (LP bound 16.7).
+        assert_eq!((sol.status.clone(), sol.objective), (Status::Optimal, 18.0));
         assert!(feasible(&inst, &sol.selected));
         assert!(seen.len() >= 2, "{seen:?}");
         for w in seen.windows(2) {
@@ -417,14 +549,14 @@ mod set_cover {
         }
         assert!(seen.iter().all(|p| p.bound <= p.incumbent && p.bound <= sol.objective + 1e-9), "{seen:?}");
         let last = seen.last().expect("reported");
-        assert_eq!((last.incumbent, last.bound, last.open), (17.0, 17.0, 0));
-        assert!(seen[0].bound < 17.0 && seen[0].bound > 16.0, "the root's bound: {:?}", seen[0]);
+        assert_eq!((last.incumbent, last.bound, last.open), (18.0, 18.0, 0));
+        assert!(seen[0].bound < 18.0 && seen[0].bound > 16.0, "the root's bound: {:?}", seen[0]);
         assert!(sol.greedy.is_none_or(|g| g >= sol.objective));
     }
 
     #[test]
     fn its_time_limit_holds_with_a_plan_and_its_gap() {
-        // Optimal at 30 pairs (HiGHS, microlp), LP bound 28.8: a half second proves nothing.
+        // Optimal at 31 pairs (HiGHS), LP bound 29.9: a half second proves nothing.
         let inst = presets::scaling(7.0, 2, 2).expect("valid");
         let params = SolveParams { backend: Backend::SetCover, ..SolveParams::within(0.5) };
         let started = std::time::Instant::now();
@@ -432,7 +564,7 @@ mod set_cover {
         let short = solve_observed(&inst, &params.check().expect("valid"), &mut |p| last = Some(*p)).expect("a plan");
         assert!(started.elapsed().as_secs_f64() < 0.5 + 1.0, "the limit is kept: {:?}", started.elapsed());
         let Status::Feasible { gap } = short.status else { panic!("{:?}", short.status) };
-        assert!(gap > 0.0 && short.bound <= 30.0 && short.objective >= 30.0, "{short:?}");
+        assert!(gap > 0.0 && short.bound <= 31.0 && short.objective >= 31.0, "{short:?}");
         assert!((gap - (short.objective - short.bound.ceil()) / short.objective).abs() < 1e-9, "{short:?}");
         assert!(feasible(&inst, &short.selected));
         let last = last.expect("reported");
@@ -477,7 +609,7 @@ mod bad_input {
         }
         let p = planner(Vector3::new(5.0, 5.0, 3.0), vec![]);
         assert!(matches!(p.targets(&[(6.0, 1.0, 0.0)]), Err(Error::OutsideRoom { .. })));
-        assert!(matches!(candidates(&[], &p.rail, 1.0, 0.5), Err(Error::InvertedRange { .. })));
+        assert!(matches!(candidates(&[], &p.rail, 1.0, 0.5, 1), Err(Error::InvertedRange { .. })));
         let zero_fov = Intrinsics::new(3.6e-3, 6e-6, 1, 1).expect("valid");
         assert!(CameraModel::new(zero_fov, 0.3, 9.0, 0.0).is_err(), "zero view angle");
         assert!(CameraModel::new(zero_fov, 9.0, 0.3, 1.0).is_err(), "inverted range");
@@ -498,5 +630,53 @@ mod bad_input {
         assert!(Instance::from_json(wrong_group).is_err(), "conflict names a missing candidate");
         assert!(presets::room(5.0, 5.0, 3.0, 0.0).is_err(), "zero grid");
         assert!(p.targets(&[(f64::NAN, 1.0, 0.0)]).is_err(), "NaN position");
+    }
+
+    /// The error `build` gives for `p`'s rail and lenses, as text.
+    fn build_error(p: &Planner) -> String {
+        let targets = p.targets(&[(2.5, 2.5, 0.0)]).expect("inside");
+        p.build(targets, 1).expect_err("invalid design space").to_string()
+    }
+
+    #[test]
+    fn lenses_and_vergences_name_their_field() {
+        let base = planner(Vector3::new(5.0, 5.0, 3.0), vec![]);
+        for f in [0.0, -3.6e-3, f64::NAN, f64::INFINITY] {
+            let mut p = base.clone();
+            p.lenses = vec![3.6e-3, f];
+            assert!(build_error(&p).contains("lenses"), "focal length {f}: {}", build_error(&p));
+            assert!(p.models().is_err());
+        }
+        for v in [-0.1, std::f64::consts::FRAC_PI_2, 2.0, f64::NAN] {
+            let mut p = base.clone();
+            p.rail.vergences = vec![0.0, v];
+            assert!(build_error(&p).contains("rail.vergences"), "vergence {v}: {}", build_error(&p));
+        }
+        let mut p = base.clone();
+        p.rail.vergences.clear();
+        assert!(build_error(&p).contains("rail.vergences"), "{}", build_error(&p));
+        let mut p = base.clone();
+        p.rail.pans = vec![0.0, f64::NAN];
+        assert!(build_error(&p).contains("rail.pans"), "{}", build_error(&p));
+        // A candidate whose lens the set does not have.
+        let built = base.build(base.targets(&[(2.5, 2.5, 0.0)]).expect("inside"), 1).expect("builds");
+        let mut c = built.candidates[0];
+        c.lens = 3;
+        assert!(base.model_of(&c).is_err());
+        let t = built.targets[0];
+        assert!(base.covers(&c, &t).is_err());
+        for n in [0, MAX_DITHER + 1] {
+            let p = Planner { dither: n, ..base.clone() };
+            assert!(build_error(&p).contains("dither"), "{n} stages: {}", build_error(&p));
+        }
+        let huge = Intrinsics::new(3.6e-3, 1e-9, u32::MAX / 2, 480).expect("valid");
+        let p = Planner { dither: 4, camera: CameraModel { intrinsics: huge, ..base.camera }, ..base.clone() };
+        assert!(p.pair(&built.candidates[0], &p.camera).expect_err("too many pixels").to_string().contains("dither"));
+        // A file from before the design space: no vergences, corners or lenses.
+        let mut json = serde_json::to_value(&base).expect("serialises");
+        json["rail"].as_object_mut().expect("rail").retain(|k, _| k != "vergences" && k != "corners");
+        let old: Planner = serde_json::from_value(json).expect("reads");
+        assert_eq!((old.rail.vergences.clone(), old.rail.corners, old.lenses.len()), (vec![0.0], false, 0));
+        assert_eq!(old.dither, 1, "no dither");
     }
 }

@@ -1,17 +1,27 @@
-//! The `imss` commands are library functions too: `imss plan` and `imss system
-//! --print-default`, called from code, writing into a folder of the system's temporary
-//! directory.
+//! The `imss` commands are library functions too: `imss plan --room` called from code on the
+//! default room opened to convergent pairs, pairs across a corner and a lens set, writing into
+//! a folder of the system's temporary directory.
 //!
 //! `cargo run -p imss-cli --release --example plan_from_code`
 
+use imss_cli::plan::{Args, RoomFile, Solver};
+
 fn main() -> anyhow::Result<()> {
     let out = std::env::temp_dir().join(format!("imss-plan-example-{}", std::process::id()));
-    let args = imss_cli::plan::Args {
+    let mut room = RoomFile::default_room()?;
+    room.planner.rail.vergences = [0.0_f64, 15.0, 30.0].map(f64::to_radians).to_vec();
+    room.planner.rail.corners = true;
+    room.planner.lenses = vec![2.8e-3, 3.6e-3, 6e-3];
+    let file = std::env::temp_dir().join(format!("imss-room-example-{}.json", std::process::id()));
+    std::fs::write(&file, serde_json::to_string_pretty(&room)?)?;
+    let args = Args {
         export: None,
+        room: Some(file.clone()),
+        print_room: false,
         instance: None,
         json: false,
         time_limit: 30.0,
-        solver: imss_cli::plan::Solver::Microlp,
+        solver: Solver::SetCover,
         out: Some(out.clone()),
     };
     imss_cli::plan::run(&args)?;
@@ -22,5 +32,6 @@ fn main() -> anyhow::Result<()> {
         std::fs::read_dir(&out)?.filter_map(|e| e.ok().map(|e| e.file_name())).collect::<Vec<_>>()
     );
     std::fs::remove_dir_all(&out)?;
+    std::fs::remove_file(&file)?;
     Ok(())
 }

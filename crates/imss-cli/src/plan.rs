@@ -1,19 +1,79 @@
-//! `imss plan`: plan the default room (the plan as JSON and SVG views), export its
-//! covering instance, or solve any instance file (the way other solvers are compared).
+//! `imss plan`: plan the default room or a room file (the plan as JSON and SVG views), export
+//! its covering instance, or solve any instance file (the way other solvers are compared).
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context as _, Result};
-use coverage_ilp::presets::default_room;
-use coverage_ilp::{Backend, Instance, Progress, Solution, SolveParams, Status, solve_observed, verify};
+use coverage_ilp::presets::{Position, default_room};
+use coverage_ilp::{Backend, Instance, Planner, Progress, Solution, SolveParams, Status, solve_observed, verify};
+use serde::{Deserialize, Serialize};
+
+/// A room file of `imss plan --room` (what `--print-room` prints for the default room): the
+/// planner (room, camera, rail with its pans, tilts, vergences and corners, lens set,
+/// baselines, accuracy, person), the person positions `[x, y, heading]` and the demand `k`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoomFile {
+    /// What is planned and how.
+    pub planner: Planner,
+    /// Person positions `(x, y, heading)` (m, m, radians).
+    pub positions: Vec<Position>,
+    /// Pairs each target needs.
+    #[serde(default = "one")]
+    pub demand: u32,
+}
+
+/// The demand of a room file without one.
+fn one() -> u32 {
+    1
+}
+
+impl RoomFile {
+    /// The default 5 × 5 × 3 m room.
+    ///
+    /// # Errors
+    /// Never for the preset's constants.
+    pub fn default_room() -> Result<Self> {
+        let (planner, positions) = default_room()?;
+        Ok(Self { planner, positions, demand: 1 })
+    }
+
+    /// Reads a room file.
+    ///
+    /// # Errors
+    /// An unreadable file; malformed JSON or an unknown field (with its line and column); no
+    /// positions; a demand of 0.
+    pub fn read(path: &std::path::Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let room: Self = serde_json::from_str(&text).with_context(|| format!("room file {}", path.display()))?;
+        anyhow::ensure!(!room.positions.is_empty(), "room file {}: `positions` is empty", path.display());
+        anyhow::ensure!(room.demand > 0, "room file {}: `demand` is 0, which asks for nothing", path.display());
+        Ok(room)
+    }
+
+    /// The room's covering problem.
+    ///
+    /// # Errors
+    /// Positions outside the room; an invalid planner (field named).
+    pub fn build(&self) -> Result<coverage_ilp::Built> {
+        Ok(self.planner.build(self.planner.targets(&self.positions)?, self.demand)?)
+    }
+}
 
 /// Command-line options of `imss plan`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// Write the set-cover instance of the default 5 × 5 × 3 m room to this file.
+    /// Write the set-cover instance of the room (the default 5 × 5 × 3 m room, or `--room`) to
+    /// this file.
     #[arg(long, conflicts_with = "instance")]
     pub export: Option<PathBuf>,
+    /// Plan this room file instead of the default room (see `--print-room`).
+    #[arg(long, conflicts_with = "instance")]
+    pub room: Option<PathBuf>,
+    /// Print the default room as a room file (to edit, then plan with `--room`).
+    #[arg(long, conflicts_with_all = ["instance", "export", "room", "out"])]
+    pub print_room: bool,
     /// Solve this instance file (`{"targets", "covers", "demand", "cost"?, "conflicts"?}`).
     #[arg(long)]
     pub instance: Option<PathBuf>,
@@ -27,8 +87,8 @@ pub struct Args {
     /// bound as it goes), or `highs` (when built with the `highs` feature).
     #[arg(long, value_enum, default_value_t = Solver::Microlp)]
     pub solver: Solver,
-    /// Where the default room's plan goes (`plan.json`, `plan-top.svg`, `plan-side.svg`);
-    /// default `imss-plan` in the current folder.
+    /// Where the room's plan goes (`plan.json`, `plan-top.svg`, `plan-side.svg`); default
+    /// `imss-plan` in the current folder.
     #[arg(long, conflicts_with_all = ["export", "instance"])]
     pub out: Option<PathBuf>,
 }
@@ -74,14 +134,14 @@ fn solving(inst: &Instance, args: &Args) -> Result<Solution> {
     Ok(sol?)
 }
 
-/// Plans the default room into `out`.
-fn plan_default(out: &crate::output::OutputFolder, args: &Args) -> Result<()> {
-    let (planner, positions) = default_room()?;
-    let built = planner.build(planner.targets(&positions)?, 1)?;
+/// Plans `room` into `out`.
+fn plan_room(out: &crate::output::OutputFolder, args: &Args, room: &RoomFile, caption: &str) -> Result<()> {
+    let planner = &room.planner;
+    let built = room.build()?;
     let start = Instant::now();
     let sol = solving(&built.instance, args)?;
     let seconds = start.elapsed().as_secs_f64();
-    let check = verify(&planner, &built, &sol.selected, 0.1)?;
+    let check = verify(planner, &built, &sol.selected, 0.01)?;
     let pairs: Vec<_> = sol.selected.iter().map(|&s| built.candidates[s]).collect();
     let plan = serde_json::json!({
         "planner": planner,
@@ -92,17 +152,12 @@ fn plan_default(out: &crate::output::OutputFolder, args: &Args) -> Result<()> {
         "targets": built.targets.len(),
         "seconds": seconds,
     });
-    let centre = [(2.5, 2.5, 0.0)];
+    let size = planner.space.room.hi();
+    let centre = [(size.x / 2.0, size.y / 2.0, 0.0)];
     out.write("imss plan", |dir| {
         std::fs::write(dir.join("plan.json"), serde_json::to_string_pretty(&plan)? + "\n")?;
         crate::plan_views::write(
-            &crate::plan_views::Scene {
-                planner: &planner,
-                built: &built,
-                selected: &sol.selected,
-                people: &centre,
-                caption: "default 5 × 5 × 3 m room",
-            },
+            &crate::plan_views::Scene { planner, built: &built, selected: &sol.selected, people: &centre, caption },
             &dir.join("plan-top.svg"),
             &dir.join("plan-side.svg"),
         )
@@ -124,9 +179,16 @@ fn plan_default(out: &crate::output::OutputFolder, args: &Args) -> Result<()> {
 /// # Errors
 /// Unreadable or invalid files; solver failures.
 pub fn run(args: &Args) -> Result<()> {
+    if args.print_room {
+        println!("{}", serde_json::to_string_pretty(&RoomFile::default_room()?)?);
+        return Ok(());
+    }
+    let (room, caption) = match &args.room {
+        Some(path) => (RoomFile::read(path)?, format!("room file {}", path.display())),
+        None => (RoomFile::default_room()?, "default 5 × 5 × 3 m room".to_owned()),
+    };
     if let Some(path) = &args.export {
-        let (planner, positions) = default_room()?;
-        let built = planner.build(planner.targets(&positions)?, 1)?;
+        let built = room.build()?;
         std::fs::write(path, serde_json::to_string(&built.instance)? + "\n")
             .with_context(|| format!("writing {}", path.display()))?;
         println!(
@@ -140,7 +202,7 @@ pub fn run(args: &Args) -> Result<()> {
     let Some(path) = args.instance.as_ref() else {
         let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("imss-plan"));
         let folder = crate::output::OutputFolder::claim(&dir)?;
-        return plan_default(&folder, args);
+        return plan_room(&folder, args, &room, &caption);
     };
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let inst = Instance::from_json(&text)?;

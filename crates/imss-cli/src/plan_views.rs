@@ -72,26 +72,29 @@ fn write_top(scene: &Scene<'_>, path: &Path) -> Result<()> {
     for (i, &s) in selected.iter().enumerate() {
         let c = &built.candidates[s];
         let colour = palette(i);
-        // The left camera's footprint stands for the pair's (the right one is the same, shifted).
-        let outline: Vec<(f64, f64)> = c
-            .poses
-            .0
-            .footprint(&planner.camera, FACE_HEIGHT, 12)
-            .iter()
-            .map(|p| (p.x.clamp(0.0, room.x), p.y.clamp(0.0, room.y)))
-            .collect();
-        let mut closed = outline.clone();
-        closed.extend(outline.first().copied());
-        chart.draw_series([PathElement::new(closed, colour.mix(0.7).stroke_width(1))]).map_err(err)?;
+        let model = planner.model_of(c)?;
+        // Both cameras' footprints (turned towards each other when the pair converges).
+        for pose in [c.poses.0, c.poses.1] {
+            let outline: Vec<(f64, f64)> = pose
+                .footprint(&model, FACE_HEIGHT, 12)
+                .iter()
+                .map(|p| (p.x.clamp(0.0, room.x), p.y.clamp(0.0, room.y)))
+                .collect();
+            let mut closed = outline.clone();
+            closed.extend(outline.first().copied());
+            chart.draw_series([PathElement::new(closed, colour.mix(0.7).stroke_width(1))]).map_err(err)?;
+        }
         let (a, b) = (c.poses.0.position, c.poses.1.position);
         chart
             .draw_series([PathElement::new(vec![(a.x, a.y), (b.x, b.y)], colour.stroke_width(4))])
             .map_err(err)?
             .label(format!(
-                "pair {s}: B {:.2} m, pan {:.0}°, tilt {:.0}°",
+                "pair {s}: B {:.2} m, pan {:.0}°, vergence {:.0}°, tilt {:.0}°, f {:.1} mm",
                 c.baseline,
-                c.poses.0.pan.to_degrees(),
-                c.poses.0.tilt.to_degrees()
+                (0.5 * (c.poses.0.pan + c.poses.1.pan)).to_degrees(),
+                c.vergence.to_degrees(),
+                c.poses.0.tilt.to_degrees(),
+                model.intrinsics.focal_length() * 1e3
             ))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], colour.stroke_width(4)));
         chart.draw_series([a, b].map(|p| Circle::new((p.x, p.y), 4, colour.filled()))).map_err(err)?;
@@ -145,6 +148,7 @@ fn write_side(scene: &Scene<'_>, path: &Path) -> Result<()> {
     for (i, &s) in selected.iter().enumerate() {
         let c = &built.candidates[s];
         let colour = palette(i);
+        let half_elevation = planner.model_of(c)?.half_elevation();
         for pose in [c.poses.0, c.poses.1] {
             let (_, _, axis) = pose.axes();
             let horizontal = axis.x.hypot(axis.y).max(1e-9);
@@ -153,7 +157,7 @@ fn write_side(scene: &Scene<'_>, path: &Path) -> Result<()> {
                 continue; // looking along y: its rays would collapse onto a vertical line
             }
             // The elevation limits in the optical axis' vertical plane, projected onto x–z.
-            for dt in [-planner.camera.half_elevation(), 0.0, planner.camera.half_elevation()] {
+            for dt in [-half_elevation, 0.0, half_elevation] {
                 let e = pose.tilt + dt;
                 let d = (axis.x / horizontal * e.cos(), e.sin());
                 let t = if d.1 < 0.0 { (pose.position.z / -d.1).min(reach) } else { reach };

@@ -401,6 +401,49 @@ fn plan_rejects_bad_instances_and_keeps_its_time_limit() {
     assert_kept(&dir, &mine, &file);
 }
 
+#[test]
+fn plan_rejects_bad_room_files_by_field() {
+    let dir = scratch("plan-room");
+    let exe = env!("CARGO_BIN_EXE_imss");
+    let printed = std::process::Command::new(exe).args(["plan", "--print-room"]).output().expect("runs");
+    assert!(printed.status.success(), "{}", String::from_utf8_lossy(&printed.stderr));
+    let base: Value = serde_json::from_slice(&printed.stdout).expect("the default room is JSON");
+    let mut cases = Vec::new();
+    let mut bad = |name: &str, edit: &dyn Fn(&mut Value), words: &'static [&'static str]| {
+        let file = variant(&dir, &format!("{name}.json"), &base, edit);
+        cases.push(case(name, &["plan", "--room", &file], Expect::Error(words)));
+    };
+    bad("a zero focal length", &|v| v["planner"]["lenses"] = json!([3.6e-3, 0.0]), &["lenses", "positive"]);
+    bad("a negative focal length", &|v| v["planner"]["lenses"] = json!([-2.8e-3]), &["lenses", "positive"]);
+    bad("a vergence beyond 90°", &|v| v["planner"]["rail"]["vergences"] = json!([0.0, 1.6]), &["rail.vergences"]);
+    bad("a negative vergence", &|v| v["planner"]["rail"]["vergences"] = json!([-0.2]), &["rail.vergences"]);
+    bad("no vergences", &|v| v["planner"]["rail"]["vergences"] = json!([]), &["rail.vergences"]);
+    bad("an unknown rail field", &|v| v["planner"]["rail"]["colour"] = json!(1), &["unknown field `colour`"]);
+    bad("an unknown field", &|v| v["rooms"] = json!(1), &["unknown field `rooms`"]);
+    bad("no positions", &|v| v["positions"] = json!([]), &["positions", "empty"]);
+    bad("a position outside", &|v| v["positions"] = json!([[9.0, 1.0, 0.0]]), &["outside"]);
+    bad("demand 0", &|v| v["demand"] = json!(0), &["demand", "0"]);
+    bad("inverted ranges", &|v| v["planner"]["camera"]["min_range"] = json!(20.0), &["range"]);
+    bad("a zero accuracy", &|v| v["planner"]["accuracy"] = json!(0.0), &["accuracy"]);
+    bad("a string for a number", &|v| v["planner"]["b_min"] = json!("half"), &["invalid type", "line"]);
+    let not_json = dir.join("not-json.json");
+    std::fs::write(&not_json, "{\"planner\": ").expect("writes");
+    cases.push(case("not JSON", &["plan", "--room", &path(&not_json)], Expect::Error(&["room file", "line 1"])));
+    // The wide design space plans the default room with fewer pairs than the narrow one.
+    let wide = variant(&dir, "wide.json", &base, |v| {
+        v["planner"]["rail"]["vergences"] = json!([0.0, 15f64.to_radians(), 30f64.to_radians()]);
+        v["planner"]["rail"]["corners"] = json!(true);
+        v["planner"]["lenses"] = json!([2.8e-3, 3.6e-3, 6e-3]);
+    });
+    let out = path(&dir.join("wide-plan"));
+    cases.push(case(
+        "the wide design space",
+        &["plan", "--room", &wide, "--solver", "set-cover", "--out", &out],
+        Expect::Prints(&["6 pairs", "Optimal", "294 of 294"]),
+    ));
+    run(cases, &dir);
+}
+
 /// `lines` with column `k` of every data row replaced by `v(row)`.
 fn column(lines: &[&str], k: usize, v: impl Fn(usize) -> String) -> String {
     let mut out = vec![lines[0].to_owned()];

@@ -491,6 +491,8 @@ impl Scenario {
             inset: 0.05,
             pans: self.cameras.pans_deg.iter().map(|p| p * deg).collect(),
             tilts: self.cameras.tilts_deg.iter().map(|t| t * deg).collect(),
+            vergences: vec![0.0],
+            corners: false,
         })
     }
 

@@ -84,6 +84,8 @@ fn planner(s: &Scenario) -> Result<Planner> {
         accuracy: c.accuracy,
         person: Tetrahedron::new(0.3, 1.7)?,
         kind: TargetKind::Vertices,
+        lenses: Vec::new(),
+        dither: 1,
     })
 }
 

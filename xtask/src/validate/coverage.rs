@@ -1,7 +1,8 @@
 //! Claims `coverage.*`: planning the stereo pairs of a room (Papers V and VI) — the Paper V
 //! case, ILP against greedy on the 5 × 5 × 3 m room, the independent check, brute force on tiny
-//! instances, presolve, the moving-camera plan along a tracked path, and our own covering solver
-//! against HiGHS's committed figures.
+//! instances, presolve, the moving-camera plan along a tracked path, the design space
+//! (convergent pairs, pairs across a corner, a lens set) in a room where it saves pairs and one
+//! where it does not, the dither's shorter depth step, and our own covering solver against HiGHS's committed figures.
 
 use anyhow::Result;
 use coverage_ilp::nalgebra::{Point3, Vector3};
@@ -16,8 +17,15 @@ use serde_json::json;
 
 use super::{Check, Claim, Context, least, worst};
 
-/// The independent check's allowance for the general-pair depth interval over the parallel model.
-const SLACK: f64 = 0.1;
+/// The independent check's allowance over the required accuracy: the planner's depth step
+/// (iso-disparity surfaces, bisection) and the check's (a march along the ray, interpolated)
+/// are one quantity found two ways.
+const SLACK: f64 = 0.01;
+
+/// The depth accuracy (m) of the dither claim: one the undithered pairs of the 5 × 5 room meet
+/// only close up (14 pairs against 12 dithered; at 4 cm they find no plan within a minute, the
+/// mounts' conflicts leaving none, which the solver does not prove).
+const DITHER_ACCURACY: f64 = 0.05;
 
 /// Runs every `coverage.*` claim and writes the plan views.
 pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
@@ -25,8 +33,172 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     claims.extend(room_cases(ctx)?);
     claims.push(brute(ctx)?);
     claims.extend(moving(ctx)?);
+    claims.extend(design(ctx)?);
     claims.push(against_highs(ctx)?);
     Ok(claims)
+}
+
+/// One extension of the design space, applied to a planner.
+type Widening = fn(&mut Planner);
+
+/// Convergent pairs: vergences of 0°, 15° and 30° (Papers I and V).
+fn with_vergences(p: &mut Planner) {
+    p.rail.vergences = [0.0_f64, 15.0, 30.0].map(f64::to_radians).to_vec();
+}
+
+/// Pairs across a corner (Paper VI's mixed walls).
+fn with_corners(p: &mut Planner) {
+    p.rail.corners = true;
+}
+
+/// A lens set of 2.8, 3.6 and 6 mm.
+fn with_lenses(p: &mut Planner) {
+    p.lenses = vec![2.8e-3, 3.6e-3, 6e-3];
+}
+
+/// The design space beyond parallel pairs on one wall with one lens: all three extensions.
+fn widen(p: &mut Planner) {
+    with_vergences(p);
+    with_corners(p);
+    with_lenses(p);
+}
+
+/// The same planner with the design space's extensions dropped (the control: a planner that
+/// ignores them).
+fn narrow(p: &Planner) -> Planner {
+    let mut out = p.clone();
+    out.rail.vergences = vec![0.0];
+    out.rail.corners = false;
+    out.lenses.clear();
+    out
+}
+
+/// The proven optimum of `planner` on `positions` (NaN unless proven) with its plan, its built
+/// instance, and the independent check's covered share.
+fn plan_of(
+    planner: &Planner,
+    positions: &[Position],
+    limit: f64,
+) -> Result<(f64, coverage_ilp::Built, Vec<usize>, f64)> {
+    let built = planner.build(planner.targets(positions)?, 1)?;
+    let params = SolveParams { backend: Backend::SetCover, ..SolveParams::within(limit) }.check()?;
+    let sol = solve_with(&built.instance, &params)?;
+    let share = verify(planner, &built, &sol.selected, SLACK)?.share();
+    let proven = if sol.status == Status::Optimal { sol.objective } else { f64::NAN };
+    Ok((proven, built, sol.selected, share))
+}
+
+/// Claims `coverage.design.*`: convergent pairs, pairs across a corner and a lens set, in a
+/// room where they lower the pair count (the 5 × 5 × 3 m room) and one where they do not
+/// (3 × 3 × 3 m), every plan re-checked independently.
+fn design(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let mut rows = Vec::new();
+    let (mut min_share, mut min_share_control) = (1.0_f64, 1.0_f64);
+    let mut gains = Vec::new();
+    for (name, (base, positions)) in [("5 × 5 × 3 m", default_room()?), ("3 × 3 × 3 m", room(3.0, 3.0, 3.0, 0.5)?)]
+    {
+        let (base_pairs, ..) = plan_of(&base, &positions, 60.0)?;
+        let mut wide = base.clone();
+        widen(&mut wide);
+        let mut alone = Vec::new();
+        let extensions: [(&str, Widening); 3] =
+            [("vergences", with_vergences), ("corners", with_corners), ("lenses", with_lenses)];
+        for (what, f) in extensions {
+            let mut one = base.clone();
+            f(&mut one);
+            alone.push(json!({"extension": what, "pairs": plan_of(&one, &positions, 60.0)?.0}));
+        }
+        let (wide_pairs, built, selected, share) = plan_of(&wide, &positions, 60.0)?;
+        // The controls: the wide planner with its extensions ignored, and (for the room without
+        // a gain) the wide planner stopped after 1 ms, before it proves its plan.
+        let (ignored, ..) = plan_of(&narrow(&wide), &positions, 60.0)?;
+        let (stopped, ..) = plan_of(&wide, &positions, 1e-3)?;
+        let fewer: Vec<usize> = selected[..selected.len().saturating_sub(1)].to_vec();
+        let share_fewer = verify(&wide, &built, &fewer, SLACK)?.share();
+        let (a, b) = ctx.pick(share, share_fewer);
+        min_share = least(min_share, a);
+        min_share_control = least(min_share_control, b);
+        let chosen = |f: &dyn Fn(&coverage_ilp::StereoCandidate) -> bool| {
+            selected.iter().filter(|&&s| f(&built.candidates[s])).count()
+        };
+        let lenses: Vec<usize> = (0..wide.lenses.len()).map(|l| chosen(&|c| c.lens == l)).collect();
+        rows.push(json!({
+            "room": name, "base_pairs": base_pairs, "wide_pairs": wide_pairs, "alone": alone,
+            "wide_candidates": built.instance.covers.len(), "targets": built.instance.targets,
+            "chosen_convergent": chosen(&|c| c.vergence > 0.0),
+            "chosen_across_corner": chosen(&|c| c.across_corner(&built.mounts)),
+            "chosen_per_lens_mm": wide.lenses.iter().map(|f| f * 1e3).zip(lenses).collect::<Vec<_>>(),
+            "check_share": share,
+        }));
+        gains.push((base_pairs - wide_pairs, base_pairs - ignored, base_pairs - stopped));
+    }
+    // The dither (Papers II, III): the 5 × 5 room at an accuracy its undithered pairs meet only
+    // close up, planned with the thesis's two-stage dither on every pair.
+    let (base, positions) = default_room()?;
+    let tight = Planner { accuracy: DITHER_ACCURACY, ..base };
+    let dithered = Planner { dither: 2, ..tight.clone() };
+    let (plain_pairs, ..) = plan_of(&tight, &positions, 60.0)?;
+    let (dither_pairs, built, selected, share) = plan_of(&dithered, &positions, 60.0)?;
+    let (ignored, ..) = plan_of(&Planner { dither: 1, ..dithered.clone() }, &positions, 60.0)?;
+    // The check's own control here: the dithered plan checked as if its pairs did not dither.
+    let share_undithered = verify(&tight, &built, &selected, SLACK)?.share();
+    let (a, b) = ctx.pick(share, share_undithered);
+    min_share = least(min_share, a);
+    min_share_control = least(min_share_control, b);
+    let (dither_gain, dither_ignored) = ctx.pick(plain_pairs - dither_pairs, plain_pairs - ignored);
+    let dither_row = json!({
+        "room": "5 × 5 × 3 m", "accuracy_m": DITHER_ACCURACY, "plain_pairs": plain_pairs,
+        "dithered_pairs": dither_pairs, "stages": dithered.dither, "check_share": share,
+        "check_share_as_undithered": share_undithered,
+    });
+    let rows = json!(rows);
+    let source = "issue 22: convergent and mixed-wall pairs and a lens set, chosen where they lower the pair count";
+    let (gain, gain_ignored) = ctx.pick(gains[0].0, gains[0].1);
+    let (same, same_stopped) = ctx.pick(gains[1].0, gains[1].2);
+    Ok(vec![
+        Claim::new(
+            "coverage.design.fewer_pairs",
+            "V, VI",
+            "5 × 5 × 3 m room (faces, k = 1, 10 cm accuracy): pairs saved by the wide design space (vergences 0°, 15°, 30°; pairs across a corner; lenses 2.8, 3.6, 6 mm) over parallel pairs on one wall with the 3.6 mm lens (both optima proven by SetCover)",
+            source,
+            Check::AtLeast(1.0),
+            gain,
+        )
+        .with("rooms", rows.clone())
+        .control("the wide planner with its vergences, corners and lenses ignored", gain_ignored),
+        Claim::new(
+            "coverage.design.no_gain",
+            "V, VI",
+            "3 × 3 × 3 m room: the wide design space needs exactly as many pairs as the narrow one (a superset never needs more; here it needs no fewer: base − wide, both proven)",
+            source,
+            Check::Absolute { reference: 0.0, tolerance: 0.0 },
+            same,
+        )
+        .control("the wide planner stopped after 1 ms, before it proves its plan", same_stopped),
+        Claim::new(
+            "coverage.design.dither",
+            "II, III, VI",
+            "5 × 5 × 3 m room at 5 cm depth accuracy: pairs saved by the two-stage dither on every pair (four image pairs, disparity quantised at p/2) over undithered pairs (both optima proven by SetCover)",
+            "Paper II: dithering halves the quantisation step (methods.md §3.3)",
+            Check::AtLeast(1.0),
+            dither_gain,
+        )
+        .with("room", dither_row)
+        .control("the dithered planner with its dither ignored (one stage)", dither_ignored),
+        Claim::new(
+            "coverage.design.independent_check",
+            "V, VI",
+            "Every wide-design plan (both rooms) and the dithered plan pass the independent check, whose depth step is marched along the ray on the fused pixel grid (smallest covered share)",
+            "stereo-geom general pair, re-projected afresh",
+            Check::Absolute { reference: 1.0, tolerance: 0.0 },
+            min_share,
+        )
+        .with("slack", json!(SLACK))
+        .control(
+            "each wide plan with its last pair taken away; the dithered plan checked as if it did not dither",
+            min_share_control,
+        ),
+    ])
 }
 
 fn options() -> SolveConfig {
@@ -490,7 +662,7 @@ fn against_highs(ctx: &mut Context) -> Result<Claim> {
     Ok(Claim::new(
         "coverage.solver.highs",
         "V",
-        "Our own covering solver (Lagrangian bounds, branch and bound) proves the same optimum as HiGHS on the scaling family's instances that HiGHS proves within 5 s (rooms of 5, 7 and 10 m, one or two tilts, k = 1 or 2; disagreements: not proven, or another cost). The harder four are solved and reported in full runs, not claimed: our solver proves the 7 m, k = 2 one in about 30 s (HiGHS 10 s), and not the three 10 m ones within 60 s",
+        "Our own covering solver (Lagrangian bounds, branch and bound) proves the same optimum as HiGHS on the scaling family's instances that HiGHS proves within 5 s (rooms of 5, 7 and 10 m, one or two tilts, k = 1 or 2; disagreements: not proven, or another cost). The harder three are solved and reported in full runs, not claimed: within 60 s our solver proves none of them (7 m and 10 m with two tilts, k = 2; 10 m, two tilts, k = 1), where HiGHS needs 16 s, 29 s and more than 120 s",
         "HiGHS (highspy), xtask/peers/figures/highs_cover.json",
         Check::AtMost(0.0),
         disagree as f64,
