@@ -206,3 +206,25 @@ pub fn write_atomically(
         Ok(r)
     })
 }
+
+/// The fusion claims' broken RFID fix: the readers' frame misregistered by [`MISREGISTRATION`]
+/// along `x`, and the fix reported as a hundred times more certain than it is (the tracker
+/// trusts it as if it were centimetre-accurate). Trusting fixes that are two metres off drags
+/// the fused tracks away; the claims' fusion must then lose to the better single sensor.
+///
+/// # Errors
+/// Never for a valid fix (a hundredth of a positive definite covariance is one).
+pub(crate) fn misregistered(
+    m: &imss_core::PositionMeasurement<2>,
+) -> imss_core::Result<imss_core::PositionMeasurement<2>> {
+    let mut z = *m.z();
+    z[0] += MISREGISTRATION;
+    let broken = imss_core::PositionMeasurement::from_parts(m.time(), m.sensor(), z, m.r() / 100.0)?;
+    Ok(match m.tag() {
+        Some(tag) => broken.with_tag(tag),
+        None => broken,
+    })
+}
+
+/// The misregistration (m) of [`misregistered`]'s RFID frame.
+pub(crate) const MISREGISTRATION: f64 = 2.0;

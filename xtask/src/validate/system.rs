@@ -83,14 +83,13 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     short.cameras.range[1] /= 3.0;
     let short_plan = System::new(short).map_or(f64::NAN, |s| coverage_of(s.plan()));
     let (plan_share, plan_control) = ctx.pick(coverage_of(system.plan()), short_plan);
-    // Fusion: its control fuses RFID fixes whose covariance is understated a hundred times
-    // (the tracker trusts the metre-accurate fixes as if they were centimetre-accurate).
+    // Fusion: its control fuses misregistered, overconfident RFID fixes (`misregistered`; fixes
+    // that were only overconfident stopped failing once the plan's pairs saw better).
     let overconfident = altered(plain, |_, f| {
         if let Some(fixes) = &mut f.rfid {
             for m in fixes.iter_mut() {
-                // A hundredth of a positive definite covariance is one.
-                if let Ok(deflated) = m.with_covariance(m.r() / 100.0) {
-                    *m = deflated;
+                if let Ok(broken) = crate::validate::misregistered(m) {
+                    *m = broken;
                 }
             }
         }
@@ -125,7 +124,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         .with("switches", json!({"vision": vision.switches, "rfid": rfid.switches, "fused": fused.switches}))
         .with("mot", json!({"vision": vision.mot, "rfid": rfid.mot, "fused": fused.mot}))
         .with("per_person", json!({"vision": vision.per_person, "rfid": rfid.per_person, "fused": fused.per_person}))
-        .control("the RFID fixes' covariance understated a hundred times", fusion_control),
+        .control("the RFID fixes 2 m off along x and their covariance understated a hundred times", fusion_control),
     ];
     claims.extend(occlusion(ctx, &system, plain, [vision, ungated_vision], [fused, ungated_fused])?);
     let rms =

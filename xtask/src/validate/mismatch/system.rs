@@ -255,14 +255,14 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
 
     // 2. Fusion against the better single sensor, in the realistic room: non-inferiority
     //    within 5 %, judged by the upper end of the 95 % block-bootstrap interval of the
-    //    pooled ratio. The control fuses RFID fixes whose covariance is understated a hundred
-    //    times (the tracker trusts the metre-accurate fixes as if they were centimetre-accurate).
+    //    pooled ratio. The control fuses misregistered, overconfident RFID fixes
+    //    (`misregistered`).
     let mut overconfident = runs.streams.clone();
     for f in &mut overconfident.frames {
         if let Some(fixes) = &mut f.rfid {
             for m in fixes.iter_mut() {
-                if let Ok(deflated) = m.with_covariance(m.r() / 100.0) {
-                    *m = deflated;
+                if let Ok(broken) = crate::validate::misregistered(m) {
+                    *m = broken;
                 }
             }
         }
@@ -291,7 +291,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         .with("idealised_pooled_ratio", json!(ratio(&ideal_blocks)))
         .with("realistic", runs.summary()?)
         .with("idealised", idealised.summary()?)
-        .control("the RFID fixes' covariance understated a hundred times", control_hi),
+        .control("the RFID fixes 2 m off along x and their covariance understated a hundred times", control_hi),
     );
     Ok(claims)
 }
