@@ -169,6 +169,15 @@ fn fusion_session(endpoint: &str, room: &Room) -> Result<ZenohBus> {
     )
 }
 
+/// A path `imss-<kind>-<process>-<run>-<name>` in the temporary folder, of this process and run
+/// alone: runs of rooms of one name side by side (a building run three times at once) keep
+/// their files apart.
+pub(crate) fn scratch(kind: &str, name: &str) -> std::path::PathBuf {
+    static RUN: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let run = RUN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    std::env::temp_dir().join(format!("imss-{kind}-{}-{run}-{name}", std::process::id()))
+}
+
 /// Runs the room of `system` as nodes over Zenoh on loopback, each in its own thread and
 /// session.
 ///
@@ -177,7 +186,7 @@ fn fusion_session(endpoint: &str, room: &Room) -> Result<ZenohBus> {
 pub fn room_over_zenoh(system: &System, streams: &Streams, room: &str, plan: NetPlan) -> Result<NetRun> {
     let keys = Keys::new(room)?;
     let cameras = if plan.moving { system.scenario().moving.pairs } else { system.views().len() };
-    let certificates = std::env::temp_dir().join(format!("imss-certs-{}-{room}", std::process::id()));
+    let certificates = scratch("certs", room);
     let secure = if plan.secure {
         let policy = Policy::new(&keys, cameras as u32, &[])?;
         write_room_certificates(&certificates, &policy, &[])?;
@@ -209,7 +218,7 @@ fn run_room(system: &System, streams: &Streams, room: &Room, plan: NetPlan, came
     let keys = &room.keys;
     let (endpoint, first_bus) = listen(room)?;
     let fps = system.scenario().frame_rate;
-    let checkpoint = std::env::temp_dir().join(format!("imss-validate-{}-{}.jsonl", std::process::id(), keys.room));
+    let checkpoint = scratch("validate", &format!("{}.jsonl", keys.room));
     let _ = std::fs::remove_file(&checkpoint);
     let fusion =
         FusionParams { stale_after: plan.stale_after, moving: plan.moving, ..FusionParams::default() }.check()?;

@@ -148,7 +148,7 @@ pub fn room_with_rogues(system: &System, streams: &Streams, room: &str, secure: 
         return Err(Error::Config { field: "system", reason: format!("{cameras} pairs: the rogue camera needs two") });
     }
     let policy = Policy::new(&keys, cameras, &VIEWERS)?;
-    let dir = std::env::temp_dir().join(format!("imss-rogues-{}-{room}", std::process::id()));
+    let dir = crate::loopback::scratch("rogues", room);
     let (certs, other) = (dir.join("room"), dir.join("other"));
     if secure {
         write_room_certificates(&certs, &policy, &[])?;
