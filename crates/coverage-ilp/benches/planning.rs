@@ -1,9 +1,10 @@
 //! Building and solving the default 5 × 5 × 3 m room (and building it with the wide design
 //! space: vergences, pairs across a corner, three lenses), building the 10 × 10 × 3 m room's
-//! coverage matrix at 0.25 m resolution, and each backend on instances of the scaling family
-//! (`presets::scaling`) to a proven optimum.
+//! coverage matrix at 0.25 m resolution, the care-home floor (`presets::care_home_floor`)
+//! built and solved, and each backend on instances of the scaling family (`presets::scaling`)
+//! to a proven optimum.
 
-use coverage_ilp::presets::{default_room, room, scaling};
+use coverage_ilp::presets::{care_home_floor, default_room, room, scaling};
 use coverage_ilp::{Backend, SolveConfig, SolveParams, greedy, presolve, solve_with};
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -36,6 +37,19 @@ fn planning(c: &mut Criterion) {
     let mut g = c.benchmark_group("room 10x10x3 @0.25 m");
     g.sample_size(10);
     g.bench_function("build", |b| b.iter(|| big.build(targets.clone(), 1).expect("builds")));
+    g.finish();
+    // The care-home floor (14 × 14 m, twelve rooms, a privacy zone), built and solved room by
+    // room with SetCover: the budget is 30 s.
+    let floor = care_home_floor().expect("valid");
+    let config = SolveParams { backend: Backend::SetCover, ..SolveParams::within(120.0) }.check().expect("valid");
+    let mut g = c.benchmark_group("care-home floor 14x14 m");
+    g.sample_size(10);
+    g.bench_function("build + solve", |b| {
+        b.iter(|| {
+            let built = floor.build().expect("builds");
+            floor.solve(&built, &config).expect("solves")
+        })
+    });
     g.finish();
     // Instances each backend proves within a minute (7 m, two tilts, k = 1: 18 pairs; 10 m,
     // one tilt, k = 2: 80 pairs).

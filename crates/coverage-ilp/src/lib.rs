@@ -34,6 +34,7 @@
 //! | instance | [`Planner`], [`Built`], [`Instance`], [`Demand`]; its bounds [`MAX_TARGETS`], [`MAX_CANDIDATES`], [`MAX_ENTRIES`], [`MAX_COST`] |
 //! | solving | [`greedy`], [`solve`], [`solve_with`], [`solve_observed`], [`Progress`], [`SolveParams`], [`SolveConfig`], [`Backend`], [`presolve`], [`Presolved`], [`max_coverage`], [`max_coverage_with`], [`Covered`], [`brute_force`], [`Solution`], [`Status`], [`MAX_TIME_LIMIT`], [`GRACE`], [`PACKING_CHECK`] |
 //! | moving cameras | [`MovingPlan`], [`MovingStep`], [`Planner::plan_moving`], [`Planner::retarget`], [`Retarget`] |
+//! | a floor of rooms | [`Floor`], [`FloorRoom`], [`FloorBuilt`], [`FloorCheck`], [`PRIVACY_GRID`], [`on_floor`], [`presets::care_home_floor`] |
 //! | plan views | [`FloorMap`], [`Planner::floor_map`] |
 //! | checking | [`verify`], [`CheckReport`], [`MARCH`] |
 //! | ready-made rooms | [`presets`] |
@@ -60,6 +61,13 @@
 //! integer costs is proven optimal as soon as incumbent − bound < 1. Cameras may also move:
 //! [`Planner::plan_moving`] keeps a path of person positions covered with the fewest pairs
 //! while minimising rail travel (an assignment ILP per step).
+//!
+//! A whole floor ([`Floor`], e.g. [`presets::care_home_floor`]: five bedrooms, a day room, a
+//! corridor and five private bathrooms on 14 × 14 m) is a set of rectangular rooms that must
+//! not overlap, each with its own planner, demand (0 for a private room) and privacy zones (no
+//! camera of an offered pair sees them); the rooms' instances are joined, and
+//! [`Floor::solve`] proves the optimum room by room (78 pairs in about 4 s on that floor,
+//! criterion bench `planning`, where the joined search with SetCover stopped after 60 s at 79).
 //!
 //! # Solvers
 //! Three backends ([`Backend`]) solve the same model; every solve has one time limit for all
@@ -118,7 +126,10 @@
 //! rooms we use instead. A dither is a setting of the whole room (every pair dithers, with
 //! uniform stages on both cameras), not a choice per pair; its grid is the fused one, whatever
 //! the actuation (a sensor shift, or Paper II's camera translation, whose offset holds at the
-//! rough depth only).
+//! rough depth only). A floor map is rectangles (so it closes by construction; walls at any
+//! angle are not modelled), and a camera sees only its own room (no view through a door).
+//! Privacy zones are sampled on their faces: the planner's test on the zone grown by
+//! [`PRIVACY_GRID`], the check's on a finer grid of the zone itself.
 //!
 //! # References
 //! - J. Chen et al., "Optimal camera planning under versatile user constraints in multi-camera
@@ -132,6 +143,7 @@ pub use crate::{
     camera::{CameraModel, CameraPose},
     check::{CheckReport, MARCH, verify},
     error::{Error, Result},
+    floor::{Floor, FloorBuilt, FloorCheck, FloorRoom, PRIVACY_GRID, on_floor},
     instance::{Built, Demand, Instance, MAX_CANDIDATES, MAX_COST, MAX_DITHER, MAX_ENTRIES, MAX_TARGETS, Planner},
     map::FloorMap,
     moving::{CHANGE, MovingPlan, MovingStep, Retarget},
@@ -151,6 +163,7 @@ mod branch;
 mod camera;
 mod check;
 mod error;
+mod floor;
 mod instance;
 mod lagrange;
 mod map;

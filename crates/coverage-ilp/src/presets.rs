@@ -1,10 +1,11 @@
 //! Ready-made rooms: the defaults of `imss plan` and `validate`, and the benchmarks.
 
-use imss_core::Intrinsics;
-use imss_core::nalgebra::Vector3;
+use imss_core::nalgebra::{Point3, Vector3};
+use imss_core::{Aabb, Intrinsics};
 
 use crate::camera::CameraModel;
 use crate::error::Result;
+use crate::floor::{Floor, FloorRoom};
 use crate::instance::{Instance, Planner};
 use crate::person::{TargetKind, Tetrahedron};
 use crate::rail::Rail;
@@ -91,4 +92,48 @@ pub fn scaling(width: f64, tilts: usize, k: u32) -> Result<Instance> {
     let mut core = built.instance.coverable()?.0;
     core.conflicts.clear();
     Ok(core)
+}
+
+/// A care-home floor of 14 × 14 × 3 m for [`Floor`]: five bedrooms (4.5 × 4.5 m, the last
+/// 5 × 4.5 m) and a day room (5 × 6 m), each of demand 1 with [`room`]'s cameras, rail and
+/// positions; a corridor of 14 × 2 m across the middle (demand 1, positions along its axis);
+/// five private bathrooms of 2.5 × 1.5 m (demand 0) beside the bedrooms; and in bedroom 1 a
+/// wash corner of 0.8 × 0.8 m behind a 2 m screen (two occluding boxes), a privacy zone up to
+/// 1.8 m (no position within 0.5 m of the screen). Gaps between the rooms are walls and
+/// cupboards.
+///
+/// # Errors
+/// Never for these constants; the `Result` carries the model's validation.
+pub fn care_home_floor() -> Result<Floor> {
+    let mut rooms = Vec::new();
+    let mut add = |name: &str, origin: (f64, f64), (w, d): (f64, f64), demand: u32| -> Result<()> {
+        let (planner, positions) = room(w, d, 3.0, 0.5)?;
+        let positions = if demand == 0 { Vec::new() } else { positions };
+        rooms.push(FloorRoom { name: name.into(), origin, planner, positions, demand, privacy: Vec::new() });
+        Ok(())
+    };
+    let bedroom = (4.5, 4.5);
+    let bathroom = (2.5, 1.5);
+    add("bedroom-1", (0.0, 0.0), bedroom, 1)?;
+    add("bedroom-2", (4.5, 0.0), bedroom, 1)?;
+    add("day-room", (9.0, 0.0), (5.0, 6.0), 1)?;
+    add("bathroom-1", (0.0, 4.5), bathroom, 0)?;
+    add("bathroom-2", (4.5, 4.5), bathroom, 0)?;
+    add("corridor", (0.0, 6.0), (14.0, 2.0), 1)?;
+    add("bedroom-3", (0.0, 8.0), bedroom, 1)?;
+    add("bedroom-4", (4.5, 8.0), bedroom, 1)?;
+    add("bedroom-5", (9.0, 8.0), (5.0, 4.5), 1)?;
+    add("bathroom-3", (0.0, 12.5), bathroom, 0)?;
+    add("bathroom-4", (4.5, 12.5), bathroom, 0)?;
+    add("bathroom-5", (9.0, 12.5), bathroom, 0)?;
+    // Bedroom 1's wash corner, behind a 2 m screen on its two open sides.
+    let corner = &mut rooms[0];
+    corner.planner.space.obstacles.extend([
+        Aabb::new(Point3::new(0.0, 3.65, 0.0), Point3::new(0.85, 3.7, 2.0))?,
+        Aabb::new(Point3::new(0.8, 3.7, 0.0), Point3::new(0.85, 4.5, 2.0))?,
+    ]);
+    corner.privacy.push(Aabb::new(Point3::new(0.0, 3.7, 0.0), Point3::new(0.8, 4.5, 1.8))?);
+    // Nobody stands within half a metre of the screen, as of a wall.
+    corner.positions.retain(|&(x, y, _)| (x - 0.85).max(0.0).hypot((3.65 - y).max(0.0)) >= 0.5);
+    Ok(Floor { rooms })
 }

@@ -590,7 +590,7 @@ pub const MAX_TIME_LIMIT: f64 = 86_400.0;
 
 /// The proven relative gap of a plan of cost `value` over the lower bound `bound` (rounded up
 /// when every cost is `integral`: any plan's cost is then an integer).
-fn gap(value: f64, bound: f64, integral: bool) -> f64 {
+pub(crate) fn gap(value: f64, bound: f64, integral: bool) -> f64 {
     let bound = if integral { (bound - 1e-9).ceil() } else { bound };
     if value > 0.0 { (value - bound).max(0.0) / value } else { 0.0 }
 }

@@ -286,6 +286,39 @@ fn footprints_lie_on_their_plane_or_at_the_range_limit() {
 }
 
 #[test]
+fn a_care_home_floor_is_planned_room_by_room_with_its_privacy() {
+    let floor = presets::care_home_floor().expect("valid");
+    let built = floor.build().expect("builds");
+    // Private rooms have no instance; the joined one numbers the rooms' one after another.
+    let private: Vec<bool> = floor.rooms.iter().map(|r| r.demand == 0).collect();
+    assert_eq!(built.rooms.iter().map(Option::is_none).collect::<Vec<_>>(), private);
+    let each = |f: fn(&Built) -> usize| built.rooms.iter().flatten().map(f).sum::<usize>();
+    assert_eq!(built.instance.covers.len(), each(|b| b.candidates.len()));
+    assert_eq!(built.instance.targets, each(|b| b.targets.len()));
+    let config = SolveParams { backend: Backend::SetCover, ..SolveParams::within(60.0) }.check().expect("valid");
+    let sol = floor.solve(&built, &config).expect("solves");
+    assert_eq!(sol.status, Status::Optimal);
+    // The joined optimum is the sum of the rooms' own.
+    let alone: f64 =
+        built.rooms.iter().flatten().map(|b| solve_with(&b.instance, &config).expect("solves").objective).sum();
+    assert_eq!(sol.objective, alone);
+    let per_room = built.split(&sol.selected).expect("in range");
+    assert_eq!(per_room.iter().map(Vec::len).sum::<usize>(), sol.selected.len());
+    let check = floor.verify(&built, &sol.selected, 0.01).expect("checks");
+    assert_eq!((check.share(), check.peeking), (1.0, 0));
+    // Without its privacy zone bedroom 1 offers pairs that look into its wash corner.
+    let open = Floor { rooms: floor.rooms.iter().map(|r| FloorRoom { privacy: vec![], ..r.clone() }).collect() };
+    let open_built = open.build().expect("builds");
+    let first = |b: &FloorBuilt| b.rooms[0].as_ref().expect("bedroom 1 has a demand").candidates.len();
+    assert!(first(&open_built) > first(&built), "the zone removes candidates");
+    let offered: Vec<usize> = (0..first(&open_built)).collect();
+    assert!(floor.peeking(&open_built, &offered).expect("in range") > 0);
+    // A floor file reads back.
+    let json = serde_json::to_string(&floor).expect("serialises");
+    assert_eq!(serde_json::from_str::<Floor>(&json).expect("reads"), floor);
+}
+
+#[test]
 fn a_two_stage_dither_halves_the_depth_step() {
     // Paper II: with the thesis's four image pairs (two stages per camera) the disparity is
     // quantised at p/2, so the step along the ray is half the undithered one, to the first
@@ -678,5 +711,47 @@ mod bad_input {
         let old: Planner = serde_json::from_value(json).expect("reads");
         assert_eq!((old.rail.vergences.clone(), old.rail.corners, old.lenses.len()), (vec![0.0], false, 0));
         assert_eq!(old.dither, 1, "no dither");
+    }
+
+    #[test]
+    fn a_floor_map_names_its_bad_room() {
+        let floor = presets::care_home_floor().expect("valid");
+        let error = |f: &Floor| f.build().expect_err("invalid floor").to_string();
+        let mut f = floor.clone();
+        f.rooms[1].origin = (4.0, 0.0);
+        assert!(
+            error(&f).contains("rooms[1] (bedroom-2).origin") && error(&f).contains("overlaps rooms[0]"),
+            "{}",
+            error(&f)
+        );
+        let mut f = floor.clone();
+        f.rooms[2].origin.1 = f64::NAN;
+        assert!(error(&f).contains("rooms[2] (day-room).origin"), "{}", error(&f));
+        let mut f = floor.clone();
+        f.rooms[4].name = "bedroom-1".into();
+        assert!(error(&f).contains("rooms[4] (bedroom-1).name"), "{}", error(&f));
+        let mut f = floor.clone();
+        f.rooms[3].name = " ".into();
+        assert!(error(&f).contains("rooms[3].name"), "{}", error(&f));
+        assert!(error(&Floor { rooms: vec![] }).contains("rooms"));
+        let mut f = floor.clone();
+        f.rooms[0].privacy.push(Aabb::new(Point3::new(4.0, 4.0, 0.0), Point3::new(5.0, 5.0, 1.0)).expect("valid"));
+        assert!(error(&f).contains("rooms[0] (bedroom-1).privacy[1]"), "{}", error(&f));
+        let mut f = floor.clone();
+        f.rooms[1].privacy.push(Aabb::new(Point3::origin(), Point3::new(4.5, 4.5, 3.0)).expect("valid"));
+        assert!(error(&f).contains("no target outside the privacy zones"), "{}", error(&f));
+        let mut f = floor.clone();
+        f.rooms[1].positions.push((9.0, 1.0, 0.0));
+        assert!(error(&f).contains("rooms[1] (bedroom-2).positions"), "{}", error(&f));
+        let mut f = floor.clone();
+        f.rooms[1].planner.accuracy = -1.0;
+        assert!(error(&f).contains("rooms[1] (bedroom-2).planner"), "{}", error(&f));
+        let mut f = floor.clone();
+        f.rooms.iter_mut().for_each(|r| r.demand = 0);
+        assert!(error(&f).contains("no room has a demand"), "{}", error(&f));
+        let built = floor.build().expect("builds");
+        assert!(built.split(&[built.instance.covers.len()]).is_err(), "a candidate beyond the floor");
+        let unknown = r#"{"rooms": [], "walls": []}"#;
+        assert!(serde_json::from_str::<Floor>(unknown).is_err(), "an unknown field");
     }
 }

@@ -1,11 +1,12 @@
 //! SVG views of a camera plan: the room from above (a heat map of how many pairs see each floor
-//! cell, the cameras and their field-of-view footprints, the people) and from the side.
+//! cell, the cameras and their field-of-view footprints, the people) and from the side; a
+//! floor of rooms from above ([`write_floor`]).
 
 use std::path::Path;
 
 use anyhow::Result;
 use coverage_ilp::presets::Position;
-use coverage_ilp::{Built, Planner};
+use coverage_ilp::{Built, Floor, FloorBuilt, Planner};
 use plotters::prelude::*;
 
 use crate::plot::{colour_bar, err, palette, ramp};
@@ -176,6 +177,93 @@ fn write_side(scene: &Scene<'_>, path: &Path) -> Result<()> {
         let outline = vec![(lo, 0.0), (v[3].x, v[3].z), (hi, 0.0), (lo, 0.0)];
         chart.draw_series([PathElement::new(outline, BLACK.stroke_width(2))]).map_err(err)?;
     }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Writes the top view of a floor plan: each room's heat map of pairs seeing a floor cell,
+/// the rooms' walls and obstacles, private rooms (demand 0) shaded, privacy zones in red, and
+/// each pair's cameras.
+///
+/// # Errors
+/// When drawing or writing fails, or a room's map cannot be computed.
+pub fn write_floor(floor: &Floor, built: &FloorBuilt, selected: &[usize], caption: &str, path: &Path) -> Result<()> {
+    let per_room = built.split(selected)?;
+    let (mut x1, mut y1) = (0.0_f64, 0.0_f64);
+    for r in &floor.rooms {
+        let (_, _, a, b) = r.footprint();
+        (x1, y1) = (x1.max(a), y1.max(b));
+    }
+    let mut maps = Vec::new();
+    for ((r, b), chosen) in floor.rooms.iter().zip(&built.rooms).zip(&per_room) {
+        maps.push(match b {
+            Some(b) => Some(r.planner.floor_map(b, chosen, 0.1, FACE_HEIGHT)?),
+            None => None,
+        });
+    }
+    let hi = maps.iter().flatten().flat_map(|m| m.counts.iter().copied()).max().unwrap_or(0).max(1);
+    let hi = f64::from(hi);
+    let width = 720.0_f64.min(720.0 * x1 / y1);
+    let (w, h) = (width as u32 + 150, (width * y1 / x1) as u32 + 90);
+    let root = SVGBackend::new(path, (w, h)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (left, right) = root.split_horizontally(w - 100);
+    let mut chart = ChartBuilder::on(&left)
+        .caption(format!("{caption}: pairs seeing each cell at {FACE_HEIGHT} m"), ("sans-serif", 13))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(40)
+        .build_cartesian_2d(0.0..x1, 0.0..y1)
+        .map_err(err)?;
+    chart.configure_mesh().disable_mesh().x_desc("x (m)").y_desc("y (m)").draw().map_err(err)?;
+    for (((r, map), b), chosen) in floor.rooms.iter().zip(&maps).zip(&built.rooms).zip(&per_room) {
+        let (ox, oy, ex, ey) = r.footprint();
+        match (map, b) {
+            (Some(map), Some(b)) => {
+                chart
+                    .draw_series((0..map.ny).flat_map(|iy| (0..map.nx).map(move |ix| (ix, iy))).map(|(ix, iy)| {
+                        let (x0, y0) = (ox + ix as f64 * map.cell, oy + iy as f64 * map.cell);
+                        let v = f64::from(map.at(ix, iy)) / hi;
+                        Rectangle::new([(x0, y0), (x0 + map.cell, y0 + map.cell)], ramp(v).filled())
+                    }))
+                    .map_err(err)?;
+                for (i, &s) in chosen.iter().enumerate() {
+                    let c = &b.candidates[s];
+                    let colour = palette(i);
+                    let (p, q) = (c.poses.0.position, c.poses.1.position);
+                    let ends = [(ox + p.x, oy + p.y), (ox + q.x, oy + q.y)];
+                    chart.draw_series([PathElement::new(ends.to_vec(), colour.stroke_width(3))]).map_err(err)?;
+                    chart.draw_series(ends.map(|e| Circle::new(e, 3, colour.filled()))).map_err(err)?;
+                }
+            }
+            _ => {
+                chart
+                    .draw_series([Rectangle::new([(ox, oy), (ex, ey)], RGBColor(200, 200, 200).filled())])
+                    .map_err(err)?;
+            }
+        }
+        for o in &r.planner.space.obstacles {
+            chart
+                .draw_series([Rectangle::new(
+                    [(ox + o.lo().x, oy + o.lo().y), (ox + o.hi().x, oy + o.hi().y)],
+                    RGBColor(90, 90, 90).filled(),
+                )])
+                .map_err(err)?;
+        }
+        for z in &r.privacy {
+            chart
+                .draw_series([Rectangle::new(
+                    [(ox + z.lo().x, oy + z.lo().y), (ox + z.hi().x, oy + z.hi().y)],
+                    RGBColor(220, 60, 60).mix(0.35).filled(),
+                )])
+                .map_err(err)?;
+        }
+        chart.draw_series([Rectangle::new([(ox, oy), (ex, ey)], BLACK.stroke_width(2))]).map_err(err)?;
+        let label =
+            if r.demand == 0 { format!("{} (private)", r.name) } else { format!("{} (k = {})", r.name, r.demand) };
+        chart.draw_series([Text::new(label, (ox + 0.1, ey - 0.15), ("sans-serif", 11).into_font())]).map_err(err)?;
+    }
+    colour_bar(&right, 0.0, hi, "pairs")?;
     root.present().map_err(err)?;
     Ok(())
 }

@@ -2,14 +2,15 @@
 //! case, ILP against greedy on the 5 × 5 × 3 m room, the independent check, brute force on tiny
 //! instances, presolve, the moving-camera plan along a tracked path, the design space
 //! (convergent pairs, pairs across a corner, a lens set) in a room where it saves pairs and one
-//! where it does not, the dither's shorter depth step, and our own covering solver against HiGHS's committed figures.
+//! where it does not, the dither's shorter depth step, a care-home floor of rooms with
+//! private rooms and a privacy zone, and our own covering solver against HiGHS's committed figures.
 
 use anyhow::Result;
 use coverage_ilp::nalgebra::{Point3, Vector3};
-use coverage_ilp::presets::{Position, default_room, room};
+use coverage_ilp::presets::{Position, care_home_floor, default_room, room};
 use coverage_ilp::{
-    Aabb, Backend, Demand, Instance, Planner, SolveConfig, SolveParams, Space, Status, TargetKind, brute_force,
-    max_coverage, presolve, solve_with, verify,
+    Aabb, Backend, Demand, Floor, FloorBuilt, FloorRoom, Instance, Planner, SolveConfig, SolveParams, Space, Status,
+    TargetKind, brute_force, max_coverage, presolve, solve_with, verify,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
@@ -34,6 +35,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     claims.push(brute(ctx)?);
     claims.extend(moving(ctx)?);
     claims.extend(design(ctx)?);
+    claims.extend(floor(ctx)?);
     claims.push(against_highs(ctx)?);
     Ok(claims)
 }
@@ -672,4 +674,90 @@ fn against_highs(ctx: &mut Context) -> Result<Claim> {
     .with("instances", json!(rows))
     .with("limit_s", json!(OWN_LIMIT))
     .control("the solver stopped after 1 ms, before it proves its plan", disagree_control as f64))
+}
+
+/// Claims `coverage.floor.*`: the care-home floor ([`care_home_floor`]) planned as one
+/// instance, every room's demand met by the independent check, no camera looking into a
+/// privacy zone, and the floor's plot.
+fn floor(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let floor = care_home_floor()?;
+    let plan = |f: &Floor| -> Result<(FloorBuilt, coverage_ilp::Solution)> {
+        let built = f.build()?;
+        let params = SolveParams { backend: Backend::SetCover, ..SolveParams::within(120.0) }.check()?;
+        let sol = f.solve(&built, &params)?;
+        Ok((built, sol))
+    };
+    let start = std::time::Instant::now();
+    let (built, sol) = plan(&floor)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let check = floor.verify(&built, &sol.selected, SLACK)?;
+    // The controls: each room's plan without its last pair; the floor planned with its privacy
+    // zones dropped, checked against them.
+    let per_room = built.split(&sol.selected)?;
+    let mut fewer = Vec::new();
+    let mut start_of = 0;
+    for (r, chosen) in built.rooms.iter().zip(&per_room) {
+        if let Some((_, kept)) = chosen.split_last() {
+            fewer.extend(kept.iter().map(|s| s + start_of));
+        }
+        start_of += r.as_ref().map_or(0, |b| b.candidates.len());
+    }
+    let share_fewer = floor.verify(&built, &fewer, SLACK)?.share();
+    // The control: the floor planned with its privacy zones ignored, checked against them.
+    let open = Floor { rooms: floor.rooms.iter().map(|r| FloorRoom { privacy: Vec::new(), ..r.clone() }).collect() };
+    let (open_built, open_sol) = plan(&open)?;
+    let open_peeking = floor.peeking(&open_built, &open_sol.selected)?;
+    let rows: Vec<_> = floor
+        .rooms
+        .iter()
+        .zip(&per_room)
+        .zip(&check.rooms)
+        .map(|((r, chosen), c)| {
+            json!({
+                "room": r.name, "origin": r.origin, "size": [r.planner.space.room.hi().x, r.planner.space.room.hi().y],
+                "demand": r.demand, "privacy_zones": r.privacy.len(), "pairs": chosen.len(),
+                "check_share": c.as_ref().map(coverage_ilp::CheckReport::share),
+            })
+        })
+        .collect();
+    imss_cli::plan_views::write_floor(
+        &floor,
+        &built,
+        &sol.selected,
+        "Care-home floor",
+        &ctx.plot_path("coverage-floor-top.svg"),
+    )?;
+    let (share, share_control) = ctx.pick(check.share(), share_fewer);
+    let (peeking, peeking_control) = ctx.pick(check.peeking as f64, open_peeking as f64);
+    let details = json!({
+        "rooms": rows, "pairs": sol.objective, "status": status_name(&sol.status), "bound": sol.bound,
+        "candidates": built.instance.covers.len(), "targets": built.instance.targets,
+        "seconds_build_and_solve": seconds,
+    });
+    let privacy = json!({
+        "offered_cameras": 2 * built.instance.covers.len(),
+        "zones_ignored": {"offered_cameras": 2 * open_built.instance.covers.len(), "pairs": open_sol.objective},
+    });
+    Ok(vec![
+        Claim::new(
+            "coverage.floor.demand_met",
+            "V, VI",
+            "A 14 × 14 m care-home floor (5 bedrooms, a day room, a corridor, 5 private bathrooms of demand 0, a screened wash corner) planned as one instance: every room's demand met, checked room by room by re-projection (smallest covered share)",
+            "issue 22: the care-home floor, every room's demand met",
+            Check::Absolute { reference: 1.0, tolerance: 0.0 },
+            share,
+        )
+        .with("floor", details)
+        .control("each room's plan with its last pair taken away", share_control),
+        Claim::new(
+            "coverage.floor.privacy",
+            "V, VI",
+            "No camera of the floor plan sees into a privacy zone (cameras tested on a 1 cm grid of the zone's faces; the planner tests the zone grown by 2.5 cm on a 2.5 cm grid)",
+            "issue 22: none in a privacy zone",
+            Check::Absolute { reference: 0.0, tolerance: 0.0 },
+            peeking,
+        )
+        .with("privacy", privacy)
+        .control("the floor planned with its privacy zones ignored, checked against them", peeking_control),
+    ])
 }
