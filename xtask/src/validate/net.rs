@@ -293,21 +293,11 @@ fn building(ctx: &Context) -> Result<Vec<Claim>> {
         systems.push((system, streams));
     }
     let plan = BuildingPlan { cut: (4.0, CUT), ..BuildingPlan::default() };
-    // The three buildings (routers, relays and ports of their own) run side by side: each is
-    // real time and mostly waits, and one after another they were this group's longest part.
-    let (building, across, never) = std::thread::scope(|s| {
-        let run = |plan: BuildingPlan, what: &'static str| {
-            let systems = &systems;
-            s.spawn(move || building_over_zenoh(systems, &plan).context(what))
-        };
-        let joined = |h: std::thread::ScopedJoinHandle<'_, Result<BuildingRun>>| {
-            h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
-        };
-        let building = run(plan, "the building");
-        let across = run(BuildingPlan { across: true, ..plan }, "the building with a room across the cut");
-        let never = run(BuildingPlan { restore: false, ..plan }, "the building whose link is not restored");
-        Ok::<_, anyhow::Error>((joined(building)?, joined(across)?, joined(never)?))
-    })?;
+    let building = building_over_zenoh(&systems, &plan).context("the building")?;
+    let across = building_over_zenoh(&systems, &BuildingPlan { across: true, ..plan })
+        .context("the building with a room across the cut")?;
+    let never = building_over_zenoh(&systems, &BuildingPlan { restore: false, ..plan })
+        .context("the building whose link is not restored")?;
     let (run, across) = ctx.pick(&building, &across);
     let (cut_run, never) = ctx.pick(&building, &never);
     let differ = |b: &BuildingRun| -> usize {
