@@ -26,6 +26,8 @@
 //! let out = std::env::temp_dir().join("imss-plan-example");
 //! let args = imss_cli::plan::Args {
 //!     export: None,
+//!     room: None,
+//!     print_room: false,
 //!     instance: None,
 //!     json: false,
 //!     time_limit: 60.0,
