@@ -74,6 +74,11 @@ fn system_claims_fail_on_their_broken_models() {
 }
 
 #[test]
+fn events_claims_fail_on_their_broken_models() {
+    injected_claims_fail("events");
+}
+
+#[test]
 fn net_claims_fail_on_their_broken_models() {
     injected_claims_fail("net");
 }

@@ -137,6 +137,14 @@ fn system_claims_pass() {
 }
 
 #[test]
+fn events_claims_pass_in_quick_mode() {
+    let dir = scratch("events");
+    let report = xtask::validate::compute(21, true, Some("events"), &dir).expect("claims run");
+    assert!(report.all_pass(), "{}", report.table());
+    assert!(report.tables.iter().any(|t| t.id == "events-modes"));
+}
+
+#[test]
 fn net_claims_pass_in_quick_mode() {
     let dir = scratch("net");
     let report = xtask::validate::compute(2011, true, Some("net"), &dir).expect("claims run");

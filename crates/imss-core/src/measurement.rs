@@ -72,6 +72,7 @@ pub struct PositionMeasurement<const D: usize = 3> {
     sensor: SensorId,
     position: Gaussian<D>,
     tag: Option<TagId>,
+    height: Option<[f64; 2]>,
 }
 
 impl<const D: usize> PositionMeasurement<D> {
@@ -81,7 +82,7 @@ impl<const D: usize> PositionMeasurement<D> {
     /// [`Error::NonFinite`] for a non-finite time; a bad position is caught by [`Gaussian::new`].
     pub fn new(time: f64, sensor: SensorId, position: Gaussian<D>) -> Result<Self> {
         check::finite("time", time)?;
-        Ok(Self { time, sensor, position, tag: None })
+        Ok(Self { time, sensor, position, tag: None, height: None })
     }
 
     /// Convenience: a measurement from a mean and a covariance.
@@ -103,6 +104,26 @@ impl<const D: usize> PositionMeasurement<D> {
     /// The same measurement, of `tag` (an RFID fix).
     pub fn with_tag(self, tag: TagId) -> Self {
         Self { tag: Some(tag), ..self }
+    }
+
+    /// The same measurement with the feature's height above the floor, `mean` (m) with
+    /// variance `var` (m²): what a stereo pair also measures of a floor detection (the torso's
+    /// height, from which posture and falls are told). A measurement without one (an RFID
+    /// fix) says nothing of the height.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a non-finite mean or variance; [`Error::NonPositive`] for a
+    /// variance that is not positive.
+    pub fn with_height(self, mean: f64, var: f64) -> Result<Self> {
+        check::finite("height", mean)?;
+        check::positive("height variance", var)?;
+        Ok(Self { height: Some([mean, var]), ..self })
+    }
+
+    /// The feature's measured height above the floor and its variance, `[mean (m), var (m²)]`,
+    /// when the sensor measured it.
+    pub fn height(&self) -> Option<[f64; 2]> {
+        self.height
     }
 
     /// Time stamp (seconds).
@@ -139,17 +160,23 @@ struct PositionRepr<const D: usize> {
     position: Gaussian<D>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     tag: Option<TagId>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    height: Option<[f64; 2]>,
 }
 impl<const D: usize> TryFrom<PositionRepr<D>> for PositionMeasurement<D> {
     type Error = Error;
     fn try_from(r: PositionRepr<D>) -> Result<Self> {
         let m = Self::new(r.time, r.sensor, r.position)?;
-        Ok(Self { tag: r.tag, ..m })
+        let m = Self { tag: r.tag, ..m };
+        match r.height {
+            Some([mean, var]) => m.with_height(mean, var),
+            None => Ok(m),
+        }
     }
 }
 impl<const D: usize> From<PositionMeasurement<D>> for PositionRepr<D> {
     fn from(m: PositionMeasurement<D>) -> Self {
-        Self { time: m.time, sensor: m.sensor, position: m.position, tag: m.tag }
+        Self { time: m.time, sensor: m.sensor, position: m.position, tag: m.tag, height: m.height }
     }
 }
 

@@ -107,6 +107,17 @@ fn measurements_validate() {
     assert_eq!(serde_json::from_str::<PositionMeasurement<2>>(&untagged).expect("de").tag(), None);
     let singular = json.replace("0.04", "0.0");
     assert!(serde_json::from_str::<PositionMeasurement<2>>(&singular).is_err(), "singular covariance in a file");
+    // The height channel: checked, carried through a file, absent from a fix without one.
+    assert_eq!(fix.height(), None);
+    assert!(fix.with_height(f64::NAN, 0.01).is_err());
+    assert!(fix.with_height(1.0, 0.0).is_err(), "a zero variance");
+    assert!(fix.with_height(1.0, f64::INFINITY).is_err());
+    let seen = fix.with_height(1.1, 0.0025).expect("valid");
+    assert_eq!(seen.height(), Some([1.1, 0.0025]));
+    let json = serde_json::to_string(&seen).expect("ser");
+    assert_eq!(serde_json::from_str::<PositionMeasurement<2>>(&json).expect("de"), seen);
+    let flat = json.replace("0.0025", "-1.0");
+    assert!(serde_json::from_str::<PositionMeasurement<2>>(&flat).is_err(), "a negative height variance in a file");
     assert!(RssReading::new(0.0, ReaderId(1), TagId(9), f64::NEG_INFINITY).is_err());
     let r = RssReading::new(0.0, ReaderId(1), TagId(9), -61.5).expect("valid");
     let back: RssReading = serde_json::from_str(&serde_json::to_string(&r).expect("ser")).expect("de");

@@ -356,7 +356,18 @@ mod tests {
     /// Tracks of the given labels; `0` stands for a track named by tag 1.
     fn frame(ids: &[u64]) -> Vec<Track> {
         let id = |l: u64| if l == 0 { Identity::Tag(TagId(1)) } else { Identity::Label(l) };
-        ids.iter().map(|&l| Track { id: id(l), label: l, x: 1.0, y: 1.0, cov: [[0.01, 0.0], [0.0, 0.01]] }).collect()
+        ids.iter()
+            .map(|&l| Track {
+                id: id(l),
+                label: l,
+                x: 1.0,
+                y: 1.0,
+                cov: [[0.01, 0.0], [0.0, 0.01]],
+                height: 1.1,
+                height_var: 0.01,
+                height_seen: true,
+            })
+            .collect()
     }
 
     #[test]

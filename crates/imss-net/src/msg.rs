@@ -25,13 +25,16 @@
 //! Version 4: a detection's covariance is the random part of its error only; the pair's
 //! static bias (calibration, body offset) is considered by the fusion node's tracker
 //! (`imss_system::View::with_budget`), where version 3 spread it over each detection.
+//! Version 5: a detection carries the feature's measured height (`height: [mean, var]`) and
+//! a track its torso height, variance and whether a camera measured it
+//! (`height`, `height_var`, `height_seen`), from which the fusion node's events are told.
 
 use imss_core::{PositionMeasurement, SensorId};
 use imss_system::{RFID_SENSOR, System, Track};
 use serde::{Deserialize, Serialize};
 
 /// The format version this crate writes and accepts.
-pub const VERSION: u16 = 4;
+pub const VERSION: u16 = 5;
 
 /// Which node sent a message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]

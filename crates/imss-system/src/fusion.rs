@@ -7,12 +7,21 @@
 //! State `$[x, \dot x, y, \dot y]$`, constant-velocity motion with white acceleration
 //! `$\sigma_a$`; every measurement is a floor position `$z = (x, y)$`.
 //!
+//! Each track also carries its torso height (the posture the events are told from): a
+//! random walk `$h_k = h_{k-1} + w$`, `$\operatorname{var} w = q_h \Delta t$` ([`HEIGHT_DIFFUSION`]),
+//! from the prior `$\mathcal N(h_s, \sigma_0^2)$` (`$h_s$` the scenario's `feature_height`,
+//! `$\sigma_0$` = [`HEIGHT_PRIOR_SD`]), updated by the Kalman filter with the height of each
+//! stereo detection gated to the track on the floor (`$\chi^2_2$` at 0.99); its variance never
+//! grows past the prior's, so a track RFID alone follows says through its covariance that no
+//! sensor measures its height.
+//!
 //! A pair's detection probability at an estimate is its `$p_D$` times the share of a
 //! 0.6 m square about the estimate that the pair sees: a person has extent and the estimate
 //! has uncertainty, and a sharp visibility edge would drop a track the moment its person steps
 //! behind a screen, before the next RFID scan can hold it.
 
-use std::sync::Arc;
+use std::collections::BTreeMap;
+use std::sync::{Arc, RwLock};
 
 use gmphd::{
     Clutter, ConstantVelocity, Estimate, FilterState, GmPhd, GmPhdParams, MeasurementBirth, ProcessNoise, Sensor,
@@ -80,6 +89,58 @@ pub struct Track {
     pub y: f64,
     /// The covariance of `(x, y)` (m²), row by row: the filter's own account of its error.
     pub cov: [[f64; 2]; 2],
+    /// Torso height above the floor (m).
+    #[serde(default = "unknown_height")]
+    pub height: f64,
+    /// Its variance (m²): the prior's, [`HEIGHT_PRIOR_SD`]², where no camera measured it.
+    #[serde(default = "unknown_height_var")]
+    pub height_var: f64,
+    /// Whether a camera measured the height within the last [`HEIGHT_FRESH`] seconds.
+    #[serde(default)]
+    pub height_seen: bool,
+}
+
+fn unknown_height() -> f64 {
+    1.0
+}
+
+fn unknown_height_var() -> f64 {
+    HEIGHT_PRIOR_SD * HEIGHT_PRIOR_SD
+}
+
+/// The prior standard deviation of a track's torso height (m).
+pub const HEIGHT_PRIOR_SD: f64 = 0.5;
+
+/// The torso height's random-walk diffusion `$q_h$` (m²/s): a fall's drop of a metre in a
+/// second stays inside the filter's gain.
+pub const HEIGHT_DIFFUSION: f64 = 0.25;
+
+/// How long a height measurement keeps a track's height "seen" (s).
+pub const HEIGHT_FRESH: f64 = 0.25;
+
+/// The height innovation beyond which a detection is an outlier (`$\chi^2_1$`, 0.997: 3σ).
+const HEIGHT_OUTLIER: f64 = 9.0;
+
+/// Outliers in a row after which the height is taken as it comes (a true change).
+const HEIGHT_PERSIST: u32 = 3;
+
+/// How near a detection must be to a track on the floor to update its height (m): a
+/// person's half-width, wider than the tracks' own error ellipses, which a lagging or
+/// biased track can miss its detections by.
+pub const HEIGHT_RADIUS: f64 = 0.5;
+
+/// A track's torso height: mean, variance, the time of the estimate and of the last
+/// measurement.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Height {
+    mean: f64,
+    var: f64,
+    time: f64,
+    measured: f64,
+    /// Detections rejected in a row as outliers.
+    #[serde(default)]
+    rejected: u32,
 }
 
 /// What a [`Tracker`] carries from one frame to the next, apart from its settings and the pairs'
@@ -90,6 +151,8 @@ pub struct TrackerState {
     filter: FilterState<4>,
     held: Vec<(f64, Gaussian<4>)>,
     naming: TagVotes,
+    #[serde(default)]
+    heights: BTreeMap<u64, Height>,
 }
 
 impl TrackerState {
@@ -115,7 +178,21 @@ pub struct Tracker {
     naming: TagVotes,
     /// The normalised innovations squared of the last frame (see [`Tracker::innovations`]).
     nis: Vec<f64>,
+    /// The tracks' torso heights, by GM-PHD label.
+    heights: BTreeMap<u64, Height>,
+    /// The tracks whose measured torso is off the standing height, where the pairs' detection
+    /// models look for them.
+    postures: Postures,
 }
+
+/// Floor positions and torso heights `(x, y, h)` of the last frame's tracks and detections
+/// whose measured torso height is more than [`POSTURE_OFF`] from the standing one, shared with
+/// the pairs' detection models.
+type Postures = Arc<RwLock<Vec<[f64; 3]>>>;
+
+/// How far from the standing feature height a track's measured torso must be for the pairs'
+/// detection models to look for it at its own height (m).
+const POSTURE_OFF: f64 = 0.2;
 
 /// A pair as the tracker sees it: its sensor model and, where its error budget has a
 /// systematic part, its view and static bias, which the filter considers.
@@ -125,8 +202,8 @@ struct Pair {
 }
 
 impl Pair {
-    fn new(scenario: &Scenario, i: usize, view: &View) -> Result<Self> {
-        let sensor = vision_sensor(scenario, i, view)?;
+    fn new(scenario: &Scenario, i: usize, view: &View, postures: &Postures) -> Result<Self> {
+        let sensor = vision_sensor(scenario, i, view, postures.clone())?;
         let bias = match view.bias_prior() {
             Some(b) if scenario.tracker.consider_bias => Some((view.clone(), gmphd::Bias::new(i as u32, b)?)),
             _ => None,
@@ -158,8 +235,12 @@ impl Tracker {
             .check()?;
         let filter = GmPhd::new(cfg, motion, Vec::new())?;
         let (lo, hi) = scenario.floor();
-        let vision =
-            views.iter().enumerate().map(|(i, v)| Pair::new(scenario, i, v).map(Some)).collect::<Result<_>>()?;
+        let postures: Postures = Arc::default();
+        let vision = views
+            .iter()
+            .enumerate()
+            .map(|(i, v)| Pair::new(scenario, i, v, &postures).map(Some))
+            .collect::<Result<_>>()?;
         let clutter = Clutter::uniform(t.rfid_clutter, lo, hi)?;
         let rfid = Sensor::new(RFID_SENSOR, floor_model()?, t.rfid_detection_probability, clutter)?;
         let birth = floor_birth(t.birth_weight, 0.1, 0.5)?;
@@ -173,12 +254,19 @@ impl Tracker {
             held: Vec::new(),
             naming: TagVotes::new(NamingParams::sticky().check()?),
             nis: Vec::new(),
+            heights: BTreeMap::new(),
+            postures,
         })
     }
 
     /// The tracker's state between frames (see [`TrackerState`]).
     pub fn state(&self) -> TrackerState {
-        TrackerState { filter: self.filter.state(), held: self.held.clone(), naming: self.naming.clone() }
+        TrackerState {
+            filter: self.filter.state(),
+            held: self.held.clone(),
+            naming: self.naming.clone(),
+            heights: self.heights.clone(),
+        }
     }
 
     /// Puts the tracker in a saved state: it continues as the tracker it was saved from would
@@ -187,12 +275,16 @@ impl Tracker {
     /// # Errors
     /// A state no tracker could have been in (non-finite values, labels beyond the counter).
     pub fn restore(&mut self, state: TrackerState) -> Result<()> {
-        if !state.held.iter().all(|(w, _)| w.is_finite() && *w >= 0.0) || !state.naming.is_valid() {
+        if !state.held.iter().all(|(w, _)| w.is_finite() && *w >= 0.0)
+            || !state.naming.is_valid()
+            || !state.heights.values().all(|h| h.mean.is_finite() && h.var.is_finite() && h.var > 0.0)
+        {
             return Err(crate::Error::invalid("tracker state", "non-finite held births or times"));
         }
         self.filter.restore(state.filter)?;
         self.held = state.held;
         self.naming = state.naming;
+        self.heights = state.heights;
         Ok(())
     }
 
@@ -202,7 +294,7 @@ impl Tracker {
     /// # Errors
     /// An index beyond the pairs the tracker was built with.
     pub fn set_view(&mut self, i: usize, view: Option<&View>) -> Result<()> {
-        let sensor = view.map(|v| Pair::new(&self.scenario, i, v)).transpose()?;
+        let sensor = view.map(|v| Pair::new(&self.scenario, i, v, &self.postures)).transpose()?;
         let slot = self.vision.get_mut(i).ok_or_else(|| crate::Error::invalid("pair", format!("no pair {i}")))?;
         *slot = sensor;
         Ok(())
@@ -216,14 +308,72 @@ impl Tracker {
         let tags = self.naming.name(time, &labels);
         est.iter()
             .zip(tags)
-            .map(|(e, tag)| Track {
-                id: tag.map_or(Identity::Label(e.label.0), Identity::Tag),
-                label: e.label.0,
-                x: e.mean[0],
-                y: e.mean[2],
-                cov: [[e.cov[(0, 0)], e.cov[(0, 2)]], [e.cov[(2, 0)], e.cov[(2, 2)]]],
+            .map(|(e, tag)| {
+                let h = self.heights.get(&e.label.0).copied().unwrap_or(Height {
+                    mean: self.scenario.cameras.feature_height,
+                    var: unknown_height_var(),
+                    time,
+                    measured: f64::NEG_INFINITY,
+                    rejected: 0,
+                });
+                Track {
+                    id: tag.map_or(Identity::Label(e.label.0), Identity::Tag),
+                    label: e.label.0,
+                    x: e.mean[0],
+                    y: e.mean[2],
+                    cov: [[e.cov[(0, 0)], e.cov[(0, 2)]], [e.cov[(2, 0)], e.cov[(2, 2)]]],
+                    height: h.mean,
+                    height_var: h.var,
+                    height_seen: time - h.measured <= HEIGHT_FRESH,
+                }
             })
             .collect()
+    }
+
+    /// Predicts each confirmed track's torso height to `time` and updates it with the
+    /// heights of the detections gated to it on the floor (each detection to its nearest
+    /// track); forgets the heights of labels gone for longer than [`LABEL_MEMORY`].
+    fn heights(&mut self, time: f64, est: &[Estimate<4>], vision: &[Option<&[PositionMeasurement<2>]>]) {
+        let prior = unknown_height_var();
+        let standing = self.scenario.cameras.feature_height;
+        for e in est {
+            let h = self.heights.entry(e.label.0).or_insert(Height {
+                mean: standing,
+                var: prior,
+                time,
+                measured: f64::NEG_INFINITY,
+                rejected: 0,
+            });
+            h.var = (h.var + HEIGHT_DIFFUSION * (time - h.time).max(0.0)).min(prior);
+            h.time = time;
+        }
+        if self.mode != Mode::Rfid {
+            for m in vision.iter().flatten().flat_map(|ms| ms.iter()) {
+                let Some([z, r]) = m.height() else { continue };
+                let nearest = est
+                    .iter()
+                    .map(|e| (e.label.0, (m.z() - Vector2::new(e.mean[0], e.mean[2])).norm()))
+                    .filter(|(_, d)| *d <= HEIGHT_RADIUS)
+                    .min_by(|a, b| a.1.total_cmp(&b.1));
+                if let Some((label, _)) = nearest
+                    && let Some(h) = self.heights.get_mut(&label)
+                {
+                    // A height far from the track's (a false detection gated to it, another
+                    // person's torso) is rejected, unless such heights keep coming.
+                    let nu = z - h.mean;
+                    if nu * nu > HEIGHT_OUTLIER * (h.var + r) && h.rejected < HEIGHT_PERSIST {
+                        h.rejected += 1;
+                        continue;
+                    }
+                    h.rejected = 0;
+                    let gain = h.var / (h.var + r);
+                    h.mean += gain * nu;
+                    h.var *= 1.0 - gain;
+                    h.measured = time;
+                }
+            }
+        }
+        self.heights.retain(|_, h| time - h.time <= LABEL_MEMORY);
     }
 
     /// The normalised innovations squared `$\nu^\top S^{-1} \nu$` of the last
@@ -309,19 +459,53 @@ impl Tracker {
         if let (true, Some(fixes)) = (scan, rfid) {
             self.naming.vote(&est, fixes);
         }
-        Ok(self.identify(time, &est))
+        self.heights(time, &est, vision);
+        let tracks = self.identify(time, &est);
+        let standing = self.scenario.cameras.feature_height;
+        // The tracks and the detections off the standing height: a person who has fallen out
+        // of a pair's view must not be expected by that pair, nor their reborn track.
+        let mut off: Vec<[f64; 3]> = tracks
+            .iter()
+            .filter(|t| {
+                t.height_seen && t.height_var.sqrt() <= POSTURE_OFF && (t.height - standing).abs() > POSTURE_OFF
+            })
+            .map(|t| [t.x, t.y, t.height])
+            .collect();
+        if self.mode != Mode::Rfid {
+            off.extend(vision.iter().flatten().flat_map(|ms| ms.iter()).filter_map(|m| {
+                let [h, var] = m.height()?;
+                (var.sqrt() <= POSTURE_OFF && (h - standing).abs() > POSTURE_OFF).then(|| [m.z().x, m.z().y, h])
+            }));
+        }
+        if let Ok(mut p) = self.postures.write() {
+            *p = off;
+        }
+        Ok(tracks)
     }
 }
 
 /// Pair `i` as a sensor: its detection probability at an estimate is `$p_D$` times the share
-/// of the square about it the pair sees.
-fn vision_sensor(scenario: &Scenario, i: usize, view: &View) -> Result<FloorSensor> {
+/// of the square about it the pair sees, at the standing feature height, or at the torso height
+/// of the last frame's track or detection within [`MARGIN`] whose measured torso is off it
+/// (someone sitting, lying, fallen).
+fn vision_sensor(scenario: &Scenario, i: usize, view: &View, postures: Postures) -> Result<FloorSensor> {
     let (lo, hi) = scenario.floor();
     let clutter = Clutter::uniform(scenario.cameras.clutter_per_frame, lo, hi)?;
     let view = Arc::new(view.clone());
     let p_d = scenario.cameras.detection_probability;
-    let height = scenario.cameras.feature_height;
+    let standing = scenario.cameras.feature_height;
     Ok(Sensor::new(SensorId(i as u32), floor_model()?, p_d, clutter)?.with_detection(move |x: &SVector<f64, 4>| {
+        let height = postures
+            .read()
+            .ok()
+            .and_then(|p| {
+                p.iter()
+                    .map(|q| ((q[0] - x[0]).hypot(q[1] - x[2]), q[2]))
+                    .filter(|(d, _)| *d <= MARGIN)
+                    .min_by(|a, b| a.0.total_cmp(&b.0))
+                    .map(|(_, h)| h)
+            })
+            .unwrap_or(standing);
         let seen = MARGIN_GRID
             .iter()
             .filter(|(dx, dy)| view.sees(&Point3::new(x[0] + dx * MARGIN, x[2] + dy * MARGIN, height)))

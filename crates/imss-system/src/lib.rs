@@ -6,18 +6,21 @@
 //! Scenario ──► plan (coverage-ilp) ──► pairs ──► detections (stereo-geom, dither-depth) ─┐
 //!          └─► readers ──► RSS ──► fixes (rfid-lm) ─────────────────────────────────────┤
 //!                                                       GM-PHD fusion (gmphd) ◄──────────┘
-//!                                                       └─► OSPA, GOSPA, labels per person
+//!                                                       ├─► OSPA, GOSPA, labels per person
+//!                                                       └─► events (falls, inactivity, …)
 //! ```
 //!
 //! | concept | items |
 //! | --- | --- |
 //! | scenario | [`Scenario`] (checked by [`Validate`], and by [`System::new`], which makes the checked form), [`RoomSpec`], [`ObstacleSpec`], [`ZoneSpec`], [`CameraSpec`], [`RfidSpec`], [`PersonSpec`], [`PathSpec`], [`TrackerSpec`] |
+//! | what people do | [`script`]: [`ActionSpec`] and its [`Action`], [`Role`], the room's [`PlaceSpec`]s and their [`PlaceKind`]; the true [`Pose`] ([`System::pose`], [`System::actions`]) |
 //! | the loop | [`System`], [`PlanSummary`], [`Streams`], [`SensorFrame`], [`MovingRun`], [`Move`] |
 //! | the world | [`WorldSpec`] (what the room does beyond the models: [`DetectorSpec`], [`CalibrationSpec`], the radio as an [`rfid_lm::ChannelParams`]), and what the estimators are told of it: [`ErrorBudget`] |
 //! | sensors | [`View`], [`CameraPair`], [`Dithering`], [`StereoDetection`], [`RFID_SENSOR`]; every measurement an [`imss_core::PositionMeasurement`]`<2>` on the floor |
 //! | frame quality | [`FrameQuality`], [`Assessment`], [`Episode`], [`QualitySpec`] |
 //! | moving cameras | [`MovingSpec`], [`System::run_moving`], [`System::run_standing`], [`TRACKED_WORTH`], [`FLOOR_WORTH`], built from [`live::RailState`], [`System::rail_start`], [`System::retarget`], [`System::send`], [`System::candidates`], [`System::candidate_at`], [`System::candidate_view`], [`System::replan_every`], and the live simulator [`live::Sensors`] ([`System::sensors`]) |
-//! | fusion | [`Tracker`], [`Track`] (its identity an [`imss_core::Identity`]), [`Mode`], [`LABEL_MEMORY`]; checkpoints: [`TrackerState`] (its filter part a [`gmphd::FilterState`]) |
+//! | fusion | [`Tracker`], [`Track`] (its identity an [`imss_core::Identity`], its torso height from [`HEIGHT_PRIOR_SD`], [`HEIGHT_DIFFUSION`], [`HEIGHT_FRESH`]), [`Mode`], [`LABEL_MEMORY`]; checkpoints: [`TrackerState`] (its filter part a [`gmphd::FilterState`]) |
+//! | events | [`events`]: [`Recogniser`] (its settings [`EventParams`], its checkpoint [`RecogniserState`]) turns [`Observed`] tracks into [`Event`]s of each [`EventKind`] with their [`Evidence`]; the truth ([`System::true_events`]) and the scores ([`System::score_events`]: [`EventScores`], [`EventScore`], matching from [`EARLY`] before) |
 //! | scores | [`ModeScore`], [`PersonScore`], [`Hidden`]; the whole grid of sensor choices: [`Evaluation`], its [`Choice`]s and their [`Cameras`] |
 //!
 //! # Example
@@ -29,6 +32,20 @@
 //! let streams = system.simulate(Dithering::Off)?;
 //! let fused = system.track(&streams, Mode::Fused)?;
 //! assert_eq!(fused.ospa.len(), 100);
+//! # Ok::<(), imss_system::Error>(())
+//! ```
+//!
+//! Events: a scripted fall in the evening room, recognised from the tracks' torso heights.
+//! ```
+//! use imss_system::{Dithering, EventKind, Mode, Scenario, System};
+//! let mut scenario = Scenario::care_home_evening();
+//! scenario.duration = 40.0; // the first fall, at 30 s
+//! let system = System::new(scenario)?;
+//! let streams = system.simulate(Dithering::Off)?;
+//! let fused = system.track(&streams, Mode::Fused)?;
+//! let scores = system.score_events(&system.true_events()?, &fused.events)?;
+//! assert_eq!(scores.of(EventKind::Fall).matched, 1);
+//! assert!(scores.of(EventKind::Fall).latency_median < 3.0);
 //! # Ok::<(), imss_system::Error>(())
 //! ```
 //!
@@ -59,12 +76,18 @@
 pub use crate::{
     error::{Error, Result},
     evaluation::{Cameras, Choice, Evaluation},
-    fusion::{LABEL_MEMORY, Mode, RFID_SENSOR, Track, Tracker, TrackerState},
+    events::{
+        EARLY, Event, EventKind, EventParams, EventScore, EventScores, Evidence, Observed, Recogniser, RecogniserState,
+    },
+    fusion::{
+        HEIGHT_DIFFUSION, HEIGHT_FRESH, HEIGHT_PRIOR_SD, LABEL_MEMORY, Mode, RFID_SENSOR, Track, Tracker, TrackerState,
+    },
     moving::{FLOOR_WORTH, Move, MovingRun, TRACKED_WORTH},
     quality::{Assessment, Episode, FrameQuality},
     scenario::{CameraSpec, ObstacleSpec, PathSpec, PersonSpec, RfidSpec, RoomSpec, Scenario, TrackerSpec, ZoneSpec},
     scenario::{MovingSpec, QualitySpec},
     score::{ModeScore, PersonScore},
+    script::{Action, ActionSpec, PlaceKind, PlaceSpec, Pose, Role},
     simulate::{Hidden, SensorFrame, Streams},
     system::{PlanSummary, System},
     vision::{BIAS_DIM, CameraPair, Dithering, StereoDetection, View},
@@ -75,6 +98,7 @@ pub use imss_core::{self, Validate, nalgebra};
 
 mod error;
 mod evaluation;
+pub mod events;
 mod fusion;
 pub mod limits;
 pub mod live;
@@ -83,6 +107,7 @@ mod paths;
 mod quality;
 mod scenario;
 mod score;
+pub mod script;
 mod simulate;
 mod system;
 mod vision;

@@ -67,7 +67,7 @@ impl System {
             views.iter().map(|v| CameraPair::new(v.clone(), dithering).map(Some)).collect::<Result<_>>()?;
         let mut tracker = Tracker::new(s, &views, Mode::Fused)?;
         let mut sim = Simulator::new(self, rail.pairs())?;
-        let mut scorer = Scorer::default();
+        let mut scorer = Scorer::new(s)?;
         let (mut frames, mut moves, mut poses) = (Vec::new(), Vec::new(), Vec::new());
         let replan_every = self.replan_every();
         for k in 0..s.frames() {

@@ -19,6 +19,8 @@ use rfid_lm::RobustParams;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::events::EventParams;
+use crate::script::{ActionSpec, PlaceSpec, Role};
 use crate::world::{ErrorBudget, WorldSpec};
 
 /// An axis-aligned obstacle.
@@ -184,6 +186,12 @@ pub struct PersonSpec {
     pub tag: Option<TagId>,
     /// The motion.
     pub path: PathSpec,
+    /// Who they are ([`Role::Visitor`] when absent).
+    #[serde(default)]
+    pub role: Role,
+    /// What they do besides walking, in time order ([`crate::script`]).
+    #[serde(default)]
+    pub actions: Vec<ActionSpec>,
 }
 
 /// The tracker's settings.
@@ -210,6 +218,10 @@ pub struct TrackerSpec {
     /// budget has a systematic part.
     #[serde(default = "considering")]
     pub consider_bias: bool,
+}
+
+fn ten_o_clock() -> f64 {
+    10.0
 }
 
 fn considering() -> bool {
@@ -289,6 +301,15 @@ pub struct Scenario {
     /// Floor areas the cameras must not watch.
     #[serde(default)]
     pub privacy_zones: Vec<ZoneSpec>,
+    /// The room's places: beds, chairs, doors, bathrooms, hazards.
+    #[serde(default)]
+    pub places: Vec<PlaceSpec>,
+    /// The time of day at the run's start (hours, 0–24; 10 when absent).
+    #[serde(default = "ten_o_clock")]
+    pub start_hour: f64,
+    /// The event recogniser's settings ([`EventParams::default`] when absent).
+    #[serde(default)]
+    pub events: EventParams,
     /// The cameras.
     pub cameras: CameraSpec,
     /// The RFID system.
@@ -389,6 +410,46 @@ impl Scenario {
         s
     }
 
+    /// The room of [`Scenario::care_home`] from 21:54 into the night, for ten minutes of
+    /// scripted events ([`crate::events`]): a bed, an armchair, a door and a bathroom (a
+    /// privacy zone, like the bed side); the resident falls twice in the cameras' view (once
+    /// lying on the floor for longer than `floor_seconds`), crouches, stands still for over a
+    /// minute, sits in the armchair, falls in the bathroom where no camera looks, goes to bed
+    /// after 22:00 and gets up again, and leaves through the door with no carer by; the carer
+    /// walks between the table and the bed side; the visitor wanders, crouches and falls.
+    pub fn care_home_evening() -> Self {
+        use crate::script::{Action, PlaceKind};
+        let mut s = Self::care_home();
+        let place = |name: &str, kind, lo, hi, surface| PlaceSpec { name: name.into(), kind, lo, hi, surface };
+        s.places = vec![
+            place("bed", PlaceKind::Bed, [0.3, 3.0], [2.3, 4.0], Some(0.6)),
+            place("armchair", PlaceKind::Chair, [3.7, 0.5], [4.2, 1.1], Some(0.45)),
+            place("door", PlaceKind::Door, [5.5, 4.2], [6.0, 5.0], None),
+            place("bathroom", PlaceKind::Bathroom, [0.0, 0.0], [1.2, 1.2], None),
+        ];
+        s.privacy_zones.push(ZoneSpec { name: "bathroom".into(), lo: [0.0, 0.0], hi: [1.2, 1.2] });
+        s.start_hour = 21.9;
+        s.duration = 600.0;
+        let act = |action, start, duration, place| ActionSpec { action, start, duration, place };
+        s.people[0].actions = vec![
+            act(Action::Fall, 30.0, 40.0, None),
+            act(Action::Crouch, 100.0, 6.0, None),
+            act(Action::Stand, 120.0, 70.0, None),
+            act(Action::Sit, 220.0, 60.0, Some([3.95, 0.8])),
+            act(Action::Fall, 300.0, 15.0, None),
+            act(Action::Fall, 340.0, 40.0, Some([0.6, 0.6])),
+            act(Action::Lie, 400.0, 130.0, Some([1.8, 3.5])),
+            act(Action::Away, 560.0, 30.0, Some([5.75, 4.6])),
+        ];
+        s.people[1].path = PathSpec::Waypoints {
+            points: vec![[4.8, 2.0], [2.8, 4.5], [1.3, 4.55], [2.8, 4.5]],
+            speed: 0.7,
+            pause: 6.0,
+        };
+        s.people[2].actions = vec![act(Action::Crouch, 150.0, 6.0, None), act(Action::Fall, 450.0, 20.0, None)];
+        s
+    }
+
     /// The care-home room of [`Scenario::care_home`] exactly as the estimators model it
     /// ([`WorldSpec::ideal`]): independent shadowing of 2 dB around the calibrated path loss,
     /// point detections with independent misses, perfect calibration, the plain fit.
@@ -403,6 +464,9 @@ impl Scenario {
                 ],
             },
             privacy_zones: vec![ZoneSpec { name: "bed side".into(), lo: [0.0, 2.9], hi: [2.6, 5.0] }],
+            places: Vec::new(),
+            start_hour: 10.0,
+            events: EventParams::default(),
             cameras: CameraSpec {
                 focal_length: 3.6e-3,
                 pixel_pitch: 6e-6,
@@ -445,6 +509,8 @@ impl Scenario {
                     name: "resident".into(),
                     tag: Some(TagId(1)),
                     path: PathSpec::Circle { centre: [3.6, 2.6], radius: 0.9, speed: 0.5, phase: 0.0 },
+                    role: Role::Resident,
+                    actions: Vec::new(),
                 },
                 PersonSpec {
                     name: "carer".into(),
@@ -454,11 +520,15 @@ impl Scenario {
                         speed: 0.7,
                         pause: 6.0,
                     },
+                    role: Role::Carer,
+                    actions: Vec::new(),
                 },
                 PersonSpec {
                     name: "visitor".into(),
                     tag: None,
                     path: PathSpec::RandomWalk { start: [2.0, 1.5], speed: 0.4, turn_std: 0.5 },
+                    role: Role::Visitor,
+                    actions: Vec::new(),
                 },
             ],
             tracker: TrackerSpec::default(),
@@ -493,6 +563,18 @@ impl Scenario {
             tilts: self.cameras.tilts_deg.iter().map(|t| t * deg).collect(),
             vergences: vec![0.0],
             corners: false,
+        })
+    }
+
+    /// Person `i`'s script on `path`; errors name `people[i].actions[k]`.
+    pub(crate) fn script(&self, i: usize, path: crate::paths::Path) -> Result<crate::script::Script> {
+        let p = &self.people[i];
+        let [w, d, _] = self.room.size;
+        crate::script::Script::new(path, &p.actions, self.cameras.feature_height, [w, d], &self.places).map_err(|e| {
+            match e {
+                Error::Invalid { field, message } => Error::invalid(format!("people[{i}].{field}"), message),
+                other => other,
+            }
         })
     }
 
@@ -596,6 +678,28 @@ impl Validate for Scenario {
                 return Err(Error::invalid(format!("privacy_zones[{i}]"), format!("`{}` is not a rectangle", z.name)));
             }
         }
+        for (i, p) in self.places.iter().enumerate() {
+            let field = format!("places[{i}]");
+            if !p.lo.iter().chain(&p.hi).all(|v| v.is_finite()) || p.lo[0] >= p.hi[0] || p.lo[1] >= p.hi[1] {
+                return Err(Error::invalid(field, format!("`{}` is not a rectangle", p.name)));
+            }
+            if p.lo[0] < -1e-9 || p.lo[1] < -1e-9 || p.hi[0] > w + 1e-9 || p.hi[1] > d + 1e-9 {
+                return Err(Error::invalid(field, format!("`{}` does not lie in the {w} × {d} m room", p.name)));
+            }
+            if let Some(v) = p.surface.filter(|v| !(v.is_finite() && *v > 0.0 && *v < h)) {
+                return Err(Error::invalid(
+                    format!("{field}.surface"),
+                    format!("{} m is not a height inside the room", Shown(v)),
+                ));
+            }
+        }
+        if !(self.start_hour.is_finite() && (0.0..24.0).contains(&self.start_hour)) {
+            return Err(Error::invalid("start_hour", format!("{} is not an hour of the day", Shown(self.start_hour))));
+        }
+        self.events.check().map_err(|e| match e {
+            Error::Invalid { field, message } => Error::invalid(format!("events.{field}"), message),
+            other => other,
+        })?;
         positive("cameras.focal_length", c.focal_length)?;
         positive("cameras.pixel_pitch", c.pixel_pitch)?;
         if c.width == 0 || c.height == 0 {
@@ -730,6 +834,7 @@ impl Validate for Scenario {
                 Error::Invalid { field, message } => Error::invalid(format!("people[{i}].path.{field}"), message),
                 other => other,
             })?;
+            self.script(i, path.clone())?;
             // Sample the path: inside the room and outside every obstacle.
             let steps = ((self.duration * 10.0).ceil() as usize).max(1);
             for k in 0..=steps {

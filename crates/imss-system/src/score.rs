@@ -12,6 +12,7 @@ use imss_core::{Identity, PositionMeasurement};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::events::{Event, Observed, Recogniser};
 use crate::fusion::{Mode, Track, Tracker};
 use crate::scenario::Scenario;
 use crate::simulate::{Hidden, SensorFrame, Streams};
@@ -56,6 +57,9 @@ pub struct ModeScore {
     /// Per frame, the tracker's normalised innovations squared ([`Tracker::innovations`]).
     #[serde(default)]
     pub nis: Vec<Vec<f64>>,
+    /// The events recognised from the tracks ([`crate::events`]), in the order reported.
+    #[serde(default)]
+    pub events: Vec<Event>,
 }
 
 /// How well one person was tracked.
@@ -147,7 +151,7 @@ impl System {
             return Err(Error::invalid("streams", format!("{n} pairs for a plan of {}", self.views.len())));
         }
         let mut tracker = Tracker::new(s, &views, mode)?;
-        let mut scorer = Scorer::default();
+        let mut scorer = Scorer::new(s)?;
         for f in &streams.frames {
             let vision = if mode == Mode::Rfid { vec![None; n] } else { self.gated(f, gate) };
             let est = tracker.step(f.time, &vision, f.rfid.as_deref())?;
@@ -178,9 +182,10 @@ impl System {
     }
 }
 
-/// The per-frame scores of a tracker, accumulated.
-#[derive(Default)]
+/// The per-frame scores of a tracker, accumulated, and the events recognised from its tracks.
 pub(crate) struct Scorer {
+    recogniser: Recogniser,
+    events: Vec<Event>,
     ospa: Vec<f64>,
     gospa: Vec<f64>,
     tracks: Vec<Vec<Track>>,
@@ -196,13 +201,35 @@ pub(crate) struct Scorer {
 }
 
 impl Scorer {
+    pub(crate) fn new(s: &Scenario) -> Result<Self> {
+        Ok(Self {
+            recogniser: Recogniser::new(s)?,
+            events: Vec::new(),
+            ospa: Vec::new(),
+            gospa: Vec::new(),
+            tracks: Vec::new(),
+            assigned: Vec::new(),
+            numbers: BTreeMap::new(),
+            errors: Vec::new(),
+            truth: Vec::new(),
+            est: Vec::new(),
+            gated: 0,
+            nees: Vec::new(),
+            nis: Vec::new(),
+        })
+    }
+
     pub(crate) fn push(&mut self, f: &SensorFrame, est: &[Track], c: f64, gated: usize, nis: &[f64]) -> Result<()> {
         self.nis.push(nis.to_vec());
-        let xs: Vec<Vector2<f64>> = f.truth.clone();
+        let seen: Vec<Observed> = est.iter().map(Observed::of).collect();
+        self.events.extend(self.recogniser.step(f.time, &seen));
+        // Only the people in the room are scored (someone away through a door is not missed).
+        let here: Vec<usize> = (0..f.truth.len()).filter(|i| f.present.get(*i).copied().unwrap_or(true)).collect();
+        let xs: Vec<Vector2<f64>> = here.iter().map(|i| f.truth[*i]).collect();
         let ys: Vec<Vector2<f64>> = est.iter().map(|e| Vector2::new(e.x, e.y)).collect();
         self.ospa.push(ospa(&xs, &ys, c, 2.0)?.total);
         self.gospa.push(gospa(&xs, &ys, c, 2.0)?.total);
-        self.truth.push(xs.iter().enumerate().map(|(i, x)| TrackPoint { id: i as u64, x: *x }).collect());
+        self.truth.push(here.iter().zip(&xs).map(|(i, x)| TrackPoint { id: *i as u64, x: *x }).collect());
         let numbers = &mut self.numbers;
         let ids: Vec<u64> = est
             .iter()
@@ -226,8 +253,14 @@ impl Scorer {
             })
             .collect();
         self.nees.push(nees);
-        self.assigned.push(ids);
-        self.errors.push(dists);
+        // Back to every person's slot.
+        let (mut all_ids, mut all_dists) = (vec![None; f.truth.len()], vec![None; f.truth.len()]);
+        for ((i, id), d) in here.iter().zip(ids).zip(dists) {
+            all_ids[*i] = id;
+            all_dists[*i] = d;
+        }
+        self.assigned.push(all_ids);
+        self.errors.push(all_dists);
         self.gated += gated;
         Ok(())
     }
@@ -272,6 +305,7 @@ impl Scorer {
             mot,
             nees: self.nees,
             nis: self.nis,
+            events: self.events,
         })
     }
 }

@@ -21,7 +21,9 @@ use crate::world::{DetectorSpec, PoseError, hidden_from, hit_probability};
 
 /// Whether another person hides person `i` (torso at `p`) from either camera of `pair`.
 fn hides(pair: &CameraPair, truth: &[Vector2<f64>], i: usize, p: &Point3<f64>, world: &DetectorSpec) -> bool {
-    let others: Vec<Vector2<f64>> = truth.iter().enumerate().filter(|(k, _)| *k != i).map(|(_, q)| *q).collect();
+    // (An absent person's position is not finite: they hide nobody.)
+    let others: Vec<Vector2<f64>> =
+        truth.iter().enumerate().filter(|(k, q)| *k != i && q.x.is_finite()).map(|(_, q)| *q).collect();
     let poses = &pair.view.candidate.poses;
     [poses.0.position, poses.1.position]
         .iter()
@@ -35,6 +37,10 @@ pub struct SensorFrame {
     pub time: f64,
     /// True floor positions, by person index.
     pub truth: Vec<Vector2<f64>>,
+    /// True torso heights (m), by person index.
+    pub torso: Vec<f64>,
+    /// Whether each person is in the room (not away through a door).
+    pub present: Vec<bool>,
     /// Per pair, its detections (clutter included); `None` when the pair delivered no frame
     /// (moving on the rail).
     pub vision: Vec<Option<Vec<PositionMeasurement<2>>>>,
@@ -121,7 +127,13 @@ impl System {
         let mut fixes = Vec::new();
         for (i, (person, q)) in s.people.iter().zip(truth).enumerate() {
             let Some(tag) = person.tag else { continue };
-            let at = Point3::new(q.x, q.y, s.rfid.tag_height);
+            let pose = self.pose(i, time);
+            if !pose.present {
+                continue;
+            }
+            // The tag rides on the body: it drops as the torso does.
+            let z = (s.rfid.tag_height + pose.torso - s.cameras.feature_height).max(0.05);
+            let at = Point3::new(q.x, q.y, z);
             let readings = match &self.channel {
                 None => simulate_readings(&self.layout, tag, &at, time, settings, rng)?,
                 Some(channel) => {
@@ -172,6 +184,8 @@ pub(crate) struct Simulator<'a> {
     rng: ChaCha12Rng,
     jitter: ChaCha12Rng,
     quality_rng: ChaCha12Rng,
+    /// The false detections' heights (a stream of its own, so that the others do not change).
+    clutter_heights: ChaCha12Rng,
     rfid_clutter: Poisson<f64>,
     settings: ReadConfig,
     scan_every: usize,
@@ -197,6 +211,7 @@ impl<'a> Simulator<'a> {
             rng: ChaCha12Rng::seed_from_u64(s.seed),
             jitter: ChaCha12Rng::seed_from_u64(s.seed ^ 0x6a09_e667_f3bc_c908),
             quality_rng: ChaCha12Rng::seed_from_u64(s.seed ^ 0xbb67_ae85_84ca_a73b),
+            clutter_heights: ChaCha12Rng::seed_from_u64(s.seed ^ 0x3c6e_f372_fe94_f82b),
             rfid_clutter: poisson(s.tracker.rfid_clutter)?,
             settings: ReadParams { sensitivity_dbm: s.rfid.sensitivity_dbm, miss_probability: s.rfid.miss_probability }
                 .check()?,
@@ -223,8 +238,11 @@ impl<'a> Simulator<'a> {
         let sys = self.system;
         let s = &sys.scenario;
         let time = k as f64 / s.frame_rate;
-        let truth: Vec<Vector2<f64>> = (0..sys.paths.len()).map(|i| sys.position(i, time)).collect();
-        let h = s.cameras.feature_height;
+        let poses: Vec<crate::script::Pose> = (0..sys.scripts.len()).map(|i| sys.pose(i, time)).collect();
+        let truth: Vec<Vector2<f64>> = poses.iter().map(|p| p.position).collect();
+        // Someone away hides nobody.
+        let here: Vec<Vector2<f64>> =
+            poses.iter().map(|p| if p.present { p.position } else { Vector2::new(f64::NAN, f64::NAN) }).collect();
         let [w, d, _] = s.room.size;
         let clutter_r = Matrix2::identity() * 0.05f64.powi(2);
         let mut seen = vec![false; truth.len()];
@@ -248,10 +266,12 @@ impl<'a> Simulator<'a> {
                 torso_offset: world.torso_offset,
                 error: sys.pose_errors.get(j).copied().unwrap_or_else(PoseError::none),
             };
-            for (i, q) in truth.iter().enumerate() {
-                let p = Point3::new(q.x, q.y, h);
-                let visible = slot
-                    .is_some_and(|pair| pair.view.sees(&p) && !(world.occlusion && hides(pair, &truth, i, &p, world)));
+            for (i, (q, pose)) in truth.iter().zip(&poses).enumerate() {
+                let p = Point3::new(q.x, q.y, pose.torso);
+                let visible = pose.present
+                    && slot.is_some_and(|pair| {
+                        pair.view.sees(&p) && !(world.occlusion && hides(pair, &here, i, &p, world))
+                    });
                 seen[i] |= visible;
                 // Draw the detection whether or not it is visible, so the stream of draws
                 // is the same for every plan and dither setting.
@@ -266,7 +286,11 @@ impl<'a> Simulator<'a> {
             }
             for _ in 0..clutter.sample(&mut self.rng) as usize {
                 let z = Vector2::new(self.rng.random_range(0.0..w), self.rng.random_range(0.0..d));
-                ms.push(PositionMeasurement::from_parts(time, SensorId(j as u32), z, clutter_r)?);
+                let height = self.clutter_heights.random_range(0.1..1.9);
+                ms.push(
+                    PositionMeasurement::from_parts(time, SensorId(j as u32), z, clutter_r)?
+                        .with_height(height, 0.05f64.powi(2))?,
+                );
             }
             vision.push(slot.map(|_| ms));
         }
@@ -276,6 +300,8 @@ impl<'a> Simulator<'a> {
             None
         };
         let quality = self.assessed.iter().map(|a| a.qi).collect();
-        Ok(SensorFrame { time, truth, vision, rfid, seen, quality, impairment })
+        let torso = poses.iter().map(|p| p.torso).collect();
+        let present = poses.iter().map(|p| p.present).collect();
+        Ok(SensorFrame { time, truth, torso, present, vision, rfid, seen, quality, impairment })
     }
 }

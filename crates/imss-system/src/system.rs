@@ -38,6 +38,7 @@ use crate::error::{Error, Result};
 use crate::paths::Path;
 use crate::quality::FrameQuality;
 use crate::scenario::Scenario;
+use crate::script::{ActionSpec, Pose, Script};
 use crate::vision::View;
 use crate::world::PoseError;
 
@@ -59,7 +60,7 @@ pub struct System {
     pub(crate) scenario: Scenario,
     pub(crate) plan: PlanSummary,
     pub(crate) views: Vec<View>,
-    pub(crate) paths: Vec<Path>,
+    pub(crate) scripts: Vec<Script>,
     pub(crate) localiser: Localiser<2>,
     pub(crate) layout: Layout,
     /// The room's radio channel, when it is not the localiser's model.
@@ -186,11 +187,11 @@ impl System {
             .collect::<Result<Vec<_>>>()?;
         let slots = views.len().max(scenario.moving.pairs);
         let quality = FrameQuality::new(&scenario.quality, slots, scenario.seed)?;
-        let paths = scenario
+        let scripts = scenario
             .people
             .iter()
             .enumerate()
-            .map(|(i, p)| Path::new(&p.path, &scenario, i))
+            .map(|(i, p)| scenario.script(i, Path::new(&p.path, &scenario, i)?))
             .collect::<Result<Vec<_>>>()?;
         let r = &scenario.rfid;
         let model = PathLoss::new(r.p0_dbm, 1.0, r.exponent, r.shadowing_db)?;
@@ -211,7 +212,7 @@ impl System {
         };
         let pose_errors = PoseError::draw(&scenario.world.calibration, slots, scenario.seed);
         let built = coverage_ilp::Built { instance, ..built };
-        Ok(Self { scenario, plan, views, paths, localiser, layout, channel, pose_errors, planner, built, quality })
+        Ok(Self { scenario, plan, views, scripts, localiser, layout, channel, pose_errors, planner, built, quality })
     }
 
     /// The scenario it was planned for.
@@ -231,7 +232,18 @@ impl System {
 
     /// The true floor position of person `i` at `time`.
     pub fn position(&self, i: usize, time: f64) -> Vector2<f64> {
-        self.paths[i].position(time)
+        self.scripts[i].pose(time).position
+    }
+
+    /// Person `i`'s true pose at `time`: floor position, torso height, presence and action.
+    pub fn pose(&self, i: usize, time: f64) -> Pose {
+        self.scripts[i].pose(time)
+    }
+
+    /// Person `i`'s scripted actions, each with its place filled in, and the seconds the walk
+    /// to that place takes (the action proper starts that much later).
+    pub fn actions(&self, i: usize) -> impl Iterator<Item = (&ActionSpec, f64)> {
+        self.scripts[i].actions()
     }
 
     /// Whether a floor point can be planned for: inside the room, off the obstacles' margins

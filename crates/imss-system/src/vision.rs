@@ -200,7 +200,7 @@ pub struct CameraPair {
 /// A stereo pair's detection and what it tells about the detector's accuracy.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StereoDetection {
-    /// The floor-plane measurement for the tracker.
+    /// The floor-plane measurement for the tracker, with the feature's measured height.
     pub measurement: PositionMeasurement<2>,
     /// The triangulated point (world).
     pub point: Point3<f64>,
@@ -318,12 +318,14 @@ impl CameraPair {
         let rt = v.rotation.transpose();
         // The random part only: the systematic part is the pair's static bias, which the
         // tracker considers (see `View::with_budget`).
-        let r = floor_block(&(rt * cov * v.rotation + Matrix3::identity() * (jitter * jitter)));
-        if r.cholesky().is_none() {
+        let full = rt * cov * v.rotation + Matrix3::identity() * (jitter * jitter);
+        let r = floor_block(&full);
+        if r.cholesky().is_none() || !(full[(2, 2)] > 0.0) {
             return Ok(None);
         }
         Ok(Some(StereoDetection {
-            measurement: PositionMeasurement::from_parts(time, sensor, Vector2::new(world.x, world.y), r)?,
+            measurement: PositionMeasurement::from_parts(time, sensor, Vector2::new(world.x, world.y), r)?
+                .with_height(world.z, full[(2, 2)])?,
             point: world,
             depth_error: rig.z - v.to_rig(p).z,
         }))

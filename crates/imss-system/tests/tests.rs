@@ -1,5 +1,7 @@
 //! Integration tests of `imss-system`: the default room end to end, scenario files, and bad
-//! input naming its field.
+//! input naming its field; scripted actions and events in `events`.
+
+mod events;
 
 use imss_core::{Identity, TagId};
 use imss_system::Dithering;

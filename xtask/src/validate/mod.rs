@@ -14,6 +14,7 @@
 mod claim;
 mod coverage;
 mod dither;
+mod events;
 mod fdv;
 mod gmphd;
 mod html;
@@ -137,6 +138,7 @@ pub const GROUPS: &[Group] = &[
     Group { prefix: "fdv", title: "quality index (Paper VIII)", run: fdv::run },
     Group { prefix: "mismatch", title: "the estimators in a world they do not assume", run: mismatch::run },
     Group { prefix: "system", title: "the whole system in a care-home room", run: system::run },
+    Group { prefix: "events", title: "care-home events from the tracks (recognition and decision)", run: events::run },
     Group { prefix: "net", title: "the room as separate nodes over Zenoh", run: net::run },
 ];
 

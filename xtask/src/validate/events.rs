@@ -1,0 +1,273 @@
+//! Claims `events.*`: recognition and decision (the thesis's Chapter 1, functions five and
+//! six) in the realistic care-home room of [`Scenario::care_home_evening`] — falls recognised
+//! from the tracks' torso heights, how soon, how seldom falsely, and what each sensor kind
+//! adds; the scores of every event kind per sensor kind go to the table `events-modes`.
+
+use anyhow::Result;
+use imss_cli::report::Table;
+use imss_system::events::{EventScores, Recogniser};
+use imss_system::imss_core::PositionMeasurement;
+use imss_system::{Action, Dithering, Event, EventKind, Mode, ModeScore, Observed, Scenario, Streams, System};
+use serde_json::json;
+
+use super::{Check, Claim, Context};
+
+/// The recall of falls in the cameras' view a care home needs (issue 21).
+const FALL_RECALL: f64 = 0.95;
+
+/// The median time from a fall to its alarm a care home needs (s).
+const FALL_LATENCY: f64 = 3.0;
+
+/// False fall alarms per day of normal activity a care home accepts.
+const FALSE_FALLS_PER_DAY: f64 = 1.0;
+
+/// `streams` with every detection's height removed: the height channel switched off.
+fn without_heights(streams: &Streams) -> Result<Streams> {
+    let mut out = streams.clone();
+    for f in &mut out.frames {
+        for ms in f.vision.iter_mut().flatten() {
+            for m in ms.iter_mut() {
+                *m = PositionMeasurement::from_parts(m.time(), m.sensor(), *m.z(), *m.r())?;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The events a recogniser with `scenario`'s settings finds in the tracks of a run.
+fn recognise(scenario: &Scenario, streams: &Streams, score: &ModeScore) -> Result<Vec<Event>> {
+    let mut r = Recogniser::new(scenario)?;
+    let mut out = Vec::new();
+    for (f, tracks) in streams.frames.iter().zip(&score.tracks) {
+        let seen: Vec<Observed> = tracks.iter().map(Observed::of).collect();
+        out.extend(r.step(f.time, &seen));
+    }
+    Ok(out)
+}
+
+/// The events of the truth that happen in a camera's view (outside every privacy zone).
+fn in_view(truth: &[Event]) -> Vec<Event> {
+    truth.iter().filter(|e| !e.evidence.private).cloned().collect()
+}
+
+/// One seed's run of the evening: its truth and, per sensor kind, the recognised events'
+/// scores; and the controls' scores for fused sensing.
+struct Evening {
+    truth: Vec<Event>,
+    modes: Vec<(Mode, EventScores)>,
+    /// Fused, on the height-stripped streams.
+    no_height: EventScores,
+    /// Fused, with a recogniser that confirms a fall only after 5 s.
+    slow: EventScores,
+    /// The private falls recognised (in any mode).
+    private_falls: usize,
+}
+
+fn evening(seed: u64) -> Result<Evening> {
+    let mut scenario = Scenario::care_home_evening();
+    scenario.seed = seed;
+    let system = System::new(scenario.clone())?;
+    let streams = system.simulate(Dithering::Off)?;
+    let truth = system.true_events()?;
+    let visible = in_view(&truth);
+    let mut modes = Vec::new();
+    let mut fused = None;
+    let mut private_falls = 0;
+    for mode in Mode::ALL {
+        let score = system.track(&streams, mode)?;
+        private_falls += score.events.iter().filter(|e| e.kind == EventKind::Fall && e.evidence.private).count();
+        modes.push((mode, system.score_events(&visible, &score.events)?));
+        if mode == Mode::Fused {
+            fused = Some(score);
+        }
+    }
+    let fused = fused.ok_or_else(|| anyhow::anyhow!("no fused run"))?;
+    let stripped = without_heights(&streams)?;
+    let blind = system.track(&stripped, Mode::Fused)?;
+    let no_height = system.score_events(&visible, &blind.events)?;
+    let mut slow_scenario = scenario.clone();
+    slow_scenario.events.fall_confirm = 5.0;
+    let slow = system.score_events(&visible, &recognise(&slow_scenario, &streams, &fused)?)?;
+    Ok(Evening { truth, modes, no_height, slow, private_falls })
+}
+
+/// Matched, true and recognised counts of `kind`, summed over `scores`.
+fn pooled<'a>(scores: impl Iterator<Item = &'a EventScores>, kind: EventKind) -> (usize, usize, usize) {
+    scores.fold((0, 0, 0), |(m, t, r), s| {
+        let k = s.of(kind);
+        (m + k.matched, t + k.truth, r + k.recognised)
+    })
+}
+
+/// The matched falls' latencies (s), pooled.
+fn latencies<'a>(scores: impl Iterator<Item = &'a EventScores>, kind: EventKind) -> Vec<f64> {
+    scores.flat_map(|s| s.latencies.iter().filter(|(k, _)| *k == kind).map(|(_, l)| *l).collect::<Vec<_>>()).collect()
+}
+
+fn median(v: &[f64]) -> f64 {
+    imss_system::imss_core::stats::quantile(v, 0.5).unwrap_or(f64::NAN)
+}
+
+/// The one-sided 95 % upper bound on a Poisson rate from `n` events in `exposure` units: the
+/// `$\lambda$` with `$P(X \le n; \lambda) = 0.05$`, by bisection.
+fn poisson_upper(n: usize, exposure: f64) -> f64 {
+    let cdf = |lambda: f64| {
+        let (mut term, mut sum) = ((-lambda).exp(), 0.0);
+        for k in 0..=n {
+            if k > 0 {
+                term *= lambda / k as f64;
+            }
+            sum += term;
+        }
+        sum
+    };
+    let (mut lo, mut hi) = (0.0, 10.0 + 10.0 * n as f64);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if cdf(mid) > 0.05 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi / exposure
+}
+
+/// The evening without its falls (normal activity: walking, standing, crouching, sitting,
+/// lying in bed, leaving), for the false-alarm rate.
+fn normal_day(seed: u64) -> Result<(System, Streams)> {
+    let mut scenario = Scenario::care_home_evening();
+    scenario.seed = seed;
+    for p in &mut scenario.people {
+        p.actions.retain(|a| a.action != Action::Fall);
+    }
+    let system = System::new(scenario)?;
+    let streams = system.simulate(Dithering::Off)?;
+    Ok((system, streams))
+}
+
+/// Runs every `events.*` claim and writes the table of the event scores per sensor kind.
+pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
+    let seeds = ctx.size(8, 3);
+    let runs =
+        (0..seeds).map(|k| evening(ctx.seed_for(&format!("events.evening.{k}")))).collect::<Result<Vec<Evening>>>()?;
+    let fused = || runs.iter().map(|r| &r.modes.iter().find(|(m, _)| *m == Mode::Fused).expect("three modes").1);
+    let mode_scores =
+        |mode: Mode| runs.iter().map(move |r| &r.modes.iter().find(|(m, _)| *m == mode).expect("three").1);
+    let recall = |(m, t, _): (usize, usize, usize)| if t == 0 { f64::NAN } else { m as f64 / t as f64 };
+    // Falls in view: recall, and its control on the height-stripped streams.
+    let falls = pooled(fused(), EventKind::Fall);
+    let (fall_recall, fall_control) =
+        ctx.pick(recall(falls), recall(pooled(runs.iter().map(|r| &r.no_height), EventKind::Fall)));
+    let lat = latencies(fused(), EventKind::Fall);
+    let slow_lat = latencies(runs.iter().map(|r| &r.slow), EventKind::Fall);
+    let (fall_latency, latency_control) = ctx.pick(median(&lat), median(&slow_lat));
+    let p95 = imss_system::imss_core::stats::quantile(&lat, 0.95).unwrap_or(f64::NAN);
+    let private_truth: usize =
+        runs.iter().map(|r| r.truth.iter().filter(|e| e.kind == EventKind::Fall && e.evidence.private).count()).sum();
+    let private_seen: usize = runs.iter().map(|r| r.private_falls).sum();
+    let per_mode_fall: Vec<(Mode, f64)> =
+        Mode::ALL.iter().map(|&m| (m, recall(pooled(mode_scores(m), EventKind::Fall)))).collect();
+    let fall_of = |m: Mode| per_mode_fall.iter().find(|(k, _)| *k == m).map_or(f64::NAN, |(_, r)| *r);
+    let (fusion_gain, fusion_control) = ctx.pick(
+        fall_of(Mode::Fused) - fall_of(Mode::Vision),
+        recall(pooled(runs.iter().map(|r| &r.no_height), EventKind::Fall)) - fall_of(Mode::Vision),
+    );
+    // False falls in normal activity, per day; the control takes a seated torso for a fall.
+    let normal = ctx.size(144, 6);
+    let (mut false_falls, mut false_control, mut hours) = (0usize, 0usize, 0.0);
+    for k in 0..normal {
+        let (system, streams) = normal_day(ctx.seed_for(&format!("events.normal.{k}")))?;
+        let score = system.track(&streams, Mode::Fused)?;
+        false_falls += score.events.iter().filter(|e| e.kind == EventKind::Fall).count();
+        let mut careless = system.scenario().clone();
+        careless.events.fall_high = 1.0;
+        careless.events.fall_low = 0.8;
+        careless.events.fall_window = 4.0;
+        false_control += recognise(&careless, &streams, &score)?.iter().filter(|e| e.kind == EventKind::Fall).count();
+        hours += system.scenario().duration / 3600.0;
+    }
+    let per_day = |n: usize| n as f64 / hours * 24.0;
+    let (false_rate, false_rate_control) = ctx.pick(per_day(false_falls), per_day(false_control));
+    // The table: every kind, every sensor kind, pooled over the seeds.
+    let mut rows = Vec::new();
+    for mode in Mode::ALL {
+        for kind in EventKind::ALL {
+            let (m, t, r) = pooled(mode_scores(mode), kind);
+            let l = latencies(mode_scores(mode), kind);
+            let h: f64 = mode_scores(mode).map(|s| s.hours).sum();
+            let cell = |x: f64| if x.is_finite() { format!("{x:.2}") } else { "–".into() };
+            rows.push(vec![
+                mode.name().to_owned(),
+                kind.name().to_owned(),
+                t.to_string(),
+                r.to_string(),
+                m.to_string(),
+                cell(if r == 0 { f64::NAN } else { m as f64 / r as f64 }),
+                cell(recall((m, t, r))),
+                cell(median(&l)),
+                cell(imss_system::imss_core::stats::quantile(&l, 0.95).unwrap_or(f64::NAN)),
+                cell((r - m) as f64 / h),
+            ]);
+        }
+    }
+    ctx.figures.tables.push(Table {
+        id: "events-modes".into(),
+        title: format!(
+            "Events in the care-home evening ({seeds} seeds of 10 min; events in the cameras' view), per sensor kind: a recognised event matches a true one of the same kind and person (the one nearest its place, within 1 m) starting from 2 s before to the kind's window after it"
+        ),
+        header: ["sensing", "event", "true", "recognised", "matched", "precision", "recall", "latency median (s)", "latency p95 (s)", "false alarms / h"]
+            .map(String::from)
+            .to_vec(),
+        rows,
+    });
+    Ok(vec![
+        Claim::new(
+            "events.fall.recall",
+            "Chapter 1 (recognition)",
+            "fused sensing in the realistic care-home evening: share of the scripted falls in the cameras' view recognised (the same person, from 2 s before to 10 s after the fall), pooled over the seeds",
+            "a care home's need (issue 21): at least 0.95",
+            Check::AtLeast(FALL_RECALL),
+            fall_recall,
+        )
+        .samples(falls.1)
+        .with("falls", json!({"true": falls.1, "recognised": falls.2, "matched": falls.0}))
+        .with("per_mode_recall", json!(per_mode_fall.iter().map(|(m, r)| (m.name(), *r)).collect::<std::collections::BTreeMap<_, _>>()))
+        .with("private", json!({"falls": private_truth, "recognised": private_seen, "note": "falls in the private bathroom, where no camera looks: the radio tells no height, so none is recognised (the honest hard case)"}))
+        .control("the detections' height channel switched off (the tracks keep their prior height)", fall_control),
+        Claim::new(
+            "events.fall.latency",
+            "Chapter 1 (recognition)",
+            "fused sensing: median time from a fall's start to its alarm, over the matched falls (s)",
+            "a care home's need (issue 21): under 3 s",
+            Check::Below(FALL_LATENCY),
+            fall_latency,
+        )
+        .samples(lat.len())
+        .with("p95_s", json!(p95))
+        .control("a recogniser that confirms a fall only after 5 s on the floor", latency_control),
+        Claim::new(
+            "events.fall.false_alarms",
+            "Chapter 1 (decision)",
+            "fused sensing: false fall alarms per simulated day of normal activity (the evening without its falls: walking, standing, crouching, sitting, lying in bed, leaving)",
+            "a care home's need (issue 21): at most one a day",
+            Check::AtMost(FALSE_FALLS_PER_DAY),
+            false_rate,
+        )
+        .with("hours", json!(hours))
+        .with("false_falls", json!(false_falls))
+        .with("upper_95_per_day", json!(poisson_upper(false_falls, hours / 24.0)))
+        .with("note", json!("the point estimate; the 95 % upper bound needs about three simulated days without an alarm to fall below one a day (the full run simulates one)"))
+        .control("a recogniser that takes a seated or crouching torso for a fall (low 0.8 m, high 1.0 m, within 4 s)", false_rate_control),
+        Claim::new(
+            "events.fall.fusion",
+            "Chapter 1, IV",
+            "fall recall of fused sensing minus that of vision alone: RFID adds no height (its tracks carry the prior's variance), so fusion recognises falls as well as vision and no better; RFID alone recognises none",
+            "fusion must not lose falls vision finds: difference at least −0.05",
+            Check::AtLeast(-0.05),
+            fusion_gain,
+        )
+        .with("per_mode_recall", json!(per_mode_fall.iter().map(|(m, r)| (m.name(), *r)).collect::<std::collections::BTreeMap<_, _>>()))
+        .control("fused sensing on the height-stripped detections", fusion_control),
+    ])
+}
