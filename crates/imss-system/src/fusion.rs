@@ -137,7 +137,7 @@ struct Height {
     mean: f64,
     var: f64,
     time: f64,
-    measured: f64,
+    measured: Option<f64>,
     /// Detections rejected in a row as outliers.
     #[serde(default)]
     rejected: u32,
@@ -313,7 +313,7 @@ impl Tracker {
                     mean: self.scenario.cameras.feature_height,
                     var: unknown_height_var(),
                     time,
-                    measured: f64::NEG_INFINITY,
+                    measured: None,
                     rejected: 0,
                 });
                 Track {
@@ -324,7 +324,7 @@ impl Tracker {
                     cov: [[e.cov[(0, 0)], e.cov[(0, 2)]], [e.cov[(2, 0)], e.cov[(2, 2)]]],
                     height: h.mean,
                     height_var: h.var,
-                    height_seen: time - h.measured <= HEIGHT_FRESH,
+                    height_seen: h.measured.is_some_and(|m| time - m <= HEIGHT_FRESH),
                 }
             })
             .collect()
@@ -341,7 +341,7 @@ impl Tracker {
                 mean: standing,
                 var: prior,
                 time,
-                measured: f64::NEG_INFINITY,
+                measured: None,
                 rejected: 0,
             });
             h.var = (h.var + HEIGHT_DIFFUSION * (time - h.time).max(0.0)).min(prior);
@@ -369,7 +369,7 @@ impl Tracker {
                     let gain = h.var / (h.var + r);
                     h.mean += gain * nu;
                     h.var *= 1.0 - gain;
-                    h.measured = time;
+                    h.measured = Some(time);
                 }
             }
         }

@@ -192,6 +192,15 @@ fn the_evening_falls_are_recognised_from_the_cameras_heights() {
         .map(|h| h[0])
         .collect();
     assert!(heights.len() > 1000);
+    // A tracker's checkpoint with its heights (some never measured) goes through JSON.
+    let mut tracker = Tracker::new(system.scenario(), system.views(), Mode::Fused).expect("builds");
+    for f in &streams.frames[..200] {
+        let vision: Vec<Option<&[imss_core::PositionMeasurement<2>]>> = f.vision.iter().map(|v| v.as_deref()).collect();
+        tracker.step(f.time, &vision, f.rfid.as_deref()).expect("steps");
+    }
+    let saved = serde_json::to_string(&tracker.state()).expect("serialises");
+    let back: TrackerState = serde_json::from_str(&saved).expect("reads back");
+    assert_eq!(back, tracker.state());
     let truth = system.true_events().expect("truth");
     for (mode, want) in [(Mode::Vision, 1), (Mode::Fused, 1), (Mode::Rfid, 0)] {
         let score = system.track(&streams, mode).expect("tracks");
