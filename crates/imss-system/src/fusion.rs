@@ -11,7 +11,7 @@
 //! random walk `$h_k = h_{k-1} + w$`, `$\operatorname{var} w = q_h \Delta t$` ([`HEIGHT_DIFFUSION`]),
 //! from the prior `$\mathcal N(h_s, \sigma_0^2)$` (`$h_s$` the scenario's `feature_height`,
 //! `$\sigma_0$` = [`HEIGHT_PRIOR_SD`]), updated by the Kalman filter with the height of each
-//! stereo detection gated to the track on the floor (`$\chi^2_2$` at 0.99); its variance never
+//! stereo detection nearest to the track on the floor (within [`HEIGHT_RADIUS`]); its variance never
 //! grows past the prior's, so a track RFID alone follows says through its covariance that no
 //! sensor measures its height.
 //!
@@ -141,6 +141,14 @@ struct Height {
     /// Detections rejected in a row as outliers.
     #[serde(default)]
     rejected: u32,
+}
+
+impl Height {
+    /// A new track's height at `time`: the standing feature height with the prior's variance,
+    /// never measured.
+    fn prior(standing: f64, time: f64) -> Self {
+        Self { mean: standing, var: unknown_height_var(), time, measured: None, rejected: 0 }
+    }
 }
 
 /// What a [`Tracker`] carries from one frame to the next, apart from its settings and the pairs'
@@ -306,16 +314,11 @@ impl Tracker {
     fn identify(&mut self, time: f64, est: &[Estimate<4>]) -> Vec<Track> {
         let labels: Vec<u64> = est.iter().map(|e| e.label.0).collect();
         let tags = self.naming.name(time, &labels);
+        let standing = self.scenario.cameras.feature_height;
         est.iter()
             .zip(tags)
             .map(|(e, tag)| {
-                let h = self.heights.get(&e.label.0).copied().unwrap_or(Height {
-                    mean: self.scenario.cameras.feature_height,
-                    var: unknown_height_var(),
-                    time,
-                    measured: None,
-                    rejected: 0,
-                });
+                let h = self.heights.get(&e.label.0).copied().unwrap_or(Height::prior(standing, time));
                 Track {
                     id: tag.map_or(Identity::Label(e.label.0), Identity::Tag),
                     label: e.label.0,
@@ -337,13 +340,7 @@ impl Tracker {
         let prior = unknown_height_var();
         let standing = self.scenario.cameras.feature_height;
         for e in est {
-            let h = self.heights.entry(e.label.0).or_insert(Height {
-                mean: standing,
-                var: prior,
-                time,
-                measured: None,
-                rejected: 0,
-            });
+            let h = self.heights.entry(e.label.0).or_insert(Height::prior(standing, time));
             h.var = (h.var + HEIGHT_DIFFUSION * (time - h.time).max(0.0)).min(prior);
             h.time = time;
         }
