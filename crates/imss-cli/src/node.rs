@@ -11,10 +11,13 @@
 //! - `node all` starts the fusion node and every sensor as child processes, optionally kills
 //!   camera 0 for a while and restarts it (`--kill-at`, `--kill-for`, in simulated seconds),
 //!   or kills the fusion node and restarts it from its checkpoint (`--kill-fusion-at`,
-//!   `--kill-fusion-for`), while an observer session records the published tracks; it then
+//!   `--kill-fusion-for`), while an observer session records the published tracks and
+//!   events (printing each event as it arrives, a repeat dropped by its identity); it then
 //!   compares the fused tracks with the in-process run of the same scenario: with no faults
-//!   and no kill they must be identical, and no frame may carry a label twice (exit 1
-//!   otherwise).
+//!   and no kill they must be identical, no frame may carry a label twice, and with every
+//!   sensor message delivered (a fusion restart included) the events must be the in-process
+//!   run's, each once (exit 1 otherwise). `--evening` runs the built-in evening with its
+//!   scripted falls.
 //!
 //! - `node router` runs a Zenoh router (a floor's, `docs/scaling.md`) on `--listen`,
 //!   connected to the routers given by `--connect`, until it is stopped.
@@ -41,9 +44,9 @@ use anyhow::{Context as _, Result, bail};
 
 use crate::building;
 use imss_net::{
-    Body, Building, Bus, BusParams, Delivery, Durability, Faults, FusionNodeParams, FusionParams, FusionReport, Keys,
-    NodeId, Policy, SensorParams, SessionMode, TlsFiles, ZenohBus, await_fusion, decode, run_fusion, run_moving_sensor,
-    run_sensor, security, write_building_certificates, write_room_certificates,
+    Alert, AlertId, Body, Building, Bus, BusParams, Delivery, Durability, Faults, FusionNodeParams, FusionParams,
+    FusionReport, Keys, NodeId, Policy, SensorParams, SessionMode, TlsFiles, ZenohBus, await_fusion, decode,
+    run_fusion, run_moving_sensor, run_sensor, security, write_building_certificates, write_room_certificates,
 };
 use imss_system::Dithering;
 use imss_system::limits::MAX_DURATION;
@@ -58,6 +61,10 @@ pub struct Args {
     /// The scenario file (JSON); the built-in care-home room when absent.
     #[arg(long, global = true)]
     pub scenario: Option<PathBuf>,
+    /// The built-in care-home evening (scripted falls, bed, leaving the room: the events'
+    /// scenario) rather than the care-home room.
+    #[arg(long, global = true, conflicts_with = "scenario")]
+    pub evening: bool,
     /// Shorten the scenario to this many seconds.
     #[arg(long, global = true)]
     pub duration: Option<f64>,
@@ -378,6 +385,7 @@ fn scenario(args: &Args) -> Result<Scenario> {
             let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
             Scenario::from_json(&text).with_context(|| format!("in {}", p.display()))?
         }
+        None if args.evening => Scenario::care_home_evening(),
         None => Scenario::care_home(),
     };
     if let Some(d) = args.duration {
@@ -771,6 +779,9 @@ fn spawn(args: &Args, role: &[&str], extra: &[String]) -> Result<Child> {
     if args.moving {
         cmd.arg("--moving");
     }
+    if args.evening {
+        cmd.arg("--evening");
+    }
     if args.sync {
         cmd.arg("--sync");
     }
@@ -816,13 +827,59 @@ fn kill_and_restart(
     Ok(())
 }
 
-/// Records the tracks the fusion node publishes (the last version of each frame) until `stop`.
-fn observe(bus: &ZenohBus, fps: f64, stop: &AtomicBool) -> Result<BTreeMap<u64, Vec<Track>>> {
-    let mut seen = BTreeMap::new();
+/// What an observer of the room received.
+#[derive(Debug, Default)]
+struct Observed {
+    /// The last version of each frame's tracks.
+    tracks: BTreeMap<u64, Vec<Track>>,
+    /// The alerts, the first copy of each.
+    alerts: BTreeMap<AlertId, Alert>,
+    /// Copies of an alert already received (repeats, dropped).
+    repeats: usize,
+}
+
+/// A line for an alert as it arrives.
+fn alert_line(a: &Alert) -> String {
+    let e = &a.event;
+    let who = match e.person {
+        imss_core::Identity::Tag(t) => format!("tag {}", t.0),
+        imss_core::Identity::Label(l) => format!("track {l}"),
+    };
+    let zone = e.zone.as_ref().map_or(String::new(), |z| format!(" ({z})"));
+    let private = if e.evidence.private { ", in a privacy zone: RFID only" } else { "" };
+    format!(
+        "event {}: {who} at ({:.1}, {:.1}) m{zone}, from {:.1} s, reported {:.1} s, confidence {:.2}{private}",
+        e.kind.name(),
+        e.place[0],
+        e.place[1],
+        e.start,
+        e.reported,
+        e.confidence
+    )
+}
+
+/// Records the tracks and the events the fusion node publishes until `stop`, printing each
+/// event as it first arrives.
+fn observe(bus: &ZenohBus, fps: f64, stop: &AtomicBool) -> Result<Observed> {
+    let mut seen = Observed::default();
     while !stop.load(Ordering::Relaxed) {
         if let Some((_, bytes)) = bus.recv(Duration::from_millis(20))? {
-            if let Ok(imss_net::Envelope { frame, body: Body::Tracks { tracks }, .. }) = decode(&bytes, fps) {
-                seen.insert(frame, tracks);
+            match decode(&bytes, fps).map(|e| (e.frame, e.body)) {
+                Ok((frame, Body::Tracks { tracks })) => {
+                    seen.tracks.insert(frame, tracks);
+                }
+                Ok((_, Body::Events { events })) => {
+                    for a in events {
+                        match seen.alerts.entry(a.id) {
+                            std::collections::btree_map::Entry::Occupied(_) => seen.repeats += 1,
+                            std::collections::btree_map::Entry::Vacant(v) => {
+                                println!("{}", alert_line(&a));
+                                v.insert(a);
+                            }
+                        }
+                    }
+                }
+                _ => {}
             }
         }
     }
@@ -853,7 +910,7 @@ fn all(args: &Args) -> Result<bool> {
     let mut fusion = Reaped(spawn(args, &["fusion"], &fusion_args)?);
     let observer = ZenohBus::open(
         &session(args, &keys, Some(&system), &security::Role::Viewer(OBSERVER.into()), false)?.check()?,
-        &[keys.tracks(), keys.sensor(NodeId::Fusion)],
+        &[keys.tracks(), keys.events(), keys.sensor(NodeId::Fusion)],
     )?;
     // Up to 30 s for the fusion node's heartbeat, unless it exits first.
     let mut heard = Err(anyhow::anyhow!("no fusion node heard within 30 s"));
@@ -911,7 +968,7 @@ fn all(args: &Args) -> Result<bool> {
         (watcher.join().map_err(|_| anyhow::anyhow!("the observer panicked")), run)
     });
     run?;
-    let seen = seen??;
+    let Observed { tracks: seen, alerts, repeats } = seen??;
     let report: FusionReport = serde_json::from_str(&std::fs::read_to_string(&out)?)?;
     // The last fusion process's report from its first frame; before it, what was published.
     let first = report.first as usize;
@@ -922,10 +979,11 @@ fn all(args: &Args) -> Result<bool> {
     let unseen_early = (0..first.saturating_sub(10) as u64).filter(|k| !seen.contains_key(k)).count();
     tracks.extend(report.tracks.iter().cloned());
     let local = if args.moving {
-        system.run_moving(Dithering::Off)?.score.tracks
+        system.run_moving(Dithering::Off)?.score
     } else {
-        system.track(&system.simulate(Dithering::Off)?, Mode::Fused)?.tracks
+        system.track(&system.simulate(Dithering::Off)?, Mode::Fused)?
     };
+    let (local, local_events) = (local.tracks, local.events);
     let differ = imss_net::loopback::differing(&tracks, &local);
     let twice = imss_net::loopback::duplicated(&tracks);
     // After a fusion restart, labels the snapshot it resumed from neither held nor could issue.
@@ -948,7 +1006,46 @@ fn all(args: &Args) -> Result<bool> {
         report.rail.len()
     );
     let killed_fusion_ok = args.kill_fusion_at.is_none() || (at_kill.is_some() && foreign == 0);
-    Ok(!(lossless && differ > 0) && tracks.len() == local.len() && twice == 0 && unseen_early == 0 && killed_fusion_ok)
+    // The events: with nothing lost they are the in-process run's, each once. After a fusion
+    // restart (the sensors' messages of the time it was down are lost, so an event may come
+    // later) each is still there once: one of the same kind and person starting within the
+    // kind's matching window.
+    let observed: Vec<&imss_system::Event> = alerts.values().map(|a| &a.event).collect();
+    let sensors_whole = args.drop == 0.0 && args.reorder == 0.0 && args.duplicate == 0.0 && args.kill_at.is_none();
+    let mut taken = vec![false; observed.len()];
+    let matched = local_events
+        .iter()
+        .filter(|e| {
+            let same = |o: &imss_system::Event| {
+                if lossless {
+                    o == *e
+                } else {
+                    o.kind == e.kind
+                        && o.person == e.person
+                        && o.start >= e.start - imss_system::EARLY
+                        && o.start <= e.start + e.kind.window()
+                }
+            };
+            let hit = (0..observed.len()).find(|&i| !taken[i] && same(observed[i]));
+            hit.inspect(|&i| taken[i] = true).is_some()
+        })
+        .count();
+    let events_ok = !sensors_whole || (matched == local_events.len() && observed.len() == local_events.len());
+    println!(
+        "all: {} events observed ({} repeats dropped by their identity), {} of the in-process run's {} {}{}",
+        observed.len(),
+        repeats,
+        matched,
+        local_events.len(),
+        if lossless { "identical" } else { "of the same kind and person, in their matching window" },
+        if sensors_whole { " (must be all, and no other)" } else { "" },
+    );
+    Ok(!(lossless && differ > 0)
+        && tracks.len() == local.len()
+        && twice == 0
+        && unseen_early == 0
+        && killed_fusion_ok
+        && events_ok)
 }
 
 fn load(args: &Args, rooms: usize) -> Result<bool> {

@@ -1,7 +1,12 @@
 //! `imss system`: the whole loop on a user's scenario file (or the built-in care-home
 //! room) — planning, simulated sensors, vision/RFID/fused tracking, the quality gate, dithering
 //! and a moving pair — written as a report folder (`report.json`, `report.md`, `index.html`
-//! and the plots) that appears only when complete.
+//! and the plots) that appears only when complete. The report has the evaluation grid, the
+//! events recognised per sensor kind against the scenario's scripted truth (table
+//! `system-events`), and a timeline of the true and the recognised events per person.
+//!
+//! `--evening` runs the built-in care-home evening (scripted falls, bed, leaving the room)
+//! rather than the care-home room.
 //!
 //! `--print-default` writes the built-in scenario as JSON, the starting point for one's own.
 
@@ -9,7 +14,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context as _, Result};
 use imss_core::Identity;
-use imss_system::{Cameras, Evaluation, Mode, ModeScore, MovingRun, Scenario, Streams, System};
+use imss_system::{Cameras, Evaluation, EventKind, Mode, ModeScore, MovingRun, Scenario, Streams, System};
 use plotters::prelude::*;
 
 use crate::output::OutputFolder;
@@ -22,6 +27,10 @@ pub struct Args {
     /// The scenario file (JSON); the built-in care-home room when absent.
     #[arg(long)]
     pub scenario: Option<PathBuf>,
+    /// The built-in care-home evening (scripted falls, bed, leaving the room) rather than
+    /// the care-home room.
+    #[arg(long, conflicts_with = "scenario")]
+    pub evening: bool,
     /// Output folder (default: `imss-system` in the current folder).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -37,7 +46,8 @@ pub struct Args {
 /// output folder is left as it was.
 pub fn run(args: &Args) -> Result<()> {
     if args.print_default {
-        println!("{}", serde_json::to_string_pretty(&Scenario::care_home())?);
+        let s = if args.evening { Scenario::care_home_evening() } else { Scenario::care_home() };
+        println!("{}", serde_json::to_string_pretty(&s)?);
         return Ok(());
     }
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("imss-system"));
@@ -47,6 +57,7 @@ pub fn run(args: &Args) -> Result<()> {
             let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
             Scenario::from_json(&text).with_context(|| format!("in {}", path.display()))?
         }
+        None if args.evening => Scenario::care_home_evening(),
         None => Scenario::care_home(),
     };
     let seed = scenario.seed;
@@ -150,7 +161,125 @@ pub fn draw(figures: &mut Figures, system: &System, evaluation: &Evaluation) -> 
     plot_small_multiples(figures, system, &evaluation.plain, fused)?;
     plot_quality(figures, system, &evaluation.plain)?;
     plot_moving(figures, &evaluation.moving, &evaluation.still, fps)?;
+    plot_events(figures, system, evaluation)?;
     figures.tables.push(evaluation_table(system, evaluation));
+    figures.tables.push(events_table(evaluation));
+    Ok(())
+}
+
+/// A number of the events table: `–` for none (NaN).
+fn cell(v: f64, digits: usize) -> String {
+    if v.is_finite() { format!("{v:.digits$}") } else { "–".to_owned() }
+}
+
+/// The events recognised from the tracks of each sensor kind against the run's truth: per
+/// kind of event that happened or was recognised, precision, recall, latency and false
+/// alarms (`imss_system::events::score`).
+pub fn events_table(evaluation: &Evaluation) -> Table {
+    let header = [
+        "event",
+        "sensors",
+        "true",
+        "recognised",
+        "matched",
+        "precision",
+        "recall",
+        "latency median (s)",
+        "latency p95 (s)",
+        "false alarms / h",
+        "named right",
+    ]
+    .map(str::to_owned)
+    .to_vec();
+    let mut rows = Vec::new();
+    for kind in EventKind::ALL {
+        for (mode, scores) in &evaluation.events {
+            let k = scores.of(kind);
+            if k.truth == 0 && k.recognised == 0 {
+                continue;
+            }
+            rows.push(vec![
+                kind.name().to_owned(),
+                mode.name().to_owned(),
+                k.truth.to_string(),
+                k.recognised.to_string(),
+                k.matched.to_string(),
+                cell(k.precision, 2),
+                cell(k.recall, 2),
+                cell(k.latency_median, 1),
+                cell(k.latency_p95, 1),
+                cell(k.false_alarms_per_hour, 1),
+                cell(k.named, 2),
+            ]);
+        }
+    }
+    Table {
+        id: "system-events".into(),
+        title: "Events recognised from each sensor kind's tracks against the scenario's scripted truth: a recognised event matches a true one of the same kind and person (the one nearest its place when reported, within 1 m) starting from 2 s before to the kind's window after it; kinds that neither happened nor were recognised are left out".into(),
+        header,
+        rows,
+    }
+}
+
+/// The timeline of the events per person: true events (rings) and those recognised from the
+/// fused tracks (dots; grey on the bottom row when no one was there), coloured by kind.
+fn plot_events(figures: &mut Figures, system: &System, evaluation: &Evaluation) -> Result<()> {
+    let path = figures.plot_path("system-events.svg");
+    let people = &system.scenario().people;
+    let rows = people.len() + 1;
+    let root = SVGBackend::new(&path, (900, 120 + 40 * rows as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let end = system.scenario().duration;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "Events per person: true (rings) and recognised from the fused tracks (dots), by kind; bottom row: recognised with no one there",
+            ("sans-serif", 13),
+        )
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(110)
+        .build_cartesian_2d(0.0..end, -0.5..rows as f64 - 0.5)
+        .map_err(err)?;
+    let names: Vec<String> = people.iter().map(|p| p.name.clone()).chain(["(no one)".to_owned()]).collect();
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_desc("time (s)")
+        .y_labels(rows)
+        .y_label_formatter(&|y| {
+            let i = y.round();
+            if (y - i).abs() < 1e-6 && i >= 0.0 {
+                names.get(i as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .draw()
+        .map_err(err)?;
+    let kind_colour = |k: EventKind| palette(EventKind::ALL.iter().position(|&a| a == k).unwrap_or(0));
+    let fused = evaluation.events.iter().find(|(m, _)| *m == Mode::Fused).map(|(_, s)| s);
+    let recognised = &evaluation.score(Mode::Fused).events;
+    let row_of = |i: Option<usize>| i.map_or(people.len(), |i| i) as f64;
+    for kind in EventKind::ALL {
+        let c = kind_colour(kind);
+        let truth = evaluation.truth.iter().filter(|e| e.kind == kind);
+        chart
+            .draw_series(
+                truth.map(|e| Circle::new((e.start, row_of(Some(e.label as usize)) + 0.12), 6, c.stroke_width(2))),
+            )
+            .map_err(err)?
+            .label(kind.name())
+            .legend(move |(x, y)| Circle::new((x + 7, y), 5, c.filled()));
+        let found = recognised.iter().enumerate().filter(|(_, e)| e.kind == kind);
+        chart
+            .draw_series(found.map(|(r, e)| {
+                let owner = fused.and_then(|s| s.owners.get(r).copied().flatten());
+                Circle::new((e.reported, row_of(owner) - 0.12), 4, c.filled())
+            }))
+            .map_err(err)?;
+    }
+    chart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.85)).draw().map_err(err)?;
+    root.present().map_err(err)?;
     Ok(())
 }
 

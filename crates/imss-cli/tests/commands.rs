@@ -23,6 +23,7 @@ fn a_users_scenario_runs_and_a_bad_one_names_its_field_and_writes_nothing() {
         scenario: Some(s.clone()),
         out: Some(out.clone()),
         print_default: false,
+        evening: false,
     };
     imss_cli::system::run(&args(&good)).expect("runs");
     for f in ["index.html", "report.json", "plan.json", "system-ospa.svg", "system-paths-small.svg"] {
@@ -50,4 +51,32 @@ fn a_users_scenario_runs_and_a_bad_one_names_its_field_and_writes_nothing() {
     // A malformed file.
     std::fs::write(&bad, "{\"room\": 3}").expect("writes");
     assert!(imss_cli::system::run(&args(&bad)).is_err());
+}
+
+#[test]
+fn the_report_scores_the_events_and_draws_their_timeline() {
+    let dir = scratch("events");
+    // The evening's first 40 s: the resident falls at 30 s.
+    let mut scenario = imss_system::Scenario::care_home_evening();
+    scenario.duration = 40.0;
+    let file = dir.join("evening.json");
+    std::fs::write(&file, serde_json::to_string(&scenario).expect("serialises")).expect("writes");
+    let out = dir.join("report");
+    let args =
+        imss_cli::system::Args { scenario: Some(file), out: Some(out.clone()), print_default: false, evening: false };
+    imss_cli::system::run(&args).expect("runs");
+    assert!(out.join("system-events.svg").exists());
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).expect("reads")).expect("json");
+    let table =
+        report["tables"].as_array().expect("tables").iter().find(|t| t["id"] == "system-events").expect("events");
+    let row = |kind: &str, sensors: &str| {
+        table["rows"].as_array().expect("rows").iter().find(|r| r[0] == kind && r[1] == sensors).cloned()
+    };
+    let fused = row("fall", "fused").expect("a fused fall row");
+    assert_eq!((fused[2].as_str(), fused[4].as_str()), (Some("1"), Some("1")), "one fall, recognised: {fused}");
+    let rfid = row("fall", "rfid").expect("an RFID fall row");
+    assert_eq!(rfid[4].as_str(), Some("0"), "RFID measures no height: {rfid}");
+    let html = std::fs::read_to_string(out.join("index.html")).expect("reads");
+    assert!(html.contains("system-events"), "the table and the timeline are in the page");
 }

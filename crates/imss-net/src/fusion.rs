@@ -33,16 +33,25 @@
 //! the tracker (and the rail policy) and reaches the state of the node that stopped, so its
 //! labels continue without duplicates. [`FusionCore::compact`] takes a new snapshot and
 //! forgets the frames, bounding the replay.
+//!
+//! **Events.** Each frame's tracks go through an event recogniser
+//! (`imss_system::events::Recogniser`, with the scenario's places and settings); the events it
+//! reports in a frame are published after the frame's tracks as one [`Body::Events`] of
+//! [`Alert`]s, numbered by frame and place in the frame. The recogniser's state is part of the
+//! snapshot and the replay runs it too, so a node restarted mid-fall neither loses the alarm
+//! nor raises it again (a frame fused but not yet checkpointed when the node died is fused and
+//! published again, its alerts under the same identities). [`FusionCore::recent_alerts`] are
+//! those of the last [`RESEND`] seconds, which the node sends again with its heartbeat.
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
 use imss_core::{Checked, PositionMeasurement, Validate};
 use imss_system::live::RailState;
-use imss_system::{Mode, System, Track, Tracker, TrackerState};
+use imss_system::{Mode, Observed, Recogniser, RecogniserState, System, Track, Tracker, TrackerState};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::msg::{Body, Envelope, Keys, NodeId, RailPose, Reject, VERSION, decode};
+use crate::msg::{Alert, AlertId, Body, Envelope, Keys, NodeId, RESEND, RailPose, Reject, VERSION, decode};
 
 /// How many recent rejections [`FusionCore::rejections`] keeps.
 pub const RECENT: usize = 64;
@@ -197,6 +206,10 @@ pub struct Snapshot {
     pub next: u64,
     tracker: TrackerState,
     rail: Option<(RailState, Vec<Option<usize>>)>,
+    /// The event recogniser's state.
+    events: RecogniserState,
+    /// The alerts of the last [`RESEND`] seconds.
+    alerts: Vec<Alert>,
     counters: Counters,
     seq: u64,
 }
@@ -246,6 +259,9 @@ pub struct FusionCore<'s> {
     keys: Keys,
     config: FusionConfig,
     tracker: Tracker,
+    recogniser: Recogniser,
+    /// The alerts of the last [`RESEND`] seconds, oldest first.
+    alerts: VecDeque<Alert>,
     pairs: u32,
     gate: Option<f64>,
     /// Moving pairs: the rail as commanded, and the candidate each pair's view is at.
@@ -290,6 +306,8 @@ impl<'s> FusionCore<'s> {
         Ok(Self {
             pairs: rail.as_ref().map_or(system.views().len(), |(r, _)| r.pairs()) as u32,
             tracker,
+            recogniser: Recogniser::new(scenario)?,
+            alerts: VecDeque::new(),
             rail,
             gate: scenario.quality.gate,
             keys: Keys::new(room)?,
@@ -370,6 +388,8 @@ impl<'s> FusionCore<'s> {
             _ => return bad("a snapshot of a room with fixed pairs for moving ones, or the reverse"),
         }
         self.tracker.restore(snap.tracker)?;
+        self.recogniser.restore(snap.events);
+        self.alerts = snap.alerts.into();
         self.next = snap.next;
         self.counters = snap.counters;
         self.seq = snap.seq;
@@ -385,6 +405,8 @@ impl<'s> FusionCore<'s> {
             next: self.next,
             tracker: self.tracker.state(),
             rail: self.rail.clone(),
+            events: self.recogniser.state(),
+            alerts: self.alerts.iter().cloned().collect(),
             counters: self.counters,
             seq: self.seq,
         }
@@ -411,6 +433,12 @@ impl<'s> FusionCore<'s> {
     /// start).
     pub fn checkpoint(&self) -> &[FrameInput] {
         &self.log
+    }
+
+    /// The alerts of the frames of the last [`RESEND`] seconds up to the last one processed,
+    /// oldest first (sent again with the node's heartbeat).
+    pub fn recent_alerts(&self) -> impl Iterator<Item = &Alert> {
+        self.alerts.iter()
     }
 
     /// The most recent rejections (at most [`RECENT`]), oldest first.
@@ -603,9 +631,9 @@ impl<'s> FusionCore<'s> {
         })
     }
 
-    /// Fuses one frame; returns its tracks and, after a replan frame of moving pairs, where
-    /// each pair should go.
-    fn step(&mut self, input: FrameInput) -> Result<(Vec<Track>, Vec<Command>)> {
+    /// Fuses one frame; returns its tracks, the events recognised in them and, after a replan
+    /// frame of moving pairs, where each pair should go.
+    fn step(&mut self, input: FrameInput) -> Result<(Vec<Track>, Vec<Alert>, Vec<Command>)> {
         let system = self.system;
         if let Some((_, views)) = &mut self.rail {
             // The tracker's view of a moving pair follows what the pair reports.
@@ -634,6 +662,16 @@ impl<'s> FusionCore<'s> {
             .collect();
         let time = input.frame as f64 / system.scenario().frame_rate;
         let est = self.tracker.step(time, &vision, input.rfid.as_deref())?;
+        let seen: Vec<Observed> = est.iter().map(Observed::of).collect();
+        let alerts: Vec<Alert> = (0u32..)
+            .zip(self.recogniser.step(time, &seen))
+            .map(|(n, event)| Alert { id: AlertId { frame: input.frame, n }, event })
+            .collect();
+        let fps = system.scenario().frame_rate;
+        while self.alerts.front().is_some_and(|a| time - a.id.frame as f64 / fps > RESEND) {
+            self.alerts.pop_front();
+        }
+        self.alerts.extend(alerts.iter().cloned());
         let every = system.replan_every() as u64;
         let mut commands = Vec::new();
         if let Some((rail, _)) = &mut self.rail {
@@ -647,12 +685,13 @@ impl<'s> FusionCore<'s> {
         self.next = input.frame + 1;
         self.counters.frames += 1;
         self.log.push(input);
-        Ok((est, commands))
+        Ok((est, alerts, commands))
     }
 
     /// Processes every frame that is complete at wall time `now` (or, with `flush`, every
     /// frame of the run, as at its end) and returns, in frame order, each frame's track
-    /// message and, after a replan frame of moving pairs, a rail command for every pair.
+    /// message, its events' message when it has any, and, after a replan frame of moving
+    /// pairs, a rail command for every pair.
     ///
     /// # Errors
     /// Tracker or planner failures.
@@ -666,8 +705,11 @@ impl<'s> FusionCore<'s> {
             let rfid = if expected.contains(&NodeId::Rfid) { slot.rfid } else { None };
             self.counters.missing += vision.iter().filter(|v| v.is_none()).count() as u64
                 + u64::from(expected.contains(&NodeId::Rfid) && rfid.is_none());
-            let (tracks, commands) = self.step(FrameInput { frame: k, vision, rfid })?;
+            let (tracks, alerts, commands) = self.step(FrameInput { frame: k, vision, rfid })?;
             out.push(self.envelope(k, Body::Tracks { tracks }));
+            if !alerts.is_empty() {
+                out.push(self.envelope(k, Body::Events { events: alerts }));
+            }
             for (pair, c) in commands {
                 if let Some(to) = RailPose::of(self.system, c) {
                     out.push(self.envelope(k, Body::Rail { pair, to }));

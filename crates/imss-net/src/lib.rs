@@ -5,14 +5,15 @@
 //! ```text
 //!  camera node 0 ─┐  imss/<room>/camera/0
 //!  camera node 1 ─┼─────────────────────────►  fusion node ──► imss/<room>/tracks
-//!  rfid node     ─┘  imss/<room>/rfid/0        (reorder window, stale sensors, checkpoint)
+//!  rfid node     ─┘  imss/<room>/rfid/0        (reorder window, ──► imss/<room>/events
+//!                                               stale sensors, checkpoint)
 //!        ▲                                          │
 //!        └──────────── imss/<room>/rail ◄───────────┘ (moving pairs: where to stand)
 //! ```
 //!
 //! | concept | items |
 //! | --- | --- |
-//! | messages | [`Envelope`], [`Body`], [`NodeId`], [`RailPose`] (measurements are [`imss_core::PositionMeasurement`]s, tracks [`imss_system::Track`]s), [`encode`], [`decode`], [`Reject`], [`VERSION`], [`Keys`], [`wall_clock`] |
+//! | messages | [`Envelope`], [`Body`], [`NodeId`], [`RailPose`], [`Alert`], [`AlertId`], [`RESEND`] (measurements are [`imss_core::PositionMeasurement`]s, tracks [`imss_system::Track`]s), [`encode`], [`decode`], [`Reject`], [`VERSION`], [`Keys`], [`wall_clock`] |
 //! | fusion | [`FusionCore`], [`FusionParams`], [`FusionConfig`], [`Counters`], [`FrameInput`], [`PairInput`], [`Taken`], [`Rejection`], [`RECENT`] |
 //! | checkpoint | [`Snapshot`], [`Checkpoint`], [`Durability`], [`Restored`] |
 //! | nodes | [`run_sensor`], [`run_moving_sensor`], [`sensor_body`], [`run_fusion`], [`await_fusion`], [`FusionNodeParams`], [`FusionNodeConfig`], [`SensorParams`], [`SensorConfig`], [`Faults`], [`SensorReport`], [`FusionReport`] |
@@ -63,7 +64,9 @@ pub use crate::{
     fusion::{
         Counters, FrameInput, FusionConfig, FusionCore, FusionParams, PairInput, RECENT, Rejection, Snapshot, Taken,
     },
-    msg::{Body, Envelope, Keys, NodeId, RailPose, Reject, VERSION, decode, encode, wall_clock},
+    msg::{
+        Alert, AlertId, Body, Envelope, Keys, NodeId, RESEND, RailPose, Reject, VERSION, decode, encode, wall_clock,
+    },
     node::{
         Faults, FusionNodeConfig, FusionNodeParams, FusionReport, SensorConfig, SensorParams, SensorReport,
         await_fusion, run_fusion, run_moving_sensor, run_sensor, sensor_body,

@@ -11,6 +11,7 @@
 //! | [`Body::Fixes`] | the RFID node | one scan's tag fixes (located on the RFID node by Levenberg–Marquardt) with their covariances and tags |
 //! | [`Body::Tracks`] | the fusion node | the confirmed tracks of one frame ([`imss_system::Track`], each with its [`imss_core::Identity`]) |
 //! | [`Body::Rail`] | the fusion node | a rail command: where a moving pair should stand from the next frame on (sent for every pair at every replan, so that a lost command is mended by the next) |
+//! | [`Body::Events`] | the fusion node | the events recognised (`imss_system::events`), each an [`Alert`] with its identity: the frame it was recognised at and its place in that frame's list; an alert is sent when recognised and again with the fusion heartbeat for [`RESEND`] seconds, so that a viewer drops a repeat by its identity and a droppable message lost to congestion is mended |
 //! | [`Body::Heartbeat`] | every node | that it is alive, and the last frame it has sent |
 //!
 //! [`decode`] rejects, with a [`Reject`] saying why: bytes that are not JSON or miss a field
@@ -28,13 +29,17 @@
 //! Version 5: a detection carries the feature's measured height (`height: [mean, var]`) and
 //! a track its torso height, variance and whether a camera measured it
 //! (`height`, `height_var`, `height_seen`), from which the fusion node's events are told.
+//! Version 6: the fusion node publishes its events ([`Body::Events`]).
 
 use imss_core::{PositionMeasurement, SensorId};
-use imss_system::{RFID_SENSOR, System, Track};
+use imss_system::{Event, RFID_SENSOR, System, Track};
 use serde::{Deserialize, Serialize};
 
 /// The format version this crate writes and accepts.
-pub const VERSION: u16 = 5;
+pub const VERSION: u16 = 6;
+
+/// For how long after its frame an alert is sent again with the fusion heartbeat (simulated s).
+pub const RESEND: f64 = 10.0;
 
 /// Which node sent a message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -97,8 +102,35 @@ pub enum Body {
         /// Where.
         to: RailPose,
     },
+    /// The fusion node's events.
+    Events {
+        /// The alerts: each a recognised event with its identity.
+        events: Vec<Alert>,
+    },
     /// The node is alive.
     Heartbeat,
+}
+
+/// Which event an alert is: the frame it was recognised at, and its place among that frame's
+/// events. A fusion node restarted from its checkpoint recognises the same events under the
+/// same identities, so that a viewer keeps the first copy of each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AlertId {
+    /// The frame whose tracks it was recognised from.
+    pub frame: u64,
+    /// Its place in that frame's list (from 0).
+    pub n: u32,
+}
+
+/// A recognised event as the fusion node publishes it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Alert {
+    /// Which event.
+    pub id: AlertId,
+    /// What happened, when, to whom and where.
+    pub event: Event,
 }
 
 /// One message.
@@ -251,6 +283,21 @@ pub fn decode(bytes: &[u8], frame_rate: f64) -> Result<Envelope, Reject> {
                 return Err(invalid("body.to", "a non-finite angle"));
             }
         }
+        Body::Events { events } => {
+            for a in events {
+                let e = &a.event;
+                if a.id.frame > m.frame {
+                    return Err(invalid("body.events.id", format!("frame {} is after the message's", a.id.frame)));
+                }
+                if ![e.start, e.reported, e.place[0], e.place[1]].iter().all(|v| v.is_finite()) || e.start > e.reported
+                {
+                    return Err(invalid("body.events.event", "a non-finite or backward time or place"));
+                }
+                if !(0.0..=1.0).contains(&e.confidence) {
+                    return Err(invalid("body.events.event.confidence", format!("{} is not in [0, 1]", e.confidence)));
+                }
+            }
+        }
         Body::Heartbeat => {}
     }
     Ok(m)
@@ -299,6 +346,11 @@ impl Keys {
     /// Where the fusion node publishes tracks.
     pub fn tracks(&self) -> String {
         format!("imss/{}/tracks", self.room)
+    }
+
+    /// Where the fusion node publishes its events.
+    pub fn events(&self) -> String {
+        format!("imss/{}/events", self.room)
     }
 
     /// Where the fusion node sends rail commands.

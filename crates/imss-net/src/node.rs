@@ -30,7 +30,7 @@ use crate::bus::{Bus, Delivery};
 use crate::checkpoint::{Checkpoint, Durability};
 use crate::error::{Error, Result};
 use crate::fusion::{Counters, FusionConfig, FusionCore};
-use crate::msg::{Body, Envelope, Keys, NodeId, RailPose, VERSION, decode, encode, wall_clock};
+use crate::msg::{Alert, Body, Envelope, Keys, NodeId, RailPose, VERSION, decode, encode, wall_clock};
 use imss_core::{Checked, Validate};
 use imss_system::Dithering;
 
@@ -521,6 +521,9 @@ pub struct FusionReport {
     pub tracks: Vec<Vec<Track>>,
     /// The rail commands sent: frame, pair, where to.
     pub rail: Vec<(u64, u32, RailPose)>,
+    /// The alerts published (each once, in order; not their repeats).
+    #[serde(default)]
+    pub alerts: Vec<Alert>,
     /// The counters.
     pub counters: Counters,
     /// Wall seconds from start to the last frame.
@@ -549,7 +552,8 @@ pub struct FusionNodeParams {
     /// Stop, as if killed, once this frame is processed (at the end of its batch; for tests
     /// of a restart).
     pub stop_after: Option<u64>,
-    /// How tracks and heartbeats are published (droppable by default: see [`Delivery`]).
+    /// How tracks, events and heartbeats are published (droppable by default: see
+    /// [`Delivery`]; the events are sent again for [`RESEND`](crate::RESEND) seconds, which mends a loss).
     pub tracks: Delivery,
 }
 
@@ -607,8 +611,9 @@ fn heartbeat(keys: &Keys, seq: u64, frame: u64, fps: f64) -> Envelope {
 
 /// Runs a fusion node on `bus` until every frame is processed or `opts.idle` passes with
 /// nothing received (then the rest is flushed); publishes each frame's tracks on
-/// [`Keys::tracks`], rail commands on [`Keys::rail`], and a heartbeat every 100 ms on
-/// `imss/<room>/fusion/0` (what [`await_fusion`] waits for). Tracks and heartbeats go out as
+/// [`Keys::tracks`], its events on [`Keys::events`] (and every second the alerts of the last
+/// [`RESEND`](crate::RESEND) seconds again), rail commands on [`Keys::rail`], and a heartbeat every 100 ms
+/// on `imss/<room>/fusion/0` (what [`await_fusion`] waits for). Tracks and heartbeats go out as
 /// `opts.tracks` says, by default droppable ([`Delivery`]): a congested or cut link towards a
 /// viewer on another floor loses them there rather than holding up the room.
 /// Once every frame is fused it sends one last heartbeat, whose frame is past the run's last
@@ -635,7 +640,7 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
     };
     let first = core.next_frame();
     let mut written = core.checkpoint().len();
-    let (mut tracks, mut rail, mut latency) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut tracks, mut rail, mut latency, mut alerts) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut last_sent: BTreeMap<u64, f64> = BTreeMap::new();
     let mut idle = Instant::now();
     let fps = system.scenario().frame_rate;
@@ -645,6 +650,9 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
         if beat.is_none_or(|b| b.elapsed() > Duration::from_millis(100)) {
             let beat_now = encode(&heartbeat(keys, beats, core.next_frame(), fps));
             opts.tracks.publish(bus, &keys.sensor(NodeId::Fusion), beat_now)?;
+            if beats % 10 == 0 {
+                resend(bus, system, keys, opts.tracks, &core, beats)?;
+            }
             beats += 1;
             beat = Some(Instant::now());
         }
@@ -669,6 +677,10 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
                     }
                     tracks.push(ts.clone());
                     opts.tracks.publish(bus, &keys.tracks(), encode(&e))?;
+                }
+                Body::Events { events } => {
+                    alerts.extend(events.iter().cloned());
+                    opts.tracks.publish(bus, &keys.events(), encode(&e))?;
                 }
                 Body::Rail { pair, to } => {
                     rail.push((e.frame, *pair, *to));
@@ -695,6 +707,7 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
         }
     }
     if core.done() {
+        resend(bus, system, keys, opts.tracks, &core, beats)?;
         // The last heartbeat: every frame is fused (the sensors waiting to end may go).
         opts.tracks.publish(
             bus,
@@ -706,5 +719,33 @@ pub fn run_fusion<B: Bus>(bus: &B, system: &System, keys: &Keys, opts: &FusionNo
     if let Some(file) = checkpoint {
         file.finish()?;
     }
-    Ok(FusionReport { first, tracks, rail, counters: core.counters(), seconds, latency })
+    Ok(FusionReport { first, tracks, rail, alerts, counters: core.counters(), seconds, latency })
+}
+
+/// Sends the alerts of the last [`RESEND`](crate::RESEND) seconds again (as of the last frame fused), as
+/// the heartbeat numbered `seq` does.
+fn resend<B: Bus>(
+    bus: &B,
+    system: &System,
+    keys: &Keys,
+    delivery: Delivery,
+    core: &FusionCore<'_>,
+    seq: u64,
+) -> Result<()> {
+    let events: Vec<Alert> = core.recent_alerts().cloned().collect();
+    if events.is_empty() {
+        return Ok(());
+    }
+    let frame = core.next_frame().saturating_sub(1);
+    let e = Envelope {
+        v: VERSION,
+        room: keys.room.clone(),
+        node: NodeId::Fusion,
+        seq,
+        frame,
+        time: frame as f64 / system.scenario().frame_rate,
+        sent: wall_clock(),
+        body: Body::Events { events },
+    };
+    delivery.publish(bus, &keys.events(), encode(&e))
 }

@@ -56,9 +56,10 @@ pub const FORGED_SHIFT: f64 = 1.5;
 pub struct RogueReport {
     /// Rogue sessions the router refused to open (of two: no certificate, another CA's).
     pub refused: usize,
-    /// Track messages the client with no certificate received.
+    /// Messages of the room (tracks, events, anything under `imss/<room>/**`) the client with
+    /// no certificate received.
     pub plain: usize,
-    /// Track messages the client with another CA's certificate received.
+    /// Messages of the room the client with another CA's certificate received.
     pub other_ca: usize,
     /// Track messages the room's own viewer received from the fusion node.
     pub viewer_tracks: usize,
@@ -201,7 +202,7 @@ fn attacked(
     let refused = usize::from(plain.is_none()) + usize::from(other_ca.is_none());
     let subs = [&plain, &other_ca]
         .iter()
-        .map(|s| s.as_ref().map(|s| s.declare_subscriber(keys.tracks()).wait()).transpose())
+        .map(|s| s.as_ref().map(|s| s.declare_subscriber(format!("imss/{}/**", keys.room)).wait()).transpose())
         .collect::<std::result::Result<Vec<_>, _>>()
         .map_err(|e| Error::Transport { operation: "subscribe", reason: e.to_string() })?;
     let count = |i: usize| subs[i].as_ref().map_or(0, |s| std::iter::from_fn(|| s.try_recv().ok().flatten()).count());

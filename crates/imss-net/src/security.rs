@@ -9,8 +9,9 @@
 //!   common name is the node's [`Role`] in its room, e.g. `imss.room-1.camera.0`;
 //! - **access control** (Zenoh's `access_control`, default deny) from the room's [`Policy`]:
 //!   camera `n` may publish only `imss/<room>/camera/n`, the RFID node only
-//!   `imss/<room>/rfid/0`, the fusion node only its heartbeat, the tracks and the rail
-//!   commands; tracks go only to viewers, heartbeats and rail commands only to the sensors;
+//!   `imss/<room>/rfid/0`, the fusion node only its heartbeat, the tracks, the events and the
+//!   rail commands; tracks and events go only to viewers, heartbeats and rail commands only to
+//!   the sensors;
 //!   everything else is refused. Every node of the room applies the same policy to what its
 //!   peers send it and what it sends them; the one that listens (the fusion node, or a router)
 //!   is where it matters.
@@ -199,8 +200,8 @@ impl Policy {
     /// | --- | --- | --- |
     /// | camera `n` | `imss/<room>/camera/n` | the fusion heartbeat, rail commands |
     /// | RFID | `imss/<room>/rfid/0` | the fusion heartbeat |
-    /// | fusion | heartbeat, tracks, rail commands | camera and RFID messages |
-    /// | viewer | nothing | tracks, the fusion heartbeat |
+    /// | fusion | heartbeat, tracks, events, rail commands | camera and RFID messages |
+    /// | viewer | nothing | tracks, events, the fusion heartbeat |
     /// | router | everything of the room | everything of the room |
     ///
     /// and every subject may declare subscriptions within `imss/<room>/**` (which reveals only
@@ -227,7 +228,7 @@ impl Policy {
         let room = format!("imss/{}/**", k.room);
         rule("declare", json!(["declare_subscriber"]), json!(["ingress", "egress"]), json!([room]));
         rule("rfid-sends", json!(["put"]), json!(["ingress"]), json!([k.sensor(NodeId::Rfid)]));
-        rule("fusion-sends", json!(["put"]), json!(["ingress"]), json!([heartbeat, k.tracks(), k.rail()]));
+        rule("fusion-sends", json!(["put"]), json!(["ingress"]), json!([heartbeat, k.tracks(), k.events(), k.rail()]));
         rule(
             "to-fusion",
             json!(["put"]),
@@ -248,7 +249,7 @@ impl Policy {
         let viewers: Vec<String> =
             self.viewers.iter().map(|v| cn(&Role::Viewer(v.clone()))).chain(self.outside.viewers.clone()).collect();
         if !viewers.is_empty() {
-            rule("to-viewers", json!(["put"]), json!(["egress"]), json!([k.tracks(), heartbeat]));
+            rule("to-viewers", json!(["put"]), json!(["egress"]), json!([k.tracks(), k.events(), heartbeat]));
         }
         let mut routers = vec![cn(&Role::Router)];
         routers.extend(self.outside.routers.iter().cloned());

@@ -640,3 +640,135 @@ fn sensors_on_one_trigger_send_each_frame_together_however_late_they_start() {
     let apart = offset(None);
     assert!(apart > 0.15, "without a trigger the late sensor is {apart:.3} s behind");
 }
+
+/// The evening's first `seconds`: its first fall is at 30 s.
+fn evening(seconds: f64) -> (System, Streams) {
+    let mut s = Scenario::care_home_evening();
+    s.duration = seconds;
+    let system = System::new(s).expect("plans");
+    let streams = system.simulate(Dithering::Off).expect("simulates");
+    (system, streams)
+}
+
+/// The alerts `bus` received, the first copy of each, and how many copies were repeats.
+fn alerts_heard(bus: &MemoryBus, fps: f64) -> (Vec<Alert>, usize) {
+    let mut first = std::collections::BTreeMap::new();
+    let mut repeats = 0;
+    while let Some((key, bytes)) = bus.recv(Duration::ZERO).expect("receives") {
+        assert_eq!(key, "imss/r1/events");
+        let Body::Events { events } = decode(&bytes, fps).expect("valid").body else { panic!("not events") };
+        for a in events {
+            match first.entry(a.id) {
+                std::collections::btree_map::Entry::Occupied(_) => repeats += 1,
+                std::collections::btree_map::Entry::Vacant(v) => {
+                    v.insert(a);
+                }
+            }
+        }
+    }
+    (first.into_values().collect(), repeats)
+}
+
+#[test]
+fn a_fusion_node_restarted_mid_fall_neither_loses_nor_repeats_the_alarm() {
+    let (system, streams) = evening(40.0);
+    let fps = system.scenario().frame_rate;
+    let local = system.track(&streams, Mode::Fused).expect("tracks").events;
+    let fall = local.iter().find(|e| e.kind == imss_system::EventKind::Fall).expect("the fall is recognised");
+    let keys = Keys::new("r1").expect("name");
+    // A node that never stops publishes the in-process events, each under one identity.
+    let net = MemoryBus::network();
+    let fusion = net.endpoint(&["imss/r1/camera", "imss/r1/rfid"]);
+    let out = net.endpoint(&[]);
+    let viewer = net.endpoint(&["imss/r1/events"]);
+    for node in sensors(&system) {
+        let opts = SensorParams { linger: 0.0, ..SensorParams::default() };
+        run_sensor(&out, &keys, node, &streams, &opts.check().expect("valid")).expect("sends");
+    }
+    let whole = run_fusion(&fusion, &system, &keys, &quick().check().expect("valid")).expect("fuses");
+    let events: Vec<_> = whole.alerts.iter().map(|a| a.event.clone()).collect();
+    assert_eq!(events, local);
+    let (heard, repeats) = alerts_heard(&viewer, fps);
+    assert_eq!(heard, whole.alerts, "the viewer hears every alert");
+    assert!(repeats > 0, "the alerts are sent again with the heartbeat");
+    // Killed after the torso went down but before the fall was confirmed, and restarted from
+    // its checkpoint (a snapshot every 100 frames: the fall's state is in a snapshot and in
+    // the frames replayed after it).
+    let mid = ((fall.start + 0.2) * fps) as u64;
+    assert!(((mid as f64) / fps) < fall.reported, "killed before the alarm");
+    let dir = std::env::temp_dir().join(format!("imss-net-fall-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    let path = dir.join("fusion.jsonl");
+    let _ = std::fs::remove_file(&path);
+    let net = MemoryBus::network();
+    let fusion = net.endpoint(&["imss/r1/camera", "imss/r1/rfid"]);
+    let out = net.endpoint(&[]);
+    let viewer = net.endpoint(&["imss/r1/events"]);
+    for node in sensors(&system) {
+        let opts = SensorParams { to: Some(mid + 20), linger: 0.0, ..SensorParams::default() };
+        run_sensor(&out, &keys, node, &streams, &opts.check().expect("valid")).expect("sends");
+    }
+    let dies =
+        FusionNodeParams { checkpoint: Some(path.clone()), snapshot_every: 100, stop_after: Some(mid), ..quick() };
+    let first = run_fusion(&fusion, &system, &keys, &dies.check().expect("valid")).expect("fuses");
+    assert!(first.alerts.iter().all(|a| a.event.kind != imss_system::EventKind::Fall), "not yet confirmed");
+    let resumed = first.first + first.tracks.len() as u64;
+    for node in sensors(&system) {
+        let opts = SensorParams { from: resumed, linger: 0.0, ..SensorParams::default() };
+        run_sensor(&out, &keys, node, &streams, &opts.check().expect("valid")).expect("sends");
+    }
+    let again = FusionNodeParams { checkpoint: Some(path.clone()), snapshot_every: 100, ..quick() };
+    let rest = run_fusion(&fusion, &system, &keys, &again.check().expect("valid")).expect("resumes");
+    assert_eq!(rest.first, resumed);
+    let mut both = first.alerts.clone();
+    both.extend(rest.alerts.iter().cloned());
+    assert_eq!(both, whole.alerts, "the same alerts under the same identities, none twice");
+    let (heard, _) = alerts_heard(&viewer, fps);
+    assert_eq!(heard, whole.alerts, "what the viewer keeps");
+    // The control: a node restarted with no checkpoint (its recogniser's state lost) misses
+    // the fall it was in the middle of.
+    let net = MemoryBus::network();
+    let fusion = net.endpoint(&["imss/r1/camera", "imss/r1/rfid"]);
+    let out = net.endpoint(&[]);
+    for node in sensors(&system) {
+        let opts = SensorParams { from: resumed, linger: 0.0, ..SensorParams::default() };
+        run_sensor(&out, &keys, node, &streams, &opts.check().expect("valid")).expect("sends");
+    }
+    let fresh = run_fusion(&fusion, &system, &keys, &quick().check().expect("valid")).expect("fuses");
+    assert!(!fresh.alerts.iter().any(|a| a.event.kind == imss_system::EventKind::Fall), "{:?}", fresh.alerts);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn event_messages_are_checked_on_decode() {
+    let event = imss_system::Event {
+        kind: imss_system::EventKind::Fall,
+        start: 30.0,
+        reported: 31.0,
+        person: Identity::Label(4),
+        label: 4,
+        place: [3.0, 2.0],
+        zone: None,
+        confidence: 0.9,
+        evidence: imss_system::Evidence::default(),
+    };
+    let alert = |frame: u64, event: imss_system::Event| Alert { id: AlertId { frame, n: 0 }, event };
+    let sent = |a: Alert| encode(&message(NodeId::Fusion, 800, Body::Events { events: vec![a] }));
+    let good = decode(&sent(alert(775, event.clone())), 25.0).expect("valid");
+    assert!(matches!(good.body, Body::Events { ref events } if events[0].event == event));
+    let field = |bytes: Vec<u8>| match decode(&bytes, 25.0) {
+        Err(Reject::Invalid { field, .. }) => field,
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(field(sent(alert(801, event.clone()))), "body.events.id", "an alert of a later frame");
+    let sure = imss_system::Event { confidence: 1.5, ..event.clone() };
+    assert_eq!(field(sent(alert(775, sure))), "body.events.event.confidence");
+    let backward = imss_system::Event { reported: 29.0, ..event.clone() };
+    assert_eq!(field(sent(alert(775, backward))), "body.events.event");
+    // The fusion node takes no events: a camera that sends some is foreign.
+    let (system, _) = room(2.0);
+    let mut core = FusionCore::new(&system, "r1", FusionConfig::default(), 0.0).expect("starts");
+    let from_camera = encode(&message(NodeId::Camera(0), 0, Body::Events { events: vec![alert(0, event)] }));
+    assert!(matches!(core.receive(&from_camera, 0.0), Err(Reject::Invalid { field: "body", .. })));
+    assert_eq!(core.counters().foreign, 1);
+}

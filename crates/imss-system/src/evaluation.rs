@@ -7,6 +7,7 @@
 //! `imss system` prints it as a table.
 
 use crate::error::Result;
+use crate::events::{Event, EventScores};
 use crate::fusion::Mode;
 use crate::moving::MovingRun;
 use crate::score::ModeScore;
@@ -69,6 +70,10 @@ pub struct Evaluation {
     pub dithered: Streams,
     /// Vision, RFID and fused tracking of `plain`, gated, in the order of [`Mode::ALL`].
     pub scores: Vec<(Mode, ModeScore)>,
+    /// The run's true events ([`System::true_events`]).
+    pub truth: Vec<Event>,
+    /// The events recognised in each of `scores`' tracks, scored against `truth`.
+    pub events: Vec<(Mode, EventScores)>,
     /// Vision and fused tracking of `plain` without the quality gate.
     pub ungated: [ModeScore; 2],
     /// Vision and fused tracking of `dithered`, gated.
@@ -89,7 +94,7 @@ pub struct Evaluation {
 
 impl Evaluation {
     /// The steps of [`Evaluation::with_progress`].
-    pub const STEPS: u64 = 10;
+    pub const STEPS: u64 = 11;
 
     /// Runs every part of the evaluation of `system`.
     ///
@@ -114,6 +119,12 @@ impl Evaluation {
             step(&format!("tracking ({})", m.name()));
             scores.push((m, system.track(&plain, m)?));
         }
+        step("scoring the events");
+        let truth = system.true_events()?;
+        let events = scores
+            .iter()
+            .map(|(m, s)| Ok((*m, system.score_events(&truth, &s.events)?)))
+            .collect::<Result<Vec<_>>>()?;
         step("tracking without the quality gate");
         let ungated = [system.track_with(&plain, Mode::Vision, None)?, system.track_with(&plain, Mode::Fused, None)?];
         step("tracking the dithered streams");
@@ -138,6 +149,8 @@ impl Evaluation {
             plain,
             dithered,
             scores,
+            truth,
+            events,
             ungated,
             dithered_scores,
             moving,

@@ -648,14 +648,31 @@ fn normal_cdf(z: f64) -> f64 {
     0.5 * (1.0 + if x >= 0.0 { erf } else { -erf })
 }
 
+/// The events a recogniser with `scenario`'s settings finds in recorded tracks: `tracks[k]`
+/// are frame `k`'s (at `k / frame_rate`), as [`crate::ModeScore::tracks`] holds them. The same
+/// events as the run recognised as it went, or, with other settings, what they would have
+/// found in the same tracks.
+///
+/// # Errors
+/// Settings that do not pass [`EventParams::check`].
+pub fn recognise(scenario: &Scenario, tracks: &[Vec<Track>]) -> Result<Vec<Event>> {
+    let mut r = Recogniser::new(scenario)?;
+    let mut out = Vec::new();
+    for (k, frame) in tracks.iter().enumerate() {
+        let seen: Vec<Observed> = frame.iter().map(Observed::of).collect();
+        out.extend(r.step(k as f64 / scenario.frame_rate, &seen));
+    }
+    Ok(out)
+}
+
 /// The kinds whose truth is the rules applied to the true poses (the others are the script's).
 const RULED: [EventKind; 4] = [EventKind::Inactive, EventKind::BedExit, EventKind::Entered, EventKind::CarerPresent];
 
 /// The true events of the system's scenario: the script's falls, times on the floor and
 /// departures (a resident's `away` with no carer within `carer_radius`), and the rules of the
 /// floor positions (inactivity, bed exit, entering, a carer present) applied to the true poses
-/// at the frame rate. Each event's `person` is the person's tag, or `Label(i)` for person `i`
-/// without one; its `label` is `i`.
+/// at the frame rate; only the events that start within the run. Each event's `person` is the
+/// person's tag, or `Label(i)` for person `i` without one; its `label` is `i`.
 ///
 /// # Errors
 /// Event settings that do not pass [`EventParams::check`].
@@ -727,6 +744,8 @@ pub fn truth(system: &crate::System) -> Result<Vec<Event>> {
             ..Evidence::default()
         };
     }
+    // A script may go on past the run (a scenario shortened by its duration).
+    out.retain(|e| e.start < s.duration);
     out.sort_by(|a, b| a.start.total_cmp(&b.start));
     Ok(out)
 }
@@ -792,6 +811,10 @@ pub struct EventScores {
     pub matches: Vec<(usize, usize)>,
     /// Each match's kind and latency: its report after the true start (s).
     pub latencies: Vec<(EventKind, f64)>,
+    /// Per recognised event, the person it was of: the one nearest its place when it was
+    /// reported, within [`MATCH_RADIUS`] (`None`: nobody there, a false alarm).
+    #[serde(default)]
+    pub owners: Vec<Option<usize>>,
 }
 
 impl EventScores {
@@ -892,5 +915,5 @@ pub fn score(
         .collect();
     let latencies =
         matches.iter().map(|(ti, ri)| (truth[*ti].kind, recognised[*ri].reported - truth[*ti].start)).collect();
-    Ok(EventScores { kinds, hours, matches, latencies })
+    Ok(EventScores { kinds, hours, matches, latencies, owners })
 }

@@ -5,9 +5,9 @@
 
 use anyhow::Result;
 use imss_cli::report::Table;
-use imss_system::events::{EventScores, Recogniser};
+use imss_system::events::{EventScores, recognise};
 use imss_system::imss_core::PositionMeasurement;
-use imss_system::{Action, Dithering, Event, EventKind, Mode, ModeScore, Observed, Scenario, Streams, System};
+use imss_system::{Action, Dithering, Event, EventKind, Mode, Scenario, Streams, System};
 use serde_json::json;
 
 use super::{Check, Claim, Context};
@@ -30,17 +30,6 @@ fn without_heights(streams: &Streams) -> Result<Streams> {
                 *m = PositionMeasurement::from_parts(m.time(), m.sensor(), *m.z(), *m.r())?;
             }
         }
-    }
-    Ok(out)
-}
-
-/// The events a recogniser with `scenario`'s settings finds in the tracks of a run.
-fn recognise(scenario: &Scenario, streams: &Streams, score: &ModeScore) -> Result<Vec<Event>> {
-    let mut r = Recogniser::new(scenario)?;
-    let mut out = Vec::new();
-    for (f, tracks) in streams.frames.iter().zip(&score.tracks) {
-        let seen: Vec<Observed> = tracks.iter().map(Observed::of).collect();
-        out.extend(r.step(f.time, &seen));
     }
     Ok(out)
 }
@@ -87,7 +76,7 @@ fn evening(seed: u64) -> Result<Evening> {
     let no_height = system.score_events(&visible, &blind.events)?;
     let mut slow_scenario = scenario.clone();
     slow_scenario.events.fall_confirm = 5.0;
-    let slow = system.score_events(&visible, &recognise(&slow_scenario, &streams, &fused)?)?;
+    let slow = system.score_events(&visible, &recognise(&slow_scenario, &fused.tracks)?)?;
     Ok(Evening { truth, modes, no_height, slow, private_falls })
 }
 
@@ -184,7 +173,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         careless.events.fall_high = 1.0;
         careless.events.fall_low = 0.8;
         careless.events.fall_window = 4.0;
-        false_control += recognise(&careless, &streams, &score)?.iter().filter(|e| e.kind == EventKind::Fall).count();
+        false_control += recognise(&careless, &score.tracks)?.iter().filter(|e| e.kind == EventKind::Fall).count();
         hours += system.scenario().duration / 3600.0;
     }
     let per_day = |n: usize| n as f64 / hours * 24.0;
