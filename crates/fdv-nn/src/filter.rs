@@ -8,6 +8,11 @@ use rayon::prelude::*;
 /// Rows per parallel task: enough work to outweigh the scheduling.
 const ROWS_PER_TASK: usize = 16;
 
+/// Images of fewer pixels are filtered on the calling thread: a thumbnail's few row bands cost
+/// less than waking the pool (a 48-pixel thumbnail's quality index spent most of its time in
+/// the pool's scheduling). The bands and their order are the same either way, so is the result.
+const PARALLEL_PIXELS: usize = 128 * 128;
+
 /// Reduces every valid window of `x` and `y` (both `w × h`, offset by `offset`) to `f` of its
 /// five moments `[Σx, Σy, Σx², Σy², Σxy]` weighted by the separable kernel `k ⊗ k`, and sums
 /// the results over the `(w − n + 1) × (h − n + 1)` windows (`n = k.len()`). `None` from `f`
@@ -29,7 +34,8 @@ pub(crate) fn reduce_windows<const K: usize>(
     let uniform = k.iter().all(|&c| c == k[0]);
     // Horizontal pass: per input row, the five filtered quantities side by side.
     let mut horizontal = vec![0.0; 5 * ow * h];
-    horizontal.par_chunks_mut(5 * ow * ROWS_PER_TASK).enumerate().for_each(|(chunk, out)| {
+    let parallel = w * h >= PARALLEL_PIXELS;
+    let row_pass = |(chunk, out): (usize, &mut [f64])| {
         let mut q = vec![0.0; 5 * w];
         for (r, row_out) in out.chunks_mut(5 * ow).enumerate() {
             let yy = chunk * ROWS_PER_TASK + r;
@@ -62,43 +68,50 @@ pub(crate) fn reduce_windows<const K: usize>(
                 }
             }
         }
-    });
+    };
+    if parallel {
+        horizontal.par_chunks_mut(5 * ow * ROWS_PER_TASK).enumerate().for_each(row_pass);
+    } else {
+        horizontal.chunks_mut(5 * ow * ROWS_PER_TASK).enumerate().for_each(row_pass);
+    }
     let src = |yy: usize| &horizontal[yy * 5 * ow..(yy + 1) * 5 * ow];
     let bands = oh.div_ceil(ROWS_PER_TASK);
     // Vertical pass per band of output rows, reduced on the fly.
-    let partial: Option<Vec<[f64; K]>> = (0..bands)
-        .into_par_iter()
-        .map(|band| {
-            let first = band * ROWS_PER_TASK;
-            let rows = ROWS_PER_TASK.min(oh - first);
-            let mut s = vec![0.0; 5 * ow];
-            let mut acc = [0.0; K];
-            for r in 0..rows {
-                if uniform {
-                    if r == 0 {
-                        for t in 0..n {
-                            s.iter_mut().zip(src(first + t)).for_each(|(a, &b)| *a += b);
-                        }
-                    } else {
-                        let (add, sub) = (src(first + r + n - 1), src(first + r - 1));
-                        s.iter_mut().zip(add).zip(sub).for_each(|((a, &p), &m)| *a += p - m);
+    let band_pass = |band: usize| {
+        let first = band * ROWS_PER_TASK;
+        let rows = ROWS_PER_TASK.min(oh - first);
+        let mut s = vec![0.0; 5 * ow];
+        let mut acc = [0.0; K];
+        for r in 0..rows {
+            if uniform {
+                if r == 0 {
+                    for t in 0..n {
+                        s.iter_mut().zip(src(first + t)).for_each(|(a, &b)| *a += b);
                     }
                 } else {
-                    s.fill(0.0);
-                    for (t, &c) in k.iter().enumerate() {
-                        s.iter_mut().zip(src(first + r + t)).for_each(|(a, &b)| *a += c * b);
-                    }
+                    let (add, sub) = (src(first + r + n - 1), src(first + r - 1));
+                    s.iter_mut().zip(add).zip(sub).for_each(|((a, &p), &m)| *a += p - m);
                 }
-                let scale = if uniform { k[0] } else { 1.0 };
-                for i in 0..ow {
-                    let m = [s[i], s[ow + i], s[2 * ow + i], s[3 * ow + i], s[4 * ow + i]].map(|v| v * scale);
-                    let v = f(m)?;
-                    acc.iter_mut().zip(v).for_each(|(a, b)| *a += b);
+            } else {
+                s.fill(0.0);
+                for (t, &c) in k.iter().enumerate() {
+                    s.iter_mut().zip(src(first + r + t)).for_each(|(a, &b)| *a += c * b);
                 }
             }
-            Some(acc)
-        })
-        .collect();
+            let scale = if uniform { k[0] } else { 1.0 };
+            for i in 0..ow {
+                let m = [s[i], s[ow + i], s[2 * ow + i], s[3 * ow + i], s[4 * ow + i]].map(|v| v * scale);
+                let v = f(m)?;
+                acc.iter_mut().zip(v).for_each(|(a, b)| *a += b);
+            }
+        }
+        Some(acc)
+    };
+    let partial: Option<Vec<[f64; K]>> = if parallel {
+        (0..bands).into_par_iter().map(band_pass).collect()
+    } else {
+        (0..bands).map(band_pass).collect()
+    };
     // Bands are summed in order, so the result does not depend on the thread count.
     let mut total = [0.0; K];
     for p in partial? {
@@ -121,7 +134,14 @@ mod tests {
 
     #[test]
     fn window_reductions_match_direct_window_sums() {
-        let (w, h) = (41, 37);
+        // A small image (filtered on the calling thread) and one large enough for the pool.
+        for (w, h) in [(41, 37), (131, 129)] {
+            window_reductions_of(w, h);
+        }
+    }
+
+    fn window_reductions_of(w: usize, h: usize) {
+        assert_eq!(w * h >= PARALLEL_PIXELS, w > 100, "{w} × {h}");
         let x: Vec<f64> = (0..w * h).map(|i| ((i * 37) % 11) as f64).collect();
         let y: Vec<f64> = (0..w * h).map(|i| ((i * 13) % 7) as f64 - 2.0).collect();
         for k in [vec![1.0; 3], vec![0.25, 0.5, 0.25], gaussian(5, 1.0), vec![0.125; 8]] {

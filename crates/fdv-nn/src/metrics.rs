@@ -263,13 +263,16 @@ fn interior(img: &GrayImage, what: &'static str) -> Result<()> {
 /// Applies a 3 × 3 mask at every interior pixel.
 fn mask3(img: &GrayImage, m: [[f64; 3]; 3]) -> Vec<f64> {
     let (w, h) = (img.width(), img.height());
+    let p = img.pixels();
     let mut out = Vec::with_capacity((w - 2) * (h - 2));
     for y in 1..h - 1 {
+        // The three rows the mask covers (the sums in the same order as pixel by pixel).
+        let rows = [&p[(y - 1) * w..y * w], &p[y * w..(y + 1) * w], &p[(y + 1) * w..(y + 2) * w]];
         for x in 1..w - 1 {
             let mut s = 0.0;
-            for (j, row) in m.iter().enumerate() {
+            for (row, r) in m.iter().zip(&rows) {
                 for (i, &c) in row.iter().enumerate() {
-                    s += c * img.at(x + i - 1, y + j - 1);
+                    s += c * r[x + i - 1];
                 }
             }
             out.push(s);

@@ -1,6 +1,8 @@
 //! The default care-home scenario end to end: planning, simulating two minutes at 25 frames per
 //! second (frame quality included), fused tracking, and the closed loop with a moving pair (the
-//! real-time factor is 120 s over the measured time).
+//! real-time factor is 120 s over the measured time); and the care-home evening's ten minutes
+//! (scripted falls): simulating, fused tracking, and the event recogniser over the fused tracks,
+//! whose time over the tracking's is the events' share of a run (`imss_system::events`).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use imss_system::Dithering;
@@ -25,5 +27,20 @@ fn run(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, run);
+fn evening(c: &mut Criterion) {
+    let mut g = c.benchmark_group("care-home evening, 600 s");
+    g.sample_size(10);
+    let scenario = Scenario::care_home_evening();
+    let system = System::new(scenario.clone()).expect("plans");
+    g.bench_function("simulate", |b| b.iter(|| system.simulate(Dithering::Off).expect("simulates")));
+    let streams = system.simulate(Dithering::Off).expect("simulates");
+    g.bench_function("track fused", |b| b.iter(|| system.track(&streams, Mode::Fused).expect("tracks")));
+    let tracks = system.track(&streams, Mode::Fused).expect("tracks").tracks;
+    g.bench_function("recognise events", |b| {
+        b.iter(|| imss_system::recognise(&scenario, &tracks).expect("recognises"))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, run, evening);
 criterion_main!(benches);
