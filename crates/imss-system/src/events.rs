@@ -3,7 +3,7 @@
 //!
 //! | event | recognised when | from |
 //! | --- | --- | --- |
-//! | [`EventKind::Fall`] | the torso was above `fall_high` for `fall_upright` until at most `fall_window` before it went below `fall_low`, measured without a break of more than [`BREAK`] from then on, and stays below for `fall_confirm`, outside a bed and the privacy zones | the height (cameras) |
+//! | [`EventKind::Fall`] | the torso was above `fall_high` for `fall_upright` until at most `fall_window` before it went below `fall_low` within `fall_radius` of where it stood, measured without a break of more than [`BREAK`] from then on, and stays below for `fall_confirm` within `fall_radius` of where it went low, outside a bed and the privacy zones | the height (cameras) |
 //! | [`EventKind::OnFloor`] | after a fall, still below `fall_low` `floor_seconds` later | the height |
 //! | [`EventKind::Inactive`] | within `inactive_radius` of one point for `inactive_seconds`, outside beds and chairs | the floor track (any sensor) |
 //! | [`EventKind::BedExit`] | out of a bed (by `bed_margin`) after `bed_seconds` in it, at night | the floor track |
@@ -41,7 +41,7 @@
 
 use std::collections::BTreeMap;
 
-use imss_core::nalgebra::Vector2;
+use imss_core::nalgebra::{Point3, Vector2};
 use imss_core::{Identity, Shown, TagId};
 use serde::{Deserialize, Serialize};
 
@@ -83,9 +83,14 @@ pub struct EventParams {
     /// Time the torso stays low before a fall is reported (s; 0.5).
     pub fall_confirm: f64,
     /// Time the torso must have been measured upright (above `fall_high`, without a gap of
-    /// more than [`GAP`]) before the drop (s; 1): a track born of false detections seldom
+    /// more than [`BREAK`]) before the drop (s; 0.5): a track born of false detections seldom
     /// holds a height that long.
     pub fall_upright: f64,
+    /// How far from where it was last measured upright the torso may land, and how far a low
+    /// torso may move while it is confirmed (m; 1): a torso falls within about half a body's
+    /// length of where the person stood, and lies still; a track whose low heights are
+    /// further apart took them from false detections or from someone else.
+    pub fall_radius: f64,
     /// Time on the floor after a fall that raises [`EventKind::OnFloor`] (s; 30).
     pub floor_seconds: f64,
     /// Radius of stillness (m; 0.5).
@@ -121,6 +126,7 @@ impl Default for EventParams {
             fall_window: 2.0,
             fall_confirm: 0.5,
             fall_upright: 0.5,
+            fall_radius: 1.0,
             floor_seconds: 30.0,
             inactive_radius: 0.5,
             inactive_seconds: 60.0,
@@ -150,6 +156,7 @@ impl EventParams {
             ("fall_window", self.fall_window),
             ("fall_confirm", self.fall_confirm),
             ("fall_upright", self.fall_upright),
+            ("fall_radius", self.fall_radius),
             ("floor_seconds", self.floor_seconds),
             ("inactive_radius", self.inactive_radius),
             ("inactive_seconds", self.inactive_seconds),
@@ -313,12 +320,18 @@ struct Followed {
     cameras: bool,
     /// The last stretch of well-measured heights above `fall_high`: its first and last time.
     upright: Option<(f64, f64)>,
+    /// Where the torso was last measured upright.
+    #[serde(default)]
+    upright_at: [f64; 2],
     /// Since when the height has been measured without a break of more than [`BREAK`], and
     /// when last.
     measured_since: Option<f64>,
     measured_last: f64,
     /// Since when the torso is low (and whether it dropped quickly).
     low_since: Option<(f64, bool)>,
+    /// Where it went low.
+    #[serde(default)]
+    low_at: [f64; 2],
     /// The fall reported, and whether its time on the floor was.
     fallen: Option<(f64, bool)>,
     /// Since when the torso is above `fall_high` again.
@@ -463,9 +476,11 @@ impl Recogniser {
                 y: o.y,
                 cameras: o.cameras,
                 upright: None,
+                upright_at: [o.x, o.y],
                 measured_since: None,
                 measured_last: time,
                 low_since: None,
+                low_at: [o.x, o.y],
                 fallen: None,
                 up_since: None,
                 still: (time, o.x, o.y, false),
@@ -506,10 +521,14 @@ impl Recogniser {
             // a false detection's), nor off the floor.
             let measured = o.torso[1] <= p.height_sd && o.cameras && !private && on_floor;
             if measured && o.torso[0] > p.fall_high {
+                // A stretch goes on across a break in the measurements no longer than a
+                // fall's drop may have ([`BREAK`]): a pair that loses sight of someone for a
+                // moment, or a track lost and reborn, does not make them a newcomer.
                 f.upright = match f.upright {
-                    Some((start, last)) if time - last <= GAP => Some((start, time)),
+                    Some((start, last)) if time - last <= BREAK => Some((start, time)),
                     _ => Some((time, time)),
                 };
+                f.upright_at = [o.x, o.y];
             }
             // Measured without a break of more than `BREAK` since when (a drop seen through,
             // not a jump).
@@ -520,16 +539,20 @@ impl Recogniser {
                 f.measured_last = time;
             }
             let low = measured && o.torso[0] < p.fall_low;
+            let far = |at: [f64; 2]| (at[0] - o.x).hypot(at[1] - o.y) > p.fall_radius;
             if low {
-                if f.low_since.is_none() {
-                    // Upright for `fall_upright` until at most `fall_window` before, and
-                    // measured without a break from then on.
-                    let quick = f.upright.is_some_and(|(start, last)| {
-                        last - start >= p.fall_upright
-                            && time - last <= p.fall_window
-                            && f.measured_since.is_some_and(|m| m <= last)
-                    });
+                if f.low_since.is_none() || far(f.low_at) {
+                    // Upright for `fall_upright` until at most `fall_window` before, near
+                    // here, and measured without a break from then on (a low torso that moved
+                    // further than `fall_radius` starts again where it is now).
+                    let quick = !far(f.upright_at)
+                        && f.upright.is_some_and(|(start, last)| {
+                            last - start >= p.fall_upright
+                                && time - last <= p.fall_window
+                                && f.measured_since.is_some_and(|m| m <= last)
+                        });
                     f.low_since = Some((time, quick));
+                    f.low_at = [o.x, o.y];
                 }
                 f.up_since = None;
             } else if measured {
@@ -672,7 +695,11 @@ const RULED: [EventKind; 4] = [EventKind::Inactive, EventKind::BedExit, EventKin
 /// departures (a resident's `away` with no carer within `carer_radius`), and the rules of the
 /// floor positions (inactivity, bed exit, entering, a carer present) applied to the true poses
 /// at the frame rate; only the events that start within the run. Each event's `person` is the
-/// person's tag, or `Label(i)` for person `i` without one; its `label` is `i`.
+/// person's tag, or `Label(i)` for person `i` without one; its `label` is `i`; its evidence
+/// says whether it happened in a privacy zone, and whether the person's torso was in some
+/// pair's view ([`crate::View::sees`]): for a fall (and its time on the floor), 2 s and 1 s
+/// before the drop, at its start and half a second after it, when a recogniser of heights
+/// can tell it; for the others, at its start.
 ///
 /// # Errors
 /// Event settings that do not pass [`EventParams::check`].
@@ -737,9 +764,24 @@ pub fn truth(system: &crate::System) -> Result<Vec<Event>> {
             .collect();
         out.extend(rules.step(time, &seen).into_iter().filter(|e| RULED.contains(&e.kind)));
     }
-    // Whether no camera could look.
+    // Whether no camera could look, and whether one did: the person's torso in some pair's
+    // view (a fall's before, at and after its drop: the recogniser needs the person upright
+    // and on the floor in view).
+    let seen_at = |i: usize, t: f64| {
+        let pose = system.pose(i, t.clamp(0.0, s.duration));
+        let q = Point3::new(pose.position.x, pose.position.y, pose.torso);
+        pose.present && system.views().iter().any(|v| v.sees(&q))
+    };
     for e in &mut out {
+        let i = e.label as usize;
+        let times: &[f64] = match e.kind {
+            EventKind::Fall | EventKind::OnFloor => &[-2.0, -1.0, 0.0, FALL_SECONDS + 0.5],
+            _ => &[0.0],
+        };
+        // A time on the floor is anchored at its fall.
+        let anchor = if e.kind == EventKind::OnFloor { e.start - p.floor_seconds } else { e.start };
         e.evidence = Evidence {
+            cameras: times.iter().all(|dt| seen_at(i, anchor + dt)),
             private: s.privacy_zones.iter().any(|z| z.contains(e.place[0], e.place[1])),
             ..Evidence::default()
         };

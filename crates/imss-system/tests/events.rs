@@ -68,6 +68,49 @@ fn a_fall_is_recognised_once_and_soon_and_slow_or_shallow_drops_are_not() {
 }
 
 #[test]
+fn low_heights_far_from_where_the_torso_stood_are_no_fall_and_a_short_break_is_no_newcomer() {
+    let s = Scenario::care_home_evening();
+    let falls = |frames: &[(f64, Vec<Observed>)]| {
+        recognised(&s, frames).into_iter().filter(|e| e.kind == EventKind::Fall).count()
+    };
+    // Upright at (4.5, 2.0); then the track slides 1.3 m while no camera measures it and takes
+    // a false detection's low height there: no fall (as a track that took someone else's).
+    let mut slid = observed(4.5, 2.0, drop(9.5, 0.2), 20.0);
+    for (t, o) in &mut slid {
+        if *t >= 9.0 {
+            o[0].x = 5.6;
+            o[0].y = 1.0;
+        }
+        o[0].cameras = !(9.0..10.0).contains(t);
+    }
+    assert_eq!(falls(&slid), 0);
+    // Low at (5.6, 1.0) once, then at (4.2, 1.3): the low torso moved 1.4 m, no fall either.
+    let mut wandering = observed(5.6, 1.0, drop(10.0, FALL_SECONDS), 20.0);
+    for (t, o) in &mut wandering {
+        o[0].cameras = *t < 10.6 || *t > 11.4;
+        if *t > 11.4 {
+            o[0].x = 4.2;
+            o[0].y = 1.3;
+        }
+    }
+    let kept = wandering.iter().filter(|(t, _)| *t <= 10.6).cloned().collect::<Vec<_>>();
+    assert_eq!(falls(&kept), 0, "not yet confirmed when it leaves");
+    assert_eq!(falls(&wandering), 0, "confirmed only where it went low");
+    // Measured upright, unmeasured for 1.5 s (a pair that lost sight), then the drop in view:
+    // the fall is recognised (the upright stretch goes on across a break of up to BREAK).
+    let mut gap = observed(4.0, 2.0, drop(10.0, FALL_SECONDS), 20.0);
+    gap.iter_mut().filter(|(t, _)| (8.4..9.9).contains(t)).for_each(|(_, o)| o[0].cameras = false);
+    assert_eq!(falls(&gap), 1);
+    // The same fall where the torso lands 0.8 m from where it stood (a body's half-length).
+    let mut forward = observed(4.0, 2.0, drop(10.0, FALL_SECONDS), 20.0);
+    forward.iter_mut().filter(|(t, _)| *t > 10.3).for_each(|(_, o)| o[0].x = 4.8);
+    assert_eq!(falls(&forward), 1);
+    let mut bad = s.clone();
+    bad.events.fall_radius = 0.0;
+    assert_eq!(field(Recogniser::new(&bad).expect_err("rejected")), "fall_radius");
+}
+
+#[test]
 fn a_recogniser_restored_mid_fall_neither_repeats_nor_loses_the_alarm() {
     let s = Scenario::care_home_evening();
     let frames = observed(4.0, 2.0, drop(10.0, FALL_SECONDS), 50.0);

@@ -34,9 +34,16 @@ fn without_heights(streams: &Streams) -> Result<Streams> {
     Ok(out)
 }
 
-/// The events of the truth that happen in a camera's view (outside every privacy zone).
+/// Whether a true event happened in the cameras' view: outside every privacy zone, and for a
+/// fall (or its time on the floor) with the person in some pair's view before, at and after
+/// the drop (`imss_system::events::truth`).
+fn seen(e: &Event) -> bool {
+    !e.evidence.private && (e.evidence.cameras || !matches!(e.kind, EventKind::Fall | EventKind::OnFloor))
+}
+
+/// The events of the truth that happen in the cameras' view ([`seen`]).
 fn in_view(truth: &[Event]) -> Vec<Event> {
-    truth.iter().filter(|e| !e.evidence.private).cloned().collect()
+    truth.iter().filter(|e| seen(e)).cloned().collect()
 }
 
 /// One seed's run of the evening: its truth and, per sensor kind, the recognised events'
@@ -155,6 +162,10 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     let private_truth: usize =
         runs.iter().map(|r| r.truth.iter().filter(|e| e.kind == EventKind::Fall && e.evidence.private).count()).sum();
     let private_seen: usize = runs.iter().map(|r| r.private_falls).sum();
+    let unseen_falls: usize = runs
+        .iter()
+        .map(|r| r.truth.iter().filter(|e| e.kind == EventKind::Fall && !e.evidence.private && !seen(e)).count())
+        .sum();
     let per_mode_fall: Vec<(Mode, f64)> =
         Mode::ALL.iter().map(|&m| (m, recall(pooled(mode_scores(m), EventKind::Fall)))).collect();
     let fall_of = |m: Mode| per_mode_fall.iter().find(|(k, _)| *k == m).map_or(f64::NAN, |(_, r)| *r);
@@ -214,7 +225,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         Claim::new(
             "events.fall.recall",
             "Chapter 1 (recognition)",
-            "fused sensing in the realistic care-home evening: share of the scripted falls in the cameras' view recognised (the same person, from 2 s before to 10 s after the fall), pooled over the seeds",
+            "fused sensing in the realistic care-home evening: share of the scripted falls in the cameras' view (the person in some pair's view before, at and after the drop) recognised (the same person, from 2 s before to 10 s after the fall), pooled over the seeds",
             "a care home's need (issue 21): at least 0.95",
             Check::AtLeast(FALL_RECALL),
             fall_recall,
@@ -223,6 +234,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         .with("falls", json!({"true": falls.1, "recognised": falls.2, "matched": falls.0}))
         .with("per_mode_recall", json!(per_mode_fall.iter().map(|(m, r)| (m.name(), *r)).collect::<std::collections::BTreeMap<_, _>>()))
         .with("private", json!({"falls": private_truth, "recognised": private_seen, "note": "falls in the private bathroom, where no camera looks: the radio tells no height, so none is recognised (the honest hard case)"}))
+        .with("out_of_view", json!({"falls": unseen_falls, "note": "falls outside the privacy zones where no pair saw the person 2 s and 1 s before the drop, at it, and half a second after it (e.g. a visitor who falls as they walk into view): not counted in the recall, since a recogniser of heights needs the person upright and on the floor in view"}))
         .control("the detections' height channel switched off (the tracks keep their prior height)", fall_control),
         Claim::new(
             "events.fall.latency",
