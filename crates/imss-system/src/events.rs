@@ -3,7 +3,7 @@
 //!
 //! | event | recognised when | from |
 //! | --- | --- | --- |
-//! | [`EventKind::Fall`] | the torso was above `fall_high` for `fall_upright` until at most `fall_window` before it went below `fall_low` within `fall_radius` of where it stood, measured without a break of more than [`BREAK`] from then on, and stays below for `fall_confirm` within `fall_radius` of where it went low, outside a bed and the privacy zones | the height (cameras) |
+//! | [`EventKind::Fall`] | the torso was above `fall_high` for `fall_upright` until at most `fall_window` before it went below `fall_low` within `fall_radius` of where it stood, measured without a break of more than [`BREAK`] from then on, and stays below for `fall_confirm` within `fall_radius` of where it went low, measured well ([`FALL_MEASURES`]) at least so many times, outside a bed and the privacy zones | the height (cameras) |
 //! | [`EventKind::OnFloor`] | after a fall, still below `fall_low` `floor_seconds` later | the height |
 //! | [`EventKind::Inactive`] | within `inactive_radius` of one point for `inactive_seconds`, outside beds and chairs | the floor track (any sensor) |
 //! | [`EventKind::BedExit`] | out of a bed (by `bed_margin`) after `bed_seconds` in it, at night | the floor track |
@@ -58,6 +58,11 @@ pub const GAP: f64 = 1.0;
 /// second, because a pair that loses sight of the falling torso can drop the track for the
 /// half second of the drop itself.
 pub const BREAK: f64 = 2.0;
+
+/// How many well-measured low heights (a standard deviation of at most half `height_sd`: a
+/// camera measured it in that frame) confirm a fall, besides its time low: one false
+/// detection's low height taken by a track whose measurements had stopped is no fall.
+pub const FALL_MEASURES: u32 = 5;
 
 /// How near a reborn track must be to the one it continues (m).
 pub const CONTINUE_RADIUS: f64 = 0.5;
@@ -332,6 +337,9 @@ struct Followed {
     /// Where it went low.
     #[serde(default)]
     low_at: [f64; 2],
+    /// How many well-measured low heights since then.
+    #[serde(default)]
+    low_measures: u32,
     /// The fall reported, and whether its time on the floor was.
     fallen: Option<(f64, bool)>,
     /// Since when the torso is above `fall_high` again.
@@ -481,6 +489,7 @@ impl Recogniser {
                 measured_last: time,
                 low_since: None,
                 low_at: [o.x, o.y],
+                low_measures: 0,
                 fallen: None,
                 up_since: None,
                 still: (time, o.x, o.y, false),
@@ -553,6 +562,10 @@ impl Recogniser {
                         });
                     f.low_since = Some((time, quick));
                     f.low_at = [o.x, o.y];
+                    f.low_measures = 0;
+                }
+                if o.torso[1] <= 0.5 * p.height_sd {
+                    f.low_measures += 1;
                 }
                 f.up_since = None;
             } else if measured {
@@ -568,7 +581,12 @@ impl Recogniser {
                 }
             }
             if let (true, Some((since, quick))) = (low, f.low_since) {
-                if quick && f.fallen.is_none() && in_bed.is_none() && time - since >= p.fall_confirm {
+                if quick
+                    && f.fallen.is_none()
+                    && in_bed.is_none()
+                    && time - since >= p.fall_confirm
+                    && f.low_measures >= FALL_MEASURES
+                {
                     let conf = normal_cdf((p.fall_low - o.torso[0]) / o.torso[1].max(1e-6));
                     out.push(self.event(EventKind::Fall, since, time, o.key, &f, None, conf));
                     f.fallen = Some((since, false));

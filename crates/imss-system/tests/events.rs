@@ -105,6 +105,13 @@ fn low_heights_far_from_where_the_torso_stood_are_no_fall_and_a_short_break_is_n
     let mut forward = observed(4.0, 2.0, drop(10.0, FALL_SECONDS), 20.0);
     forward.iter_mut().filter(|(t, _)| *t > 10.3).for_each(|(_, o)| o[0].x = 4.8);
     assert_eq!(falls(&forward), 1);
+    // Two low heights in view 1.4 s apart at the same place, unmeasured between (a false
+    // detection's height, twice): too few well-measured low heights to confirm a fall.
+    let mut twice = observed(4.0, 2.0, drop(9.9, 0.1), 20.0);
+    twice
+        .iter_mut()
+        .for_each(|(t, o)| o[0].cameras = *t < 10.0 || (*t - 10.0).abs() < 0.02 || (*t - 11.4).abs() < 0.02);
+    assert_eq!(falls(&twice), 0, "two well-measured low heights, {} needed", events::FALL_MEASURES);
     let mut bad = s.clone();
     bad.events.fall_radius = 0.0;
     assert_eq!(field(Recogniser::new(&bad).expect_err("rejected")), "fall_radius");
