@@ -47,7 +47,7 @@ use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
 use imss_core::{Checked, PositionMeasurement, Validate};
 use imss_system::live::RailState;
-use imss_system::{Mode, Observed, Recogniser, RecogniserState, System, Track, Tracker, TrackerState};
+use imss_system::{Mode, Recogniser, RecogniserState, System, Track, Tracker, TrackerState};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -662,13 +662,11 @@ impl<'s> FusionCore<'s> {
             .collect();
         let time = input.frame as f64 / system.scenario().frame_rate;
         let est = self.tracker.step(time, &vision, input.rfid.as_deref())?;
-        let seen: Vec<Observed> = est.iter().map(Observed::of).collect();
         let alerts: Vec<Alert> = (0u32..)
-            .zip(self.recogniser.step(time, &seen))
+            .zip(self.recogniser.step_tracks(time, &est))
             .map(|(n, event)| Alert { id: AlertId { frame: input.frame, n }, event })
             .collect();
-        let fps = system.scenario().frame_rate;
-        while self.alerts.front().is_some_and(|a| time - a.id.frame as f64 / fps > RESEND) {
+        while self.alerts.front().is_some_and(|a| time - a.id.frame as f64 / system.scenario().frame_rate > RESEND) {
             self.alerts.pop_front();
         }
         self.alerts.extend(alerts.iter().cloned());

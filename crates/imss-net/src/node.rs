@@ -595,8 +595,9 @@ impl Default for FusionNodeParams {
     }
 }
 
-/// The fusion node's heartbeat number `seq`: the next frame it will fuse.
-fn heartbeat(keys: &Keys, seq: u64, frame: u64, fps: f64) -> Envelope {
+/// A message of the fusion node's own (not a frame's output), numbered `seq`, about `frame`,
+/// sent now.
+fn own(keys: &Keys, seq: u64, frame: u64, fps: f64, body: Body) -> Envelope {
     Envelope {
         v: VERSION,
         room: keys.room.clone(),
@@ -605,8 +606,13 @@ fn heartbeat(keys: &Keys, seq: u64, frame: u64, fps: f64) -> Envelope {
         frame,
         time: frame as f64 / fps,
         sent: wall_clock(),
-        body: Body::Heartbeat,
+        body,
     }
+}
+
+/// The fusion node's heartbeat number `seq`: the next frame it will fuse.
+fn heartbeat(keys: &Keys, seq: u64, frame: u64, fps: f64) -> Envelope {
+    own(keys, seq, frame, fps, Body::Heartbeat)
 }
 
 /// Runs a fusion node on `bus` until every frame is processed or `opts.idle` passes with
@@ -737,15 +743,6 @@ fn resend<B: Bus>(
         return Ok(());
     }
     let frame = core.next_frame().saturating_sub(1);
-    let e = Envelope {
-        v: VERSION,
-        room: keys.room.clone(),
-        node: NodeId::Fusion,
-        seq,
-        frame,
-        time: frame as f64 / system.scenario().frame_rate,
-        sent: wall_clock(),
-        body: Body::Events { events },
-    };
+    let e = own(keys, seq, frame, system.scenario().frame_rate, Body::Events { events });
     delivery.publish(bus, &keys.events(), encode(&e))
 }

@@ -420,6 +420,12 @@ impl Recogniser {
         })
     }
 
+    /// [`Recogniser::step`] on one frame's tracks.
+    pub fn step_tracks(&mut self, time: f64, tracks: &[Track]) -> Vec<Event> {
+        let seen: Vec<Observed> = tracks.iter().map(Observed::of).collect();
+        self.step(time, &seen)
+    }
+
     /// One frame at `time`: the people observed (tracks, via [`Observed::of`]); returns the
     /// events recognised in it.
     pub fn step(&mut self, time: f64, seen: &[Observed]) -> Vec<Event> {
@@ -700,8 +706,7 @@ pub fn recognise(scenario: &Scenario, tracks: &[Vec<Track>]) -> Result<Vec<Event
     let mut r = Recogniser::new(scenario)?;
     let mut out = Vec::new();
     for (k, frame) in tracks.iter().enumerate() {
-        let seen: Vec<Observed> = frame.iter().map(Observed::of).collect();
-        out.extend(r.step(k as f64 / scenario.frame_rate, &seen));
+        out.extend(r.step_tracks(k as f64 / scenario.frame_rate, frame));
     }
     Ok(out)
 }

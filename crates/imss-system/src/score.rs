@@ -12,7 +12,7 @@ use imss_core::{Identity, PositionMeasurement};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::events::{Event, Observed, Recogniser};
+use crate::events::{Event, Recogniser};
 use crate::fusion::{Mode, Track, Tracker};
 use crate::scenario::Scenario;
 use crate::simulate::{Hidden, SensorFrame, Streams};
@@ -221,8 +221,7 @@ impl Scorer {
 
     pub(crate) fn push(&mut self, f: &SensorFrame, est: &[Track], c: f64, gated: usize, nis: &[f64]) -> Result<()> {
         self.nis.push(nis.to_vec());
-        let seen: Vec<Observed> = est.iter().map(Observed::of).collect();
-        self.events.extend(self.recogniser.step(f.time, &seen));
+        self.events.extend(self.recogniser.step_tracks(f.time, est));
         // Only the people in the room are scored (someone away through a door is not missed).
         let here: Vec<usize> = (0..f.truth.len()).filter(|i| f.present.get(*i).copied().unwrap_or(true)).collect();
         let xs: Vec<Vector2<f64>> = here.iter().map(|i| f.truth[*i]).collect();
