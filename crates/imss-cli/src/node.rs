@@ -37,7 +37,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::{Child, Command};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Duration;
 
 use anyhow::{Context as _, Result, bail};
@@ -98,14 +98,15 @@ pub struct Args {
     /// Where the fusion node writes its report (JSON).
     #[arg(long, global = true)]
     pub out: Option<PathBuf>,
-    /// `all`: kill camera 0 at this simulated time (s)…
+    /// `all`: kill camera 0 once the fusion node has published the tracks of this simulated
+    /// time (s)…
     #[arg(long, global = true)]
     pub kill_at: Option<f64>,
     /// …for this long (simulated s), then restart it.
     #[arg(long, global = true, default_value_t = 10.0)]
     pub kill_for: f64,
-    /// `all`: kill the fusion node at this simulated time (s; counted after camera 0 is back,
-    /// when both are killed)…
+    /// `all`: kill the fusion node once it has published the tracks of this simulated time (s;
+    /// after camera 0 is back, when both are killed)…
     #[arg(long, global = true)]
     pub kill_fusion_at: Option<f64>,
     /// …for this long (simulated s), then restart it from its checkpoint.
@@ -808,20 +809,36 @@ impl Drop for Stop<'_> {
     }
 }
 
-/// Kills `child` at simulated time `at` (counted from now, plus a second for the room to
-/// start) and puts `respawn()` in its place `gone` simulated seconds later, at `pace`.
+/// Kills `child` once the fusion node has published the tracks of simulated time `at` (as the
+/// observer's `fused` counts them: the room's clock as fused, not the wall's, which a slow
+/// start of the sensors would shift) and puts `respawn()` in its place `gone` simulated seconds
+/// later, at `pace`.
+///
+/// # Errors
+/// The room not reaching `at` within `wait` (the fusion node stalled or ended first), or a
+/// process that cannot be killed or started.
+#[allow(clippy::too_many_arguments)]
 fn kill_and_restart(
     child: &mut Child,
     name: &str,
-    at: f64,
+    (at, fps): (f64, f64),
+    fused: &AtomicU64,
+    wait: Duration,
     gone: f64,
     pace: f64,
     respawn: impl FnOnce() -> Result<Child>,
 ) -> Result<()> {
-    std::thread::sleep(Duration::from_secs_f64(1.0 + at / pace));
+    let frame = (at * fps).round() as u64;
+    let start = std::time::Instant::now();
+    while fused.load(Ordering::Relaxed) < frame {
+        if start.elapsed() > wait {
+            bail!("the room's tracks did not reach {at} s (frame {frame}) within {} s", wait.as_secs());
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
     child.kill()?;
     child.wait()?;
-    println!("{name} killed at about {at} s");
+    println!("{name} killed at {at} s (the tracks of frame {} published)", fused.load(Ordering::Relaxed).max(1) - 1);
     std::thread::sleep(Duration::from_secs_f64(gone / pace));
     *child = respawn()?;
     Ok(())
@@ -859,13 +876,14 @@ fn alert_line(a: &Alert) -> String {
 }
 
 /// Records the tracks and the events the fusion node publishes until `stop`, printing each
-/// event as it first arrives.
-fn observe(bus: &ZenohBus, fps: f64, stop: &AtomicBool) -> Result<Observed> {
+/// event as it first arrives; `fused` is one past the latest frame whose tracks arrived.
+fn observe(bus: &ZenohBus, fps: f64, stop: &AtomicBool, fused: &AtomicU64) -> Result<Observed> {
     let mut seen = Observed::default();
     while !stop.load(Ordering::Relaxed) {
         if let Some((_, bytes)) = bus.recv(Duration::from_millis(20))? {
             match decode(&bytes, fps).map(|e| (e.frame, e.body)) {
                 Ok((frame, Body::Tracks { tracks })) => {
+                    fused.fetch_max(frame + 1, Ordering::Relaxed);
                     seen.tracks.insert(frame, tracks);
                 }
                 Ok((_, Body::Events { events })) => {
@@ -925,11 +943,15 @@ fn all(args: &Args) -> Result<bool> {
     }
     heard?;
     let stop = AtomicBool::new(false);
+    let fused = AtomicU64::new(0);
+    // However slow the room, a kill's time is reached within the run's length at its pace and
+    // a minute more.
+    let wait = Duration::try_from_secs_f64(60.0 + s.duration / args.pace).unwrap_or(Duration::MAX);
     let pairs = if args.moving { s.moving.pairs } else { system.views().len() };
     // The snapshot the restarted fusion node resumes from.
     let mut at_kill = None;
     let (seen, run) = std::thread::scope(|scope| {
-        let watcher = scope.spawn(|| observe(&observer, s.frame_rate, &stop));
+        let watcher = scope.spawn(|| observe(&observer, s.frame_rate, &stop, &fused));
         // The observer stops however this thread leaves the scope, a panic included.
         let _stop = Stop(&stop);
         let run = (|| -> Result<()> {
@@ -941,17 +963,35 @@ fn all(args: &Args) -> Result<bool> {
             if let Some(at) = args.kill_at {
                 // Camera 0 dies at `at` (simulated) and comes back `kill_for` later.
                 let back = ((at + args.kill_for) * s.frame_rate) as u64;
-                kill_and_restart(&mut sensors[0].1.0, "camera 0", at, args.kill_for, args.pace, || {
-                    spawn(args, &["camera", "--pair=0"], &[format!("--from={back}")])
-                })?;
+                let when = (at, s.frame_rate);
+                kill_and_restart(
+                    &mut sensors[0].1.0,
+                    "camera 0",
+                    when,
+                    &fused,
+                    wait,
+                    args.kill_for,
+                    args.pace,
+                    || spawn(args, &["camera", "--pair=0"], &[format!("--from={back}")]),
+                )?;
                 println!("camera 0 restarted from frame {back}");
             }
             if let Some(at) = args.kill_fusion_at {
                 // The fusion node dies at `at` and is restarted from its checkpoint.
-                kill_and_restart(&mut fusion.0, "fusion node", at, args.kill_fusion_for, args.pace, || {
-                    at_kill = imss_net::Checkpoint::read(&checkpoint)?.snapshot;
-                    spawn(args, &["fusion"], &fusion_args)
-                })?;
+                let when = (at, s.frame_rate);
+                kill_and_restart(
+                    &mut fusion.0,
+                    "fusion node",
+                    when,
+                    &fused,
+                    wait,
+                    args.kill_fusion_for,
+                    args.pace,
+                    || {
+                        at_kill = imss_net::Checkpoint::read(&checkpoint)?.snapshot;
+                        spawn(args, &["fusion"], &fusion_args)
+                    },
+                )?;
                 println!("fusion node restarted from {}", checkpoint.display());
             }
             for (name, mut child) in sensors {

@@ -54,7 +54,7 @@ use crate::{Body, Bus, BusParams, Delivery, Keys, NodeId, SessionMode, ZenohBus,
 pub const IN_FLIGHT: f64 = 0.5;
 
 /// Time the routers may take to find each other again after the link is restored (wall s):
-/// Zenoh dials a lost router again after at most a second (`connect/retry`), then declares
+/// Zenoh dials a lost router again every quarter second (`connect/retry`), then declares
 /// its subscriptions anew.
 pub const RECONNECT: f64 = 3.0;
 

@@ -201,10 +201,13 @@ impl BusParams {
             ("mode", format!("\"{}\"", self.mode.name())),
             ("scouting/multicast/enabled", "false".to_owned()),
             ("scouting/gossip/enabled", self.gossip.to_string()),
-            // A lost peer (a fusion node restarted) is dialled again soon, then every second.
+            // A lost peer (a fusion node restarted) is dialled again soon, then every quarter
+            // second: the frames the sensors send until they are back with it are lost, and a
+            // fall's drop is measured through a break of at most two seconds (a dial is one
+            // connection attempt on the network, cheap at that rate).
             (
                 "connect/retry",
-                r#"{"period_init_ms": 100, "period_max_ms": 1000, "period_increase_factor": 2}"#.to_owned(),
+                r#"{"period_init_ms": 50, "period_max_ms": 250, "period_increase_factor": 1.5}"#.to_owned(),
             ),
         ];
         if self.mode == SessionMode::Client {
