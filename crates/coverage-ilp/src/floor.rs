@@ -18,6 +18,7 @@
 
 use imss_core::Aabb;
 use imss_core::nalgebra::{Point3, Vector3};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::camera::CameraPose;
@@ -98,6 +99,28 @@ impl FloorBuilt {
         }
         Ok(out)
     }
+
+    /// Per-room plans (each room's candidates in its own numbering, as [`FloorBuilt::split`]
+    /// gives them) joined into one plan of the joined instance.
+    ///
+    /// # Errors
+    /// Not one list per room (field `per_room`); a candidate beyond its room's, or any in a
+    /// room of demand 0 (field `per_room[r]`).
+    pub fn join(&self, per_room: &[Vec<usize>]) -> Result<Vec<usize>> {
+        if per_room.len() != self.rooms.len() {
+            return Err(bad("per_room", format!("{} lists for a floor of {} rooms", per_room.len(), self.rooms.len())));
+        }
+        let starts = self.candidate_starts();
+        let mut joined = Vec::new();
+        for (r, chosen) in per_room.iter().enumerate() {
+            let n = starts[r + 1] - starts[r];
+            if let Some(&s) = chosen.iter().find(|&&s| s >= n) {
+                return Err(bad(format!("per_room[{r}]"), format!("candidate {s} of a room of {n}")));
+            }
+            joined.extend(chosen.iter().map(|&s| s + starts[r]));
+        }
+        Ok(joined)
+    }
 }
 
 /// Whether the camera at `pose` sees a point of `zone`, in `planner`'s room with the camera
@@ -168,9 +191,10 @@ impl FloorRoom {
                     Aabb::new((z.lo() - g).sup(&room.lo()), (z.hi() + g).inf(&room.hi()))
                 })
                 .collect::<std::result::Result<_, _>>()?;
+            // Each candidate is tested on its own (thousands of rays each): in parallel.
             let keep: Vec<bool> = built
                 .candidates
-                .iter()
+                .par_iter()
                 .map(|c| {
                     let model = &models[c.lens];
                     !grown.iter().any(|z| {

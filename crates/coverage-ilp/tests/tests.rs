@@ -304,6 +304,12 @@ fn a_care_home_floor_is_planned_room_by_room_with_its_privacy() {
     assert_eq!(sol.objective, alone);
     let per_room = built.split(&sol.selected).expect("in range");
     assert_eq!(per_room.iter().map(Vec::len).sum::<usize>(), sol.selected.len());
+    // Joining the rooms' plans gives the floor's back.
+    let mut joined = built.join(&per_room).expect("in range");
+    joined.sort_unstable();
+    let mut selected = sol.selected.clone();
+    selected.sort_unstable();
+    assert_eq!(joined, selected);
     let check = floor.verify(&built, &sol.selected, 0.01).expect("checks");
     assert_eq!((check.share(), check.peeking), (1.0, 0));
     // Without its privacy zone bedroom 1 offers pairs that look into its wash corner.
@@ -751,6 +757,11 @@ mod bad_input {
         assert!(error(&f).contains("no room has a demand"), "{}", error(&f));
         let built = floor.build().expect("builds");
         assert!(built.split(&[built.instance.covers.len()]).is_err(), "a candidate beyond the floor");
+        let join_error = |per_room: &[Vec<usize>]| built.join(per_room).expect_err("rejected").to_string();
+        assert!(join_error(&[vec![]]).contains("per_room"), "{}", join_error(&[vec![]]));
+        let mut beyond = vec![Vec::new(); floor.rooms.len()];
+        beyond[1] = vec![built.rooms[1].as_ref().map_or(0, |b| b.candidates.len())];
+        assert!(join_error(&beyond).contains("per_room[1]"), "{}", join_error(&beyond));
         let unknown = r#"{"rooms": [], "walls": []}"#;
         assert!(serde_json::from_str::<Floor>(unknown).is_err(), "an unknown field");
     }

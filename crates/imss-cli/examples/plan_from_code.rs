@@ -18,6 +18,8 @@ fn main() -> anyhow::Result<()> {
         export: None,
         room: Some(file.clone()),
         print_room: false,
+        floor: None,
+        print_floor: false,
         instance: None,
         json: false,
         time_limit: 30.0,

@@ -1,12 +1,15 @@
-//! `imss plan`: plan the default room or a room file (the plan as JSON and SVG views), export
-//! its covering instance, or solve any instance file (the way other solvers are compared).
+//! `imss plan`: plan the default room, a room file or a floor map of rooms (the plan as JSON and
+//! SVG views), export its covering instance, or solve any instance file (the way other solvers
+//! are compared).
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context as _, Result};
 use coverage_ilp::presets::{Position, default_room};
-use coverage_ilp::{Backend, Instance, Planner, Progress, Solution, SolveParams, Status, solve_observed, verify};
+use coverage_ilp::{
+    Backend, Floor, Instance, Planner, Progress, Solution, SolveParams, Status, solve_observed, verify,
+};
 use serde::{Deserialize, Serialize};
 
 /// A room file of `imss plan --room` (what `--print-room` prints for the default room): the
@@ -74,6 +77,14 @@ pub struct Args {
     /// Print the default room as a room file (to edit, then plan with `--room`).
     #[arg(long, conflicts_with_all = ["instance", "export", "room", "out"])]
     pub print_room: bool,
+    /// Plan this floor map instead of one room: rooms, each with its corner on the floor, its
+    /// own planner, positions, demand (0: private) and privacy zones (see `--print-floor`).
+    #[arg(long, conflicts_with_all = ["instance", "room"])]
+    pub floor: Option<PathBuf>,
+    /// Print the built-in 14 × 14 m care-home floor as a floor map (to edit, then plan with
+    /// `--floor`).
+    #[arg(long, conflicts_with_all = ["instance", "export", "room", "out", "floor", "print_room"])]
+    pub print_floor: bool,
     /// Solve this instance file (`{"targets", "covers", "demand", "cost"?, "conflicts"?}`).
     #[arg(long)]
     pub instance: Option<PathBuf>,
@@ -87,8 +98,8 @@ pub struct Args {
     /// bound as it goes), or `highs` (when built with the `highs` feature).
     #[arg(long, value_enum, default_value_t = Solver::Microlp)]
     pub solver: Solver,
-    /// Where the room's plan goes (`plan.json`, `plan-top.svg`, `plan-side.svg`); default
-    /// `imss-plan` in the current folder.
+    /// Where the room's plan goes (`plan.json`, `plan-top.svg`, `plan-side.svg`; a floor's:
+    /// `floor.json`, `floor-top.svg`); default `imss-plan` in the current folder.
     #[arg(long, conflicts_with_all = ["export", "instance"])]
     pub out: Option<PathBuf>,
 }
@@ -174,6 +185,107 @@ fn plan_room(out: &crate::output::OutputFolder, args: &Args, room: &RoomFile, ca
     Ok(())
 }
 
+/// Reads a floor map file.
+///
+/// # Errors
+/// An unreadable file; malformed JSON or an unknown field (with its line and column); a map
+/// [`Floor::check`] rejects (the room and field named).
+pub fn read_floor(path: &std::path::Path) -> Result<Floor> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let floor: Floor = serde_json::from_str(&text).with_context(|| format!("floor map {}", path.display()))?;
+    floor.check().with_context(|| format!("floor map {}", path.display()))?;
+    Ok(floor)
+}
+
+/// The targets (joined numbering) no plan covers, room by room: how many, and the first's
+/// place and person position, against the room's demand.
+fn uncovered(floor: &Floor, built: &coverage_ilp::FloorBuilt, uncoverable: &[usize]) -> String {
+    let mut parts = Vec::new();
+    let mut first = 0;
+    for (r, (room, b)) in floor.rooms.iter().zip(&built.rooms).enumerate() {
+        let Some(b) = b else { continue };
+        let here: Vec<usize> =
+            uncoverable.iter().filter(|&&t| t >= first && t < first + b.targets.len()).map(|&t| t - first).collect();
+        if let Some(&t) = here.first() {
+            let target = &b.targets[t];
+            let p = target.point;
+            parts.push(format!(
+                "rooms[{r}] ({}): {} of its {} targets are seen by fewer than its demand of {} candidate pairs (the first at ({:.2}, {:.2}, {:.2}) m, of person position {})",
+                room.name,
+                here.len(),
+                b.targets.len(),
+                room.demand,
+                p.x,
+                p.y,
+                p.z,
+                target.position
+            ));
+        }
+        first += b.targets.len();
+    }
+    parts.join("; ")
+}
+
+/// Plans `floor` into `out`: the rooms planned together ([`Floor::solve`]), checked room by
+/// room by re-projection and for cameras that see into a privacy zone.
+fn plan_floor(out: &crate::output::OutputFolder, args: &Args, floor: &Floor, caption: &str) -> Result<()> {
+    let start = Instant::now();
+    let built = floor.build()?;
+    let params = SolveParams { backend: args.solver.backend()?, ..SolveParams::within(args.time_limit) }.check()?;
+    let bar = crate::progress::spinner(format!("solving the floor's {} rooms one by one", floor.rooms.len()));
+    let sol = floor.solve(&built, &params);
+    bar.finish_and_clear();
+    let sol = sol?;
+    let seconds = start.elapsed().as_secs_f64();
+    if let Status::Infeasible { uncoverable } = &sol.status {
+        anyhow::bail!("the floor's demand cannot be met: {}", uncovered(floor, &built, uncoverable));
+    }
+    let check = floor.verify(&built, &sol.selected, 0.01)?;
+    let per_room = built.split(&sol.selected)?;
+    let rooms: Vec<_> = floor
+        .rooms
+        .iter()
+        .zip(&built.rooms)
+        .zip(per_room.iter().zip(&check.rooms))
+        .map(|((r, b), (chosen, c))| {
+            let pairs: Vec<_> = b.iter().flat_map(|b| chosen.iter().map(|&s| b.candidates[s])).collect();
+            serde_json::json!({"name": r.name, "demand": r.demand, "pairs": pairs, "check": c})
+        })
+        .collect();
+    let plan = serde_json::json!({
+        "floor": floor,
+        "solution": sol,
+        "rooms": rooms,
+        "peeking": check.peeking,
+        "candidates": built.instance.covers.len(),
+        "targets": built.instance.targets,
+        "seconds": seconds,
+    });
+    out.write("imss plan", |dir| {
+        std::fs::write(dir.join("floor.json"), serde_json::to_string_pretty(&plan)? + "\n")?;
+        crate::plan_views::write_floor(floor, &built, &sol.selected, caption, &dir.join("floor-top.svg"))
+    })?;
+    println!(
+        "{} pairs in {} rooms (bound {:.1}), {:?}; smallest share of a room's targets passing the independent check {:.3}, {} cameras seeing into a privacy zone; {seconds:.2} s; written to {}",
+        sol.selected.len(),
+        floor.rooms.len(),
+        sol.bound,
+        sol.status,
+        check.share(),
+        check.peeking,
+        out.path().display()
+    );
+    Ok(())
+}
+
+/// Writes `instance` (of `what`: the room, or the floor's rooms) to `path`.
+fn export(instance: &Instance, what: &str, path: &std::path::Path) -> Result<()> {
+    std::fs::write(path, serde_json::to_string(instance)? + "\n")
+        .with_context(|| format!("writing {}", path.display()))?;
+    println!("{} candidates, {} targets{what} written to {}", instance.covers.len(), instance.targets, path.display());
+    Ok(())
+}
+
 /// Runs the task.
 ///
 /// # Errors
@@ -183,21 +295,25 @@ pub fn run(args: &Args) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&RoomFile::default_room()?)?);
         return Ok(());
     }
+    if args.print_floor {
+        println!("{}", serde_json::to_string_pretty(&coverage_ilp::presets::care_home_floor()?)?);
+        return Ok(());
+    }
+    if let Some(path) = &args.floor {
+        let floor = read_floor(path)?;
+        if let Some(to) = &args.export {
+            return export(&floor.build()?.instance, &format!(" of {} rooms", floor.rooms.len()), to);
+        }
+        let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("imss-plan"));
+        let folder = crate::output::OutputFolder::claim(&dir)?;
+        return plan_floor(&folder, args, &floor, &format!("floor map {}", path.display()));
+    }
     let (room, caption) = match &args.room {
         Some(path) => (RoomFile::read(path)?, format!("room file {}", path.display())),
         None => (RoomFile::default_room()?, "default 5 × 5 × 3 m room".to_owned()),
     };
     if let Some(path) = &args.export {
-        let built = room.build()?;
-        std::fs::write(path, serde_json::to_string(&built.instance)? + "\n")
-            .with_context(|| format!("writing {}", path.display()))?;
-        println!(
-            "{} candidates, {} targets written to {}",
-            built.instance.covers.len(),
-            built.instance.targets,
-            path.display()
-        );
-        return Ok(());
+        return export(&room.build()?.instance, "", path);
     }
     let Some(path) = args.instance.as_ref() else {
         let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("imss-plan"));

@@ -6,7 +6,9 @@ use std::path::Path;
 
 use anyhow::Result;
 use coverage_ilp::presets::Position;
-use coverage_ilp::{Built, Floor, FloorBuilt, Planner};
+use coverage_ilp::{Built, Floor, FloorBuilt, FloorMap, Planner, on_floor};
+use imss_core::Aabb;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::plot::{colour_bar, err, palette, ramp};
@@ -26,6 +28,35 @@ pub struct Scene<'a> {
     pub people: &'a [Position],
     /// The title's start.
     pub caption: &'a str,
+}
+
+/// A chart of the floor in metres.
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws `map` (cell (0, 0) at `origin` on the chart) on the colour scale `0..=hi` pairs.
+fn draw_map(chart: &mut Chart<'_, '_>, map: &FloorMap, origin: (f64, f64), hi: f64) -> Result<()> {
+    let (ox, oy) = origin;
+    chart
+        .draw_series((0..map.ny).flat_map(|iy| (0..map.nx).map(move |ix| (ix, iy))).map(|(ix, iy)| {
+            let (x0, y0) = (ox + ix as f64 * map.cell, oy + iy as f64 * map.cell);
+            let v = f64::from(map.at(ix, iy)) / hi;
+            Rectangle::new([(x0, y0), (x0 + map.cell, y0 + map.cell)], ramp(v).filled())
+        }))
+        .map_err(err)?;
+    Ok(())
+}
+
+/// Draws `boxes` as seen from above, shifted by `origin`, filled with `fill`.
+fn draw_boxes(chart: &mut Chart<'_, '_>, boxes: &[Aabb], origin: (f64, f64), fill: RGBAColor) -> Result<()> {
+    let (ox, oy) = origin;
+    chart
+        .draw_series(
+            boxes.iter().map(|b| {
+                Rectangle::new([(ox + b.lo().x, oy + b.lo().y), (ox + b.hi().x, oy + b.hi().y)], fill.filled())
+            }),
+        )
+        .map_err(err)?;
+    Ok(())
 }
 
 /// Writes the `top` and `side` SVG views of `scene`.
@@ -55,21 +86,8 @@ fn write_top(scene: &Scene<'_>, path: &Path) -> Result<()> {
         .build_cartesian_2d(0.0..room.x, 0.0..room.y)
         .map_err(err)?;
     chart.configure_mesh().disable_mesh().x_desc("x (m)").y_desc("y (m)").draw().map_err(err)?;
-    chart
-        .draw_series((0..map.ny).flat_map(|iy| (0..map.nx).map(move |ix| (ix, iy))).map(|(ix, iy)| {
-            let (x0, y0) = (ix as f64 * map.cell, iy as f64 * map.cell);
-            let v = f64::from(map.at(ix, iy)) / hi;
-            Rectangle::new([(x0, y0), (x0 + map.cell, y0 + map.cell)], ramp(v).filled())
-        }))
-        .map_err(err)?;
-    for o in &planner.space.obstacles {
-        chart
-            .draw_series([Rectangle::new(
-                [(o.lo().x, o.lo().y), (o.hi().x, o.hi().y)],
-                RGBColor(120, 120, 120).filled(),
-            )])
-            .map_err(err)?;
-    }
+    draw_map(&mut chart, &map, (0.0, 0.0), hi)?;
+    draw_boxes(&mut chart, &planner.space.obstacles, (0.0, 0.0), RGBColor(120, 120, 120).to_rgba())?;
     for (i, &s) in selected.iter().enumerate() {
         let c = &built.candidates[s];
         let colour = palette(i);
@@ -220,18 +238,14 @@ pub fn write_floor(floor: &Floor, built: &FloorBuilt, selected: &[usize], captio
         let (ox, oy, ex, ey) = r.footprint();
         match (map, b) {
             (Some(map), Some(b)) => {
-                chart
-                    .draw_series((0..map.ny).flat_map(|iy| (0..map.nx).map(move |ix| (ix, iy))).map(|(ix, iy)| {
-                        let (x0, y0) = (ox + ix as f64 * map.cell, oy + iy as f64 * map.cell);
-                        let v = f64::from(map.at(ix, iy)) / hi;
-                        Rectangle::new([(x0, y0), (x0 + map.cell, y0 + map.cell)], ramp(v).filled())
-                    }))
-                    .map_err(err)?;
+                draw_map(&mut chart, map, (ox, oy), hi)?;
                 for (i, &s) in chosen.iter().enumerate() {
                     let c = &b.candidates[s];
                     let colour = palette(i);
-                    let (p, q) = (c.poses.0.position, c.poses.1.position);
-                    let ends = [(ox + p.x, oy + p.y), (ox + q.x, oy + q.y)];
+                    let ends = [c.poses.0.position, c.poses.1.position].map(|p| {
+                        let q = on_floor(r, &p);
+                        (q.x, q.y)
+                    });
                     chart.draw_series([PathElement::new(ends.to_vec(), colour.stroke_width(3))]).map_err(err)?;
                     chart.draw_series(ends.map(|e| Circle::new(e, 3, colour.filled()))).map_err(err)?;
                 }
@@ -242,22 +256,8 @@ pub fn write_floor(floor: &Floor, built: &FloorBuilt, selected: &[usize], captio
                     .map_err(err)?;
             }
         }
-        for o in &r.planner.space.obstacles {
-            chart
-                .draw_series([Rectangle::new(
-                    [(ox + o.lo().x, oy + o.lo().y), (ox + o.hi().x, oy + o.hi().y)],
-                    RGBColor(90, 90, 90).filled(),
-                )])
-                .map_err(err)?;
-        }
-        for z in &r.privacy {
-            chart
-                .draw_series([Rectangle::new(
-                    [(ox + z.lo().x, oy + z.lo().y), (ox + z.hi().x, oy + z.hi().y)],
-                    RGBColor(220, 60, 60).mix(0.35).filled(),
-                )])
-                .map_err(err)?;
-        }
+        draw_boxes(&mut chart, &r.planner.space.obstacles, (ox, oy), RGBColor(90, 90, 90).to_rgba())?;
+        draw_boxes(&mut chart, &r.privacy, (ox, oy), RGBColor(220, 60, 60).mix(0.35))?;
         chart.draw_series([Rectangle::new([(ox, oy), (ex, ey)], BLACK.stroke_width(2))]).map_err(err)?;
         let label =
             if r.demand == 0 { format!("{} (private)", r.name) } else { format!("{} (k = {})", r.name, r.demand) };

@@ -444,6 +444,78 @@ fn plan_rejects_bad_room_files_by_field() {
     run(cases, &dir);
 }
 
+#[test]
+fn plan_plans_a_floor_map_and_rejects_bad_ones_by_field() {
+    let dir = scratch("plan-floor");
+    let exe = env!("CARGO_BIN_EXE_imss");
+    let printed = std::process::Command::new(exe).args(["plan", "--print-floor"]).output().expect("runs");
+    assert!(printed.status.success(), "{}", String::from_utf8_lossy(&printed.stderr));
+    let base: Value = serde_json::from_slice(&printed.stdout).expect("the care-home floor is JSON");
+    let mut cases = Vec::new();
+    let mut bad = |name: &str, edit: &dyn Fn(&mut Value), words: &'static [&'static str]| {
+        let file = variant(&dir, &format!("{name}.json"), &base, edit);
+        let out = path(&dir.join(format!("out-{}", name.replace(' ', "-"))));
+        cases.push(case(
+            name,
+            &["plan", "--floor", &file, "--out", &out, "--solver", "set-cover"],
+            Expect::Error(words),
+        ));
+    };
+    bad(
+        "overlapping rooms",
+        &|v| v["rooms"][1]["origin"] = v["rooms"][0]["origin"].clone(),
+        &["rooms[1]", "overlaps rooms[0]"],
+    );
+    bad("a room named twice", &|v| v["rooms"][1]["name"] = v["rooms"][0]["name"].clone(), &["rooms[1]", "name"]);
+    bad("a zero focal length", &|v| v["rooms"][0]["planner"]["lenses"] = json!([0.0]), &["rooms[0]", "lenses"]);
+    bad(
+        "a privacy zone outside its room",
+        &|v| v["rooms"][0]["privacy"] = json!([{"lo": [0.0, 0.0, 0.0], "hi": [50.0, 1.0, 1.0]}]),
+        &["rooms[0]", "privacy[0]", "does not lie in the room"],
+    );
+    bad("no rooms", &|v| v["rooms"] = json!([]), &["rooms", "at least one room"]);
+    bad("an unknown field", &|v| v["walls"] = json!([]), &["unknown field `walls`"]);
+    bad(
+        "a corner that is not a number",
+        &|v| v["rooms"][2]["origin"] = json!(["x", 0.0]),
+        &["floor map", "invalid type"],
+    );
+    bad(
+        "a demand no plan can meet",
+        &|v| v["rooms"][0]["demand"] = json!(40),
+        &["cannot be met", "rooms[0]", "fewer than its demand of 40"],
+    );
+    let good = variant(&dir, "floor.json", &base, |_| {});
+    cases.push(case(
+        "the care-home floor",
+        &["plan", "--floor", &good, "--solver", "set-cover", "--out", "floor-plan"],
+        Expect::Prints(&["pairs in 12 rooms", "Optimal", "1.000", "0 cameras seeing into a privacy zone"]),
+    ));
+    cases.push(case(
+        "the care-home floor's instance",
+        &["plan", "--floor", &good, "--export", "floor-instance.json"],
+        Expect::Prints(&["targets of 12 rooms written"]),
+    ));
+    run(cases, &dir);
+    for f in ["floor.json", "floor-top.svg"] {
+        assert!(dir.join("floor-plan").join(f).is_file(), "{f} written");
+    }
+    let plan: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("floor-plan/floor.json")).expect("reads"))
+        .expect("JSON");
+    let rooms = plan["rooms"].as_array().expect("rooms");
+    assert_eq!(rooms.len(), 12);
+    assert!(rooms.iter().all(|r| r["demand"] == 0 || r["check"]["covered"] == r["check"]["targets"]), "{rooms:?}");
+    let instance = std::fs::read_to_string(dir.join("floor-instance.json")).expect("exported");
+    assert!(instance.contains("\"covers\""));
+    // A bad map writes nothing.
+    let written: Vec<_> = std::fs::read_dir(&dir)
+        .expect("lists")
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+        .filter(|n| n.starts_with("out-"))
+        .collect();
+    assert!(written.is_empty(), "{written:?}");
+}
+
 /// `lines` with column `k` of every data row replaced by `v(row)`.
 fn column(lines: &[&str], k: usize, v: impl Fn(usize) -> String) -> String {
     let mut out = vec![lines[0].to_owned()];

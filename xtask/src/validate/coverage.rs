@@ -694,14 +694,9 @@ fn floor(ctx: &mut Context) -> Result<Vec<Claim>> {
     // The controls: each room's plan without its last pair; the floor planned with its privacy
     // zones dropped, checked against them.
     let per_room = built.split(&sol.selected)?;
-    let mut fewer = Vec::new();
-    let mut start_of = 0;
-    for (r, chosen) in built.rooms.iter().zip(&per_room) {
-        if let Some((_, kept)) = chosen.split_last() {
-            fewer.extend(kept.iter().map(|s| s + start_of));
-        }
-        start_of += r.as_ref().map_or(0, |b| b.candidates.len());
-    }
+    let fewer: Vec<Vec<usize>> =
+        per_room.iter().map(|chosen| chosen.split_last().map_or_else(Vec::new, |(_, kept)| kept.to_vec())).collect();
+    let fewer = built.join(&fewer)?;
     let share_fewer = floor.verify(&built, &fewer, SLACK)?.share();
     // The control: the floor planned with its privacy zones ignored, checked against them.
     let open = Floor { rooms: floor.rooms.iter().map(|r| FloorRoom { privacy: Vec::new(), ..r.clone() }).collect() };
