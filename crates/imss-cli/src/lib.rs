@@ -28,6 +28,8 @@
 //!     export: None,
 //!     room: None,
 //!     print_room: false,
+//!     floor: None,
+//!     print_floor: false,
 //!     instance: None,
 //!     json: false,
 //!     time_limit: 60.0,

@@ -18,7 +18,20 @@
 //! A pair's detection probability at an estimate is its `$p_D$` times the share of a
 //! 0.6 m square about the estimate that the pair sees: a person has extent and the estimate
 //! has uncertainty, and a sharp visibility edge would drop a track the moment its person steps
-//! behind a screen, before the next RFID scan can hold it.
+//! behind a screen, before the next RFID scan can hold it. A point of the square counts as
+//! seen when both cameras see it past the furniture and, with the scenario's
+//! `tracker.expect_occlusion` (the default), past the bodies of the last frame's other tracks
+//! (vertical cylinders of [`BODY_RADIUS`] and [`BODY_HEIGHT`]). A pair then does not expect
+//! to see a person whom someone else stands in front of, and its misses of them do not wear
+//! the track away while another pair sees them: the iterated corrector multiplies a track's
+//! weight by `$1 - p_D$` for every pair that misses it, so one pair that expects a hidden
+//! person and misses them frame after frame drops the track that the others hold. This
+//! departs from the papers' detection model, which knows only each pair's field of view.
+//!
+//! The same ordering makes a track that the last pair to update missed fall below the
+//! extraction threshold for that frame although the others saw it; a confirmed track is
+//! therefore reported through `tracker.coast_seconds` (0.2 s) of such frames on its prediction
+//! (the filter's coasting, [`gmphd::Deletion::Misses`]), not dropped and reborn.
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, RwLock};
@@ -34,6 +47,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::Result;
 use crate::scenario::Scenario;
 use crate::vision::{BIAS_DIM, View};
+use crate::world::body_hides;
 
 type Filter = GmPhd<4, ConstantVelocity<4>>;
 
@@ -161,6 +175,8 @@ pub struct TrackerState {
     naming: TagVotes,
     #[serde(default)]
     heights: BTreeMap<u64, Height>,
+    #[serde(default)]
+    last: LastFrame,
 }
 
 impl TrackerState {
@@ -188,15 +204,35 @@ pub struct Tracker {
     nis: Vec<f64>,
     /// The tracks' torso heights, by GM-PHD label.
     heights: BTreeMap<u64, Height>,
-    /// The tracks whose measured torso is off the standing height, where the pairs' detection
-    /// models look for them.
-    postures: Postures,
+    /// What the pairs' detection models know of the last frame.
+    last: Shared,
 }
 
-/// Floor positions and torso heights `(x, y, h)` of the last frame's tracks and detections
-/// whose measured torso height is more than [`POSTURE_OFF`] from the standing one, shared with
-/// the pairs' detection models.
-type Postures = Arc<RwLock<Vec<[f64; 3]>>>;
+/// What the pairs' detection models know of the last frame: where to look for a person whose
+/// torso is off the standing height, and the bodies that may hide one.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LastFrame {
+    /// Floor positions and torso heights `(x, y, h)` of the tracks and detections whose
+    /// measured torso height is more than [`POSTURE_OFF`] from the standing one.
+    off: Vec<[f64; 3]>,
+    /// The floor positions of the confirmed tracks (empty without `expect_occlusion`).
+    bodies: Vec<[f64; 2]>,
+}
+
+/// The last frame, shared with the pairs' detection models.
+type Shared = Arc<RwLock<LastFrame>>;
+
+/// The radius of the body (a vertical cylinder about a track's floor position) that the pairs'
+/// detection models expect to hide a person behind it (m): half a shoulder width.
+pub const BODY_RADIUS: f64 = 0.2;
+
+/// The height of that body (m).
+pub const BODY_HEIGHT: f64 = 1.7;
+
+/// A track's body hides only others: one within this of an estimate is its own (m; two bodies
+/// of [`BODY_RADIUS`] are no closer).
+const OWN_BODY: f64 = 2.0 * BODY_RADIUS;
 
 /// How far from the standing feature height a track's measured torso must be for the pairs'
 /// detection models to look for it at its own height (m).
@@ -210,8 +246,8 @@ struct Pair {
 }
 
 impl Pair {
-    fn new(scenario: &Scenario, i: usize, view: &View, postures: &Postures) -> Result<Self> {
-        let sensor = vision_sensor(scenario, i, view, postures.clone())?;
+    fn new(scenario: &Scenario, i: usize, view: &View, last: &Shared) -> Result<Self> {
+        let sensor = vision_sensor(scenario, i, view, last.clone())?;
         let bias = match view.bias_prior() {
             Some(b) if scenario.tracker.consider_bias => Some((view.clone(), gmphd::Bias::new(i as u32, b)?)),
             _ => None,
@@ -240,15 +276,13 @@ impl Tracker {
             .gate(Some(13.8))
             .label_memory((LABEL_MEMORY * scenario.frame_rate) as usize)
             .confirm(3)
+            .deletion(gmphd::Deletion::Misses { max: (t.coast_seconds * scenario.frame_rate).round() as usize })
             .check()?;
         let filter = GmPhd::new(cfg, motion, Vec::new())?;
         let (lo, hi) = scenario.floor();
-        let postures: Postures = Arc::default();
-        let vision = views
-            .iter()
-            .enumerate()
-            .map(|(i, v)| Pair::new(scenario, i, v, &postures).map(Some))
-            .collect::<Result<_>>()?;
+        let last: Shared = Arc::default();
+        let vision =
+            views.iter().enumerate().map(|(i, v)| Pair::new(scenario, i, v, &last).map(Some)).collect::<Result<_>>()?;
         let clutter = Clutter::uniform(t.rfid_clutter, lo, hi)?;
         let rfid = Sensor::new(RFID_SENSOR, floor_model()?, t.rfid_detection_probability, clutter)?;
         let birth = floor_birth(t.birth_weight, 0.1, 0.5)?;
@@ -263,7 +297,7 @@ impl Tracker {
             naming: TagVotes::new(NamingParams::sticky().check()?),
             nis: Vec::new(),
             heights: BTreeMap::new(),
-            postures,
+            last,
         })
     }
 
@@ -274,6 +308,7 @@ impl Tracker {
             held: self.held.clone(),
             naming: self.naming.clone(),
             heights: self.heights.clone(),
+            last: self.last.read().map(|l| l.clone()).unwrap_or_default(),
         }
     }
 
@@ -286,13 +321,20 @@ impl Tracker {
         if !state.held.iter().all(|(w, _)| w.is_finite() && *w >= 0.0)
             || !state.naming.is_valid()
             || !state.heights.values().all(|h| h.mean.is_finite() && h.var.is_finite() && h.var > 0.0)
+            || !state.last.off.iter().flatten().chain(state.last.bodies.iter().flatten()).all(|v| v.is_finite())
         {
-            return Err(crate::Error::invalid("tracker state", "non-finite held births or times"));
+            return Err(crate::Error::invalid(
+                "tracker state",
+                "non-finite held births, heights or last-frame positions",
+            ));
         }
         self.filter.restore(state.filter)?;
         self.held = state.held;
         self.naming = state.naming;
         self.heights = state.heights;
+        if let Ok(mut last) = self.last.write() {
+            *last = state.last;
+        }
         Ok(())
     }
 
@@ -302,7 +344,7 @@ impl Tracker {
     /// # Errors
     /// An index beyond the pairs the tracker was built with.
     pub fn set_view(&mut self, i: usize, view: Option<&View>) -> Result<()> {
-        let sensor = view.map(|v| Pair::new(&self.scenario, i, v, &self.postures)).transpose()?;
+        let sensor = view.map(|v| Pair::new(&self.scenario, i, v, &self.last)).transpose()?;
         let slot = self.vision.get_mut(i).ok_or_else(|| crate::Error::invalid("pair", format!("no pair {i}")))?;
         *slot = sensor;
         Ok(())
@@ -474,8 +516,13 @@ impl Tracker {
                 (var.sqrt() <= POSTURE_OFF && (h - standing).abs() > POSTURE_OFF).then(|| [m.z().x, m.z().y, h])
             }));
         }
-        if let Ok(mut p) = self.postures.write() {
-            *p = off;
+        let bodies = if self.scenario.tracker.expect_occlusion && self.mode != Mode::Rfid {
+            tracks.iter().map(|t| [t.x, t.y]).collect()
+        } else {
+            Vec::new()
+        };
+        if let Ok(mut last) = self.last.write() {
+            *last = LastFrame { off, bodies };
         }
         Ok(tracks)
     }
@@ -484,28 +531,41 @@ impl Tracker {
 /// Pair `i` as a sensor: its detection probability at an estimate is `$p_D$` times the share
 /// of the square about it the pair sees, at the standing feature height, or at the torso height
 /// of the last frame's track or detection within [`MARGIN`] whose measured torso is off it
-/// (someone sitting, lying, fallen).
-fn vision_sensor(scenario: &Scenario, i: usize, view: &View, postures: Postures) -> Result<FloorSensor> {
+/// (someone sitting, lying, fallen), past the bodies of the last frame's other tracks.
+fn vision_sensor(scenario: &Scenario, i: usize, view: &View, last: Shared) -> Result<FloorSensor> {
     let (lo, hi) = scenario.floor();
     let clutter = Clutter::uniform(scenario.cameras.clutter_per_frame, lo, hi)?;
     let view = Arc::new(view.clone());
     let p_d = scenario.cameras.detection_probability;
     let standing = scenario.cameras.feature_height;
+    let eyes = [view.candidate.poses.0.position, view.candidate.poses.1.position];
     Ok(Sensor::new(SensorId(i as u32), floor_model()?, p_d, clutter)?.with_detection(move |x: &SVector<f64, 4>| {
-        let height = postures
-            .read()
-            .ok()
-            .and_then(|p| {
-                p.iter()
-                    .map(|q| ((q[0] - x[0]).hypot(q[1] - x[2]), q[2]))
-                    .filter(|(d, _)| *d <= MARGIN)
-                    .min_by(|a, b| a.0.total_cmp(&b.0))
-                    .map(|(_, h)| h)
-            })
-            .unwrap_or(standing);
+        let Ok(last) = last.read() else { return 0.0 };
+        let height = last
+            .off
+            .iter()
+            .map(|q| ((q[0] - x[0]).hypot(q[1] - x[2]), q[2]))
+            .filter(|(d, _)| *d <= MARGIN)
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map_or(standing, |(_, h)| h);
+        // The other tracks' bodies (a track's own is within `OWN_BODY` of it).
+        let mut others = last
+            .bodies
+            .iter()
+            .map(|b| Vector2::new(b[0], b[1]))
+            .filter(|b| (b.x - x[0]).hypot(b.y - x[2]) > OWN_BODY)
+            .peekable();
+        let alone = others.peek().is_none();
         let seen = MARGIN_GRID
             .iter()
-            .filter(|(dx, dy)| view.sees(&Point3::new(x[0] + dx * MARGIN, x[2] + dy * MARGIN, height)))
+            .filter(|(dx, dy)| {
+                let p = Point3::new(x[0] + dx * MARGIN, x[2] + dy * MARGIN, height);
+                view.sees(&p)
+                    && (alone
+                        || !others
+                            .clone()
+                            .any(|q| eyes.iter().any(|eye| body_hides(eye, &p, &q, BODY_RADIUS, BODY_HEIGHT))))
+            })
             .count();
         p_d * seen as f64 / MARGIN_GRID.len() as f64
     }))

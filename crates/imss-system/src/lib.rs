@@ -19,7 +19,7 @@
 //! | sensors | [`View`], [`CameraPair`], [`Dithering`], [`StereoDetection`], [`RFID_SENSOR`]; every measurement an [`imss_core::PositionMeasurement`]`<2>` on the floor |
 //! | frame quality | [`FrameQuality`], [`Assessment`], [`Episode`], [`QualitySpec`] |
 //! | moving cameras | [`MovingSpec`], [`System::run_moving`], [`System::run_standing`], [`TRACKED_WORTH`], [`FLOOR_WORTH`], built from [`live::RailState`], [`System::rail_start`], [`System::retarget`], [`System::send`], [`System::candidates`], [`System::candidate_at`], [`System::candidate_view`], [`System::replan_every`], and the live simulator [`live::Sensors`] ([`System::sensors`]) |
-//! | fusion | [`Tracker`], [`Track`] (its identity an [`imss_core::Identity`], its torso height from [`HEIGHT_PRIOR_SD`], [`HEIGHT_DIFFUSION`], [`HEIGHT_FRESH`]), [`Mode`], [`LABEL_MEMORY`]; checkpoints: [`TrackerState`] (its filter part a [`gmphd::FilterState`]) |
+//! | fusion | [`Tracker`], [`Track`] (its identity an [`imss_core::Identity`], its torso height from [`HEIGHT_PRIOR_SD`], [`HEIGHT_DIFFUSION`], [`HEIGHT_FRESH`]), [`Mode`], [`LABEL_MEMORY`]; the bodies the pairs expect to hide people: [`BODY_RADIUS`], [`BODY_HEIGHT`]; checkpoints: [`TrackerState`] (its filter part a [`gmphd::FilterState`]) |
 //! | events | [`events`]: [`Recogniser`] (its settings [`EventParams`], its checkpoint [`RecogniserState`]) turns [`Observed`] tracks into [`Event`]s of each [`EventKind`] with their [`Evidence`] (recorded tracks at once: [`recognise`]; a fall's confirmation: [`events::FALL_MEASURES`]); the truth ([`System::true_events`]) and the scores ([`System::score_events`]: [`EventScores`], [`EventScore`], matching from [`EARLY`] before) |
 //! | scores | [`ModeScore`], [`PersonScore`], [`Hidden`]; the whole grid of sensor choices: [`Evaluation`], its [`Choice`]s and their [`Cameras`] |
 //!
@@ -81,7 +81,8 @@ pub use crate::{
         recognise,
     },
     fusion::{
-        HEIGHT_DIFFUSION, HEIGHT_FRESH, HEIGHT_PRIOR_SD, LABEL_MEMORY, Mode, RFID_SENSOR, Track, Tracker, TrackerState,
+        BODY_HEIGHT, BODY_RADIUS, HEIGHT_DIFFUSION, HEIGHT_FRESH, HEIGHT_PRIOR_SD, LABEL_MEMORY, Mode, RFID_SENSOR,
+        Track, Tracker, TrackerState,
     },
     moving::{FLOOR_WORTH, Move, MovingRun, TRACKED_WORTH},
     quality::{Assessment, Episode, FrameQuality},

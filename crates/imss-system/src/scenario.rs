@@ -218,6 +218,23 @@ pub struct TrackerSpec {
     /// budget has a systematic part.
     #[serde(default = "considering")]
     pub consider_bias: bool,
+    /// Whether the pairs' detection models expect the last frame's other tracks to hide a
+    /// person behind them (bodies of [`crate::BODY_RADIUS`] and [`crate::BODY_HEIGHT`]; see
+    /// [`crate::Tracker`]). Off, a pair expects to see everyone in its view, and its misses of
+    /// a hidden person wear that person's track away.
+    #[serde(default = "considering")]
+    pub expect_occlusion: bool,
+    /// How long a confirmed track the filter stops extracting is still reported, coasting on
+    /// its prediction (s; 0: not at all). The pairs are applied one after another (the
+    /// iterated corrector), so a track the last pair to update missed falls below the
+    /// extraction threshold for that frame although the others saw it; coasting reports it
+    /// through such a frame ([`gmphd::Deletion::Misses`]). The default, 0.2 s (5 frames at
+    /// 25 fps), bridges the correlated misses of a pair (about 3 frames at the care home's
+    /// `$\rho = 0.6$`); on the evening it cut the frames without any track from 9914 to 1573
+    /// of 360 000 and the mean OSPA from 0.55 to 0.48 m (24 seeds), with the same fall recall;
+    /// 0.4 s cut the OSPA further but lost a fall.
+    #[serde(default = "coasting")]
+    pub coast_seconds: f64,
 }
 
 fn ten_o_clock() -> f64 {
@@ -226,6 +243,10 @@ fn ten_o_clock() -> f64 {
 
 fn considering() -> bool {
     true
+}
+
+fn coasting() -> f64 {
+    0.2
 }
 
 impl Default for TrackerSpec {
@@ -239,6 +260,8 @@ impl Default for TrackerSpec {
             rfid_inflation: 1.5,
             ospa_cutoff: 1.0,
             consider_bias: true,
+            expect_occlusion: true,
+            coast_seconds: coasting(),
         }
     }
 }
@@ -795,6 +818,16 @@ impl Validate for Scenario {
         finite("tracker.rfid_clutter", t.rfid_clutter)?;
         positive("tracker.rfid_inflation", t.rfid_inflation)?;
         positive("tracker.ospa_cutoff", t.ospa_cutoff)?;
+        if !(t.coast_seconds.is_finite() && (0.0..=crate::LABEL_MEMORY).contains(&t.coast_seconds)) {
+            return Err(Error::invalid(
+                "tracker.coast_seconds",
+                format!(
+                    "{} is not a time from 0 to the label memory's {} s",
+                    Shown(t.coast_seconds),
+                    crate::LABEL_MEMORY
+                ),
+            ));
+        }
         let q = &self.quality;
         finite("quality.episodes_per_minute", q.episodes_per_minute)?;
         if q.episodes_per_minute < 0.0 {

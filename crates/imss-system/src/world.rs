@@ -286,29 +286,33 @@ pub(crate) fn hidden_from(
     radius: f64,
     height: f64,
 ) -> bool {
+    others.iter().any(|q| body_hides(eye, p, q, radius, height))
+}
+
+/// Whether the body about floor point `q` (a vertical cylinder of `radius` and `height`) hides
+/// `p` from `eye` (see [`hidden_from`]).
+pub(crate) fn body_hides(eye: &Point3<f64>, p: &Point3<f64>, q: &Vector2<f64>, radius: f64, height: f64) -> bool {
     let a = Vector2::new(eye.x, eye.y);
     let d = Vector2::new(p.x - eye.x, p.y - eye.y);
     let len2 = d.norm_squared();
     if len2 < 1e-12 {
         return false;
     }
-    others.iter().any(|q| {
-        // The segment's closest approach to the body's axis, on the floor.
-        let t = ((q - a).dot(&d) / len2).clamp(0.0, 1.0);
-        if t >= 1.0 - 1e-9 {
-            return false;
-        }
-        let closest = a + d * t;
-        // Where the segment is inside the cylinder, its lowest height there.
-        let miss = (q - closest).norm();
-        if miss >= radius {
-            return false;
-        }
-        let half = (radius * radius - miss * miss).sqrt() / len2.sqrt();
-        let t_far = (t + half).min(1.0);
-        let z = eye.z + (p.z - eye.z) * t_far;
-        z < height
-    })
+    // The segment's closest approach to the body's axis, on the floor.
+    let t = ((q - a).dot(&d) / len2).clamp(0.0, 1.0);
+    if t >= 1.0 - 1e-9 {
+        return false;
+    }
+    let closest = a + d * t;
+    // Where the segment is inside the cylinder, its lowest height there.
+    let miss = (q - closest).norm();
+    if miss >= radius {
+        return false;
+    }
+    let half = (radius * radius - miss * miss).sqrt() / len2.sqrt();
+    let t_far = (t + half).min(1.0);
+    let z = eye.z + (p.z - eye.z) * t_far;
+    z < height
 }
 
 /// The Markov chain of a pair's misses of one person: the probability of a hit this frame

@@ -1,7 +1,8 @@
 //! Claims `events.*`: recognition and decision (the thesis's Chapter 1, functions five and
 //! six) in the realistic care-home room of [`Scenario::care_home_evening`] — falls recognised
 //! from the tracks' torso heights, how soon, how seldom falsely, and what each sensor kind
-//! adds; the scores of every event kind per sensor kind go to the table `events-modes`.
+//! adds, and what the pairs' model of people hiding one another (`tracker.expect_occlusion`)
+//! is worth; the scores of every event kind per sensor kind go to the table `events-modes`.
 
 use anyhow::Result;
 use imss_cli::report::Table;
@@ -10,6 +11,7 @@ use imss_system::imss_core::PositionMeasurement;
 use imss_system::{Action, Dithering, Event, EventKind, Mode, Scenario, Streams, System};
 use serde_json::json;
 
+use super::stats::bootstrap_interval;
 use super::{Check, Claim, Context};
 
 /// The recall of falls in the cameras' view a care home needs (issue 21).
@@ -57,6 +59,35 @@ struct Evening {
     slow: EventScores,
     /// The private falls recognised (in any mode).
     private_falls: usize,
+    /// Fused, with pairs that expect nobody hidden (`tracker.expect_occlusion` off).
+    unaware: EventScores,
+    /// Fused mean OSPA (m) with pairs that expect nobody hidden minus with pairs that expect
+    /// the other tracks to hide people, in the evening's world and in the same evening where
+    /// people hide nobody (`[world][real, broken]`, see [`occlusion_gain`]).
+    occlusion_gain: [[f64; 2]; 2],
+}
+
+/// The fused mean OSPA of `scenario`'s run with the pairs unaware of people hiding one another
+/// minus that of the run with them aware (m), on `streams` (simulated for it when `None`); and
+/// the same with the aware side broken (its bodies hiding nobody: the unaware model, tracked
+/// again); and the unaware run's event scores against the truth in view.
+fn occlusion_gain(scenario: &Scenario, streams: Option<&Streams>) -> Result<([f64; 2], EventScores)> {
+    let aware = System::new(scenario.clone())?;
+    let simulated;
+    let streams = match streams {
+        Some(s) => s,
+        None => {
+            simulated = aware.simulate(Dithering::Off)?;
+            &simulated
+        }
+    };
+    let mut blind = scenario.clone();
+    blind.tracker.expect_occlusion = false;
+    let unaware = System::new(blind)?;
+    let (on, off) = (aware.track(streams, Mode::Fused)?, unaware.track(streams, Mode::Fused)?);
+    let scores = in_view(&aware.true_events()?);
+    let broken = unaware.track(streams, Mode::Fused)?;
+    Ok(([off.mean_ospa - on.mean_ospa, off.mean_ospa - broken.mean_ospa], unaware.score_events(&scores, &off.events)?))
 }
 
 fn evening(seed: u64) -> Result<Evening> {
@@ -84,7 +115,11 @@ fn evening(seed: u64) -> Result<Evening> {
     let mut slow_scenario = scenario.clone();
     slow_scenario.events.fall_confirm = 5.0;
     let slow = system.score_events(&visible, &recognise(&slow_scenario, &fused.tracks)?)?;
-    Ok(Evening { truth, modes, no_height, slow, private_falls })
+    let (gain, unaware) = occlusion_gain(&scenario, Some(&streams))?;
+    let mut open = scenario.clone();
+    open.world.detector.occlusion = false;
+    let (open_gain, _) = occlusion_gain(&open, None)?;
+    Ok(Evening { truth, modes, no_height, slow, private_falls, unaware, occlusion_gain: [gain, open_gain] })
 }
 
 /// Matched, true and recognised counts of `kind`, summed over `scores`.
@@ -166,6 +201,17 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         .iter()
         .map(|r| r.truth.iter().filter(|e| e.kind == EventKind::Fall && !e.evidence.private && !seen(e)).count())
         .sum();
+    let unaware_recall = recall(pooled(runs.iter().map(|r| &r.unaware), EventKind::Fall));
+    // What the pairs' occlusion model is worth where people hide one another, beyond what it
+    // is worth where they hide nobody: the paired OSPA gains over the seeds.
+    let boot = ctx.seed_for("events.occlusion.bootstrap");
+    let gains = |world: usize, side: usize| runs.iter().map(|r| r.occlusion_gain[world][side]).collect::<Vec<f64>>();
+    let interval =
+        |g: &[f64]| bootstrap_interval(g, 2000, 0.95, boot, |s| s.iter().copied().sum::<f64>() / s.len() as f64);
+    let mean = |g: &[f64]| g.iter().sum::<f64>() / g.len().max(1) as f64;
+    let beyond = |side: usize| gains(0, side).iter().zip(gains(1, side)).map(|(a, b)| a - b).collect::<Vec<f64>>();
+    let (beyond_real, beyond_broken) = ctx.pick(beyond(0), beyond(1));
+    let (occluding, open) = (gains(0, 0), gains(1, 0));
     let per_mode_fall: Vec<(Mode, f64)> =
         Mode::ALL.iter().map(|&m| (m, recall(pooled(mode_scores(m), EventKind::Fall)))).collect();
     let fall_of = |m: Mode| per_mode_fall.iter().find(|(k, _)| *k == m).map_or(f64::NAN, |(_, r)| *r);
@@ -233,6 +279,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         .samples(falls.1)
         .with("falls", json!({"true": falls.1, "recognised": falls.2, "matched": falls.0}))
         .with("per_mode_recall", json!(per_mode_fall.iter().map(|(m, r)| (m.name(), *r)).collect::<std::collections::BTreeMap<_, _>>()))
+        .with("occlusion_unaware_recall", json!({"recall": unaware_recall, "note": "the same streams tracked with pairs that expect nobody hidden (tracker.expect_occlusion off): a resident the carer stands in front of is missed by one pair frame after frame, and those misses wear the track away"}))
         .with("private", json!({"falls": private_truth, "recognised": private_seen, "note": "falls in the private bathroom, where no camera looks: the radio tells no height, so none is recognised (the honest hard case)"}))
         .with("out_of_view", json!({"falls": unseen_falls, "note": "falls outside the privacy zones where no pair saw the person 2 s and 1 s before the drop, at it, and half a second after it (e.g. a visitor who falls as they walk into view): not counted in the recall, since a recogniser of heights needs the person upright and on the floor in view"}))
         .control("the detections' height channel switched off (the tracks keep their prior height)", fall_control),
@@ -270,5 +317,28 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         )
         .with("per_mode_recall", json!(per_mode_fall.iter().map(|(m, r)| (m.name(), *r)).collect::<std::collections::BTreeMap<_, _>>()))
         .control("fused sensing on the height-stripped detections", fusion_control),
+        Claim::new(
+            "events.occlusion.ospa",
+            "VII, IX (the detection model)",
+            "fused sensing in the evening: the mean OSPA (m) of the tracker whose pairs expect nobody hidden minus that of the tracker whose pairs expect the last frame's other tracks to hide people behind them (bodies of 0.2 m radius, 1.7 m tall), on the same detections, where people hide one another from the cameras less the same gain where they hide nobody (the part of the gain that is the occlusion's); the lower end of its 95 % bootstrap interval over the seeds",
+            "the same tracker with the occlusion-unaware detection model, in the same evening with people hiding nobody: the gain must be the occlusion's beyond the seeds' spread (above 0)",
+            Check::Above(0.0),
+            interval(&beyond_real).0,
+        )
+        .samples(runs.len())
+        .with("gain_mean_m", json!(mean(&occluding)))
+        .with("gain_interval_m", json!(interval(&occluding)))
+        .with("no_occlusion_world", json!({"gain_mean_m": mean(&open), "gain_interval_m": interval(&open), "note": "where people hide nobody the aware model still gains a little, for a reason not established here (it lowers a pair's detection probability behind every other track, which softens every miss there, whatever its cause); the claim counts only the gain beyond it"}))
+        .with("fall_recall", json!({"aware": fall_of_fused(&runs), "unaware": unaware_recall}))
+        .control("the aware side's bodies hiding nobody (the unaware model against itself)", interval(&beyond_broken).0),
     ])
+}
+
+/// The fused fall recall of `runs`, pooled.
+fn fall_of_fused(runs: &[Evening]) -> f64 {
+    let (m, t, _) = pooled(
+        runs.iter().map(|r| &r.modes.iter().find(|(m, _)| *m == Mode::Fused).expect("three modes").1),
+        EventKind::Fall,
+    );
+    if t == 0 { f64::NAN } else { m as f64 / t as f64 }
 }
