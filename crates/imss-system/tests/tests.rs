@@ -195,6 +195,19 @@ mod bad_input {
         let mut s = Scenario::care_home();
         s.moving.rail_speed = -1.0;
         assert_eq!(field(s.validate().expect_err("negative speed")), "moving.rail_speed");
+        for coast in [f64::NAN, -0.1, f64::INFINITY, 60.0] {
+            let mut s = Scenario::care_home();
+            s.tracker.coast_seconds = coast;
+            assert_eq!(field(s.validate().expect_err("coasting")), "tracker.coast_seconds", "{coast}");
+        }
+        // A scenario file from before coasting and the occlusion model reads with their defaults.
+        let mut json = serde_json::to_value(Scenario::care_home()).expect("serialises");
+        json["tracker"]
+            .as_object_mut()
+            .expect("tracker")
+            .retain(|k, _| k != "coast_seconds" && k != "expect_occlusion");
+        let old: Scenario = serde_json::from_value(json).expect("reads");
+        assert_eq!(old.tracker, Scenario::care_home().tracker);
     }
 
     #[test]
