@@ -279,7 +279,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         .samples(falls.1)
         .with("falls", json!({"true": falls.1, "recognised": falls.2, "matched": falls.0}))
         .with("per_mode_recall", json!(per_mode_fall.iter().map(|(m, r)| (m.name(), *r)).collect::<std::collections::BTreeMap<_, _>>()))
-        .with("occlusion_unaware_recall", json!({"recall": unaware_recall, "note": "the same streams tracked with pairs that expect nobody hidden (tracker.expect_occlusion off): a resident the carer stands in front of is missed by one pair frame after frame, and those misses wear the track away"}))
+        .with("occlusion_unaware_recall", json!({"recall": unaware_recall, "note": "the same streams tracked with pairs that expect nobody hidden (tracker.expect_occlusion off)"}))
         .with("private", json!({"falls": private_truth, "recognised": private_seen, "note": "falls in the private bathroom, where no camera looks: the radio tells no height, so none is recognised (the honest hard case)"}))
         .with("out_of_view", json!({"falls": unseen_falls, "note": "falls outside the privacy zones where no pair saw the person 2 s and 1 s before the drop, at it, and half a second after it (e.g. a visitor who falls as they walk into view): not counted in the recall, since a recogniser of heights needs the person upright and on the floor in view"}))
         .control("the detections' height channel switched off (the tracks keep their prior height)", fall_control),
@@ -328,7 +328,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         .samples(runs.len())
         .with("gain_mean_m", json!(mean(&occluding)))
         .with("gain_interval_m", json!(interval(&occluding)))
-        .with("no_occlusion_world", json!({"gain_mean_m": mean(&open), "gain_interval_m": interval(&open), "note": "where people hide nobody the aware model still gains a little, for a reason not established here (it lowers a pair's detection probability behind every other track, which softens every miss there, whatever its cause); the claim counts only the gain beyond it"}))
+        .with("no_occlusion_world", json!({"gain_mean_m": mean(&open), "gain_interval_m": interval(&open), "note": "what the model gains (or costs) where its bodies hide no one in the world: it lowers a pair's detection probability behind every other track, which softens every miss there, whatever its cause; the claim counts only the gain beyond it"}))
         .with("fall_recall", json!({"aware": fall_of_fused(&runs), "unaware": unaware_recall}))
         .control("the aware side's bodies hiding nobody (the unaware model against itself)", interval(&beyond_broken).0),
     ])
