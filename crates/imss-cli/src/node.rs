@@ -234,8 +234,10 @@ pub enum Role {
         rooms: Vec<String>,
     },
     /// A viewer: records the tracks of the `--watch` rooms (per frame, with their publishing
-    /// and receipt times) to `--out` (JSON); prints `ready` once it hears every room's fusion
-    /// node, and ends when the rooms have been quiet for 3 s.
+    /// and receipt times) to `--out` (JSON) and their events (each alert once, a repeat dropped
+    /// by its identity; printed to stderr as they arrive) beside it (`.events.json`); prints
+    /// `ready` once it hears every room's fusion node, and ends when the rooms have been quiet
+    /// for 3 s.
     Viewer {
         /// A room to record (repeatable).
         #[arg(long, required = true)]
@@ -630,11 +632,14 @@ pub fn run(args: &Args) -> Result<bool> {
 fn viewer(args: &Args, rooms: &[String], stop_after: Option<f64>) -> Result<()> {
     let fps = scenario(args)?.frame_rate;
     let keys = rooms.iter().map(|r| Keys::new(r)).collect::<std::result::Result<Vec<_>, _>>()?;
-    let subscribe: Vec<String> = keys.iter().flat_map(|k| [k.tracks(), k.sensor(NodeId::Fusion)]).collect();
+    let subscribe: Vec<String> = keys.iter().flat_map(|k| [k.tracks(), k.events(), k.sensor(NodeId::Fusion)]).collect();
     let name = args.viewers.first().map_or(OBSERVER, String::as_str);
     let role = security::Role::Viewer(name.into());
     let bus = ZenohBus::open(&session(args, &keys[0], None, &role, false)?.check()?, &subscribe)?;
     let mut record: BTreeMap<String, building::Received> = rooms.iter().map(|r| (r.clone(), BTreeMap::new())).collect();
+    let mut alerts: BTreeMap<String, BTreeMap<AlertId, Alert>> =
+        rooms.iter().map(|r| (r.clone(), BTreeMap::new())).collect();
+    let mut repeats = 0usize;
     let mut heard = std::collections::BTreeSet::new();
     let (mut ready, mut last) = (false, std::time::Instant::now());
     let started = std::time::Instant::now();
@@ -656,6 +661,13 @@ fn viewer(args: &Args, rooms: &[String], stop_after: Option<f64>) -> Result<()> 
                     r.insert(e.frame, (tracks, e.sent, imss_net::wall_clock()));
                 }
             }
+            Body::Events { events } => {
+                if let Some(r) = alerts.get_mut(&e.room) {
+                    for a in first_copies(r, events, &mut repeats) {
+                        eprintln!("{}: {}", e.room, alert_line(&a));
+                    }
+                }
+            }
             Body::Heartbeat if !ready => {
                 heard.insert(e.room);
                 if heard.len() == rooms.len() {
@@ -669,8 +681,17 @@ fn viewer(args: &Args, rooms: &[String], stop_after: Option<f64>) -> Result<()> 
     }
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("viewer.json"));
     std::fs::write(&out, serde_json::to_string(&record)?)?;
+    let events = out.with_extension("events.json");
+    let listed: BTreeMap<&String, Vec<&Alert>> = alerts.iter().map(|(r, a)| (r, a.values().collect())).collect();
+    std::fs::write(&events, serde_json::to_string(&listed)?)?;
     let n: usize = record.values().map(BTreeMap::len).sum();
-    eprintln!("viewer: {n} frames' tracks of {} rooms written to {}", rooms.len(), out.display());
+    let m: usize = alerts.values().map(BTreeMap::len).sum();
+    eprintln!(
+        "viewer: {n} frames' tracks of {} rooms written to {}, {m} events ({repeats} repeats dropped by their identity) to {}",
+        rooms.len(),
+        out.display(),
+        events.display()
+    );
     Ok(())
 }
 
@@ -855,6 +876,21 @@ struct Observed {
     repeats: usize,
 }
 
+/// Keeps in `kept` the alerts of `events` not already there (by their identity), counting the
+/// others in `repeats`; returns those it kept, in order.
+fn first_copies(kept: &mut BTreeMap<AlertId, Alert>, events: Vec<Alert>, repeats: &mut usize) -> Vec<Alert> {
+    let mut new = Vec::new();
+    for a in events {
+        if let std::collections::btree_map::Entry::Vacant(v) = kept.entry(a.id) {
+            v.insert(a.clone());
+            new.push(a);
+        } else {
+            *repeats += 1;
+        }
+    }
+    new
+}
+
 /// A line for an alert as it arrives.
 fn alert_line(a: &Alert) -> String {
     let e = &a.event;
@@ -887,14 +923,8 @@ fn observe(bus: &ZenohBus, fps: f64, stop: &AtomicBool, fused: &AtomicU64) -> Re
                     seen.tracks.insert(frame, tracks);
                 }
                 Ok((_, Body::Events { events })) => {
-                    for a in events {
-                        match seen.alerts.entry(a.id) {
-                            std::collections::btree_map::Entry::Occupied(_) => seen.repeats += 1,
-                            std::collections::btree_map::Entry::Vacant(v) => {
-                                println!("{}", alert_line(&a));
-                                v.insert(a);
-                            }
-                        }
+                    for a in first_copies(&mut seen.alerts, events, &mut seen.repeats) {
+                        println!("{}", alert_line(&a));
                     }
                 }
                 _ => {}

@@ -80,3 +80,36 @@ fn the_report_scores_the_events_and_draws_their_timeline() {
     let html = std::fs::read_to_string(out.join("index.html")).expect("reads");
     assert!(html.contains("system-events"), "the table and the timeline are in the page");
 }
+
+#[test]
+fn a_viewer_records_the_rooms_events_once() {
+    // The evening's first fall (its drop from 30.7 s), published by `node all`'s fusion node and
+    // received by a viewer of its own: one alert, written once, however often it was resent.
+    let dir = scratch("viewer-events");
+    let exe = env!("CARGO_BIN_EXE_imss");
+    let port = "17583";
+    let out = dir.join("viewer.json");
+    let viewer = std::process::Command::new(exe)
+        .args(["node", "viewer", "--watch", "room-1", "--port", port, "--stop-after", "120", "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawns");
+    let all = std::process::Command::new(exe)
+        .args(["node", "all", "--evening", "--duration", "33", "--pace", "10", "--port", port, "--out"])
+        .arg(dir.join("all.json"))
+        .output()
+        .expect("runs");
+    assert!(all.status.success(), "{}", String::from_utf8_lossy(&all.stderr));
+    let done = viewer.wait_with_output().expect("the viewer ends");
+    let said = String::from_utf8_lossy(&done.stderr);
+    assert!(done.status.success(), "{said}");
+    assert_eq!(said.matches("room-1: event fall").count(), 1, "{said}");
+    let events: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("viewer.events.json")).expect("written")).expect("JSON");
+    let alerts = events["room-1"].as_array().expect("the room's alerts");
+    let falls: Vec<&Value> = alerts.iter().filter(|a| a["event"]["kind"] == "fall").collect();
+    assert_eq!(falls.len(), 1, "{alerts:?}");
+    assert!((falls[0]["event"]["start"].as_f64().expect("a time") - 30.7).abs() < 1.0, "{falls:?}");
+}
