@@ -41,7 +41,7 @@ use gmphd::{
 };
 use imss_core::nalgebra::{DMatrix, Point3, SMatrix, SVector, Vector2};
 use imss_core::{Gaussian, Identity, LinearMeasurement, PositionMeasurement, SensorId};
-use rfid_lm::naming::{NamingParams, TagVotes, floor_birth, floor_model};
+use rfid_lm::naming::{TagVotes, floor_birth, floor_model};
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
@@ -294,7 +294,7 @@ impl Tracker {
             birth,
             mode,
             held: Vec::new(),
-            naming: TagVotes::new(NamingParams::sticky().check()?),
+            naming: TagVotes::new(t.naming.check()?),
             nis: Vec::new(),
             heights: BTreeMap::new(),
             last,
@@ -351,8 +351,9 @@ impl Tracker {
     }
 
     /// The reported tracks, each under its tag once the fixes have named it
-    /// ([`rfid_lm::naming`] with [`NamingParams::sticky`]: three fixes, a majority of the
-    /// label's votes, a tag held 1.5 s after its track was last reported, names that stick).
+    /// ([`rfid_lm::naming`] with the scenario's `tracker.naming`, by default
+    /// [`rfid_lm::naming::NamingParams::sticky`]: three fixes, a majority of the label's votes,
+    /// a tag held 1.5 s after its track was last reported, names that stick).
     fn identify(&mut self, time: f64, est: &[Estimate<4>]) -> Vec<Track> {
         let labels: Vec<u64> = est.iter().map(|e| e.label.0).collect();
         let tags = self.naming.name(time, &labels);

@@ -16,6 +16,7 @@
 use imss_core::nalgebra::{Point3, Vector2};
 use imss_core::{Shown, TagId, Validate};
 use rfid_lm::RobustParams;
+use rfid_lm::naming::NamingParams;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -235,6 +236,10 @@ pub struct TrackerSpec {
     /// 0.4 s cut the OSPA further but lost a fall.
     #[serde(default = "coasting")]
     pub coast_seconds: f64,
+    /// How the RFID fixes name the tracks by their tags ([`rfid_lm::naming`]); by default
+    /// [`NamingParams::sticky`].
+    #[serde(default = "NamingParams::sticky")]
+    pub naming: NamingParams,
 }
 
 fn ten_o_clock() -> f64 {
@@ -262,6 +267,7 @@ impl Default for TrackerSpec {
             consider_bias: true,
             expect_occlusion: true,
             coast_seconds: coasting(),
+            naming: NamingParams::sticky(),
         }
     }
 }
@@ -818,6 +824,9 @@ impl Validate for Scenario {
         finite("tracker.rfid_clutter", t.rfid_clutter)?;
         positive("tracker.rfid_inflation", t.rfid_inflation)?;
         positive("tracker.ospa_cutoff", t.ospa_cutoff)?;
+        if let Err(e) = t.naming.check() {
+            return Err(Error::invalid("tracker.naming", e.to_string()));
+        }
         if !(t.coast_seconds.is_finite() && (0.0..=crate::LABEL_MEMORY).contains(&t.coast_seconds)) {
             return Err(Error::invalid(
                 "tracker.coast_seconds",

@@ -200,12 +200,16 @@ mod bad_input {
             s.tracker.coast_seconds = coast;
             assert_eq!(field(s.validate().expect_err("coasting")), "tracker.coast_seconds", "{coast}");
         }
-        // A scenario file from before coasting and the occlusion model reads with their defaults.
+        let mut s = Scenario::care_home();
+        s.tracker.naming.memory = 1.5;
+        assert_eq!(field(s.validate().expect_err("a memory above 1")), "tracker.naming");
+        // A scenario file from before coasting, the occlusion model and the naming setting reads
+        // with their defaults.
         let mut json = serde_json::to_value(Scenario::care_home()).expect("serialises");
         json["tracker"]
             .as_object_mut()
             .expect("tracker")
-            .retain(|k, _| k != "coast_seconds" && k != "expect_occlusion");
+            .retain(|k, _| !["coast_seconds", "expect_occlusion", "naming"].contains(&k.as_str()));
         let old: Scenario = serde_json::from_value(json).expect("reads");
         assert_eq!(old.tracker, Scenario::care_home().tracker);
     }
