@@ -71,14 +71,40 @@ pub struct FloorBuilt {
 }
 
 impl FloorBuilt {
-    /// The first joined candidate index of each room, and one past the last room's.
-    fn candidate_starts(&self) -> Vec<usize> {
+    /// The first joined index of each room's items (`count` of them in a built room, none in
+    /// a room of demand 0), and one past the last room's.
+    fn starts(&self, count: fn(&Built) -> usize) -> Vec<usize> {
         let mut starts = vec![0];
         for r in &self.rooms {
-            let n = r.as_ref().map_or(0, |b| b.candidates.len());
-            starts.push(starts[starts.len() - 1] + n);
+            starts.push(starts[starts.len() - 1] + r.as_ref().map_or(0, count));
         }
         starts
+    }
+
+    /// The first joined candidate index of each room, and one past the last room's.
+    fn candidate_starts(&self) -> Vec<usize> {
+        self.starts(|b| b.candidates.len())
+    }
+
+    /// Joined indices (of `count` items a room: candidates or targets, `noun` in an error)
+    /// split by room, each in its room's own numbering; `field` names the list in an error.
+    fn split_by(
+        &self,
+        joined: &[usize],
+        count: fn(&Built) -> usize,
+        (field, noun): (&str, &str),
+    ) -> Result<Vec<Vec<usize>>> {
+        let starts = self.starts(count);
+        let total = starts[starts.len() - 1];
+        let mut out = vec![Vec::new(); self.rooms.len()];
+        for &s in joined {
+            if s >= total {
+                return Err(bad(field, format!("{noun} {s} of a floor of {total}")));
+            }
+            let r = starts.partition_point(|&b| b <= s) - 1;
+            out[r].push(s - starts[r]);
+        }
+        Ok(out)
     }
 
     /// A plan of the joined instance split by room: each room's selected candidates, in its
@@ -87,17 +113,16 @@ impl FloorBuilt {
     /// # Errors
     /// A candidate index beyond the joined instance (field `selected`).
     pub fn split(&self, selected: &[usize]) -> Result<Vec<Vec<usize>>> {
-        let starts = self.candidate_starts();
-        let total = starts[starts.len() - 1];
-        let mut out = vec![Vec::new(); self.rooms.len()];
-        for &s in selected {
-            if s >= total {
-                return Err(bad("selected", format!("candidate {s} of a floor of {total}")));
-            }
-            let r = starts.partition_point(|&b| b <= s) - 1;
-            out[r].push(s - starts[r]);
-        }
-        Ok(out)
+        self.split_by(selected, |b| b.candidates.len(), ("selected", "candidate"))
+    }
+
+    /// Joined target indices (an infeasible plan's uncoverable ones) split by room, each in
+    /// its room's own numbering ([`Built::targets`]).
+    ///
+    /// # Errors
+    /// A target index beyond the joined instance (field `targets`).
+    pub fn split_targets(&self, targets: &[usize]) -> Result<Vec<Vec<usize>>> {
+        self.split_by(targets, |b| b.targets.len(), ("targets", "target"))
     }
 
     /// Per-room plans (each room's candidates in its own numbering, as [`FloorBuilt::split`]
@@ -326,7 +351,8 @@ impl Floor {
         let solving: Vec<(usize, &Built)> =
             built.rooms.iter().enumerate().filter_map(|(r, b)| b.as_ref().map(|b| (r, b))).collect();
         let (mut selected, mut objective, mut bound, mut greedy) = (Vec::new(), 0.0, 0.0, Some(0.0));
-        let (mut uncoverable, mut infeasible, mut optimal, mut first_target) = (Vec::new(), false, true, 0);
+        let target_starts = built.starts(|b| b.targets.len());
+        let (mut uncoverable, mut infeasible, mut optimal) = (Vec::new(), false, true);
         for (n, &(r, b)) in solving.iter().enumerate() {
             let left = config.time_limit - start.elapsed().as_secs_f64();
             let share = (left / (solving.len() - n) as f64).max(1e-3);
@@ -337,7 +363,7 @@ impl Floor {
             match &sol.status {
                 Status::Infeasible { uncoverable: u } => {
                     infeasible = true;
-                    uncoverable.extend(u.iter().map(|t| t + first_target));
+                    uncoverable.extend(u.iter().map(|t| t + target_starts[r]));
                 }
                 Status::Feasible { .. } => optimal = false,
                 Status::Optimal => {}
@@ -346,7 +372,6 @@ impl Floor {
             objective += sol.objective;
             bound += sol.bound;
             greedy = greedy.zip(sol.greedy).map(|(a, g)| a + g);
-            first_target += b.instance.targets;
         }
         let status = if infeasible {
             Status::Infeasible { uncoverable }

@@ -830,37 +830,47 @@ impl Drop for Stop<'_> {
     }
 }
 
-/// Kills `child` once the fusion node has published the tracks of simulated time `at` (as the
-/// observer's `fused` counts them: the room's clock as fused, not the wall's, which a slow
-/// start of the sensors would shift) and puts `respawn()` in its place `gone` simulated seconds
-/// later, at `pace`.
+/// The room's clock as the observer sees it fused: one past the latest frame whose tracks
+/// arrived (not the wall's, which a slow start of the sensors would shift).
+struct Fused<'a> {
+    /// Set by [`observe`].
+    next: &'a AtomicU64,
+    /// Frames per simulated second.
+    fps: f64,
+    /// Simulated seconds per wall second.
+    pace: f64,
+    /// The longest to wait for a time to be reached.
+    wait: Duration,
+}
+
+/// Kills `child` once the fusion node has published the tracks of simulated time `at` and puts
+/// `respawn()` in its place `gone` simulated seconds later.
 ///
 /// # Errors
-/// The room not reaching `at` within `wait` (the fusion node stalled or ended first), or a
-/// process that cannot be killed or started.
-#[allow(clippy::too_many_arguments)]
+/// The room not reaching `at` within the clock's wait (the fusion node stalled or ended
+/// first), or a process that cannot be killed or started.
 fn kill_and_restart(
     child: &mut Child,
     name: &str,
-    (at, fps): (f64, f64),
-    fused: &AtomicU64,
-    wait: Duration,
-    gone: f64,
-    pace: f64,
+    (at, gone): (f64, f64),
+    clock: &Fused<'_>,
     respawn: impl FnOnce() -> Result<Child>,
 ) -> Result<()> {
-    let frame = (at * fps).round() as u64;
+    let frame = (at * clock.fps).round() as u64;
     let start = std::time::Instant::now();
-    while fused.load(Ordering::Relaxed) < frame {
-        if start.elapsed() > wait {
-            bail!("the room's tracks did not reach {at} s (frame {frame}) within {} s", wait.as_secs());
+    while clock.next.load(Ordering::Relaxed) < frame {
+        if start.elapsed() > clock.wait {
+            bail!("the room's tracks did not reach {at} s (frame {frame}) within {} s", clock.wait.as_secs());
         }
         std::thread::sleep(Duration::from_millis(2));
     }
     child.kill()?;
     child.wait()?;
-    println!("{name} killed at {at} s (the tracks of frame {} published)", fused.load(Ordering::Relaxed).max(1) - 1);
-    std::thread::sleep(Duration::from_secs_f64(gone / pace));
+    println!(
+        "{name} killed at {at} s (the tracks of frame {} published)",
+        clock.next.load(Ordering::Relaxed).max(1) - 1
+    );
+    std::thread::sleep(Duration::from_secs_f64(gone / clock.pace));
     *child = respawn()?;
     Ok(())
 }
@@ -974,9 +984,14 @@ fn all(args: &Args) -> Result<bool> {
     heard?;
     let stop = AtomicBool::new(false);
     let fused = AtomicU64::new(0);
-    // However slow the room, a kill's time is reached within the run's length at its pace and
-    // a minute more.
-    let wait = Duration::try_from_secs_f64(60.0 + s.duration / args.pace).unwrap_or(Duration::MAX);
+    let clock = Fused {
+        next: &fused,
+        fps: s.frame_rate,
+        pace: args.pace,
+        // However slow the room, a kill's time is reached within the run's length at its pace
+        // and a minute more.
+        wait: Duration::try_from_secs_f64(60.0 + s.duration / args.pace).unwrap_or(Duration::MAX),
+    };
     let pairs = if args.moving { s.moving.pairs } else { system.views().len() };
     // The snapshot the restarted fusion node resumes from.
     let mut at_kill = None;
@@ -993,35 +1008,17 @@ fn all(args: &Args) -> Result<bool> {
             if let Some(at) = args.kill_at {
                 // Camera 0 dies at `at` (simulated) and comes back `kill_for` later.
                 let back = ((at + args.kill_for) * s.frame_rate) as u64;
-                let when = (at, s.frame_rate);
-                kill_and_restart(
-                    &mut sensors[0].1.0,
-                    "camera 0",
-                    when,
-                    &fused,
-                    wait,
-                    args.kill_for,
-                    args.pace,
-                    || spawn(args, &["camera", "--pair=0"], &[format!("--from={back}")]),
-                )?;
+                kill_and_restart(&mut sensors[0].1.0, "camera 0", (at, args.kill_for), &clock, || {
+                    spawn(args, &["camera", "--pair=0"], &[format!("--from={back}")])
+                })?;
                 println!("camera 0 restarted from frame {back}");
             }
             if let Some(at) = args.kill_fusion_at {
                 // The fusion node dies at `at` and is restarted from its checkpoint.
-                let when = (at, s.frame_rate);
-                kill_and_restart(
-                    &mut fusion.0,
-                    "fusion node",
-                    when,
-                    &fused,
-                    wait,
-                    args.kill_fusion_for,
-                    args.pace,
-                    || {
-                        at_kill = imss_net::Checkpoint::read(&checkpoint)?.snapshot;
-                        spawn(args, &["fusion"], &fusion_args)
-                    },
-                )?;
+                kill_and_restart(&mut fusion.0, "fusion node", (at, args.kill_fusion_for), &clock, || {
+                    at_kill = imss_net::Checkpoint::read(&checkpoint)?.snapshot;
+                    spawn(args, &["fusion"], &fusion_args)
+                })?;
                 println!("fusion node restarted from {}", checkpoint.display());
             }
             for (name, mut child) in sensors {

@@ -199,17 +199,19 @@ pub fn read_floor(path: &std::path::Path) -> Result<Floor> {
 
 /// The targets (joined numbering) no plan covers, room by room: how many, and the first's
 /// place and person position, against the room's demand.
-fn uncovered(floor: &Floor, built: &coverage_ilp::FloorBuilt, uncoverable: &[usize]) -> String {
-    let mut parts = Vec::new();
-    let mut first = 0;
-    for (r, (room, b)) in floor.rooms.iter().zip(&built.rooms).enumerate() {
-        let Some(b) = b else { continue };
-        let here: Vec<usize> =
-            uncoverable.iter().filter(|&&t| t >= first && t < first + b.targets.len()).map(|&t| t - first).collect();
-        if let Some(&t) = here.first() {
+fn uncovered(floor: &Floor, built: &coverage_ilp::FloorBuilt, uncoverable: &[usize]) -> Result<String> {
+    let per_room = built.split_targets(uncoverable)?;
+    let parts: Vec<String> = floor
+        .rooms
+        .iter()
+        .zip(&built.rooms)
+        .zip(&per_room)
+        .enumerate()
+        .filter_map(|(r, ((room, b), here))| {
+            let (b, &t) = (b.as_ref()?, here.first()?);
             let target = &b.targets[t];
             let p = target.point;
-            parts.push(format!(
+            Some(format!(
                 "rooms[{r}] ({}): {} of its {} targets are seen by fewer than its demand of {} candidate pairs (the first at ({:.2}, {:.2}, {:.2}) m, of person position {})",
                 room.name,
                 here.len(),
@@ -219,11 +221,10 @@ fn uncovered(floor: &Floor, built: &coverage_ilp::FloorBuilt, uncoverable: &[usi
                 p.y,
                 p.z,
                 target.position
-            ));
-        }
-        first += b.targets.len();
-    }
-    parts.join("; ")
+            ))
+        })
+        .collect();
+    Ok(parts.join("; "))
 }
 
 /// Plans `floor` into `out`: the rooms planned together ([`Floor::solve`]), checked room by
@@ -238,7 +239,7 @@ fn plan_floor(out: &crate::output::OutputFolder, args: &Args, floor: &Floor, cap
     let sol = sol?;
     let seconds = start.elapsed().as_secs_f64();
     if let Status::Infeasible { uncoverable } = &sol.status {
-        anyhow::bail!("the floor's demand cannot be met: {}", uncovered(floor, &built, uncoverable));
+        anyhow::bail!("the floor's demand cannot be met: {}", uncovered(floor, &built, uncoverable)?);
     }
     let check = floor.verify(&built, &sol.selected, 0.01)?;
     let per_room = built.split(&sol.selected)?;

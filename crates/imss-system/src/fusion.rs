@@ -217,7 +217,7 @@ struct LastFrame {
     /// measured torso height is more than [`POSTURE_OFF`] from the standing one.
     off: Vec<[f64; 3]>,
     /// The floor positions of the confirmed tracks (empty without `expect_occlusion`).
-    bodies: Vec<[f64; 2]>,
+    bodies: Vec<Vector2<f64>>,
 }
 
 /// The last frame, shared with the pairs' detection models.
@@ -321,7 +321,13 @@ impl Tracker {
         if !state.held.iter().all(|(w, _)| w.is_finite() && *w >= 0.0)
             || !state.naming.is_valid()
             || !state.heights.values().all(|h| h.mean.is_finite() && h.var.is_finite() && h.var > 0.0)
-            || !state.last.off.iter().flatten().chain(state.last.bodies.iter().flatten()).all(|v| v.is_finite())
+            || !state
+                .last
+                .off
+                .iter()
+                .flatten()
+                .chain(state.last.bodies.iter().flat_map(|b| b.iter()))
+                .all(|v| v.is_finite())
         {
             return Err(crate::Error::invalid(
                 "tracker state",
@@ -518,7 +524,7 @@ impl Tracker {
             }));
         }
         let bodies = if self.scenario.tracker.expect_occlusion && self.mode != Mode::Rfid {
-            tracks.iter().map(|t| [t.x, t.y]).collect()
+            tracks.iter().map(|t| Vector2::new(t.x, t.y)).collect()
         } else {
             Vec::new()
         };
@@ -550,22 +556,13 @@ fn vision_sensor(scenario: &Scenario, i: usize, view: &View, last: Shared) -> Re
             .min_by(|a, b| a.0.total_cmp(&b.0))
             .map_or(standing, |(_, h)| h);
         // The other tracks' bodies (a track's own is within `OWN_BODY` of it).
-        let mut others = last
-            .bodies
-            .iter()
-            .map(|b| Vector2::new(b[0], b[1]))
-            .filter(|b| (b.x - x[0]).hypot(b.y - x[2]) > OWN_BODY)
-            .peekable();
-        let alone = others.peek().is_none();
+        let others = last.bodies.iter().filter(|b| (b.x - x[0]).hypot(b.y - x[2]) > OWN_BODY);
         let seen = MARGIN_GRID
             .iter()
             .filter(|(dx, dy)| {
                 let p = Point3::new(x[0] + dx * MARGIN, x[2] + dy * MARGIN, height);
                 view.sees(&p)
-                    && (alone
-                        || !others
-                            .clone()
-                            .any(|q| eyes.iter().any(|eye| body_hides(eye, &p, &q, BODY_RADIUS, BODY_HEIGHT))))
+                    && !others.clone().any(|q| eyes.iter().any(|eye| body_hides(eye, &p, q, BODY_RADIUS, BODY_HEIGHT)))
             })
             .count();
         p_d * seen as f64 / MARGIN_GRID.len() as f64

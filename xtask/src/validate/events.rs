@@ -8,7 +8,7 @@ use anyhow::Result;
 use imss_cli::report::Table;
 use imss_system::events::{EventScores, recognise};
 use imss_system::imss_core::PositionMeasurement;
-use imss_system::{Action, Dithering, Event, EventKind, Mode, Scenario, Streams, System};
+use imss_system::{Action, Dithering, Event, EventKind, Mode, ModeScore, Scenario, Streams, System};
 use serde_json::json;
 
 use super::stats::bootstrap_interval;
@@ -70,8 +70,8 @@ struct Evening {
 /// The fused mean OSPA of `scenario`'s run with the pairs unaware of people hiding one another
 /// minus that of the run with them aware (m), on `streams` (simulated for it when `None`); and
 /// the same with the aware side broken (its bodies hiding nobody: the unaware model, tracked
-/// again); and the unaware run's event scores against the truth in view.
-fn occlusion_gain(scenario: &Scenario, streams: Option<&Streams>) -> Result<([f64; 2], EventScores)> {
+/// again); and the unaware run.
+fn occlusion_gain(scenario: &Scenario, streams: Option<&Streams>) -> Result<([f64; 2], ModeScore)> {
     let aware = System::new(scenario.clone())?;
     let simulated;
     let streams = match streams {
@@ -85,9 +85,8 @@ fn occlusion_gain(scenario: &Scenario, streams: Option<&Streams>) -> Result<([f6
     blind.tracker.expect_occlusion = false;
     let unaware = System::new(blind)?;
     let (on, off) = (aware.track(streams, Mode::Fused)?, unaware.track(streams, Mode::Fused)?);
-    let scores = in_view(&aware.true_events()?);
     let broken = unaware.track(streams, Mode::Fused)?;
-    Ok(([off.mean_ospa - on.mean_ospa, off.mean_ospa - broken.mean_ospa], unaware.score_events(&scores, &off.events)?))
+    Ok(([off.mean_ospa - on.mean_ospa, off.mean_ospa - broken.mean_ospa], off))
 }
 
 fn evening(seed: u64) -> Result<Evening> {
@@ -116,6 +115,7 @@ fn evening(seed: u64) -> Result<Evening> {
     slow_scenario.events.fall_confirm = 5.0;
     let slow = system.score_events(&visible, &recognise(&slow_scenario, &fused.tracks)?)?;
     let (gain, unaware) = occlusion_gain(&scenario, Some(&streams))?;
+    let unaware = system.score_events(&visible, &unaware.events)?;
     let mut open = scenario.clone();
     open.world.detector.occlusion = false;
     let (open_gain, _) = occlusion_gain(&open, None)?;
@@ -329,16 +329,7 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
         .with("gain_mean_m", json!(mean(&occluding)))
         .with("gain_interval_m", json!(interval(&occluding)))
         .with("no_occlusion_world", json!({"gain_mean_m": mean(&open), "gain_interval_m": interval(&open), "note": "what the model gains (or costs) where its bodies hide no one in the world: it lowers a pair's detection probability behind every other track, which softens every miss there, whatever its cause; the claim counts only the gain beyond it"}))
-        .with("fall_recall", json!({"aware": fall_of_fused(&runs), "unaware": unaware_recall}))
+        .with("fall_recall", json!({"aware": fall_of(Mode::Fused), "unaware": unaware_recall}))
         .control("the aware side's bodies hiding nobody (the unaware model against itself)", interval(&beyond_broken).0),
     ])
-}
-
-/// The fused fall recall of `runs`, pooled.
-fn fall_of_fused(runs: &[Evening]) -> f64 {
-    let (m, t, _) = pooled(
-        runs.iter().map(|r| &r.modes.iter().find(|(m, _)| *m == Mode::Fused).expect("three modes").1),
-        EventKind::Fall,
-    );
-    if t == 0 { f64::NAN } else { m as f64 / t as f64 }
 }
