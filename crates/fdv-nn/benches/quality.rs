@@ -1,8 +1,7 @@
 //! UQI and SSIM of a 512 × 512 image; training the default network on the generated set; and
 //! Bayesian-regularised training of 500 items × 10 factors with 8 hidden units, and of 5000
 //! items × 20 factors with 32 hidden units (705 weights: each Gauss–Newton step forms a
-//! 705 × 705 `JᵀJ` from 5000 rows, and each re-estimate of the hyper-parameters takes its
-//! eigenvalues).
+//! 705 × 705 `JᵀJ` from 5000 rows). The targets: under 50 ms and under 2 s.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use fdv_nn::nalgebra::{DMatrix, DVector};

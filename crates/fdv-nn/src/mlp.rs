@@ -118,43 +118,91 @@ impl Architecture {
         (acts, zs)
     }
 
-    /// The outputs and the Jacobian `$\partial f(x_i)/\partial\theta$` (samples × parameters).
-    pub fn jacobian(&self, theta: &DVector<f64>, x: &DMatrix<f64>) -> (DVector<f64>, DMatrix<f64>) {
+    /// The error signal of layer `l − 1` from layer `l`'s (`(at, out, inp)` its place in
+    /// `theta`, `(z, a)` the pre-activations and activations of layer `l − 1`'s units):
+    /// `$\delta_{l-1} = (\delta_l W_l) \odot \phi'(z_{l-1})$`, samples × units.
+    fn back(
+        &self,
+        theta: &DVector<f64>,
+        (at, out, inp): (usize, usize, usize),
+        delta: &DMatrix<f64>,
+        (z, a): (&DMatrix<f64>, &DMatrix<f64>),
+    ) -> DMatrix<f64> {
+        let w = DMatrix::from_row_slice(out, inp, &theta.as_slice()[at..at + out * inp]);
+        let mut next = delta * w;
+        next.zip_zip_apply(z, a, |v, z, a| *v *= self.activation.derivative(z, a));
+        next
+    }
+
+    /// The outputs and the gradient `$\sum_i e_i\, \partial f(x_i)/\partial\theta$` of
+    /// `$\tfrac12 \sum_i e_i^2$` for the residuals `e(f)` of the outputs (`$J^\top e$`
+    /// without forming `$J$`: back-propagation of `e`, `$O(N W)$`).
+    pub fn gradient(
+        &self,
+        theta: &DVector<f64>,
+        x: &DMatrix<f64>,
+        e: impl Fn(&DVector<f64>) -> DVector<f64>,
+    ) -> (DVector<f64>, DVector<f64>) {
         let layers = self.layers();
         let (acts, zs) = self.activations(theta, x);
         let n = x.nrows();
-        let mut jac = DMatrix::zeros(n, self.parameters());
+        let f = acts.last().map(|a| a.column(0).into_owned()).unwrap_or_else(|| DVector::zeros(n));
+        let r = e(&f);
+        let mut g = DVector::zeros(self.parameters());
+        let mut delta = DMatrix::from_column_slice(n, 1, r.as_slice());
+        for l in (0..layers.len()).rev() {
+            let (at, out, inp) = layers[l];
+            // ∂/∂W_l = δ_lᵀ a_{l−1} (row-major in θ), ∂/∂b_l = δ_lᵀ 1.
+            let gw = delta.tr_mul(&acts[l]);
+            for o in 0..out {
+                for j in 0..inp {
+                    g[at + o * inp + j] = gw[(o, j)];
+                }
+                g[at + out * inp + o] = delta.column(o).sum();
+            }
+            if l > 0 {
+                delta = self.back(theta, (at, out, inp), &delta, (&zs[l - 1], &acts[l]));
+            }
+        }
+        (f, g)
+    }
+
+    /// The outputs and the Jacobian `$\partial f(x_i)/\partial\theta$` (samples × parameters).
+    pub fn jacobian(&self, theta: &DVector<f64>, x: &DMatrix<f64>) -> (DVector<f64>, DMatrix<f64>) {
+        let mut jac = DMatrix::zeros(x.nrows(), self.parameters());
+        let f = self.jacobian_into(theta, x, &mut jac);
+        (f, jac)
+    }
+
+    /// [`Architecture::jacobian`] into `jac` (resized to samples × parameters if it is not),
+    /// returning the outputs: a training loop keeps one buffer.
+    pub fn jacobian_into(&self, theta: &DVector<f64>, x: &DMatrix<f64>, jac: &mut DMatrix<f64>) -> DVector<f64> {
+        let layers = self.layers();
+        let (acts, zs) = self.activations(theta, x);
+        let n = x.nrows();
+        if jac.shape() != (n, self.parameters()) {
+            *jac = DMatrix::zeros(n, self.parameters());
+        }
         // δ_L = 1 for every sample (linear single output).
         let mut delta = DMatrix::from_element(n, 1, 1.0);
         for l in (0..layers.len()).rev() {
             let (at, out, inp) = layers[l];
             let prev = &acts[l];
-            for i in 0..n {
-                for o in 0..out {
-                    let d = delta[(i, o)];
-                    if d == 0.0 {
-                        continue;
-                    }
-                    let row = at + o * inp;
-                    for j in 0..inp {
-                        jac[(i, row + j)] = d * prev[(i, j)];
-                    }
-                    jac[(i, at + out * inp + o)] = d;
+            // Column by column: each column of the Jacobian is a sample-wise product of two
+            // columns (contiguous in memory), where row by row would stride by the sample count.
+            for o in 0..out {
+                let d = delta.column(o);
+                for j in 0..inp {
+                    let mut column = jac.column_mut(at + o * inp + j);
+                    column.zip_zip_apply(&prev.column(j), &d, |v, p, d| *v = p * d);
                 }
+                jac.column_mut(at + out * inp + o).copy_from(&d);
             }
             if l > 0 {
-                let w = DMatrix::from_row_slice(out, inp, &theta.as_slice()[at..at + out * inp]);
-                let mut next = &delta * w;
-                let (z, a) = (&zs[l - 1], &acts[l]);
-                for i in 0..n {
-                    for j in 0..inp {
-                        next[(i, j)] *= self.activation.derivative(z[(i, j)], a[(i, j)]);
-                    }
-                }
-                delta = next;
+                delta = self.back(theta, (at, out, inp), &delta, (&zs[l - 1], &acts[l]));
             }
         }
-        (acts.last().map(|a| a.column(0).into_owned()).unwrap_or_else(|| DVector::zeros(n)), jac)
+        acts.last().map(|a| a.column(0).into_owned()).unwrap_or_else(|| DVector::zeros(n))
     }
 }
 
@@ -162,6 +210,20 @@ impl Architecture {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    #[test]
+    fn the_gradient_is_the_jacobians_transpose_times_the_residuals() {
+        let arch = Architecture { sizes: vec![3, 5, 2, 1], activation: Activation::Tanh };
+        let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(4);
+        let theta = arch.initialise(&mut rng).map(|v| v + 0.05);
+        let x = DMatrix::from_fn(7, 3, |i, j| ((i * 5 + j) as f64 * 0.29).cos());
+        let y = DVector::from_fn(7, |i, _| (i as f64 * 0.7).sin());
+        let (f, jac) = arch.jacobian(&theta, &x);
+        let (f2, g) = arch.gradient(&theta, &x, |f| f - &y);
+        assert_eq!(f, f2);
+        let want = jac.tr_mul(&(f - &y));
+        assert!((g - &want).amax() < 1e-12 * want.amax().max(1.0));
+    }
 
     #[test]
     fn the_jacobian_matches_central_differences() {

@@ -72,6 +72,76 @@ where
     }
 }
 
+/// The normal equations `$J^\top J$` and `$J^\top r$` of `m` residuals in `n` unknowns whose
+/// Jacobian is formed block by block: `fill(start, j, r)` writes the rows `start..start +
+/// j.nrows()` of `$J$` into `j` and of `$r$` into `r`. Each block of at most [`BLOCK_ROWS`]
+/// rows is folded into the lower half of `$J^\top J$` by faer's triangular product (half the
+/// multiply-adds of [`gram`]) while it is in cache, so the whole `$J$` of a large set is never
+/// held; the blocks are shared among the threads of rayon's pool when the product is large
+/// enough (at least [`PARALLEL_FROM`] multiply-adds). Returns `$J^\top J$` (mirrored),
+/// `$J^\top r$` and `$r$`.
+pub fn normal_equations_by_blocks(
+    m: usize,
+    n: usize,
+    fill: impl Fn(usize, &mut DMatrix<f64>, &mut DVector<f64>) + Sync,
+) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
+    use faer::linalg::matmul::triangular::{BlockStructure, matmul};
+    // One task's rows: its share of JᵀJ and Jᵀr, and its residuals.
+    let task = |rows: std::ops::Range<usize>| {
+        let (mut jtj, mut jtr) = (DMatrix::zeros(n, n), DVector::zeros(n));
+        let mut r = DVector::zeros(rows.len());
+        let mut at = rows.start;
+        let (mut jb, mut rb) = (DMatrix::zeros(0, n), DVector::zeros(0));
+        while at < rows.end {
+            let len = BLOCK_ROWS.min(rows.end - at);
+            if jb.nrows() != len {
+                (jb, rb) = (DMatrix::zeros(len, n), DVector::zeros(len));
+            }
+            fill(at, &mut jb, &mut rb);
+            let jf = MatRef::from_column_major_slice(jb.as_slice(), len, n);
+            let rf = MatRef::from_column_major_slice(rb.as_slice(), len, 1);
+            let rect = BlockStructure::Rectangular;
+            let dst = MatMut::from_column_major_slice_mut(jtj.as_mut_slice(), n, n);
+            matmul(dst, BlockStructure::TriangularLower, Accum::Add, jf.transpose(), rect, jf, rect, 1.0, Par::Seq);
+            let dst = MatMut::from_column_major_slice_mut(jtr.as_mut_slice(), n, 1);
+            faer::linalg::matmul::matmul(dst, Accum::Add, jf.transpose(), rf, 1.0, Par::Seq);
+            r.rows_mut(at - rows.start, len).copy_from(&rb);
+            at += len;
+        }
+        (jtj, jtr, r)
+    };
+    let tasks =
+        if (m * n * n) as f64 / 2.0 >= PARALLEL_FROM { rayon::current_num_threads().clamp(1, m.max(1)) } else { 1 };
+    let per = m.div_ceil(tasks).max(1);
+    let parts: Vec<_> = {
+        use rayon::prelude::*;
+        (0..tasks).into_par_iter().map(|t| task((t * per).min(m)..((t + 1) * per).min(m))).collect()
+    };
+    let (mut jtj, mut jtr, mut r) = (DMatrix::zeros(n, n), DVector::zeros(n), DVector::zeros(m));
+    let mut at = 0;
+    for (a, b, part) in parts {
+        jtj += a;
+        jtr += b;
+        r.rows_mut(at, part.len()).copy_from(&part);
+        at += part.len();
+    }
+    for c in 0..n {
+        for row in 0..c {
+            jtj[(row, c)] = jtj[(c, row)];
+        }
+    }
+    (jtj, jtr, r)
+}
+
+/// The rows of one block of [`normal_equations_by_blocks`]: 256 rows of 705 unknowns are
+/// 1.4 MB, within a core's share of the cache.
+pub const BLOCK_ROWS: usize = 256;
+
+/// The multiply-adds from which [`normal_equations_by_blocks`] shares its blocks among
+/// threads (a 500 × 100 Jacobian is 2.5 million, formed in about 0.2 ms on one thread: less
+/// than waking a pool is worth).
+pub const PARALLEL_FROM: f64 = 1e7;
+
 /// `$J^\top r$` by `backend`.
 pub fn gradient<D: Dim>(j: &OMatrix<f64, Dyn, D>, r: &DVector<f64>, backend: Backend) -> OVector<f64, D>
 where
@@ -144,6 +214,26 @@ pub fn symmetric_eigenvalues(a: &DMatrix<f64>, backend: Backend) -> Vec<f64> {
     }
 }
 
+/// `$\operatorname{tr} A^{-1}$` of a symmetric positive definite `a` (its lower triangle read)
+/// by faer's Cholesky factor `$A = L L^\top$`: `$\operatorname{tr} A^{-1} = \lVert L^{-1}
+/// \rVert_F^2$`, a third of the work of the eigenvalues; `None` when `a` is not positive
+/// definite (numerically). Accurate while `$A$`'s condition number is well below `$1/\epsilon$`;
+/// [`symmetric_eigenvalues`] is the exact alternative.
+pub fn trace_of_inverse(a: &DMatrix<f64>) -> Option<f64> {
+    let n = a.nrows();
+    let af = MatRef::from_column_major_slice(a.as_slice(), n, a.ncols());
+    let llt = af.llt(faer::Side::Lower).ok()?;
+    let mut inv = faer::Mat::<f64>::zeros(n, n);
+    faer::linalg::triangular_inverse::invert_lower_triangular(inv.as_mut(), llt.L(), Par::Seq);
+    let mut sum = 0.0;
+    for c in 0..n {
+        for r in c..n {
+            sum += inv[(r, c)] * inv[(r, c)];
+        }
+    }
+    sum.is_finite().then_some(sum)
+}
+
 /// From this many rows on, [`symmetric_eigenvalues`] is faster by faer. Measured (criterion,
 /// the benchmark `normal`, `$J^\top J$` of a `$10n \times n$` Jacobian), nalgebra / faer:
 ///
@@ -189,6 +279,25 @@ mod tests {
             let scale = a.iter().fold(1.0f64, |m, v| m.max(v.abs()));
             assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-10 * scale), "{n}: {a:?} vs {b:?}");
         }
+        // The symmetric Gram and the trace of an inverse.
+        for (m, n) in [(5, 3), (400, 60), (3000, 120)] {
+            let j = DMatrix::from_fn(m, n, |i, k| ((i * 7 + k * 11) as f64 * 0.23).sin());
+            let r = DVector::from_fn(m, |i, _| (i as f64 * 0.3).cos());
+            let (b, g, r2) = normal_equations_by_blocks(m, n, |start, jb, rb| {
+                jb.copy_from(&j.rows(start, jb.nrows()));
+                rb.copy_from(&r.rows(start, rb.len()));
+            });
+            let a = gram(&j, Backend::Nalgebra);
+            assert!((&a - &b).abs().max() < 1e-11 * a.abs().max(), "{m} × {n}");
+            assert!((gradient(&j, &r, Backend::Nalgebra) - g).amax() < 1e-11 * a.abs().max(), "{m} × {n}");
+            assert_eq!(r, r2);
+            let a = a + DMatrix::identity(n, n) * 0.5;
+            let want: f64 = symmetric_eigenvalues(&a, Backend::Nalgebra).iter().map(|l| 1.0 / l).sum();
+            let got = trace_of_inverse(&a).expect("positive definite");
+            assert!((got - want).abs() < 1e-9 * want, "{n}: {got} vs {want}");
+        }
+        let indefinite = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, -1.0, 2.0]));
+        assert!(trace_of_inverse(&indefinite).is_none());
         // Fixed-size unknowns too.
         let j = OMatrix::<f64, Dyn, Const<3>>::from_fn(20, |i, k| (i + 2 * k) as f64);
         assert_eq!(gram(&j, Backend::Faer), gram(&j, Backend::Nalgebra));
