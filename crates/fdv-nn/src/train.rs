@@ -402,9 +402,10 @@ impl TrainingParams {
             order.shuffle(rng);
             for chunk in order.chunks(batch.min(n)) {
                 let xb = xt.select_rows(chunk);
-                let (f, jac) = arch.jacobian(&theta, &xb);
-                let r = DVector::from_iterator(chunk.len(), chunk.iter().enumerate().map(|(i, &k)| f[i] - yt[k]));
-                let mut g = jac.tr_mul(&r) / chunk.len() as f64;
+                let residuals = |f: &DVector<f64>| {
+                    DVector::from_iterator(chunk.len(), chunk.iter().enumerate().map(|(i, &k)| f[i] - yt[k]))
+                };
+                let mut g = arch.gradient(&theta, &xb, residuals).1 / chunk.len() as f64;
                 for k in 0..p {
                     if mask[k] {
                         g[k] += decay * theta[k] / n as f64;
