@@ -12,9 +12,10 @@
 //! Bayesian regularisation: the weight decay `$\alpha$` and the noise precision `$\beta$` at
 //! the evidence's fixed point `$\alpha = \gamma / 2E_W$`, `$\beta = (N - \gamma)/2E_D$`
 //! ([`evidence`]). The network's size, the linear model among the candidates, is chosen inside
-//! the training data ([`ModelSearch`]); a bootstrap ensemble gives each QI a standard
-//! uncertainty and a 68.3 % interval calibrated on its out-of-bag errors, checked against
-//! held-out panel scores.
+//! the training data ([`ModelSearch`]); the QI is the mean of networks trained on all the
+//! training data from several initialisations, and a bootstrap ensemble over sources gives it a
+//! standard uncertainty and a 68.3 % interval calibrated on its out-of-bag errors, checked
+//! against held-out panel scores ([`Ensemble`]).
 //!
 //! | concept | items |
 //! | --- | --- |

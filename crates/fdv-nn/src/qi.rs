@@ -1,20 +1,39 @@
-//! The quality index with its uncertainty: a bootstrap ensemble of networks. Each member trains
-//! on a bootstrap resample (seed `seed + m`); the prediction is the members' mean and its
-//! standard uncertainty combines the ensemble spread `$s(x)$` with the out-of-bag error `$r$`
-//! of the training samples, each predicted by the members that never saw it:
+//! The quality index with its uncertainty, from two ensembles of networks. The value is the
+//! mean of `members` networks trained on all the training data from as many initialisations
+//! (seed `seed + m`; an ensemble over initialisations, Lakshminarayanan et al. 2017; the
+//! linear model has one optimum, so one fit). The uncertainty comes from a bootstrap ensemble:
+//! each of its members trains on a bootstrap resample (seed `seed + m`), and the standard
+//! uncertainty combines their spread `$s(x)$` with the out-of-bag error `$r$` of the training
+//! samples, each predicted by the members that never saw it:
 //! ```math
 //! u(x)^2 = \max\!\big(r^2 - \overline{s^2},\, 0\big) + s(x)^2 ,
 //! ```
 //! so that `$u^2$` averages to the out-of-bag mean squared error and grows where the members
 //! disagree. With [`Ensemble::fit_grouped`] the resampling draws whole groups (all items of one
 //! source image), so the out-of-bag error is that of unseen images, as in grouped
-//! cross-validation.
+//! cross-validation. The members see about 63.2 % of the groups, so `$r$` overstates the
+//! error of the value's networks, which see them all: in the value's `$u$`, `$r$` is replaced
+//! by the .632+ bootstrap estimate `$\hat r$` (Efron & Tibshirani 1997) from the value's
+//! training error and `$r$` ([`QualityModel::value_residual`]). Under Bayesian
+//! regularisation the value's networks are the `members` of highest evidence among twice as
+//! many initialisations (MacKay's committee: a network in a poor minimum has a low evidence).
 //!
 //! The errors of a quality index are rarely Gaussian (a set mixes distortions the model fits
 //! well and badly), so `$\pm u$` need not cover 68.3 %. The interval of 68.3 % coverage is
 //! `$\pm k u$`, the coverage factor `$k$` (GUM's, for that probability) the 68.3 % quantile of
 //! the out-of-bag normalised errors `$|e_i| / u_i$` (a jackknife+-after-bootstrap
 //! calibration, Kim, Xu & Barber 2020): [`Prediction::interval`].
+//!
+//! # Where we depart from bagging
+//! The bootstrap members' mean (bagging, Breiman 1996) is not the value: bagging helps an
+//! unstable model and slightly degrades a stable one, and the members each see about 63 % of
+//! the sources. Measured on the committed panels (`xtask/peers/data`, grouped 5-fold CV, 10
+//! members, the model chosen by the evidence): on the four small noisy panels, where the linear
+//! model is chosen in every fold, the members' mean has an RMSE of 1.106 and the full fit 1.099
+//! (scikit-learn's tuned `MLPRegressor` 1.101); on the large clean panel, with 8 hidden units,
+//! 0.399 against 0.391 for the mean over initialisations (scikit-learn 0.413). The claims
+//! `fdv.nn.sklearn_small` and `fdv.nn.sklearn_large` judge the comparison; `fdv.qi.calibration_*`
+//! that the interval still covers 68.3 %.
 //!
 //! Which factors matter: the permutation importance, the rise in RMSE when one input column is
 //! shuffled (Breiman 2001).
@@ -29,10 +48,13 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::select::{ModelSearch, Selection};
 use crate::stats::rmse;
-use crate::train::{Network, TrainingParams, check_set};
+use crate::train::{Network, Regularisation, TrainingParams, check_set};
 use imss_core::Validate;
 
-/// A bootstrap ensemble of networks.
+/// The quality index's two ensembles of networks: `members` trained on all the training data
+/// for the value (from as many initialisations; under Bayesian regularisation the best by
+/// evidence of twice as many; one for the linear model) and `members` on bootstrap resamples
+/// of the groups for its uncertainty.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Ensemble {
     /// How each member trains (member `m` uses seed `training.seed + m`); with a `search`,
@@ -49,10 +71,18 @@ pub struct Ensemble {
 /// A fitted quality-index model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct QualityModel {
-    /// The members.
+    /// The bootstrap members (the uncertainty).
     pub networks: Vec<Network>,
+    /// The networks trained on all the training data, whose mean is the value (empty in a
+    /// model saved before they existed: the members' mean is the value then).
+    #[serde(default)]
+    pub value_networks: Vec<Network>,
     /// The out-of-bag RMS error `$r$`.
     pub residual: f64,
+    /// The value's RMS error `$\hat r$` by the .632+ bootstrap, which takes the place of `$r$`
+    /// in `$u$` (equal to `$r$` in a model saved before the value networks existed).
+    #[serde(default)]
+    pub value_residual: Option<f64>,
     /// The mean squared out-of-bag spread `$\overline{s^2}$`.
     pub mean_spread2: f64,
     /// The coverage factor `$k$` of the 68.3 % interval (see [`Prediction::interval`]).
@@ -84,6 +114,12 @@ pub struct Prediction {
 fn unit() -> f64 {
     1.0
 }
+
+/// Under Bayesian regularisation the value's networks are the `members` of highest evidence
+/// among this many times as many initialisations. Measured on the committed large panel (6
+/// members, three training seeds): an RMSE of 0.386–0.407 from `members` initialisations,
+/// 0.390–0.396 from the best of twice as many.
+const COMMITTEE_POOL: usize = 2;
 
 /// The share of the out-of-bag errors the interval `$\pm k u$` is to cover.
 const COVERAGE: f64 = 0.683;
@@ -142,6 +178,24 @@ impl Ensemble {
                 Ok((net, in_bag))
             })
             .collect::<Result<_>>()?;
+        // The value's networks: all the training data, one per initialisation (one for the
+        // linear model, whose optimum does not depend on where training starts); under
+        // Bayesian regularisation the `members` of highest evidence among twice as many
+        // (MacKay's committee: a network stuck in a poor minimum has a low evidence).
+        let bayesian = training.regularisation == Regularisation::Evidence;
+        let starts = match (training.hidden.is_empty(), bayesian) {
+            (true, _) => 1,
+            (false, true) => COMMITTEE_POOL * self.members,
+            (false, false) => self.members,
+        };
+        let mut value_networks: Vec<Network> = (0..starts)
+            .into_par_iter()
+            .map(|m| TrainingParams { seed: training.seed.wrapping_add(m as u64), ..training.clone() }.train(x, y))
+            .collect::<Result<_>>()?;
+        let evidence = |n: &Network| n.evidence.map_or(f64::NEG_INFINITY, |e| e.log_evidence);
+        // Stable: equal evidences keep the seeds' order.
+        value_networks.sort_by(|a, b| evidence(b).total_cmp(&evidence(a)));
+        value_networks.truncate(self.members);
         let preds: Vec<DVector<f64>> = fitted.iter().map(|(net, _)| net.predict(x)).collect::<Result<_>>()?;
         let (mut errors, mut spreads, mut s2, mut thin) = (Vec::new(), Vec::new(), 0.0, 0.0);
         for i in 0..n {
@@ -179,8 +233,18 @@ impl Ensemble {
         // extra variance of averaging m_i < M members, s_i² (1/m_i − 1/M).
         let thinner = (1.0 - thin / (residual * residual * count)).clamp(0.0, 1.0).sqrt();
         let coverage_factor = normalised[rank.clamp(1, normalised.len()) - 1] * thinner;
+        // The value's error, estimated by the .632+ bootstrap (Efron & Tibshirani 1997) from
+        // its training error and the out-of-bag error: the members see about 63.2 % of the
+        // sources, so the out-of-bag error overstates that of networks trained on them all.
+        let mut fitted_value = DVector::zeros(n);
+        for net in &value_networks {
+            fitted_value += net.predict(x)? / value_networks.len() as f64;
+        }
+        let value_residual = Some(point_632_plus(y, &fitted_value, residual));
         Ok(QualityModel {
             networks: fitted.into_iter().map(|(n, _)| n).collect(),
+            value_networks,
+            value_residual,
             residual,
             mean_spread2: s2 / count,
             coverage_factor: if coverage_factor > 0.0 { coverage_factor } else { 1.0 },
@@ -272,11 +336,18 @@ impl QualityModel {
     /// As [`Network::predict`].
     pub fn predict(&self, x: &DMatrix<f64>) -> Result<Vec<Prediction>> {
         let preds: Vec<DVector<f64>> = self.networks.iter().map(|n| n.predict(x)).collect::<Result<_>>()?;
-        let base = (self.residual * self.residual - self.mean_spread2).max(0.0);
+        let values: Vec<DVector<f64>> = self.value_networks.iter().map(|n| n.predict(x)).collect::<Result<_>>()?;
+        let r = if values.is_empty() { self.residual } else { self.value_residual.unwrap_or(self.residual) };
+        let base = (r * r - self.mean_spread2).max(0.0);
         Ok((0..x.nrows())
             .map(|i| {
                 let v: Vec<f64> = preds.iter().map(|p| p[i]).collect();
-                let (value, spread) = mean_std(&v);
+                let (mean, spread) = mean_std(&v);
+                let value = if values.is_empty() {
+                    mean
+                } else {
+                    values.iter().map(|p| p[i]).sum::<f64>() / values.len() as f64
+                };
                 let uncertainty = (base + spread * spread).sqrt();
                 Prediction { value, uncertainty, spread, interval: self.coverage_factor * uncertainty }
             })
@@ -291,6 +362,23 @@ impl QualityModel {
         let p = self.predict(x)?;
         Ok(DVector::from_iterator(p.len(), p.iter().map(|q| q.value)))
     }
+}
+
+/// The .632+ bootstrap estimate (Efron & Tibshirani 1997) of the RMS error of a model fitted to
+/// all of `y` (its fitted values `fitted`), from that training error and the out-of-bag RMS
+/// error `oob`: `$\hat{e} = (1 - w)\, \overline{e}_{\text{train}} + w\, e'_{\text{oob}}$`,
+/// `$w = 0.632 / (1 - 0.368 R)$`, `$R$` the relative overfitting rate against the
+/// no-information error `$\gamma$` (every target against every fitted value), `$e'_{\text{oob}}
+/// = \min(e_{\text{oob}}, \gamma)$`, in mean squares.
+fn point_632_plus(y: &DVector<f64>, fitted: &DVector<f64>, oob: f64) -> f64 {
+    let n = y.len().max(1) as f64;
+    let train = (y - fitted).norm_squared() / n;
+    let (my, mf) = (y.sum() / n, fitted.sum() / n);
+    let gamma = y.norm_squared() / n - 2.0 * my * mf + fitted.norm_squared() / n;
+    let oob = (oob * oob).min(gamma.max(train));
+    let rate = if oob > train && gamma > train { ((oob - train) / (gamma - train)).clamp(0.0, 1.0) } else { 0.0 };
+    let w = 0.632 / (1.0 - 0.368 * rate);
+    ((1.0 - w) * train + w * oob).max(0.0).sqrt()
 }
 
 /// The rise in RMSE of `predict` on `(x, y)` when each column in turn is shuffled, averaged

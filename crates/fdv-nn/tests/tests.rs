@@ -272,6 +272,23 @@ fn the_ensemble_is_deterministic_and_gives_uncertainties() {
     assert!(p.iter().all(|q| q.uncertainty >= q.spread && q.uncertainty > 0.0));
     let imp = permutation_importance(|m| a.predict_values(m), &x, &y, 3, 1).expect("valid");
     assert!(imp[0] > 0.0 && imp[1] > 0.0);
+    // The value is the mean of networks trained on all the data, the best by evidence of twice
+    // as many initialisations; the bootstrap members only spread it.
+    assert_eq!(a.value_networks.len(), 4);
+    let evidence = |n: &fdv_nn::Network| n.evidence.expect("Bayesian").log_evidence;
+    assert!(a.value_networks.windows(2).all(|w| evidence(&w[0]) >= evidence(&w[1])));
+    let mean: DVector<f64> =
+        a.value_networks.iter().map(|n| n.predict(&x).expect("predicts")).sum::<DVector<f64>>() / 4.0;
+    assert!(p.iter().zip(mean.iter()).all(|(q, v)| (q.value - v).abs() < 1e-12));
+    // The value's error by the .632+ bootstrap lies between its training error and the
+    // out-of-bag error.
+    let train = ((&mean - &y).norm_squared() / y.len() as f64).sqrt();
+    let r = a.value_residual.expect("estimated");
+    assert!(train <= r && r <= a.residual, "{train} ≤ {r} ≤ {}", a.residual);
+    // A linear model has one optimum: one fit gives its value.
+    let linear =
+        Ensemble { training: TrainingParams { hidden: vec![], ..TrainingParams::default() }, members: 4, search: None };
+    assert_eq!(linear.fit(&x, &y).expect("fits").value_networks.len(), 1);
 }
 
 #[test]

@@ -1,9 +1,9 @@
 //! `imss quality`: the quality index on a user's data, and the exports that the
 //! side-by-side comparisons with scikit-image and scikit-learn read.
 //!
-//! - `--csv FILE`: grouped cross-validation of the quality index (a bootstrap ensemble whose
-//!   model, the linear one among the candidates, is chosen by the evidence inside each training
-//!   fold) against ridge regression on a CSV of factors and panel scores (columns `group`, `qi`,
+//! - `--csv FILE`: grouped cross-validation of the quality index (networks whose model, the
+//!   linear one among the candidates, is chosen by the evidence inside each training fold, with
+//!   a bootstrap ensemble for the uncertainty) against ridge regression on a CSV of factors and panel scores (columns `group`, `qi`,
 //!   optional `spread`/`raters`/`fold`, any number of factor columns), the model chosen on the
 //!   whole file, and the permutation importance of each factor; `--predictions FILE` writes each
 //!   item's held-out prediction with its standard uncertainty and 68.3 % interval.

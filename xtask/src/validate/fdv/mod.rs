@@ -374,7 +374,10 @@ impl Study {
 
     /// The calibration claim of this study's uncertainties.
     fn calibration(&self, ctx: &Context, id: &str, which: &str) -> Result<Claim> {
-        let (value, u, set) = (&self.nn.value, &self.nn.u, &self.set);
+        // The real quality index: under `--inject-controls` the study's `nn` is the model
+        // claims' broken one, and this claim's own control is a different fault.
+        let real = if ctx.inject { &self.broken } else { &self.nn };
+        let (value, u, set) = (&real.value, &real.u, &self.set);
         // The calibration control understates every uncertainty by half.
         let covered = |scale: f64| {
             value.iter().zip(u).zip(set.target.iter()).filter(|((v, u), t)| (*v - *t).abs() <= scale * **u).count()
@@ -433,9 +436,6 @@ fn rmse_of(a: &[f64], t: &[f64]) -> f64 {
 fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
     let members = ctx.size(10, 6);
     let small = study(ctx, "small", &PanelSpec::small_noisy(), ctx.size(8, 4), members, Broken::NoPrior)?;
-    // Beside scikit-learn (on its committed panels; not needed when the controls are injected).
-    let mut sklearn = if ctx.inject { Default::default() } else { sklearn_comparison(ctx)? };
-    let mut beside = |preset: &str| sklearn.remove(preset).unwrap_or(serde_json::Value::Null);
     let large = study(ctx, "large", &PanelSpec::large_clean(), ctx.size(2, 1), members, Broken::Shuffled)?;
     let seed = ctx.seed_for("fdv.bootstrap");
     // Small noisy sets: the network must not lose to ridge beyond the sampling error.
@@ -477,7 +477,7 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
         Claim::new(
             "fdv.nn.small_rmse",
             "VIII",
-            &format!("{small_label}, pooled over its generated sets: grouped 5-fold CV RMSE of the quality index (a bootstrap ensemble whose model — hidden units, the linear model among them — is chosen by the evidence inside each training fold) minus ridge's, lower end of the 95 % bootstrap interval over sources"),
+            &format!("{small_label}, pooled over its generated sets: grouped 5-fold CV RMSE of the quality index (networks whose model — hidden units, the linear model among them — is chosen by the evidence inside each training fold) minus ridge's, lower end of the 95 % bootstrap interval over sources"),
             "no worse than ridge within the sampling error: the interval reaches zero or below",
             Check::AtMost(0.0),
             small_rmse.0,
@@ -485,7 +485,6 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
         .samples(small.sources.len())
         .with("interval_95", json!(small_rmse))
         .with("scores", small_scores)
-        .with("sklearn", beside("small"))
         .control(NO_PRIOR, small_rmse_c.0),
         Claim::new(
             "fdv.nn.small_pearson",
@@ -510,7 +509,6 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
         .samples(large.sources.len())
         .with("interval_95", json!(large_ratio))
         .with("scores", large_scores)
-        .with("sklearn", beside("large"))
         .control(MISALIGNED, large_ratio_c.1),
         Claim::new(
             "fdv.nn.large_pearson",
@@ -535,6 +533,8 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
         .with("interval_95", json!(large_s))
         .with("permutation_importance", json!(importance))
         .control(MISALIGNED, large_s_c.0),
+        sklearn_claim(ctx, "small", Broken::NoPrior)?,
+        sklearn_claim(ctx, "large", Broken::Shuffled)?,
         small.calibration(ctx, "fdv.qi.calibration_small", "the small noisy preset")?,
         large.calibration(ctx, "fdv.qi.calibration_large", "the large clean preset")?,
     ])
@@ -543,71 +543,79 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
 /// The quality index beside scikit-learn's `MLPRegressor` on the committed panels
 /// (`xtask/peers/data/quality-*.csv`, written by `cargo xtask peers quality`) and their folds,
 /// scikit-learn's held-out predictions from `xtask/peers/sklearn_mlp.py`: per preset, the
-/// held-out RMSE of each, the gap to scikit-learn's best MLPRegressor configuration and its
-/// 95 % bootstrap interval over sources. Reported with the claims, not judged: on these panels
-/// the two tie within the sampling error (see the claims' `sklearn` field).
-fn sklearn_comparison(ctx: &Context) -> Result<std::collections::BTreeMap<String, serde_json::Value>> {
+/// claim that the quality index's held-out RMSE is at least as good as that of scikit-learn's
+/// best `MLPRegressor` configuration, with every configuration's figures and the gap's 95 %
+/// bootstrap interval over sources in its details. The control is the preset's broken model
+/// (`control`) on the same panels.
+fn sklearn_claim(ctx: &Context, preset: &str, control: Broken) -> Result<Claim> {
     let (recorded, figures) = crate::peers::quality::recorded()?;
     let members = ctx.size(10, 6);
-    let mut out = std::collections::BTreeMap::new();
-    for preset in ["small", "large"] {
-        let panels: Vec<&crate::peers::quality::Recorded> = recorded.iter().filter(|r| r.preset == preset).collect();
-        let Some(first) = panels.first() else {
-            anyhow::bail!("no committed {preset} panel for the scikit-learn comparison")
-        };
-        let sets = panels
-            .iter()
-            .map(|r| Ok((r.set.clone(), r.set.folds().context("a committed panel without its folds")?)))
-            .collect::<Result<Vec<_>>>()?;
-        let study = study_of(ctx, sets, members, None)?;
-        let t = study.set.target.as_slice();
-        // Each configuration's pooled held-out predictions, in the pooled set's order.
-        let pooled = |config: &str| -> Vec<f64> {
-            panels.iter().flat_map(|r| r.sklearn.configs[config].predictions.iter().copied()).collect()
-        };
-        let mut peers: Vec<(String, f64, f64)> = first
-            .sklearn
-            .configs
-            .keys()
-            .map(|c| {
-                let p = pooled(c);
-                (c.clone(), rmse_of(&p, t), fdv_nn::pearson(&p, t).unwrap_or(f64::NAN))
-            })
-            .collect();
-        peers.sort_by(|a, b| a.1.total_cmp(&b.1));
-        let Some((best, best_rmse, _)) = peers.iter().find(|p| p.0.starts_with("MLPRegressor")).cloned() else {
-            anyhow::bail!("the committed figures hold no MLPRegressor")
-        };
-        let best_pred = pooled(&best);
-        let paired = stats::bootstrap_interval(&study.sources, 1000, 0.95, ctx.seed_for("fdv.bootstrap"), |groups| {
-            let items: Vec<usize> = groups.iter().flat_map(|g| g.iter().copied()).collect();
-            let pick = |v: &[f64]| items.iter().map(|&i| v[i]).collect::<Vec<_>>();
-            rmse_of(&pick(&study.nn.value), &pick(t)) - rmse_of(&pick(&best_pred), &pick(t))
-        });
-        let table: serde_json::Map<String, serde_json::Value> = peers
-            .iter()
-            .map(|(c, r, p)| {
-                let seconds: f64 = panels.iter().map(|x| x.sklearn.configs[c].fit_seconds).sum();
-                (c.clone(), json!({"rmse": r, "pearson": p, "fit_seconds": seconds}))
-            })
-            .collect();
-        out.insert(
-            preset.to_owned(),
-            json!({
-                "panels": panels.iter().map(|r| r.sklearn.file.clone()).collect::<Vec<_>>(),
-                "items": t.len(),
-                "sklearn_version": figures.sklearn,
-                "quality_index_rmse": rmse_of(&study.nn.value, t),
-                "quality_index_chosen_hidden_units": study.chosen(),
-                "ridge_rmse": rmse_of(&study.ridge, t),
-                "sklearn_best": best,
-                "rmse_minus_sklearn_best": rmse_of(&study.nn.value, t) - best_rmse,
-                "interval_95_over_sources": paired,
-                "sklearn": table,
-            }),
-        );
-    }
-    Ok(out)
+    let panels: Vec<&crate::peers::quality::Recorded> = recorded.iter().filter(|r| r.preset == preset).collect();
+    let Some(first) = panels.first() else {
+        anyhow::bail!("no committed {preset} panel for the scikit-learn comparison")
+    };
+    let sets = panels
+        .iter()
+        .map(|r| Ok((r.set.clone(), r.set.folds().context("a committed panel without its folds")?)))
+        .collect::<Result<Vec<_>>>()?;
+    let study = study_of(ctx, sets, members, Some(control))?;
+    let t = study.set.target.as_slice();
+    // Each configuration's pooled held-out predictions, in the pooled set's order.
+    let pooled = |config: &str| -> Vec<f64> {
+        panels.iter().flat_map(|r| r.sklearn.configs[config].predictions.iter().copied()).collect()
+    };
+    let mut peers: Vec<(String, f64, f64)> = first
+        .sklearn
+        .configs
+        .keys()
+        .map(|c| {
+            let p = pooled(c);
+            (c.clone(), rmse_of(&p, t), fdv_nn::pearson(&p, t).unwrap_or(f64::NAN))
+        })
+        .collect();
+    peers.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let Some((best, best_rmse, _)) = peers.iter().find(|p| p.0.starts_with("MLPRegressor")).cloned() else {
+        anyhow::bail!("the committed figures hold no MLPRegressor")
+    };
+    let best_pred = pooled(&best);
+    let gap = |ours: &[f64]| rmse_of(ours, t) - best_rmse;
+    let paired = stats::bootstrap_interval(&study.sources, 1000, 0.95, ctx.seed_for("fdv.bootstrap"), |groups| {
+        let items: Vec<usize> = groups.iter().flat_map(|g| g.iter().copied()).collect();
+        let pick = |v: &[f64]| items.iter().map(|&i| v[i]).collect::<Vec<_>>();
+        rmse_of(&pick(&study.nn.value), &pick(t)) - rmse_of(&pick(&best_pred), &pick(t))
+    });
+    let table: serde_json::Map<String, serde_json::Value> = peers
+        .iter()
+        .map(|(c, r, p)| {
+            let seconds: f64 = panels.iter().map(|x| x.sklearn.configs[c].fit_seconds).sum();
+            (c.clone(), json!({"rmse": r, "pearson": p, "fit_seconds": seconds}))
+        })
+        .collect();
+    let (label, broken) = match control {
+        Broken::NoPrior => {
+            ("the four committed small noisy panels (PanelSpec::small_noisy, 480 items, 160 sources)", NO_PRIOR)
+        }
+        Broken::Shuffled => {
+            ("the committed large clean panel (PanelSpec::large_clean, 1000 items, 200 sources)", MISALIGNED)
+        }
+    };
+    Ok(Claim::new(
+        &format!("fdv.nn.sklearn_{preset}"),
+        "VIII",
+        &format!("{label}, each on its own committed folds: grouped 5-fold CV RMSE of the quality index minus that of scikit-learn's best MLPRegressor configuration on the same folds ({best})"),
+        &format!("scikit-learn {}'s committed held-out predictions (xtask/peers/sklearn_mlp.py, xtask/peers/figures/sklearn_mlp.json): RMSE {best_rmse:.4}; at least as good: the gap at most zero", figures.sklearn),
+        Check::AtMost(0.0),
+        gap(&study.nn.value),
+    )
+    .samples(study.sources.len())
+    .with("quality_index_rmse", json!(rmse_of(&study.nn.value, t)))
+    .with("sklearn_best_rmse", json!(best_rmse))
+    .with("interval_95_over_sources", json!(paired))
+    .with("quality_index_chosen_hidden_units", study.chosen())
+    .with("ridge_rmse", json!(rmse_of(&study.ridge, t)))
+    .with("panels", json!(panels.iter().map(|r| r.sklearn.file.clone()).collect::<Vec<_>>()))
+    .with("sklearn", json!(table))
+    .control(broken, gap(&study.broken.value)))
 }
 
 fn kinds(set: &Dataset) -> Vec<String> {
