@@ -76,7 +76,7 @@ where
 /// Jacobian is formed block by block: `fill(start, j, r)` writes the rows `start..start +
 /// j.nrows()` of `$J$` into `j` and of `$r$` into `r`. Each block of at most [`BLOCK_ROWS`]
 /// rows is folded into the lower half of `$J^\top J$` by faer's triangular product (half the
-/// multiply-adds of [`gram`]) while it is in cache, so the whole `$J$` of a large set is never
+/// multiply-adds of [`gram`]; by nalgebra below [`FAER_FROM`] unknowns) while it is in cache, so the whole `$J$` of a large set is never
 /// held; the blocks are shared among the threads of rayon's pool when the product is large
 /// enough (at least [`PARALLEL_FROM`] multiply-adds). Returns `$J^\top J$` (mirrored),
 /// `$J^\top r$` and `$r$`.
@@ -98,6 +98,14 @@ pub fn normal_equations_by_blocks(
                 (jb, rb) = (DMatrix::zeros(len, n), DVector::zeros(len));
             }
             fill(at, &mut jb, &mut rb);
+            r.rows_mut(at - rows.start, len).copy_from(&rb);
+            at += len;
+            if n < FAER_FROM {
+                // nalgebra's dot products for a handful of unknowns (see `FAER_FROM`).
+                jtj += jb.tr_mul(&jb);
+                jtr += jb.tr_mul(&rb);
+                continue;
+            }
             let jf = MatRef::from_column_major_slice(jb.as_slice(), len, n);
             let rf = MatRef::from_column_major_slice(rb.as_slice(), len, 1);
             let rect = BlockStructure::Rectangular;
@@ -105,8 +113,6 @@ pub fn normal_equations_by_blocks(
             matmul(dst, BlockStructure::TriangularLower, Accum::Add, jf.transpose(), rect, jf, rect, 1.0, Par::Seq);
             let dst = MatMut::from_column_major_slice_mut(jtr.as_mut_slice(), n, 1);
             faer::linalg::matmul::matmul(dst, Accum::Add, jf.transpose(), rf, 1.0, Par::Seq);
-            r.rows_mut(at - rows.start, len).copy_from(&rb);
-            at += len;
         }
         (jtj, jtr, r)
     };
@@ -280,7 +286,7 @@ mod tests {
             assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-10 * scale), "{n}: {a:?} vs {b:?}");
         }
         // The symmetric Gram and the trace of an inverse.
-        for (m, n) in [(5, 3), (400, 60), (3000, 120)] {
+        for (m, n) in [(5, 3), (300, 5), (400, 60), (3000, 120)] {
             let j = DMatrix::from_fn(m, n, |i, k| ((i * 7 + k * 11) as f64 * 0.23).sin());
             let r = DVector::from_fn(m, |i, _| (i as f64 * 0.3).cos());
             let (b, g, r2) = normal_equations_by_blocks(m, n, |start, jb, rb| {
