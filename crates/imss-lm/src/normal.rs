@@ -76,10 +76,11 @@ where
 /// Jacobian is formed block by block: `fill(start, j, r)` writes the rows `start..start +
 /// j.nrows()` of `$J$` into `j` and of `$r$` into `r`. Each block of at most [`BLOCK_ROWS`]
 /// rows is folded into the lower half of `$J^\top J$` by faer's triangular product (half the
-/// multiply-adds of [`gram`]; by nalgebra below [`FAER_FROM`] unknowns) while it is in cache, so the whole `$J$` of a large set is never
-/// held; the blocks are shared among the threads of rayon's pool when the product is large
-/// enough (at least [`PARALLEL_FROM`] multiply-adds). Returns `$J^\top J$` (mirrored),
-/// `$J^\top r$` and `$r$`.
+/// multiply-adds of [`gram`]; by nalgebra below [`FAER_FROM`] unknowns) while it is in cache,
+/// so the whole `$J$` of a large set is never held. Tasks of [`TASK_ROWS`] rows are shared
+/// among the threads of rayon's pool when the product is large enough (at least
+/// [`PARALLEL_FROM`] multiply-adds) and summed in order, so the result does not depend on the
+/// number of threads. Returns `$J^\top J$` (mirrored), `$J^\top r$` and `$r$`.
 pub fn normal_equations_by_blocks(
     m: usize,
     n: usize,
@@ -116,12 +117,15 @@ pub fn normal_equations_by_blocks(
         }
         (jtj, jtr, r)
     };
-    let tasks =
-        if (m * n * n) as f64 / 2.0 >= PARALLEL_FROM { rayon::current_num_threads().clamp(1, m.max(1)) } else { 1 };
-    let per = m.div_ceil(tasks).max(1);
-    let parts: Vec<_> = {
+    // Tasks of a fixed number of rows, summed in order: the result does not depend on the
+    // number of threads.
+    let ranges: Vec<_> =
+        (0..m.div_ceil(TASK_ROWS).max(1)).map(|t| t * TASK_ROWS..((t + 1) * TASK_ROWS).min(m)).collect();
+    let parts: Vec<_> = if (m * n * n) as f64 / 2.0 >= PARALLEL_FROM {
         use rayon::prelude::*;
-        (0..tasks).into_par_iter().map(|t| task((t * per).min(m)..((t + 1) * per).min(m))).collect()
+        ranges.into_par_iter().map(task).collect()
+    } else {
+        ranges.into_iter().map(task).collect()
     };
     let (mut jtj, mut jtr, mut r) = (DMatrix::zeros(n, n), DVector::zeros(n), DVector::zeros(m));
     let mut at = 0;
@@ -143,7 +147,10 @@ pub fn normal_equations_by_blocks(
 /// 1.4 MB, within a core's share of the cache.
 pub const BLOCK_ROWS: usize = 256;
 
-/// The multiply-adds from which [`normal_equations_by_blocks`] shares its blocks among
+/// The rows of one task of [`normal_equations_by_blocks`] (four blocks).
+pub const TASK_ROWS: usize = 4 * BLOCK_ROWS;
+
+/// The multiply-adds from which [`normal_equations_by_blocks`] shares its tasks among
 /// threads (a 500 × 100 Jacobian is 2.5 million, formed in about 0.2 ms on one thread: less
 /// than waking a pool is worth).
 pub const PARALLEL_FROM: f64 = 1e7;
@@ -295,8 +302,17 @@ mod tests {
             });
             let a = gram(&j, Backend::Nalgebra);
             assert!((&a - &b).abs().max() < 1e-11 * a.abs().max(), "{m} × {n}");
-            assert!((gradient(&j, &r, Backend::Nalgebra) - g).amax() < 1e-11 * a.abs().max(), "{m} × {n}");
+            assert!((gradient(&j, &r, Backend::Nalgebra) - &g).amax() < 1e-11 * a.abs().max(), "{m} × {n}");
             assert_eq!(r, r2);
+            // The same sums, bit for bit, on one thread.
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a pool");
+            let one = pool.install(|| {
+                normal_equations_by_blocks(m, n, |start, jb, rb| {
+                    jb.copy_from(&j.rows(start, jb.nrows()));
+                    rb.copy_from(&r.rows(start, rb.len()));
+                })
+            });
+            assert_eq!((one.0, one.1), (b, g), "{m} × {n}: the thread count changed the sums");
             let a = a + DMatrix::identity(n, n) * 0.5;
             let want: f64 = symmetric_eigenvalues(&a, Backend::Nalgebra).iter().map(|l| 1.0 / l).sum();
             let got = trace_of_inverse(&a).expect("positive definite");
