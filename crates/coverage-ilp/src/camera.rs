@@ -113,25 +113,60 @@ impl CameraPose {
     }
 
     /// Whether the camera sees `t` in the model: in the spherical field of view, within range,
-    /// facing it (for a face), and not occluded.
+    /// facing it (for a face), and not occluded. Each call works out the field of view's
+    /// limits and the camera's axes again; [`CameraPose::frustum`] does that once for many
+    /// points.
     pub fn sees(&self, model: &CameraModel, t: &Target, space: &Space) -> bool {
+        self.frustum(model).sees(t, space)
+    }
+
+    /// The camera's view test with its trigonometry done once (see [`Frustum`]).
+    pub fn frustum(&self, model: &CameraModel) -> Frustum {
+        Frustum {
+            position: self.position,
+            axes: self.axes(),
+            half_azimuth: model.half_azimuth(),
+            half_elevation: model.half_elevation(),
+            range: (model.min_range, model.max_range),
+            cos_view: model.max_view_angle.cos(),
+        }
+    }
+}
+
+/// A pose's view test under a camera model, with the limits and axes computed once
+/// ([`CameraPose::frustum`]): [`Frustum::sees`] decides as [`CameraPose::sees`] does, bit for
+/// bit, without its seven arctangents and two sines and cosines a call.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frustum {
+    position: Point3<f64>,
+    axes: (Vector3<f64>, Vector3<f64>, Vector3<f64>),
+    half_azimuth: f64,
+    half_elevation: f64,
+    range: (f64, f64),
+    cos_view: f64,
+}
+
+impl Frustum {
+    /// Whether the camera sees `t`: in the spherical field of view, within range, facing it
+    /// (for a face), and not occluded.
+    pub fn sees(&self, t: &Target, space: &Space) -> bool {
         let d = t.point - self.position;
         let rho = d.norm();
-        if rho < model.min_range || rho > model.max_range || rho == 0.0 {
+        if rho < self.range.0 || rho > self.range.1 || rho == 0.0 {
             return false;
         }
-        let (x, y, z) = self.axes();
-        let (xc, yc, zc) = (d.dot(&x), d.dot(&y), d.dot(&z));
+        let (x, y, z) = &self.axes;
+        let (xc, yc, zc) = (d.dot(x), d.dot(y), d.dot(z));
         if zc <= 0.0 {
             return false;
         }
         let alpha = xc.atan2(zc);
         let beta = yc.atan2(xc.hypot(zc));
-        if alpha.abs() > model.half_azimuth() || beta.abs() > model.half_elevation() {
+        if alpha.abs() > self.half_azimuth || beta.abs() > self.half_elevation {
             return false;
         }
         if let Some(n) = t.normal {
-            if n.dot(&(-d)) < model.max_view_angle.cos() * rho {
+            if n.dot(&(-d)) < self.cos_view * rho {
                 return false;
             }
         }

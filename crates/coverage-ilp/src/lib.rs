@@ -29,7 +29,7 @@
 //! | --- | --- |
 //! | space | [`Space`], [`Aabb`] (from `imss-core`) |
 //! | person | [`Tetrahedron`], [`Target`], [`TargetKind`] |
-//! | cameras and rail | [`CameraModel`], [`CameraPose`], [`Rail`] (pans, tilts, vergences, corners), [`Mount`], [`StereoCandidate`], [`candidates`] |
+//! | cameras and rail | [`CameraModel`], [`CameraPose`], [`Frustum`], [`Rail`] (pans, tilts, vergences, corners), [`Mount`], [`StereoCandidate`], [`candidates`] |
 //! | lenses and depth | [`Planner::lenses`], [`Planner::dither`], [`MAX_DITHER`], [`Planner::models`], [`Planner::pair`], [`Planner::depth_step`] |
 //! | instance | [`Planner`], [`Built`], [`Instance`], [`Demand`]; its bounds [`MAX_TARGETS`], [`MAX_CANDIDATES`], [`MAX_ENTRIES`], [`MAX_COST`] |
 //! | solving | [`greedy`], [`solve`], [`solve_with`], [`solve_observed`], [`Progress`], [`SolveParams`], [`SolveConfig`], [`Backend`], [`presolve`], [`Presolved`], [`max_coverage`], [`max_coverage_with`], [`Covered`], [`brute_force`], [`Solution`], [`Status`], [`MAX_TIME_LIMIT`], [`GRACE`], [`PACKING_CHECK`] |
@@ -140,7 +140,7 @@
 
 pub use crate::{
     branch::Progress,
-    camera::{CameraModel, CameraPose},
+    camera::{CameraModel, CameraPose, Frustum},
     check::{CheckReport, MARCH, verify},
     error::{Error, Result},
     floor::{Floor, FloorBuilt, FloorCheck, FloorRoom, PRIVACY_GRID, on_floor},

@@ -103,6 +103,31 @@ fn occlusion_hides_targets_behind_an_obstacle() {
     assert!(cam.sees(&model, &behind, &empty));
     assert!(!cam.sees(&model, &behind, &space));
     assert_eq!(cam.sees(&model, &open, &space), cam.sees(&model, &open, &empty));
+    // One frustum for many points decides as the module's definition does: |α| ≤ γ_h/2,
+    // |β| ≤ β_max, within range, unoccluded.
+    let frustum = cam.frustum(&model);
+    let (x, y, z) = cam.axes();
+    let (mut seen, mut all) = (0, 0);
+    for i in 0..20 {
+        for j in 0..20 {
+            for h in [0.1, 1.0, 2.0] {
+                let p = Point3::new(0.125 + 0.25 * f64::from(i), 0.125 + 0.25 * f64::from(j), h);
+                let t = Target { point: p, normal: None, position: 0 };
+                let d = p - cam.position;
+                let (xc, yc, zc) = (d.dot(&x), d.dot(&y), d.dot(&z));
+                let (alpha, beta) = (xc.atan2(zc), yc.atan2(xc.hypot(zc)));
+                let want = zc > 0.0
+                    && (model.min_range..=model.max_range).contains(&d.norm())
+                    && alpha.abs() <= model.half_azimuth()
+                    && beta.abs() <= model.half_elevation()
+                    && space.clear(&cam.position, &p);
+                assert_eq!(frustum.sees(&t, &space), want, "{p}");
+                seen += usize::from(want);
+                all += 1;
+            }
+        }
+    }
+    assert!(seen > 100 && seen < all, "{seen} of {all}: the test crosses the view's edges");
 }
 
 #[test]

@@ -133,16 +133,60 @@ fn level_of(d: &Distortion) -> f64 {
 /// # Errors
 /// Images of different sizes or smaller than the SSIM window.
 pub fn quantitative(x: &GrayImage, y: &GrayImage) -> Result<[f64; 7]> {
-    let sharp = |g: &GrayImage| metrics::sharpness(g).map(|s| (s + 1.0).ln());
-    Ok([
-        metrics::psnr(x, y)?.min(60.0),
-        metrics::uqi(x, y)?,
-        metrics::ssim(x, y)?,
-        sharp(y)? - sharp(x)?,
-        metrics::noise_sigma(y)?,
-        (metrics::contrast(y) + 1.0) / (metrics::contrast(x) + 1.0),
-        metrics::brightness(y) - metrics::brightness(x),
-    ])
+    Reference::new(x)?.quantitative(y)
+}
+
+/// A reference image with its own factors computed once (its log sharpness, contrast and
+/// brightness), for scoring many images against it: [`Reference::quantitative`] gives what
+/// [`quantitative`] does, bit for bit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reference {
+    image: GrayImage,
+    log_sharpness: f64,
+    contrast: f64,
+    brightness: f64,
+}
+
+impl Reference {
+    /// The reference `x`.
+    ///
+    /// # Errors
+    /// An image too small for the sharpness mask.
+    pub fn new(x: &GrayImage) -> Result<Self> {
+        Ok(Self {
+            image: x.clone(),
+            log_sharpness: log_sharpness(x)?,
+            contrast: metrics::contrast(x),
+            brightness: metrics::brightness(x),
+        })
+    }
+
+    /// The image.
+    pub fn image(&self) -> &GrayImage {
+        &self.image
+    }
+
+    /// The quantitative factors of `y` against the reference (see [`quantitative`]).
+    ///
+    /// # Errors
+    /// An image of another size, or smaller than the SSIM window.
+    pub fn quantitative(&self, y: &GrayImage) -> Result<[f64; 7]> {
+        let x = &self.image;
+        Ok([
+            metrics::psnr(x, y)?.min(60.0),
+            metrics::uqi(x, y)?,
+            metrics::ssim(x, y)?,
+            log_sharpness(y)? - self.log_sharpness,
+            metrics::noise_sigma(y)?,
+            (metrics::contrast(y) + 1.0) / (self.contrast + 1.0),
+            metrics::brightness(y) - self.brightness,
+        ])
+    }
+}
+
+/// `$\ln(1 + \text{sharpness})$`.
+fn log_sharpness(g: &GrayImage) -> Result<f64> {
+    metrics::sharpness(g).map(|s| (s + 1.0).ln())
 }
 
 /// A generated panel study (see the [module](self)): the sources, their distortions, the

@@ -20,7 +20,7 @@
 //! | concept | items |
 //! | --- | --- |
 //! | images | [`GrayImage`] (from `imss-core`; files through [`gray::open`], [`gray::save`]), [`procedural::render`], [`Pattern`], [`Distortion`], [`distort`] |
-//! | quantitative factors | [`metrics`]: [`mse`], [`psnr`], [`uqi`], [`uqi_components`], [`ssim`], [`ssim_with`], [`SsimOptions`], [`sharpness`], [`gradient_energy`], [`noise_sigma`], [`contrast`], [`brightness`] |
+//! | quantitative factors | [`data::quantitative`], [`data::Reference`]; [`metrics`]: [`mse`], [`psnr`], [`uqi`], [`uqi_components`], [`ssim`], [`ssim_with`], [`SsimOptions`], [`sharpness`], [`gradient_energy`], [`noise_sigma`], [`contrast`], [`brightness`] |
 //! | qualitative factors | [`Membership`], [`LinguisticVariable`], [`Scale`], [`PanelSummary`] |
 //! | network | [`Architecture`], [`Activation`], [`TrainingParams`], [`TrainingConfig`], [`Method`], [`Regularisation`], [`EarlyStopping`], [`Network`], [`Scaler`] |
 //! | Bayesian regularisation | [`evidence`]: [`Evidence`] (MacKay's evidence framework, `trainbr`) |

@@ -546,6 +546,7 @@ fn vision_sensor(scenario: &Scenario, i: usize, view: &View, last: Shared) -> Re
     let p_d = scenario.cameras.detection_probability;
     let standing = scenario.cameras.feature_height;
     let eyes = [view.candidate.poses.0.position, view.candidate.poses.1.position];
+    let frustums = view.frustums();
     Ok(Sensor::new(SensorId(i as u32), floor_model()?, p_d, clutter)?.with_detection(move |x: &SVector<f64, 4>| {
         let Ok(last) = last.read() else { return 0.0 };
         let height = last
@@ -561,7 +562,7 @@ fn vision_sensor(scenario: &Scenario, i: usize, view: &View, last: Shared) -> Re
             .iter()
             .filter(|(dx, dy)| {
                 let p = Point3::new(x[0] + dx * MARGIN, x[2] + dy * MARGIN, height);
-                view.sees(&p)
+                view.sees_through(&frustums, &p)
                     && !others.clone().any(|q| eyes.iter().any(|eye| body_hides(eye, &p, q, BODY_RADIUS, BODY_HEIGHT)))
             })
             .count();

@@ -21,9 +21,9 @@
 //! feature jitter `$\sigma (1 + 6\,i)$`; the detections still carry the nominal covariance, as a
 //! detector that does not know its frame is poor would report.
 
-use fdv_nn::data::{self, impairment, quantitative};
+use fdv_nn::data::{self, Reference, impairment};
 use fdv_nn::nalgebra::DMatrix;
-use fdv_nn::{Distortion, GrayImage, Method, Network, Pattern, Regularisation, TrainingParams};
+use fdv_nn::{Distortion, Method, Network, Pattern, Regularisation, TrainingParams};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Exp};
@@ -86,7 +86,7 @@ pub fn active(episodes: &[Episode], time: f64) -> Option<usize> {
 #[derive(Debug, Clone)]
 pub struct FrameQuality {
     network: Network,
-    references: Vec<GrayImage>,
+    references: Vec<Reference>,
 }
 
 /// The assessment of one frame.
@@ -117,7 +117,13 @@ impl FrameQuality {
         };
         let network = training.fit(&x, &set.target)?;
         let references = (0..pairs)
-            .map(|p| fdv_nn::procedural::render(Pattern::Scene, spec.thumbnail, seed.wrapping_add(1000 + p as u64)))
+            .map(|p| {
+                Reference::new(&fdv_nn::procedural::render(
+                    Pattern::Scene,
+                    spec.thumbnail,
+                    seed.wrapping_add(1000 + p as u64),
+                )?)
+            })
             .collect::<fdv_nn::Result<Vec<_>>>()?;
         Ok(Self { network, references })
     }
@@ -133,14 +139,16 @@ impl FrameQuality {
         condition: Option<Distortion>,
         rng: &mut R,
     ) -> Result<Assessment> {
-        let x = self.references.get(pair).ok_or_else(|| Error::invalid("quality", format!("no pair {pair}")))?;
+        let reference =
+            self.references.get(pair).ok_or_else(|| Error::invalid("quality", format!("no pair {pair}")))?;
+        let x = reference.image();
         let mut y = Distortion::Noise(SENSOR_NOISE).apply(x, rng)?;
         let mut imp = 0.0;
         if let Some(d) = condition {
             y = d.apply(&y, rng)?;
             imp = impairment(&d, x)?;
         }
-        let f = quantitative(x, &y)?;
+        let f = reference.quantitative(&y)?;
         let qi = self.network.predict(&DMatrix::from_row_slice(1, 7, &f))?[0];
         Ok(Assessment { qi, impairment: imp })
     }
@@ -152,7 +160,7 @@ impl FrameQuality {
     pub fn impairment(&self, pair: usize, condition: Option<Distortion>) -> Result<f64> {
         let x = self.references.get(pair).ok_or_else(|| Error::invalid("quality", format!("no pair {pair}")))?;
         Ok(match condition {
-            Some(d) => impairment(&d, x)?,
+            Some(d) => impairment(&d, x.image())?,
             None => 0.0,
         })
     }

@@ -6,7 +6,7 @@
 //! carries its covariance: the quantisation covariance of the pair (pixel variance
 //! `$p^2/12$`, or `$p^2/48$` with the dither's halved step) plus the feature's own jitter.
 
-use coverage_ilp::{CameraModel, Space, StereoCandidate, Target};
+use coverage_ilp::{CameraModel, Frustum, Space, StereoCandidate, Target};
 use dither_depth::{Actuation, Dither, DitherPlan};
 use imss_core::nalgebra::{DMatrix, DVector, Matrix3, Point3, Rotation3, Vector2, Vector3};
 use imss_core::{Intrinsics, PositionMeasurement, SensorId};
@@ -168,13 +168,23 @@ impl View {
     /// Whether both cameras see the world point `p`: in the field of view and range,
     /// unoccluded, on both sensors, and outside every privacy zone.
     pub fn sees(&self, p: &Point3<f64>) -> bool {
+        self.sees_through(&self.frustums(), p)
+    }
+
+    /// The two cameras' view tests with their trigonometry done once, for
+    /// [`View::sees_through`] on many points.
+    pub fn frustums(&self) -> [Frustum; 2] {
+        [self.candidate.poses.0.frustum(&self.model), self.candidate.poses.1.frustum(&self.model)]
+    }
+
+    /// [`View::sees`] with the cameras' view tests `frustums` from [`View::frustums`] (the same
+    /// decision, bit for bit).
+    pub fn sees_through(&self, frustums: &[Frustum; 2], p: &Point3<f64>) -> bool {
         if self.zones.iter().any(|z| z.contains(p.x, p.y)) {
             return false;
         }
         let t = Target { point: *p, normal: None, position: 0 };
-        self.candidate.poses.0.sees(&self.model, &t, &self.space)
-            && self.candidate.poses.1.sees(&self.model, &t, &self.space)
-            && matches!(self.pair.quantise(&self.to_rig(p)), Ok(Some(_)))
+        frustums.iter().all(|f| f.sees(&t, &self.space)) && matches!(self.pair.quantise(&self.to_rig(p)), Ok(Some(_)))
     }
 }
 
