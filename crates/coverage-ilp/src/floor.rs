@@ -164,7 +164,8 @@ pub(crate) fn sees_zone(
     let (lo, hi) = (zone.lo() + Vector3::repeat(INSET), zone.hi() - Vector3::repeat(INSET));
     let steps = |a: f64, b: f64| ((b - a) / grid).ceil().max(1.0) as usize;
     let at = |a: f64, b: f64, n: usize, i: usize| a + (b - a) * i as f64 / n as f64;
-    let sees = |point: Point3<f64>| pose.sees(model, &Target { point, normal: None, position: 0 }, &planner.space);
+    let frustum = pose.frustum(model);
+    let sees = |point: Point3<f64>| frustum.sees(&Target { point, normal: None, position: 0 }, &planner.space);
     // Each axis in turn is held at its two ends while the other two sweep the face.
     (0..3).any(|axis| {
         let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);

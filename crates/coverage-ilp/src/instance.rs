@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use stereo_geom::StereoPair;
 
-use crate::camera::CameraModel;
+use crate::camera::{CameraModel, Frustum};
 use crate::error::{Error, Result};
 use crate::person::{Target, TargetKind, Tetrahedron};
 use crate::rail::{Mount, Rail, StereoCandidate, candidates};
@@ -353,13 +353,13 @@ impl Planner {
     /// As [`Planner::model_of`] and [`Planner::pair`].
     pub fn covers(&self, c: &StereoCandidate, t: &Target) -> Result<bool> {
         let model = self.model_of(c)?;
-        Ok(self.covers_with(c, &model, &self.pair(c, &model)?, t))
+        Ok(self.covers_with(&c.frustums(&model), &self.pair(c, &model)?, t))
     }
 
-    /// [`Planner::covers`] with the candidate's camera `model` and `pair` made once.
-    pub(crate) fn covers_with(&self, c: &StereoCandidate, model: &CameraModel, pair: &StereoPair, t: &Target) -> bool {
-        c.poses.0.sees(model, t, &self.space)
-            && c.poses.1.sees(model, t, &self.space)
+    /// [`Planner::covers`] with the candidate's view tests `frustums`
+    /// ([`StereoCandidate::frustums`]) and `pair` made once.
+    pub(crate) fn covers_with(&self, frustums: &[Frustum; 2], pair: &StereoPair, t: &Target) -> bool {
+        frustums.iter().all(|f| f.sees(t, &self.space))
             && Self::depth_step(pair, &t.point).is_some_and(|s| s <= self.accuracy)
     }
 
@@ -400,11 +400,11 @@ impl Planner {
             .par_iter()
             .map(|c| {
                 let model = &models[c.lens];
-                let pair = self.pair(c, model)?;
+                let (frustums, pair) = (c.frustums(model), self.pair(c, model)?);
                 Ok(targets
                     .iter()
                     .enumerate()
-                    .filter(|(_, t)| self.covers_with(c, model, &pair, t))
+                    .filter(|(_, t)| self.covers_with(&frustums, &pair, t))
                     .map(|(i, _)| i as u32)
                     .collect())
             })

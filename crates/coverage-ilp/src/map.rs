@@ -54,7 +54,7 @@ impl Planner {
                 })?;
                 let model =
                     models.get(c.lens).ok_or_else(|| crate::instance::bad("lens", format!("lens {}", c.lens)))?;
-                Ok((c, model, self.pair(c, model)?))
+                Ok((c.frustums(model), self.pair(c, model)?))
             })
             .collect::<Result<Vec<_>>>()?;
         let mut counts = vec![0u32; nx * ny];
@@ -67,7 +67,7 @@ impl Planner {
                 );
                 let t = Target { point: p, normal: None, position: 0 };
                 counts[iy * nx + ix] =
-                    chosen.iter().filter(|(c, model, pair)| self.covers_with(c, model, pair, &t)).count() as u32;
+                    chosen.iter().filter(|(frustums, pair)| self.covers_with(frustums, pair, &t)).count() as u32;
             }
         }
         Ok(FloorMap { cell, nx, ny, height, counts })

@@ -14,7 +14,7 @@ use imss_core::check;
 use imss_core::nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::camera::CameraPose;
+use crate::camera::{CameraModel, CameraPose, Frustum};
 use crate::error::{Error, Result};
 use crate::space::Space;
 
@@ -147,6 +147,12 @@ pub struct StereoCandidate {
 }
 
 impl StereoCandidate {
+    /// The view tests of the two cameras under `model` (see [`Frustum`]), made once for many
+    /// points.
+    pub fn frustums(&self, model: &CameraModel) -> [Frustum; 2] {
+        [self.poses.0.frustum(model), self.poses.1.frustum(model)]
+    }
+
     /// Whether the two cameras hang on different walls (of `mounts`, the list the candidate
     /// indexes; false for mounts it does not have).
     pub fn across_corner(&self, mounts: &[Mount]) -> bool {

@@ -89,9 +89,8 @@ struct Curvature {
     e_w: f64,
 }
 
-///
-/// `gram` is `$J^\top J$` at `theta` when the caller has it (training's last), else it is
-/// formed here.
+/// The curvature of the mode at `theta` under `$\alpha, \beta$`; `gram` is `$J^\top J$` at
+/// `theta` when the caller has it (training's last), else it is formed here.
 fn curvature(
     arch: &Architecture,
     theta: &DVector<f64>,
@@ -101,14 +100,10 @@ fn curvature(
 ) -> Option<Curvature> {
     let e_d = 0.5 * (arch.forward(theta, x) - y).norm_squared();
     let e_w = 0.5 * theta.norm_squared();
-    let w = theta.len();
     let gram = gram.unwrap_or_else(|| normal_equations(arch, theta, (x, y)).1);
     // Through the eigenvalues λ of JᵀJ (MacKay's form): A's are βλ + α, well defined however
     // small α is against β‖JᵀJ‖, where a Cholesky factor of A would lose it to rounding.
-    let lambda: Vec<f64> = imss_lm::normal::symmetric_eigenvalues(&gram, imss_lm::normal::Backend::for_eigen(w))
-        .into_iter()
-        .map(|l| l.max(0.0) * beta)
-        .collect();
+    let lambda = scaled_eigenvalues(&gram, beta);
     let log_det = lambda.iter().map(|l| (l + alpha).ln()).sum::<f64>();
     let gamma = lambda.iter().map(|l| l / (l + alpha)).sum::<f64>();
     (e_d.is_finite() && e_w.is_finite() && log_det.is_finite()).then_some(Curvature { gamma, log_det, e_d, e_w })
@@ -140,11 +135,15 @@ fn effective_parameters(gram: &DMatrix<f64>, alpha: f64, beta: f64) -> f64 {
     if let Some(t) = imss_lm::normal::trace_of_inverse(&a) {
         return (w as f64 - alpha * t).max(0.0);
     }
-    imss_lm::normal::symmetric_eigenvalues(gram, imss_lm::normal::Backend::for_eigen(w))
+    scaled_eigenvalues(gram, beta).into_iter().map(|l| l / (l + alpha)).sum()
+}
+
+/// The eigenvalues `$\beta\lambda$` of `$\beta J^\top J$` (rounding's negative ones at zero).
+fn scaled_eigenvalues(gram: &DMatrix<f64>, beta: f64) -> Vec<f64> {
+    imss_lm::normal::symmetric_eigenvalues(gram, imss_lm::normal::Backend::for_eigen(gram.nrows()))
         .into_iter()
         .map(|l| l.max(0.0) * beta)
-        .map(|l| l / (l + alpha))
-        .sum()
+        .collect()
 }
 
 /// The residuals `$e = f(x) - y$`, `$J^\top J$` and `$J^\top e$` of the network at `theta`,

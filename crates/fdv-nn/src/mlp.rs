@@ -94,7 +94,7 @@ impl Architecture {
     /// The outputs for the rows of `x` (samples × inputs).
     pub fn forward(&self, theta: &DVector<f64>, x: &DMatrix<f64>) -> DVector<f64> {
         let (acts, _) = self.activations(theta, x);
-        acts.last().map(|a| a.column(0).into_owned()).unwrap_or_else(|| DVector::zeros(x.nrows()))
+        output(&acts, x.nrows())
     }
 
     /// Per layer the activations `a_l` (samples × units) and pre-activations `z_l`.
@@ -146,7 +146,7 @@ impl Architecture {
         let layers = self.layers();
         let (acts, zs) = self.activations(theta, x);
         let n = x.nrows();
-        let f = acts.last().map(|a| a.column(0).into_owned()).unwrap_or_else(|| DVector::zeros(n));
+        let f = output(&acts, n);
         let r = e(&f);
         let mut g = DVector::zeros(self.parameters());
         let mut delta = DMatrix::from_column_slice(n, 1, r.as_slice());
@@ -202,8 +202,13 @@ impl Architecture {
                 delta = self.back(theta, (at, out, inp), &delta, (&zs[l - 1], &acts[l]));
             }
         }
-        acts.last().map(|a| a.column(0).into_owned()).unwrap_or_else(|| DVector::zeros(n))
+        output(&acts, n)
     }
+}
+
+/// The network's outputs: the last layer's single column (zeros for `n` samples without one).
+fn output(acts: &[DMatrix<f64>], n: usize) -> DVector<f64> {
+    acts.last().map(|a| a.column(0).into_owned()).unwrap_or_else(|| DVector::zeros(n))
 }
 
 #[cfg(test)]

@@ -236,11 +236,7 @@ impl Ensemble {
         // The value's error, estimated by the .632+ bootstrap (Efron & Tibshirani 1997) from
         // its training error and the out-of-bag error: the members see about 63.2 % of the
         // sources, so the out-of-bag error overstates that of networks trained on them all.
-        let mut fitted_value = DVector::zeros(n);
-        for net in &value_networks {
-            fitted_value += net.predict(x)? / value_networks.len() as f64;
-        }
-        let value_residual = Some(point_632_plus(y, &fitted_value, residual));
+        let value_residual = Some(point_632_plus(y, &mean_prediction(&value_networks, x)?, residual));
         Ok(QualityModel {
             networks: fitted.into_iter().map(|(n, _)| n).collect(),
             value_networks,
@@ -336,18 +332,15 @@ impl QualityModel {
     /// As [`Network::predict`].
     pub fn predict(&self, x: &DMatrix<f64>) -> Result<Vec<Prediction>> {
         let preds: Vec<DVector<f64>> = self.networks.iter().map(|n| n.predict(x)).collect::<Result<_>>()?;
-        let values: Vec<DVector<f64>> = self.value_networks.iter().map(|n| n.predict(x)).collect::<Result<_>>()?;
-        let r = if values.is_empty() { self.residual } else { self.value_residual.unwrap_or(self.residual) };
+        // A model saved before the value's networks has neither them nor their residual.
+        let values = (!self.value_networks.is_empty()).then(|| mean_prediction(&self.value_networks, x)).transpose()?;
+        let r = self.value_residual.unwrap_or(self.residual);
         let base = (r * r - self.mean_spread2).max(0.0);
         Ok((0..x.nrows())
             .map(|i| {
                 let v: Vec<f64> = preds.iter().map(|p| p[i]).collect();
                 let (mean, spread) = mean_std(&v);
-                let value = if values.is_empty() {
-                    mean
-                } else {
-                    values.iter().map(|p| p[i]).sum::<f64>() / values.len() as f64
-                };
+                let value = values.as_ref().map_or(mean, |m| m[i]);
                 let uncertainty = (base + spread * spread).sqrt();
                 Prediction { value, uncertainty, spread, interval: self.coverage_factor * uncertainty }
             })
@@ -362,6 +355,15 @@ impl QualityModel {
         let p = self.predict(x)?;
         Ok(DVector::from_iterator(p.len(), p.iter().map(|q| q.value)))
     }
+}
+
+/// The mean of `networks`' predictions for the rows of `x` (`networks` not empty).
+fn mean_prediction(networks: &[Network], x: &DMatrix<f64>) -> Result<DVector<f64>> {
+    let mut sum = DVector::zeros(x.nrows());
+    for net in networks {
+        sum += net.predict(x)?;
+    }
+    Ok(sum / networks.len() as f64)
 }
 
 /// The .632+ bootstrap estimate (Efron & Tibshirani 1997) of the RMS error of a model fitted to

@@ -139,8 +139,7 @@ impl FrameQuality {
         condition: Option<Distortion>,
         rng: &mut R,
     ) -> Result<Assessment> {
-        let reference =
-            self.references.get(pair).ok_or_else(|| Error::invalid("quality", format!("no pair {pair}")))?;
+        let reference = self.reference(pair)?;
         let x = reference.image();
         let mut y = Distortion::Noise(SENSOR_NOISE).apply(x, rng)?;
         let mut imp = 0.0;
@@ -158,10 +157,14 @@ impl FrameQuality {
     /// # Errors
     /// A pair without a reference.
     pub fn impairment(&self, pair: usize, condition: Option<Distortion>) -> Result<f64> {
-        let x = self.references.get(pair).ok_or_else(|| Error::invalid("quality", format!("no pair {pair}")))?;
+        let x = self.reference(pair)?;
         Ok(match condition {
             Some(d) => impairment(&d, x.image())?,
             None => 0.0,
         })
+    }
+
+    fn reference(&self, pair: usize) -> Result<&Reference> {
+        self.references.get(pair).ok_or_else(|| Error::invalid("quality", format!("no pair {pair}")))
     }
 }

@@ -174,7 +174,7 @@ impl View {
     /// The two cameras' view tests with their trigonometry done once, for
     /// [`View::sees_through`] on many points.
     pub fn frustums(&self) -> [Frustum; 2] {
-        [self.candidate.poses.0.frustum(&self.model), self.candidate.poses.1.frustum(&self.model)]
+        self.candidate.frustums(&self.model)
     }
 
     /// [`View::sees`] with the cameras' view tests `frustums` from [`View::frustums`] (the same

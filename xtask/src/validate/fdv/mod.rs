@@ -437,6 +437,8 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
     let members = ctx.size(10, 6);
     let small = study(ctx, "small", &PanelSpec::small_noisy(), ctx.size(8, 4), members, Broken::NoPrior)?;
     let large = study(ctx, "large", &PanelSpec::large_clean(), ctx.size(2, 1), members, Broken::Shuffled)?;
+    // The committed panels and scikit-learn's figures on them, read once for both presets.
+    let peers = crate::peers::quality::recorded()?;
     let seed = ctx.seed_for("fdv.bootstrap");
     // Small noisy sets: the network must not lose to ridge beyond the sampling error.
     let rmse_gap = |s: &Study, net: &[f64]| s.interval(net, seed, |a, b, t| rmse_of(a, t) - rmse_of(b, t));
@@ -533,8 +535,8 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
         .with("interval_95", json!(large_s))
         .with("permutation_importance", json!(importance))
         .control(MISALIGNED, large_s_c.0),
-        sklearn_claim(ctx, "small", Broken::NoPrior)?,
-        sklearn_claim(ctx, "large", Broken::Shuffled)?,
+        sklearn_claim(ctx, &peers, "small", Broken::NoPrior)?,
+        sklearn_claim(ctx, &peers, "large", Broken::Shuffled)?,
         small.calibration(ctx, "fdv.qi.calibration_small", "the small noisy preset")?,
         large.calibration(ctx, "fdv.qi.calibration_large", "the large clean preset")?,
     ])
@@ -547,8 +549,12 @@ fn model_claims(ctx: &mut Context) -> Result<Vec<Claim>> {
 /// best `MLPRegressor` configuration, with every configuration's figures and the gap's 95 %
 /// bootstrap interval over sources in its details. The control is the preset's broken model
 /// (`control`) on the same panels.
-fn sklearn_claim(ctx: &Context, preset: &str, control: Broken) -> Result<Claim> {
-    let (recorded, figures) = crate::peers::quality::recorded()?;
+fn sklearn_claim(
+    ctx: &Context,
+    (recorded, figures): &(Vec<crate::peers::quality::Recorded>, crate::peers::quality::Sklearn),
+    preset: &str,
+    control: Broken,
+) -> Result<Claim> {
     let members = ctx.size(10, 6);
     let panels: Vec<&crate::peers::quality::Recorded> = recorded.iter().filter(|r| r.preset == preset).collect();
     let Some(first) = panels.first() else {
@@ -591,14 +597,16 @@ fn sklearn_claim(ctx: &Context, preset: &str, control: Broken) -> Result<Claim> 
             (c.clone(), json!({"rmse": r, "pearson": p, "fit_seconds": seconds}))
         })
         .collect();
-    let (label, broken) = match control {
-        Broken::NoPrior => {
-            ("the four committed small noisy panels (PanelSpec::small_noisy, 480 items, 160 sources)", NO_PRIOR)
-        }
-        Broken::Shuffled => {
-            ("the committed large clean panel (PanelSpec::large_clean, 1000 items, 200 sources)", MISALIGNED)
-        }
+    let broken = match control {
+        Broken::NoPrior => NO_PRIOR,
+        Broken::Shuffled => MISALIGNED,
     };
+    let label = format!(
+        "the committed {preset} panels ({} of them, {} items, {} sources)",
+        panels.len(),
+        t.len(),
+        study.sources.len()
+    );
     Ok(Claim::new(
         &format!("fdv.nn.sklearn_{preset}"),
         "VIII",
