@@ -6,8 +6,11 @@
 //! ascent from its parent's multipliers bounds it, the node is pruned once its bound reaches
 //! the incumbent's cost (less one for integral costs), fixings by reduced cost follow, and the
 //! node branches on the candidate whose averaged subproblem value is nearest ½, the child with
-//! the candidate in first. The plan is proven optimal when no node is left; at the time limit
-//! the best plan is returned with the lowest bound of the nodes still open.
+//! the candidate in first. The row-weighting local search ([`primal::LocalSearch`]) starts from
+//! the root's best plan and continues for a while every few dozen nodes, so that a search
+//! that runs long gives a growing share to finding the plan its proof needs. The plan is
+//! proven optimal when no node is left; at the time limit the best plan is returned with the
+//! lowest bound of the nodes still open.
 //!
 //! [`Backend::SetCover`]: crate::Backend::SetCover
 
@@ -52,6 +55,13 @@ const ROOT: Steps = Steps { max: 4000, lambda: 1.0, patience: 40 };
 const NODE: Steps = Steps { max: 150, lambda: 0.3, patience: 10 };
 /// Iterations of the root's local search.
 const LOCAL_SEARCH: usize = 20_000;
+/// The local search continues every this many nodes of the branch and bound, for
+/// [`LOCAL_CHUNK`] iterations: about a third of the search's time on the scaling family, where
+/// the branch and bound alone did not find the 7 m, k = 2 instance's optimum in 60 s (its
+/// proof from there takes 11 s) and the local search did after 142 000 iterations.
+const LOCAL_EVERY: usize = 64;
+/// Iterations of each continuation of the local search.
+const LOCAL_CHUNK: usize = 10_000;
 /// Rounds of [`refine`].
 const REFINE_ROUNDS: usize = 24;
 /// Each refining round's ascent.
@@ -92,10 +102,12 @@ pub(crate) fn search(
     offer(p, root_ascent.plan.clone(), &mut best, &mut upper);
     offer(p, primal::plan(p, &root, &root_ascent.best.u, upper, f64::INFINITY, deadline), &mut best, &mut upper);
     refine(p, &root, &root_ascent, &mut best, &mut upper, deadline);
-    if let Some((_, x)) = best.clone()
+    // The local search from the best plan, continued during the branch and bound.
+    let mut local = best.as_ref().map(|(c, x)| primal::LocalSearch::new(p, Node::root(p), x, *c));
+    if let Some(ls) = local.as_mut()
         && root_ascent.bound < p.prune_at(upper)
     {
-        offer(p, primal::local_search(p, &root, &x, LOCAL_SEARCH, deadline), &mut best, &mut upper);
+        offer(p, ls.run(p, LOCAL_SEARCH, deadline), &mut best, &mut upper);
     }
     let root_bound = root_ascent.bound;
     // The lowest bound over the open nodes, and no higher than the best plan (what the closed
@@ -136,6 +148,21 @@ pub(crate) fn search(
             continue;
         }
         nodes += 1;
+        if nodes % LOCAL_EVERY == 0 {
+            // The local search's share; restarted from the incumbent when the search found a
+            // better plan than it has.
+            if local.as_ref().is_none_or(|ls| ls.upper() > upper)
+                && let Some((c, x)) = best.as_ref()
+            {
+                local = Some(primal::LocalSearch::new(p, Node::root(p), x, *c));
+            }
+            if let Some(ls) = local.as_mut()
+                && offer(p, ls.run(p, LOCAL_CHUNK, deadline), &mut best, &mut upper)
+            {
+                last_report = Instant::now();
+                report(&progress(&best, lowest(&stack, parent), nodes, stack.len()));
+            }
+        }
         let ascent = ascend(p, &node, m, &mut upper, NODE, deadline, &mut |_, _| {});
         let improved = offer(p, ascent.plan.clone(), &mut best, &mut upper)
             | offer(

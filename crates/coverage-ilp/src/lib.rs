@@ -101,17 +101,26 @@
 //! | 5 m, 2, 2 | 496 × 260 | 18 | 0.16 | 0.15 | 0.07 |
 //! | 7 m, 1, 1 | 48 × 48 | 38 | 0.02 | 0.01 | 0.01 |
 //! | 7 m, 1, 2 | 384 × 456 | 40 | 0.14 | 0.09 | 0.10 |
-//! | 7 m, 2, 1 | 484 × 502 | 18 | 3.29 | 16.5 | 1.75 |
-//! | 7 m, 2, 2 | 816 × 676 | 31 | 16.5 | > 60 (32) | > 60 (32) |
+//! | 7 m, 2, 1 | 484 × 502 | 18 | 3.29 | 16.5 | 2.68 |
+//! | 7 m, 2, 2 | 816 × 676 | 31 | 16.5 | > 60 (32) | 23.9 |
 //! | 10 m, 1, 1 | 378 × 616 | 56 | 0.29 | 0.84 | 0.24 |
 //! | 10 m, 1, 2 | 614 × 1146 | 80 | 1.83 | 6.27 | 0.97 |
 //! | 10 m, 2, 1 | 874 × 1324 | 34 | 29.4 | > 60 (36) | > 60 (34) |
 //! | 10 m, 2, 2 | 1292 × 1516 | ≤ 64 | > 120 (64) | > 60 (66) | > 60 (64) |
 //!
 //! At the limit each backend returns its best plan (in parentheses) with its proven gap.
-//! `SetCover` is the fastest where the instance is proven within seconds; on the hardest its
-//! Lagrangian bound (within 0.3 of the LP's: 29.62 against 29.87 on the 7 m, k = 2 instance)
-//! needs more branching than HiGHS's cuts do, so it is not the default yet. The depth test of
+//! `SetCover` is the fastest where the instance is proven within seconds. On the 7 m, k = 2
+//! instance its row-weighting local search, continued during the branch and bound, finds the
+//! optimum after about 140 000 iterations, and the proof from there takes 11 s (before the
+//! search was continued, the branch and bound had not found it in 60 s). On the 10 m rooms
+//! with two tilts its Lagrangian bound (31.62 for k = 1; the LP's 31.83, the optimum 34)
+//! leaves a gap of more than two that depth-first branching on single candidates does not
+//! close within 60 s. HiGHS does not close it at the root either (its cuts leave the bound at
+//! the LP's): it proves the optimum in 456 nodes by strong branching and by the square
+//! room's symmetry (it finds an orbitope: the room's reflections map plans to plans), which
+//! this solver does not use yet. `microlp` stays the default for now: a change of default
+//! changes the plan (another of the equally few pairs) of every room planned with the
+//! defaults, and with it the system's figures. The depth test of
 //! the pair's actual geometry (not the parallel approximation of earlier versions) changed
 //! these instances; the table and the committed HiGHS figures are of the current model.
 //!

@@ -206,89 +206,294 @@ pub(crate) fn exchange(p: &Problem, node: &Node, x: &mut [bool], deadline: Insta
     }
 }
 
-/// Row-weighting local search from the plan `x` below `node` (after Gao et al.'s RWLS for set
+/// Row-weighting local search from a plan below a node (after Gao, Weise & Li's RWLS for set
 /// covering, 2015, extended to demands `$k_t$`, costs and groups): below the best plan's cost
 /// it swaps a chosen candidate out (the least weighted loss per cost, not the one just added)
 /// and a candidate in that serves a random short target (the most weighted gain per cost,
-/// sharing no group with the plan, not the one just removed), and raises the weight of every
-/// target still short; each time the plan covers everything it is the new best, and the
-/// candidate of least loss leaves. Returns the best plan found when it is cheaper than `x`.
-pub(crate) fn local_search(
-    p: &Problem,
-    node: &Node,
-    x: &[bool],
-    iterations: usize,
-    deadline: Instant,
-) -> Option<(f64, Vec<bool>)> {
-    let n = p.n();
-    let mut x = x.to_vec();
-    let mut tally = Tally::of(p, &x);
-    let mut weight = vec![1.0f64; p.rows.len()];
-    let mut cost = p.cost_of(&x);
-    let start = cost;
-    let mut best: Option<(f64, Vec<bool>)> = None;
-    let (mut last_in, mut last_out) = (usize::MAX, usize::MAX);
-    let mut stream = Stream::new(0x2545_F491_4F6C_DD1D);
-    // The weighted loss of taking s out.
-    let loss = |s: usize, cover: &[u32], weight: &[f64]| -> f64 {
-        p.cols[s].iter().filter(|&&t| cover[t as usize] <= p.demand[t as usize]).map(|&t| weight[t as usize]).sum()
-    };
-    let out_of = |x: &[bool], cover: &[u32], weight: &[f64], avoid: usize| {
-        (0..n).filter(|&s| x[s] && node.fix[s] == Fix::Free && s != avoid).min_by(|&a, &b| {
-            let (la, lb) = (loss(a, cover, weight) / p.cost[a].max(1e-9), loss(b, cover, weight) / p.cost[b].max(1e-9));
-            la.total_cmp(&lb).then(a.cmp(&b))
-        })
-    };
-    // The targets short of their demand.
-    let short_of = |cover: &[u32]| -> Vec<usize> { (0..p.rows.len()).filter(|&t| cover[t] < p.demand[t]).collect() };
-    let mut short = short_of(&tally.cover);
-    for i in 0..iterations {
-        if i % 256 == 255 && Instant::now() >= deadline {
-            break;
-        }
-        if short.is_empty() {
-            if cost < best.as_ref().map_or(start, |b| b.0) - 1e-9 {
-                best = Some((cost, x.clone()));
-            }
-            // Below the best again: the candidate of least loss leaves.
-            let Some(s) = out_of(&x, &tally.cover, &weight, usize::MAX) else { break };
-            tally.set(p, &mut x, s, false);
-            cost -= p.cost[s];
-            last_out = s;
-            short = short_of(&tally.cover);
-            continue;
-        }
-        if let Some(s) = out_of(&x, &tally.cover, &weight, last_in) {
-            tally.set(p, &mut x, s, false);
-            cost -= p.cost[s];
-            last_out = s;
-        }
-        let cover = &tally.cover;
-        let after = short_of(cover);
-        let t = after[(stream.next() >> 33) as usize % after.len()];
-        let gain = |s: usize| -> f64 {
-            p.cols[s].iter().filter(|&&t| cover[t as usize] < p.demand[t as usize]).map(|&t| weight[t as usize]).sum()
-        };
-        let add = p.rows[t]
-            .iter()
-            .map(|&s| s as usize)
-            .filter(|&s| !x[s] && node.fix[s] == Fix::Free && s != last_out)
-            .filter(|&s| p.in_groups[s].iter().all(|&g| tally.used[g as usize] == 0))
-            .max_by(|&a, &b| {
-                (gain(a) / p.cost[a].max(1e-9)).total_cmp(&(gain(b) / p.cost[b].max(1e-9))).then(b.cmp(&a))
-            });
-        if let Some(s) = add {
-            tally.set(p, &mut x, s, true);
-            cost += p.cost[s];
-            last_in = s;
-        }
-        // Still short after the swap: heavier, and the next step's short targets.
-        short = short_of(&tally.cover);
-        for &t in &short {
-            weight[t] += 1.0;
+/// sharing no group with the plan, not the one just removed), and raises the weight of every target still short; each time the plan covers
+/// everything it is the new best, and the candidate of least loss leaves.
+///
+/// The search is resumable: [`LocalSearch::run`] continues it for a number of iterations, so
+/// that the branch and bound can give it a share of its time. The losses and gains are kept
+/// up to date as the plan changes ([`Scores`]), so that an iteration costs the rows of the two
+/// candidates it moves, not a pass over every candidate.
+pub(crate) struct LocalSearch {
+    node: Node,
+    state: Scores,
+    /// The cost to beat.
+    upper: f64,
+    last_in: usize,
+    last_out: usize,
+    stream: Stream,
+}
+
+impl LocalSearch {
+    /// The search below `node` from the plan `x` (its candidates fixed out dropped, those
+    /// fixed in added), for plans cheaper than `upper`.
+    pub(crate) fn new(p: &Problem, node: Node, x: &[bool], upper: f64) -> Self {
+        let x: Vec<bool> = x.iter().zip(&node.fix).map(|(&x, f)| *f == Fix::One || (x && *f == Fix::Free)).collect();
+        let state = Scores::of(p, &node, &x);
+        Self {
+            node,
+            state,
+            upper,
+            last_in: usize::MAX,
+            last_out: usize::MAX,
+            stream: Stream::new(0x2545_F491_4F6C_DD1D),
         }
     }
-    best
+
+    /// `iterations` more steps (fewer when `deadline` passes): the cheapest plan found in them
+    /// when it is cheaper than every plan before.
+    pub(crate) fn run(&mut self, p: &Problem, iterations: usize, deadline: Instant) -> Option<(f64, Vec<bool>)> {
+        let mut found = None;
+        let state = &mut self.state;
+        for i in 0..iterations {
+            if i % 256 == 255 && Instant::now() >= deadline {
+                break;
+            }
+            if state.short.len() == 0 {
+                if state.cost < self.upper - 1e-9 {
+                    self.upper = state.cost;
+                    found = Some((state.cost, state.x.clone()));
+                }
+                // Below the best again: the candidate of least loss leaves.
+                let Some(s) = state.least_loss(p, usize::MAX) else { break };
+                state.set(p, s, false);
+                self.last_out = s;
+                continue;
+            }
+            if let Some(s) = state.least_loss(p, self.last_in) {
+                state.set(p, s, false);
+                self.last_out = s;
+            }
+            let t = state.short.nth((self.stream.next() >> 33) as usize % state.short.len());
+            if let Some(s) = state.most_gain(p, &self.node, t, self.last_out) {
+                state.set(p, s, true);
+                self.last_in = s;
+            }
+            // Still short after the swap: heavier.
+            state.weigh_short(p);
+        }
+        found
+    }
+
+    /// The cost the search must beat.
+    pub(crate) fn upper(&self) -> f64 {
+        self.upper
+    }
+}
+
+/// The local search's plan with its weighted scores: per target its cover, weight and whether
+/// it is short; per candidate in the plan its loss (the weights of the targets it alone keeps
+/// at their demand, `$\sum_{t \in S_s,\ \mathrm{cover}_t \le k_t} w_t$`), per candidate out of it
+/// its gain (the weights of the short targets it serves, `$\sum_{t \in S_s,\ \mathrm{cover}_t <
+/// k_t} w_t$`).
+struct Scores {
+    x: Vec<bool>,
+    cost: f64,
+    tally: Tally,
+    weight: Vec<f64>,
+    score: Vec<f64>,
+    /// The free candidates in the plan.
+    chosen: Vec<usize>,
+    /// Each candidate's place in `chosen`.
+    place: Vec<usize>,
+    short: Ranked,
+}
+
+impl Scores {
+    fn of(p: &Problem, node: &Node, x: &[bool]) -> Self {
+        let tally = Tally::of(p, x);
+        let mut short = Ranked::new(p.rows.len());
+        for t in (0..p.rows.len()).filter(|&t| tally.cover[t] < p.demand[t]) {
+            short.insert(t);
+        }
+        let chosen: Vec<usize> = (0..p.n()).filter(|&s| x[s] && node.fix[s] == Fix::Free).collect();
+        let mut place = vec![usize::MAX; p.n()];
+        for (i, &s) in chosen.iter().enumerate() {
+            place[s] = i;
+        }
+        let mut state = Self {
+            x: x.to_vec(),
+            cost: p.cost_of(x),
+            tally,
+            weight: vec![1.0; p.rows.len()],
+            score: vec![0.0; p.n()],
+            chosen,
+            place,
+            short,
+        };
+        for s in 0..p.n() {
+            state.score[s] = state.rescore(p, s);
+        }
+        state
+    }
+
+    /// Whether target `t` counts in the score of a candidate in the plan (`on`) or out of it.
+    fn counts(&self, p: &Problem, t: usize, on: bool) -> bool {
+        if on { self.tally.cover[t] <= p.demand[t] } else { self.tally.cover[t] < p.demand[t] }
+    }
+
+    /// `s`'s score from its targets.
+    fn rescore(&self, p: &Problem, s: usize) -> f64 {
+        let on = self.x[s];
+        p.cols[s].iter().map(|&t| t as usize).filter(|&t| self.counts(p, t, on)).map(|t| self.weight[t]).sum()
+    }
+
+    /// Puts the free candidate `s` into the plan (`on`) or takes it out, with every score its
+    /// targets' new covers change.
+    fn set(&mut self, p: &Problem, s: usize, on: bool) {
+        for &t in &p.cols[s] {
+            let t = t as usize;
+            let before: [bool; 2] = [self.counts(p, t, false), self.counts(p, t, true)];
+            if on {
+                self.tally.cover[t] += 1
+            } else {
+                self.tally.cover[t] -= 1
+            }
+            let after: [bool; 2] = [self.counts(p, t, false), self.counts(p, t, true)];
+            if before != after {
+                for &o in &p.rows[t] {
+                    let o = o as usize;
+                    let i = usize::from(self.x[o]);
+                    if o != s && before[i] != after[i] {
+                        self.score[o] += if after[i] { self.weight[t] } else { -self.weight[t] };
+                    }
+                }
+            }
+            if before[0] != after[0] {
+                if after[0] { self.short.insert(t) } else { self.short.remove(t) }
+            }
+        }
+        for &g in &p.in_groups[s] {
+            if on { self.tally.used[g as usize] += 1 } else { self.tally.used[g as usize] -= 1 }
+        }
+        self.x[s] = on;
+        if on {
+            self.cost += p.cost[s];
+            self.place[s] = self.chosen.len();
+            self.chosen.push(s);
+        } else {
+            self.cost -= p.cost[s];
+            let i = self.place[s];
+            self.chosen.swap_remove(i);
+            if let Some(&moved) = self.chosen.get(i) {
+                self.place[moved] = i;
+            }
+            self.place[s] = usize::MAX;
+        }
+        self.score[s] = self.rescore(p, s);
+    }
+
+    /// The chosen free candidate of least loss per cost other than `avoid` (the lowest index
+    /// among equals).
+    fn least_loss(&self, p: &Problem, avoid: usize) -> Option<usize> {
+        let ratio = |s: usize| self.score[s] / p.cost[s].max(1e-9);
+        self.chosen
+            .iter()
+            .copied()
+            .filter(|&s| s != avoid)
+            .min_by(|&a, &b| ratio(a).total_cmp(&ratio(b)).then(a.cmp(&b)))
+    }
+
+    /// The free candidate out of the plan that serves `t` with the most gain per cost, is not
+    /// `avoid` and shares no group with the plan (the lowest index among equals).
+    fn most_gain(&self, p: &Problem, node: &Node, t: usize, avoid: usize) -> Option<usize> {
+        let ratio = |s: usize| self.score[s] / p.cost[s].max(1e-9);
+        p.rows[t]
+            .iter()
+            .map(|&s| s as usize)
+            .filter(|&s| !self.x[s] && node.fix[s] == Fix::Free && s != avoid)
+            .filter(|&s| p.in_groups[s].iter().all(|&g| self.tally.used[g as usize] == 0))
+            .max_by(|&a, &b| ratio(a).total_cmp(&ratio(b)).then(b.cmp(&a)))
+    }
+
+    /// Raises the weight of every short target by one, and with it every score that counts it
+    /// (a short target counts for every candidate that covers it, in the plan or out).
+    fn weigh_short(&mut self, p: &Problem) {
+        for &t in self.short.members() {
+            self.weight[t] += 1.0;
+            for &o in &p.rows[t] {
+                self.score[o as usize] += 1.0;
+            }
+        }
+    }
+}
+
+/// A set of targets that gives its `i`-th smallest member in logarithmic time (a Fenwick tree
+/// of memberships): the local search draws a short target by its rank among the short ones.
+struct Ranked {
+    tree: Vec<u32>,
+    member: Vec<bool>,
+    /// The members in no order, and each member's place there.
+    list: Vec<usize>,
+    place: Vec<usize>,
+}
+
+impl Ranked {
+    fn new(size: usize) -> Self {
+        Self { tree: vec![0; size + 1], member: vec![false; size], list: Vec::new(), place: vec![usize::MAX; size] }
+    }
+
+    fn len(&self) -> usize {
+        self.list.len()
+    }
+
+    fn add(&mut self, t: usize, on: bool) {
+        if self.member[t] == on {
+            return;
+        }
+        self.member[t] = on;
+        if on {
+            self.place[t] = self.list.len();
+            self.list.push(t);
+        } else {
+            let i = self.place[t];
+            self.list.swap_remove(i);
+            if let Some(&moved) = self.list.get(i) {
+                self.place[moved] = i;
+            }
+        }
+        let mut i = t + 1;
+        while i < self.tree.len() {
+            if on {
+                self.tree[i] += 1
+            } else {
+                self.tree[i] -= 1
+            }
+            i += i & i.wrapping_neg();
+        }
+    }
+
+    fn insert(&mut self, t: usize) {
+        self.add(t, true);
+    }
+
+    fn remove(&mut self, t: usize) {
+        self.add(t, false);
+    }
+
+    /// The member of rank `i` (from 0; `i < len`).
+    fn nth(&self, i: usize) -> usize {
+        let mut pos = 0;
+        let mut left = i as u32 + 1;
+        let mut step = (self.tree.len() - 1).next_power_of_two();
+        while step > 0 {
+            let next = pos + step;
+            if next < self.tree.len() && self.tree[next] < left {
+                pos = next;
+                left -= self.tree[next];
+            }
+            step >>= 1;
+        }
+        pos
+    }
+
+    /// The members, in no particular order.
+    fn members(&self) -> &[usize] {
+        &self.list
+    }
 }
 
 /// How many times a plan covers each target and uses each group.
@@ -337,5 +542,39 @@ impl Stream {
     pub(crate) fn next(&mut self) -> u64 {
         self.0 = self.0.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
         self.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The scores kept up to date equal the scores computed afresh, the short set is the
+    /// targets below their demand (its ranks in increasing order), and the plans found are
+    /// feasible and cheaper than the start.
+    #[test]
+    fn local_search_keeps_its_scores_and_finds_cheaper_plans() {
+        let inst = crate::presets::scaling(5.0, 2, 2).expect("a preset");
+        let p = Problem::new(&inst);
+        let start = vec![true; p.n()];
+        let everything = p.cost_of(&start);
+        let mut ls = LocalSearch::new(&p, Node::root(&p), &start, everything);
+        let deadline = Instant::now() + std::time::Duration::from_secs(60);
+        let mut last = everything;
+        for _ in 0..20 {
+            if let Some((cost, x)) = ls.run(&p, 500, deadline) {
+                assert!(cost < last && p.feasible(&x) && (p.cost_of(&x) - cost).abs() < 1e-9);
+                last = cost;
+            }
+            let st = &ls.state;
+            for s in 0..p.n() {
+                assert_eq!(st.score[s], st.rescore(&p, s), "candidate {s}");
+            }
+            let short: Vec<usize> = (0..p.rows.len()).filter(|&t| st.tally.cover[t] < p.demand[t]).collect();
+            let ranked: Vec<usize> = (0..st.short.len()).map(|i| st.short.nth(i)).collect();
+            assert_eq!(ranked, short);
+            assert!((st.cost - p.cost_of(&st.x)).abs() < 1e-9);
+        }
+        assert!(last < everything);
     }
 }

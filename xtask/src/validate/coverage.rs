@@ -664,7 +664,7 @@ fn against_highs(ctx: &mut Context) -> Result<Claim> {
     Ok(Claim::new(
         "coverage.solver.highs",
         "V",
-        "Our own covering solver (Lagrangian bounds, branch and bound) proves the same optimum as HiGHS on the scaling family's instances that HiGHS proves within 5 s (rooms of 5, 7 and 10 m, one or two tilts, k = 1 or 2; disagreements: not proven, or another cost). The harder three are solved and reported in full runs, not claimed: within 60 s our solver proves none of them (7 m and 10 m with two tilts, k = 2; 10 m, two tilts, k = 1), where HiGHS needs 16 s, 29 s and more than 120 s",
+        "Our own covering solver (Lagrangian bounds, branch and bound) proves the same optimum as HiGHS on the scaling family's instances that HiGHS proves within 5 s (rooms of 5, 7 and 10 m, one or two tilts, k = 1 or 2; disagreements: not proven, or another cost). The harder three (7 m and 10 m with two tilts, k = 2; 10 m, two tilts, k = 1; HiGHS 16 s, 33 s and more than 120 s) are solved and reported in full runs, with both solvers' status, bound and time, not claimed",
         "HiGHS (highspy), xtask/peers/figures/highs_cover.json",
         Check::AtMost(0.0),
         disagree as f64,
