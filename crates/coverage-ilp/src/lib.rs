@@ -112,7 +112,9 @@
 //! `SetCover` is the fastest where the instance is proven within seconds. On the 7 m, k = 2
 //! instance its row-weighting local search, continued during the branch and bound, finds the
 //! optimum after about 140 000 iterations, and the proof from there takes 11 s (before the
-//! search was continued, the branch and bound had not found it in 60 s). On the 10 m rooms
+//! search was continued, the branch and bound had not found it in 60 s); criterion (bench
+//! `planning`, the bench profile) gives 21.0 s, where HiGHS through highspy took 12.4 s and
+//! 13.9 s on the same machine at the same time. On the 10 m rooms
 //! with two tilts its Lagrangian bound (31.62 for k = 1; the LP's 31.83, the optimum 34)
 //! leaves a gap of more than two that depth-first branching on single candidates does not
 //! close within 60 s. HiGHS does not close it at the root either (its cuts leave the bound at
