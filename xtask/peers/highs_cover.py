@@ -14,7 +14,7 @@ import highspy
 import numpy as np
 
 LIMIT = 120.0
-FAMILY = [(w, t, k) for w in (5, 7, 10) for t in (1, 2) for k in (1, 2)]
+FAMILY = [(w, t, k) for w in (5, 7, 10, 14) for t in (1, 2) for k in (1, 2)]
 
 
 def solve(d):

@@ -107,24 +107,32 @@
 //! | 10 m, 1, 2 | 614 × 1146 | 80 | 1.83 | 6.27 | 0.97 |
 //! | 10 m, 2, 1 | 874 × 1324 | 34 | 29.4 | > 60 (36) | > 60 (34) |
 //! | 10 m, 2, 2 | 1292 × 1516 | ≤ 64 | > 120 (64) | > 60 (66) | > 60 (64) |
+//! | 14 m, 1, 1 | 1020 × 3608 | 159 | 0.52 | 0.08 | 1.14 |
+//! | 14 m, 1, 2 | 1020 × 3514 | 232 | 5.18 | 20.5 | > 60 (232) |
+//! | 14 m, 2, 1 | 2040 × 3630 | 129 | 3.91 | 1.15 | > 60 (129) |
+//! | 14 m, 2, 2 | 2040 × 3562 | ≤ 194 | > 120 (194) | > 60 (194) | > 60 (195) |
 //!
-//! At the limit each backend returns its best plan (in parentheses) with its proven gap.
-//! `SetCover` is the fastest where the instance is proven within seconds. On the 7 m, k = 2
-//! instance its row-weighting local search, continued during the branch and bound, finds the
-//! optimum after about 140 000 iterations, and the proof from there takes 11 s (before the
-//! search was continued, the branch and bound had not found it in 60 s); criterion (bench
-//! `planning`, the bench profile) gives 21.0 s, where HiGHS through highspy took 12.4 s and
-//! 13.9 s on the same machine at the same time. On the 10 m rooms
-//! with two tilts its Lagrangian bound (31.62 for k = 1; the LP's 31.83, the optimum 34)
-//! leaves a gap of more than two that depth-first branching on single candidates does not
-//! close within 60 s. HiGHS does not close it at the root either (its cuts leave the bound at
-//! the LP's): it proves the optimum in 456 nodes by strong branching and by the square
-//! room's symmetry (it finds an orbitope: the room's reflections map plans to plans), which
-//! this solver does not use yet. `microlp` stays the default for now: a change of default
-//! changes the plan (another of the equally few pairs) of every room planned with the
-//! defaults, and with it the system's figures. The depth test of
-//! the pair's actual geometry (not the parallel approximation of earlier versions) changed
-//! these instances; the table and the committed HiGHS figures are of the current model.
+//! The 14 m rows give the sizes before presolve and HiGHS's times from `highs_cover.py`. At
+//! the limit each backend returns its best plan (in parentheses) with its proven gap.
+//! `SetCover` is the fastest on the rooms up to 10 m where the instance is proven within
+//! seconds, but not on the 14 m room: there the LP's bound is 229.0 against the optimum 232
+//! (one tilt, k = 2) and 127.0 against 129 (two tilts, k = 1); `microlp`, with an LP at every
+//! node, proves them in 21 s and 1.2 s, and ours, with Lagrangian bounds within 0.2 of the
+//! LP's at the root and branching on the averaged subproblem solution, does not within 60 s.
+//! On the 7 m, k = 2 instance its row-weighting local search, continued during the branch and
+//! bound, finds the optimum after about 140 000 iterations, and the proof from there takes 11 s
+//! (before the search was continued, the branch and bound had not found it in 60 s); criterion
+//! (bench `planning`, the bench profile) gives 21.0 s, where HiGHS through highspy took 12.4 s and
+//! 13.9 s on the same machine at the same time. On the 10 m rooms with two tilts its Lagrangian
+//! bound (31.62 for k = 1; the LP's 31.83, the optimum 34) leaves a gap of more than two that
+//! depth-first branching on single candidates does not close within 60 s. HiGHS does not close it
+//! at the root either (its cuts leave the bound at the LP's): it proves the optimum in 456 nodes by
+//! strong branching and by the square room's symmetry (it finds an orbitope: the room's reflections
+//! map plans to plans), which this solver does not use yet. `microlp` stays the default: it is the
+//! faster on the 14 m room, and a change of default changes the plan (another of the equally few
+//! pairs) of every room planned with the defaults, and with it the system's figures. The depth test
+//! of the pair's actual geometry (not the parallel approximation of earlier versions) changed these
+//! instances; the table and the committed HiGHS figures are of the current model.
 //!
 //! # Where we depart from the thesis
 //! Papers V and VI's constraint equations are not available; the formulation is reconstructed

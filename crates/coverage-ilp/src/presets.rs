@@ -71,8 +71,8 @@ pub fn default_room() -> Result<(Planner, Vec<Position>)> {
 /// first `tilts` of its tilts (−30°, then −50°) and demand `k`: restricted to the targets some
 /// plan can cover under the mount groups ([`Instance::coverable`]), and then without the groups
 /// (a mount may carry several cameras; with the groups most of these rooms have no plan at
-/// all). Rooms of 5, 7 and
-/// 10 m with one or two tilts and `k` of 1 or 2 are the instances on which the backends
+/// all). Rooms of 5, 7, 10
+/// and 14 m with one or two tilts and `k` of 1 or 2 are the instances on which the backends
 /// ([`Backend`]) are compared.
 ///
 /// [`Backend`]: crate::Backend

@@ -1,8 +1,8 @@
 //! The covering instances of the comparison with HiGHS (`xtask/peers/highs_cover.py`), and
 //! HiGHS's figures on them.
 //!
-//! The instances are the scaling family (`coverage_ilp::presets::scaling`): rooms of 5, 7 and
-//! 10 m, one or two tilts, demand 1 or 2. `cargo xtask peers coverage --out DIR` writes them
+//! The instances are the scaling family (`coverage_ilp::presets::scaling`): rooms of 5, 7, 10
+//! and 14 m, one or two tilts, demand 1 or 2. `cargo xtask peers coverage --out DIR` writes them
 //! as instance files (`scaling-<width>-<tilts>-<k>.json`, the format of `imss plan
 //! --instance`); the script solves each with HiGHS (highspy, one thread, 120 s) and its
 //! figures are committed in `xtask/peers/figures/highs_cover.json`; the claim
@@ -14,9 +14,9 @@ use coverage_ilp::presets::scaling;
 use serde::Deserialize;
 
 /// The family's members `(width (m), tilts, k)`, in the order of the figures: each room of
-/// 5, 7 and 10 m with one and two tilts, each with k = 1 and 2.
+/// 5, 7, 10 and 14 m with one and two tilts, each with k = 1 and 2.
 pub fn family() -> Vec<(f64, usize, u32)> {
-    [5.0, 7.0, 10.0]
+    [5.0, 7.0, 10.0, 14.0]
         .into_iter()
         .flat_map(|w| [1, 2].into_iter().flat_map(move |t| [1, 2].into_iter().map(move |k| (w, t, k))))
         .collect()
