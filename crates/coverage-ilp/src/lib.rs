@@ -128,11 +128,20 @@
 //! depth-first branching on single candidates does not close within 60 s. HiGHS does not close it
 //! at the root either (its cuts leave the bound at the LP's): it proves the optimum in 456 nodes by
 //! strong branching and by the square room's symmetry (it finds an orbitope: the room's reflections
-//! map plans to plans), which this solver does not use yet. `microlp` stays the default: it is the
-//! faster on the 14 m room, and a change of default changes the plan (another of the equally few
-//! pairs) of every room planned with the defaults, and with it the system's figures. The depth test
-//! of the pair's actual geometry (not the parallel approximation of earlier versions) changed these
-//! instances; the table and the committed HiGHS figures are of the current model.
+//! map plans to plans), which this solver does not use yet. The branching rule is what it lacks:
+//! with HiGHS's LP as the bound at every node of a depth-first search given the optimum
+//! (`xtask/peers/lp_branching.py`, `figures/lp_branching.json`), branching on the most fractional
+//! LP value leaves the instance unproven after 6241 nodes (150 s), while strong branching (both
+//! children's LPs for the eight most fractional) proves it in 571 nodes and 5131 LPs (strong
+//! branching only down to depth 6: 4053 nodes, 5061 LPs). This solver's strong branching on short
+//! Lagrangian ascents ranked the candidates no better than the averaged solution does, and
+//! `microlp`'s warm-started re-solve of a child (`Solution::fix_var`) takes 55 ms on the presolved
+//! instance, some 280 s for 5000: a dual simplex of its own for covering LPs, warm-started at a
+//! millisecond or two, is the next step. `microlp` stays the default: it is the faster on the 14 m
+//! room, and a change of default changes the plan (another of the equally few pairs) of every room
+//! planned with the defaults, and with it the system's figures. The depth test of the pair's actual
+//! geometry (not the parallel approximation of earlier versions) changed these instances; the table
+//! and the committed HiGHS figures are of the current model.
 //!
 //! # Where we depart from the thesis
 //! Papers V and VI's constraint equations are not available; the formulation is reconstructed
