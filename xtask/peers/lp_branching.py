@@ -8,7 +8,12 @@ the candidate in first; the optimum from `figures/highs_cover.json` is given as 
 so that every rule measures the same thing, the proof; reduced-cost fixing from the LP's duals
 against it. The rules: the most fractional LP value; strong branching (both children's LPs,
 score the product of the two gains) on the `STRONG` most fractional; strong branching down to
-depth `DEPTH`, the most fractional below. Each rule runs in a process of its own, one thread.
+depth `DEPTH`, the most fractional below; reliability branching (Achterberg, Koch & Martin
+2005): among the `STRONG` most fractional, strong branching on a candidate whose pseudo-costs
+(the bound's gain per unit of the value moved, averaged over the children seen, strong
+branching's included) rest on fewer than `RELIABLE` observations either way, the product of
+its pseudo-cost estimates otherwise. Each rule runs in a process of its own, one thread; the
+times are Python's with HiGHS's LP, the node and LP counts the measure.
 
     cargo xtask peers coverage --out /tmp/scaling
     python xtask/peers/lp_branching.py /tmp/scaling scaling-10-2-1 > xtask/peers/figures/lp_branching.json
@@ -25,7 +30,8 @@ import numpy as np
 LIMIT = 150.0
 STRONG = 8
 DEPTH = 6
-RULES = ["most_fractional", "strong", f"strong_to_depth_{DEPTH}"]
+RELIABLE = 2
+RULES = ["most_fractional", "strong", f"strong_to_depth_{DEPTH}", f"reliability_{RELIABLE}"]
 
 
 def model(d):
@@ -65,7 +71,16 @@ def search(args):
     path, optimum, rule = args
     h, n, cols = model(json.load(open(path)))
     prune = optimum - 1 + 1e-6  # integral costs: a node below the optimum must reach optimum - 1
-    stack = [(np.zeros(n), np.ones(n), 0)]
+    # Pseudo-costs per candidate, down (0) and up (1): gains summed, and their count.
+    gain, seen = np.zeros((2, n)), np.zeros((2, n))
+
+    def observe(j, side, z_child, z, x_j):
+        if z_child is not None:
+            moved = x_j if side == 0 else 1 - x_j
+            gain[side, j] += (z_child - z) / max(moved, 1e-6)
+            seen[side, j] += 1
+
+    stack = [(np.zeros(n), np.ones(n), 0, None)]
     nodes = lps = 0
     start = time.perf_counter()
     proven = True
@@ -73,10 +88,12 @@ def search(args):
         if time.perf_counter() - start > LIMIT:
             proven = False
             break
-        lo, hi, depth = stack.pop()
+        lo, hi, depth, parent = stack.pop()
         z, x, rc = lp(h, n, cols, lo, hi)
         nodes += 1
         lps += 1
+        if parent is not None:
+            observe(*parent[:2], z, *parent[2:])
         if z is None or z > prune:
             continue
         lo, hi = lo.copy(), hi.copy()
@@ -88,27 +105,59 @@ def search(args):
         if not fractional:
             continue  # an integral LP optimum below the prune threshold: a cheaper plan
         strong = rule == "strong" or (rule.startswith("strong_to_depth") and depth < DEPTH)
+        reliability = rule.startswith("reliability")
         pick = fractional[0]
-        if strong:
+        if strong or reliability:
             best = -1.0
             for j in fractional[:STRONG]:
-                gains = []
-                for bound in (0, 1):
-                    l2, h2 = lo.copy(), hi.copy()
-                    l2[j] = h2[j] = bound
-                    zc, _, _ = lp(h, n, cols, l2, h2)
-                    lps += 1
-                    gains.append(max((1e9 if zc is None else zc) - z, 1e-6))
-                if gains[0] * gains[1] > best:
-                    best, pick = gains[0] * gains[1], j
+                if reliability and seen[:, j].min() >= RELIABLE:
+                    down = gain[0, j] / seen[0, j] * x[j]
+                    up = gain[1, j] / seen[1, j] * (1 - x[j])
+                    score = max(down, 1e-6) * max(up, 1e-6)
+                else:
+                    gains = []
+                    for side in (0, 1):
+                        l2, h2 = lo.copy(), hi.copy()
+                        l2[j] = h2[j] = side
+                        zc, _, _ = lp(h, n, cols, l2, h2)
+                        lps += 1
+                        observe(j, side, zc, z, x[j])
+                        gains.append(max((1e9 if zc is None else zc) - z, 1e-6))
+                    score = gains[0] * gains[1]
+                if score > best:
+                    best, pick = score, j
         down_lo, down_hi = lo.copy(), hi.copy()
         down_hi[pick] = 0
         up_lo, up_hi = lo.copy(), hi.copy()
         up_lo[pick] = 1
-        stack.append((down_lo, down_hi, depth + 1))
-        stack.append((up_lo, up_hi, depth + 1))
+        stack.append((down_lo, down_hi, depth + 1, (pick, 0, z, x[pick])))
+        stack.append((up_lo, up_hi, depth + 1, (pick, 1, z, x[pick])))
     seconds = time.perf_counter() - start
     return {"rule": rule, "nodes": nodes, "lps": lps, "seconds": seconds, "proven": proven}
+
+
+def children(path, count=30):
+    """A child's LP re-solved from its parent's basis: HiGHS's dual simplex iterations and
+    seconds for both children of the root's `count` most fractional candidates (the root's
+    basis restored before each)."""
+    h, n, cols = model(json.load(open(path)))
+    lo, hi = np.zeros(n), np.ones(n)
+    z, x, _ = lp(h, n, cols, lo, hi)
+    frac = np.minimum(x - np.floor(x), np.ceil(x) - x)
+    iterations, seconds = [], []
+    for j in [j for j in np.argsort(-frac, kind="stable") if frac[j] > 1e-6][:count]:
+        for side in (0, 1):
+            lp(h, n, cols, lo, hi)
+            l2, h2 = lo.copy(), hi.copy()
+            l2[j] = h2[j] = side
+            h.changeColsBounds(n, cols, l2, h2)
+            start = time.perf_counter()
+            h.run()
+            seconds.append(time.perf_counter() - start)
+            iterations.append(h.getInfo().simplex_iteration_count)
+    return {"root_lp": z, "children": len(seconds), "iterations_median": float(np.median(iterations)),
+            "iterations_p90": float(np.percentile(iterations, 90)), "seconds_median": float(np.median(seconds)),
+            "seconds_p90": float(np.percentile(seconds, 90))}
 
 
 folder, name = pathlib.Path(sys.argv[1]), sys.argv[2]
@@ -125,5 +174,7 @@ print(json.dumps({
     "optimum": optimum,
     "time_limit": LIMIT,
     "strong_candidates": STRONG,
+    "reliable_after": RELIABLE,
     "runs": runs,
+    "child_resolve": children(folder / f"{name}.json"),
 }, indent=1))

@@ -131,15 +131,17 @@
 //! map plans to plans), which this solver does not use yet. The branching rule is what it lacks:
 //! with HiGHS's LP as the bound at every node of a depth-first search given the optimum
 //! (`xtask/peers/lp_branching.py`, `figures/lp_branching.json`), branching on the most fractional
-//! LP value leaves the instance unproven after 6241 nodes (150 s), while strong branching (both
-//! children's LPs for the eight most fractional) proves it in 571 nodes and 5131 LPs (strong
-//! branching only down to depth 6: 4053 nodes, 5061 LPs). This solver's strong branching on short
-//! Lagrangian ascents ranked the candidates no better than the averaged solution does, and
-//! `microlp`'s warm-started re-solve of a child (`Solution::fix_var`) takes 55 ms on the presolved
-//! instance, some 280 s for 5000: a dual simplex of its own for covering LPs, warm-started at a
-//! millisecond or two, is the next step. `microlp` stays the default: it is the faster on the 14 m
-//! room, and a change of default changes the plan (another of the equally few pairs) of every room
-//! planned with the defaults, and with it the system's figures. The depth test of the pair's actual
+//! LP value leaves the instance unproven after 5030 nodes (150 s), strong branching (both
+//! children's LPs for the eight most fractional) proves it in 571 nodes and 5131 LPs, and
+//! reliability branching (Achterberg, Koch & Martin 2005: strong branching until a candidate's
+//! pseudo-costs rest on two observations each way) in 661 nodes and 1293 LPs, 40 s, about HiGHS's
+//! own 36.8 s. This solver's strong branching on short Lagrangian ascents ranked the candidates no
+//! better than the averaged solution does. A child's LP re-solved from its parent's basis takes
+//! HiGHS a median of 137 dual simplex iterations and 17 ms there, and `microlp`'s
+//! `Solution::fix_var` 55 ms on the presolved instance: LP bounds at the nodes with reliability
+//! branching is the next step. `microlp` stays the default: it is the faster on the 14 m room, and
+//! a change of default changes the plan (another of the equally few pairs) of every room planned
+//! with the defaults, and with it the system's figures. The depth test of the pair's actual
 //! geometry (not the parallel approximation of earlier versions) changed these instances; the table
 //! and the committed HiGHS figures are of the current model.
 //!
