@@ -27,6 +27,8 @@ import time
 import highspy
 import numpy as np
 
+from highs_cover import relaxation
+
 LIMIT = 150.0
 STRONG = 8
 DEPTH = 6
@@ -35,27 +37,16 @@ RULES = ["most_fractional", "strong", f"strong_to_depth_{DEPTH}", f"reliability_
 
 
 def model(d):
-    n, m = len(d["covers"]), d["targets"]
-    k = d["demand"]
-    demand = [k] * m if isinstance(k, int) else list(k)
-    h = highspy.Highs()
-    h.setOptionValue("output_flag", False)
-    h.setOptionValue("threads", 1)
-    inf = highspy.kHighsInf
-    h.addVars(n, np.zeros(n), np.ones(n))
-    cols = np.arange(n, dtype=np.int32)
-    h.changeColsCost(n, cols, np.asarray(d.get("cost") or [1.0] * n, dtype=float))
-    rows = [[] for _ in range(m)]
-    for s, c in enumerate(d["covers"]):
-        for t in c:
-            rows[t].append(s)
-    for t in range(m):
-        idx = np.asarray(rows[t], dtype=np.int32)
-        h.addRow(float(demand[t]), inf, len(idx), idx, np.ones(len(idx)))
-    for g in d.get("conflicts", []):
-        idx = np.asarray(g, dtype=np.int32)
-        h.addRow(-inf, 1.0, len(idx), idx, np.ones(len(idx)))
-    return h, n, cols
+    """HiGHS's LP relaxation of `d` (`highs_cover.relaxation`), its size and its column indices."""
+    h, n = relaxation(d)
+    return h, n, np.arange(n, dtype=np.int32)
+
+
+def fixed(lo, hi, j, side):
+    """The bounds `lo, hi` with candidate `j` fixed to `side` (0 or 1)."""
+    lo, hi = lo.copy(), hi.copy()
+    lo[j] = hi[j] = side
+    return lo, hi
 
 
 def lp(h, n, cols, lo, hi):
@@ -117,21 +108,15 @@ def search(args):
                 else:
                     gains = []
                     for side in (0, 1):
-                        l2, h2 = lo.copy(), hi.copy()
-                        l2[j] = h2[j] = side
-                        zc, _, _ = lp(h, n, cols, l2, h2)
+                        zc, _, _ = lp(h, n, cols, *fixed(lo, hi, j, side))
                         lps += 1
                         observe(j, side, zc, z, x[j])
                         gains.append(max((1e9 if zc is None else zc) - z, 1e-6))
                     score = gains[0] * gains[1]
                 if score > best:
                     best, pick = score, j
-        down_lo, down_hi = lo.copy(), hi.copy()
-        down_hi[pick] = 0
-        up_lo, up_hi = lo.copy(), hi.copy()
-        up_lo[pick] = 1
-        stack.append((down_lo, down_hi, depth + 1, (pick, 0, z, x[pick])))
-        stack.append((up_lo, up_hi, depth + 1, (pick, 1, z, x[pick])))
+        for side in (0, 1):
+            stack.append((*fixed(lo, hi, pick, side), depth + 1, (pick, side, z, x[pick])))
     seconds = time.perf_counter() - start
     return {"rule": rule, "nodes": nodes, "lps": lps, "seconds": seconds, "proven": proven}
 
@@ -148,9 +133,7 @@ def children(path, count=30):
     for j in [j for j in np.argsort(-frac, kind="stable") if frac[j] > 1e-6][:count]:
         for side in (0, 1):
             lp(h, n, cols, lo, hi)
-            l2, h2 = lo.copy(), hi.copy()
-            l2[j] = h2[j] = side
-            h.changeColsBounds(n, cols, l2, h2)
+            h.changeColsBounds(n, cols, *fixed(lo, hi, j, side))
             start = time.perf_counter()
             h.run()
             seconds.append(time.perf_counter() - start)
