@@ -2,8 +2,8 @@
 //! space: vergences, pairs across a corner, three lenses), building the 10 × 10 × 3 m room's
 //! coverage matrix at 0.25 m resolution, the care-home floor (`presets::care_home_floor`)
 //! built and solved, and each backend on instances of the scaling family (`presets::scaling`)
-//! to a proven optimum (on the hardest of them, 7 m with two tilts and k = 2, our solver and
-//! HiGHS only).
+//! to a proven optimum (on the hardest of them, 7 m with two tilts and k = 2 and 10 m with two
+//! tilts and k = 1, our solver and HiGHS only).
 
 use coverage_ilp::presets::{care_home_floor, default_room, room, scaling};
 use coverage_ilp::{Backend, SolveConfig, SolveParams, greedy, presolve, solve_with};
@@ -70,16 +70,18 @@ fn planning(c: &mut Criterion) {
         }
         g.finish();
     }
-    // The hardest instance our solver proves (7 m, two tilts, k = 2: 31 pairs, where microlp
-    // does not finish within two minutes): our solver and HiGHS.
-    let inst = scaling(7.0, 2, 2).expect("valid");
-    let mut g = c.benchmark_group("scaling 7 m, 2 tilts, k = 2");
-    g.sample_size(10);
-    for (name, backend) in backends.into_iter().filter(|(_, b)| *b != Backend::Microlp) {
-        let params = SolveParams { backend, ..SolveParams::within(120.0) }.check().expect("valid");
-        g.bench_function(name, |b| b.iter(|| solve_with(&inst, &params).expect("solves")));
+    // The hardest instances both our solver and HiGHS prove (7 m, two tilts, k = 2: 31 pairs;
+    // 10 m, two tilts, k = 1: 34 pairs), where microlp does not finish within two minutes.
+    for (width, tilts, k) in [(7.0, 2, 2), (10.0, 2, 1)] {
+        let inst = scaling(width, tilts, k).expect("valid");
+        let mut g = c.benchmark_group(format!("scaling {width} m, {tilts} tilts, k = {k}"));
+        g.sample_size(10);
+        for (name, backend) in backends.into_iter().filter(|(_, b)| *b != Backend::Microlp) {
+            let params = SolveParams { backend, ..SolveParams::within(120.0) }.check().expect("valid");
+            g.bench_function(name, |b| b.iter(|| solve_with(&inst, &params).expect("solves")));
+        }
+        g.finish();
     }
-    g.finish();
 }
 
 criterion_group!(benches, planning);

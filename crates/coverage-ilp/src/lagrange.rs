@@ -17,8 +17,8 @@
 //! cost. `$\lambda$` grows by a tenth after an improving step whose new subgradient still points
 //! along the step, and shrinks to two thirds after a run of steps without improvement.
 //! Components that would push a zero multiplier below zero are dropped from the step
-//! (Beasley's projection, 1990). `$\bar x$` approximates the LP's fractional solution, on which
-//! the branching decides.
+//! (Beasley's projection, 1990). The bound and reduced costs serve the root of the branch and
+//! bound ([`crate::branch`]); its nodes are bounded by the LP ([`crate::lp`]).
 //!
 //! **Reduced-cost fixing**: forcing `$x_s$` against the subproblem's choice raises the bound by
 //! `$|r_s|$`, so a candidate with `$L + |r_s|$` at or above the prune threshold takes the
@@ -59,8 +59,6 @@ pub(crate) struct Problem {
     /// All costs together, and one: more than any plan costs, the incumbent's cost until a
     /// plan is known (a bound beyond it proves that no plan exists).
     pub(crate) everything: f64,
-    /// The largest cost.
-    pub(crate) max_cost: f64,
 }
 
 impl Problem {
@@ -73,7 +71,6 @@ impl Problem {
         groups.extend(triangles(&transpose(&inst.conflicts, n)));
         let everything = cost.iter().sum::<f64>() + 1.0;
         Self {
-            max_cost: cost.iter().copied().fold(0.0, f64::max),
             everything,
             cost,
             cols: inst.covers.clone(),
@@ -287,8 +284,6 @@ pub(crate) struct Ascent {
     pub(crate) best: Multipliers,
     /// Its reduced costs.
     pub(crate) reduced: Vec<f64>,
-    /// The averaged subproblem solutions (an estimate of the LP's solution).
-    pub(crate) average: Vec<f64>,
     /// The cheapest plan among the subproblem's solutions that were feasible, with its cost.
     pub(crate) plan: Option<(f64, Vec<bool>)>,
     /// Whether the bound proved the node: it reaches the prune threshold for the incumbent.
@@ -321,14 +316,7 @@ pub(crate) fn ascend(
 ) -> Ascent {
     let first = evaluate(p, node, &m);
     let mut average: Vec<f64> = first.x.iter().map(|&x| f64::from(u8::from(x))).collect();
-    let mut best = Ascent {
-        bound: first.bound,
-        best: m,
-        reduced: first.reduced.clone(),
-        average: Vec::new(),
-        plan: None,
-        closed: false,
-    };
+    let mut best = Ascent { bound: first.bound, best: m, reduced: first.reduced.clone(), plan: None, closed: false };
     let mut lambda = steps.lambda;
     let mut reds = 0;
     let mut eval = first;
@@ -400,7 +388,6 @@ pub(crate) fn ascend(
         }
     }
     best.closed |= best.bound >= p.prune_at(*upper);
-    best.average = average;
     best
 }
 

@@ -74,12 +74,14 @@
 //! its phases, and [`Status::Feasible`] carries the proven gap when the limit stops it.
 //! - `microlp` (pure Rust, through `good_lp`), the default: nothing but the Rust toolchain is
 //!   needed.
-//! - [`Backend::SetCover`], our own exact covering solver (pure Rust): Lagrangian bounds of the
-//!   covering and group rows (the groups' triangle cliques added) maximised by the volume
-//!   algorithm; plans from a Lagrangian greedy with 2-for-1 exchanges, from refining around
-//!   the best plan (Caprara, Fischetti & Toth 1999) and from a row-weighting local search (Gao
-//!   et al. 2015); reduced-cost fixing; depth-first branch and bound on the averaged solution's
-//!   most fractional candidate. [`solve_observed`] reports its incumbent and bound as it goes.
+//! - [`Backend::SetCover`], our own exact covering solver (pure Rust): at the root, Lagrangian
+//!   bounds of the covering and group rows (the groups' triangle cliques added) maximised by the
+//!   volume algorithm, plans from a Lagrangian greedy with 2-for-1 exchanges, from refining
+//!   around the best plan (Caprara, Fischetti & Toth 1999) and from a row-weighting local
+//!   search (Gao et al. 2015), and reduced-cost fixing; below it, depth-first branch and bound
+//!   with each node's LP re-solved from its parent's basis (`microlp`'s dual simplex) and
+//!   reliability branching (Achterberg, Koch & Martin 2005). [`solve_observed`] reports its
+//!   incumbent and bound as it goes.
 //! - HiGHS (C++, feature `highs`, through `good_lp`; building it needs `cmake` and
 //!   `libclang-dev`).
 //!
@@ -96,54 +98,53 @@
 //! | room, tilts, k | candidates × targets | optimum | HiGHS 1.16 | microlp | SetCover |
 //! | --- | --- | --- | --- | --- | --- |
 //! | 5 m, 1, 1 | 22 × 22 | 22 | 0.00 | 0.00 | 0.00 |
-//! | 5 m, 1, 2 | 222 × 114 | 24 | 0.03 | 0.01 | 0.02 |
-//! | 5 m, 2, 1 | 166 × 108 | 11 | 0.11 | 0.02 | 0.18 |
-//! | 5 m, 2, 2 | 496 × 260 | 18 | 0.16 | 0.15 | 0.07 |
+//! | 5 m, 1, 2 | 222 × 114 | 24 | 0.03 | 0.01 | 0.01 |
+//! | 5 m, 2, 1 | 166 × 108 | 11 | 0.11 | 0.02 | 0.07 |
+//! | 5 m, 2, 2 | 496 × 260 | 18 | 0.16 | 0.15 | 0.05 |
 //! | 7 m, 1, 1 | 48 × 48 | 38 | 0.02 | 0.01 | 0.01 |
-//! | 7 m, 1, 2 | 384 × 456 | 40 | 0.14 | 0.09 | 0.10 |
-//! | 7 m, 2, 1 | 484 × 502 | 18 | 3.29 | 16.5 | 2.68 |
-//! | 7 m, 2, 2 | 816 × 676 | 31 | 16.5 | > 60 (32) | 23.9 |
-//! | 10 m, 1, 1 | 378 × 616 | 56 | 0.29 | 0.84 | 0.24 |
-//! | 10 m, 1, 2 | 614 × 1146 | 80 | 1.83 | 6.27 | 0.97 |
-//! | 10 m, 2, 1 | 874 × 1324 | 34 | 29.4 | > 60 (36) | > 60 (34) |
+//! | 7 m, 1, 2 | 384 × 456 | 40 | 0.14 | 0.09 | 0.07 |
+//! | 7 m, 2, 1 | 484 × 502 | 18 | 3.29 | 16.5 | 0.81 |
+//! | 7 m, 2, 2 | 816 × 676 | 31 | 16.5 | > 60 (32) | 8.17 |
+//! | 10 m, 1, 1 | 378 × 616 | 56 | 0.29 | 0.84 | 0.15 |
+//! | 10 m, 1, 2 | 614 × 1146 | 80 | 1.83 | 6.27 | 0.72 |
+//! | 10 m, 2, 1 | 874 × 1324 | 34 | 29.4 | > 60 (36) | 17.7 |
 //! | 10 m, 2, 2 | 1292 × 1516 | ≤ 64 | > 120 (64) | > 60 (66) | > 60 (64) |
-//! | 14 m, 1, 1 | 1020 × 3608 | 159 | 0.52 | 0.08 | 1.14 |
-//! | 14 m, 1, 2 | 1020 × 3514 | 232 | 5.18 | 20.5 | > 60 (232) |
-//! | 14 m, 2, 1 | 2040 × 3630 | 129 | 3.91 | 1.15 | > 60 (129) |
-//! | 14 m, 2, 2 | 2040 × 3562 | ≤ 194 | > 120 (194) | > 60 (194) | > 60 (195) |
+//! | 14 m, 1, 1 | 1020 × 3608 | 159 | 0.52 | 0.08 | 0.22 |
+//! | 14 m, 1, 2 | 1020 × 3514 | 232 | 5.18 | 20.5 | 3.56 |
+//! | 14 m, 2, 1 | 2040 × 3630 | 129 | 3.91 | 1.15 | 0.67 |
+//! | 14 m, 2, 2 | 2040 × 3562 | ≤ 194 | > 120 (194) | > 60 (194) | > 60 (194) |
 //!
 //! The 14 m rows give the sizes before presolve and HiGHS's times from `highs_cover.py`. At
 //! the limit each backend returns its best plan (in parentheses) with its proven gap.
-//! `SetCover` is the fastest on the rooms up to 10 m where the instance is proven within
-//! seconds, but not on the 14 m room: there the LP's bound is 229.0 against the optimum 232
-//! (one tilt, k = 2) and 127.0 against 129 (two tilts, k = 1); `microlp`, with an LP at every
-//! node, proves them in 21 s and 1.2 s, and ours, with Lagrangian bounds within 0.2 of the
-//! LP's at the root and branching on the averaged subproblem solution, does not within 60 s.
-//! On the 7 m, k = 2 instance its row-weighting local search, continued during the branch and
-//! bound, finds the optimum after about 140 000 iterations, and the proof from there takes 11 s
-//! (before the search was continued, the branch and bound had not found it in 60 s); criterion
-//! (bench `planning`, the bench profile) gives 21.0 s, where HiGHS through highspy took 12.4 s and
-//! 13.9 s on the same machine at the same time. On the 10 m rooms with two tilts its Lagrangian
-//! bound (31.62 for k = 1; the LP's 31.83, the optimum 34) leaves a gap of more than two that
-//! depth-first branching on single candidates does not close within 60 s. HiGHS does not close it
-//! at the root either (its cuts leave the bound at the LP's): it proves the optimum in 456 nodes by
-//! strong branching and by the square room's symmetry (it finds an orbitope: the room's reflections
-//! map plans to plans), which this solver does not use yet. The branching rule is what it lacks:
-//! with HiGHS's LP as the bound at every node of a depth-first search given the optimum
-//! (`xtask/peers/lp_branching.py`, `figures/lp_branching.json`), branching on the most fractional
-//! LP value leaves the instance unproven after 5030 nodes (150 s), strong branching (both
-//! children's LPs for the eight most fractional) proves it in 571 nodes and 5131 LPs, and
-//! reliability branching (Achterberg, Koch & Martin 2005: strong branching until a candidate's
-//! pseudo-costs rest on two observations each way) in 661 nodes and 1293 LPs, 40 s, about HiGHS's
-//! own 36.8 s. This solver's strong branching on short Lagrangian ascents ranked the candidates no
-//! better than the averaged solution does. A child's LP re-solved from its parent's basis takes
-//! HiGHS a median of 137 dual simplex iterations and 17 ms there, and `microlp`'s
-//! `Solution::fix_var` 55 ms on the presolved instance: LP bounds at the nodes with reliability
-//! branching is the next step. `microlp` stays the default: it is the faster on the 14 m room, and
-//! a change of default changes the plan (another of the equally few pairs) of every room planned
-//! with the defaults, and with it the system's figures. The depth test of the pair's actual
-//! geometry (not the parallel approximation of earlier versions) changed these instances; the table
-//! and the committed HiGHS figures are of the current model.
+//! `SetCover` proves every instance that HiGHS proves; the instances proven within a second
+//! or two take either a few tenths of a second. Run side by side in one session (our solver in
+//! the test profile, HiGHS through `highs_cover.py`'s model, both one thread), the five hardest
+//! instances HiGHS proves took HiGHS / `SetCover`: 7 m, two tilts, k = 1 2.40 s / 0.81 s; k = 2
+//! 12.9 s / 8.17 s; 10 m, two tilts, k = 1 25.8 s / 17.7 s; 14 m, one tilt, k = 2 4.39 s /
+//! 3.56 s; 14 m, two tilts, k = 1 3.74 s / 0.67 s (times vary by up to a third between runs on
+//! this machine). On the 10 m room with two tilts the LP's bound (31.83 for k = 1, the optimum 34)
+//! leaves a gap of more than two, and on the 14 m room 229.0 against 232 (one tilt, k = 2) and
+//! 127.0 against 129 (two tilts, k = 1); the root's Lagrangian bound is within 0.2 of the LP's.
+//! What closes such gaps is the bound at the nodes and the branching rule:
+//! - with Lagrangian bounds at the nodes (a short ascent from the parent's multipliers, this
+//!   solver's earlier search), branching on the averaged subproblem solution's most fractional
+//!   candidate left the 10 m, k = 1 instance unproven after 60 s, and reliability branching on
+//!   those bounds proved it in 38 096 nodes and 253 s;
+//! - with HiGHS's LP at every node of a depth-first search given the optimum
+//!   (`xtask/peers/lp_branching.py`, `figures/lp_branching.json`), branching on the most
+//!   fractional LP value leaves it unproven after 5030 nodes (150 s), strong branching (both
+//!   children's LPs for the eight most fractional) proves it in 571 nodes and 5131 LPs, and
+//!   reliability branching in 661 nodes and 1293 LPs;
+//! - this solver, with `microlp`'s LP at the nodes and reliability branching (strong branching
+//!   on the four leading candidates), proves it in 419 nodes, about 35 ms an LP (HiGHS
+//!   re-solves a child in a median of 17 ms).
+//!
+//! HiGHS also finds the square room's symmetry (an orbitope: the room's reflections map plans
+//! to plans), which this solver does not use. `microlp` stays the default: a change of default
+//! changes the plan (another of the equally few pairs) of every room planned with the defaults,
+//! and with it the system's figures. The depth test of the pair's actual geometry (not the
+//! parallel approximation of earlier versions) changed these instances; the table and the
+//! committed HiGHS figures are of the current model.
 //!
 //! # Where we depart from the thesis
 //! Papers V and VI's constraint equations are not available; the formulation is reconstructed
@@ -196,6 +197,7 @@ mod error;
 mod floor;
 mod instance;
 mod lagrange;
+mod lp;
 mod map;
 mod moving;
 mod person;

@@ -202,9 +202,10 @@ pub enum Backend {
     /// [`presets::scaling`]: crate::presets::scaling
     #[default]
     Microlp,
-    /// Our own exact covering solver: Lagrangian bounds by the volume algorithm, a Lagrangian
-    /// greedy with exchanges, refining and a row-weighting local search for plans, reduced-cost
-    /// fixing, and depth-first branch and bound; pure Rust, always available, and the only
+    /// Our own exact covering solver: at the root, Lagrangian bounds by the volume algorithm,
+    /// a Lagrangian greedy with exchanges, refining and a row-weighting local search for plans,
+    /// and reduced-cost fixing; below it, depth-first branch and bound with the LP's bound at
+    /// every node and reliability branching; pure Rust, always available, and the only
     /// backend that reports its progress ([`solve_observed`]). Models that are not covering
     /// problems (the budget variant, the moving pairs' assignment) go to `microlp` under this
     /// choice.

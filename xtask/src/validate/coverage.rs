@@ -616,14 +616,10 @@ fn moving(ctx: &mut Context) -> Result<Vec<Claim>> {
     ])
 }
 
-/// The instances of the family that [`against_highs`] claims: those HiGHS proved optimal within
-/// this many seconds (its committed figures), in rooms up to [`CLAIMED_UP_TO`]. The rest are
-/// solved and reported (full runs).
+/// The instances of the family that [`against_highs`] claims in quick runs: those HiGHS proved
+/// optimal within this many seconds (its committed figures). Full runs claim every instance
+/// HiGHS proved optimal, and report the rest.
 const EASY_FOR_HIGHS: f64 = 5.0;
-/// The widest room of the family whose instances are claimed (m): our solver does not prove
-/// every 14 m instance that HiGHS proves within [`EASY_FOR_HIGHS`] (the crate's docs give the
-/// times), so the 14 m rooms are reported, not claimed.
-const CLAIMED_UP_TO: f64 = 10.0;
 /// The limit of our own solver per instance (s).
 const OWN_LIMIT: f64 = 60.0;
 
@@ -634,7 +630,7 @@ fn against_highs(ctx: &mut Context) -> Result<Claim> {
     let (mut disagree, mut disagree_control, mut claimed) = (0usize, 0usize, 0usize);
     let mut rows = Vec::new();
     for ((width, tilts, k), run) in crate::peers::coverage::family().into_iter().zip(&highs.instances) {
-        let easy = run.optimal() && run.seconds <= EASY_FOR_HIGHS && width <= CLAIMED_UP_TO;
+        let easy = run.optimal() && (run.seconds <= EASY_FOR_HIGHS || !ctx.quick);
         if !easy && ctx.quick {
             continue;
         }
@@ -669,7 +665,7 @@ fn against_highs(ctx: &mut Context) -> Result<Claim> {
     Ok(Claim::new(
         "coverage.solver.highs",
         "V",
-        "Our own covering solver (Lagrangian bounds, branch and bound) proves the same optimum as HiGHS on the scaling family's instances of rooms of 5, 7 and 10 m (one or two tilts, k = 1 or 2) that HiGHS proves within 5 s (disagreements: not proven, or another cost). The harder three of those rooms (7 m and 10 m with two tilts, k = 2; 10 m, two tilts, k = 1; HiGHS 16–20 s, 33–37 s and more than 120 s) and the four of the 14 m room are solved and reported in full runs, with each solver's status, bound and time, not claimed: our solver does not prove every 14 m instance that HiGHS proves within 5 s",
+        "Our own covering solver (Lagrangian bounds at the root, LP bounds and reliability branching at the nodes) proves the same optimum as HiGHS on the scaling family's instances (rooms of 5, 7, 10 and 14 m, one or two tilts, k = 1 or 2) that HiGHS proves: in quick runs those it proves within 5 s, in full runs all it proves within 120 s (disagreements: not proven within 60 s, or another cost). The two it does not prove (10 m and 14 m, two tilts, k = 2) are solved and reported in full runs, with each solver's status, bound and time",
         "HiGHS (highspy), xtask/peers/figures/highs_cover.json",
         Check::AtMost(0.0),
         disagree as f64,
