@@ -72,9 +72,8 @@
 //! # Solvers
 //! Three backends ([`Backend`]) solve the same model; every solve has one time limit for all
 //! its phases, and [`Status::Feasible`] carries the proven gap when the limit stops it.
-//! - `microlp` (pure Rust, through `good_lp`), the default: nothing but the Rust toolchain is
-//!   needed.
-//! - [`Backend::SetCover`], our own exact covering solver (pure Rust): at the root, Lagrangian
+//! - `microlp` (pure Rust, through `good_lp`): a general branch and bound over its dual simplex.
+//! - [`Backend::SetCover`], the default, our own exact covering solver (pure Rust): at the root, Lagrangian
 //!   bounds of the covering and group rows (the groups' triangle cliques added) maximised by the
 //!   volume algorithm, plans from a Lagrangian greedy with 2-for-1 exchanges, from refining
 //!   around the best plan (Caprara, Fischetti & Toth 1999) and from a row-weighting local
@@ -140,9 +139,9 @@
 //!   re-solves a child in a median of 17 ms).
 //!
 //! HiGHS also finds the square room's symmetry (an orbitope: the room's reflections map plans
-//! to plans), which this solver does not use. `microlp` stays the default: a change of default
-//! changes the plan (another of the equally few pairs) of every room planned with the defaults,
-//! and with it the system's figures. The depth test of the pair's actual geometry (not the
+//! to plans), which this solver does not use. `SetCover` is the default; where two backends
+//! prove the same fewest pairs they may choose different pairs (the system, whose figures were
+//! made with `microlp`'s plans, keeps planning with `microlp`). The depth test of the pair's actual geometry (not the
 //! parallel approximation of earlier versions) changed these instances; the table and the
 //! committed HiGHS figures are of the current model.
 //!

@@ -1,6 +1,6 @@
 //! Solving the covering instance: greedy (the thesis's baseline and our warm start), integer
-//! linear programming through `good_lp` (pure-Rust `microlp` by default, HiGHS with the `highs`
-//! feature), a budget variant, and brute force for tiny instances.
+//! linear programming (our own covering branch and bound by default, `microlp` through `good_lp`,
+//! HiGHS with the `highs` feature), a budget variant, and brute force for tiny instances.
 //!
 //! ```math
 //! \min \sum_s c_s x_s \quad\text{s.t.}\quad \sum_{s \ni t} x_s \ge k_t\ \ \forall t,\qquad
@@ -196,11 +196,9 @@ pub fn greedy(inst: &Instance) -> Option<Vec<usize>> {
 #[non_exhaustive]
 pub enum Backend {
     /// The pure-Rust `microlp` (branch and bound over a dual simplex) through `good_lp`; always
-    /// available, and the default (the crate's docs compare the three on
-    /// [`presets::scaling`]).
+    /// available (the crate's docs compare the three on [`presets::scaling`]).
     ///
     /// [`presets::scaling`]: crate::presets::scaling
-    #[default]
     Microlp,
     /// Our own exact covering solver: at the root, Lagrangian bounds by the volume algorithm,
     /// a Lagrangian greedy with exchanges, refining and a row-weighting local search for plans,
@@ -208,7 +206,8 @@ pub enum Backend {
     /// every node and reliability branching; pure Rust, always available, and the only
     /// backend that reports its progress ([`solve_observed`]). Models that are not covering
     /// problems (the budget variant, the moving pairs' assignment) go to `microlp` under this
-    /// choice.
+    /// choice. The default: the fastest of the three on the scaling family's hardest instances.
+    #[default]
     SetCover,
     /// HiGHS (C++, feature `highs`) through `good_lp`, run to a zero relative gap.
     #[cfg(feature = "highs")]

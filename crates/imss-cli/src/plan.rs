@@ -94,9 +94,9 @@ pub struct Args {
     /// Solver time limit (s), for every phase together.
     #[arg(long, default_value_t = 60.0)]
     pub time_limit: f64,
-    /// The solver: `microlp` (the default), `set-cover` (our own, which shows its incumbent and
-    /// bound as it goes), or `highs` (when built with the `highs` feature).
-    #[arg(long, value_enum, default_value_t = Solver::Microlp)]
+    /// The solver: `set-cover` (our own, the default, which shows its incumbent and bound as it
+    /// goes), `microlp`, or `highs` (when built with the `highs` feature).
+    #[arg(long, value_enum, default_value_t = Solver::SetCover)]
     pub solver: Solver,
     /// Where the room's plan goes (`plan.json`, `plan-top.svg`, `plan-side.svg`; a floor's:
     /// `floor.json`, `floor-top.svg`); default `imss-plan` in the current folder.
@@ -109,7 +109,7 @@ pub struct Args {
 pub enum Solver {
     /// `microlp` through `good_lp`.
     Microlp,
-    /// Our own covering solver (Lagrangian bounds, branch and bound).
+    /// Our own covering solver (Lagrangian and LP bounds, branch and bound); the default.
     SetCover,
     /// HiGHS (needs the `highs` feature).
     Highs,

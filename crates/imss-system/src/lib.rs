@@ -14,7 +14,7 @@
 //! | --- | --- |
 //! | scenario | [`Scenario`] (checked by [`Validate`], and by [`System::new`], which makes the checked form), [`RoomSpec`], [`ObstacleSpec`], [`ZoneSpec`], [`CameraSpec`], [`RfidSpec`], [`PersonSpec`], [`PathSpec`], [`TrackerSpec`] |
 //! | what people do | [`script`]: [`ActionSpec`] and its [`Action`], [`Role`], the room's [`PlaceSpec`]s and their [`PlaceKind`]; the true [`Pose`] ([`System::pose`], [`System::actions`]) |
-//! | the loop | [`System`], [`PlanSummary`], [`Streams`], [`SensorFrame`], [`MovingRun`], [`Move`] |
+//! | the loop | [`System`], [`PlanSummary`], [`PLAN_BACKEND`], [`Streams`], [`SensorFrame`], [`MovingRun`], [`Move`] |
 //! | the world | [`WorldSpec`] (what the room does beyond the models: [`DetectorSpec`], [`CalibrationSpec`], the radio as an [`rfid_lm::ChannelParams`]), and what the estimators are told of it: [`ErrorBudget`] |
 //! | sensors | [`View`], [`CameraPair`], [`Dithering`], [`StereoDetection`], [`RFID_SENSOR`]; every measurement an [`imss_core::PositionMeasurement`]`<2>` on the floor |
 //! | frame quality | [`FrameQuality`], [`Assessment`], [`Episode`], [`QualitySpec`] |
@@ -91,7 +91,7 @@ pub use crate::{
     score::{ModeScore, PersonScore},
     script::{Action, ActionSpec, PlaceKind, PlaceSpec, Pose, Role},
     simulate::{Hidden, SensorFrame, Streams},
-    system::{PlanSummary, System},
+    system::{PLAN_BACKEND, PlanSummary, System},
     vision::{BIAS_DIM, CameraPair, Dithering, StereoDetection, View},
     world::{CalibrationSpec, DetectorSpec, ErrorBudget, WorldSpec},
 };

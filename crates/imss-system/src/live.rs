@@ -168,7 +168,7 @@ impl System {
             return Ok(rail.held.clone());
         }
         let (built, weights) = self.with_floor(self.planner.build(targets, 1)?);
-        let opts = SolveParams::within(5.0).check()?;
+        let opts = SolveParams { backend: crate::system::PLAN_BACKEND, ..SolveParams::within(5.0) }.check()?;
         Ok(self.planner.retarget_weighted(&built, &rail.held, &weights, &opts)?.pairs)
     }
 

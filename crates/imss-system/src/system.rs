@@ -26,13 +26,22 @@
 //! 5), `moving.rs` (4) and `rail.rs` (the moving pairs' pieces for a distributed run) add to it.
 
 use coverage_ilp::{
-    Built, CameraModel, Demand, Instance, Planner, Status, StereoCandidate, Target, TargetKind, Tetrahedron,
+    Backend, Built, CameraModel, Demand, Instance, Planner, SolveParams, Status, StereoCandidate, Target, TargetKind,
+    Tetrahedron,
 };
 use imss_core::nalgebra::{Point3, Vector2};
 use imss_core::{Intrinsics, Validate};
 use rand::SeedableRng;
 use rfid_lm::{Channel, Layout, Localiser, PathLoss};
 use serde::{Deserialize, Serialize};
+
+/// The solver of the room's plan and of its replans: `microlp`, not `coverage-ilp`'s default
+/// (its own covering solver). Both prove the same fewest pairs, but not always the same pairs;
+/// the system's figures (claims `system.*`, `mismatch.system.*`, `events.*`) were made with
+/// `microlp`'s plan, and some of them move with the plan (with the other solver's plan of the
+/// care-home room, the share of the carer's hidden stretches after which the identity holds
+/// fell from 0.889 to 0.556 on one quick seed, and from 0.861 to 0.778 over the full sweep).
+pub const PLAN_BACKEND: Backend = Backend::Microlp;
 
 use crate::error::{Error, Result};
 use crate::paths::Path;
@@ -164,7 +173,10 @@ impl System {
         }
         let demand = Demand::PerTarget(count.iter().map(|&c| u32::from(c > 0)).collect());
         let instance = Instance { demand, ..built.instance.clone() };
-        let sol = coverage_ilp::solve(&instance, 20.0)?;
+        let sol = coverage_ilp::solve_with(
+            &instance,
+            &SolveParams { backend: PLAN_BACKEND, ..SolveParams::within(20.0) }.check()?,
+        )?;
         if let Status::Infeasible { .. } = sol.status {
             return Err(Error::invalid("cameras", "no plan satisfies the mount constraints"));
         }
