@@ -335,11 +335,11 @@ impl Floor {
 
     /// Solves `built` room by room with `config`'s backend: the optimum of the joined instance
     /// is the sum of the rooms' (they share no candidate, target or mount), and each room's
-    /// search is far smaller (on [`care_home_floor`] the joined search with
-    /// [`Backend::SetCover`] stopped after 60 s at 79 pairs with a bound of 75.3; room by room
-    /// it proves 78). Each room gets an equal share of the time still left; the plan is in the
-    /// joined numbering, its bound the sum of the rooms', its status optimal when every room's
-    /// is, infeasible (with the joined indices of the targets no plan covers) when any is.
+    /// search is far smaller (on [`care_home_floor`], with [`Backend::SetCover`], room by room
+    /// proves 78 pairs in 0.7 s, the joined search in 3.9 s; test profile). Each room gets an
+    /// equal share of the time still left; the plan is in the joined numbering, its bound the
+    /// sum of the rooms', its status optimal when every room's is, infeasible (with the joined
+    /// indices of the targets no plan covers) when any is.
     ///
     /// [`care_home_floor`]: crate::presets::care_home_floor
     /// [`Backend::SetCover`]: crate::Backend::SetCover

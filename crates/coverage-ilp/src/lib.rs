@@ -66,8 +66,9 @@
 //! corridor and five private bathrooms on 14 × 14 m) is a set of rectangular rooms that must
 //! not overlap, each with its own planner, demand (0 for a private room) and privacy zones (no
 //! camera of an offered pair sees them); the rooms' instances are joined, and
-//! [`Floor::solve`] proves the optimum room by room (78 pairs in about 4 s on that floor,
-//! criterion bench `planning`, where the joined search with SetCover stopped after 60 s at 79).
+//! [`Floor::solve`] proves the optimum room by room (78 pairs on that floor in 0.7 s after
+//! building it, where the joined search takes 3.9 s; test profile, criterion bench `planning`
+//! for building and solving).
 //!
 //! # Solvers
 //! Three backends ([`Backend`]) solve the same model; every solve has one time limit for all
