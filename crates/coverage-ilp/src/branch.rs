@@ -85,8 +85,10 @@ const ROOT_HEURISTIC: usize = 2;
 /// two-tilt, k = 1 instance 2, 3, 4, 6 and 8 took 771, 733, 419, 527 and 443 nodes, and 4 the
 /// least time there and on the 14 m, one-tilt, k = 2 one).
 const STRONG_CANDIDATES: usize = 4;
-/// Observations a side after which a candidate's pseudo-costs are trusted (two gave the same
-/// node counts within a tenth on the scaling family, and took longer).
+/// Observations a side after which a candidate's pseudo-costs are trusted (with strong
+/// branching on eight candidates, two took 406, 380 and 672 nodes on the scaling family's 7 m
+/// k = 2, 10 m k = 1 and 14 m k = 2 instances with two, two and one tilts, against one's 384,
+/// 444 and 982, and longer on each).
 const RELIABLE: u32 = 1;
 /// An LP value this far from 0 and 1 is fractional.
 const FRACTIONAL: f64 = 1e-6;
