@@ -40,7 +40,8 @@ use serde::{Deserialize, Serialize};
 /// the system's figures (claims `system.*`, `mismatch.system.*`, `events.*`) were made with
 /// `microlp`'s plan, and some of them move with the plan (with the other solver's plan of the
 /// care-home room, the share of the carer's hidden stretches after which the identity holds
-/// fell from 0.889 to 0.556 on one quick seed, and from 0.861 to 0.778 over the full sweep).
+/// fell from 0.889 to 0.556 on one quick seed and from 0.861 to 0.778 over the full sweep, and
+/// `mismatch.system.fusion`'s ratio rose from 1.002 to 1.083 on one quick seed).
 pub const PLAN_BACKEND: Backend = Backend::Microlp;
 
 use crate::error::{Error, Result};
