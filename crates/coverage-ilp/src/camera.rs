@@ -127,21 +127,54 @@ impl CameraPose {
             axes: self.axes(),
             half_azimuth: model.half_azimuth(),
             half_elevation: model.half_elevation(),
+            tan_azimuth: Edge::of(model.half_azimuth()),
+            tan_elevation: Edge::of(model.half_elevation()),
             range: (model.min_range, model.max_range),
             cos_view: model.max_view_angle.cos(),
         }
     }
 }
 
+/// A half angle of the field of view as the tangent test `$|u| \le \tan(h)\,v$` (for `$v > 0$`)
+/// decides it away from the edge: `None` where the tangent is not usable (`$h$` at or past a right
+/// angle, or not finite), and the arctangent decides.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Edge(Option<f64>);
+
+/// The relative margin within which the tangent test leaves the decision to the arctangent:
+/// `atan2` is correct to an ulp or two and the products here to a few, so outside this margin
+/// both tests agree (far from any rounding), and [`Frustum::sees`] decides bit for bit as the
+/// arctangents do.
+const EDGE_MARGIN: f64 = 1e-9;
+
+impl Edge {
+    fn of(half: f64) -> Self {
+        Self((0.0..std::f64::consts::FRAC_PI_2 - 1e-6).contains(&half).then(|| half.tan()))
+    }
+
+    /// Whether `$|\operatorname{atan2}(u, v)| \le h$` (`$v > 0$`), where the tangent test is clear
+    /// of the edge: `Some(inside)`, else `None`. `u2` is `$u^2$`, `v2` is `$v^2$`.
+    fn decides(self, u2: f64, v2: f64) -> Option<bool> {
+        let t = self.0?;
+        let (lhs, rhs) = (u2, t * t * v2);
+        let gap = lhs - rhs;
+        if gap.abs() > EDGE_MARGIN * (lhs + rhs) { Some(gap < 0.0) } else { None }
+    }
+}
+
 /// A pose's view test under a camera model, with the limits and axes computed once
-/// ([`CameraPose::frustum`]): [`Frustum::sees`] decides as [`CameraPose::sees`] does, bit for
-/// bit, without its seven arctangents and two sines and cosines a call.
+/// ([`CameraPose::frustum`]): [`Frustum::sees`] decides as the arctangents of the definition
+/// do, bit for bit, without the seven arctangents and two sines and cosines a call of building
+/// it costs, and away from the field of view's edges without an arctangent at all (the
+/// squared tangent tests; at an edge, within a relative `1e-9`, the arctangents decide).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Frustum {
     position: Point3<f64>,
     axes: (Vector3<f64>, Vector3<f64>, Vector3<f64>),
     half_azimuth: f64,
     half_elevation: f64,
+    tan_azimuth: Edge,
+    tan_elevation: Edge,
     range: (f64, f64),
     cos_view: f64,
 }
@@ -160,9 +193,18 @@ impl Frustum {
         if zc <= 0.0 {
             return false;
         }
-        let alpha = xc.atan2(zc);
-        let beta = yc.atan2(xc.hypot(zc));
-        if alpha.abs() > self.half_azimuth || beta.abs() > self.half_elevation {
+        // The tangent tests (squared: no root, no arctangent) decide away from the edges; at an
+        // edge the arctangents of the definition do.
+        let (x2, z2) = (xc * xc, zc * zc);
+        let azimuth = self.tan_azimuth.decides(x2, z2).unwrap_or_else(|| xc.atan2(zc).abs() <= self.half_azimuth);
+        if !azimuth {
+            return false;
+        }
+        let elevation = self
+            .tan_elevation
+            .decides(yc * yc, x2 + z2)
+            .unwrap_or_else(|| yc.atan2(xc.hypot(zc)).abs() <= self.half_elevation);
+        if !elevation {
             return false;
         }
         if let Some(n) = t.normal {

@@ -128,6 +128,32 @@ fn occlusion_hides_targets_behind_an_obstacle() {
         }
     }
     assert!(seen > 100 && seen < all, "{seen} of {all}: the test crosses the view's edges");
+    // On and just off the edges (where the tangent test leaves the decision to the
+    // arctangents, and just outside that margin), on both sides of the axis.
+    let (mut edge_seen, mut edge_all) = (0, 0);
+    for along_azimuth in [true, false] {
+        let half = if along_azimuth { model.half_azimuth() } else { model.half_elevation() };
+        for rel in [-1e-6, -1e-8, -1e-10, -1e-13, 0.0, 1e-13, 1e-10, 1e-8, 1e-6] {
+            for sign in [-1.0, 1.0] {
+                let a = sign * half * (1.0 + rel);
+                let dir = if along_azimuth { x * a.sin() + z * a.cos() } else { y * a.sin() + z * a.cos() };
+                let p = cam.position + dir * 3.0;
+                let t = Target { point: p, normal: None, position: 0 };
+                let d = p - cam.position;
+                let (xc, yc, zc) = (d.dot(&x), d.dot(&y), d.dot(&z));
+                let (alpha, beta) = (xc.atan2(zc), yc.atan2(xc.hypot(zc)));
+                let want = zc > 0.0
+                    && (model.min_range..=model.max_range).contains(&d.norm())
+                    && alpha.abs() <= model.half_azimuth()
+                    && beta.abs() <= model.half_elevation()
+                    && empty.clear(&cam.position, &p);
+                assert_eq!(frustum.sees(&t, &empty), want, "{p} at {rel} of the edge");
+                edge_seen += usize::from(want);
+                edge_all += 1;
+            }
+        }
+    }
+    assert!(edge_seen > 10 && edge_seen < edge_all, "{edge_seen} of {edge_all} on the edges");
 }
 
 #[test]

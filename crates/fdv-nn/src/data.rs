@@ -137,11 +137,12 @@ pub fn quantitative(x: &GrayImage, y: &GrayImage) -> Result<[f64; 7]> {
 }
 
 /// A reference image with its own factors computed once (its log sharpness, contrast and
-/// brightness), for scoring many images against it: [`Reference::quantitative`] gives what
-/// [`quantitative`] does, bit for bit.
+/// brightness, and the window moments UQI and SSIM take of it), for scoring many images
+/// against it: [`Reference::quantitative`] gives what [`quantitative`] does, bit for bit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reference {
     image: GrayImage,
+    windows: metrics::Windows,
     log_sharpness: f64,
     contrast: f64,
     brightness: f64,
@@ -155,6 +156,7 @@ impl Reference {
     pub fn new(x: &GrayImage) -> Result<Self> {
         Ok(Self {
             image: x.clone(),
+            windows: metrics::Windows::new(x),
             log_sharpness: log_sharpness(x)?,
             contrast: metrics::contrast(x),
             brightness: metrics::brightness(x),
@@ -174,8 +176,8 @@ impl Reference {
         let x = &self.image;
         Ok([
             metrics::psnr(x, y)?.min(60.0),
-            metrics::uqi(x, y)?,
-            metrics::ssim(x, y)?,
+            self.windows.uqi(x, y)?,
+            self.windows.ssim(x, y)?,
             log_sharpness(y)? - self.log_sharpness,
             metrics::noise_sigma(y)?,
             (metrics::contrast(y) + 1.0) / (self.contrast + 1.0),

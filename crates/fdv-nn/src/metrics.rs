@@ -31,7 +31,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::filter::{self, gaussian};
+use crate::filter::{self, Windowed, gaussian};
 use crate::gray::{GrayImage, same_size};
 
 /// The UQI window side of Wang & Bovik (2002).
@@ -95,8 +95,14 @@ pub fn uqi(x: &GrayImage, y: &GrayImage) -> Result<f64> {
 pub fn uqi_with(x: &GrayImage, y: &GrayImage, window: usize) -> Result<f64> {
     same_size(x, y)?;
     check_window(x, window)?;
+    let (total, count) = over_windows(x, y, &vec![1.0; window], uqi_of_window(window));
+    Ok(total.map_or(f64::NAN, |t| t[0]) / count)
+}
+
+/// The UQI of one `window × window` window from its offset sums `[Σx, Σy, Σx², Σy², Σxy]`.
+fn uqi_of_window(window: usize) -> impl Fn([f64; 5]) -> Option<[f64; 1]> + Sync {
     let n = (window * window) as f64;
-    let (total, count) = over_windows(x, y, &vec![1.0; window], |[sx, sy, sxx, syy, sxy]| {
+    move |[sx, sy, sxx, syy, sxy]| {
         // Sums of the un-offset values.
         let (tx, ty) = (sx + n * OFFSET, sy + n * OFFSET);
         let cov = n * sxy - sx * sy;
@@ -109,8 +115,56 @@ pub fn uqi_with(x: &GrayImage, y: &GrayImage, window: usize) -> Result<f64> {
         } else {
             1.0
         }])
-    });
-    Ok(total.map_or(f64::NAN, |t| t[0]) / count)
+    }
+}
+
+/// A reference image's own window moments for [`uqi`] and [`ssim`] against many images
+/// ([`Windows::uqi`], [`Windows::ssim`]: the same values bit for bit, at three fifths of the
+/// filtering).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Windows {
+    uqi: Option<Windowed>,
+    ssim: Option<Windowed>,
+}
+
+impl Windows {
+    /// The moments of `x` (none for a metric whose window is larger than the image: its call
+    /// then gives the metric's own error).
+    pub(crate) fn new(x: &GrayImage) -> Self {
+        let fits = |n: usize| check_window(x, n).is_ok();
+        let of = |k: Vec<f64>| Windowed::new(x.pixels(), (x.width(), x.height()), OFFSET, k);
+        let ssim = SsimOptions::wang2004();
+        Self {
+            uqi: fits(UQI_WINDOW).then(|| of(vec![1.0; UQI_WINDOW])),
+            ssim: ssim_kernel(&ssim).ok().filter(|(_, n)| fits(*n)).map(|(k, _)| of(k)),
+        }
+    }
+
+    /// [`uqi`] of the reference `x` (the image of these moments) and `y`.
+    pub(crate) fn uqi(&self, x: &GrayImage, y: &GrayImage) -> Result<f64> {
+        match &self.uqi {
+            Some(r) => {
+                same_size(x, y)?;
+                let count = ((x.width() + 1 - UQI_WINDOW) * (x.height() + 1 - UQI_WINDOW)) as f64;
+                Ok(r.reduce(x.pixels(), y.pixels(), uqi_of_window(UQI_WINDOW)).map_or(f64::NAN, |t| t[0]) / count)
+            }
+            None => uqi(x, y),
+        }
+    }
+
+    /// [`ssim`] of the reference `x` (the image of these moments) and `y`.
+    pub(crate) fn ssim(&self, x: &GrayImage, y: &GrayImage) -> Result<f64> {
+        match &self.ssim {
+            Some(r) => {
+                same_size(x, y)?;
+                let opts = SsimOptions::wang2004();
+                let (_, n) = ssim_kernel(&opts)?;
+                let count = ((x.width() + 1 - n) * (x.height() + 1 - n)) as f64;
+                Ok(r.reduce(x.pixels(), y.pixels(), ssim_of_window(&opts, n)).map_or(f64::NAN, |t| t[0]) / count)
+            }
+            None => ssim(x, y),
+        }
+    }
 }
 
 /// The three factors of the UQI, each averaged over the windows, and `q`, the mean of their
@@ -225,17 +279,28 @@ pub fn ssim(x: &GrayImage, y: &GrayImage) -> Result<f64> {
 /// `K`, or a Gaussian with non-positive σ.
 pub fn ssim_with(x: &GrayImage, y: &GrayImage, opts: &SsimOptions) -> Result<f64> {
     same_size(x, y)?;
+    let (k, n) = ssim_kernel(opts)?;
+    check_window(x, n)?;
+    let (total, count) = over_windows(x, y, &k, ssim_of_window(opts, n));
+    Ok(total.map_or(f64::NAN, |t| t[0]) / count)
+}
+
+/// The SSIM window's kernel (per axis) and side, after checking the settings.
+fn ssim_kernel(opts: &SsimOptions) -> Result<(Vec<f64>, usize)> {
     imss_core::check::positive("data_range", opts.data_range)?;
     imss_core::check::non_negative("k1", opts.k1)?;
     imss_core::check::non_negative("k2", opts.k2)?;
-    let (k, n) = match opts.window {
+    Ok(match opts.window {
         Window::Gaussian { size, sigma } => {
             imss_core::check::positive("sigma", sigma)?;
             (gaussian(size, sigma), size)
         }
         Window::Uniform(size) => (vec![1.0 / size.max(1) as f64; size], size),
-    };
-    check_window(x, n)?;
+    })
+}
+
+/// The SSIM of one window of side `n` from its weighted offset moments.
+fn ssim_of_window(opts: &SsimOptions, n: usize) -> impl Fn([f64; 5]) -> Option<[f64; 1]> + Sync {
     let np = (n * n) as f64;
     let norm = if opts.sample_covariance && matches!(opts.window, Window::Uniform(_)) && np > 1.0 {
         np / (np - 1.0)
@@ -243,14 +308,13 @@ pub fn ssim_with(x: &GrayImage, y: &GrayImage, opts: &SsimOptions) -> Result<f64
         1.0
     };
     let (c1, c2) = ((opts.k1 * opts.data_range).powi(2), (opts.k2 * opts.data_range).powi(2));
-    let (total, count) = over_windows(x, y, &k, |[ox, oy, oxx, oyy, oxy]| {
+    move |[ox, oy, oxx, oyy, oxy]| {
         let (mx, my) = (ox + OFFSET, oy + OFFSET);
         let vx = norm * (oxx - ox * ox);
         let vy = norm * (oyy - oy * oy);
         let cxy = norm * (oxy - ox * oy);
         Some([((2.0 * mx * my + c1) * (2.0 * cxy + c2)) / ((mx * mx + my * my + c1) * (vx + vy + c2))])
-    });
-    Ok(total.map_or(f64::NAN, |t| t[0]) / count)
+    }
 }
 
 fn interior(img: &GrayImage, what: &'static str) -> Result<()> {
@@ -260,22 +324,22 @@ fn interior(img: &GrayImage, what: &'static str) -> Result<()> {
     Ok(())
 }
 
-/// Applies a 3 × 3 mask at every interior pixel.
+/// Applies a 3 × 3 mask at every interior pixel: per output row, the mask's taps in row-major
+/// order, each added across the row (so that every pixel's sum is formed in the same order as
+/// pixel by pixel, and the row vectorises); zero taps add nothing and are skipped.
 fn mask3(img: &GrayImage, m: [[f64; 3]; 3]) -> Vec<f64> {
     let (w, h) = (img.width(), img.height());
     let p = img.pixels();
-    let mut out = Vec::with_capacity((w - 2) * (h - 2));
-    for y in 1..h - 1 {
-        // The three rows the mask covers (the sums in the same order as pixel by pixel).
-        let rows = [&p[(y - 1) * w..y * w], &p[y * w..(y + 1) * w], &p[(y + 1) * w..(y + 2) * w]];
-        for x in 1..w - 1 {
-            let mut s = 0.0;
-            for (row, r) in m.iter().zip(&rows) {
-                for (i, &c) in row.iter().enumerate() {
-                    s += c * r[x + i - 1];
+    let ow = w - 2;
+    let mut out = vec![0.0; ow * (h - 2)];
+    for (y, row) in out.chunks_mut(ow).enumerate() {
+        for (j, taps) in m.iter().enumerate() {
+            let src = &p[(y + j) * w..(y + j + 1) * w];
+            for (i, &c) in taps.iter().enumerate() {
+                if c != 0.0 {
+                    row.iter_mut().zip(&src[i..i + ow]).for_each(|(o, &v)| *o += c * v);
                 }
             }
-            out.push(s);
         }
     }
     out

@@ -46,6 +46,51 @@ fn no_reference_features_respond_to_their_distortion() {
 }
 
 #[test]
+fn a_reference_scores_as_the_metrics_do_bit_for_bit() {
+    let mut rng = ChaCha12Rng::seed_from_u64(8);
+    // A thumbnail, a non-square image, and one large enough to be filtered in parallel.
+    for (w, h) in [(16, 16), (48, 48), (61, 37), (150, 140)] {
+        let x = GrayImage::from_fn(w, h, |i, j| ((i * 7 + j * 13) % 40) as f64 * 5.0 + (i % 3) as f64)
+            .expect("valid")
+            .quantised();
+        let reference = data::Reference::new(&x).expect("big enough");
+        for d in [Distortion::Noise(2.0), Distortion::Blur(1.5), Distortion::Brightness(-30.0)] {
+            let y = d.apply(&x, &mut rng).expect("distorts");
+            let want = [
+                psnr(&x, &y).expect("same size").min(60.0),
+                uqi(&x, &y).expect("same size"),
+                ssim(&x, &y).expect("same size"),
+                (sharpness(&y).expect("big enough") + 1.0).ln() - (sharpness(&x).expect("big enough") + 1.0).ln(),
+                noise_sigma(&y).expect("big enough"),
+                (contrast(&y) + 1.0) / (contrast(&x) + 1.0),
+                brightness(&y) - brightness(&x),
+            ];
+            let got = reference.quantitative(&y).expect("same size");
+            assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "{w} × {h}, {d:?}: {got:?} vs {want:?}");
+        }
+        let other = GrayImage::from_fn(w + 1, h, |_, _| 1.0).expect("valid");
+        assert!(reference.quantitative(&other).is_err());
+    }
+    // An image smaller than the SSIM window: the metric's own error.
+    let small = GrayImage::from_fn(10, 10, |i, j| (i * j) as f64).expect("valid");
+    let reference = data::Reference::new(&small).expect("big enough for the masks");
+    assert!(reference.quantitative(&small).is_err());
+    // The masks sum each pixel's taps in row-major order, as pixel by pixel.
+    let y = distort::noise(&scene(33), 5.0, &mut rng).expect("valid");
+    let (w, p) = (y.width(), y.pixels());
+    let mut laplacian = Vec::new();
+    for r in 1..y.height() - 1 {
+        for c in 1..w - 1 {
+            let at = |dr: usize, dc: usize| p[(r + dr - 1) * w + c + dc - 1];
+            laplacian.push(at(0, 1) + at(1, 0) + -4.0 * at(1, 1) + at(1, 2) + at(2, 1));
+        }
+    }
+    let mean = laplacian.iter().sum::<f64>() / laplacian.len() as f64;
+    let var = laplacian.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / laplacian.len() as f64;
+    assert_eq!(sharpness(&y).expect("big enough").to_bits(), var.to_bits());
+}
+
+#[test]
 fn uqi_components_multiply_to_the_index() {
     let x = scene(40);
     let y = distort::noise(&x, 6.0, &mut ChaCha12Rng::seed_from_u64(3)).expect("valid");
