@@ -103,6 +103,116 @@ pub fn noise<R: Rng + ?Sized>(img: &GrayImage, sigma: f64, rng: &mut R) -> Resul
     Ok(GrayImage::new(img.width(), img.height(), px)?.quantised())
 }
 
+/// Additive white Gaussian noise of standard deviation `σ` on 8-bit images, drawn as what
+/// [`noise`] gives for them: for a pixel of integer grey level `$p$`,
+/// `$\operatorname{round}(p + n) = p + \operatorname{round}(n)$` (ties have probability
+/// zero), so the quantised image is `$\operatorname{clamp}(p + D, 0, 255)$` with `$D$` the rounded
+/// noise, of the discrete distribution
+/// ```math
+/// P(D = d) = \Phi\Big(\frac{d + \frac12}{\sigma}\Big) - \Phi\Big(\frac{d - \frac12}{\sigma}\Big),
+/// \qquad |d| \le \lceil 10\sigma \rceil
+/// ```
+/// (the mass beyond, below `$10^{-23}$`, is under the resolution of a 53-bit uniform), drawn by
+/// Walker's alias method (Vose's construction) from one 64-bit draw a pixel: the top bits choose
+/// a column of a power-of-two table, the low 53 bits decide between it and its alias. A
+/// Gaussian draw a pixel costs several times that. A pixel that is not an integer grey level
+/// (or a `σ` whose table would pass 1024 columns) takes [`noise`]'s own draw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuantisedNoise {
+    sigma: f64,
+    /// `$\lceil 10\sigma \rceil$`: column `$c$` is `$d = c - K$`.
+    reach: i64,
+    /// Per column, the probability of keeping it (against its alias) and the alias.
+    columns: Vec<(f64, u32)>,
+    /// Bits of the column index.
+    bits: u32,
+}
+
+/// Columns of the widest alias table (`$\sigma$` up to about 51 grey levels).
+const MAX_COLUMNS: usize = 1024;
+
+impl QuantisedNoise {
+    /// The rounded noise's table for `sigma` (grey levels).
+    ///
+    /// # Errors
+    /// A negative or non-finite σ.
+    pub fn new(sigma: f64) -> Result<Self> {
+        check::non_negative("sigma", sigma)?;
+        let reach = (10.0 * sigma).ceil() as i64;
+        let values = (2 * reach + 1) as usize;
+        let n = values.next_power_of_two();
+        if n > MAX_COLUMNS {
+            return Ok(Self { sigma, reach, columns: Vec::new(), bits: 0 });
+        }
+        // P(D = d) by the complementary error function (accurate in the tails), mirrored.
+        let tail = |t: f64| 0.5 * libm::erfc(t / (sigma * std::f64::consts::SQRT_2));
+        let mut p: Vec<f64> = (0..n)
+            .map(|c| {
+                let d = c as i64 - reach;
+                if c >= values {
+                    0.0
+                } else if sigma == 0.0 {
+                    if d == 0 { 1.0 } else { 0.0 }
+                } else {
+                    let a = d.unsigned_abs() as f64;
+                    if a == 0.0 { 1.0 - 2.0 * tail(0.5) } else { tail(a - 0.5) - tail(a + 0.5) }
+                }
+            })
+            .collect();
+        let total: f64 = p.iter().sum();
+        p.iter_mut().for_each(|v| *v *= n as f64 / total);
+        // Vose: columns below one are filled up by those above.
+        let mut columns = vec![(1.0, 0u32); n];
+        let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..n).partition(|&c| p[c] < 1.0);
+        while let (Some(s), Some(&l)) = (small.pop(), large.last()) {
+            columns[s] = (p[s], l as u32);
+            p[l] -= 1.0 - p[s];
+            if p[l] < 1.0 {
+                large.pop();
+                small.push(l);
+            }
+        }
+        for c in large.into_iter().chain(small) {
+            columns[c] = (1.0, c as u32);
+        }
+        Ok(Self { sigma, reach, columns, bits: n.trailing_zeros() })
+    }
+
+    /// One draw of the rounded noise `$D$`.
+    fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        let r = rng.next_u64();
+        let c = if self.bits == 0 { 0 } else { (r >> (64 - self.bits)) as usize };
+        let u = (r & ((1 << 53) - 1)) as f64 * (1.0 / (1u64 << 53) as f64);
+        let (keep, alias) = self.columns[c];
+        let column = if u < keep { c } else { alias as usize };
+        (column as i64 - self.reach) as f64
+    }
+
+    /// `img` with the noise added, quantised.
+    ///
+    /// # Errors
+    /// None beyond [`noise`]'s (an invalid σ is refused by [`QuantisedNoise::new`]).
+    pub fn apply<R: Rng + ?Sized>(&self, img: &GrayImage, rng: &mut R) -> Result<GrayImage> {
+        if self.columns.is_empty() {
+            return noise(img, self.sigma, rng);
+        }
+        let n =
+            Normal::new(0.0, self.sigma).map_err(|e| Error::Undefined { quantity: "noise", reason: e.to_string() })?;
+        let px = img
+            .pixels()
+            .iter()
+            .map(|&p| {
+                if p.fract() == 0.0 {
+                    (p + self.draw(rng)).clamp(0.0, 255.0)
+                } else {
+                    (p + n.sample(rng)).round().clamp(0.0, 255.0)
+                }
+            })
+            .collect();
+        Ok(GrayImage::new(img.width(), img.height(), px)?)
+    }
+}
+
 /// JPEG compression and decompression at `quality` (1–100), through the `image` crate.
 ///
 /// # Errors

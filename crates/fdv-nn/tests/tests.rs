@@ -91,6 +91,65 @@ fn a_reference_scores_as_the_metrics_do_bit_for_bit() {
 }
 
 #[test]
+fn quantised_noise_draws_what_rounded_gaussian_noise_gives() {
+    let mut rng = ChaCha12Rng::seed_from_u64(12);
+    // A flat image well inside [0, 255]: every pixel's change is the rounded noise D.
+    let flat = GrayImage::from_fn(200, 200, |_, _| 100.0).expect("valid");
+    for sigma in [0.7, 2.0, 6.5] {
+        let fast = distort::QuantisedNoise::new(sigma).expect("valid");
+        let reach = (10.0 * sigma).ceil() as i64;
+        let mut counts = [std::collections::BTreeMap::new(), std::collections::BTreeMap::new()];
+        for _ in 0..5 {
+            let a = fast.apply(&flat, &mut rng).expect("valid");
+            let b = distort::noise(&flat, sigma, &mut rng).expect("valid");
+            for (k, img) in [a, b].iter().enumerate() {
+                for &p in img.pixels() {
+                    assert_eq!(p.fract(), 0.0);
+                    *counts[k].entry((p - 100.0) as i64).or_insert(0usize) += 1;
+                }
+            }
+        }
+        // Both against the discrete distribution: a chi-square over the cells of at least 5
+        // expected draws (the rest pooled), far below its 0.999 quantile.
+        let n = 5.0 * 40_000.0;
+        let phi = |t: f64| 0.5 * (1.0 + libm::erf(t / (sigma * std::f64::consts::SQRT_2)));
+        for (k, c) in counts.iter().enumerate() {
+            assert!(c.keys().all(|d| d.abs() <= reach), "{sigma}: {c:?}");
+            let (mut chi2, mut cells, mut rest) = (0.0, 0, (0.0, 0.0));
+            for d in -reach..=reach {
+                let expected = n * (phi(d as f64 + 0.5) - phi(d as f64 - 0.5));
+                let seen = *c.get(&d).unwrap_or(&0) as f64;
+                if expected >= 5.0 {
+                    chi2 += (seen - expected).powi(2) / expected;
+                    cells += 1;
+                } else {
+                    rest = (rest.0 + seen, rest.1 + expected);
+                }
+            }
+            if rest.1 > 0.0 {
+                chi2 += (rest.0 - rest.1).powi(2) / rest.1.max(1.0);
+            }
+            // The 0.999 quantile of chi-square with up to 60 degrees of freedom is below 100.
+            assert!(chi2 < 100.0, "σ {sigma}, sampler {k}: chi-square {chi2} over {cells} cells");
+        }
+    }
+    // σ 0 leaves an 8-bit image as it is; edges clamp; a non-integer image takes the Gaussian
+    // draw and is quantised; a bad σ is refused.
+    let x = scene(20);
+    assert_eq!(distort::QuantisedNoise::new(0.0).expect("valid").apply(&x, &mut rng).expect("valid"), x);
+    let black = GrayImage::from_fn(30, 30, |_, _| 0.0).expect("valid");
+    let y = distort::QuantisedNoise::new(3.0).expect("valid").apply(&black, &mut rng).expect("valid");
+    assert!(y.pixels().iter().all(|&p| (0.0..=255.0).contains(&p)) && y.pixels().iter().any(|&p| p > 0.0));
+    let half = GrayImage::from_fn(30, 30, |_, _| 99.5).expect("valid");
+    let y = distort::QuantisedNoise::new(2.0).expect("valid").apply(&half, &mut rng).expect("valid");
+    assert!(y.pixels().iter().all(|p| p.fract() == 0.0));
+    assert!(distort::QuantisedNoise::new(-1.0).is_err() && distort::QuantisedNoise::new(f64::NAN).is_err());
+    // A σ past the widest table takes the Gaussian draw.
+    let wide = distort::QuantisedNoise::new(80.0).expect("valid").apply(&flat, &mut rng).expect("valid");
+    assert!(wide.pixels().iter().all(|p| p.fract() == 0.0));
+}
+
+#[test]
 fn uqi_components_multiply_to_the_index() {
     let x = scene(40);
     let y = distort::noise(&x, 6.0, &mut ChaCha12Rng::seed_from_u64(3)).expect("valid");

@@ -5,7 +5,8 @@
 //! **Episodes.** Per pair, a Poisson process of `episodes_per_minute`; each episode lasts
 //! `$U(\text{episode\_seconds})$` and applies one distortion kind (uniform) at one of its three
 //! harsher grades of [`fdv_nn::data::levels`] (uniform). Outside episodes a frame carries only
-//! the sensor's own noise (σ = 2 grey levels).
+//! the sensor's own noise (σ = 2 grey levels, drawn by [`QuantisedNoise`]: the quantised
+//! Gaussian noise's own distribution, one draw a pixel).
 //!
 //! **Quality index.** The camera keeps a reference view of the empty room, taken when it was
 //! installed (a procedural scene, `thumbnail` pixels a side, seeded per pair). A frame's
@@ -22,6 +23,7 @@
 //! detector that does not know its frame is poor would report.
 
 use fdv_nn::data::{self, Reference, impairment};
+use fdv_nn::distort::QuantisedNoise;
 use fdv_nn::nalgebra::DMatrix;
 use fdv_nn::{Distortion, Method, Network, Pattern, Regularisation, TrainingParams};
 use rand::{Rng, SeedableRng};
@@ -87,6 +89,8 @@ pub fn active(episodes: &[Episode], time: f64) -> Option<usize> {
 pub struct FrameQuality {
     network: Network,
     references: Vec<Reference>,
+    /// The sensor's own noise, drawn as its quantised distribution.
+    sensor: QuantisedNoise,
 }
 
 /// The assessment of one frame.
@@ -125,7 +129,7 @@ impl FrameQuality {
                 )?)
             })
             .collect::<fdv_nn::Result<Vec<_>>>()?;
-        Ok(Self { network, references })
+        Ok(Self { network, references, sensor: QuantisedNoise::new(SENSOR_NOISE)? })
     }
 
     /// Scores pair `pair`'s frame under `condition`: the degraded thumbnail's factors, the
@@ -141,7 +145,7 @@ impl FrameQuality {
     ) -> Result<Assessment> {
         let reference = self.reference(pair)?;
         let x = reference.image();
-        let mut y = Distortion::Noise(SENSOR_NOISE).apply(x, rng)?;
+        let mut y = self.sensor.apply(x, rng)?;
         let mut imp = 0.0;
         if let Some(d) = condition {
             y = d.apply(&y, rng)?;

@@ -11,6 +11,7 @@ use imss_system::imss_core::PositionMeasurement;
 use imss_system::{Action, Dithering, Event, EventKind, Mode, ModeScore, Scenario, Streams, System};
 use serde_json::json;
 
+use super::parallel;
 use super::stats::bootstrap_interval;
 use super::{Check, Claim, Context};
 
@@ -180,8 +181,8 @@ fn normal_day(seed: u64) -> Result<(System, Streams)> {
 /// Runs every `events.*` claim and writes the table of the event scores per sensor kind.
 pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     let seeds = ctx.size(8, 3);
-    let runs =
-        (0..seeds).map(|k| evening(ctx.seed_for(&format!("events.evening.{k}")))).collect::<Result<Vec<Evening>>>()?;
+    let evening_seeds: Vec<u64> = (0..seeds).map(|k| ctx.seed_for(&format!("events.evening.{k}"))).collect();
+    let runs = parallel::runs(seeds, |k| evening(evening_seeds[k]))?;
     let fused = || runs.iter().map(|r| &r.modes.iter().find(|(m, _)| *m == Mode::Fused).expect("three modes").1);
     let mode_scores =
         |mode: Mode| runs.iter().map(move |r| &r.modes.iter().find(|(m, _)| *m == mode).expect("three").1);
@@ -221,18 +222,21 @@ pub fn run(ctx: &mut Context) -> Result<Vec<Claim>> {
     );
     // False falls in normal activity, per day; the control takes a seated torso for a fall.
     let normal = ctx.size(144, 6);
-    let (mut false_falls, mut false_control, mut hours) = (0usize, 0usize, 0.0);
-    for k in 0..normal {
-        let (system, streams) = normal_day(ctx.seed_for(&format!("events.normal.{k}")))?;
+    let normal_seeds: Vec<u64> = (0..normal).map(|k| ctx.seed_for(&format!("events.normal.{k}"))).collect();
+    let days = parallel::runs(normal, |k| {
+        let (system, streams) = normal_day(normal_seeds[k])?;
         let score = system.track(&streams, Mode::Fused)?;
-        false_falls += score.events.iter().filter(|e| e.kind == EventKind::Fall).count();
+        let falls = score.events.iter().filter(|e| e.kind == EventKind::Fall).count();
         let mut careless = system.scenario().clone();
         careless.events.fall_high = 1.0;
         careless.events.fall_low = 0.8;
         careless.events.fall_window = 4.0;
-        false_control += recognise(&careless, &score.tracks)?.iter().filter(|e| e.kind == EventKind::Fall).count();
-        hours += system.scenario().duration / 3600.0;
-    }
+        let control = recognise(&careless, &score.tracks)?.iter().filter(|e| e.kind == EventKind::Fall).count();
+        Ok((falls, control, system.scenario().duration / 3600.0))
+    })?;
+    let false_falls: usize = days.iter().map(|d| d.0).sum();
+    let false_control: usize = days.iter().map(|d| d.1).sum();
+    let hours: f64 = days.iter().map(|d| d.2).sum();
     let per_day = |n: usize| n as f64 / hours * 24.0;
     let (false_rate, false_rate_control) = ctx.pick(per_day(false_falls), per_day(false_control));
     // The table: every kind, every sensor kind, pooled over the seeds.

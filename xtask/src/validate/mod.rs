@@ -20,6 +20,7 @@ mod gmphd;
 mod html;
 mod mismatch;
 pub mod net;
+mod parallel;
 mod report;
 mod rfid;
 mod stats;
