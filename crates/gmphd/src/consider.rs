@@ -86,10 +86,28 @@ impl Bias {
 }
 
 /// One update's bias: the source's [`Bias`] and, per measurement, its map `$G_z$`
-/// (`$M \times n_b$`).
+/// (`$M \times n_b$`) and the products every component's update takes of it,
+/// `$G_z B_j$` and `$G_z B_j G_z^\top$`, formed once.
 pub(crate) struct Considered<'a> {
     pub(crate) bias: &'a Bias,
     pub(crate) maps: &'a [DMatrix<f64>],
+    /// Per measurement, `$G_z B_j$` and `$G_z B_j G_z^\top$`.
+    pub(crate) products: Vec<(DMatrix<f64>, DMatrix<f64>)>,
+}
+
+impl<'a> Considered<'a> {
+    /// The bias of an update whose measurements have the maps `maps`.
+    pub(crate) fn new(bias: &'a Bias, maps: &'a [DMatrix<f64>]) -> Self {
+        let products = maps
+            .iter()
+            .map(|G| {
+                let GB = G * &bias.cov;
+                let GBG = &GB * G.transpose();
+                (GB, GBG)
+            })
+            .collect();
+        Self { bias, maps, products }
+    }
 }
 
 /// The cross-covariances `$C_i$` of a component, by source.
@@ -104,24 +122,27 @@ fn fixed<const R: usize, const C: usize>(m: &DMatrix<f64>) -> SMatrix<f64, R, C>
 }
 
 /// The consider terms of one component and one measurement: `$S$`'s bias part
-/// `$H C_j G^\top + G C_j^\top H^\top + G B_j G^\top$` and the gain's `$C_j G^\top$`.
+/// `$H C_j G^\top + G C_j^\top H^\top + G B_j G^\top$` and the gain's `$C_j G^\top$`
+/// (`GBG` is the measurement's `$G B_j G^\top$`).
 pub(crate) fn innovation_terms<const S: usize, const M: usize>(
     cross: &CrossCovariances,
     H: &SMatrix<f64, M, S>,
     bias: &Bias,
     G: &DMatrix<f64>,
+    GBG: &DMatrix<f64>,
 ) -> (SMatrix<f64, M, M>, SMatrix<f64, S, M>) {
     let CG = match cross.get(&bias.source) {
         Some(C) => C * G.transpose(),
         None => DMatrix::zeros(S, M),
     };
     let HCG = dynamic(H) * &CG;
-    let bias_part = &HCG + HCG.transpose() + G * &bias.cov * G.transpose();
+    let bias_part = &HCG + HCG.transpose() + GBG;
     (fixed(&bias_part), fixed(&CG))
 }
 
 /// The cross-covariances after an update of gain `K`: `$C_i - K (H C_i + [i = j] G B_j)$`
-/// for every source `$i$` (`$j$` the update's source, when it has a bias).
+/// for every source `$i$` (`$j$` the update's source, when it has a bias, with the
+/// measurement's `$G B_j$`).
 pub(crate) fn updated<const S: usize, const M: usize>(
     cross: &CrossCovariances,
     K: &SMatrix<f64, S, M>,
@@ -134,9 +155,9 @@ pub(crate) fn updated<const S: usize, const M: usize>(
     }
     let (K, H) = (dynamic(K), dynamic(H));
     let mut out: CrossCovariances = cross.iter().map(|(i, C)| (*i, C - &K * (&H * C))).collect();
-    if let Some((b, G)) = bias {
+    if let Some((b, GB)) = bias {
         let own = out.entry(b.source).or_insert_with(|| DMatrix::zeros(S, b.dim()));
-        *own -= &K * (G * &b.cov);
+        *own -= &K * GB;
     }
     out
 }

@@ -361,7 +361,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
     ) -> Result<UpdateReport> {
         let noise = checked_noise(noise, measurements.len())?;
         consider::check_maps::<M>(bias, maps, measurements.len())?;
-        self.update_inner(sensor, measurements, Some(&noise), Some(Considered { bias, maps }))
+        self.update_inner(sensor, measurements, Some(&noise), Some(Considered::new(bias, maps)))
     }
 
     fn update_inner<const M: usize, H: MeasurementModel<S, M>>(
@@ -416,7 +416,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                 let gain = match (noise, &bias) {
                     (_, Some(b)) => {
                         let r = noise.map_or_else(|| sensor.model.noise(&c.mean), |rs| rs[zi]);
-                        own = Gain::considering(c, &Hj, &r, b.bias, &b.maps[zi]);
+                        own = Gain::considering(c, &Hj, &r, b.bias, &b.maps[zi], &b.products[zi].1);
                         own.as_ref()
                     }
                     (Some(rs), None) => {
@@ -444,7 +444,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                 } else {
                     c.label
                 };
-                let map = bias.as_ref().map(|b| (b.bias, &b.maps[zi]));
+                let map = bias.as_ref().map(|b| (b.bias, &b.products[zi].0));
                 let term = Component {
                     weight,
                     mean: c.mean + gain.K * nu,
@@ -781,17 +781,18 @@ impl<const S: usize, const M: usize> Gain<S, M> {
         Some(Self { S: S_, chol, K, P: (P + P.transpose()) * 0.5, log_norm })
     }
 
-    /// The same under a considered bias of map `G` (see [`Bias`]): `$S$` with the consider
-    /// terms, `$K = (P H^\top + C G^\top) S^{-1}$`, `$P^+ = P - K S K^\top$`. `None` when
-    /// `$S$` or `$P^+$` is not positive definite.
+    /// The same under a considered bias of map `G` (see [`Bias`]; `GBG` its `$G B G^\top$`):
+    /// `$S$` with the consider terms, `$K = (P H^\top + C G^\top) S^{-1}$`,
+    /// `$P^+ = P - K S K^\top$`. `None` when `$S$` or `$P^+$` is not positive definite.
     fn considering(
         c: &Component<S>,
         H: &SMatrix<f64, M, S>,
         R: &SMatrix<f64, M, M>,
         bias: &Bias,
         G: &DMatrix<f64>,
+        GBG: &DMatrix<f64>,
     ) -> Option<Self> {
-        let (extra, CG) = consider::innovation_terms(&c.consider, H, bias, G);
+        let (extra, CG) = consider::innovation_terms(&c.consider, H, bias, G, GBG);
         let S_ = H * c.cov * H.transpose() + R + extra;
         let S_ = (S_ + S_.transpose()) * 0.5;
         let chol = S_.cholesky()?;

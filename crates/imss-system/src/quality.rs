@@ -16,6 +16,13 @@
 //! `fdv-nn`'s generated panel set with the same factors. The panel's qualitative factors are
 //! not available for live frames, so this network is trained without them.
 //!
+//! **Clean frames** (outside every episode) differ only by the sensor's noise, so their index
+//! is one of [`CLEAN_BANK`] clean thumbnails assessed once per pair (each with its own noise
+//! draw), picked uniformly per assessment: the index's distribution on clean frames as an
+//! empirical distribution of that many draws, at a small share of the cost of assessing
+//! every frame (a third of a simulated evening's time went to assessing clean thumbnails).
+//! Degraded frames are assessed one by one.
+//!
 //! **The detector on a degraded frame.** With the panel's latent impairment
 //! `$i$` ([`fdv_nn::data::impairment`]) of the frame's condition, the detection probability
 //! is `$p_D (1 - 0.6\,i)$`, the false detections `$\lambda (1 + 15\,i)$` per frame, and the
@@ -38,6 +45,9 @@ const SENSOR_NOISE: f64 = 2.0;
 
 /// Raters' items in the training set per pattern.
 const VARIANTS: usize = 2;
+
+/// Clean thumbnails assessed per pair, whose indices clean frames draw from.
+pub const CLEAN_BANK: usize = 256;
 
 /// A stretch of degraded frames of one pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -91,6 +101,8 @@ pub struct FrameQuality {
     references: Vec<Reference>,
     /// The sensor's own noise, drawn as its quantised distribution.
     sensor: QuantisedNoise,
+    /// Per pair, the indices of [`CLEAN_BANK`] clean thumbnails.
+    clean: Vec<Vec<f64>>,
 }
 
 /// The assessment of one frame.
@@ -129,15 +141,41 @@ impl FrameQuality {
                 )?)
             })
             .collect::<fdv_nn::Result<Vec<_>>>()?;
-        Ok(Self { network, references, sensor: QuantisedNoise::new(SENSOR_NOISE)? })
+        let mut quality = Self { network, references, sensor: QuantisedNoise::new(SENSOR_NOISE)?, clean: Vec::new() };
+        let mut rng = ChaCha12Rng::seed_from_u64(seed ^ 0x510e_527f_ade6_82d1);
+        quality.clean = (0..pairs)
+            .map(|p| (0..CLEAN_BANK).map(|_| quality.assess_thumbnail(p, None, &mut rng).map(|a| a.qi)).collect())
+            .collect::<Result<_>>()?;
+        Ok(quality)
     }
 
-    /// Scores pair `pair`'s frame under `condition`: the degraded thumbnail's factors, the
-    /// network's QI, and the latent impairment the detector suffers.
+    /// Scores pair `pair`'s frame under `condition`: the network's QI and the latent impairment
+    /// the detector suffers; a clean frame's QI is drawn from the pair's bank of assessed clean
+    /// thumbnails, a degraded frame's thumbnail is assessed ([`FrameQuality::assess_thumbnail`]).
     ///
     /// # Errors
     /// A pair without a reference; metric failures.
     pub fn assess<R: Rng + ?Sized>(
+        &self,
+        pair: usize,
+        condition: Option<Distortion>,
+        rng: &mut R,
+    ) -> Result<Assessment> {
+        match (condition, self.clean.get(pair)) {
+            (None, Some(bank)) if !bank.is_empty() => {
+                Ok(Assessment { qi: bank[rng.random_range(0..bank.len())], impairment: 0.0 })
+            }
+            _ => self.assess_thumbnail(pair, condition, rng),
+        }
+    }
+
+    /// Scores pair `pair`'s frame under `condition` from its thumbnail: the reference with the
+    /// sensor's noise and the condition's distortion, its factors, the network's QI, and the
+    /// latent impairment the detector suffers.
+    ///
+    /// # Errors
+    /// A pair without a reference; metric failures.
+    pub fn assess_thumbnail<R: Rng + ?Sized>(
         &self,
         pair: usize,
         condition: Option<Distortion>,
@@ -170,5 +208,45 @@ impl FrameQuality {
 
     fn reference(&self, pair: usize) -> Result<&Reference> {
         self.references.get(pair).ok_or_else(|| Error::invalid("quality", format!("no pair {pair}")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The two-sample Kolmogorov–Smirnov statistic.
+    fn ks(a: &[f64], b: &[f64]) -> f64 {
+        let (mut a, mut b) = (a.to_vec(), b.to_vec());
+        a.sort_by(f64::total_cmp);
+        b.sort_by(f64::total_cmp);
+        let cdf = |v: &[f64], x: f64| v.partition_point(|y| *y <= x) as f64 / v.len() as f64;
+        a.iter().chain(&b).map(|&x| (cdf(&a, x) - cdf(&b, x)).abs()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn clean_frames_draw_the_index_that_assessing_their_thumbnails_gives() {
+        let quality = FrameQuality::new(&QualitySpec::default(), 2, 7).expect("trains");
+        let mut rng = ChaCha12Rng::seed_from_u64(3);
+        let n = CLEAN_BANK;
+        // The KS statistic's 0.001 critical value for two samples of n.
+        let critical = 1.95 * (2.0 / n as f64).sqrt();
+        for pair in 0..2 {
+            let drawn: Vec<f64> = (0..n).map(|_| quality.assess(pair, None, &mut rng).expect("assesses").qi).collect();
+            let fresh: Vec<f64> =
+                (0..n).map(|_| quality.assess_thumbnail(pair, None, &mut rng).expect("assesses").qi).collect();
+            let d = ks(&drawn, &fresh);
+            assert!(d < critical, "pair {pair}: KS {d} against {critical}");
+            assert!(drawn.iter().all(|q| quality.clean[pair].contains(q)));
+            // The test tells a noisier camera from it.
+            let noisy: Vec<f64> = (0..n)
+                .map(|_| quality.assess_thumbnail(pair, Some(Distortion::Noise(8.0)), &mut rng).expect("assesses").qi)
+                .collect();
+            assert!(ks(&drawn, &noisy) > critical, "pair {pair}: a noisier camera's index passes");
+        }
+        // A degraded frame is assessed from its thumbnail, with its impairment.
+        let blurred = quality.assess(0, Some(Distortion::Blur(3.0)), &mut rng).expect("assesses");
+        assert!(blurred.impairment > 0.0 && !quality.clean[0].contains(&blurred.qi));
+        assert!(quality.assess(5, None, &mut rng).is_err());
     }
 }

@@ -266,11 +266,13 @@ impl<'a> Simulator<'a> {
                 torso_offset: world.torso_offset,
                 error: sys.pose_errors.get(j).copied().unwrap_or_else(PoseError::none),
             };
+            // The pair's view tests, their trigonometry done once for the frame's people.
+            let frustums = slot.map(|pair| pair.view.frustums());
             for (i, (q, pose)) in truth.iter().zip(&poses).enumerate() {
                 let p = Point3::new(q.x, q.y, pose.torso);
                 let visible = pose.present
-                    && slot.is_some_and(|pair| {
-                        pair.view.sees(&p) && !(world.occlusion && hides(pair, &here, i, &p, world))
+                    && slot.zip(frustums.as_ref()).is_some_and(|(pair, frustums)| {
+                        pair.view.sees_through(frustums, &p) && !(world.occlusion && hides(pair, &here, i, &p, world))
                     });
                 seen[i] |= visible;
                 // Draw the detection whether or not it is visible, so the stream of draws
