@@ -388,73 +388,78 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
         // Each detection of a birth term is a different candidate target: it gets a label of
         // its own, so that two targets born from one term never share (and swap) a label.
         let mut next_label = self.state.next_label;
-        for c in &self.state.components {
+        // Each component is moved into its missed-detection term once its detection terms are
+        // formed (no copy of its cross-covariances).
+        let components = std::mem::take(&mut self.state.components);
+        for c in components {
             let p_d = sensor.detection.at(&c.mean);
-            if p_d < 1.0 {
-                missed.push(Component { weight: c.weight * (1.0 - p_d), ..c.clone() });
-            }
             nearest.push(None);
-            if p_d == 0.0 || n_z == 0 {
-                continue;
+            'detect: {
+                if p_d == 0.0 || n_z == 0 {
+                    break 'detect;
+                }
+                let z_pred = sensor.model.predict_measurement(&c.mean);
+                let Hj = sensor.model.jacobian(&c.mean);
+                let model_gain = Gain::new(&c, &Hj, &sensor.model.noise(&c.mean));
+                // The pre-gate needs one innovation covariance for all measurements.
+                let (lo, hi) = match (self.cfg.gate, &model_gain, noise) {
+                    (Some(g), Some(gain), None) if bias.is_none() => {
+                        let half = (g * gain.S[(0, 0)]).sqrt();
+                        (
+                            sorted0.partition_point(|v| *v < z_pred[0] - half),
+                            sorted0.partition_point(|v| *v <= z_pred[0] + half),
+                        )
+                    }
+                    _ => (0, n_z),
+                };
+                for &zi in &order[lo..hi] {
+                    let own;
+                    let gain = match (noise, &bias) {
+                        (_, Some(b)) => {
+                            let r = noise.map_or_else(|| sensor.model.noise(&c.mean), |rs| rs[zi]);
+                            own = Gain::considering(&c, &Hj, &r, b.bias, &b.maps[zi], &b.products[zi].1);
+                            own.as_ref()
+                        }
+                        (Some(rs), None) => {
+                            own = Gain::new(&c, &Hj, &rs[zi]);
+                            own.as_ref()
+                        }
+                        (None, None) => model_gain.as_ref(),
+                    };
+                    let Some(gain) = gain else { continue };
+                    let nu = measurements[zi] - z_pred;
+                    let d2 = nu.dot(&gain.chol.solve(&nu));
+                    if let Some(slot) = nearest.last_mut()
+                        && slot.is_none_or(|(_, best)| d2 < best)
+                    {
+                        *slot = Some((zi, d2));
+                    }
+                    if self.cfg.gate.is_some_and(|g| d2 > g) {
+                        continue;
+                    }
+                    gated_pairs += 1;
+                    let weight = p_d * c.weight * (gain.log_norm - 0.5 * d2).exp();
+                    let label = if c.undetected_birth {
+                        next_label += 1;
+                        Label(next_label)
+                    } else {
+                        c.label
+                    };
+                    let map = bias.as_ref().map(|b| (b.bias, &b.products[zi].0));
+                    let term = Component {
+                        weight,
+                        mean: c.mean + gain.K * nu,
+                        cov: gain.P,
+                        label,
+                        twin: c.twin,
+                        undetected_birth: false,
+                        consider: consider::updated(&c.consider, &gain.K, &Hj, map),
+                    };
+                    detected.push((zi, c.undetected_birth, term));
+                }
             }
-            let z_pred = sensor.model.predict_measurement(&c.mean);
-            let Hj = sensor.model.jacobian(&c.mean);
-            let model_gain = Gain::new(c, &Hj, &sensor.model.noise(&c.mean));
-            // The pre-gate needs one innovation covariance for all measurements.
-            let (lo, hi) = match (self.cfg.gate, &model_gain, noise) {
-                (Some(g), Some(gain), None) if bias.is_none() => {
-                    let half = (g * gain.S[(0, 0)]).sqrt();
-                    (
-                        sorted0.partition_point(|v| *v < z_pred[0] - half),
-                        sorted0.partition_point(|v| *v <= z_pred[0] + half),
-                    )
-                }
-                _ => (0, n_z),
-            };
-            for &zi in &order[lo..hi] {
-                let own;
-                let gain = match (noise, &bias) {
-                    (_, Some(b)) => {
-                        let r = noise.map_or_else(|| sensor.model.noise(&c.mean), |rs| rs[zi]);
-                        own = Gain::considering(c, &Hj, &r, b.bias, &b.maps[zi], &b.products[zi].1);
-                        own.as_ref()
-                    }
-                    (Some(rs), None) => {
-                        own = Gain::new(c, &Hj, &rs[zi]);
-                        own.as_ref()
-                    }
-                    (None, None) => model_gain.as_ref(),
-                };
-                let Some(gain) = gain else { continue };
-                let nu = measurements[zi] - z_pred;
-                let d2 = nu.dot(&gain.chol.solve(&nu));
-                if let Some(slot) = nearest.last_mut()
-                    && slot.is_none_or(|(_, best)| d2 < best)
-                {
-                    *slot = Some((zi, d2));
-                }
-                if self.cfg.gate.is_some_and(|g| d2 > g) {
-                    continue;
-                }
-                gated_pairs += 1;
-                let weight = p_d * c.weight * (gain.log_norm - 0.5 * d2).exp();
-                let label = if c.undetected_birth {
-                    next_label += 1;
-                    Label(next_label)
-                } else {
-                    c.label
-                };
-                let map = bias.as_ref().map(|b| (b.bias, &b.products[zi].0));
-                let term = Component {
-                    weight,
-                    mean: c.mean + gain.K * nu,
-                    cov: gain.P,
-                    label,
-                    twin: c.twin,
-                    undetected_birth: false,
-                    consider: consider::updated(&c.consider, &gain.K, &Hj, map),
-                };
-                detected.push((zi, c.undetected_birth, term));
+            if p_d < 1.0 {
+                missed.push(Component { weight: c.weight * (1.0 - p_d), ..c });
             }
         }
         self.state.next_label = next_label;
