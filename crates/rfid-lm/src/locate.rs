@@ -94,6 +94,17 @@ pub struct Localiser<const N: usize> {
     start: Start<N>,
     bounds: Option<(SVector<f64, N>, SVector<f64, N>)>,
     robust: RobustConfig,
+    /// The inflation's χ² quantile at the robust fit's level, by degrees of freedom (one per
+    /// reader at most; `None` where there is none to take).
+    inflation_quantiles: Vec<Option<f64>>,
+}
+
+/// The χ² quantiles `$\chi^2_{1-\alpha}(\nu)$` of `robust`'s inflation for `$\nu$` up to
+/// `readers`, formed once (a fix would otherwise invert the χ² distribution each time).
+fn inflation_quantiles(robust: &RobustConfig, readers: usize) -> Vec<Option<f64>> {
+    (0..=readers)
+        .map(|dof| robust.inflate_at.filter(|_| dof > 0).and_then(|a| gmphd::chi2_quantile(1.0 - a, dof).ok()))
+        .collect()
 }
 
 /// A reader's position and model with the power it measured.
@@ -160,13 +171,15 @@ impl<const N: usize> Localiser<N> {
             return Err(imss_core::Error::DimensionMismatch { field: "unknowns", expected: 3, found: N }.into());
         }
         check::finite("tag_height", tag_height)?;
+        let robust = RobustConfig::default();
         Ok(Self {
+            inflation_quantiles: inflation_quantiles(&robust, layout.readers().len()),
             layout,
             fixed: Point3::new(0.0, 0.0, tag_height),
             solver: LevenbergMarquardt::default(),
             start: Start::Robust { grid: 3 },
             bounds: None,
-            robust: RobustConfig::default(),
+            robust,
         })
     }
 
@@ -193,7 +206,7 @@ impl<const N: usize> Localiser<N> {
     /// and covariance inflation. The default is the plain least-squares fit.
     #[must_use]
     pub fn with_robust(self, robust: RobustConfig) -> Self {
-        Self { robust, ..self }
+        Self { inflation_quantiles: inflation_quantiles(&robust, self.layout.readers().len()), robust, ..self }
     }
 
     /// The same localiser with other solver settings.
@@ -389,8 +402,12 @@ impl<const N: usize> Localiser<N> {
         RssProblem::<N> { obs: &obs, fixed: self.fixed, sqrt_w: &sqrt_w }.jacobian(&x, &mut j);
         let chi2: f64 = u.iter().zip(&w).map(|(u, w)| w * u * u).sum();
         let dof = obs.len().saturating_sub(N);
+        let quantile = |alpha: f64| match self.inflation_quantiles.get(dof).copied().flatten() {
+            Some(q) => Ok(q),
+            None => gmphd::chi2_quantile(1.0 - alpha, dof),
+        };
         let inflation = match settings.inflate_at {
-            Some(alpha) if dof > 0 && chi2 > gmphd::chi2_quantile(1.0 - alpha, dof)? => {
+            Some(alpha) if dof > 0 && chi2 > quantile(alpha)? => {
                 // s² on ν = m − N degrees of freedom, and the Student-t's ν/(ν − 2): the
                 // covariance of the error when σ² itself is estimated from the residuals.
                 let nu = dof as f64;
