@@ -17,7 +17,7 @@
 //! | the loop | [`System`], [`PlanSummary`], [`PLAN_BACKEND`], [`Streams`], [`SensorFrame`], [`MovingRun`], [`Move`] |
 //! | the world | [`WorldSpec`] (what the room does beyond the models: [`DetectorSpec`], [`CalibrationSpec`], the radio as an [`rfid_lm::ChannelParams`]), and what the estimators are told of it: [`ErrorBudget`] |
 //! | sensors | [`View`], [`CameraPair`], [`Dithering`], [`StereoDetection`], [`RFID_SENSOR`]; every measurement an [`imss_core::PositionMeasurement`]`<2>` on the floor |
-//! | frame quality | [`FrameQuality`], [`Assessment`], [`Episode`], [`QualitySpec`] |
+//! | frame quality | [`FrameQuality`], [`Assessment`], [`Episode`], [`QualitySpec`], [`CLEAN_BANK`] |
 //! | moving cameras | [`MovingSpec`], [`System::run_moving`], [`System::run_standing`], [`TRACKED_WORTH`], [`FLOOR_WORTH`], built from [`live::RailState`], [`System::rail_start`], [`System::retarget`], [`System::send`], [`System::candidates`], [`System::candidate_at`], [`System::candidate_view`], [`System::replan_every`], and the live simulator [`live::Sensors`] ([`System::sensors`]) |
 //! | fusion | [`Tracker`], [`Track`] (its identity an [`imss_core::Identity`], its torso height from [`HEIGHT_PRIOR_SD`], [`HEIGHT_DIFFUSION`], [`HEIGHT_FRESH`]), [`Mode`], [`LABEL_MEMORY`]; the bodies the pairs expect to hide people: [`BODY_RADIUS`], [`BODY_HEIGHT`]; checkpoints: [`TrackerState`] (its filter part a [`gmphd::FilterState`]) |
 //! | events | [`events`]: [`Recogniser`] (its settings [`EventParams`], its checkpoint [`RecogniserState`]) turns [`Observed`] tracks into [`Event`]s of each [`EventKind`] with their [`Evidence`] (recorded tracks at once: [`recognise`]; a fall's confirmation: [`events::FALL_MEASURES`]); the truth ([`System::true_events`]) and the scores ([`System::score_events`]: [`EventScores`], [`EventScore`], matching from [`EARLY`] before) |
@@ -54,8 +54,10 @@
 //! feature point (the torso), the RFID channel by log-distance path loss, and the intelligent
 //! agent's decisions by the planner and the tracker. The quality index of a camera frame is
 //! computed on a thumbnail of the pair's reference view as the frame's condition degrades it,
-//! by a network trained on quantitative factors only (no panel rates live frames); a pair in
-//! transit on the rail delivers no frames, and pan and tilt changes are instantaneous.
+//! by a network trained on quantitative factors only (no panel rates live frames); a clean
+//! frame's index is drawn from a bank of clean thumbnails assessed when the system is built
+//! ([`CLEAN_BANK`] per pair), a degraded frame's is assessed; a pair in transit on
+//! the rail delivers no frames, and pan and tilt changes are instantaneous.
 //!
 //! # In a room that is not the model
 //! [`Scenario::care_home`] simulates a world the estimators do not assume ([`WorldSpec`]):
@@ -85,7 +87,7 @@ pub use crate::{
         Track, Tracker, TrackerState,
     },
     moving::{FLOOR_WORTH, Move, MovingRun, TRACKED_WORTH},
-    quality::{Assessment, Episode, FrameQuality},
+    quality::{Assessment, CLEAN_BANK, Episode, FrameQuality},
     scenario::{CameraSpec, ObstacleSpec, PathSpec, PersonSpec, RfidSpec, RoomSpec, Scenario, TrackerSpec, ZoneSpec},
     scenario::{MovingSpec, QualitySpec},
     score::{ModeScore, PersonScore},
