@@ -138,7 +138,11 @@ impl QuantisedNoise {
     /// A negative or non-finite σ.
     pub fn new(sigma: f64) -> Result<Self> {
         check::non_negative("sigma", sigma)?;
-        let reach = (10.0 * sigma).ceil() as i64;
+        let reach = (10.0 * sigma).ceil();
+        if 2.0 * reach + 1.0 > MAX_COLUMNS as f64 {
+            return Ok(Self { sigma, reach: 0, columns: Vec::new(), bits: 0 });
+        }
+        let reach = reach as i64;
         let values = (2 * reach + 1) as usize;
         let n = values.next_power_of_two();
         if n > MAX_COLUMNS {

@@ -145,8 +145,10 @@ fn quantised_noise_draws_what_rounded_gaussian_noise_gives() {
     assert!(y.pixels().iter().all(|p| p.fract() == 0.0));
     assert!(distort::QuantisedNoise::new(-1.0).is_err() && distort::QuantisedNoise::new(f64::NAN).is_err());
     // A σ past the widest table takes the Gaussian draw.
-    let wide = distort::QuantisedNoise::new(80.0).expect("valid").apply(&flat, &mut rng).expect("valid");
-    assert!(wide.pixels().iter().all(|p| p.fract() == 0.0));
+    for sigma in [80.0, 1e300] {
+        let wide = distort::QuantisedNoise::new(sigma).expect("valid").apply(&flat, &mut rng).expect("valid");
+        assert!(wide.pixels().iter().all(|p| p.fract() == 0.0 && (0.0..=255.0).contains(p)));
+    }
 }
 
 #[test]
