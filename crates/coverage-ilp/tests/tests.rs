@@ -107,20 +107,23 @@ fn occlusion_hides_targets_behind_an_obstacle() {
     // |β| ≤ β_max, within range, unoccluded.
     let frustum = cam.frustum(&model);
     let (x, y, z) = cam.axes();
+    let definition = |p: &Point3<f64>, space: &Space| {
+        let d = p - cam.position;
+        let (xc, yc, zc) = (d.dot(&x), d.dot(&y), d.dot(&z));
+        let (alpha, beta) = (xc.atan2(zc), yc.atan2(xc.hypot(zc)));
+        zc > 0.0
+            && (model.min_range..=model.max_range).contains(&d.norm())
+            && alpha.abs() <= model.half_azimuth()
+            && beta.abs() <= model.half_elevation()
+            && space.clear(&cam.position, p)
+    };
     let (mut seen, mut all) = (0, 0);
     for i in 0..20 {
         for j in 0..20 {
             for h in [0.1, 1.0, 2.0] {
                 let p = Point3::new(0.125 + 0.25 * f64::from(i), 0.125 + 0.25 * f64::from(j), h);
                 let t = Target { point: p, normal: None, position: 0 };
-                let d = p - cam.position;
-                let (xc, yc, zc) = (d.dot(&x), d.dot(&y), d.dot(&z));
-                let (alpha, beta) = (xc.atan2(zc), yc.atan2(xc.hypot(zc)));
-                let want = zc > 0.0
-                    && (model.min_range..=model.max_range).contains(&d.norm())
-                    && alpha.abs() <= model.half_azimuth()
-                    && beta.abs() <= model.half_elevation()
-                    && space.clear(&cam.position, &p);
+                let want = definition(&p, &space);
                 assert_eq!(frustum.sees(&t, &space), want, "{p}");
                 seen += usize::from(want);
                 all += 1;
@@ -139,14 +142,7 @@ fn occlusion_hides_targets_behind_an_obstacle() {
                 let dir = if along_azimuth { x * a.sin() + z * a.cos() } else { y * a.sin() + z * a.cos() };
                 let p = cam.position + dir * 3.0;
                 let t = Target { point: p, normal: None, position: 0 };
-                let d = p - cam.position;
-                let (xc, yc, zc) = (d.dot(&x), d.dot(&y), d.dot(&z));
-                let (alpha, beta) = (xc.atan2(zc), yc.atan2(xc.hypot(zc)));
-                let want = zc > 0.0
-                    && (model.min_range..=model.max_range).contains(&d.norm())
-                    && alpha.abs() <= model.half_azimuth()
-                    && beta.abs() <= model.half_elevation()
-                    && empty.clear(&cam.position, &p);
+                let want = definition(&p, &empty);
                 assert_eq!(frustum.sees(&t, &empty), want, "{p} at {rel} of the edge");
                 edge_seen += usize::from(want);
                 edge_all += 1;

@@ -139,27 +139,25 @@ impl QuantisedNoise {
     pub fn new(sigma: f64) -> Result<Self> {
         check::non_negative("sigma", sigma)?;
         let reach = (10.0 * sigma).ceil();
+        // Checked before the size is formed (a huge σ would overflow it).
         if 2.0 * reach + 1.0 > MAX_COLUMNS as f64 {
             return Ok(Self { sigma, reach: 0, columns: Vec::new(), bits: 0 });
         }
         let reach = reach as i64;
         let values = (2 * reach + 1) as usize;
         let n = values.next_power_of_two();
-        if n > MAX_COLUMNS {
-            return Ok(Self { sigma, reach, columns: Vec::new(), bits: 0 });
-        }
-        // P(D = d) by the complementary error function (accurate in the tails), mirrored.
+        // P(D = d) by the complementary error function (accurate in the tails), mirrored; for
+        // σ = 0 the one value d = 0 has 1 (erfc(∞) = 0).
         let tail = |t: f64| 0.5 * libm::erfc(t / (sigma * std::f64::consts::SQRT_2));
         let mut p: Vec<f64> = (0..n)
             .map(|c| {
-                let d = c as i64 - reach;
+                let a = (c as i64 - reach).unsigned_abs() as f64;
                 if c >= values {
                     0.0
-                } else if sigma == 0.0 {
-                    if d == 0 { 1.0 } else { 0.0 }
+                } else if a == 0.0 {
+                    1.0 - 2.0 * tail(0.5)
                 } else {
-                    let a = d.unsigned_abs() as f64;
-                    if a == 0.0 { 1.0 - 2.0 * tail(0.5) } else { tail(a - 0.5) - tail(a + 0.5) }
+                    tail(a - 0.5) - tail(a + 0.5)
                 }
             })
             .collect();

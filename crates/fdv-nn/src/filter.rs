@@ -171,6 +171,17 @@ impl Windowed {
         Self { k, offset, planes, size }
     }
 
+    /// The side of the window (the kernel's taps).
+    pub(crate) fn side(&self) -> usize {
+        self.k.len()
+    }
+
+    /// The number of valid windows.
+    pub(crate) fn windows(&self) -> f64 {
+        let n = self.k.len();
+        ((self.size.0 + 1 - n) * (self.size.1 + 1 - n)) as f64
+    }
+
     /// [`reduce_windows`] of the reference `x` (the image these moments are of) and `y`, the
     /// same bit for bit, filtering only `y`'s three moments. The caller ensures `y` is of the
     /// reference's size.

@@ -145,8 +145,7 @@ impl Windows {
         match &self.uqi {
             Some(r) => {
                 same_size(x, y)?;
-                let count = ((x.width() + 1 - UQI_WINDOW) * (x.height() + 1 - UQI_WINDOW)) as f64;
-                Ok(r.reduce(x.pixels(), y.pixels(), uqi_of_window(UQI_WINDOW)).map_or(f64::NAN, |t| t[0]) / count)
+                Ok(r.reduce(x.pixels(), y.pixels(), uqi_of_window(r.side())).map_or(f64::NAN, |t| t[0]) / r.windows())
             }
             None => uqi(x, y),
         }
@@ -158,9 +157,8 @@ impl Windows {
             Some(r) => {
                 same_size(x, y)?;
                 let opts = SsimOptions::wang2004();
-                let (_, n) = ssim_kernel(&opts)?;
-                let count = ((x.width() + 1 - n) * (x.height() + 1 - n)) as f64;
-                Ok(r.reduce(x.pixels(), y.pixels(), ssim_of_window(&opts, n)).map_or(f64::NAN, |t| t[0]) / count)
+                let window = ssim_of_window(&opts, r.side());
+                Ok(r.reduce(x.pixels(), y.pixels(), window).map_or(f64::NAN, |t| t[0]) / r.windows())
             }
             None => ssim(x, y),
         }

@@ -479,6 +479,16 @@ impl Scenario {
         s
     }
 
+    /// [`Scenario::care_home_evening`] without its falls: normal activity (walking, standing,
+    /// crouching, sitting, lying in bed, leaving), in which every fall alarm is false.
+    pub fn care_home_normal_evening() -> Self {
+        let mut s = Self::care_home_evening();
+        for p in &mut s.people {
+            p.actions.retain(|a| a.action != crate::script::Action::Fall);
+        }
+        s
+    }
+
     /// The care-home room of [`Scenario::care_home`] exactly as the estimators model it
     /// ([`WorldSpec::ideal`]): independent shadowing of 2 dB around the calibrated path loss,
     /// point detections with independent misses, perfect calibration, the plain fit.

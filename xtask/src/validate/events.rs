@@ -8,7 +8,7 @@ use anyhow::Result;
 use imss_cli::report::Table;
 use imss_system::events::{EventScores, recognise};
 use imss_system::imss_core::PositionMeasurement;
-use imss_system::{Action, Dithering, Event, EventKind, Mode, ModeScore, Scenario, Streams, System};
+use imss_system::{Dithering, Event, EventKind, Mode, ModeScore, Scenario, Streams, System};
 use serde_json::json;
 
 use super::parallel;
@@ -165,14 +165,11 @@ fn poisson_upper(n: usize, exposure: f64) -> f64 {
     hi / exposure
 }
 
-/// The evening without its falls (normal activity: walking, standing, crouching, sitting,
-/// lying in bed, leaving), for the false-alarm rate.
+/// The evening without its falls ([`Scenario::care_home_normal_evening`]), for the
+/// false-alarm rate.
 fn normal_day(seed: u64) -> Result<(System, Streams)> {
-    let mut scenario = Scenario::care_home_evening();
+    let mut scenario = Scenario::care_home_normal_evening();
     scenario.seed = seed;
-    for p in &mut scenario.people {
-        p.actions.retain(|a| a.action != Action::Fall);
-    }
     let system = System::new(scenario)?;
     let streams = system.simulate(Dithering::Off)?;
     Ok((system, streams))
