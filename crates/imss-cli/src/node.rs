@@ -1079,33 +1079,25 @@ fn all(args: &Args) -> Result<bool> {
     // kind's matching window.
     let observed: Vec<&imss_system::Event> = alerts.values().map(|a| &a.event).collect();
     let sensors_whole = args.drop == 0.0 && args.reorder == 0.0 && args.duplicate == 0.0 && args.kill_at.is_none();
-    let mut taken = vec![false; observed.len()];
-    let matched = local_events
-        .iter()
-        .filter(|e| {
-            let same = |o: &imss_system::Event| {
-                if lossless {
-                    o == *e
-                } else {
-                    o.kind == e.kind
-                        && o.person == e.person
-                        && o.start >= e.start - imss_system::EARLY
-                        && o.start <= e.start + e.kind.window()
-                }
-            };
-            let hit = (0..observed.len()).find(|&i| !taken[i] && same(observed[i]));
-            hit.inspect(|&i| taken[i] = true).is_some()
-        })
-        .count();
-    let events_ok = !sensors_whole || (matched == local_events.len() && observed.len() == local_events.len());
+    // A restarted fusion node may recognise new events (the sensors' messages of the time it
+    // was down are lost), never one twice.
+    let restart = args.kill_fusion_at.map(|_| first as f64 / s.frame_rate);
+    let events = imss_net::loopback::events_against(&observed, &local_events, lossless, restart);
+    let events_ok = !sensors_whole || events.whole();
     println!(
-        "all: {} events observed ({} repeats dropped by their identity), {} of the in-process run's {} {}{}",
+        "all: {} events observed ({} repeats dropped by their identity), {} of the in-process run's {} {}, {} new after the fusion restart, {} other{}",
         observed.len(),
         repeats,
-        matched,
-        local_events.len(),
+        events.matched,
+        events.local,
         if lossless { "identical" } else { "of the same kind and person, in their matching window" },
-        if sensors_whole { " (must be all, and no other)" } else { "" },
+        events.new,
+        events.stray,
+        if sensors_whole {
+            " (must be all of the in-process run's, and no other but new ones after a fusion restart)"
+        } else {
+            ""
+        },
     );
     Ok(!(lossless && differ > 0)
         && tracks.len() == local.len()

@@ -19,7 +19,7 @@
 //! | nodes | [`run_sensor`], [`run_moving_sensor`], [`sensor_body`], [`run_fusion`], [`await_fusion`], [`FusionNodeParams`], [`FusionNodeConfig`], [`SensorParams`], [`SensorConfig`], [`Faults`], [`SensorReport`], [`FusionReport`] |
 //! | transport | [`Bus`], [`ZenohBus`], [`BusParams`], [`BusConfig`], [`SessionMode`], [`Delivery`], [`MemoryBus`], [`relay::Relay`] (a TCP link that can be cut) |
 //! | security | [`Role`], [`TlsFiles`], [`Policy`], [`Building`], [`DevCa`], [`write_room_certificates`], [`write_building_certificates`], [`BUILDING_ACCESS`] ([`security`]) |
-//! | a room over Zenoh in one process | [`loopback::room_over_zenoh`], [`loopback::NetPlan`], [`loopback::NetRun`], [`loopback::differing`], [`loopback::duplicated`], [`loopback::foreign_to`] |
+//! | a room over Zenoh in one process | [`loopback::room_over_zenoh`], [`loopback::NetPlan`], [`loopback::NetRun`], [`loopback::differing`], [`loopback::duplicated`], [`loopback::foreign_to`], [`loopback::events_against`], [`loopback::EventsAgainst`] |
 //! | a building in one process | [`building::building_over_zenoh`], [`building::BuildingPlan`], [`building::BuildingRun`], [`building::RoomRun`], [`building::Cut`], [`building::Received`], [`building::unseen`], [`building::touched`], [`building::room_names`] |
 //! | the room under attack, in one process | [`rogues::room_with_rogues`], [`rogues::RogueRun`], [`rogues::RogueReport`], [`rogues::FORGED_SHIFT`] |
 //!

@@ -8,7 +8,7 @@
 //! This is how the distributed pipeline is checked against the in-process loop: run
 //! [`room_over_zenoh`] and compare its [`FusionReport::tracks`] with
 //! [`imss_system::System::track`]'s; [`duplicated`] and [`foreign_to`] check a restarted
-//! fusion node's labels.
+//! fusion node's labels, [`events_against`] the events it published.
 //!
 //! ```no_run
 //! use imss_net::loopback::{NetPlan, room_over_zenoh};
@@ -348,6 +348,77 @@ pub fn foreign_to(snapshot: &Snapshot, tracks: &[Vec<Track>], resumed: usize) ->
     foreign_labels(tracks, resumed, &filter.labels(), filter.last_label())
 }
 
+/// A distributed run's events against its in-process run's ([`events_against`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EventsAgainst {
+    /// In-process events observed: one each (in time order), identical when the run was
+    /// lossless, else of the same kind and person starting within
+    /// `[start − EARLY, start + window]` of it ([`imss_system::EARLY`],
+    /// [`imss_system::EventKind::window`]).
+    pub matched: usize,
+    /// The in-process run's events.
+    pub local: usize,
+    /// Observed events the in-process run has not, reported after a fusion restart and
+    /// repeating no other observed event: the restarted node saw other tracks, since the
+    /// sensors' messages of the time it was down are lost.
+    pub new: usize,
+    /// Observed events neither matched nor new: an event before the restart (or in a run
+    /// without one) the in-process run has not, or a repeat (the same kind and person starting
+    /// within the kind's window of another observed event), an alarm raised twice.
+    pub stray: usize,
+}
+
+impl EventsAgainst {
+    /// Every in-process event observed, and nothing else but new events after a restart.
+    pub fn whole(&self) -> bool {
+        self.matched == self.local && self.stray == 0
+    }
+}
+
+/// Matches the events a distributed run published (`observed`) with its in-process run's
+/// (`local`): identically when `exact` (nothing was lost), else by kind, person and the
+/// matching window; `restart` is the time (s) from which a restarted fusion node reported.
+pub fn events_against(
+    observed: &[&imss_system::Event],
+    local: &[imss_system::Event],
+    exact: bool,
+    restart: Option<f64>,
+) -> EventsAgainst {
+    use imss_system::{EARLY, Event};
+    let mut taken = vec![false; observed.len()];
+    let mut matched = 0;
+    for e in local {
+        let same = |o: &Event| {
+            if exact {
+                o == e
+            } else {
+                o.kind == e.kind
+                    && o.person == e.person
+                    && o.start >= e.start - EARLY
+                    && o.start <= e.start + e.kind.window()
+            }
+        };
+        if let Some(i) = (0..observed.len()).find(|&i| !taken[i] && same(observed[i])) {
+            taken[i] = true;
+            matched += 1;
+        }
+    }
+    let repeats = |o: &Event| {
+        observed
+            .iter()
+            .filter(|p| p.kind == o.kind && p.person == o.person && (p.start - o.start).abs() <= o.kind.window())
+            .count()
+            > 1
+    };
+    let new = observed
+        .iter()
+        .zip(&taken)
+        .filter(|&(o, &t)| !t && restart.is_some_and(|r| o.reported >= r) && !repeats(o))
+        .count();
+    let unmatched = taken.iter().filter(|t| !**t).count();
+    EventsAgainst { matched, local: local.len(), new, stray: unmatched - new }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -386,5 +457,48 @@ mod tests {
         assert_eq!(foreign_labels(&tracks, 300, &held, Label(4)), 2);
         // Before the restart any label goes.
         assert_eq!(foreign_labels(&tracks, 400, &held, Label(4)), 0);
+    }
+
+    fn event(kind: imss_system::EventKind, person: u64, start: f64, reported: f64) -> imss_system::Event {
+        imss_system::Event {
+            kind,
+            start,
+            reported,
+            person: Identity::Label(person),
+            label: person,
+            place: [1.0, 1.0],
+            zone: None,
+            confidence: 1.0,
+            evidence: imss_system::Evidence::default(),
+        }
+    }
+
+    #[test]
+    fn events_after_a_restart_may_be_new_but_never_repeats() {
+        use imss_system::EventKind::{CarerPresent, Fall};
+        let local = [event(Fall, 1, 10.0, 11.0), event(Fall, 2, 20.0, 21.0)];
+        let all: Vec<&imss_system::Event> = local.iter().collect();
+        // Lossless: identical, each once.
+        assert!(events_against(&all, &local, true, None).whole());
+        let later = event(Fall, 2, 20.5, 21.5);
+        let moved = [&local[0], &later];
+        assert_eq!(events_against(&moved, &local, true, None).matched, 1);
+        // Lost messages: within the window is a match; one lost is not whole.
+        assert!(events_against(&moved, &local, false, Some(15.0)).whole());
+        let lost = events_against(&all[..1], &local, false, Some(15.0));
+        assert_eq!((lost.matched, lost.whole()), (1, false));
+        // After the restart at 15 s a new event of another kind or person is allowed...
+        let carer = event(CarerPresent, 3, 16.0, 21.0);
+        let with_new = [&local[0], &local[1], &carer];
+        let check = events_against(&with_new, &local, false, Some(15.0));
+        assert_eq!((check.new, check.stray, check.whole()), (1, 0, true));
+        // ... but not without a restart, nor before it.
+        assert_eq!(events_against(&with_new, &local, false, None).stray, 1);
+        assert!(!events_against(&with_new, &local, false, Some(25.0)).whole());
+        // A fall raised twice (the repeat reported after the restart) is a stray.
+        let twice = event(Fall, 2, 20.4, 22.0);
+        let repeated = [&local[0], &local[1], &twice];
+        let check = events_against(&repeated, &local, false, Some(15.0));
+        assert_eq!((check.matched, check.new, check.stray, check.whole()), (2, 0, 1, false));
     }
 }
