@@ -141,24 +141,54 @@ impl System {
     /// # Errors
     /// A gate outside the 1–5 scale; a tracker failure.
     pub fn track_with(&self, streams: &Streams, mode: Mode, gate: Option<f64>) -> Result<ModeScore> {
+        let s = &self.scenario;
+        let mut scorer = Scorer::new(s)?;
+        self.follow(streams, mode, gate, |f, est, tracker| {
+            let drops = if mode == Mode::Rfid { 0 } else { self.gate_drops(f, gate) };
+            scorer.push(f, est, s.tracker.ospa_cutoff, drops, tracker.innovations())
+        })?;
+        scorer.finish(s)
+    }
+
+    /// The events recognised in `streams` tracked with the sensors of `mode`, gated at the
+    /// scenario's `quality.gate`: the loop as it runs in the room, without the truth's scores
+    /// ([`System::track`] recognises the same events and scores the tracks too).
+    ///
+    /// # Errors
+    /// A tracker failure.
+    pub fn events(&self, streams: &Streams, mode: Mode) -> Result<Vec<Event>> {
+        let mut recogniser = Recogniser::new(&self.scenario)?;
+        let mut events = Vec::new();
+        self.follow(streams, mode, self.scenario.quality.gate, |f, est, _| {
+            events.extend(recogniser.step_tracks(f.time, est));
+            Ok(())
+        })?;
+        Ok(events)
+    }
+
+    /// Tracks `streams` frame by frame, giving `each` the frame, its tracks and the tracker.
+    fn follow(
+        &self,
+        streams: &Streams,
+        mode: Mode,
+        gate: Option<f64>,
+        mut each: impl FnMut(&SensorFrame, &[Track], &Tracker) -> Result<()>,
+    ) -> Result<()> {
         if let Some(g) = gate.filter(|g| !(1.0..=5.0).contains(g)) {
             return Err(Error::invalid("quality.gate", format!("{g} is outside the 1–5 scale")));
         }
-        let s = &self.scenario;
         let n = streams.frames.first().map_or(0, |f| f.vision.len());
         let views: Vec<View> = self.views.iter().take(n).cloned().collect();
         if views.len() != n {
             return Err(Error::invalid("streams", format!("{n} pairs for a plan of {}", self.views.len())));
         }
-        let mut tracker = Tracker::new(s, &views, mode)?;
-        let mut scorer = Scorer::new(s)?;
+        let mut tracker = Tracker::new(&self.scenario, &views, mode)?;
         for f in &streams.frames {
             let vision = if mode == Mode::Rfid { vec![None; n] } else { self.gated(f, gate) };
             let est = tracker.step(f.time, &vision, f.rfid.as_deref())?;
-            let drops = if mode == Mode::Rfid { 0 } else { self.gate_drops(f, gate) };
-            scorer.push(f, &est, s.tracker.ospa_cutoff, drops, tracker.innovations())?;
+            each(f, &est, &tracker)?;
         }
-        scorer.finish(s)
+        Ok(())
     }
 
     /// The frame's pair detections as the tracker gets them: `None` for a pair without a frame

@@ -100,6 +100,12 @@ fn planner(s: &Scenario) -> Result<Planner> {
     })
 }
 
+/// The people's scripts: their paths (a random walk is drawn from the scenario's seed) with
+/// their actions.
+fn scripts(scenario: &Scenario) -> Result<Vec<Script>> {
+    scenario.people.iter().enumerate().map(|(i, p)| scenario.script(i, Path::new(&p.path, scenario, i)?)).collect()
+}
+
 /// Why no candidate pair covers any planning point: no camera sees the floor, or none meets
 /// the accuracy.
 fn nothing_covered(scenario: &Scenario, planner: &coverage_ilp::Planner, built: &coverage_ilp::Built) -> Error {
@@ -200,12 +206,7 @@ impl System {
             .collect::<Result<Vec<_>>>()?;
         let slots = views.len().max(scenario.moving.pairs);
         let quality = FrameQuality::new(&scenario.quality, slots, scenario.seed)?;
-        let scripts = scenario
-            .people
-            .iter()
-            .enumerate()
-            .map(|(i, p)| scenario.script(i, Path::new(&p.path, &scenario, i)?))
-            .collect::<Result<Vec<_>>>()?;
+        let scripts = scripts(&scenario)?;
         let r = &scenario.rfid;
         let model = PathLoss::new(r.p0_dbm, 1.0, r.exponent, r.shadowing_db)?;
         let layout = Layout::with_model(&r.readers.iter().map(|p| Point3::from(*p)).collect::<Vec<_>>(), model)?;
@@ -226,6 +227,32 @@ impl System {
         let pose_errors = PoseError::draw(&scenario.world.calibration, slots, scenario.seed);
         let built = coverage_ilp::Built { instance, ..built };
         Ok(Self { scenario, plan, views, scripts, localiser, layout, channel, pose_errors, planner, built, quality })
+    }
+
+    /// The same room at another seed: the people's paths, the detections, the RFID readings
+    /// and the frames' degradation episodes are drawn from `seed`, while the room stays as it
+    /// was built (the plan and views, the quality network and its clean-frame bank, the radio
+    /// channel, the pairs' calibration errors). The runs of one room through a day: a
+    /// [`System::new`] per run would also plan the room and train its network again.
+    ///
+    /// # Errors
+    /// None in practice (the scenario was checked when the system was built); a path that
+    /// cannot be drawn at `seed`.
+    pub fn reseeded(&self, seed: u64) -> Result<Self> {
+        let scenario = Scenario { seed, ..self.scenario.clone() };
+        Ok(Self {
+            scripts: scripts(&scenario)?,
+            scenario,
+            plan: self.plan.clone(),
+            views: self.views.clone(),
+            localiser: self.localiser.clone(),
+            layout: self.layout.clone(),
+            channel: self.channel.clone(),
+            pose_errors: self.pose_errors.clone(),
+            planner: self.planner.clone(),
+            built: self.built.clone(),
+            quality: self.quality.clone(),
+        })
     }
 
     /// The scenario it was planned for.

@@ -40,6 +40,40 @@ fn dithering_lowers_the_depth_error_and_runs_repeat() {
 }
 
 #[test]
+fn a_reseeded_system_is_the_same_room_with_the_world_drawn_again() {
+    let system = System::new(short()).expect("plans");
+    let streams = system.simulate(Dithering::Off).expect("runs");
+    // At its own seed it is the system itself.
+    let same = system.reseeded(system.scenario().seed).expect("reseeds");
+    assert_eq!(same.simulate(Dithering::Off).expect("runs"), streams);
+    // At another the people walk other paths, as a system built at that seed has them, in the
+    // same planned room.
+    let mut other = short();
+    other.seed += 1;
+    let reseeded = system.reseeded(other.seed).expect("reseeds");
+    assert_eq!(reseeded.scenario(), &other);
+    assert_eq!(reseeded.plan(), system.plan());
+    let built = System::new(other).expect("plans").simulate(Dithering::Off).expect("runs");
+    let drawn = reseeded.simulate(Dithering::Off).expect("runs");
+    let truth = |s: &Streams| s.frames.iter().map(|f| f.truth.clone()).collect::<Vec<_>>();
+    assert_eq!(truth(&drawn), truth(&built));
+    assert_ne!(truth(&drawn), truth(&streams));
+}
+
+#[test]
+fn the_events_without_the_scores_are_the_scored_runs_events() {
+    let mut s = Scenario::care_home_evening();
+    s.duration = 40.0; // the first fall, at 30 s
+    let system = System::new(s).expect("plans");
+    let streams = system.simulate(Dithering::Off).expect("runs");
+    for mode in [Mode::Fused, Mode::Vision] {
+        let events = system.events(&streams, mode).expect("tracks");
+        assert!(events.iter().any(|e| e.kind == EventKind::Fall), "{mode:?}: {events:?}");
+        assert_eq!(events, system.track(&streams, mode).expect("tracks").events, "{mode:?}");
+    }
+}
+
+#[test]
 fn the_quality_gate_drops_the_degraded_frames_and_only_those() {
     let mut s = short();
     s.duration = 30.0;
