@@ -164,6 +164,17 @@ impl LevenbergMarquardt {
         Self { damping, ..self }
     }
 
+    /// The same solver with each tolerance at least `tol` (a `tol` that is not finite and
+    /// positive changes nothing): it stops no later than this one, e.g. to find which of many
+    /// starts leads to the lowest minimum before that one is solved to the full tolerances.
+    #[must_use]
+    pub fn coarsened(self, tol: f64) -> Self {
+        if !(tol.is_finite() && tol > 0.0) {
+            return self;
+        }
+        Self { ftol: self.ftol.max(tol), xtol: self.xtol.max(tol), gtol: self.gtol.max(tol), ..self }
+    }
+
     /// Minimises `problem` from `x0`.
     pub fn minimize<D: Dim, P: LeastSquaresProblem<D>>(&self, problem: &P, x0: OVector<f64, D>) -> Minimization<D>
     where

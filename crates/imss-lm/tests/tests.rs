@@ -39,6 +39,22 @@ fn lm_solves_rosenbrock_with_dynamic_size() {
 }
 
 #[test]
+fn a_coarsened_solver_stops_sooner_and_its_start_polishes_to_the_same_minimum() {
+    let fine = LevenbergMarquardt::default();
+    let start = DVector::from_vec(vec![-1.2, 1.0]);
+    let full = fine.minimize(&Rosenbrock, start.clone());
+    let coarse = fine.coarsened(1e-3).minimize(&Rosenbrock, start.clone());
+    assert!(coarse.evaluations < full.evaluations, "{} vs {}", coarse.evaluations, full.evaluations);
+    assert!((coarse.x[0] - 1.0).abs() > 1e-9, "stopped short of the minimum");
+    let polished = fine.minimize(&Rosenbrock, coarse.x.clone());
+    assert_relative_eq!(polished.x, full.x, epsilon = 1e-6);
+    // Tighter than the solver's own, or not a tolerance: the same solver.
+    for tol in [1e-12, 0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert_eq!(fine.coarsened(tol).minimize(&Rosenbrock, start.clone()).evaluations, full.evaluations, "{tol}");
+    }
+}
+
+#[test]
 fn lm_reports_non_finite_starts() {
     struct Nan;
     impl LeastSquaresProblem<Const<1>> for Nan {

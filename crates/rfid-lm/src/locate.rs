@@ -22,6 +22,15 @@ use imss_lm::{LeastSquaresProblem, LevenbergMarquardt, Minimization, Termination
 /// The most IRLS rounds of a robust fit (each a Levenberg–Marquardt solve from the last point).
 const MAX_IRLS: usize = 50;
 
+/// The tolerance the solves from [`Start::Robust`]'s starts stop at
+/// ([`LevenbergMarquardt::coarsened`]): which start leads to the lowest minimum is clear long
+/// before that minimum is known to the solver's own tolerances, to which the winner is then
+/// solved on. On three ten-minute care-home evenings (18 099 fixes of 11 starts each) this
+/// took the fixes' residual evaluations from 3.48 M to 2.79 M, and every fix stayed within
+/// 6.6 µm of the full solves' (two beyond 1 µm); at `1e-4`, five fixes ended in another
+/// minimum.
+pub const COARSE_TOLERANCE: f64 = 1e-6;
+
 /// Where the solver starts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Start<const N: usize> {
@@ -280,6 +289,10 @@ impl<const N: usize> Localiser<N> {
         });
         let bounds = self.bounds.as_ref().or(side_box.as_ref()).map(|(lo, hi)| (lo, hi));
         let solve = |x0: SVector<f64, N>| self.solver.minimize_in(&problem, x0, bounds);
+        // The multi-start's solves stop at coarse tolerances; the winner is solved on to the
+        // solver's own.
+        let coarse = self.solver.coarsened(COARSE_TOLERANCE);
+        let explore = |x0: SVector<f64, N>| coarse.minimize_in(&problem, x0, bounds);
         let centroid = || {
             let mut c = Self::centroid(&obs);
             if let Some((lo, hi)) = side {
@@ -291,20 +304,20 @@ impl<const N: usize> Localiser<N> {
             Start::Point(p) => (solve(p), 1),
             Start::WeightedCentroid => (solve(centroid()), 1),
             Start::Robust { grid } => {
-                let mut first = solve(centroid());
+                let mut first = explore(centroid());
                 let mut tried = 1;
                 let lateration = match side {
                     Some(range) => self.lateration_flat(&obs, range),
                     None => self.lateration(&obs),
                 };
                 if let Some(x0) = lateration {
-                    let second = solve(x0);
+                    let second = explore(x0);
                     tried += 1;
                     if second.cost < first.cost {
                         first = second;
                     }
                 }
-                if grid == 0 {
+                let (best, starts) = if grid == 0 {
                     (first, tried)
                 } else {
                     let (lo, hi) = self.extent(side);
@@ -317,14 +330,15 @@ impl<const N: usize> Localiser<N> {
                             let i = (idx / levels.pow(k as u32)) % levels;
                             lo[k] + (hi[k] - lo[k]) * (i as f64 + 0.5) / levels as f64
                         });
-                        let s = solve(x0);
+                        let s = explore(x0);
                         starts += 1;
                         if s.cost < best.cost {
                             best = s;
                         }
                     }
                     (best, starts)
-                }
+                };
+                (solve(best.x), starts)
             }
         };
         let fit = self.refine(obs, best, bounds)?;
