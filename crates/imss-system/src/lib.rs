@@ -14,13 +14,13 @@
 //! | --- | --- |
 //! | scenario | [`Scenario`] (checked by [`Validate`], and by [`System::new`], which makes the checked form), [`RoomSpec`], [`ObstacleSpec`], [`ZoneSpec`], [`CameraSpec`], [`RfidSpec`], [`PersonSpec`], [`PathSpec`], [`TrackerSpec`] |
 //! | what people do | [`script`]: [`ActionSpec`] and its [`Action`], [`Role`], the room's [`PlaceSpec`]s and their [`PlaceKind`]; the true [`Pose`] ([`System::pose`], [`System::actions`]) |
-//! | the loop | [`System`], [`PlanSummary`], [`PLAN_BACKEND`], [`Streams`], [`SensorFrame`], [`MovingRun`], [`Move`] |
+//! | the loop | [`System`] (the same room at another seed: [`System::reseeded`]), [`PlanSummary`], [`PLAN_BACKEND`], [`Streams`], [`SensorFrame`], [`MovingRun`], [`Move`] |
 //! | the world | [`WorldSpec`] (what the room does beyond the models: [`DetectorSpec`], [`CalibrationSpec`], the radio as an [`rfid_lm::ChannelParams`]), and what the estimators are told of it: [`ErrorBudget`] |
 //! | sensors | [`View`], [`CameraPair`], [`Dithering`], [`StereoDetection`], [`RFID_SENSOR`]; every measurement an [`imss_core::PositionMeasurement`]`<2>` on the floor |
 //! | frame quality | [`FrameQuality`], [`Assessment`], [`Episode`], [`QualitySpec`], [`CLEAN_BANK`] |
 //! | moving cameras | [`MovingSpec`], [`System::run_moving`], [`System::run_standing`], [`TRACKED_WORTH`], [`FLOOR_WORTH`], built from [`live::RailState`], [`System::rail_start`], [`System::retarget`], [`System::send`], [`System::candidates`], [`System::candidate_at`], [`System::candidate_view`], [`System::replan_every`], and the live simulator [`live::Sensors`] ([`System::sensors`]) |
 //! | fusion | [`Tracker`], [`Track`] (its identity an [`imss_core::Identity`], its torso height from [`HEIGHT_PRIOR_SD`], [`HEIGHT_DIFFUSION`], [`HEIGHT_FRESH`]), [`Mode`], [`LABEL_MEMORY`]; the bodies the pairs expect to hide people: [`BODY_RADIUS`], [`BODY_HEIGHT`]; checkpoints: [`TrackerState`] (its filter part a [`gmphd::FilterState`]) |
-//! | events | [`events`]: [`Recogniser`] (its settings [`EventParams`], its checkpoint [`RecogniserState`]) turns [`Observed`] tracks into [`Event`]s of each [`EventKind`] with their [`Evidence`] (recorded tracks at once: [`recognise`]; a fall's confirmation: [`events::FALL_MEASURES`]); the truth ([`System::true_events`]) and the scores ([`System::score_events`]: [`EventScores`], [`EventScore`], matching from [`EARLY`] before) |
+//! | events | [`events`]: [`Recogniser`] (its settings [`EventParams`], its checkpoint [`RecogniserState`]) turns [`Observed`] tracks into [`Event`]s of each [`EventKind`] with their [`Evidence`] (as the room runs, without scores: [`System::events`]; recorded tracks at once: [`recognise`]; a fall's confirmation: [`events::FALL_MEASURES`]); the truth ([`System::true_events`]) and the scores ([`System::score_events`]: [`EventScores`], [`EventScore`], matching from [`EARLY`] before) |
 //! | scores | [`ModeScore`], [`PersonScore`], [`Hidden`]; the whole grid of sensor choices: [`Evaluation`], its [`Choice`]s and their [`Cameras`] |
 //!
 //! # Example

@@ -14,7 +14,7 @@
 //! | radio | [`PathLoss`], [`Reader`], [`Layout`], [`ReadParams`], [`ReadConfig`], [`simulate_readings`] |
 //! | a room that is not the model ([`channel`]) | [`Channel`], [`ChannelParams`], [`ChannelConfig`], [`Bodies`], [`Wall`], [`MAX_FIELD_NODES`] |
 //! | solver | [`LevenbergMarquardt`], [`Damping`], [`SCALE_FLOOR`], [`LeastSquaresProblem`], [`Minimization`], [`Termination`], [`numeric_jacobian`] |
-//! | localisation | [`Localiser`], [`Start`], [`Fix`] |
+//! | localisation | [`Localiser`], [`Start`] (its multi-start explored to [`COARSE_TOLERANCE`]), [`Fix`] |
 //! | a robust fit: loss, rejection, inflation ([`robust`]) | [`Loss`], [`RobustParams`], [`RobustConfig`] |
 //! | calibration | [`calibrate_global`], [`calibrate_per_reader`], [`Reference`], [`Calibration`] |
 //! | the physical limit | [`crlb`], [`crlb_rmse`] |
@@ -92,7 +92,7 @@ pub use crate::{
     channel::{Bodies, Channel, ChannelConfig, ChannelParams, MAX_FIELD_NODES, Wall},
     crlb::{crlb, crlb_rmse},
     error::{Error, Result},
-    locate::{Fix, Localiser, Start},
+    locate::{COARSE_TOLERANCE, Fix, Localiser, Start},
     naming::{Naming, NamingParams, RFID_SENSOR, Renaming, TagVotes, floor_birth, floor_model},
     radio::{Layout, PathLoss, ReadConfig, ReadParams, Reader, simulate_readings},
     robust::{Loss, RobustConfig, RobustParams},

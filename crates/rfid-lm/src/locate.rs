@@ -40,7 +40,8 @@ pub enum Start<const N: usize> {
     WeightedCentroid,
     /// Two starts, the weighted centroid and the lateration solution (linear least squares on
     /// the ranges `$\hat d_i = d_0 10^{(P_0 - \mathrm{RSS}_i)/(10 n)}$`), then a `grid`-per-axis
-    /// grid of starts over the readers' extent; the lowest cost wins.
+    /// grid of starts over the readers' extent; each solved to [`COARSE_TOLERANCE`], and the
+    /// lowest cost's solved on to the solver's own tolerances.
     Robust {
         /// Starts per axis.
         grid: usize,
