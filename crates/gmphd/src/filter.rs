@@ -400,11 +400,15 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                 }
                 let z_pred = sensor.model.predict_measurement(&c.mean);
                 let Hj = sensor.model.jacobian(&c.mean);
-                let model_gain = Gain::new(&c, &Hj, &sensor.model.noise(&c.mean));
+                // The model's noise serves every measurement only without per-measurement noise
+                // or a considered bias.
+                let model = (noise.is_none() && bias.is_none())
+                    .then(|| Innovation::new(&c, &Hj, &sensor.model.noise(&c.mean)))
+                    .flatten();
                 // The pre-gate needs one innovation covariance for all measurements.
-                let (lo, hi) = match (self.cfg.gate, &model_gain, noise) {
-                    (Some(g), Some(gain), None) if bias.is_none() => {
-                        let half = (g * gain.S[(0, 0)]).sqrt();
+                let (lo, hi) = match (self.cfg.gate, &model) {
+                    (Some(g), Some(innovation)) => {
+                        let half = (g * innovation.S[(0, 0)]).sqrt();
                         (
                             sorted0.partition_point(|v| *v < z_pred[0] - half),
                             sorted0.partition_point(|v| *v <= z_pred[0] + half),
@@ -414,31 +418,37 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                 };
                 for &zi in &order[lo..hi] {
                     let own;
-                    let gain = match (noise, &bias) {
+                    let innovation = match (noise, &bias) {
                         (_, Some(b)) => {
                             let r = noise.map_or_else(|| sensor.model.noise(&c.mean), |rs| rs[zi]);
-                            own = Gain::considering(&c, &Hj, &r, b.bias, &b.maps[zi], &b.products[zi].1);
+                            own = Innovation::considering(&c, &Hj, &r, b.bias, &b.maps[zi], &b.products[zi].1);
                             own.as_ref()
                         }
                         (Some(rs), None) => {
-                            own = Gain::new(&c, &Hj, &rs[zi]);
+                            own = Innovation::new(&c, &Hj, &rs[zi]);
                             own.as_ref()
                         }
-                        (None, None) => model_gain.as_ref(),
+                        (None, None) => model.as_ref(),
                     };
-                    let Some(gain) = gain else { continue };
+                    let Some(innovation) = innovation else { continue };
                     let nu = measurements[zi] - z_pred;
-                    let d2 = nu.dot(&gain.chol.solve(&nu));
-                    if let Some(slot) = nearest.last_mut()
-                        && slot.is_none_or(|(_, best)| d2 < best)
-                    {
+                    let d2 = nu.dot(&innovation.chol.solve(&nu));
+                    let nearer = nearest.last().is_some_and(|slot| slot.is_none_or(|(_, best)| d2 < best));
+                    let gated_out = self.cfg.gate.is_some_and(|g| d2 > g);
+                    if !nearer && gated_out {
+                        continue;
+                    }
+                    // A measurement whose updated covariance is not positive definite is passed
+                    // over, for the nearest as for the terms.
+                    let Some(gain) = innovation.gain(&c, &Hj) else { continue };
+                    if let (true, Some(slot)) = (nearer, nearest.last_mut()) {
                         *slot = Some((zi, d2));
                     }
-                    if self.cfg.gate.is_some_and(|g| d2 > g) {
+                    if gated_out {
                         continue;
                     }
                     gated_pairs += 1;
-                    let weight = p_d * c.weight * (gain.log_norm - 0.5 * d2).exp();
+                    let weight = p_d * c.weight * (innovation.log_norm - 0.5 * d2).exp();
                     let label = if c.undetected_birth {
                         next_label += 1;
                         Label(next_label)
@@ -763,32 +773,34 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
     }
 }
 
-/// The Kalman quantities of one component under one measurement noise.
-struct Gain<const S: usize, const M: usize> {
+/// The innovation of one component under one measurement noise: what gating and weighting
+/// need. The gain and the updated covariance ([`Innovation::gain`]) are formed only for a
+/// measurement that needs them.
+struct Innovation<const S: usize, const M: usize> {
     S: SMatrix<f64, M, M>,
     chol: imss_core::nalgebra::Cholesky<f64, imss_core::nalgebra::Const<M>>,
-    K: SMatrix<f64, S, M>,
-    P: SMatrix<f64, S, S>,
     log_norm: f64,
+    R: SMatrix<f64, M, M>,
+    /// Under a considered bias, the gain's `$C G^\top$`.
+    CG: Option<SMatrix<f64, S, M>>,
 }
 
-impl<const S: usize, const M: usize> Gain<S, M> {
+/// The Kalman gain and updated covariance of one component under one measurement.
+struct Gain<const S: usize, const M: usize> {
+    K: SMatrix<f64, S, M>,
+    P: SMatrix<f64, S, S>,
+}
+
+impl<const S: usize, const M: usize> Innovation<S, M> {
     /// `None` when the innovation covariance is not positive definite.
     fn new(c: &Component<S>, H: &SMatrix<f64, M, S>, R: &SMatrix<f64, M, M>) -> Option<Self> {
         let S_ = H * c.cov * H.transpose() + R;
         let S_ = (S_ + S_.transpose()) * 0.5;
-        let chol = S_.cholesky()?;
-        let K = c.cov * H.transpose() * chol.inverse();
-        let IKH = SMatrix::<f64, S, S>::identity() - K * H;
-        let P = IKH * c.cov * IKH.transpose() + K * R * K.transpose();
-        let log_det = 2.0 * chol.l_dirty().diagonal().iter().map(|d| d.ln()).sum::<f64>();
-        let log_norm = -0.5 * (M as f64) * (2.0 * core::f64::consts::PI).ln() - 0.5 * log_det;
-        Some(Self { S: S_, chol, K, P: (P + P.transpose()) * 0.5, log_norm })
+        Self::of(S_, *R, None)
     }
 
     /// The same under a considered bias of map `G` (see [`Bias`]; `GBG` its `$G B G^\top$`):
-    /// `$S$` with the consider terms, `$K = (P H^\top + C G^\top) S^{-1}$`,
-    /// `$P^+ = P - K S K^\top$`. `None` when `$S$` or `$P^+$` is not positive definite.
+    /// `$S$` with the consider terms. `None` when `$S$` is not positive definite.
     fn considering(
         c: &Component<S>,
         H: &SMatrix<f64, M, S>,
@@ -800,14 +812,36 @@ impl<const S: usize, const M: usize> Gain<S, M> {
         let (extra, CG) = consider::innovation_terms(&c.consider, H, bias, G, GBG);
         let S_ = H * c.cov * H.transpose() + R + extra;
         let S_ = (S_ + S_.transpose()) * 0.5;
+        Self::of(S_, *R, Some(CG))
+    }
+
+    fn of(S_: SMatrix<f64, M, M>, R: SMatrix<f64, M, M>, CG: Option<SMatrix<f64, S, M>>) -> Option<Self> {
         let chol = S_.cholesky()?;
-        let K = (c.cov * H.transpose() + CG) * chol.inverse();
-        let P = c.cov - K * S_ * K.transpose();
-        let P = (P + P.transpose()) * 0.5;
-        P.cholesky()?;
         let log_det = 2.0 * chol.l_dirty().diagonal().iter().map(|d| d.ln()).sum::<f64>();
         let log_norm = -0.5 * (M as f64) * (2.0 * core::f64::consts::PI).ln() - 0.5 * log_det;
-        Some(Self { S: S_, chol, K, P, log_norm })
+        Some(Self { S: S_, chol, log_norm, R, CG })
+    }
+
+    /// The gain and updated covariance: `$K = P H^\top S^{-1}$` and the Joseph form
+    /// `$(I - K H) P (I - K H)^\top + K R K^\top$`; under a considered bias
+    /// `$K = (P H^\top + C G^\top) S^{-1}$`, `$P^+ = P - K S K^\top$`, and `None` when `$P^+$` is
+    /// not positive definite.
+    fn gain(&self, c: &Component<S>, H: &SMatrix<f64, M, S>) -> Option<Gain<S, M>> {
+        match &self.CG {
+            None => {
+                let K = c.cov * H.transpose() * self.chol.inverse();
+                let IKH = SMatrix::<f64, S, S>::identity() - K * H;
+                let P = IKH * c.cov * IKH.transpose() + K * self.R * K.transpose();
+                Some(Gain { K, P: (P + P.transpose()) * 0.5 })
+            }
+            Some(CG) => {
+                let K = (c.cov * H.transpose() + CG) * self.chol.inverse();
+                let P = c.cov - K * self.S * K.transpose();
+                let P = (P + P.transpose()) * 0.5;
+                P.cholesky()?;
+                Some(Gain { K, P })
+            }
+        }
     }
 }
 
