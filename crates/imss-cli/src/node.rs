@@ -16,8 +16,10 @@
 //!   compares the fused tracks with the in-process run of the same scenario: with no faults
 //!   and no kill they must be identical, no frame may carry a label twice, and with every
 //!   sensor message delivered (a fusion restart included) the events must be the in-process
-//!   run's, each once (exit 1 otherwise). `--evening` runs the built-in evening with its
-//!   scripted falls.
+//!   run's, each once, and no other but new events reported after a fusion restart that
+//!   repeat none (the messages sent while it was down are lost, so it may see other tracks;
+//!   `imss_net::loopback::events_against`; exit 1 otherwise). `--evening` runs the built-in
+//!   evening with its scripted falls.
 //!
 //! - `node router` runs a Zenoh router (a floor's, `docs/scaling.md`) on `--listen`,
 //!   connected to the routers given by `--connect`, until it is stopped.
