@@ -125,8 +125,9 @@
 //! this machine). Criterion (bench `planning`, the bench profile, both after our presolve, HiGHS
 //! through `good_lp` with one thread) gives 16.6 s [16.5, 16.7] for `SetCover` and 20.9 s
 //! [19.5, 22.3] for HiGHS on the 10 m, two-tilt, k = 1 instance. On the 10 m room with two
-//! tilts the LP's bound (31.83 for k = 1, the optimum 34) leaves a gap of more than two, and on the 14 m room 229.0 against 232 (one tilt, k = 2) and
-//! 127.0 against 129 (two tilts, k = 1); the root's Lagrangian bound is within 0.2 of the LP's.
+//! tilts the LP's bound (31.83 for k = 1, the optimum 34) leaves a gap of more than two, and
+//! on the 14 m room 229.0 against 232 (one tilt, k = 2) and 127.0 against 129 (two tilts,
+//! k = 1); the root's Lagrangian bound is within 0.2 of the LP's.
 //! What closes such gaps is the bound at the nodes and the branching rule:
 //! - with Lagrangian bounds at the nodes (a short ascent from the parent's multipliers, this
 //!   solver's earlier search), branching on the averaged subproblem solution's most fractional

@@ -434,18 +434,20 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                     let nu = measurements[zi] - z_pred;
                     let d2 = nu.dot(&innovation.chol.solve(&nu));
                     let nearer = nearest.last().is_some_and(|slot| slot.is_none_or(|(_, best)| d2 < best));
-                    let gated_out = self.cfg.gate.is_some_and(|g| d2 > g);
-                    if !nearer && gated_out {
-                        continue;
-                    }
                     // A measurement whose updated covariance is not positive definite is passed
                     // over, for the nearest as for the terms.
+                    if self.cfg.gate.is_some_and(|g| d2 > g) {
+                        if nearer
+                            && innovation.admits(&c, &Hj)
+                            && let Some(slot) = nearest.last_mut()
+                        {
+                            *slot = Some((zi, d2));
+                        }
+                        continue;
+                    }
                     let Some(gain) = innovation.gain(&c, &Hj) else { continue };
                     if let (true, Some(slot)) = (nearer, nearest.last_mut()) {
                         *slot = Some((zi, d2));
-                    }
-                    if gated_out {
-                        continue;
                     }
                     gated_pairs += 1;
                     let weight = p_d * c.weight * (innovation.log_norm - 0.5 * d2).exp();
@@ -820,6 +822,12 @@ impl<const S: usize, const M: usize> Innovation<S, M> {
         let log_det = 2.0 * chol.l_dirty().diagonal().iter().map(|d| d.ln()).sum::<f64>();
         let log_norm = -0.5 * (M as f64) * (2.0 * core::f64::consts::PI).ln() - 0.5 * log_det;
         Some(Self { S: S_, chol, log_norm, R, CG })
+    }
+
+    /// Whether [`Innovation::gain`] is defined, without forming it where it always is (no
+    /// considered bias).
+    fn admits(&self, c: &Component<S>, H: &SMatrix<f64, M, S>) -> bool {
+        self.CG.is_none() || self.gain(c, H).is_some()
     }
 
     /// The gain and updated covariance: `$K = P H^\top S^{-1}$` and the Joseph form

@@ -1077,12 +1077,10 @@ fn all(args: &Args) -> Result<bool> {
     let killed_fusion_ok = args.kill_fusion_at.is_none() || (at_kill.is_some() && foreign == 0);
     // The events: with nothing lost they are the in-process run's, each once. After a fusion
     // restart (the sensors' messages of the time it was down are lost, so an event may come
-    // later) each is still there once: one of the same kind and person starting within the
-    // kind's matching window.
+    // later, or a new one) each is still there once, and none twice
+    // (`imss_net::loopback::events_against`).
     let observed: Vec<&imss_system::Event> = alerts.values().map(|a| &a.event).collect();
     let sensors_whole = args.drop == 0.0 && args.reorder == 0.0 && args.duplicate == 0.0 && args.kill_at.is_none();
-    // A restarted fusion node may recognise new events (the sensors' messages of the time it
-    // was down are lost), never one twice.
     let restart = args.kill_fusion_at.map(|_| first as f64 / s.frame_rate);
     let events = imss_net::loopback::events_against(&observed, &local_events, lossless, restart);
     let events_ok = !sensors_whole || events.whole();
