@@ -33,7 +33,7 @@
 
 use std::collections::BTreeMap;
 
-use imss_core::nalgebra::{DMatrix, SMatrix};
+use imss_core::nalgebra::{DMatrix, SMatrix, SVector};
 
 use crate::error::{Error, Result};
 
@@ -113,14 +113,6 @@ impl<'a> Considered<'a> {
 /// The cross-covariances `$C_i$` of a component, by source.
 pub(crate) type CrossCovariances = BTreeMap<u32, DMatrix<f64>>;
 
-fn dynamic<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> DMatrix<f64> {
-    DMatrix::from_fn(R, C, |i, j| m[(i, j)])
-}
-
-fn fixed<const R: usize, const C: usize>(m: &DMatrix<f64>) -> SMatrix<f64, R, C> {
-    SMatrix::from_fn(|i, j| m[(i, j)])
-}
-
 /// The consider terms of one component and one measurement: `$S$`'s bias part
 /// `$H C_j G^\top + G C_j^\top H^\top + G B_j G^\top$` and the gain's `$C_j G^\top$`
 /// (`GBG` is the measurement's `$G B_j G^\top$`).
@@ -131,13 +123,21 @@ pub(crate) fn innovation_terms<const S: usize, const M: usize>(
     G: &DMatrix<f64>,
     GBG: &DMatrix<f64>,
 ) -> (SMatrix<f64, M, M>, SMatrix<f64, S, M>) {
-    let CG = match cross.get(&bias.source) {
-        Some(C) => C * G.transpose(),
-        None => DMatrix::zeros(S, M),
-    };
-    let HCG = dynamic(H) * &CG;
-    let bias_part = &HCG + HCG.transpose() + GBG;
-    (fixed(&bias_part), fixed(&CG))
+    // Small products by hand, on the stack: this runs for every component and measurement.
+    let mut CG = SMatrix::<f64, S, M>::zeros();
+    if let Some(C) = cross.get(&bias.source) {
+        for m in 0..M {
+            for b in 0..C.ncols() {
+                let g = G[(m, b)];
+                for s in 0..S {
+                    CG[(s, m)] += C[(s, b)] * g;
+                }
+            }
+        }
+    }
+    let HCG = H * CG;
+    let bias_part = HCG + HCG.transpose() + SMatrix::<f64, M, M>::from_fn(|i, j| GBG[(i, j)]);
+    (bias_part, CG)
 }
 
 /// The cross-covariances after an update of gain `K`: `$C_i - K (H C_i + [i = j] G B_j)$`
@@ -153,20 +153,36 @@ pub(crate) fn updated<const S: usize, const M: usize>(
         // The common case of a filter without biases: nothing to carry.
         return CrossCovariances::new();
     }
-    let (K, H) = (dynamic(K), dynamic(H));
-    let mut out: CrossCovariances = cross.iter().map(|(i, C)| (*i, C - &K * (&H * C))).collect();
-    if let Some((b, GB)) = bias {
-        let own = out.entry(b.source).or_insert_with(|| DMatrix::zeros(S, b.dim()));
-        *own -= &K * GB;
+    let mut out = cross.clone();
+    if let Some((b, _)) = bias {
+        out.entry(b.source).or_insert_with(|| DMatrix::zeros(S, b.dim()));
+    }
+    // Column by column: `$c \leftarrow c - K (H c + [i = j] (G B_j)_{:, k})$`.
+    for (i, C) in &mut out {
+        let own = bias.filter(|(b, _)| b.source == *i).map(|(_, GB)| GB);
+        for k in 0..C.ncols() {
+            let mut v = SVector::<f64, M>::from_fn(|m, _| (0..S).map(|s| H[(m, s)] * C[(s, k)]).sum());
+            if let Some(GB) = own {
+                v += SVector::<f64, M>::from_fn(|m, _| GB[(m, k)]);
+            }
+            let Kv = K * v;
+            for s in 0..S {
+                C[(s, k)] -= Kv[s];
+            }
+        }
     }
     out
 }
 
 /// The cross-covariances after the prediction `$C_i \leftarrow F C_i$`.
 pub(crate) fn predicted<const S: usize>(cross: &mut CrossCovariances, F: &SMatrix<f64, S, S>) {
-    let F = dynamic(F);
     for C in cross.values_mut() {
-        *C = &F * &*C;
+        for k in 0..C.ncols() {
+            let c = F * SVector::<f64, S>::from_fn(|s, _| C[(s, k)]);
+            for s in 0..S {
+                C[(s, k)] = c[s];
+            }
+        }
     }
 }
 
@@ -181,7 +197,8 @@ pub(crate) fn merged<'a, const S: usize>(
         for (i, C) in cross {
             let acc = out.entry(*i).or_insert_with(|| DMatrix::zeros(S, C.ncols()));
             if acc.shape() == C.shape() {
-                *acc += C * (w / total);
+                let f = w / total;
+                acc.zip_apply(C, |a, c| *a += c * f);
             }
         }
     }
