@@ -552,12 +552,13 @@ fn vision_sensor(scenario: &Scenario, i: usize, view: &View, last: Shared) -> Re
         let height = last
             .off
             .iter()
-            .map(|q| ((q[0] - x[0]).hypot(q[1] - x[2]), q[2]))
-            .filter(|(d, _)| *d <= MARGIN)
+            .map(|q| ((q[0] - x[0]).powi(2) + (q[1] - x[2]).powi(2), q[2]))
+            .filter(|(d2, _)| *d2 <= MARGIN * MARGIN)
             .min_by(|a, b| a.0.total_cmp(&b.0))
             .map_or(standing, |(_, h)| h);
-        // The other tracks' bodies (a track's own is within `OWN_BODY` of it).
-        let others = last.bodies.iter().filter(|b| (b.x - x[0]).hypot(b.y - x[2]) > OWN_BODY);
+        // The other tracks' bodies (a track's own is within `OWN_BODY` of it; squared
+        // distances, as this runs for every component of every pair's update).
+        let others = last.bodies.iter().filter(|b| (b.x - x[0]).powi(2) + (b.y - x[2]).powi(2) > OWN_BODY * OWN_BODY);
         let seen = MARGIN_GRID
             .iter()
             .filter(|(dx, dy)| {

@@ -60,9 +60,11 @@ impl PathLoss {
     pub fn min_distance(&self) -> f64 {
         1e-3 * self.d0
     }
-    /// The mean power at distance `d`.
+    /// The mean power at distance `d`, `$P_0 - 10 n \log_{10}(d / d_0)$`.
     pub fn mean_rss(&self, d: f64) -> f64 {
-        self.p0 - 10.0 * self.n * (d.max(self.min_distance()) / self.d0).log10()
+        // By the natural logarithm: the localiser's residuals call this for every reader at
+        // every step, and `log10` costs a `ln` and a correction more.
+        self.p0 - 10.0 * std::f64::consts::LOG10_E * self.n * (d.max(self.min_distance()) / self.d0).ln()
     }
 }
 
