@@ -193,9 +193,13 @@ impl Intrinsics {
         self.to_image(PixelPoint { col: f64::from(i.col), row: f64::from(i.row) })
     }
 
-    /// Whether an image-plane point falls on the sensor.
+    /// Whether an image-plane point falls on the sensor: [`Intrinsics::quantise`] is `Some`.
     pub fn on_sensor(&self, q: ImagePoint) -> bool {
-        self.quantise(q).is_some()
+        // `$\lfloor y \rfloor \ge 0 \iff y \ge 0$` and `$\lfloor y \rfloor < n \iff y < n$` for an
+        // integer `n`: the same decision as the pixel index's, without the rounding.
+        let px = self.to_pixel(q);
+        let on = |x: f64, n: u32| x >= 0.0 && x < f64::from(n);
+        on(px.col + 0.5, self.nx) && on(px.row + 0.5, self.ny)
     }
 }
 

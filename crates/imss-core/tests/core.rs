@@ -37,6 +37,32 @@ proptest! {
     }
 }
 
+proptest! {
+    /// `on_sensor` decides as `quantise` does, near the sensor's edges too.
+    #[test]
+    fn on_sensor_is_quantise_is_some(u in -2.2e-3..2.2e-3f64, v in -1.7e-3..1.7e-3f64, h in -1e-3..1e-3f64) {
+        let cam = Intrinsics::new(8e-3, 6e-6, 640, 480).expect("valid").with_sensor_shift(h, 0.0).expect("valid");
+        let q = ImagePoint::new(u, v);
+        prop_assert_eq!(cam.on_sensor(q), cam.quantise(q).is_some());
+    }
+}
+
+#[test]
+fn on_sensor_at_the_edges() {
+    let cam = Intrinsics::new(8e-3, 6e-6, 640, 480).expect("valid");
+    // The edges in continuous pixel coordinates, and the next representable values either side.
+    for (col, row) in [(-0.5, 0.0), (639.5, 0.0), (0.0, -0.5), (0.0, 479.5), (319.5, 239.5)] {
+        for (dc, dr) in [(0.0, 0.0), (-1e-9, 0.0), (1e-9, 0.0), (0.0, -1e-9), (0.0, 1e-9)] {
+            let q = cam.to_image(imss_core::PixelPoint { col: col + dc, row: row + dr });
+            assert_eq!(cam.on_sensor(q), cam.quantise(q).is_some(), "at ({}, {})", col + dc, row + dr);
+        }
+    }
+    assert!(cam.on_sensor(ImagePoint::new(-1.92e-3, -1.44e-3)));
+    assert!(!cam.on_sensor(ImagePoint::new(1.92e-3, 0.0)), "the right edge belongs to no pixel");
+    assert!(!cam.on_sensor(ImagePoint::new(f64::NAN, 0.0)));
+    assert!(!cam.on_sensor(ImagePoint::new(0.0, f64::INFINITY)));
+}
+
 #[test]
 fn pose_from_centre_puts_the_centre_at_the_origin() {
     let c = Point3::new(1.0, 2.0, 3.0);

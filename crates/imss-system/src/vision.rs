@@ -184,7 +184,7 @@ impl View {
             return false;
         }
         let t = Target { point: *p, normal: None, position: 0 };
-        frustums.iter().all(|f| f.sees(&t, &self.space)) && matches!(self.pair.quantise(&self.to_rig(p)), Ok(Some(_)))
+        frustums.iter().all(|f| f.sees(&t, &self.space)) && matches!(self.pair.sees(&self.to_rig(p)), Ok(true))
     }
 }
 

@@ -49,3 +49,20 @@ fn volume_of_a_parallel_pair_matches_the_pyramid_closed_form() {
     assert_relative_eq!(pair.common_fov_volume(&bx).expect("volume"), exact, max_relative = 1e-9);
     assert!(shifted().common_fov_volume(&bx).expect("volume") > exact, "sensor shift widens the overlap");
 }
+
+proptest::proptest! {
+    /// `sees` decides as `quantise` does (both images on their sensors), at the field of
+    /// view's edges too.
+    #[test]
+    fn sees_is_quantise_is_some(x in -2.0..2.0f64, y in -1.5..1.5f64, z in -0.5..6.0f64) {
+        let p = Point3::new(x, y, z);
+        for pair in [parallel(), convergent(), shifted(), unequal()] {
+            proptest::prop_assert_eq!(pair.sees(&p).expect("finite"), pair.quantise(&p).expect("finite").is_some());
+        }
+    }
+}
+
+#[test]
+fn sees_rejects_a_non_finite_point() {
+    assert!(parallel().sees(&Point3::new(f64::NAN, 0.0, 1.0)).is_err());
+}
