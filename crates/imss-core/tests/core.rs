@@ -50,7 +50,7 @@ proptest! {
 #[test]
 fn on_sensor_at_the_edges() {
     let cam = Intrinsics::new(8e-3, 6e-6, 640, 480).expect("valid");
-    // The edges in continuous pixel coordinates, and the next representable values either side.
+    // The edges in continuous pixel coordinates, and points a nanopixel either side of them.
     for (col, row) in [(-0.5, 0.0), (639.5, 0.0), (0.0, -0.5), (0.0, 479.5), (319.5, 239.5)] {
         for (dc, dr) in [(0.0, 0.0), (-1e-9, 0.0), (1e-9, 0.0), (0.0, -1e-9), (0.0, 1e-9)] {
             let q = cam.to_image(imss_core::PixelPoint { col: col + dc, row: row + dr });
