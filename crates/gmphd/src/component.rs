@@ -25,15 +25,15 @@ pub struct Component<const S: usize> {
     pub(crate) undetected_birth: bool,
     /// Its cross-covariances `$C_j = \operatorname{Cov}(x, \beta_j)$` with the static bias of
     /// each source that has updated it (see [`crate::Bias`]).
-    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
-    pub(crate) consider: crate::consider::CrossCovariances,
+    #[serde(default, skip_serializing_if = "crate::consider::CrossCovariances::is_empty")]
+    pub(crate) consider: crate::consider::CrossCovariances<S>,
 }
 
 impl<const S: usize> Component<S> {
     /// The cross-covariance `$C_j$` (`$S \times n_b$`) with source `source`'s bias, `None`
     /// while that source has not updated this component (uncorrelated).
-    pub fn cross_covariance(&self, source: u32) -> Option<&imss_core::nalgebra::DMatrix<f64>> {
-        self.consider.get(&source)
+    pub fn cross_covariance(&self, source: u32) -> Option<imss_core::nalgebra::DMatrixView<'_, f64>> {
+        self.consider.get(source)
     }
 }
 

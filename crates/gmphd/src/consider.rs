@@ -33,7 +33,8 @@
 
 use std::collections::BTreeMap;
 
-use imss_core::nalgebra::{DMatrix, SMatrix, SVector};
+use imss_core::nalgebra::{DMatrix, DMatrixView, SMatrix, SVector};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::error::{Error, Result};
 
@@ -110,14 +111,96 @@ impl<'a> Considered<'a> {
     }
 }
 
-/// The cross-covariances `$C_i$` of a component, by source.
-pub(crate) type CrossCovariances = BTreeMap<u32, DMatrix<f64>>;
+/// The cross-covariances `$C_i$` (`$S \times n_{b,i}$`) of a component with each source that
+/// has updated it, side by side in one column-major buffer: every detection term of an update
+/// clones them, one allocation for all the matrices (rather than one per source and a map's).
+/// Serialised as a map from source to matrix.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct CrossCovariances<const S: usize> {
+    /// Per source, in increasing order of its id: the id, its first column and its columns.
+    sources: Vec<(u32, usize, usize)>,
+    /// `$[C_{i_1} \ C_{i_2} \ \dots]$`, column-major with `S` rows.
+    data: Vec<f64>,
+}
+
+impl<const S: usize> CrossCovariances<S> {
+    /// Whether no source has updated the component.
+    pub(crate) fn is_empty(&self) -> bool {
+        self.sources.is_empty()
+    }
+
+    /// Whether every entry is finite.
+    pub(crate) fn is_finite(&self) -> bool {
+        self.data.iter().all(|v| v.is_finite())
+    }
+
+    /// Source `source`'s first column and columns.
+    fn find(&self, source: u32) -> Option<(usize, usize)> {
+        self.sources.iter().find(|(i, ..)| *i == source).map(|&(_, first, cols)| (first, cols))
+    }
+
+    /// `$C_j$` of source `source`, `None` while it has not updated the component.
+    pub(crate) fn get(&self, source: u32) -> Option<DMatrixView<'_, f64>> {
+        self.find(source)
+            .map(|(first, cols)| DMatrixView::from_slice(&self.data[first * S..(first + cols) * S], S, cols))
+    }
+
+    /// Column `k` of the buffer.
+    fn column(&self, k: usize) -> &[f64] {
+        &self.data[k * S..(k + 1) * S]
+    }
+
+    /// The same with source `source` (`cols` columns) added as zeros, where it is not there.
+    fn with_source(&self, source: u32, cols: usize) -> Self {
+        if self.find(source).is_some() {
+            return self.clone();
+        }
+        let at = self.sources.partition_point(|(i, ..)| *i < source);
+        let split = self.sources.get(at).map_or(self.data.len(), |&(_, first, _)| first * S);
+        let mut data = Vec::with_capacity(self.data.len() + cols * S);
+        data.extend_from_slice(&self.data[..split]);
+        data.resize(split + cols * S, 0.0);
+        data.extend_from_slice(&self.data[split..]);
+        let mut sources = self.sources.clone();
+        for s in &mut sources[at..] {
+            s.1 += cols;
+        }
+        sources.insert(at, (source, split / S, cols));
+        Self { sources, data }
+    }
+}
+
+impl<const S: usize> Serialize for CrossCovariances<S> {
+    fn serialize<Z: Serializer>(&self, serializer: Z) -> std::result::Result<Z::Ok, Z::Error> {
+        let map: BTreeMap<u32, DMatrix<f64>> =
+            self.sources.iter().map(|&(i, ..)| (i, self.get(i).map(|c| c.into_owned()).unwrap_or_default())).collect();
+        map.serialize(serializer)
+    }
+}
+
+impl<'de, const S: usize> Deserialize<'de> for CrossCovariances<S> {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+        let map = BTreeMap::<u32, DMatrix<f64>>::deserialize(deserializer)?;
+        let mut out = Self::default();
+        for (i, C) in map {
+            if C.nrows() != S {
+                return Err(serde::de::Error::custom(format!(
+                    "the cross-covariance with source {i} has {} rows, not the state's {S}",
+                    C.nrows()
+                )));
+            }
+            out.sources.push((i, out.data.len() / S, C.ncols()));
+            out.data.extend_from_slice(C.as_slice());
+        }
+        Ok(out)
+    }
+}
 
 /// The consider terms of one component and one measurement: `$S$`'s bias part
 /// `$H C_j G^\top + G C_j^\top H^\top + G B_j G^\top$` and the gain's `$C_j G^\top$`
 /// (`GBG` is the measurement's `$G B_j G^\top$`).
 pub(crate) fn innovation_terms<const S: usize, const M: usize>(
-    cross: &CrossCovariances,
+    cross: &CrossCovariances<S>,
     H: &SMatrix<f64, M, S>,
     bias: &Bias,
     G: &DMatrix<f64>,
@@ -125,12 +208,12 @@ pub(crate) fn innovation_terms<const S: usize, const M: usize>(
 ) -> (SMatrix<f64, M, M>, SMatrix<f64, S, M>) {
     // Small products by hand, on the stack: this runs for every component and measurement.
     let mut CG = SMatrix::<f64, S, M>::zeros();
-    if let Some(C) = cross.get(&bias.source) {
+    if let Some((first, cols)) = cross.find(bias.source) {
         for m in 0..M {
-            for b in 0..C.ncols() {
-                let g = G[(m, b)];
+            for b in 0..cols {
+                let (g, C) = (G[(m, b)], cross.column(first + b));
                 for s in 0..S {
-                    CG[(s, m)] += C[(s, b)] * g;
+                    CG[(s, m)] += C[s] * g;
                 }
             }
         }
@@ -144,30 +227,32 @@ pub(crate) fn innovation_terms<const S: usize, const M: usize>(
 /// for every source `$i$` (`$j$` the update's source, when it has a bias, with the
 /// measurement's `$G B_j$`).
 pub(crate) fn updated<const S: usize, const M: usize>(
-    cross: &CrossCovariances,
+    cross: &CrossCovariances<S>,
     K: &SMatrix<f64, S, M>,
     H: &SMatrix<f64, M, S>,
     bias: Option<(&Bias, &DMatrix<f64>)>,
-) -> CrossCovariances {
+) -> CrossCovariances<S> {
     if cross.is_empty() && bias.is_none() {
         // The common case of a filter without biases: nothing to carry.
-        return CrossCovariances::new();
+        return CrossCovariances::default();
     }
-    let mut out = cross.clone();
-    if let Some((b, _)) = bias {
-        out.entry(b.source).or_insert_with(|| DMatrix::zeros(S, b.dim()));
-    }
+    let mut out = match bias {
+        Some((b, _)) => cross.with_source(b.source, b.dim()),
+        None => cross.clone(),
+    };
     // Column by column: `$c \leftarrow c - K (H c + [i = j] (G B_j)_{:, k})$`.
-    for (i, C) in &mut out {
-        let own = bias.filter(|(b, _)| b.source == *i).map(|(_, GB)| GB);
-        for k in 0..C.ncols() {
-            let mut v = SVector::<f64, M>::from_fn(|m, _| (0..S).map(|s| H[(m, s)] * C[(s, k)]).sum());
+    for e in 0..out.sources.len() {
+        let (i, first, cols) = out.sources[e];
+        let own = bias.filter(|(b, _)| b.source == i).map(|(_, GB)| GB);
+        for k in 0..cols {
+            let C = &mut out.data[(first + k) * S..(first + k + 1) * S];
+            let mut v = SVector::<f64, M>::from_fn(|m, _| (0..S).map(|s| H[(m, s)] * C[s]).sum());
             if let Some(GB) = own {
                 v += SVector::<f64, M>::from_fn(|m, _| GB[(m, k)]);
             }
             let Kv = K * v;
             for s in 0..S {
-                C[(s, k)] -= Kv[s];
+                C[s] -= Kv[s];
             }
         }
     }
@@ -175,30 +260,38 @@ pub(crate) fn updated<const S: usize, const M: usize>(
 }
 
 /// The cross-covariances after the prediction `$C_i \leftarrow F C_i$`.
-pub(crate) fn predicted<const S: usize>(cross: &mut CrossCovariances, F: &SMatrix<f64, S, S>) {
-    for C in cross.values_mut() {
-        for k in 0..C.ncols() {
-            let c = F * SVector::<f64, S>::from_fn(|s, _| C[(s, k)]);
-            for s in 0..S {
-                C[(s, k)] = c[s];
-            }
-        }
+pub(crate) fn predicted<const S: usize>(cross: &mut CrossCovariances<S>, F: &SMatrix<f64, S, S>) {
+    for C in cross.data.chunks_exact_mut(S) {
+        let c = F * SVector::<f64, S>::from_column_slice(C);
+        C.copy_from_slice(c.as_slice());
     }
 }
 
 /// The weighted mean of several components' cross-covariances (a source a member has not
-/// seen counts as uncorrelated).
+/// seen counts as uncorrelated; a member's matrix of another width than the first member's
+/// with that source is left out).
 pub(crate) fn merged<'a, const S: usize>(
-    members: impl IntoIterator<Item = (f64, &'a CrossCovariances)>,
+    members: impl IntoIterator<Item = (f64, &'a CrossCovariances<S>)>,
     total: f64,
-) -> CrossCovariances {
-    let mut out = CrossCovariances::new();
+) -> CrossCovariances<S> {
+    let members: Vec<(f64, &CrossCovariances<S>)> = members.into_iter().collect();
+    let mut out = CrossCovariances::<S>::default();
+    for (_, cross) in &members {
+        for &(i, _, cols) in &cross.sources {
+            if out.find(i).is_none() {
+                out = out.with_source(i, cols);
+            }
+        }
+    }
     for (w, cross) in members {
-        for (i, C) in cross {
-            let acc = out.entry(*i).or_insert_with(|| DMatrix::zeros(S, C.ncols()));
-            if acc.shape() == C.shape() {
-                let f = w / total;
-                acc.zip_apply(C, |a, c| *a += c * f);
+        let f = w / total;
+        for &(i, first, cols) in &cross.sources {
+            let Some((at, width)) = out.find(i) else { continue };
+            if width == cols {
+                let src = &cross.data[first * S..(first + cols) * S];
+                for (a, c) in out.data[at * S..(at + cols) * S].iter_mut().zip(src) {
+                    *a += c * f;
+                }
             }
         }
     }

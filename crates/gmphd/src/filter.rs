@@ -203,7 +203,7 @@ impl<const S: usize, T: MotionModel<S>> GmPhd<S, T> {
                 && c.weight >= 0.0
                 && finite(c.mean.as_slice())
                 && finite(c.cov.as_slice())
-                && c.consider.values().all(|m| m.nrows() == S && finite(m.as_slice())))
+                && c.consider.is_finite())
             {
                 return bad("components", "a non-finite or negative weight, mean or covariance");
             }

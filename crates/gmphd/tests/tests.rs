@@ -422,6 +422,52 @@ mod consider {
         assert_relative_eq!(c.cov, P0 - K * S * K.transpose(), epsilon = 1e-9);
     }
 
+    /// A second source's cross-covariance joins the first's (before it, by id) without
+    /// disturbing it: an update by source 3 through a zero map carries source 7's `$C$` through
+    /// `$(I - K H) C$` and starts its own at zero; a checkpoint keeps both.
+    #[test]
+    fn a_second_source_joins_the_first_without_disturbing_it() {
+        let s = sensor(1.0, 1e-9, R);
+        let mut f = filter();
+        f.predict_to(0.0).expect("clock");
+        let z = [Vector2::new(0.5, -0.5)];
+        let r = [Matrix2::identity() * R];
+        f.update_considering(&s, &z, &r, &bias(), &[DMatrix::identity(2, 2)]).expect("update");
+        f.predict_to(1.0).expect("clock");
+        let before = f.components().iter().find(|c| c.cross_covariance(7).is_some()).expect("source 7's").clone();
+        let three = Bias::new(3, DMatrix::identity(3, 3) * B).expect("valid");
+        f.update_considering(&s, &z, &r, &three, &[DMatrix::zeros(2, 3)]).expect("update");
+        let H = h2();
+        let S = H * before.cov * H.transpose() + Matrix2::identity() * R;
+        let K = before.cov * H.transpose() * S.try_inverse().expect("invertible");
+        let C7 = before.cross_covariance(7).expect("source 7's").into_owned();
+        let C7 = SMatrix::<f64, 4, 2>::from_fn(|i, j| C7[(i, j)]);
+        let want = (Matrix4::identity() - K * H) * C7;
+        let after = f
+            .components()
+            .iter()
+            .filter(|c| c.label == before.label)
+            .max_by(|a, b| a.weight.total_cmp(&b.weight))
+            .expect("its detection term");
+        let got = after.cross_covariance(7).expect("source 7's, still");
+        let zero = after.cross_covariance(3).expect("source 3's, now");
+        assert_eq!((got.nrows(), got.ncols(), zero.nrows(), zero.ncols()), (4, 2, 4, 3));
+        for i in 0..4 {
+            for j in 0..2 {
+                assert_relative_eq!(got[(i, j)], want[(i, j)], epsilon = 1e-12);
+            }
+        }
+        assert!(zero.iter().all(|v| *v == 0.0), "a zero map adds no correlation: {zero}");
+        let text = serde_json::to_string(&f.state()).expect("serialises");
+        let mut g = filter();
+        g.restore(serde_json::from_str(&text).expect("reads back")).expect("restores");
+        assert_eq!(f.state(), g.state());
+        // A checkpoint whose cross-covariance has another row count than the state is refused.
+        let bad = text.replacen("],4,2]", "],2,4]", 1);
+        assert_ne!(bad, text, "the checkpoint holds a 4 × 2 matrix");
+        assert!(serde_json::from_str::<FilterState<4>>(&bad).is_err());
+    }
+
     #[test]
     fn a_checkpoint_keeps_the_cross_covariances() {
         let s = sensor(0.9, 0.1, R);
