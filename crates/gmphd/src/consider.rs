@@ -141,13 +141,12 @@ impl<const S: usize> CrossCovariances<S> {
 
     /// `$C_j$` of source `source`, `None` while it has not updated the component.
     pub(crate) fn get(&self, source: u32) -> Option<DMatrixView<'_, f64>> {
-        self.find(source)
-            .map(|(first, cols)| DMatrixView::from_slice(&self.data[first * S..(first + cols) * S], S, cols))
+        self.find(source).map(|(first, cols)| DMatrixView::from_slice(self.block(first, cols), S, cols))
     }
 
-    /// Column `k` of the buffer.
-    fn column(&self, k: usize) -> &[f64] {
-        &self.data[k * S..(k + 1) * S]
+    /// The buffer's `cols` columns from column `first`, column-major.
+    fn block(&self, first: usize, cols: usize) -> &[f64] {
+        &self.data[first * S..(first + cols) * S]
     }
 
     /// The same with source `source` (`cols` columns) added as zeros, where it is not there.
@@ -172,8 +171,11 @@ impl<const S: usize> CrossCovariances<S> {
 
 impl<const S: usize> Serialize for CrossCovariances<S> {
     fn serialize<Z: Serializer>(&self, serializer: Z) -> std::result::Result<Z::Ok, Z::Error> {
-        let map: BTreeMap<u32, DMatrix<f64>> =
-            self.sources.iter().map(|&(i, ..)| (i, self.get(i).map(|c| c.into_owned()).unwrap_or_default())).collect();
+        let map: BTreeMap<u32, DMatrix<f64>> = self
+            .sources
+            .iter()
+            .map(|&(i, first, cols)| (i, DMatrix::from_column_slice(S, cols, self.block(first, cols))))
+            .collect();
         map.serialize(serializer)
     }
 }
@@ -211,7 +213,7 @@ pub(crate) fn innovation_terms<const S: usize, const M: usize>(
     if let Some((first, cols)) = cross.find(bias.source) {
         for m in 0..M {
             for b in 0..cols {
-                let (g, C) = (G[(m, b)], cross.column(first + b));
+                let (g, C) = (G[(m, b)], cross.block(first + b, 1));
                 for s in 0..S {
                     CG[(s, m)] += C[s] * g;
                 }
@@ -288,8 +290,7 @@ pub(crate) fn merged<'a, const S: usize>(
         for &(i, first, cols) in &cross.sources {
             let Some((at, width)) = out.find(i) else { continue };
             if width == cols {
-                let src = &cross.data[first * S..(first + cols) * S];
-                for (a, c) in out.data[at * S..(at + cols) * S].iter_mut().zip(src) {
+                for (a, c) in out.data[at * S..(at + cols) * S].iter_mut().zip(cross.block(first, cols)) {
                     *a += c * f;
                 }
             }

@@ -183,9 +183,7 @@ impl Intrinsics {
     pub fn quantise(&self, q: ImagePoint) -> Option<PixelIndex> {
         let px = self.to_pixel(q);
         let (c, r) = ((px.col + 0.5).floor(), (px.row + 0.5).floor());
-        // NaN fails both comparisons and so falls through to None.
-        let on = |x: f64, n: u32| x >= 0.0 && x < f64::from(n);
-        (on(c, self.nx) && on(r, self.ny)).then_some(PixelIndex { col: c as u32, row: r as u32 })
+        (within(c, self.nx) && within(r, self.ny)).then_some(PixelIndex { col: c as u32, row: r as u32 })
     }
 
     /// The image-plane point at the centre of a pixel: the reconstruction of a quantised point.
@@ -198,9 +196,13 @@ impl Intrinsics {
         // `$\lfloor y \rfloor \ge 0 \iff y \ge 0$` and `$\lfloor y \rfloor < n \iff y < n$` for an
         // integer `n`: the same decision as the pixel index's, without the rounding.
         let px = self.to_pixel(q);
-        let on = |x: f64, n: u32| x >= 0.0 && x < f64::from(n);
-        on(px.col + 0.5, self.nx) && on(px.row + 0.5, self.ny)
+        within(px.col + 0.5, self.nx) && within(px.row + 0.5, self.ny)
     }
+}
+
+/// Whether `$0 \le x < n$` (NaN fails both comparisons, and so is off the sensor).
+fn within(x: f64, n: u32) -> bool {
+    x >= 0.0 && x < f64::from(n)
 }
 
 #[derive(Serialize, Deserialize)]

@@ -84,8 +84,7 @@ impl StereoPair {
     /// # Errors
     /// As [`StereoPair::project`].
     pub fn sees(&self, p: &Point3<f64>) -> Result<bool> {
-        check::all_finite("point", p.coords.iter())?;
-        Ok(self.project_unchecked(p).is_some_and(|s| self.left.on_sensor(s.left) && self.right.on_sensor(s.right)))
+        Ok(self.project(p)?.is_some_and(|s| self.left.on_sensor(s.left) && self.right.on_sensor(s.right)))
     }
 
     /// The continuous disparity `$D = u_l - u_r$` of `p`, or `None` behind a camera.
